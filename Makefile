@@ -1,0 +1,81 @@
+# meshlift build. `make` builds the library and the CLI; `make check` runs every test
+# (warning checks under gcc and clang, unit tests and CLI tests under ASan+UBSan);
+# `make demo` encodes a generated animation and prints its size and error.
+
+CC      ?= cc
+OPT     ?= -O2
+WARN    := -std=c99 -Wall -Wextra -pedantic
+CFLAGS  ?= $(OPT) -g
+LIB_CFLAGS := $(WARN) -Ilib/include $(CFLAGS)
+# The CLI uses POSIX (directories, isatty, rename).
+CLI_CFLAGS := $(WARN) -D_POSIX_C_SOURCE=200809L -Ilib/include -Icli $(CFLAGS)
+LDLIBS  := -lz -lm
+
+B ?= build
+
+LIB_SRC := $(wildcard lib/src/*.c)
+CLI_SRC := $(wildcard cli/*.c)
+TEST_SRC := $(wildcard tests/test_*.c)
+TOOL_SRC := $(wildcard tools/*.c)
+
+LIB_OBJ := $(LIB_SRC:%.c=$(B)/%.o)
+CLI_OBJ := $(CLI_SRC:%.c=$(B)/%.o)
+TEST_BIN := $(TEST_SRC:tests/%.c=$(B)/tests/%)
+TOOL_BIN := $(TOOL_SRC:tools/%.c=$(B)/tools/%)
+
+.PHONY: all lib cli tests tools check check-warnings demo clean
+all: $(B)/libmeshlift.a $(B)/meshlift $(TOOL_BIN)
+
+$(B)/lib/%.o: lib/%.c $(wildcard lib/include/*.h lib/src/*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(LIB_CFLAGS) -c $< -o $@
+
+$(B)/libmeshlift.a: $(LIB_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(B)/cli/%.o: cli/%.c $(wildcard cli/*.h lib/include/*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(CLI_CFLAGS) -c $< -o $@
+
+$(B)/meshlift: $(CLI_OBJ) $(B)/libmeshlift.a
+	$(CC) $(CFLAGS) -o $@ $(CLI_OBJ) $(B)/libmeshlift.a $(LDLIBS)
+
+# Tests may use the library's internal headers and the CLI's I/O modules.
+$(B)/tests/%: tests/%.c tests/testutil.h $(B)/libmeshlift.a $(filter-out $(B)/cli/main.o,$(CLI_OBJ))
+	@mkdir -p $(dir $@)
+	$(CC) $(CLI_CFLAGS) -Ilib/src -Itests -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS)
+
+$(B)/tools/%: tools/%.c $(B)/libmeshlift.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CLI_CFLAGS) -Ilib/src -o $@ $< $(B)/libmeshlift.a $(LDLIBS)
+
+tests: $(TEST_BIN)
+tools: $(TOOL_BIN)
+
+SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+
+# Every warning is an error here, under both compilers, for the library and the CLI.
+check-warnings:
+	@for cc in gcc clang; do \
+	  if command -v $$cc >/dev/null; then \
+	    echo "warnings: $$cc"; \
+	    for f in $(LIB_SRC); do $$cc $(WARN) -Werror -Ilib/include -O2 -fsyntax-only $$f || exit 1; done; \
+	    for f in $(CLI_SRC); do $$cc $(WARN) -Werror -D_POSIX_C_SOURCE=200809L -Ilib/include -Icli -O2 -fsyntax-only $$f || exit 1; done; \
+	  else echo "check-warnings: $$cc not installed (run tools/setup.sh)"; exit 1; fi; \
+	done
+
+check: check-warnings
+	$(MAKE) B=build/san CFLAGS="-O1 -g $(SAN)" tests all
+	@set -e; pass=0; fail=0; \
+	for t in $(TEST_SRC:tests/%.c=build/san/tests/%); do \
+	  if $$t; then pass=$$((pass+1)); else echo "FAILED: $$t"; fail=$$((fail+1)); fi; \
+	done; \
+	if sh tests/cli_test.sh build/san/meshlift build/san/tools/mlgen; then pass=$$((pass+1)); else echo "FAILED: tests/cli_test.sh"; fail=$$((fail+1)); fi; \
+	echo "$$pass passed, $$fail failed"; test $$fail -eq 0
+
+demo: all
+	sh tools/demo.sh $(B)
+
+clean:
+	rm -rf build

@@ -1,0 +1,241 @@
+/*
+ * meshlift — compression of animated triangle meshes with fixed connectivity.
+ *
+ * One public header. Every symbol is prefixed ml_ / ML_. The library is C99 and
+ * depends on libc, libm and zlib only; it has no global mutable state and does no
+ * I/O of its own: bytes leave the encoder through a callback and enter the decoder
+ * through ml_decoder_push(). Distinct handles may be used from different threads at
+ * the same time; one handle must not be used by two threads at once.
+ *
+ * Streaming model
+ *   encoder: create with the topology -> push frames one at a time -> finish.
+ *            Each chunk is written through the callback as soon as it is complete.
+ *   decoder: push bytes in pieces of any size -> pull frames as they become
+ *            reconstructible -> finish (declares the end of input).
+ *
+ * The bitstream is specified in spec/format.md.
+ */
+#ifndef MESHLIFT_H
+#define MESHLIFT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define ML_VERSION_MAJOR 0
+#define ML_VERSION_MINOR 1
+#define ML_VERSION_PATCH 0
+/* Packed as major*10000 + minor*100 + patch. */
+#define ML_VERSION_NUMBER (ML_VERSION_MAJOR * 10000 + ML_VERSION_MINOR * 100 + ML_VERSION_PATCH)
+
+/* The bitstream format version this library writes (and the newest it reads). */
+#define ML_FORMAT_VERSION 1
+
+/* Returns ML_VERSION_NUMBER of the library actually linked. */
+unsigned ml_version(void);
+/* Returns the library version as a static string "major.minor.patch". */
+const char *ml_version_string(void);
+
+/* Status codes. 0 is success, positive values are non-error conditions, negative
+ * values are errors. The numbers are stable across versions: new codes are only
+ * ever added. */
+typedef enum ml_status {
+    ML_OK = 0,
+    ML_NEED_INPUT = 1,   /* decoder: no frame can be produced until more bytes are pushed */
+    ML_END = 2,          /* decoder: the stream ended normally and every frame was pulled */
+
+    ML_ERR_INVALID_ARGUMENT = -1, /* a NULL pointer, a value out of range, a bad config */
+    ML_ERR_OUT_OF_MEMORY = -2,    /* the allocator returned NULL */
+    ML_ERR_WRITE = -3,            /* the encoder's write callback reported failure */
+    ML_ERR_STATE = -4,            /* call not allowed now (push after finish, ...) */
+    ML_ERR_BAD_SIGNATURE = -5,    /* the stream does not start with the meshlift signature */
+    ML_ERR_BAD_CRC = -6,          /* a chunk's CRC-32 does not match its contents */
+    ML_ERR_UNSUPPORTED = -7,      /* unknown critical chunk, newer format version, unknown method */
+    ML_ERR_CORRUPT = -8,          /* a field violates the specification */
+    ML_ERR_TRUNCATED = -9,        /* input ended inside a chunk or before the end chunk */
+    ML_ERR_LIMIT = -10,           /* the stream exceeds a limit of the decoder config */
+    ML_ERR_RANGE = -11,           /* encoder: a coordinate is NaN/infinite or too far off the grid */
+    ML_ERR_TRAILING_DATA = -12    /* bytes follow the end chunk */
+} ml_status;
+
+/* Returns a static, human-readable description of a status. Never NULL. */
+const char *ml_status_string(ml_status status);
+
+/* Allocator hooks. alloc returns NULL on failure; free accepts NULL. Both receive the
+ * user pointer given here. Leave both NULL for malloc/free. */
+typedef struct ml_allocator {
+    void *(*alloc)(void *user, size_t size);
+    void (*free)(void *user, void *ptr);
+    void *user;
+} ml_allocator;
+
+/* Temporal lifting filters [n,m] of Payan & Antonini (prediction length n, update
+ * length m), in the integer form of Calderbank, Daubechies, Sweldens & Yeo. */
+typedef enum ml_filter {
+    ML_FILTER_2_0 = 0,
+    ML_FILTER_2_2 = 1,
+    ML_FILTER_4_2 = 2,
+    ML_FILTER_6_2 = 3
+} ml_filter;
+
+#define ML_MAX_LEVELS 8
+#define ML_MIN_GRID_BITS 4
+#define ML_MAX_GRID_BITS 24
+
+/* ---------------------------------------------------------------- encoder */
+
+/* Receives encoded bytes. Return 0 on success, nonzero to abort encoding (the
+ * encoder call then returns ML_ERR_WRITE). */
+typedef int (*ml_write_fn)(void *user, const void *data, size_t size);
+
+typedef struct ml_encoder_config {
+    ml_allocator allocator;
+    ml_write_fn write;      /* required */
+    void *write_user;
+
+    ml_filter filter;       /* default ML_FILTER_4_2 */
+    uint32_t levels;        /* 0..ML_MAX_LEVELS, default 4; a GOP is 2^levels frames */
+    uint32_t segment_gops;  /* a segment (decodable on its own) every K GOPs; 0 = one segment */
+
+    uint32_t grid_bits;     /* ML_MIN_GRID_BITS..ML_MAX_GRID_BITS, default 16 */
+    int use_bounds;         /* nonzero: grid from bounds_min/max, else from the first frame */
+    float bounds_min[3];
+    float bounds_max[3];
+
+    int lossless;           /* nonzero: every quantizer step is 1 (exact on the grid) */
+    float quality;          /* 0..100, default 75; higher is finer. Ignored when lossless */
+
+    uint32_t fps_num;       /* frame rate as a fraction, default 30/1 */
+    uint32_t fps_den;
+    uint32_t frame_count;   /* frames the caller will push, written in the header; 0 = unknown */
+
+    uint8_t reserved[64];   /* must be zero; room to grow without breaking the ABI */
+} ml_encoder_config;
+
+typedef struct ml_encoder ml_encoder;
+
+/* Fills *config with the defaults documented on each field. */
+void ml_encoder_config_default(ml_encoder_config *config);
+
+/* Creates an encoder for a mesh of vertex_count vertices and triangle_count triangles
+ * (triangles: 3*triangle_count vertex indices, each < vertex_count; copied, the caller
+ * keeps ownership). No bytes are written until the first frame (or finish).
+ * On success *out is the new encoder; on error *out is NULL and nothing leaks.
+ * Errors: ML_ERR_INVALID_ARGUMENT (NULL pointers, no write callback, vertex_count 0,
+ * an index out of range, a config field out of range), ML_ERR_OUT_OF_MEMORY. */
+ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_count,
+                            const uint32_t *triangles, uint32_t triangle_count,
+                            ml_encoder **out);
+
+/* Pushes the next frame: xyz holds vertex_count*3 floats (x0 y0 z0 x1 ...), read
+ * during the call only. Chunks completed by this frame are written before it returns.
+ * Memory does not grow with the number of frames pushed.
+ * Errors: ML_ERR_INVALID_ARGUMENT, ML_ERR_RANGE (a NaN or infinite coordinate, or one
+ * beyond the grid's headroom; the frame is not consumed), ML_ERR_WRITE,
+ * ML_ERR_OUT_OF_MEMORY, ML_ERR_STATE (after finish or after an earlier error). */
+ml_status ml_encoder_push_frame(ml_encoder *encoder, const float *xyz);
+
+/* Ends the stream: codes the frames still held, writes the remaining chunks and the
+ * end chunk. No call but destroy is allowed afterwards.
+ * Errors: ML_ERR_WRITE, ML_ERR_OUT_OF_MEMORY, ML_ERR_STATE, ML_ERR_INVALID_ARGUMENT
+ * (frame_count was given and a different number of frames was pushed). */
+ml_status ml_encoder_finish(ml_encoder *encoder);
+
+/* Frames pushed so far whose GOP chunk has not been written yet (the encoder's
+ * latency at this moment). */
+uint32_t ml_encoder_frames_pending(const ml_encoder *encoder);
+
+/* Frees the encoder. Accepts NULL. */
+void ml_encoder_destroy(ml_encoder *encoder);
+
+/* ---------------------------------------------------------------- decoder */
+
+/* Called by the decoder for every chunk it has read and verified, in stream order:
+ * its 4-character type, the byte offset of the chunk's start in the input, and its
+ * payload size. For inspection tools; may be NULL. */
+typedef void (*ml_chunk_fn)(void *user, const char type[4], uint64_t offset,
+                            uint32_t payload_size);
+
+typedef struct ml_decoder_config {
+    ml_allocator allocator;
+    ml_chunk_fn on_chunk;      /* optional */
+    void *chunk_user;
+    /* Limits against hostile streams; a stream beyond one fails with ML_ERR_LIMIT
+     * before anything is allocated for it. 0 in a field means the default. */
+    uint32_t max_vertices;     /* default 1<<22 */
+    uint32_t max_triangles;    /* default 1<<23 */
+    uint32_t max_chunk_bytes;  /* default 1<<28 */
+    uint8_t reserved[64];      /* must be zero */
+} ml_decoder_config;
+
+typedef struct ml_decoder ml_decoder;
+
+/* What the header says; available as soon as the header chunk is in. */
+typedef struct ml_stream_info {
+    uint32_t format_version;
+    uint32_t vertex_count;
+    uint32_t triangle_count;
+    uint32_t fps_num, fps_den;
+    uint32_t frame_count;      /* 0 when the encoder did not know it */
+    ml_filter filter;
+    uint32_t levels;
+    uint32_t segment_gops;
+    uint32_t grid_bits;
+    float grid_origin[3];      /* position = origin + integer * step (see spec) */
+    float grid_step;
+} ml_stream_info;
+
+/* Fills *config with the defaults documented on each field. */
+void ml_decoder_config_default(ml_decoder_config *config);
+
+/* Creates a decoder. On error *out is NULL.
+ * Errors: ML_ERR_INVALID_ARGUMENT, ML_ERR_OUT_OF_MEMORY. */
+ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out);
+
+/* Feeds up to size bytes. *consumed receives how many were taken; fewer than size
+ * are taken only when decoded frames wait to be pulled (pull them, then push the
+ * rest). Feeding the stream in pieces of any size, down to one byte, gives exactly
+ * the same frames as feeding it whole.
+ * Returns ML_OK, or an error; after an error every later push returns it again. */
+ml_status ml_decoder_push(ml_decoder *decoder, const void *data, size_t size, size_t *consumed);
+
+/* Copies the stream information into *info once the header chunk has been read.
+ * Returns ML_OK, or ML_NEED_INPUT when the header is not in yet. */
+ml_status ml_decoder_get_info(const ml_decoder *decoder, ml_stream_info *info);
+
+/* Points *triangles at the decoded triangle list (3*count indices, owned by the
+ * decoder, valid until destroy) once the connectivity chunk has been read.
+ * Returns ML_OK, or ML_NEED_INPUT when it is not in yet. */
+ml_status ml_decoder_get_triangles(const ml_decoder *decoder, const uint32_t **triangles,
+                                   uint32_t *count);
+
+/* Takes the next reconstructed frame, in order: writes vertex_count*3 floats to xyz
+ * and its index to *frame_index (may be NULL).
+ * Returns ML_OK with a frame; ML_NEED_INPUT if more bytes must be pushed first;
+ * after ml_decoder_finish(): ML_END once every frame was taken, or the stream's error
+ * (ML_ERR_TRUNCATED, ...) once every frame that could be reconstructed was taken. */
+ml_status ml_decoder_pull_frame(ml_decoder *decoder, float *xyz, uint32_t *frame_index);
+
+/* As ml_decoder_pull_frame, but gives the frame as signed integer grid coordinates
+ * (vertex_count*3 int32): the exact values the format defines. */
+ml_status ml_decoder_pull_frame_grid(ml_decoder *decoder, int32_t *xyz, uint32_t *frame_index);
+
+/* Declares the end of input. Returns ML_OK if the stream was complete, else the
+ * reason it is not (ML_ERR_TRUNCATED when input stopped inside a chunk or before the
+ * end chunk). Frames already reconstructible can still be pulled afterwards. */
+ml_status ml_decoder_finish(ml_decoder *decoder);
+
+/* Byte offset in the input of the last error's chunk (for messages), or 0. */
+uint64_t ml_decoder_error_offset(const ml_decoder *decoder);
+
+/* Frees the decoder. Accepts NULL. */
+void ml_decoder_destroy(ml_decoder *decoder);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MESHLIFT_H */
