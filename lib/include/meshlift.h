@@ -83,7 +83,7 @@ typedef enum ml_filter {
 
 #define ML_MAX_LEVELS 8
 #define ML_MIN_GRID_BITS 4
-#define ML_MAX_GRID_BITS 24
+#define ML_MAX_GRID_BITS 20
 
 /* ---------------------------------------------------------------- encoder */
 
@@ -100,7 +100,10 @@ typedef struct ml_encoder_config {
     uint32_t levels;        /* 0..ML_MAX_LEVELS, default 4; a GOP is 2^levels frames */
     uint32_t segment_gops;  /* a segment (decodable on its own) every K GOPs; 0 = one segment */
 
-    uint32_t grid_bits;     /* ML_MIN_GRID_BITS..ML_MAX_GRID_BITS, default 16 */
+    uint32_t grid_bits;     /* ML_MIN_GRID_BITS..ML_MAX_GRID_BITS, default 16: the first
+                             * frame's (or the bounds') largest extent spans 2^bits - 2
+                             * steps; later frames may leave that box by a wide margin
+                             * (any grid coordinate below 2^24 in magnitude) */
     int use_bounds;         /* nonzero: grid from bounds_min/max, else from the first frame */
     float bounds_min[3];
     float bounds_max[3];

@@ -1,0 +1,92 @@
+#include "coef_coder.h"
+
+void ml_coef_model_init(ml_coef_model *m)
+{
+    ml_prob *p = (ml_prob *)m;
+    size_t i;
+    for (i = 0; i < sizeof(*m) / sizeof(ml_prob); i++) p[i] = ML_PROB_INIT;
+}
+
+static uint32_t mag(int32_t v) { return v < 0 ? (uint32_t)0 - (uint32_t)v : (uint32_t)v; }
+
+/* Context class of the local magnitude sum m = |v[i-1]| + |v[i-2]|. */
+static int ctx_class(uint32_t m)
+{
+    if (m < 3) return (int)m;
+    if (m < 5) return 3;
+    if (m < 9) return 4;
+    return 5;
+}
+
+static const int class_group[ML_COEF_CLASSES] = { 0, 0, 0, 1, 1, 2 };
+
+static int sign_ctx(int32_t prev) { return prev == 0 ? 0 : (prev > 0 ? 1 : 2); }
+
+void ml_coef_encode(ml_range_encoder *e, ml_coef_model *m, const int32_t *v, size_t stride, uint32_t n)
+{
+    uint32_t i, a = 0, b = 0;
+    int32_t prev = 0;
+    int any = 0;
+    for (i = 0; i < n; i++) if (v[(size_t)i * stride]) { any = 1; break; }
+    ml_renc_bit(e, &m->all_zero, any);
+    if (!any) return;
+    for (i = 0; i < n; i++) {
+        const int32_t x = v[(size_t)i * stride];
+        const uint32_t am = mag(x);
+        const int cls = ctx_class(a + b);
+        ml_renc_bit(e, &m->zero[cls], x != 0);
+        if (x != 0) {
+            ml_renc_bit(e, &m->sign[sign_ctx(prev)], x < 0);
+            ml_renc_bit(e, &m->gt1[cls], am > 1);
+            if (am > 1) {
+                /* Exp-Golomb order 0 of am - 2: L ones, a zero, then L bits */
+                uint32_t val = am - 1; /* = (am - 2) + 1 >= 1 */
+                int L = 0, k;
+                ml_prob *pp = m->prefix[class_group[cls]];
+                while ((val >> (L + 1)) != 0) L++;
+                for (k = 0; k < L; k++) ml_renc_bit(e, &pp[k], 1);
+                ml_renc_bit(e, &pp[L], 0);
+                ml_renc_bypass(e, val & ((1u << L) - 1u), L);
+            }
+        }
+        b = a;
+        a = am > 0xFFFF ? 0xFFFF : am;
+        prev = x;
+    }
+}
+
+int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t stride, uint32_t n)
+{
+    uint32_t i, a = 0, b = 0;
+    int32_t prev = 0;
+    if (!ml_rdec_bit(d, &m->all_zero)) {
+        for (i = 0; i < n; i++) v[(size_t)i * stride] = 0;
+        return 1;
+    }
+    for (i = 0; i < n; i++) {
+        const int cls = ctx_class(a + b);
+        uint32_t am = 0;
+        int32_t x = 0;
+        if (ml_rdec_bit(d, &m->zero[cls])) {
+            int neg = ml_rdec_bit(d, &m->sign[sign_ctx(prev)]);
+            am = 1;
+            if (ml_rdec_bit(d, &m->gt1[cls])) {
+                ml_prob *pp = m->prefix[class_group[cls]];
+                int L = 0;
+                uint32_t val;
+                while (ml_rdec_bit(d, &pp[L])) {
+                    if (++L >= 30) return 0;   /* beyond ML_COEF_MAX */
+                }
+                val = (1u << L) | ml_rdec_bypass(d, L);
+                am = val + 1;
+                if (am >= ML_COEF_MAX) return 0;
+            }
+            x = neg ? -(int32_t)am : (int32_t)am;
+        }
+        v[(size_t)i * stride] = x;
+        b = a;
+        a = am > 0xFFFF ? 0xFFFF : am;
+        prev = x;
+    }
+    return 1;
+}

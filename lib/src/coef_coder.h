@@ -1,0 +1,40 @@
+/* Entropy coding of one array of quantized integers (one axis of one subband frame)
+ * with the adaptive binary range coder. Binarisation of each value v:
+ *   zero flag (v != 0)            context: class of |v[i-1]| + |v[i-2]|
+ *   sign                          context: sign of v[i-1]
+ *   |v| > 1 flag                  context: class
+ *   |v| - 2 as Exp-Golomb order 0: prefix bits adaptive (by position, class group),
+ *                                 suffix bits bypass
+ * preceded by one adaptive "whole array is zero" flag. The normative definition is
+ * spec/format.md, "Coefficient arrays". */
+#ifndef ML_COEF_CODER_H
+#define ML_COEF_CODER_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "range_coder.h"
+
+#define ML_COEF_CLASSES 6
+#define ML_COEF_GROUPS 3
+#define ML_COEF_PREFIX 32
+/* Largest magnitude a decoder accepts for a quantized value. */
+#define ML_COEF_MAX (1 << 30)
+
+typedef struct ml_coef_model {
+    ml_prob all_zero;
+    ml_prob zero[ML_COEF_CLASSES];
+    ml_prob sign[3];
+    ml_prob gt1[ML_COEF_CLASSES];
+    ml_prob prefix[ML_COEF_GROUPS][ML_COEF_PREFIX];
+} ml_coef_model;
+
+void ml_coef_model_init(ml_coef_model *m);
+
+/* Codes v[0], v[stride], ... v[(n-1)*stride]. Every |v| must be < ML_COEF_MAX. */
+void ml_coef_encode(ml_range_encoder *e, ml_coef_model *m, const int32_t *v, size_t stride, uint32_t n);
+
+/* Decodes n values into v[i*stride]. Returns 0 if a value exceeds ML_COEF_MAX
+ * (a corrupt stream), 1 otherwise. */
+int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t stride, uint32_t n);
+
+#endif

@@ -1,0 +1,302 @@
+/* The streaming decoder: bytes in (any piece size), frames out.
+ *
+ * Bytes go through the incremental chunk reader; each verified chunk is processed
+ * as soon as it is complete. A GOP chunk's coefficients go straight into the inverse
+ * lifting pipeline's slots, and every frame they make reconstructible is queued.
+ * push() stops taking bytes while frames wait to be pulled, so memory stays within
+ * the transform window however the caller feeds the stream. */
+#include <string.h>
+
+#include "meshlift.h"
+#include "bytes.h"
+#include "chunk.h"
+#include "connectivity.h"
+#include "gop_codec.h"
+#include "grid.h"
+#include "header.h"
+#include "lifting.h"
+#include "memory.h"
+
+struct ml_decoder {
+    ml_allocator allocator;
+    ml_decoder_config config;
+    ml_chunk_reader reader;
+    ml_status error;
+    uint64_t error_offset;
+    int finished;
+
+    int have_header, have_conn, have_tail;
+    ml_stream_info info;
+    ml_grid grid;
+    uint32_t *triangles;
+
+    ml_lift_inv transform;
+    int transform_ready;
+    uint32_t gop_size;
+    uint32_t next_gop;        /* global index the next GOP chunk must carry */
+    uint32_t seg_gop;         /* local index of the next GOP in its segment */
+    int seg_closed;           /* the current segment's last GOP was read */
+    uint32_t seg_first_frame; /* global index of the current segment's frame 0 */
+    uint32_t seg_pulled;      /* frames of the current segment already pulled */
+    uint32_t frames_total;    /* frames announced by GOP chunks so far */
+};
+
+void ml_decoder_config_default(ml_decoder_config *c)
+{
+    if (!c) return;
+    memset(c, 0, sizeof(*c));
+    c->max_vertices = 1u << 22;
+    c->max_triangles = 1u << 23;
+    c->max_chunk_bytes = 1u << 28;
+}
+
+ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
+{
+    ml_allocator a;
+    ml_decoder *d;
+    ml_decoder_config c;
+    size_t i;
+    if (out) *out = NULL;
+    if (!config || !out) return ML_ERR_INVALID_ARGUMENT;
+    if ((config->allocator.alloc == NULL) != (config->allocator.free == NULL)) return ML_ERR_INVALID_ARGUMENT;
+    for (i = 0; i < sizeof(config->reserved); i++) if (config->reserved[i]) return ML_ERR_INVALID_ARGUMENT;
+    c = *config;
+    if (!c.max_vertices) c.max_vertices = 1u << 22;
+    if (!c.max_triangles) c.max_triangles = 1u << 23;
+    if (!c.max_chunk_bytes) c.max_chunk_bytes = 1u << 28;
+    a = ml_allocator_resolve(&c.allocator);
+    d = (ml_decoder *)ml_alloc_zeroed(&a, 1, sizeof(*d));
+    if (!d) return ML_ERR_OUT_OF_MEMORY;
+    d->allocator = a;
+    d->config = c;
+    ml_chunk_reader_init(&d->reader, &d->allocator, c.max_chunk_bytes);
+    *out = d;
+    return ML_OK;
+}
+
+void ml_decoder_destroy(ml_decoder *d)
+{
+    ml_allocator a;
+    if (!d) return;
+    a = d->allocator;
+    ml_chunk_reader_free(&d->reader);
+    if (d->transform_ready) ml_lift_inv_free(&d->transform);
+    ml_free(&a, d->triangles);
+    ml_free(&a, d);
+}
+
+static uint32_t frames_pending(const ml_decoder *d)
+{
+    return d->transform_ready ? d->transform.out.end - d->seg_pulled : 0;
+}
+
+static ml_status on_head(ml_decoder *d, const uint8_t *p, uint32_t size)
+{
+    ml_status s;
+    size_t width;
+    if (d->have_header) return ML_ERR_CORRUPT;
+    if ((s = ml_header_parse(p, size, &d->info)) != ML_OK) return s;
+    if (d->info.vertex_count > d->config.max_vertices || d->info.triangle_count > d->config.max_triangles)
+        return ML_ERR_LIMIT;
+    d->grid.bits = d->info.grid_bits;
+    memcpy(d->grid.origin, d->info.grid_origin, sizeof(d->grid.origin));
+    d->grid.step = d->info.grid_step;
+    d->gop_size = 1u << d->info.levels;
+    width = 3 * (size_t)d->info.vertex_count;
+    if (!ml_lift_inv_init(&d->transform, &d->allocator, ml_filter_get(d->info.filter), d->info.levels,
+                          width, 64u + (8u << d->info.levels)))
+        return ML_ERR_CORRUPT;
+    d->transform_ready = 1;
+    d->have_header = 1;
+    return ML_OK;
+}
+
+static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
+{
+    ml_status s;
+    if (d->have_conn || d->next_gop > 0) return ML_ERR_CORRUPT;
+    d->triangles = (uint32_t *)ml_alloc_array(&d->allocator, 3 * (size_t)d->info.triangle_count, sizeof(uint32_t));
+    if (!d->triangles) return ML_ERR_OUT_OF_MEMORY;
+    s = ml_conn_decode(p, size, d->info.vertex_count, d->info.triangle_count, d->triangles, &d->allocator);
+    if (s != ML_OK) return s;
+    d->have_conn = 1;
+    return ML_OK;
+}
+
+static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
+{
+    const uint32_t N = d->info.levels, G = d->gop_size, K = d->info.segment_gops;
+    ml_gop_header h;
+    ml_gop_layout lay;
+    ml_gop_frames fr;
+    uint32_t data_offset, j, k, g, seg_len = 0;
+    int last;
+    ml_status s;
+    if (!d->have_conn) return ML_ERR_CORRUPT;
+    if ((s = ml_gop_parse_header(p, size, N, &h, &data_offset)) != ML_OK) return s;
+    if (h.gop_index != d->next_gop) return ML_ERR_CORRUPT;
+    last = (h.flags & ML_GOP_LAST_OF_SEGMENT) != 0;
+    if (h.frame_count < 1 || h.frame_count > G || (!last && h.frame_count != G)) return ML_ERR_CORRUPT;
+    if (d->seg_closed) {
+        /* a new segment: the previous one's frames have all been pulled (push waits) */
+        d->seg_first_frame += d->transform.out.end;
+        d->seg_pulled = 0;
+        d->seg_gop = 0;
+        d->seg_closed = 0;
+        ml_lift_inv_reset(&d->transform);
+    }
+    g = d->seg_gop;
+    if (K && g + 1 == K && !last) return ML_ERR_CORRUPT;
+    if ((uint64_t)d->frames_total + h.frame_count > 0xFFFFFFFFu) return ML_ERR_LIMIT;
+    if (last) seg_len = g * G + h.frame_count;
+    ml_gop_layout_of(N, g, seg_len, &lay);
+    if (!ml_lift_inv_reserve(&d->transform, lay.high_count)) return ML_ERR_LIMIT;
+    fr.low = ml_lift_inv_low_slot(&d->transform);
+    if (!fr.low) return ML_ERR_LIMIT;
+    for (j = 1; j <= N; j++)
+        for (k = 0; k < lay.high_count[j]; k++)
+            if (!(fr.high[j][k] = ml_lift_inv_high_slot(&d->transform, j))) return ML_ERR_LIMIT;
+    s = ml_gop_decode(p + data_offset, size - data_offset, &h, &lay, &fr, d->info.vertex_count);
+    if (s != ML_OK) return s;
+    if (last) ml_lift_inv_end(&d->transform, seg_len);
+    if (!ml_lift_inv_run(&d->transform)) return ML_ERR_OUT_OF_MEMORY;
+    d->frames_total += h.frame_count;
+    d->next_gop++;
+    d->seg_gop++;
+    if (last) d->seg_closed = 1;
+    return ML_OK;
+}
+
+static ml_status on_tail(ml_decoder *d, const uint8_t *p, uint32_t size)
+{
+    if (!d->have_conn || size != 8) return ML_ERR_CORRUPT;
+    if (ml_get_u32(p) != d->frames_total || ml_get_u32(p + 4) != d->next_gop) return ML_ERR_CORRUPT;
+    if (d->next_gop > 0 && !d->seg_closed) return ML_ERR_CORRUPT;
+    if (d->info.frame_count && d->info.frame_count != d->frames_total) return ML_ERR_CORRUPT;
+    d->have_tail = 1;
+    return ML_OK;
+}
+
+static ml_status process_chunk(ml_decoder *d)
+{
+    const char *t = d->reader.type;
+    const uint8_t *p = d->reader.payload.data;
+    const uint32_t n = d->reader.length;
+    if (!d->have_header && memcmp(t, "HEAD", 4) != 0) return ML_ERR_CORRUPT;
+    if (memcmp(t, "HEAD", 4) == 0) return on_head(d, p, n);
+    if (memcmp(t, "CONN", 4) == 0) return on_conn(d, p, n);
+    if (memcmp(t, "GOPD", 4) == 0) return on_gop(d, p, n);
+    if (memcmp(t, "TAIL", 4) == 0) return on_tail(d, p, n);
+    return ml_chunk_is_critical(t) ? ML_ERR_UNSUPPORTED : ML_OK;
+}
+
+ml_status ml_decoder_push(ml_decoder *d, const void *data, size_t size, size_t *consumed)
+{
+    const uint8_t *bytes = (const uint8_t *)data;
+    size_t pos = 0;
+    if (consumed) *consumed = 0;
+    if (!d || !consumed || (size && !data)) return ML_ERR_INVALID_ARGUMENT;
+    if (d->error) return d->error;
+    if (d->finished) return ML_ERR_STATE;
+    while (pos < size) {
+        size_t used;
+        int done;
+        ml_status s;
+        if (frames_pending(d) > 0) break;
+        if (d->have_tail) {
+            d->error = ML_ERR_TRAILING_DATA;
+            d->error_offset = d->reader.offset;
+            break;
+        }
+        s = ml_chunk_reader_feed(&d->reader, bytes + pos, size - pos, &used, &done);
+        pos += used;
+        if (s == ML_OK && done) {
+            if (d->config.on_chunk)
+                d->config.on_chunk(d->config.chunk_user, d->reader.type, d->reader.chunk_offset, d->reader.length);
+            s = process_chunk(d);
+        }
+        if (s != ML_OK) {
+            d->error = s;
+            d->error_offset = s == ML_ERR_BAD_SIGNATURE ? 0 : d->reader.chunk_offset;
+            break;
+        }
+    }
+    *consumed = pos;
+    return d->error;
+}
+
+ml_status ml_decoder_get_info(const ml_decoder *d, ml_stream_info *info)
+{
+    if (!d || !info) return ML_ERR_INVALID_ARGUMENT;
+    if (!d->have_header) return ML_NEED_INPUT;
+    *info = d->info;
+    return ML_OK;
+}
+
+ml_status ml_decoder_get_triangles(const ml_decoder *d, const uint32_t **triangles, uint32_t *count)
+{
+    if (!d || !triangles || !count) return ML_ERR_INVALID_ARGUMENT;
+    if (!d->have_conn) return ML_NEED_INPUT;
+    *triangles = d->triangles;
+    *count = d->info.triangle_count;
+    return ML_OK;
+}
+
+/* Hands out the next queued frame's integers, or says why there is none. */
+static ml_status next_frame(ml_decoder *d, const int32_t **frame, uint32_t *index)
+{
+    if (frames_pending(d) > 0) {
+        *frame = ml_frame_ring_at(&d->transform.out, d->seg_pulled);
+        if (index) *index = d->seg_first_frame + d->seg_pulled;
+        return ML_OK;
+    }
+    if (d->error) return d->error;
+    if (d->have_tail) return ML_END;
+    return ML_NEED_INPUT;
+}
+
+static void frame_taken(ml_decoder *d)
+{
+    d->seg_pulled++;
+    ml_frame_ring_drop_below(&d->transform.out, d->seg_pulled);
+}
+
+ml_status ml_decoder_pull_frame(ml_decoder *d, float *xyz, uint32_t *frame_index)
+{
+    const int32_t *f;
+    ml_status s;
+    if (!d || !xyz) return ML_ERR_INVALID_ARGUMENT;
+    if ((s = next_frame(d, &f, frame_index)) != ML_OK) return s;
+    ml_grid_dequantize(&d->grid, f, d->info.vertex_count, xyz);
+    frame_taken(d);
+    return ML_OK;
+}
+
+ml_status ml_decoder_pull_frame_grid(ml_decoder *d, int32_t *xyz, uint32_t *frame_index)
+{
+    const int32_t *f;
+    ml_status s;
+    if (!d || !xyz) return ML_ERR_INVALID_ARGUMENT;
+    if ((s = next_frame(d, &f, frame_index)) != ML_OK) return s;
+    memcpy(xyz, f, 3 * (size_t)d->info.vertex_count * sizeof(int32_t));
+    frame_taken(d);
+    return ML_OK;
+}
+
+ml_status ml_decoder_finish(ml_decoder *d)
+{
+    if (!d) return ML_ERR_INVALID_ARGUMENT;
+    d->finished = 1;
+    if (d->error) return d->error;
+    if (!d->have_tail) {
+        d->error = ML_ERR_TRUNCATED;
+        d->error_offset = d->reader.offset;
+        return d->error;
+    }
+    return ML_OK;
+}
+
+uint64_t ml_decoder_error_offset(const ml_decoder *d)
+{
+    return d ? d->error_offset : 0;
+}

@@ -1,0 +1,63 @@
+/* The GOPD chunk: every coefficient whose time position falls in one GOP of 2^N
+ * frames — the low-band frame of level N and the high-band frames of levels N..1 —
+ * quantized per subband (band x axis) and range coded. The payload is
+ *   u32 gop index | u8 flags (bit 0: last GOP of its segment) | u8 0 | u16 frames
+ *   step table: for band LF, HF_N .. HF_1, for axis x, y, z: varint step, u8 bias
+ *   range-coded coefficients in the same band order (spec/format.md "GOPD").
+ * The low band is coded as differences along the vertex index (the paper's
+ * geometric differential coding); high bands directly. Models restart every GOP so
+ * each chunk decodes on its own. */
+#ifndef ML_GOP_CODEC_H
+#define ML_GOP_CODEC_H
+
+#include <stdint.h>
+#include "meshlift.h"
+#include "buffer.h"
+
+#define ML_GOP_LAST_OF_SEGMENT 1u
+#define ML_MAX_GOP_HIGH (1u << (ML_MAX_LEVELS - 1))  /* high frames of level 1 per GOP */
+
+/* Which coefficients a GOP holds. Band b = 0 is the low band, b = j the high band
+ * of level j. */
+typedef struct ml_gop_layout {
+    uint32_t levels;
+    uint32_t high_first[ML_MAX_LEVELS + 1]; /* first high index of level j in this GOP */
+    uint32_t high_count[ML_MAX_LEVELS + 1]; /* how many */
+} ml_gop_layout;
+
+/* Layout of local GOP g of a segment; seg_len is the segment's frame count, or 0
+ * while it is not known (then g is not the segment's last GOP). */
+void ml_gop_layout_of(uint32_t levels, uint32_t g, uint32_t seg_len, ml_gop_layout *out);
+
+typedef struct ml_gop_header {
+    uint32_t gop_index;
+    uint32_t flags;
+    uint32_t frame_count;
+    uint32_t step[ML_MAX_LEVELS + 1][3];
+    uint32_t bias[ML_MAX_LEVELS + 1][3];
+} ml_gop_header;
+
+/* Coefficient frames (vertex_count*3 int32, xyz interleaved) of one GOP. */
+typedef struct ml_gop_frames {
+    int32_t *low;
+    int32_t *high[ML_MAX_LEVELS + 1][ML_MAX_GOP_HIGH];
+} ml_gop_frames;
+
+/* Appends the GOPD payload: header, then the coefficients of `frames` quantized
+ * with the header's steps. scratch holds vertex_count*3 int32.
+ * Returns ML_OK or ML_ERR_OUT_OF_MEMORY. */
+ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_layout *lay,
+                        const ml_gop_frames *frames, uint32_t vertex_count, int32_t *scratch);
+
+/* Parses the header part of a GOPD payload; *data_offset receives where the coded
+ * coefficients start. Returns ML_OK or ML_ERR_CORRUPT. */
+ml_status ml_gop_parse_header(const uint8_t *p, uint32_t size, uint32_t levels,
+                              ml_gop_header *h, uint32_t *data_offset);
+
+/* Decodes and dequantizes the coefficients into `frames` (the transform's slots).
+ * Returns ML_OK or ML_ERR_CORRUPT. */
+ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header *h,
+                        const ml_gop_layout *lay, const ml_gop_frames *frames,
+                        uint32_t vertex_count);
+
+#endif

@@ -1,0 +1,15 @@
+/* The HEAD chunk payload (48 bytes in format version 1; spec/format.md "HEAD"). */
+#ifndef ML_HEADER_H
+#define ML_HEADER_H
+
+#include <stdint.h>
+#include "meshlift.h"
+
+#define ML_HEAD_SIZE 48
+
+void ml_header_pack(const ml_stream_info *info, uint8_t out[ML_HEAD_SIZE]);
+/* Parses and validates a HEAD payload. Returns ML_OK, ML_ERR_UNSUPPORTED (newer
+ * format version), or ML_ERR_CORRUPT (a field out of its range). */
+ml_status ml_header_parse(const uint8_t *payload, uint32_t size, ml_stream_info *info);
+
+#endif

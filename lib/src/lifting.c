@@ -1,0 +1,529 @@
+#include "lifting.h"
+
+#include <string.h>
+
+static const ml_filter_info filters[4] = {
+    /* [2,0]: linear prediction, no update */
+    { 1, { 1, 0, 0 }, 1, 0 },
+    /* [2,2]: linear prediction, update 1/4 (the 5/3 wavelet) */
+    { 1, { 1, 0, 0 }, 1, 1 },
+    /* [4,2]: cubic prediction (9, -1)/16, update 1/4 */
+    { 2, { 9, -1, 0 }, 4, 1 },
+    /* [6,2]: quintic prediction (150, -25, 3)/256, update 1/4 */
+    { 3, { 150, -25, 3 }, 8, 1 },
+};
+
+const ml_filter_info *ml_filter_get(ml_filter filter)
+{
+    if ((int)filter < 0 || (int)filter > 3) return NULL;
+    return &filters[filter];
+}
+
+uint32_t ml_lift_low_length(uint32_t n, uint32_t level)
+{
+    uint32_t j;
+    for (j = 0; j < level; j++) n = n - n / 2;
+    return n;
+}
+
+/* ---------------------------------------------------------------- kernels */
+
+/* out = base - P (sign < 0, analysis) or base + P (sign > 0, synthesis), where
+ * ev[2i] and ev[2i+1] are the even neighbours at distance 2i+1 left and right. */
+static void predict_kernel(const ml_filter_info *f, int32_t *out, const int32_t *base,
+                           const int32_t *const *ev, size_t width, int sign)
+{
+    const int sh = f->predict_shift;
+    const int64_t bias = (int64_t)1 << (sh - 1);
+    size_t w;
+    if (f->predict_pairs == 1) {
+        const int32_t *a = ev[0], *b = ev[1];
+        for (w = 0; w < width; w++) {
+            int64_t p = ml_floor_shift((int64_t)a[w] + b[w] + bias, sh);
+            out[w] = (int32_t)(sign < 0 ? base[w] - p : base[w] + p);
+        }
+    } else if (f->predict_pairs == 2) {
+        const int32_t *a0 = ev[0], *b0 = ev[1], *a1 = ev[2], *b1 = ev[3];
+        const int64_t c0 = f->predict_coef[0], c1 = f->predict_coef[1];
+        for (w = 0; w < width; w++) {
+            int64_t acc = c0 * ((int64_t)a0[w] + b0[w]) + c1 * ((int64_t)a1[w] + b1[w]) + bias;
+            int64_t p = ml_floor_shift(acc, sh);
+            out[w] = (int32_t)(sign < 0 ? base[w] - p : base[w] + p);
+        }
+    } else {
+        int i;
+        for (w = 0; w < width; w++) {
+            int64_t acc = bias, p;
+            for (i = 0; i < f->predict_pairs; i++)
+                acc += (int64_t)f->predict_coef[i] * ((int64_t)ev[2 * i][w] + ev[2 * i + 1][w]);
+            p = ml_floor_shift(acc, sh);
+            out[w] = (int32_t)(sign < 0 ? base[w] - p : base[w] + p);
+        }
+    }
+}
+
+/* out = base + U (sign > 0, analysis) or base - U (sign < 0, synthesis). */
+static void update_kernel(int32_t *out, const int32_t *base, const int32_t *dl,
+                          const int32_t *dr, size_t width, int sign)
+{
+    size_t w;
+    for (w = 0; w < width; w++) {
+        int64_t u = ml_floor_shift((int64_t)dl[w] + dr[w] + 2, 2);
+        out[w] = (int32_t)(sign > 0 ? base[w] + u : base[w] - u);
+    }
+}
+
+/* ---------------------------------------------------------------- reference */
+
+/* One analysis level of signal a[0..m) into low[0..ceil(m/2)) and high[0..m/2). */
+static void ref_forward_level(const ml_filter_info *f, const int32_t *a, uint32_t m,
+                              int32_t *low, int32_t *high)
+{
+    uint32_t k;
+    int i;
+    for (k = 0; k < m / 2; k++) {
+        const int32_t *ev[6];
+        int64_t t = 2 * (int64_t)k + 1;
+        for (i = 0; i < f->predict_pairs; i++) {
+            ev[2 * i] = &a[ml_reflect(t - 1 - 2 * i, m)];
+            ev[2 * i + 1] = &a[ml_reflect(t + 1 + 2 * i, m)];
+        }
+        predict_kernel(f, &high[k], &a[t], ev, 1, -1);
+    }
+    for (k = 0; k < m - m / 2; k++) {
+        if (f->has_update && m > 1) {
+            uint32_t l = ml_reflect(2 * (int64_t)k - 1, m), r = ml_reflect(2 * (int64_t)k + 1, m);
+            update_kernel(&low[k], &a[2 * k], &high[(l - 1) / 2], &high[(r - 1) / 2], 1, +1);
+        } else {
+            low[k] = a[2 * k];
+        }
+    }
+}
+
+void ml_lift_forward_reference(const ml_filter_info *f, uint32_t levels,
+                               const int32_t *x, uint32_t n, int32_t *out, int32_t *scratch)
+{
+    uint32_t j, m = n;
+    memcpy(scratch, x, n * sizeof(int32_t));
+    for (j = 1; j <= levels; j++) {
+        uint32_t low_len = m - m / 2;
+        /* high_j lands at offset low_len (= len_j) of out, the low band at 0 of scratch */
+        ref_forward_level(f, scratch, m, out, out + low_len);
+        memcpy(scratch, out, low_len * sizeof(int32_t));
+        m = low_len;
+    }
+    memcpy(out, scratch, m * sizeof(int32_t));
+}
+
+void ml_lift_inverse_reference(const ml_filter_info *f, uint32_t levels,
+                               const int32_t *coef, uint32_t n, int32_t *x, int32_t *scratch)
+{
+    uint32_t j, k;
+    int i;
+    /* x holds the current low band; scratch the restored even samples */
+    memcpy(x, coef, ml_lift_low_length(n, levels) * sizeof(int32_t));
+    for (j = levels; j >= 1; j--) {
+        uint32_t m = ml_lift_low_length(n, j - 1);
+        uint32_t low_len = m - m / 2;
+        const int32_t *high = coef + low_len;
+        for (k = 0; k < low_len; k++) {
+            if (f->has_update && m > 1) {
+                uint32_t l = ml_reflect(2 * (int64_t)k - 1, m), r = ml_reflect(2 * (int64_t)k + 1, m);
+                update_kernel(&scratch[k], &x[k], &high[(l - 1) / 2], &high[(r - 1) / 2], 1, -1);
+            } else {
+                scratch[k] = x[k];
+            }
+        }
+        for (k = 0; k < low_len; k++) x[2 * k] = scratch[k];
+        for (k = 0; k < m / 2; k++) {
+            const int32_t *ev[6];
+            int64_t t = 2 * (int64_t)k + 1;
+            for (i = 0; i < f->predict_pairs; i++) {
+                ev[2 * i] = &scratch[ml_reflect(t - 1 - 2 * i, m) / 2];
+                ev[2 * i + 1] = &scratch[ml_reflect(t + 1 + 2 * i, m) / 2];
+            }
+            predict_kernel(f, &x[t], &high[k], ev, 1, +1);
+        }
+    }
+}
+
+/* ---------------------------------------------------------------- streaming */
+
+/* Resolves sample index u of a level whose length is known (ended) or not yet: before
+ * the end only the left reflection can apply; a right-side index then is used as is
+ * and the caller checks that the sample exists. */
+static int64_t resolve_index(int64_t u, int ended, uint32_t n)
+{
+    if (ended) return ml_reflect(u, n);
+    return u < 0 ? -u : u;
+}
+
+static uint32_t sat_sub(uint32_t a, uint32_t b) { return a > b ? a - b : 0; }
+static uint32_t min_u32(uint32_t a, uint32_t b) { return a < b ? a : b; }
+
+static int ring_ok(const ml_frame_ring *r, int64_t index)
+{
+    return index >= 0 && index < (int64_t)r->end && (uint32_t)index >= r->begin;
+}
+
+int ml_lift_fwd_init(ml_lift_fwd *t, const ml_allocator *a, const ml_filter_info *f,
+                     uint32_t levels, size_t width)
+{
+    uint32_t j;
+    /* Window limits well above what the dependency cone can hold (checked in tests). */
+    const uint32_t lim = 64u + (8u << levels);
+    if (!f || levels > ML_MAX_LEVELS) return 0;
+    memset(t, 0, sizeof(*t));
+    t->filter = f;
+    t->levels = levels;
+    t->width = width;
+    for (j = 0; j < levels; j++) {
+        ml_frame_ring_init(&t->stage[j].even, a, width, lim);
+        ml_frame_ring_init(&t->stage[j].odd, a, width, lim);
+        ml_frame_ring_init(&t->stage[j].high, a, width, lim);
+    }
+    ml_frame_ring_init(&t->low, a, width, lim);
+    return 1;
+}
+
+void ml_lift_fwd_free(ml_lift_fwd *t)
+{
+    uint32_t j;
+    for (j = 0; j < t->levels; j++) {
+        ml_frame_ring_free(&t->stage[j].even);
+        ml_frame_ring_free(&t->stage[j].odd);
+        ml_frame_ring_free(&t->stage[j].high);
+    }
+    ml_frame_ring_free(&t->low);
+}
+
+void ml_lift_fwd_reset(ml_lift_fwd *t)
+{
+    uint32_t j;
+    for (j = 0; j < t->levels; j++) {
+        ml_lift_fwd_stage *st = &t->stage[j];
+        ml_frame_ring_reset(&st->even, 0);
+        ml_frame_ring_reset(&st->odd, 0);
+        ml_frame_ring_reset(&st->high, 0);
+        st->n_in = st->n = 0;
+        st->ended = 0;
+        st->next_d = st->next_s = 0;
+        st->high_consumed = 0;
+    }
+    ml_frame_ring_reset(&t->low, 0);
+    t->low_consumed = 0;
+    t->failed = 0;
+}
+
+/* Storage for the next input sample of stage i, or of the low band after the last. */
+static int32_t *fwd_input_slot(ml_lift_fwd *t, uint32_t i)
+{
+    ml_lift_fwd_stage *st;
+    int32_t *slot;
+    if (i == t->levels) return ml_frame_ring_append(&t->low);
+    st = &t->stage[i];
+    slot = ml_frame_ring_append((st->n_in & 1) ? &st->odd : &st->even);
+    if (slot) st->n_in++;
+    return slot;
+}
+
+static int fwd_stage_step(ml_lift_fwd *t, uint32_t i);
+
+static void fwd_stage_gc(ml_lift_fwd *t, ml_lift_fwd_stage *st)
+{
+    const uint32_t P = (uint32_t)t->filter->predict_pairs;
+    ml_frame_ring_drop_below(&st->even, sat_sub(min_u32(st->next_s, st->next_d), P + 1));
+    ml_frame_ring_drop_below(&st->odd, st->next_d);
+    ml_frame_ring_drop_below(&st->high, t->filter->has_update
+        ? min_u32(st->high_consumed, sat_sub(st->next_s, 1)) : st->high_consumed);
+}
+
+static int fwd_stage_step(ml_lift_fwd *t, uint32_t i)
+{
+    ml_lift_fwd_stage *st = &t->stage[i];
+    const ml_filter_info *f = t->filter;
+    const int P = f->predict_pairs;
+    int progress = 1;
+    while (progress) {
+        const uint32_t known = st->ended ? st->n : st->n_in;
+        progress = 0;
+        /* high: d[k] needs x[2k+1] and the even samples around it */
+        if (2 * (uint64_t)st->next_d + 1 < known) {
+            const int32_t *ev[6];
+            int64_t tt = 2 * (int64_t)st->next_d + 1;
+            int q, ok = 1;
+            for (q = 0; q < 2 * P && ok; q++) {
+                int64_t u = (q & 1) ? tt + 1 + 2 * (q / 2) : tt - 1 - 2 * (q / 2);
+                int64_t r = resolve_index(u, st->ended, st->n);
+                if (r >= (int64_t)st->n_in) ok = 0;
+                else if (!ring_ok(&st->even, r / 2)) { t->failed = 1; return 0; }
+                else ev[q] = ml_frame_ring_at(&st->even, (uint32_t)(r / 2));
+            }
+            if (ok) {
+                int32_t *slot = ml_frame_ring_append(&st->high);
+                if (!slot || !ring_ok(&st->odd, st->next_d)) { t->failed = 1; return 0; }
+                predict_kernel(f, slot, ml_frame_ring_at(&st->odd, st->next_d), ev, t->width, -1);
+                st->next_d++;
+                progress = 1;
+            }
+        }
+        /* low: s[k] needs x[2k] and, with an update, d[k-1] and d[k] */
+        if (2 * (uint64_t)st->next_s < known) {
+            const int64_t tt = 2 * (int64_t)st->next_s;
+            const int32_t *dl = NULL, *dr = NULL;
+            int ok = 1, update = f->has_update && !(st->ended && st->n == 1);
+            if (update) {
+                int64_t l = resolve_index(tt - 1, st->ended, st->n);
+                int64_t r = resolve_index(tt + 1, st->ended, st->n);
+                if ((l - 1) / 2 >= st->next_d || (r - 1) / 2 >= st->next_d) ok = 0;
+                else if (!ring_ok(&st->high, (l - 1) / 2) || !ring_ok(&st->high, (r - 1) / 2)) { t->failed = 1; return 0; }
+                else {
+                    dl = ml_frame_ring_at(&st->high, (uint32_t)((l - 1) / 2));
+                    dr = ml_frame_ring_at(&st->high, (uint32_t)((r - 1) / 2));
+                }
+            }
+            if (ok) {
+                int32_t *slot;
+                const int32_t *base;
+                if (!ring_ok(&st->even, st->next_s)) { t->failed = 1; return 0; }
+                slot = fwd_input_slot(t, i + 1);
+                if (!slot) { t->failed = 1; return 0; }
+                base = ml_frame_ring_at(&st->even, st->next_s);
+                if (update) update_kernel(slot, base, dl, dr, t->width, +1);
+                else memcpy(slot, base, t->width * sizeof(int32_t));
+                st->next_s++;
+                progress = 1;
+                if (i + 1 < t->levels && !fwd_stage_step(t, i + 1)) return 0;
+            }
+        }
+    }
+    fwd_stage_gc(t, st);
+    return 1;
+}
+
+int ml_lift_fwd_push(ml_lift_fwd *t, const int32_t *frame)
+{
+    int32_t *slot;
+    if (t->failed) return 0;
+    slot = fwd_input_slot(t, 0);
+    if (!slot) { t->failed = 1; return 0; }
+    memcpy(slot, frame, t->width * sizeof(int32_t));
+    if (t->levels > 0 && !fwd_stage_step(t, 0)) return 0;
+    return 1;
+}
+
+int ml_lift_fwd_end(ml_lift_fwd *t)
+{
+    uint32_t i;
+    if (t->failed) return 0;
+    /* Each level's length is final once the finer level has produced all its low
+     * samples, so the end is declared level by level from fine to coarse. */
+    for (i = 0; i < t->levels; i++) {
+        ml_lift_fwd_stage *st = &t->stage[i];
+        st->ended = 1;
+        st->n = st->n_in;
+        if (!fwd_stage_step(t, i)) return 0;
+    }
+    return 1;
+}
+
+void ml_lift_fwd_release(ml_lift_fwd *t, const uint32_t *high_below, uint32_t low_below)
+{
+    uint32_t j;
+    for (j = 0; j < t->levels; j++) {
+        t->stage[j].high_consumed = high_below[j];
+        fwd_stage_gc(t, &t->stage[j]);
+    }
+    t->low_consumed = low_below;
+    ml_frame_ring_drop_below(&t->low, low_below);
+}
+
+size_t ml_lift_fwd_bytes(const ml_lift_fwd *t)
+{
+    size_t b = ml_frame_ring_bytes(&t->low);
+    uint32_t j;
+    for (j = 0; j < t->levels; j++)
+        b += ml_frame_ring_bytes(&t->stage[j].even) + ml_frame_ring_bytes(&t->stage[j].odd)
+           + ml_frame_ring_bytes(&t->stage[j].high);
+    return b;
+}
+
+/* ---- inverse ---- */
+
+int ml_lift_inv_init(ml_lift_inv *t, const ml_allocator *a, const ml_filter_info *f,
+                     uint32_t levels, size_t width, uint32_t max_frames)
+{
+    uint32_t j;
+    if (!f || levels > ML_MAX_LEVELS) return 0;
+    memset(t, 0, sizeof(*t));
+    t->filter = f;
+    t->levels = levels;
+    t->width = width;
+    for (j = 0; j < levels; j++) {
+        ml_frame_ring_init(&t->stage[j].low_in, a, width, max_frames);
+        ml_frame_ring_init(&t->stage[j].high_in, a, width, max_frames);
+        ml_frame_ring_init(&t->stage[j].even, a, width, max_frames);
+        ml_frame_ring_init(&t->stage[j].odd, a, width, max_frames);
+    }
+    ml_frame_ring_init(&t->out, a, width, max_frames);
+    return 1;
+}
+
+void ml_lift_inv_free(ml_lift_inv *t)
+{
+    uint32_t j;
+    for (j = 0; j < t->levels; j++) {
+        ml_frame_ring_free(&t->stage[j].low_in);
+        ml_frame_ring_free(&t->stage[j].high_in);
+        ml_frame_ring_free(&t->stage[j].even);
+        ml_frame_ring_free(&t->stage[j].odd);
+    }
+    ml_frame_ring_free(&t->out);
+}
+
+void ml_lift_inv_reset(ml_lift_inv *t)
+{
+    uint32_t j;
+    for (j = 0; j < t->levels; j++) {
+        ml_lift_inv_stage *st = &t->stage[j];
+        ml_frame_ring_reset(&st->low_in, 0);
+        ml_frame_ring_reset(&st->high_in, 0);
+        ml_frame_ring_reset(&st->even, 0);
+        ml_frame_ring_reset(&st->odd, 0);
+        st->n = 0;
+        st->ended = 0;
+        st->next_s = st->next_o = st->next_out = 0;
+    }
+    ml_frame_ring_reset(&t->out, 0);
+    t->failed = 0;
+}
+
+int32_t *ml_lift_inv_low_slot(ml_lift_inv *t)
+{
+    if (t->levels == 0) return ml_frame_ring_append(&t->out);
+    return ml_frame_ring_append(&t->stage[t->levels - 1].low_in);
+}
+
+int ml_lift_inv_reserve(ml_lift_inv *t, const uint32_t *high_count)
+{
+    uint32_t j;
+    if (t->levels == 0) return ml_frame_ring_reserve(&t->out, 1);
+    if (!ml_frame_ring_reserve(&t->stage[t->levels - 1].low_in, 1)) return 0;
+    for (j = 1; j <= t->levels; j++)
+        if (!ml_frame_ring_reserve(&t->stage[j - 1].high_in, high_count[j])) return 0;
+    return 1;
+}
+
+int32_t *ml_lift_inv_high_slot(ml_lift_inv *t, uint32_t j)
+{
+    if (j < 1 || j > t->levels) return NULL;
+    return ml_frame_ring_append(&t->stage[j - 1].high_in);
+}
+
+void ml_lift_inv_end(ml_lift_inv *t, uint32_t n)
+{
+    uint32_t j;
+    for (j = 1; j <= t->levels; j++) {
+        t->stage[j - 1].n = ml_lift_low_length(n, j - 1);
+        t->stage[j - 1].ended = 1;
+    }
+}
+
+static int inv_stage_step(ml_lift_inv *t, uint32_t i)
+{
+    ml_lift_inv_stage *st = &t->stage[i];
+    const ml_filter_info *f = t->filter;
+    const int P = f->predict_pairs;
+    ml_frame_ring *dest = i == 0 ? &t->out : &t->stage[i - 1].low_in;
+    int progress = 1;
+    while (progress) {
+        progress = 0;
+        /* even: x[2k] = s'[k] - U(d[k-1], d[k]) */
+        if (st->next_s < st->low_in.end && (!st->ended || 2 * (uint64_t)st->next_s < st->n)) {
+            const int64_t tt = 2 * (int64_t)st->next_s;
+            const int32_t *dl = NULL, *dr = NULL;
+            int ok = 1, update = f->has_update && !(st->ended && st->n == 1);
+            if (update) {
+                int64_t l = resolve_index(tt - 1, st->ended, st->n);
+                int64_t r = resolve_index(tt + 1, st->ended, st->n);
+                if ((l - 1) / 2 >= (int64_t)st->high_in.end || (r - 1) / 2 >= (int64_t)st->high_in.end) ok = 0;
+                else if (!ring_ok(&st->high_in, (l - 1) / 2) || !ring_ok(&st->high_in, (r - 1) / 2)) { t->failed = 1; return 0; }
+                else {
+                    dl = ml_frame_ring_at(&st->high_in, (uint32_t)((l - 1) / 2));
+                    dr = ml_frame_ring_at(&st->high_in, (uint32_t)((r - 1) / 2));
+                }
+            }
+            if (ok) {
+                int32_t *slot;
+                const int32_t *base;
+                if (!ring_ok(&st->low_in, st->next_s)) { t->failed = 1; return 0; }
+                slot = ml_frame_ring_append(&st->even);
+                if (!slot) { t->failed = 1; return 0; }
+                base = ml_frame_ring_at(&st->low_in, st->next_s);
+                if (update) update_kernel(slot, base, dl, dr, t->width, -1);
+                else memcpy(slot, base, t->width * sizeof(int32_t));
+                st->next_s++;
+                progress = 1;
+            }
+        }
+        /* odd: x[2k+1] = d[k] + P(even neighbours) */
+        if (st->next_o < st->high_in.end && (!st->ended || 2 * (uint64_t)st->next_o + 1 < st->n)) {
+            const int32_t *ev[6];
+            const int64_t tt = 2 * (int64_t)st->next_o + 1;
+            int q, ok = 1;
+            for (q = 0; q < 2 * P && ok; q++) {
+                int64_t u = (q & 1) ? tt + 1 + 2 * (q / 2) : tt - 1 - 2 * (q / 2);
+                int64_t r = resolve_index(u, st->ended, st->n);
+                if (r / 2 >= (int64_t)st->next_s) ok = 0;
+                else if (!ring_ok(&st->even, r / 2)) { t->failed = 1; return 0; }
+                else ev[q] = ml_frame_ring_at(&st->even, (uint32_t)(r / 2));
+            }
+            if (ok) {
+                int32_t *slot;
+                if (!ring_ok(&st->high_in, st->next_o)) { t->failed = 1; return 0; }
+                slot = ml_frame_ring_append(&st->odd);
+                if (!slot) { t->failed = 1; return 0; }
+                predict_kernel(f, slot, ml_frame_ring_at(&st->high_in, st->next_o), ev, t->width, +1);
+                st->next_o++;
+                progress = 1;
+            }
+        }
+        /* output in time order */
+        while (!st->ended || st->next_out < st->n) {
+            uint32_t k = st->next_out / 2;
+            const ml_frame_ring *src = (st->next_out & 1) ? &st->odd : &st->even;
+            int32_t *slot;
+            if (k >= ((st->next_out & 1) ? st->next_o : st->next_s)) break;
+            if (!ring_ok(src, k)) { t->failed = 1; return 0; }
+            slot = ml_frame_ring_append(dest);
+            if (!slot) { t->failed = 1; return 0; }
+            memcpy(slot, ml_frame_ring_at(src, k), t->width * sizeof(int32_t));
+            st->next_out++;
+            progress = 1;
+        }
+    }
+    ml_frame_ring_drop_below(&st->low_in, st->next_s);
+    ml_frame_ring_drop_below(&st->high_in, min_u32(sat_sub(st->next_s, 1), st->next_o));
+    ml_frame_ring_drop_below(&st->even, sat_sub(min_u32(st->next_out / 2, st->next_o), (uint32_t)P + 1));
+    ml_frame_ring_drop_below(&st->odd, st->next_out / 2);
+    return 1;
+}
+
+int ml_lift_inv_run(ml_lift_inv *t)
+{
+    uint32_t i;
+    if (t->failed) return 0;
+    for (i = t->levels; i-- > 0;)
+        if (!inv_stage_step(t, i)) return 0;
+    return 1;
+}
+
+size_t ml_lift_inv_bytes(const ml_lift_inv *t)
+{
+    size_t b = ml_frame_ring_bytes(&t->out);
+    uint32_t j;
+    for (j = 0; j < t->levels; j++)
+        b += ml_frame_ring_bytes(&t->stage[j].low_in) + ml_frame_ring_bytes(&t->stage[j].high_in)
+           + ml_frame_ring_bytes(&t->stage[j].even) + ml_frame_ring_bytes(&t->stage[j].odd);
+    return b;
+}

@@ -1,0 +1,73 @@
+/* Adaptive binary range coder (carry-propagating, 32-bit range, 12-bit probabilities,
+ * LZMA-style byte output). Each adaptive bit has a probability of zero p/4096 that
+ * moves 1/32 of the way toward each coded bit. Bypass bits cost exactly one bit.
+ * The exact arithmetic is normative: spec/format.md, "Range decoder". */
+#ifndef ML_RANGE_CODER_H
+#define ML_RANGE_CODER_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "buffer.h"
+
+#define ML_PROB_BITS 12
+#define ML_PROB_INIT (1u << (ML_PROB_BITS - 1))
+#define ML_PROB_SHIFT 5
+
+typedef uint16_t ml_prob;
+
+typedef struct ml_range_encoder {
+    uint64_t low;
+    uint32_t range;
+    uint8_t cache;
+    uint64_t cache_size;
+    ml_buffer *out;
+} ml_range_encoder;
+
+void ml_renc_init(ml_range_encoder *e, ml_buffer *out);
+void ml_renc_bit(ml_range_encoder *e, ml_prob *p, int bit);
+void ml_renc_bypass(ml_range_encoder *e, uint32_t value, int nbits);
+/* Writes the final bytes; the output then decodes exactly. */
+void ml_renc_flush(ml_range_encoder *e);
+
+typedef struct ml_range_decoder {
+    uint32_t range;
+    uint32_t code;
+    const uint8_t *data;
+    size_t size;
+    size_t pos;
+    size_t overrun;   /* bytes read past the end (read as zero) */
+} ml_range_decoder;
+
+void ml_rdec_init(ml_range_decoder *d, const uint8_t *data, size_t size);
+
+static inline uint8_t ml_rdec_byte(ml_range_decoder *d)
+{
+    if (d->pos < d->size) return d->data[d->pos++];
+    d->overrun++;
+    return 0;
+}
+
+static inline int ml_rdec_bit(ml_range_decoder *d, ml_prob *p)
+{
+    uint32_t bound = (d->range >> ML_PROB_BITS) * *p;
+    int bit;
+    if (d->code < bound) {
+        d->range = bound;
+        *p = (ml_prob)(*p + (((1u << ML_PROB_BITS) - *p) >> ML_PROB_SHIFT));
+        bit = 0;
+    } else {
+        d->code -= bound;
+        d->range -= bound;
+        *p = (ml_prob)(*p - (*p >> ML_PROB_SHIFT));
+        bit = 1;
+    }
+    if (d->range < (1u << 24)) {
+        d->range <<= 8;
+        d->code = (d->code << 8) | ml_rdec_byte(d);
+    }
+    return bit;
+}
+
+uint32_t ml_rdec_bypass(ml_range_decoder *d, int nbits);
+
+#endif
