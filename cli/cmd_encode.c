@@ -1,0 +1,332 @@
+/* meshlift encode: reads an animation frame by frame and pushes each frame into
+ * the streaming encoder, whose chunks go straight to a staged output file. Memory
+ * is one frame plus the encoder's GOP buffer, whatever the number of frames. */
+#include "cli_common.h"
+#include "commands.h"
+#include "meshlift.h"
+#include "ml_names.h"
+#include "progress.h"
+#include "seq_reader.h"
+#include "staged_output.h"
+
+#include <errno.h>
+#include <float.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *const command_name = "encode";
+
+static const char usage[] =
+    "Usage: meshlift encode IN -o OUT.mlf [options]\n"
+    "\n"
+    "Compresses an animation. IN is a folder of OBJ frames (taken in the numeric order\n"
+    "of their names), a .pc2 point cache with --topology, a single .obj, or a .mlf.\n"
+    "\n"
+    "Options:\n"
+    "  -o, --output FILE   the stream to write (required)\n"
+    "  --quality Q         0 to 100, higher is finer (default 75)\n"
+    "  --lossless          exact on the quantization grid (excludes --quality)\n"
+    "  --filter N,M        temporal lifting filter: 2,0 2,2 4,2 or 6,2 (default 4,2)\n"
+    "  --levels N          temporal wavelet levels 0 to 8; a GOP is 2^N frames (default 4)\n"
+    "  --segment K         a segment that decodes on its own every K GOPs\n"
+    "                      (default 0: the whole stream is one segment)\n"
+    "  --bits B            quantization grid bits, 4 to 24 (default 16)\n"
+    "  --bounds auto|X0,Y0,Z0,X1,Y1,Z1\n"
+    "                      grid bounds: 'auto' scans every frame first (not for stdin);\n"
+    "                      default: the first frame's bounds with the library's headroom\n"
+    "  --fps F             frame rate: 30, 29.97 or 30000/1001 (default: from IN, else 30)\n"
+    "  --topology FILE     OBJ whose faces a .pc2 input uses (its first frame)\n"
+    "  --force             replace OUT if it exists\n"
+    "  -h, --help          show this help\n";
+
+typedef struct encode_args {
+    const char *input, *output, *topology;
+    const char *quality, *filter, *levels, *segment, *bits, *bounds, *fps;
+    int lossless, force;
+} encode_args;
+
+/* Bytes leave the encoder through this callback into the staged file. */
+typedef struct file_sink {
+    FILE *file;
+    uint64_t bytes;
+    int saved_errno;
+} file_sink;
+
+static int sink_write(void *user, const void *data, size_t size)
+{
+    file_sink *sink = user;
+    if (size > 0 && fwrite(data, 1, size, sink->file) != size) {
+        sink->saved_errno = errno;
+        return 1;
+    }
+    sink->bytes += size;
+    return 0;
+}
+
+static int parse_bounds_list(const char *text, float lo[3], float hi[3])
+{
+    double v[6];
+    char copy[512];
+    char *p = copy;
+    int i;
+    if (strlen(text) >= sizeof copy)
+        return -1;
+    strcpy(copy, text);
+    for (i = 0; i < 6; i++) {
+        char *comma = strchr(p, ',');
+        if ((i < 5) != (comma != NULL))
+            return -1;
+        if (comma)
+            *comma = '\0';
+        if (cli_parse_double(p, &v[i]) != 0 || v[i] > FLT_MAX || v[i] < -FLT_MAX)
+            return -1;
+        p = comma ? comma + 1 : p;
+    }
+    for (i = 0; i < 3; i++) {
+        if (v[i] > v[i + 3])
+            return -1;
+        lo[i] = (float)v[i];
+        hi[i] = (float)v[i + 3];
+    }
+    return 0;
+}
+
+/* Fills the encoder configuration from the flags; a bad value is a usage error. */
+static int configure(const encode_args *a, ml_encoder_config *config, int *auto_bounds)
+{
+    *auto_bounds = 0;
+    if (a->lossless && a->quality)
+        return cli_usage_error(command_name, "--quality and --lossless exclude each other");
+    config->lossless = a->lossless;
+    if (a->quality) {
+        double q;
+        if (cli_parse_double(a->quality, &q) != 0 || q < 0.0 || q > 100.0)
+            return cli_usage_error(command_name, "--quality must be a number from 0 to 100, not '%s'",
+                                   a->quality);
+        config->quality = (float)q;
+    }
+    if (a->filter && ml_filter_parse(a->filter, &config->filter) != 0)
+        return cli_usage_error(command_name, "--filter must be one of %s, not '%s'",
+                               ml_filter_choices(), a->filter);
+    if (a->levels && cli_parse_uint32(a->levels, 0, ML_MAX_LEVELS, &config->levels) != 0)
+        return cli_usage_error(command_name, "--levels must be an integer from 0 to %d, not '%s'",
+                               ML_MAX_LEVELS, a->levels);
+    if (a->segment && cli_parse_uint32(a->segment, 0, UINT32_MAX, &config->segment_gops) != 0)
+        return cli_usage_error(command_name, "--segment must be a whole number of GOPs "
+                               "(0 for a single segment), not '%s'", a->segment);
+    if (a->bits && cli_parse_uint32(a->bits, ML_MIN_GRID_BITS, ML_MAX_GRID_BITS,
+                                    &config->grid_bits) != 0)
+        return cli_usage_error(command_name, "--bits must be an integer from %d to %d, not '%s'",
+                               ML_MIN_GRID_BITS, ML_MAX_GRID_BITS, a->bits);
+    if (a->fps && cli_parse_fps(a->fps, &config->fps_num, &config->fps_den) != 0)
+        return cli_usage_error(command_name, "--fps must be a positive rate such as 30, 29.97 or "
+                               "30000/1001, not '%s'", a->fps);
+    if (a->bounds) {
+        if (strcmp(a->bounds, "auto") == 0) {
+            if (strcmp(a->input, "-") == 0)
+                return cli_usage_error(command_name, "--bounds auto reads the input twice, "
+                                       "which standard input cannot do");
+            *auto_bounds = 1;
+        } else if (parse_bounds_list(a->bounds, config->bounds_min, config->bounds_max) != 0) {
+            return cli_usage_error(command_name, "--bounds must be 'auto' or six numbers "
+                                   "X0,Y0,Z0,X1,Y1,Z1 with each minimum <= its maximum, not '%s'",
+                                   a->bounds);
+        }
+        config->use_bounds = 1;
+    }
+    return CLI_EXIT_OK;
+}
+
+/* For --bounds auto: one pass over the whole input for its bounding box. */
+static int scan_bounds(const encode_args *a, ml_encoder_config *config, char *err, size_t errlen)
+{
+    seq_reader *reader;
+    float *xyz;
+    uint32_t vertices, i;
+    int got, c, first = 1;
+    progress prog;
+
+    if (seq_reader_open(a->input, a->topology, 0, &reader, err, errlen) != 0)
+        return -1;
+    vertices = seq_reader_vertex_count(reader);
+    xyz = malloc(3 * sizeof(float) * (size_t)vertices);
+    if (!xyz) {
+        seq_reader_close(reader);
+        cli_set_error(err, errlen, "%s: out of memory", a->input);
+        return -1;
+    }
+    progress_begin(&prog, "scanning bounds");
+    while ((got = seq_reader_next(reader, xyz, err, errlen)) == 1) {
+        for (i = 0; i < vertices; i++)
+            for (c = 0; c < 3; c++) {
+                float v = xyz[3 * (size_t)i + c];
+                if (first || v < config->bounds_min[c])
+                    config->bounds_min[c] = v;
+                if (first || v > config->bounds_max[c])
+                    config->bounds_max[c] = v;
+                if (c == 2)
+                    first = 0;
+            }
+        progress_update(&prog, seq_reader_frames_read(reader), seq_reader_frame_count(reader));
+    }
+    progress_end(&prog);
+    free(xyz);
+    seq_reader_close(reader);
+    return got < 0 ? -1 : 0;
+}
+
+static void describe_push_error(const encode_args *a, ml_status status, uint32_t frame,
+                                const file_sink *sink, char *err, size_t errlen)
+{
+    const char *in = cli_display_name(a->input);
+    if (status == ML_ERR_RANGE)
+        cli_set_error(err, errlen, "%s: frame %lu: %s; the grid comes from the first frame "
+                      "unless --bounds is given (try --bounds auto)", in, (unsigned long)frame,
+                      ml_status_string(status));
+    else if (status == ML_ERR_WRITE)
+        cli_set_error(err, errlen, "%s: write error: %s", a->output, strerror(sink->saved_errno));
+    else
+        cli_set_error(err, errlen, "%s: encoding frame %lu failed: %s", in, (unsigned long)frame,
+                      ml_status_string(status));
+}
+
+static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_bounds)
+{
+    char err[CLI_ERR_SIZE];
+    seq_reader *reader = NULL;
+    staged_output staged;
+    file_sink sink;
+    ml_encoder *encoder = NULL;
+    ml_status status;
+    float *xyz = NULL;
+    const uint32_t *triangles;
+    uint32_t vertices, triangle_count, frames = 0, num, den;
+    int got, result = CLI_EXIT_ERROR;
+    progress prog;
+
+    memset(&staged, 0, sizeof staged);
+    memset(&sink, 0, sizeof sink);
+    if (auto_bounds && scan_bounds(a, config, err, sizeof err) != 0)
+        goto done;
+    if (seq_reader_open(a->input, a->topology, 0, &reader, err, sizeof err) != 0)
+        goto done;
+    vertices = seq_reader_vertex_count(reader);
+    triangles = seq_reader_triangles(reader, &triangle_count);
+    if (!a->fps && seq_reader_fps(reader, &num, &den)) {
+        config->fps_num = num;
+        config->fps_den = den;
+    }
+    config->frame_count = seq_reader_frame_count(reader);
+    xyz = malloc(3 * sizeof(float) * (size_t)vertices);
+    if (!xyz) {
+        cli_set_error(err, sizeof err, "%s: out of memory", cli_display_name(a->input));
+        goto done;
+    }
+
+    if (staged_output_begin(&staged, a->output, 0, a->force, err, sizeof err) != 0)
+        goto done;
+    sink.file = fopen(staged.temp_path, "wb");
+    if (!sink.file) {
+        cli_set_error(err, sizeof err, "%s: cannot write the temporary file: %s", a->output,
+                      strerror(errno));
+        goto done;
+    }
+    config->write = sink_write;
+    config->write_user = &sink;
+    status = ml_encoder_create(config, vertices, triangles, triangle_count, &encoder);
+    if (status != ML_OK) {
+        cli_set_error(err, sizeof err, "%s: the encoder refused the mesh or the settings: %s",
+                      cli_display_name(a->input), ml_status_string(status));
+        goto done;
+    }
+
+    progress_begin(&prog, "encoding");
+    while ((got = seq_reader_next(reader, xyz, err, sizeof err)) == 1) {
+        status = ml_encoder_push_frame(encoder, xyz);
+        if (status != ML_OK) {
+            describe_push_error(a, status, frames, &sink, err, sizeof err);
+            got = -1;
+            break;
+        }
+        frames++;
+        progress_update(&prog, frames, config->frame_count);
+    }
+    progress_end(&prog);
+    if (got < 0)
+        goto done;
+    if (frames == 0) {
+        cli_set_error(err, sizeof err, "%s: no frames to encode", cli_display_name(a->input));
+        goto done;
+    }
+    status = ml_encoder_finish(encoder);
+    if (status != ML_OK) {
+        describe_push_error(a, status, frames, &sink, err, sizeof err);
+        goto done;
+    }
+    got = fclose(sink.file);
+    sink.file = NULL;
+    if (got != 0) {
+        cli_set_error(err, sizeof err, "%s: write error: %s", a->output, strerror(errno));
+        goto done;
+    }
+    if (staged_output_commit(&staged, err, sizeof err) != 0)
+        goto done;
+    printf("%s: %lu frames, %lu vertices, %llu bytes, %.4f bpvf\n", a->output,
+           (unsigned long)frames, (unsigned long)vertices, (unsigned long long)sink.bytes,
+           8.0 * (double)sink.bytes / ((double)vertices * (double)frames));
+    result = CLI_EXIT_OK;
+
+done:
+    if (result != CLI_EXIT_OK)
+        cli_print_error(command_name, err);
+    ml_encoder_destroy(encoder);
+    if (sink.file)
+        fclose(sink.file);
+    staged_output_abort(&staged);
+    seq_reader_close(reader);
+    free(xyz);
+    return result;
+}
+
+int cmd_encode(int argc, char **argv)
+{
+    encode_args a = {0};
+    ml_encoder_config config;
+    const char *positional[1];
+    size_t count;
+    int parsed, status, auto_bounds;
+    cli_option options[] = {
+        {"output", 'o', &a.output, NULL},
+        {"quality", 0, &a.quality, NULL},
+        {"lossless", 0, NULL, &a.lossless},
+        {"filter", 0, &a.filter, NULL},
+        {"levels", 0, &a.levels, NULL},
+        {"segment", 0, &a.segment, NULL},
+        {"bits", 0, &a.bits, NULL},
+        {"bounds", 0, &a.bounds, NULL},
+        {"fps", 0, &a.fps, NULL},
+        {"topology", 0, &a.topology, NULL},
+        {"force", 0, NULL, &a.force},
+    };
+
+    parsed = cli_parse_args(command_name, argc, argv, options, sizeof options / sizeof options[0],
+                            positional, 1, &count);
+    if (parsed == CLI_ARGS_HELP) {
+        fputs(usage, stdout);
+        return CLI_EXIT_OK;
+    }
+    if (parsed != CLI_ARGS_OK)
+        return CLI_EXIT_USAGE;
+    if (count != 1)
+        return cli_usage_error(command_name, "expected one input (an OBJ folder, .pc2, .obj or .mlf)");
+    a.input = positional[0];
+    if (!a.output)
+        return cli_usage_error(command_name, "missing the output: -o OUT.mlf");
+
+    ml_encoder_config_default(&config);
+    status = configure(&a, &config, &auto_bounds);
+    if (status != CLI_EXIT_OK)
+        return status;
+    return run_encode(&a, &config, auto_bounds);
+}

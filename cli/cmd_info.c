@@ -1,0 +1,260 @@
+/* meshlift info: describes a stream. The whole stream is decoded, so a stream that
+ * info reports on is known to be valid; the chunk list comes from the decoder's
+ * on_chunk callback, which sees every verified chunk in order. */
+#include "cli_common.h"
+#include "commands.h"
+#include "json_out.h"
+#include "meshlift.h"
+#include "ml_names.h"
+#include "mlf_source.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *const command_name = "info";
+
+static const char usage[] =
+    "Usage: meshlift info IN.mlf [--json]\n"
+    "\n"
+    "Prints the header of a meshlift stream (IN may be '-' for standard input), its\n"
+    "chunks, the bytes of each GOP, the total size and the bits per vertex per frame.\n"
+    "The stream is decoded completely to check it.\n"
+    "\n"
+    "Options:\n"
+    "  --json              machine-readable output\n"
+    "  -h, --help          show this help\n";
+
+typedef struct chunk_entry {
+    char type[4];
+    uint64_t offset;
+    uint32_t payload_size;
+} chunk_entry;
+
+typedef struct chunk_list {
+    chunk_entry *items;
+    size_t count, capacity;
+    int out_of_memory;
+} chunk_list;
+
+static void record_chunk(void *user, const char type[4], uint64_t offset, uint32_t payload_size)
+{
+    chunk_list *list = user;
+    if (list->out_of_memory)
+        return;
+    if (list->count == list->capacity) {
+        size_t grown = list->capacity ? 2 * list->capacity : 64;
+        chunk_entry *bigger = realloc(list->items, grown * sizeof *bigger);
+        if (!bigger) {
+            list->out_of_memory = 1;
+            return;
+        }
+        list->items = bigger;
+        list->capacity = grown;
+    }
+    memcpy(list->items[list->count].type, type, 4);
+    list->items[list->count].offset = offset;
+    list->items[list->count].payload_size = payload_size;
+    list->count++;
+}
+
+/* A chunk's full size (header, payload, CRC) is the distance to the next one. */
+static uint64_t chunk_bytes(const chunk_list *list, size_t i, uint64_t total)
+{
+    uint64_t end = i + 1 < list->count ? list->items[i + 1].offset : total;
+    return end >= list->items[i].offset ? end - list->items[i].offset : 0;
+}
+
+static int is_gop(const chunk_entry *c)
+{
+    return memcmp(c->type, "GOPD", 4) == 0;
+}
+
+static void printable_type(const chunk_entry *c, char out[5])
+{
+    int i;
+    for (i = 0; i < 4; i++)
+        out[i] = (c->type[i] >= 0x20 && c->type[i] < 0x7f) ? c->type[i] : '?';
+    out[4] = '\0';
+}
+
+static const char *filter_text(ml_filter f)
+{
+    const char *name = ml_filter_name(f);
+    return name ? name : "unknown";
+}
+
+typedef struct stream_summary {
+    const char *name;
+    const ml_stream_info *info;
+    uint32_t frames;
+    uint64_t total_bytes;
+    double bpvf;
+} stream_summary;
+
+static void print_text(const stream_summary *s, const chunk_list *chunks)
+{
+    const ml_stream_info *in = s->info;
+    size_t i, gops = 0;
+    char type[5];
+
+    printf("file: %s\n", s->name);
+    printf("format version: %lu\n", (unsigned long)in->format_version);
+    printf("vertices: %lu\n", (unsigned long)in->vertex_count);
+    printf("triangles: %lu\n", (unsigned long)in->triangle_count);
+    printf("fps: %lu/%lu", (unsigned long)in->fps_num, (unsigned long)in->fps_den);
+    if (in->fps_den != 0)
+        printf(" (%.6g)", (double)in->fps_num / (double)in->fps_den);
+    printf("\n");
+    printf("frames: %lu", (unsigned long)s->frames);
+    if (in->frame_count == 0)
+        printf(" (not in the header)");
+    else if (in->frame_count != s->frames)
+        printf(" (header says %lu)", (unsigned long)in->frame_count);
+    printf("\n");
+    printf("filter: %s\n", filter_text(in->filter));
+    printf("levels: %lu\n", (unsigned long)in->levels);
+    printf("segment GOPs: %lu\n", (unsigned long)in->segment_gops);
+    printf("grid bits: %lu\n", (unsigned long)in->grid_bits);
+    printf("grid origin: %.9g %.9g %.9g\n", in->grid_origin[0], in->grid_origin[1],
+           in->grid_origin[2]);
+    printf("grid step: %.9g\n", in->grid_step);
+    printf("chunks: %lu\n", (unsigned long)chunks->count);
+    for (i = 0; i < chunks->count; i++) {
+        const chunk_entry *c = &chunks->items[i];
+        printable_type(c, type);
+        printf("  %s offset %llu payload %lu bytes %llu\n", type, (unsigned long long)c->offset,
+               (unsigned long)c->payload_size,
+               (unsigned long long)chunk_bytes(chunks, i, s->total_bytes));
+    }
+    for (i = 0; i < chunks->count; i++)
+        if (is_gop(&chunks->items[i]))
+            printf("GOP %lu: %llu bytes\n", (unsigned long)gops++,
+                   (unsigned long long)chunk_bytes(chunks, i, s->total_bytes));
+    printf("total bytes: %llu\n", (unsigned long long)s->total_bytes);
+    printf("bpvf: %.4f\n", s->bpvf);
+}
+
+static void print_json(const stream_summary *s, const chunk_list *chunks)
+{
+    const ml_stream_info *in = s->info;
+    const char *filter = ml_filter_name(in->filter);
+    size_t i;
+    int first = 1;
+
+    printf("{\n  \"file\": ");
+    json_string(stdout, s->name);
+    printf(",\n  \"format_version\": %lu", (unsigned long)in->format_version);
+    printf(",\n  \"vertices\": %lu", (unsigned long)in->vertex_count);
+    printf(",\n  \"triangles\": %lu", (unsigned long)in->triangle_count);
+    printf(",\n  \"fps_num\": %lu,\n  \"fps_den\": %lu,\n  \"fps\": ",
+           (unsigned long)in->fps_num, (unsigned long)in->fps_den);
+    json_number(stdout, in->fps_den ? (double)in->fps_num / (double)in->fps_den : 0.0);
+    printf(",\n  \"frames\": %lu", (unsigned long)s->frames);
+    printf(",\n  \"header_frame_count\": %lu", (unsigned long)in->frame_count);
+    printf(",\n  \"filter\": ");
+    if (filter)
+        json_string(stdout, filter);
+    else
+        printf("null");
+    printf(",\n  \"levels\": %lu", (unsigned long)in->levels);
+    printf(",\n  \"segment_gops\": %lu", (unsigned long)in->segment_gops);
+    printf(",\n  \"grid_bits\": %lu", (unsigned long)in->grid_bits);
+    printf(",\n  \"grid_origin\": [");
+    for (i = 0; i < 3; i++) {
+        json_number(stdout, in->grid_origin[i]);
+        if (i < 2)
+            printf(", ");
+    }
+    printf("],\n  \"grid_step\": ");
+    json_number(stdout, in->grid_step);
+    printf(",\n  \"chunks\": [");
+    for (i = 0; i < chunks->count; i++) {
+        const chunk_entry *c = &chunks->items[i];
+        printf("%s\n    {\"type\": ", i ? "," : "");
+        json_bytes(stdout, c->type, 4);
+        printf(", \"offset\": %llu, \"payload_size\": %lu, \"bytes\": %llu}",
+               (unsigned long long)c->offset, (unsigned long)c->payload_size,
+               (unsigned long long)chunk_bytes(chunks, i, s->total_bytes));
+    }
+    printf("%s],\n  \"gop_bytes\": [", chunks->count ? "\n  " : "");
+    for (i = 0; i < chunks->count; i++)
+        if (is_gop(&chunks->items[i])) {
+            printf("%s%llu", first ? "" : ", ",
+                   (unsigned long long)chunk_bytes(chunks, i, s->total_bytes));
+            first = 0;
+        }
+    printf("],\n  \"total_bytes\": %llu", (unsigned long long)s->total_bytes);
+    printf(",\n  \"bpvf\": ");
+    json_number(stdout, s->bpvf);
+    printf("\n}\n");
+}
+
+static int run_info(const char *input, int json)
+{
+    char err[CLI_ERR_SIZE];
+    chunk_list chunks;
+    mlf_source *source = NULL;
+    stream_summary summary;
+    float *xyz = NULL;
+    int got, result = CLI_EXIT_ERROR;
+
+    memset(&chunks, 0, sizeof chunks);
+    memset(&summary, 0, sizeof summary);
+    summary.name = cli_display_name(input);
+    if (mlf_source_open(input, record_chunk, &chunks, &source, err, sizeof err) != 0)
+        goto done;
+    summary.info = mlf_source_info(source);
+    xyz = malloc(3 * sizeof(float) * (size_t)summary.info->vertex_count);
+    if (!xyz) {
+        cli_set_error(err, sizeof err, "%s: out of memory", summary.name);
+        goto done;
+    }
+    while ((got = mlf_source_next(source, xyz, err, sizeof err)) == 1)
+        summary.frames++;
+    if (got < 0)
+        goto done;
+    if (chunks.out_of_memory) {
+        cli_set_error(err, sizeof err, "%s: out of memory for the chunk list", summary.name);
+        goto done;
+    }
+    summary.total_bytes = mlf_source_bytes_read(source);
+    summary.bpvf = summary.frames ? 8.0 * (double)summary.total_bytes /
+                   ((double)summary.info->vertex_count * (double)summary.frames) : 0.0;
+    if (json)
+        print_json(&summary, &chunks);
+    else
+        print_text(&summary, &chunks);
+    result = CLI_EXIT_OK;
+
+done:
+    if (result != CLI_EXIT_OK)
+        cli_print_error(command_name, err);
+    mlf_source_close(source);
+    free(chunks.items);
+    free(xyz);
+    return result;
+}
+
+int cmd_info(int argc, char **argv)
+{
+    int json = 0;
+    const char *positional[1];
+    size_t count;
+    int parsed;
+    cli_option options[] = {
+        {"json", 0, NULL, &json},
+    };
+
+    parsed = cli_parse_args(command_name, argc, argv, options, sizeof options / sizeof options[0],
+                            positional, 1, &count);
+    if (parsed == CLI_ARGS_HELP) {
+        fputs(usage, stdout);
+        return CLI_EXIT_OK;
+    }
+    if (parsed != CLI_ARGS_OK)
+        return CLI_EXIT_USAGE;
+    if (count != 1)
+        return cli_usage_error(command_name, "expected one input stream (a .mlf file or '-')");
+    return run_info(positional[0], json);
+}

@@ -1,0 +1,40 @@
+/* Frames from a meshlift stream, read from a file or standard input in blocks and
+ * decoded incrementally: memory holds one block and the decoder's state, never the
+ * whole stream, so decoding from a pipe streams. */
+#ifndef MLF_SOURCE_H
+#define MLF_SOURCE_H
+
+#include "meshlift.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* Bytes read from the input per call; large enough to amortise the calls, small
+ * enough that a pipe delivers frames as they arrive. */
+#define MLF_SOURCE_BLOCK ((size_t)64 * 1024)
+
+typedef struct mlf_source mlf_source;
+
+/* Opens path ("-" = standard input) and reads until the header and connectivity
+ * are known. on_chunk (may be NULL) is passed to the decoder config and sees every
+ * verified chunk. Returns 0, or -1 with "FILE: status (byte offset N)" in err. */
+int mlf_source_open(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
+                    mlf_source **out, char *err, size_t errlen);
+
+const ml_stream_info *mlf_source_info(const mlf_source *source);
+
+/* The triangle list (owned by the decoder); *count is 0 for a stream without faces. */
+const uint32_t *mlf_source_triangles(const mlf_source *source, uint32_t *count);
+
+/* Decodes the next frame into xyz (3 * vertex_count floats). Returns 1 with a
+ * frame, 0 at the normal end of the stream, -1 on an error (truncation, CRC, ...)
+ * with the status string, byte offset and file name in err. */
+int mlf_source_next(mlf_source *source, float *xyz, char *err, size_t errlen);
+
+/* Bytes read from the input so far (the whole stream once next returned 0). */
+uint64_t mlf_source_bytes_read(const mlf_source *source);
+
+/* Closes the file (never standard input) and destroys the decoder. Accepts NULL. */
+void mlf_source_close(mlf_source *source);
+
+#endif

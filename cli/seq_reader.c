@@ -1,0 +1,272 @@
+/* Frame-by-frame reading of animations in any supported container (see seq_reader.h). */
+#include "seq_reader.h"
+
+#include "cli_common.h"
+#include "frame_folder.h"
+#include "mlf_source.h"
+#include "obj.h"
+#include "pc2.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+typedef enum input_kind { INPUT_OBJ_FOLDER, INPUT_OBJ_FILE, INPUT_PC2, INPUT_MLF } input_kind;
+
+struct seq_reader {
+    input_kind kind;
+    uint32_t vertex_count;
+    uint32_t frame_count;     /* 0 = unknown */
+    uint32_t frames_read;
+    const uint32_t *triangles;
+    uint32_t triangle_count;
+    uint32_t fps_num, fps_den; /* 0/0 = unknown */
+
+    obj_mesh mesh;            /* OBJ: the first frame; PC2: the topology file's faces */
+    frame_folder folder;      /* OBJ folder */
+    pc2_reader *pc2;
+    mlf_source *mlf;
+};
+
+static int detect_kind(const char *path, input_kind *kind, char *err, size_t errlen)
+{
+    struct stat st;
+    FILE *file;
+    char magic[12];
+    size_t got;
+
+    if (strcmp(path, "-") == 0) {
+        *kind = INPUT_MLF;
+        return 0;
+    }
+    if (stat(path, &st) != 0) {
+        cli_set_error(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+        return -1;
+    }
+    if (S_ISDIR(st.st_mode)) {
+        *kind = INPUT_OBJ_FOLDER;
+        return 0;
+    }
+    if (cli_has_extension(path, ".obj")) {
+        *kind = INPUT_OBJ_FILE;
+        return 0;
+    }
+    if (cli_has_extension(path, ".pc2")) {
+        *kind = INPUT_PC2;
+        return 0;
+    }
+    /* Any other name: a PC2 is recognised by its magic, the rest goes to the
+     * decoder, which rejects what is not a meshlift stream by its signature. */
+    *kind = INPUT_MLF;
+    file = fopen(path, "rb");
+    if (!file) {
+        cli_set_error(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+        return -1;
+    }
+    got = fread(magic, 1, sizeof magic, file);
+    fclose(file);
+    if (got == sizeof magic && memcmp(magic, "POINTCACHE2", sizeof magic) == 0)
+        *kind = INPUT_PC2;
+    return 0;
+}
+
+static int open_obj_folder(seq_reader *r, const char *path, char *err, size_t errlen)
+{
+    const char *first;
+    if (frame_folder_open(path, &r->folder, err, errlen) != 0)
+        return -1;
+    if (r->folder.count == 0) {
+        cli_set_error(err, errlen, "%s: the folder holds no .obj files", path);
+        return -1;
+    }
+    if (r->folder.count > UINT32_MAX) {
+        cli_set_error(err, errlen, "%s: too many frames", path);
+        return -1;
+    }
+    first = frame_folder_path(&r->folder, 0);
+    if (!first) {
+        cli_set_error(err, errlen, "%s: out of memory", path);
+        return -1;
+    }
+    if (obj_read_mesh(first, &r->mesh, err, errlen) != 0)
+        return -1;
+    r->frame_count = (uint32_t)r->folder.count;
+    return 0;
+}
+
+static int open_obj_file(seq_reader *r, const char *path, char *err, size_t errlen)
+{
+    if (obj_read_mesh(path, &r->mesh, err, errlen) != 0)
+        return -1;
+    r->frame_count = 1;
+    return 0;
+}
+
+static int open_pc2(seq_reader *r, const char *path, const char *topology_path, unsigned flags,
+                    char *err, size_t errlen)
+{
+    if (pc2_reader_open(path, &r->pc2, err, errlen) != 0)
+        return -1;
+    r->vertex_count = pc2_reader_point_count(r->pc2);
+    r->frame_count = pc2_reader_sample_count(r->pc2);
+    if (!topology_path) {
+        if (flags & SEQ_READER_FACES_OPTIONAL)
+            return 0;
+        cli_set_error(err, errlen, "%s: a PC2 file has no faces; give the first frame as an OBJ "
+                      "with --topology FRAME0.obj", path);
+        return -1;
+    }
+    if (obj_read_mesh(topology_path, &r->mesh, err, errlen) != 0)
+        return -1;
+    if (r->mesh.vertex_count != r->vertex_count) {
+        cli_set_error(err, errlen, "%s has %lu vertices but %s has %lu points; the topology must "
+                      "be a frame of the same animation", topology_path,
+                      (unsigned long)r->mesh.vertex_count, path, (unsigned long)r->vertex_count);
+        return -1;
+    }
+    /* Only the faces are needed; positions come from the cache. */
+    free(r->mesh.xyz);
+    r->mesh.xyz = NULL;
+    return 0;
+}
+
+static int open_mlf(seq_reader *r, const char *path, char *err, size_t errlen)
+{
+    const ml_stream_info *info;
+    if (mlf_source_open(path, NULL, NULL, &r->mlf, err, errlen) != 0)
+        return -1;
+    info = mlf_source_info(r->mlf);
+    r->vertex_count = info->vertex_count;
+    r->frame_count = info->frame_count;
+    if (info->fps_num != 0 && info->fps_den != 0) {
+        r->fps_num = info->fps_num;
+        r->fps_den = info->fps_den;
+    }
+    r->triangles = mlf_source_triangles(r->mlf, &r->triangle_count);
+    return 0;
+}
+
+int seq_reader_open(const char *path, const char *topology_path, unsigned flags,
+                    seq_reader **out, char *err, size_t errlen)
+{
+    seq_reader *r;
+    input_kind kind;
+    int status;
+
+    *out = NULL;
+    if (detect_kind(path, &kind, err, errlen) != 0)
+        return -1;
+    if (topology_path && kind != INPUT_PC2) {
+        cli_set_error(err, errlen, "%s: a topology file (--topology) is only used with .pc2 input",
+                      cli_display_name(path));
+        return -1;
+    }
+    r = calloc(1, sizeof *r);
+    if (!r) {
+        cli_set_error(err, errlen, "%s: out of memory", cli_display_name(path));
+        return -1;
+    }
+    r->kind = kind;
+    switch (kind) {
+    case INPUT_OBJ_FOLDER:
+        status = open_obj_folder(r, path, err, errlen);
+        break;
+    case INPUT_OBJ_FILE:
+        status = open_obj_file(r, path, err, errlen);
+        break;
+    case INPUT_PC2:
+        status = open_pc2(r, path, topology_path, flags, err, errlen);
+        break;
+    default:
+        status = open_mlf(r, path, err, errlen);
+        break;
+    }
+    if (status != 0) {
+        seq_reader_close(r);
+        return -1;
+    }
+    if (kind != INPUT_MLF) {
+        if (kind != INPUT_PC2)
+            r->vertex_count = r->mesh.vertex_count;
+        r->triangles = r->mesh.triangles;
+        r->triangle_count = r->mesh.triangle_count;
+    }
+    *out = r;
+    return 0;
+}
+
+uint32_t seq_reader_vertex_count(const seq_reader *reader) { return reader->vertex_count; }
+uint32_t seq_reader_frame_count(const seq_reader *reader) { return reader->frame_count; }
+uint32_t seq_reader_frames_read(const seq_reader *reader) { return reader->frames_read; }
+
+const uint32_t *seq_reader_triangles(const seq_reader *reader, uint32_t *count)
+{
+    *count = reader->triangle_count;
+    return reader->triangle_count ? reader->triangles : NULL;
+}
+
+int seq_reader_fps(const seq_reader *reader, uint32_t *num, uint32_t *den)
+{
+    if (reader->fps_num == 0 || reader->fps_den == 0)
+        return 0;
+    *num = reader->fps_num;
+    *den = reader->fps_den;
+    return 1;
+}
+
+const char *seq_reader_kind_name(const seq_reader *reader)
+{
+    switch (reader->kind) {
+    case INPUT_OBJ_FOLDER: return "OBJ folder";
+    case INPUT_OBJ_FILE: return "OBJ file";
+    case INPUT_PC2: return "PC2 point cache";
+    default: return "meshlift stream";
+    }
+}
+
+int seq_reader_next(seq_reader *r, float *xyz, char *err, size_t errlen)
+{
+    int got;
+    switch (r->kind) {
+    case INPUT_OBJ_FOLDER:
+    case INPUT_OBJ_FILE:
+        if (r->frames_read >= r->frame_count)
+            return 0;
+        if (r->frames_read == 0) {
+            /* The first frame was parsed at open for its topology. */
+            memcpy(xyz, r->mesh.xyz, 3 * sizeof(float) * (size_t)r->vertex_count);
+        } else {
+            const char *path = frame_folder_path(&r->folder, r->frames_read);
+            if (!path) {
+                cli_set_error(err, errlen, "%s: out of memory", r->folder.folder);
+                return -1;
+            }
+            if (obj_read_frame(path, &r->mesh, xyz, err, errlen) != 0)
+                return -1;
+        }
+        got = 1;
+        break;
+    case INPUT_PC2:
+        got = pc2_reader_next(r->pc2, xyz, err, errlen);
+        break;
+    default:
+        got = mlf_source_next(r->mlf, xyz, err, errlen);
+        break;
+    }
+    if (got == 1)
+        r->frames_read++;
+    return got;
+}
+
+void seq_reader_close(seq_reader *r)
+{
+    if (!r)
+        return;
+    obj_mesh_free(&r->mesh);
+    frame_folder_close(&r->folder);
+    pc2_reader_close(r->pc2);
+    mlf_source_close(r->mlf);
+    free(r);
+}

@@ -1,0 +1,48 @@
+/* Reads an animation frame by frame, whatever it is stored in:
+ *   - a folder of OBJ frames (natural order of the file names; topology from the
+ *     first file, which every later file must repeat),
+ *   - a .pc2 point cache, with the faces from a topology OBJ,
+ *   - a single .obj (one frame),
+ *   - a meshlift stream (.mlf, or "-" for standard input), decoded incrementally.
+ * Only the current frame is held, so memory does not grow with the frame count. */
+#ifndef SEQ_READER_H
+#define SEQ_READER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+typedef struct seq_reader seq_reader;
+
+/* Flags for seq_reader_open. */
+#define SEQ_READER_FACES_OPTIONAL 1u /* accept a .pc2 without a topology file */
+
+/* Opens path. topology_path (may be NULL) is the OBJ that gives a .pc2 its faces;
+ * it is required for .pc2 input unless SEQ_READER_FACES_OPTIONAL is set, and
+ * refused for other inputs. Returns 0, or -1 with a message naming the file. */
+int seq_reader_open(const char *path, const char *topology_path, unsigned flags,
+                    seq_reader **out, char *err, size_t errlen);
+
+uint32_t seq_reader_vertex_count(const seq_reader *reader);
+
+/* Number of frames, or 0 when unknown (a stream whose header does not say). */
+uint32_t seq_reader_frame_count(const seq_reader *reader);
+
+/* The triangles (3 * count 0-based indices), or NULL with *count 0 without faces. */
+const uint32_t *seq_reader_triangles(const seq_reader *reader, uint32_t *count);
+
+/* Gives the frame rate and returns 1 if the input records one, else returns 0. */
+int seq_reader_fps(const seq_reader *reader, uint32_t *num, uint32_t *den);
+
+/* Short description of the input kind for messages: "OBJ folder", "PC2", ... */
+const char *seq_reader_kind_name(const seq_reader *reader);
+
+/* Reads the next frame into xyz (3 * vertex_count floats). Returns 1 with a frame,
+ * 0 after the last one, -1 on an error (with the file, and line for OBJ). */
+int seq_reader_next(seq_reader *reader, float *xyz, char *err, size_t errlen);
+
+/* Frames returned so far. */
+uint32_t seq_reader_frames_read(const seq_reader *reader);
+
+void seq_reader_close(seq_reader *reader);
+
+#endif
