@@ -23,7 +23,7 @@ CLI_OBJ := $(CLI_SRC:%.c=$(B)/%.o)
 TEST_BIN := $(TEST_SRC:tests/%.c=$(B)/tests/%)
 TOOL_BIN := $(TOOL_SRC:tools/%.c=$(B)/tools/%)
 
-.PHONY: all lib cli tests tools check check-warnings demo clean
+.PHONY: all lib cli tests tools check check-warnings demo clean setup
 all: $(B)/libmeshlift.a $(B)/meshlift $(TOOL_BIN)
 
 $(B)/lib/%.o: lib/%.c $(wildcard lib/include/*.h lib/src/*.h)
@@ -65,7 +65,12 @@ check-warnings:
 	  else echo "check-warnings: $$cc not installed (run tools/setup.sh)"; exit 1; fi; \
 	done
 
-check: check-warnings
+# Installs the Debian packages the build needs (no-op when present).
+setup:
+	@sh tools/setup.sh
+
+check: setup
+	$(MAKE) check-warnings
 	$(MAKE) B=build/san CFLAGS="-O1 -g $(SAN)" tests all
 	@set -e; pass=0; fail=0; \
 	for t in $(TEST_SRC:tests/%.c=build/san/tests/%); do \
@@ -74,7 +79,8 @@ check: check-warnings
 	if sh tests/cli_test.sh build/san/meshlift build/san/tools/mlgen; then pass=$$((pass+1)); else echo "FAILED: tests/cli_test.sh"; fail=$$((fail+1)); fi; \
 	echo "$$pass passed, $$fail failed"; test $$fail -eq 0
 
-demo: all
+demo: setup
+	$(MAKE) all
 	sh tools/demo.sh $(B)
 
 clean:

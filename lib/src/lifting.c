@@ -28,6 +28,13 @@ uint32_t ml_lift_low_length(uint32_t n, uint32_t level)
 
 /* ---------------------------------------------------------------- kernels */
 
+/* Valid streams never leave int32 (the encoder bounds its input); hostile ones may,
+ * and then the spec defines saturation rather than an implementation-defined cast. */
+static inline int32_t clamp32(int64_t v)
+{
+    return v > INT32_MAX ? INT32_MAX : (v < INT32_MIN ? INT32_MIN : (int32_t)v);
+}
+
 /* out = base - P (sign < 0, analysis) or base + P (sign > 0, synthesis), where
  * ev[2i] and ev[2i+1] are the even neighbours at distance 2i+1 left and right. */
 static void predict_kernel(const ml_filter_info *f, int32_t *out, const int32_t *base,
@@ -40,7 +47,7 @@ static void predict_kernel(const ml_filter_info *f, int32_t *out, const int32_t 
         const int32_t *a = ev[0], *b = ev[1];
         for (w = 0; w < width; w++) {
             int64_t p = ml_floor_shift((int64_t)a[w] + b[w] + bias, sh);
-            out[w] = (int32_t)(sign < 0 ? base[w] - p : base[w] + p);
+            out[w] = clamp32(sign < 0 ? base[w] - p : base[w] + p);
         }
     } else if (f->predict_pairs == 2) {
         const int32_t *a0 = ev[0], *b0 = ev[1], *a1 = ev[2], *b1 = ev[3];
@@ -48,7 +55,7 @@ static void predict_kernel(const ml_filter_info *f, int32_t *out, const int32_t 
         for (w = 0; w < width; w++) {
             int64_t acc = c0 * ((int64_t)a0[w] + b0[w]) + c1 * ((int64_t)a1[w] + b1[w]) + bias;
             int64_t p = ml_floor_shift(acc, sh);
-            out[w] = (int32_t)(sign < 0 ? base[w] - p : base[w] + p);
+            out[w] = clamp32(sign < 0 ? base[w] - p : base[w] + p);
         }
     } else {
         int i;
@@ -57,7 +64,7 @@ static void predict_kernel(const ml_filter_info *f, int32_t *out, const int32_t 
             for (i = 0; i < f->predict_pairs; i++)
                 acc += (int64_t)f->predict_coef[i] * ((int64_t)ev[2 * i][w] + ev[2 * i + 1][w]);
             p = ml_floor_shift(acc, sh);
-            out[w] = (int32_t)(sign < 0 ? base[w] - p : base[w] + p);
+            out[w] = clamp32(sign < 0 ? base[w] - p : base[w] + p);
         }
     }
 }
@@ -69,7 +76,7 @@ static void update_kernel(int32_t *out, const int32_t *base, const int32_t *dl,
     size_t w;
     for (w = 0; w < width; w++) {
         int64_t u = ml_floor_shift((int64_t)dl[w] + dr[w] + 2, 2);
-        out[w] = (int32_t)(sign > 0 ? base[w] + u : base[w] - u);
+        out[w] = clamp32(sign > 0 ? base[w] + u : base[w] - u);
     }
 }
 

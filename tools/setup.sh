@@ -1,0 +1,16 @@
+#!/bin/sh
+# Installs what building and testing meshlift needs on a fresh Debian machine.
+# Idempotent: skips apt entirely when everything is already there.
+set -e
+pkgs="make gcc clang zlib1g-dev"
+missing=""
+for p in $pkgs; do
+  dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"
+done
+if [ -n "$missing" ]; then
+  echo "setup: installing$missing"
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq $missing
+fi
