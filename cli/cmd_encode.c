@@ -30,7 +30,7 @@ static const char usage[] =
     "  --filter N,M        temporal lifting filter: 2,0 2,2 4,2 or 6,2 (default 4,2)\n"
     "  --levels N          temporal wavelet levels 0 to 8; a GOP is 2^N frames (default 4)\n"
     "  --segment K         a segment that decodes on its own every K GOPs\n"
-    "                      (default 0: the whole stream is one segment)\n"
+    "                      (0: the whole stream is one segment; default: the library's)\n"
     "  --bits B            quantization grid bits, 4 to 24 (default 16)\n"
     "  --bounds auto|X0,Y0,Z0,X1,Y1,Z1\n"
     "                      grid bounds: 'auto' scans every frame first (not for stdin);\n"

@@ -1,0 +1,399 @@
+#!/bin/sh
+# End-to-end tests of the meshlift command-line tool on generated animations.
+#
+#   sh tests/cli_test.sh MESHLIFT MLGEN
+#
+# Prints one line per test ("ok - ..." or "FAIL - ...") and finally
+# "N passed, M failed"; exits nonzero if any test failed. POSIX sh only.
+
+if [ $# -ne 2 ]; then
+    echo "usage: sh tests/cli_test.sh MESHLIFT MLGEN" >&2
+    exit 2
+fi
+ML=$1
+GEN=$2
+for tool in "$ML" "$GEN"; do
+    if [ ! -x "$tool" ]; then
+        echo "cli_test: $tool is not an executable" >&2
+        exit 2
+    fi
+done
+
+T=$(mktemp -d 2>/dev/null) || { T=${TMPDIR:-/tmp}/meshlift_cli_test.$$; mkdir "$T" || exit 2; }
+trap 'rm -rf "$T"' EXIT
+trap 'exit 130' INT TERM
+
+pass=0
+fail=0
+
+ok() {
+    pass=$((pass + 1))
+    echo "ok - $1"
+}
+
+bad() {
+    fail=$((fail + 1))
+    echo "FAIL - $1"
+    if [ -n "$2" ]; then
+        printf '    %s\n' "$2"
+    fi
+}
+
+# run CMD...: runs a command, keeping its stdout, stderr and exit status.
+run() {
+    "$@" >"$T/out" 2>"$T/err"
+    rc=$?
+}
+
+errtext() {
+    head -c 400 "$T/err" | tr '\n' ' '
+}
+
+# expect_rc STATUS NAME CMD...: the command must exit with STATUS.
+expect_rc() {
+    want=$1
+    name=$2
+    shift 2
+    run "$@"
+    if [ "$rc" -eq "$want" ]; then
+        ok "$name"
+    else
+        bad "$name" "exit status $rc, expected $want: $(errtext)"
+    fi
+}
+
+# expect_error NAME TEXT CMD...: exit status 1 and TEXT (e.g. the file name) in stderr.
+expect_error() {
+    name=$1
+    text=$2
+    shift 2
+    run "$@"
+    if [ "$rc" -ne 1 ]; then
+        bad "$name" "exit status $rc, expected 1: $(errtext)"
+    elif ! grep -F -- "$text" "$T/err" >/dev/null; then
+        bad "$name" "message does not mention '$text': $(errtext)"
+    else
+        ok "$name"
+    fi
+}
+
+# check NAME CMD...: the command must succeed (its output is not kept).
+check() {
+    name=$1
+    shift
+    if "$@" >/dev/null 2>&1; then ok "$name"; else bad "$name"; fi
+}
+
+# kg FILE: the number on the "KG error:" line of a compare output.
+kg() {
+    sed -n 's/^KG error: *\([^ ]*\).*/\1/p' "$1"
+}
+
+# less A B: true if the number A is smaller than B.
+less() {
+    awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 < b + 0) }'
+}
+
+# no_leftovers DIR: no hidden temporary outputs remain in DIR.
+no_leftovers() {
+    ! ls -A "$1" | grep '\.tmp-' >/dev/null
+}
+
+S=$T/sample      # wave animation, also as an OBJ folder
+F=$T/frames
+# Small enough to run quickly under the sanitizers, long enough for several GOPs.
+if ! "$GEN" "$S" --frames 40 --grid 20 --obj-folder "$F" >/dev/null 2>"$T/err"; then
+    echo "cli_test: $GEN failed: $(errtext)" >&2
+    exit 1
+fi
+
+# ---------------------------------------------------------------- help, version
+expect_rc 0 "top-level --help" "$ML" --help
+expect_rc 0 "top-level -h" "$ML" -h
+for c in encode decode info compare; do
+    expect_rc 0 "$c --help" "$ML" $c --help
+done
+run "$ML" --version
+if [ "$rc" -eq 0 ] && grep '^meshlift [0-9][0-9]*\.[0-9][0-9]*\.[0-9][0-9]*$' "$T/out" >/dev/null; then
+    ok "--version prints the library version"
+else
+    bad "--version prints the library version" "$(cat "$T/out")"
+fi
+expect_rc 2 "no command is a usage error" "$ML"
+expect_rc 2 "unknown command is a usage error" "$ML" frobnicate
+
+# ---------------------------------------------------------------- encode
+run "$ML" encode "$F" -o "$T/folder.mlf"
+if [ "$rc" -eq 0 ] && grep 'bpvf' "$T/out" >/dev/null && [ -s "$T/folder.mlf" ]; then
+    ok "encode an OBJ folder"
+else
+    bad "encode an OBJ folder" "$(errtext)"
+fi
+expect_rc 0 "encode a .pc2 with --topology" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/pc2.mlf"
+# The folder's names are frame_0 ... frame_39 without padding: equal streams mean
+# the folder was read in numeric order and OBJ parsing kept every float exactly.
+check "OBJ folder and .pc2 give the same stream" cmp "$T/folder.mlf" "$T/pc2.mlf"
+run "$ML" encode "$S.obj" -o "$T/single.mlf"
+if [ "$rc" -eq 0 ] && grep '^[^ ]*: 1 frames' "$T/out" >/dev/null; then
+    ok "encode a single .obj as one frame"
+else
+    bad "encode a single .obj as one frame" "$(errtext) $(cat "$T/out")"
+fi
+expect_rc 0 "encode with every option" "$ML" encode "$F" -o "$T/opts.mlf" --quality 50 \
+    --filter 2,2 --levels 3 --segment 2 --bits 14 --fps 29.97
+run "$ML" info "$T/opts.mlf"
+if grep '^fps: 2997/100' "$T/out" >/dev/null && grep '^levels: 3$' "$T/out" >/dev/null &&
+   grep '^filter: 2,2$' "$T/out" >/dev/null && grep '^grid bits: 14$' "$T/out" >/dev/null &&
+   grep '^segment GOPs: 2$' "$T/out" >/dev/null; then
+    ok "encode options reach the stream header"
+else
+    bad "encode options reach the stream header" "$(cat "$T/out" | tr '\n' ' ')"
+fi
+expect_rc 0 "encode with --bounds auto" "$ML" encode "$S.pc2" --topology "$S.obj" --bounds auto -o "$T/bounds.mlf"
+
+# ---------------------------------------------------------------- decode
+expect_rc 0 "decode to an OBJ folder" "$ML" decode "$T/folder.mlf" -o "$T/dec_folder"
+n=$(ls "$T/dec_folder" 2>/dev/null | grep -c '^frame_[0-9]*\.obj$')
+if [ "$n" -eq 40 ]; then ok "decoded folder has 40 frames"; else bad "decoded folder has 40 frames" "found $n"; fi
+expect_rc 0 "decode to a .pc2" "$ML" decode "$T/folder.mlf" -o "$T/dec.pc2"
+size=$(wc -c <"$T/dec.pc2" | tr -d ' ')
+if [ "$size" -eq $((32 + 40 * 400 * 12)) ]; then
+    ok "decoded .pc2 has the expected size"
+else
+    bad "decoded .pc2 has the expected size" "$size bytes"
+fi
+cat "$T/folder.mlf" | "$ML" decode - -o "$T/stdin.pc2" >/dev/null 2>"$T/err"
+if [ $? -eq 0 ] && cmp "$T/dec.pc2" "$T/stdin.pc2" >/dev/null 2>&1; then
+    ok "decode from standard input through a pipe"
+else
+    bad "decode from standard input through a pipe" "$(errtext)"
+fi
+run "$ML" compare "$T/dec_folder" "$T/dec.pc2"
+if [ "$rc" -eq 0 ] && [ "$(kg "$T/out")" = "0.000000" ]; then
+    ok "folder and .pc2 decodes are identical"
+else
+    bad "folder and .pc2 decodes are identical" "$(errtext) $(kg "$T/out")"
+fi
+check "decode leaves no temporary files" no_leftovers "$T"
+
+# ---------------------------------------------------------------- info
+run "$ML" info "$T/folder.mlf"
+if [ "$rc" -eq 0 ] && grep '^format version: ' "$T/out" >/dev/null &&
+   grep '^vertices: 400$' "$T/out" >/dev/null && grep '^frames: 40' "$T/out" >/dev/null &&
+   grep 'GOPD' "$T/out" >/dev/null && grep '^bpvf: ' "$T/out" >/dev/null; then
+    ok "info shows the header, chunks and bpvf"
+else
+    bad "info shows the header, chunks and bpvf" "$(errtext)"
+fi
+run "$ML" info "$T/folder.mlf" --json
+missing=
+for key in format_version vertices triangles fps frames filter levels segment_gops \
+           grid_bits grid_origin grid_step chunks gop_bytes total_bytes bpvf; do
+    grep "\"$key\":" "$T/out" >/dev/null || missing="$missing $key"
+done
+if [ "$rc" -eq 0 ] && [ -z "$missing" ]; then
+    ok "info --json has the expected keys"
+else
+    bad "info --json has the expected keys" "missing:$missing $(errtext)"
+fi
+if command -v python3 >/dev/null 2>&1; then
+    check "info --json is valid JSON" python3 -c 'import json,sys; json.load(open(sys.argv[1]))' "$T/out"
+    run "$ML" compare "$S.pc2" "$T/dec.pc2" --json
+    check "compare --json is valid JSON" python3 -c 'import json,sys; json.load(open(sys.argv[1]))' "$T/out"
+fi
+cat "$T/folder.mlf" | "$ML" info - >"$T/out" 2>"$T/err"
+if [ $? -eq 0 ] && grep '^file: <stdin>' "$T/out" >/dev/null; then
+    ok "info reads standard input"
+else
+    bad "info reads standard input" "$(errtext)"
+fi
+
+# ---------------------------------------------------------------- compare, quality
+run "$ML" compare "$S.pc2" "$T/dec.pc2"
+if [ "$rc" -eq 0 ] && grep '^KG error: [0-9.]* %$' "$T/out" >/dev/null &&
+   grep '^RMSE/diag: ' "$T/out" >/dev/null && grep '^max error/diag: ' "$T/out" >/dev/null &&
+   grep '^worst frame: ' "$T/out" >/dev/null; then
+    ok "compare prints KG error, RMSE, max error and worst frame"
+else
+    bad "compare prints KG error, RMSE, max error and worst frame" "$(errtext)"
+fi
+run "$ML" compare "$S.pc2" "$F"
+if [ "$rc" -eq 0 ] && [ "$(kg "$T/out")" = "0.000000" ]; then
+    ok "an animation compared with itself has KG error 0"
+else
+    bad "an animation compared with itself has KG error 0" "$(errtext)"
+fi
+
+"$ML" encode "$S.pc2" --topology "$S.obj" --lossless --bits 20 -o "$T/lossless.mlf" >/dev/null 2>&1 &&
+"$ML" decode "$T/lossless.mlf" -o "$T/lossless1.pc2" >/dev/null 2>&1 &&
+"$ML" decode "$T/lossless.mlf" -o "$T/lossless2.pc2" >/dev/null 2>&1
+if [ $? -eq 0 ] && cmp "$T/lossless1.pc2" "$T/lossless2.pc2" >/dev/null; then
+    ok "lossless decodes are reproducible"
+else
+    bad "lossless decodes are reproducible"
+fi
+run "$ML" compare "$S.pc2" "$T/lossless1.pc2"
+v=$(kg "$T/out")
+# Lossless is exact on the quantization grid, so only the grid rounding remains.
+if [ "$rc" -eq 0 ] && [ -n "$v" ] && less "$v" 0.001; then
+    ok "lossless KG error below 0.001 % ($v)"
+else
+    bad "lossless KG error below 0.001 %" "KG error '$v' $(errtext)"
+fi
+# With the same explicit grid, positions that are already on the grid must come
+# back bit for bit: encode losslessly, decode, and do it again.
+B=-2,-2,-2,2,2,2
+"$ML" encode "$S.pc2" --topology "$S.obj" --lossless --bounds $B -o "$T/grid1.mlf" >/dev/null 2>&1 &&
+"$ML" decode "$T/grid1.mlf" -o "$T/grid1.pc2" >/dev/null 2>&1 &&
+"$ML" encode "$T/grid1.pc2" --topology "$S.obj" --lossless --bounds $B -o "$T/grid2.mlf" >/dev/null 2>&1 &&
+"$ML" decode "$T/grid2.mlf" -o "$T/grid2.pc2" >/dev/null 2>&1
+if [ $? -eq 0 ] && cmp "$T/grid1.pc2" "$T/grid2.pc2" >/dev/null 2>&1; then
+    ok "lossless round trip of grid positions is exact"
+else
+    bad "lossless round trip of grid positions is exact"
+fi
+run "$ML" compare "$T/grid1.pc2" "$T/grid2.pc2"
+if [ "$rc" -eq 0 ] && [ "$(kg "$T/out")" = "0.000000" ]; then
+    ok "KG error of identical animations is exactly 0"
+else
+    bad "KG error of identical animations is exactly 0" "KG error '$(kg "$T/out")' $(errtext)"
+fi
+
+prev=
+ordered=yes
+for q in 30 60 90; do
+    "$ML" encode "$S.pc2" --topology "$S.obj" --quality $q -o "$T/q$q.mlf" >/dev/null 2>&1 &&
+    "$ML" decode "$T/q$q.mlf" -o "$T/q$q.pc2" >/dev/null 2>&1 &&
+    "$ML" compare "$S.pc2" "$T/q$q.pc2" >"$T/q$q.txt" 2>&1 || ordered=no
+    v=$(kg "$T/q$q.txt")
+    [ -n "$v" ] || ordered=no
+    if [ -n "$prev" ] && [ -n "$v" ] && ! less "$v" "$prev"; then ordered=no; fi
+    prev=$v
+done
+if [ "$ordered" = yes ]; then
+    ok "KG error falls as quality rises (30: $(kg "$T/q30.txt"), 60: $(kg "$T/q60.txt"), 90: $(kg "$T/q90.txt"))"
+else
+    bad "KG error falls as quality rises" "30: $(kg "$T/q30.txt") 60: $(kg "$T/q60.txt") 90: $(kg "$T/q90.txt")"
+fi
+s30=$(wc -c <"$T/q30.mlf" | tr -d ' ')
+s90=$(wc -c <"$T/q90.mlf" | tr -d ' ')
+if [ "$s30" -lt "$s90" ]; then ok "higher quality costs more bytes"; else bad "higher quality costs more bytes" "$s30 vs $s90"; fi
+
+# ---------------------------------------------------------------- bad inputs
+head -c 3000 "$T/folder.mlf" >"$T/truncated.mlf"
+expect_error "truncated stream: decode fails naming the file" "truncated.mlf" \
+    "$ML" decode "$T/truncated.mlf" -o "$T/never"
+if grep 'byte offset' "$T/err" >/dev/null; then ok "stream error gives the byte offset"; else bad "stream error gives the byte offset" "$(errtext)"; fi
+if [ ! -e "$T/never" ] && no_leftovers "$T"; then
+    ok "failed decode leaves no output"
+else
+    bad "failed decode leaves no output" "$(ls -A "$T" | tr '\n' ' ')"
+fi
+cat "$T/truncated.mlf" | "$ML" decode - -o "$T/never.pc2" >/dev/null 2>"$T/err"
+if [ $? -eq 1 ] && [ ! -e "$T/never.pc2" ] && no_leftovers "$T"; then
+    ok "failed decode from a pipe leaves no output"
+else
+    bad "failed decode from a pipe leaves no output" "$(errtext)"
+fi
+expect_error "truncated stream: info fails" "truncated.mlf" "$ML" info "$T/truncated.mlf"
+
+# Flip one byte in the middle of the stream: the chunk CRC must catch it.
+size=$(wc -c <"$T/folder.mlf" | tr -d ' ')
+half=$((size / 2))
+{ head -c $half "$T/folder.mlf"; printf 'X'; tail -c $((size - half - 1)) "$T/folder.mlf"; } >"$T/corrupt.mlf"
+if cmp "$T/corrupt.mlf" "$T/folder.mlf" >/dev/null 2>&1; then
+    # The byte was already an X; use another one.
+    { head -c $half "$T/folder.mlf"; printf 'Y'; tail -c $((size - half - 1)) "$T/folder.mlf"; } >"$T/corrupt.mlf"
+fi
+expect_error "corrupted stream fails naming the file" "corrupt.mlf" \
+    "$ML" decode "$T/corrupt.mlf" -o "$T/never2.pc2"
+expect_error "a non-stream fails naming the file" "sample.obj" "$ML" info "$S.obj"
+
+mkdir "$T/badobj"
+cp "$F"/*.obj "$T/badobj/"
+sed '10s/.*/v 1.0 abc 2.0/' "$F/frame_5.obj" >"$T/badobj/frame_5.obj"
+expect_error "malformed OBJ number fails with file and line" "frame_5.obj:10:" \
+    "$ML" encode "$T/badobj" -o "$T/never3.mlf"
+
+mkdir "$T/extra"
+cp "$F"/*.obj "$T/extra/"
+echo "v 0 0 0" >>"$T/extra/frame_7.obj"
+expect_error "frame with another vertex count fails naming the file" "frame_7.obj" \
+    "$ML" encode "$T/extra" -o "$T/never4.mlf"
+
+mkdir "$T/fewer"
+cp "$F"/*.obj "$T/fewer/"
+grep -v '^f ' "$F/frame_3.obj" >"$T/fewer/frame_3.obj"
+expect_error "frame without the faces fails naming the file" "frame_3.obj" \
+    "$ML" encode "$T/fewer" -o "$T/never5.mlf"
+
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n' >"$T/range.obj"
+expect_error "out-of-range face index fails with file and line" "range.obj:4:" \
+    "$ML" encode "$T/range.obj" -o "$T/never6.mlf"
+
+"$GEN" "$T/other" --frames 5 --grid 12 >/dev/null 2>&1
+expect_error "pc2 and topology with different vertex counts fail" "other.obj" \
+    "$ML" encode "$S.pc2" --topology "$T/other.obj" -o "$T/never7.mlf"
+head -c 1000 "$S.pc2" >"$T/short.pc2"
+expect_error "truncated pc2 fails naming the file" "short.pc2" \
+    "$ML" encode "$T/short.pc2" --topology "$S.obj" -o "$T/never8.mlf"
+expect_error "missing input fails naming it" "no_such_input" \
+    "$ML" encode "$T/no_such_input" -o "$T/never9.mlf"
+expect_error "compare with another vertex count fails" "other.pc2" \
+    "$ML" compare "$S.pc2" "$T/other.pc2"
+"$GEN" "$T/shorter" --frames 10 --grid 20 >/dev/null 2>&1
+expect_error "compare with another frame count fails" "shorter.pc2" \
+    "$ML" compare "$S.pc2" "$T/shorter.pc2"
+if no_leftovers "$T" && [ ! -e "$T/never3.mlf" ] && [ ! -e "$T/never7.mlf" ]; then
+    ok "failed encodes leave no output"
+else
+    bad "failed encodes leave no output" "$(ls -A "$T" | tr '\n' ' ')"
+fi
+
+# ---------------------------------------------------------------- bad flags
+expect_rc 2 "--quality out of range" "$ML" encode "$F" -o "$T/x.mlf" --quality 101
+expect_rc 2 "--quality not a number" "$ML" encode "$F" -o "$T/x.mlf" --quality high
+expect_rc 2 "--levels out of range" "$ML" encode "$F" -o "$T/x.mlf" --levels 9
+expect_rc 2 "--bits out of range" "$ML" encode "$F" -o "$T/x.mlf" --bits 3
+expect_rc 2 "--filter unknown" "$ML" encode "$F" -o "$T/x.mlf" --filter 3,1
+expect_rc 2 "--fps zero" "$ML" encode "$F" -o "$T/x.mlf" --fps 0
+expect_rc 2 "--segment negative" "$ML" encode "$F" -o "$T/x.mlf" --segment -1
+expect_rc 2 "--bounds malformed" "$ML" encode "$F" -o "$T/x.mlf" --bounds 1,2,3
+expect_rc 2 "--quality with --lossless" "$ML" encode "$F" -o "$T/x.mlf" --quality 50 --lossless
+expect_rc 2 "unknown option" "$ML" encode "$F" -o "$T/x.mlf" --fast
+expect_rc 2 "missing -o" "$ML" encode "$F"
+expect_rc 2 "option without its value" "$ML" encode "$F" -o
+expect_rc 2 "two inputs to decode" "$ML" decode "$T/folder.mlf" "$T/pc2.mlf" -o "$T/x"
+expect_rc 2 "compare needs two inputs" "$ML" compare "$S.pc2"
+run "$ML" encode "$F" -o "$T/x.mlf" --levels 12
+if grep -- '--levels' "$T/err" >/dev/null; then ok "usage error names the flag"; else bad "usage error names the flag" "$(errtext)"; fi
+if [ ! -e "$T/x.mlf" ]; then ok "usage errors write nothing"; else bad "usage errors write nothing"; fi
+
+# ---------------------------------------------------------------- overwriting
+cp "$T/q30.mlf" "$T/keep.mlf"
+expect_error "encode refuses an existing output" "keep.mlf" "$ML" encode "$F" -o "$T/keep.mlf"
+check "refused output is unchanged" cmp "$T/keep.mlf" "$T/q30.mlf"
+expect_rc 0 "encode --force replaces an existing output" "$ML" encode "$F" -o "$T/keep.mlf" --force
+check "replaced output is the new stream" cmp "$T/keep.mlf" "$T/folder.mlf"
+cp "$T/dec_folder/frame_000000.obj" "$T/first_frame.obj"
+expect_error "decode refuses an existing folder" "dec_folder" "$ML" decode "$T/q30.mlf" -o "$T/dec_folder"
+check "refused folder is unchanged" cmp "$T/dec_folder/frame_000000.obj" "$T/first_frame.obj"
+expect_rc 0 "decode --force replaces a frame folder" "$ML" decode "$T/q30.mlf" -o "$T/dec_folder" --force
+if ! cmp "$T/dec_folder/frame_000000.obj" "$T/first_frame.obj" >/dev/null 2>&1; then
+    ok "replaced folder holds the new frames"
+else
+    bad "replaced folder holds the new frames"
+fi
+cp "$T/dec.pc2" "$T/keep.pc2"
+expect_error "failed decode with --force keeps the old output" "truncated.mlf" \
+    "$ML" decode "$T/truncated.mlf" -o "$T/keep.pc2" --force
+check "old output survives a failed --force decode" cmp "$T/keep.pc2" "$T/dec.pc2"
+mkdir "$T/precious"
+echo "notes" >"$T/precious/notes.txt"
+expect_error "--force never replaces a folder of other files" "precious" \
+    "$ML" decode "$T/folder.mlf" -o "$T/precious" --force
+check "the other files are still there" test -f "$T/precious/notes.txt"
+check "nothing temporary is left behind" no_leftovers "$T"
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
