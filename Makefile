@@ -17,14 +17,16 @@ LIB_SRC := $(wildcard lib/src/*.c)
 CLI_SRC := $(wildcard cli/*.c)
 TEST_SRC := $(wildcard tests/test_*.c)
 TOOL_SRC := $(wildcard tools/*.c)
+BENCH_SRC := $(wildcard bench/*.c)
 
 LIB_OBJ := $(LIB_SRC:%.c=$(B)/%.o)
 CLI_OBJ := $(CLI_SRC:%.c=$(B)/%.o)
 TEST_BIN := $(TEST_SRC:tests/%.c=$(B)/tests/%)
 TOOL_BIN := $(TOOL_SRC:tools/%.c=$(B)/tools/%)
+BENCH_BIN := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
 
 .PHONY: all lib cli tests tools check check-warnings demo clean setup
-all: $(B)/libmeshlift.a $(B)/meshlift $(TOOL_BIN)
+all: $(B)/libmeshlift.a $(B)/meshlift $(TOOL_BIN) $(BENCH_BIN)
 
 $(B)/lib/%.o: lib/%.c $(wildcard lib/include/*.h lib/src/*.h)
 	@mkdir -p $(dir $@)
@@ -49,6 +51,11 @@ $(B)/tests/%: tests/%.c tests/testutil.h $(B)/libmeshlift.a $(filter-out $(B)/cl
 $(B)/tools/%: tools/%.c $(B)/libmeshlift.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CLI_CFLAGS) -Ilib/src -o $@ $< $(B)/libmeshlift.a $(LDLIBS)
+
+# Benchmark programs use the CLI's readers and metrics.
+$(B)/bench/%: bench/%.c $(B)/libmeshlift.a $(filter-out $(B)/cli/main.o,$(CLI_OBJ))
+	@mkdir -p $(dir $@)
+	$(CC) $(CLI_CFLAGS) -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS)
 
 tests: $(TEST_BIN)
 tools: $(TOOL_BIN)

@@ -86,7 +86,7 @@ int main(void)
                         }
                     }
                     if (g + 1 == ngop) ml_lift_inv_end(&iv, n);
-                    CHECK(ml_lift_inv_run(&iv));
+                    CHECK(ml_lift_inv_run(&iv, 4096));
                 }
                 CHECK_MSG(iv.out.end == n, "inverse produced %u of %u frames (filter %d levels %u)",
                           iv.out.end, n, fi, levels);

@@ -23,7 +23,7 @@ static int test_checks;
         fprintf(stderr, __VA_ARGS__); fputc('\n', stderr); } \
 } while (0)
 
-#define TEST_MAIN_END(name) do { \
+#define TEST_MAIN_END(name) do { (void)test_rng_next; \
     fprintf(stderr, "%s: %d checks, %d failed\n", name, test_checks, test_failures); \
     return test_failures ? 1 : 0; \
 } while (0)

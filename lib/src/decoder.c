@@ -38,6 +38,7 @@ struct ml_decoder {
     int seg_closed;           /* the current segment's last GOP was read */
     uint32_t seg_first_frame; /* global index of the current segment's frame 0 */
     uint32_t seg_pulled;      /* frames of the current segment already pulled */
+    uint32_t seg_len;         /* frames of the current segment, once closed */
     uint32_t frames_total;    /* frames announced by GOP chunks so far */
 };
 
@@ -90,6 +91,18 @@ static uint32_t frames_pending(const ml_decoder *d)
     return d->transform_ready ? d->transform.out.end - d->seg_pulled : 0;
 }
 
+/* Frames are reconstructed on demand, one ahead of the caller: when none waits,
+ * run the inverse transform as far as one more frame. */
+static ml_status produce(ml_decoder *d)
+{
+    if (!d->transform_ready || frames_pending(d) > 0) return ML_OK;
+    if (!ml_lift_inv_run(&d->transform, 1)) {
+        if (!d->error) { d->error = ML_ERR_OUT_OF_MEMORY; d->error_offset = d->reader.offset; }
+        return d->error;
+    }
+    return ML_OK;
+}
+
 static ml_status on_head(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
     ml_status s;
@@ -138,8 +151,10 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     last = (h.flags & ML_GOP_LAST_OF_SEGMENT) != 0;
     if (h.frame_count < 1 || h.frame_count > G || (!last && h.frame_count != G)) return ML_ERR_CORRUPT;
     if (d->seg_closed) {
-        /* a new segment: the previous one's frames have all been pulled (push waits) */
-        d->seg_first_frame += d->transform.out.end;
+        /* a new segment: the previous one's frames have all been pulled, since push
+         * takes no byte while the transform can still produce a frame */
+        if (d->transform.out.end != d->seg_len || d->seg_pulled != d->seg_len) return ML_ERR_STATE;
+        d->seg_first_frame += d->seg_len;
         d->seg_pulled = 0;
         d->seg_gop = 0;
         d->seg_closed = 0;
@@ -159,11 +174,10 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     s = ml_gop_decode(p + data_offset, size - data_offset, &h, &lay, &fr, d->info.vertex_count);
     if (s != ML_OK) return s;
     if (last) ml_lift_inv_end(&d->transform, seg_len);
-    if (!ml_lift_inv_run(&d->transform)) return ML_ERR_OUT_OF_MEMORY;
     d->frames_total += h.frame_count;
     d->next_gop++;
     d->seg_gop++;
-    if (last) d->seg_closed = 1;
+    if (last) { d->seg_closed = 1; d->seg_len = seg_len; }
     return ML_OK;
 }
 
@@ -202,7 +216,7 @@ ml_status ml_decoder_push(ml_decoder *d, const void *data, size_t size, size_t *
         size_t used;
         int done;
         ml_status s;
-        if (frames_pending(d) > 0) break;
+        if (produce(d) != ML_OK || frames_pending(d) > 0) break;
         if (d->have_tail) {
             d->error = ML_ERR_TRAILING_DATA;
             d->error_offset = d->reader.offset;
@@ -245,6 +259,7 @@ ml_status ml_decoder_get_triangles(const ml_decoder *d, const uint32_t **triangl
 /* Hands out the next queued frame's integers, or says why there is none. */
 static ml_status next_frame(ml_decoder *d, const int32_t **frame, uint32_t *index)
 {
+    produce(d);
     if (frames_pending(d) > 0) {
         *frame = ml_frame_ring_at(&d->transform.out, d->seg_pulled);
         if (index) *index = d->seg_first_frame + d->seg_pulled;

@@ -303,8 +303,8 @@ static int fwd_stage_step(ml_lift_fwd *t, uint32_t i)
                 if (i + 1 < t->levels && !fwd_stage_step(t, i + 1)) return 0;
             }
         }
+        fwd_stage_gc(t, st);
     }
-    fwd_stage_gc(t, st);
     return 1;
 }
 
@@ -436,17 +436,31 @@ void ml_lift_inv_end(ml_lift_inv *t, uint32_t n)
     }
 }
 
-static int inv_stage_step(ml_lift_inv *t, uint32_t i)
+static void inv_stage_gc(ml_lift_inv_stage *st, uint32_t P)
+{
+    ml_frame_ring_drop_below(&st->low_in, st->next_s);
+    ml_frame_ring_drop_below(&st->high_in, min_u32(sat_sub(st->next_s, 1), st->next_o));
+    ml_frame_ring_drop_below(&st->even, sat_sub(min_u32(st->next_out / 2, st->next_o), P + 1));
+    ml_frame_ring_drop_below(&st->odd, st->next_out / 2);
+}
+
+/* Advances stage i as far as its inputs allow, but no further than `ahead` samples
+ * beyond what its output has taken, and only while its destination holds fewer than
+ * dest_cap samples: the pipeline then works on demand and every ring stays within
+ * a few samples of its consumer. Returns -1 on failure, else whether it progressed. */
+static int inv_stage_step(ml_lift_inv *t, uint32_t i, uint32_t dest_cap)
 {
     ml_lift_inv_stage *st = &t->stage[i];
     const ml_filter_info *f = t->filter;
     const int P = f->predict_pairs;
+    const uint32_t ahead = (uint32_t)P + 2;
     ml_frame_ring *dest = i == 0 ? &t->out : &t->stage[i - 1].low_in;
-    int progress = 1;
+    int progress = 1, any = 0;
     while (progress) {
         progress = 0;
         /* even: x[2k] = s'[k] - U(d[k-1], d[k]) */
-        if (st->next_s < st->low_in.end && (!st->ended || 2 * (uint64_t)st->next_s < st->n)) {
+        if (st->next_s < st->low_in.end && st->next_s <= st->next_out / 2 + ahead &&
+            (!st->ended || 2 * (uint64_t)st->next_s < st->n)) {
             const int64_t tt = 2 * (int64_t)st->next_s;
             const int32_t *dl = NULL, *dr = NULL;
             int ok = 1, update = f->has_update && !(st->ended && st->n == 1);
@@ -454,7 +468,7 @@ static int inv_stage_step(ml_lift_inv *t, uint32_t i)
                 int64_t l = resolve_index(tt - 1, st->ended, st->n);
                 int64_t r = resolve_index(tt + 1, st->ended, st->n);
                 if ((l - 1) / 2 >= (int64_t)st->high_in.end || (r - 1) / 2 >= (int64_t)st->high_in.end) ok = 0;
-                else if (!ring_ok(&st->high_in, (l - 1) / 2) || !ring_ok(&st->high_in, (r - 1) / 2)) { t->failed = 1; return 0; }
+                else if (!ring_ok(&st->high_in, (l - 1) / 2) || !ring_ok(&st->high_in, (r - 1) / 2)) return -1;
                 else {
                     dl = ml_frame_ring_at(&st->high_in, (uint32_t)((l - 1) / 2));
                     dr = ml_frame_ring_at(&st->high_in, (uint32_t)((r - 1) / 2));
@@ -463,9 +477,9 @@ static int inv_stage_step(ml_lift_inv *t, uint32_t i)
             if (ok) {
                 int32_t *slot;
                 const int32_t *base;
-                if (!ring_ok(&st->low_in, st->next_s)) { t->failed = 1; return 0; }
+                if (!ring_ok(&st->low_in, st->next_s)) return -1;
                 slot = ml_frame_ring_append(&st->even);
-                if (!slot) { t->failed = 1; return 0; }
+                if (!slot) return -1;
                 base = ml_frame_ring_at(&st->low_in, st->next_s);
                 if (update) update_kernel(slot, base, dl, dr, t->width, -1);
                 else memcpy(slot, base, t->width * sizeof(int32_t));
@@ -474,7 +488,8 @@ static int inv_stage_step(ml_lift_inv *t, uint32_t i)
             }
         }
         /* odd: x[2k+1] = d[k] + P(even neighbours) */
-        if (st->next_o < st->high_in.end && (!st->ended || 2 * (uint64_t)st->next_o + 1 < st->n)) {
+        if (st->next_o < st->high_in.end && st->next_o <= st->next_out / 2 + 1 &&
+            (!st->ended || 2 * (uint64_t)st->next_o + 1 < st->n)) {
             const int32_t *ev[6];
             const int64_t tt = 2 * (int64_t)st->next_o + 1;
             int q, ok = 1;
@@ -482,46 +497,53 @@ static int inv_stage_step(ml_lift_inv *t, uint32_t i)
                 int64_t u = (q & 1) ? tt + 1 + 2 * (q / 2) : tt - 1 - 2 * (q / 2);
                 int64_t r = resolve_index(u, st->ended, st->n);
                 if (r / 2 >= (int64_t)st->next_s) ok = 0;
-                else if (!ring_ok(&st->even, r / 2)) { t->failed = 1; return 0; }
+                else if (!ring_ok(&st->even, r / 2)) return -1;
                 else ev[q] = ml_frame_ring_at(&st->even, (uint32_t)(r / 2));
             }
             if (ok) {
                 int32_t *slot;
-                if (!ring_ok(&st->high_in, st->next_o)) { t->failed = 1; return 0; }
+                if (!ring_ok(&st->high_in, st->next_o)) return -1;
                 slot = ml_frame_ring_append(&st->odd);
-                if (!slot) { t->failed = 1; return 0; }
+                if (!slot) return -1;
                 predict_kernel(f, slot, ml_frame_ring_at(&st->high_in, st->next_o), ev, t->width, +1);
                 st->next_o++;
                 progress = 1;
             }
         }
         /* output in time order */
-        while (!st->ended || st->next_out < st->n) {
+        while ((!st->ended || st->next_out < st->n) && dest->end - dest->begin < dest_cap) {
             uint32_t k = st->next_out / 2;
             const ml_frame_ring *src = (st->next_out & 1) ? &st->odd : &st->even;
             int32_t *slot;
             if (k >= ((st->next_out & 1) ? st->next_o : st->next_s)) break;
-            if (!ring_ok(src, k)) { t->failed = 1; return 0; }
+            if (!ring_ok(src, k)) return -1;
             slot = ml_frame_ring_append(dest);
-            if (!slot) { t->failed = 1; return 0; }
+            if (!slot) return -1;
             memcpy(slot, ml_frame_ring_at(src, k), t->width * sizeof(int32_t));
             st->next_out++;
             progress = 1;
         }
+        inv_stage_gc(st, (uint32_t)P);
+        any |= progress;
     }
-    ml_frame_ring_drop_below(&st->low_in, st->next_s);
-    ml_frame_ring_drop_below(&st->high_in, min_u32(sat_sub(st->next_s, 1), st->next_o));
-    ml_frame_ring_drop_below(&st->even, sat_sub(min_u32(st->next_out / 2, st->next_o), (uint32_t)P + 1));
-    ml_frame_ring_drop_below(&st->odd, st->next_out / 2);
-    return 1;
+    return any;
 }
 
-int ml_lift_inv_run(ml_lift_inv *t)
+int ml_lift_inv_run(ml_lift_inv *t, uint32_t out_cap)
 {
-    uint32_t i;
+    /* a finer stage consumes its low band within a few samples of producing output */
+    const uint32_t inner_cap = (uint32_t)t->filter->predict_pairs + 4;
+    int progress = 1;
     if (t->failed) return 0;
-    for (i = t->levels; i-- > 0;)
-        if (!inv_stage_step(t, i)) return 0;
+    while (progress) {
+        uint32_t i;
+        progress = 0;
+        for (i = t->levels; i-- > 0;) {
+            int r = inv_stage_step(t, i, i == 0 ? out_cap : inner_cap);
+            if (r < 0) { t->failed = 1; return 0; }
+            progress |= r;
+        }
+    }
     return 1;
 }
 

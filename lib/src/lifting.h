@@ -132,9 +132,11 @@ int32_t *ml_lift_inv_high_slot(ml_lift_inv *t, uint32_t j);
 int ml_lift_inv_reserve(ml_lift_inv *t, const uint32_t *high_count);
 /* The segment has n frames: its end is known. */
 void ml_lift_inv_end(ml_lift_inv *t, uint32_t n);
-/* Reconstructs every frame the coefficients received so far allow; they are
- * appended to t->out. Returns 0 when out of memory. */
-int ml_lift_inv_run(ml_lift_inv *t);
+/* Reconstructs frames from the coefficients received so far, appending them to
+ * t->out until it holds out_cap frames (the caller drops frames it has taken) or
+ * nothing more can be computed. Work is done on demand: call again after taking
+ * frames. Returns 0 when out of memory. */
+int ml_lift_inv_run(ml_lift_inv *t, uint32_t out_cap);
 size_t ml_lift_inv_bytes(const ml_lift_inv *t);
 
 #endif

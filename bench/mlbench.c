@@ -1,0 +1,243 @@
+/* mlbench: one meshlift operating point measured inside the process.
+ *
+ *   mlbench IN [--topology OBJ] [--quality Q | --lossless] [--filter n,m] [--levels N]
+ *              [--segment K] [--repeat R] [--csv] [--name LABEL]
+ *
+ * Loads the whole sequence into memory first (so file I/O is not timed), then
+ * encodes into memory and decodes from memory R times each (the fastest run counts),
+ * and reports: bytes, bpvf (every byte of the stream), KG error, RMSE and max error
+ * over the bounding-box diagonal, encode and decode throughput in vertex-frames per
+ * second on one thread, the throughput of memcpy of the decoded size in the same
+ * process (the physical reference), peak heap of encoder and decoder (through the
+ * allocator hooks), and latency: frames pushed before the first GOP chunk was
+ * written, and frames of input represented by the bytes the decoder needed before
+ * it returned frame 0. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "meshlift.h"
+#include "metrics.h"
+#include "seq_reader.h"
+
+typedef struct counter { size_t cur, peak; } counter;
+static void *count_alloc(void *u, size_t n)
+{
+    counter *c = (counter *)u;
+    size_t *p = (size_t *)malloc(n + 16);
+    if (!p) return NULL;
+    p[0] = n; c->cur += n;
+    if (c->cur > c->peak) c->peak = c->cur;
+    return (char *)p + 16;
+}
+static void count_free(void *u, void *ptr)
+{
+    counter *c = (counter *)u;
+    size_t *p;
+    if (!ptr) return;
+    p = (size_t *)((char *)ptr - 16);
+    c->cur -= p[0];
+    free(p);
+}
+
+typedef struct sink {
+    unsigned char *data; size_t size, cap;
+    int first_gop_seen; uint32_t frames_at_first_gop;
+    const uint32_t *frames_pushed;
+} sink;
+
+static int sink_write(void *user, const void *data, size_t size)
+{
+    sink *s = (sink *)user;
+    if (s->size + size > s->cap) {
+        size_t cap = s->cap ? s->cap * 2 : 1 << 20;
+        unsigned char *p;
+        while (cap < s->size + size) cap *= 2;
+        if (!(p = (unsigned char *)realloc(s->data, cap))) return 1;
+        s->data = p; s->cap = cap;
+    }
+    /* a chunk header is written as its own 8-byte piece: spot the first GOPD */
+    if (!s->first_gop_seen && size == 8 && memcmp((const char *)data + 4, "GOPD", 4) == 0) {
+        s->first_gop_seen = 1;
+        s->frames_at_first_gop = *s->frames_pushed;
+    }
+    memcpy(s->data + s->size, data, size);
+    s->size += size;
+    return 0;
+}
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int parse_filter(const char *s, ml_filter *f)
+{
+    if (!strcmp(s, "2,0")) *f = ML_FILTER_2_0;
+    else if (!strcmp(s, "2,2")) *f = ML_FILTER_2_2;
+    else if (!strcmp(s, "4,2")) *f = ML_FILTER_4_2;
+    else if (!strcmp(s, "6,2")) *f = ML_FILTER_6_2;
+    else return 0;
+    return 1;
+}
+
+static const char *filter_name(ml_filter f)
+{
+    static const char *n[] = { "2,0", "2,2", "4,2", "6,2" };
+    return n[f];
+}
+
+int main(int argc, char **argv)
+{
+    const char *in = NULL, *topo = NULL, *name = "";
+    ml_encoder_config ec;
+    seq_reader *r;
+    char err[512];
+    uint32_t V, F = 0, cap = 64, ntri, t, frames_pushed = 0;
+    const uint32_t *tri;
+    float *seq, *dec, *tmp;
+    int i, repeat = 3, csv = 0;
+    double best_enc = 1e30, best_dec = 1e30, best_copy = 1e30;
+    counter enc_mem = { 0, 0 }, dec_mem = { 0, 0 };
+    sink out;
+    uint32_t latency_dec = 0;
+    metrics m;
+    metrics_result mr;
+
+    ml_encoder_config_default(&ec);
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--topology") && v) { topo = v; i++; }
+        else if (!strcmp(a, "--quality") && v) { ec.quality = (float)atof(v); i++; }
+        else if (!strcmp(a, "--lossless")) ec.lossless = 1;
+        else if (!strcmp(a, "--filter") && v) { if (!parse_filter(v, &ec.filter)) { fprintf(stderr, "mlbench: bad --filter %s\n", v); return 2; } i++; }
+        else if (!strcmp(a, "--levels") && v) { ec.levels = (uint32_t)atoi(v); i++; }
+        else if (!strcmp(a, "--segment") && v) { ec.segment_gops = (uint32_t)atoi(v); i++; }
+        else if (!strcmp(a, "--repeat") && v) { repeat = atoi(v); i++; }
+        else if (!strcmp(a, "--name") && v) { name = v; i++; }
+        else if (!strcmp(a, "--csv")) csv = 1;
+        else if (a[0] != '-' && !in) in = a;
+        else { fprintf(stderr, "usage: mlbench IN [--topology OBJ] [--quality Q|--lossless] [--filter n,m] [--levels N] [--segment K] [--repeat R] [--csv] [--name L]\n"); return 2; }
+    }
+    if (!in) { fprintf(stderr, "mlbench: no input\n"); return 2; }
+    if (repeat < 1) repeat = 1;
+    if (seq_reader_open(in, topo, 0, &r, err, sizeof(err)) != 0) { fprintf(stderr, "mlbench: %s\n", err); return 1; }
+    V = seq_reader_vertex_count(r);
+    tri = seq_reader_triangles(r, &ntri);
+    seq = (float *)malloc((size_t)cap * V * 3 * sizeof(float));
+    for (;;) {
+        int k;
+        if (F == cap) { cap *= 2; seq = (float *)realloc(seq, (size_t)cap * V * 3 * sizeof(float)); }
+        if (!seq) { fprintf(stderr, "mlbench: out of memory\n"); return 1; }
+        k = seq_reader_next(r, seq + (size_t)F * V * 3, err, sizeof(err));
+        if (k < 0) { fprintf(stderr, "mlbench: %s\n", err); return 1; }
+        if (k == 0) break;
+        F++;
+    }
+    dec = (float *)malloc((size_t)F * V * 3 * sizeof(float) + 1);
+    tmp = (float *)malloc((size_t)V * 3 * sizeof(float));
+
+    memset(&out, 0, sizeof(out));
+    out.frames_pushed = &frames_pushed;
+    for (i = 0; i < repeat; i++) {
+        ml_encoder *e;
+        double t0;
+        out.size = 0; out.first_gop_seen = 0; frames_pushed = 0;
+        ec.write = sink_write; ec.write_user = &out;
+        ec.allocator.alloc = count_alloc; ec.allocator.free = count_free; ec.allocator.user = &enc_mem;
+        ec.frame_count = F;
+        t0 = now();
+        if (ml_encoder_create(&ec, V, tri, ntri, &e) != ML_OK) { fprintf(stderr, "mlbench: encoder create failed\n"); return 1; }
+        for (t = 0; t < F; t++) {
+            ml_status s = ml_encoder_push_frame(e, seq + (size_t)t * V * 3);
+            frames_pushed = t + 1;
+            if (s != ML_OK) { fprintf(stderr, "mlbench: encode: %s\n", ml_status_string(s)); return 1; }
+        }
+        if (ml_encoder_finish(e) != ML_OK) { fprintf(stderr, "mlbench: finish failed\n"); return 1; }
+        ml_encoder_destroy(e);
+        t0 = now() - t0;
+        if (t0 < best_enc) best_enc = t0;
+    }
+    for (i = 0; i < repeat; i++) {
+        ml_decoder_config dc;
+        ml_decoder *d;
+        size_t pos = 0, used;
+        uint32_t n = 0;
+        double t0;
+        ml_decoder_config_default(&dc);
+        dc.allocator.alloc = count_alloc; dc.allocator.free = count_free; dc.allocator.user = &dec_mem;
+        t0 = now();
+        if (ml_decoder_create(&dc, &d) != ML_OK) return 1;
+        while (pos < out.size) {
+            /* feed in 4 KiB pieces, as a network player would */
+            size_t want = out.size - pos < 4096 ? out.size - pos : 4096;
+            ml_status s = ml_decoder_push(d, out.data + pos, want, &used);
+            if (s != ML_OK) { fprintf(stderr, "mlbench: decode: %s\n", ml_status_string(s)); return 1; }
+            pos += used;
+            while (ml_decoder_pull_frame(d, dec + (size_t)n * V * 3, NULL) == ML_OK) {
+                if (n == 0 && i == 0) latency_dec = (uint32_t)((double)pos / (double)out.size * F + 0.999);
+                n++;
+            }
+        }
+        if (ml_decoder_finish(d) != ML_OK || n != F) { fprintf(stderr, "mlbench: decode incomplete (%u of %u)\n", n, F); return 1; }
+        ml_decoder_destroy(d);
+        t0 = now() - t0;
+        if (t0 < best_dec) best_dec = t0;
+    }
+    for (i = 0; i < repeat; i++) {
+        double t0 = now();
+        for (t = 0; t < F; t++) memcpy(dec + (size_t)t * V * 3, seq + (size_t)t * V * 3, (size_t)V * 3 * sizeof(float));
+        t0 = now() - t0;
+        if (t0 < best_copy) best_copy = t0;
+    }
+    /* the memcpy overwrote dec: decode once more for the error */
+    {
+        ml_decoder_config dc;
+        ml_decoder *d;
+        size_t pos = 0, used;
+        uint32_t n = 0;
+        ml_decoder_config_default(&dc);
+        ml_decoder_create(&dc, &d);
+        while (pos < out.size) {
+            ml_decoder_push(d, out.data + pos, out.size - pos, &used);
+            pos += used;
+            while (ml_decoder_pull_frame(d, tmp, NULL) == ML_OK) {
+                memcpy(dec + (size_t)n * V * 3, tmp, (size_t)V * 3 * sizeof(float));
+                n++;
+            }
+        }
+        ml_decoder_destroy(d);
+    }
+    metrics_init(&m, V);
+    for (t = 0; t < F; t++) metrics_add_frame(&m, seq + (size_t)t * V * 3, dec + (size_t)t * V * 3);
+    metrics_get(&m, &mr);
+    {
+        double vf = (double)V * F, bpvf = 8.0 * (double)out.size / vf;
+        if (csv)
+            printf("%s,meshlift,filter=%s levels=%u segment=%u %s,%zu,%.4f,%.5f,%.4e,%.4e,%.4f,%.4f,%.1f,%.1f,%.1f,%zu,%zu,%u,%u\n",
+                   name, filter_name(ec.filter), ec.levels, ec.segment_gops,
+                   ec.lossless ? "lossless" : "", out.size, bpvf, mr.kg_error_percent, mr.rmse_over_diag,
+                   mr.max_error_over_diag, best_enc, best_dec, vf / best_enc / 1e6, vf / best_dec / 1e6,
+                   vf / best_copy / 1e6, enc_mem.peak, dec_mem.peak, out.frames_at_first_gop, latency_dec);
+        else {
+            printf("input %s: %u vertices, %u frames\n", in, V, F);
+            printf("settings: filter [%s], levels %u, segment %u GOPs, %s\n", filter_name(ec.filter), ec.levels,
+                   ec.segment_gops, ec.lossless ? "lossless" : "lossy");
+            if (!ec.lossless) printf("quality: %g\n", ec.quality);
+            printf("bytes: %zu\nbpvf: %.4f\nKG error: %.5f %%\nRMSE/diag: %.4e\nmax/diag: %.4e\n", out.size, bpvf,
+                   mr.kg_error_percent, mr.rmse_over_diag, mr.max_error_over_diag);
+            printf("encode: %.4f s, %.2f M vertex-frames/s\n", best_enc, vf / best_enc / 1e6);
+            printf("decode: %.4f s, %.2f M vertex-frames/s\n", best_dec, vf / best_dec / 1e6);
+            printf("memcpy of decoded size: %.2f M vertex-frames/s (decode is %.1fx slower)\n", vf / best_copy / 1e6, best_dec / best_copy);
+            printf("peak heap: encoder %zu bytes, decoder %zu bytes\n", enc_mem.peak, dec_mem.peak);
+            printf("latency: encoder emitted its first GOP after %u frames; decoder returned frame 0 after %u frames of input\n",
+                   out.frames_at_first_gop, latency_dec);
+        }
+    }
+    seq_reader_close(r);
+    free(seq); free(dec); free(tmp); free(out.data);
+    return 0;
+}
