@@ -25,7 +25,7 @@ TEST_BIN := $(TEST_SRC:tests/%.c=$(B)/tests/%)
 TOOL_BIN := $(TOOL_SRC:tools/%.c=$(B)/tools/%)
 BENCH_BIN := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
 
-.PHONY: all lib cli tests tools check check-warnings demo clean setup
+.PHONY: all lib cli tests tools check check-warnings demo clean setup bench
 all: $(B)/libmeshlift.a $(B)/meshlift $(TOOL_BIN) $(BENCH_BIN)
 
 $(B)/lib/%.o: lib/%.c $(wildcard lib/include/*.h lib/src/*.h)
@@ -89,6 +89,13 @@ check: setup
 demo: setup
 	$(MAKE) all
 	sh tools/demo.sh $(B)
+
+# Rate-distortion and speed against peer codecs (not part of check). DATA is the
+# folder of sequences (default ../shared/data); see bench/README.md.
+DATA ?= ../shared/data
+bench: setup
+	$(MAKE) all
+	sh bench/run.sh "$(DATA)" $(B)
 
 clean:
 	rm -rf build
