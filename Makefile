@@ -25,7 +25,7 @@ TEST_BIN := $(TEST_SRC:tests/%.c=$(B)/tests/%)
 TOOL_BIN := $(TOOL_SRC:tools/%.c=$(B)/tools/%)
 BENCH_BIN := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
 
-.PHONY: all lib cli tests tools check check-warnings demo clean setup bench
+.PHONY: all lib cli tests tools check check-warnings check-exact demo clean setup bench
 all: $(B)/libmeshlift.a $(B)/meshlift $(TOOL_BIN) $(BENCH_BIN)
 
 $(B)/lib/%.o: lib/%.c $(wildcard lib/include/*.h lib/src/*.h)
@@ -76,8 +76,19 @@ check-warnings:
 setup:
 	@sh tools/setup.sh
 
+# Bit-exact decoding across compilers and optimisation levels: the conformance
+# vectors must decode (and re-encode) identically with gcc -O0 and clang -O3.
+check-exact:
+	@mkdir -p build/exact
+	@for v in "gcc -O0" "clang -O3" "gcc -O3 -march=native"; do \
+	  echo "exact: $$v"; \
+	  $$v -std=c99 -Ilib/include -Ilib/src -Itests tests/test_vectors.c $(LIB_SRC) $(LDLIBS) -o build/exact/test_vectors || exit 1; \
+	  build/exact/test_vectors || exit 1; \
+	done
+
 check: setup
 	$(MAKE) check-warnings
+	$(MAKE) check-exact
 	$(MAKE) B=build/san CFLAGS="-O1 -g $(SAN)" tests all
 	@set -e; pass=0; fail=0; \
 	for t in $(TEST_SRC:tests/%.c=build/san/tests/%); do \

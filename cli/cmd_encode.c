@@ -25,7 +25,7 @@ static const char usage[] =
     "\n"
     "Options:\n"
     "  -o, --output FILE   the stream to write (required)\n"
-    "  --quality Q         0 to 100, higher is finer (default 75)\n"
+    "  --quality Q         0 to 100, higher is finer (default 50)\n"
     "  --lossless          exact on the quantization grid (excludes --quality)\n"
     "  --filter N,M        temporal lifting filter: 2,0 2,2 4,2 or 6,2 (default 4,2)\n"
     "  --levels N          temporal wavelet levels 0 to 8; a GOP is 2^N frames (default 4)\n"

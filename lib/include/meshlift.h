@@ -109,7 +109,8 @@ typedef struct ml_encoder_config {
     float bounds_max[3];
 
     int lossless;           /* nonzero: every quantizer step is 1 (exact on the grid) */
-    float quality;          /* 0..100, default 75; higher is finer. Ignored when lossless */
+    float quality;          /* 0..100, default 50 (KG error about 0.3% on typical
+                             * animation); higher is finer. Ignored when lossless */
 
     uint32_t fps_num;       /* frame rate as a fraction, default 30/1 */
     uint32_t fps_den;

@@ -56,7 +56,7 @@ void ml_encoder_config_default(ml_encoder_config *c)
     c->levels = 4;
     c->segment_gops = 8;
     c->grid_bits = 16;
-    c->quality = 75.0f;
+    c->quality = 50.0f;
     c->fps_num = 30;
     c->fps_den = 1;
 }

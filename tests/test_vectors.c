@@ -1,0 +1,64 @@
+/* Conformance: every vector in spec/vectors decodes to its expected integers, in
+ * one piece and byte by byte, and the encoder reproduces each vector's bytes from
+ * the same input (so any change of the bitstream shows up here and needs a new
+ * format version and new vectors). Run from the repository root. */
+#include <stdio.h>
+#include "testutil.h"
+#include "vector_set.h"
+#include "codec_util.h"
+
+static unsigned char *read_file(const char *path, size_t *size)
+{
+    FILE *f = fopen(path, "rb");
+    unsigned char *p;
+    long n;
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END); n = ftell(f); fseek(f, 0, SEEK_SET);
+    p = (unsigned char *)malloc((size_t)n + 1);
+    if (p && fread(p, 1, (size_t)n, f) != (size_t)n) { free(p); p = NULL; }
+    fclose(f);
+    *size = (size_t)n;
+    return p;
+}
+
+int main(void)
+{
+    size_t i;
+    (void)anim_make; (void)anim_free;  /* shared test helpers this test does not need */
+    for (i = 0; i < VECTOR_COUNT; i++) {
+        const vector_def *v = &vector_set[i];
+        char path[512];
+        size_t mlf_size, grid_size, k;
+        unsigned char *mlf, *grid;
+        uint32_t *tri, ntri, n = 0, V = v->gx * v->gy;
+        float *f;
+        int32_t *got;
+        mem_out m = { 0, 0, 0 };
+        anim a;
+        int same = 1;
+        snprintf(path, sizeof(path), "spec/vectors/%s.mlf", v->name);
+        mlf = read_file(path, &mlf_size);
+        snprintf(path, sizeof(path), "spec/vectors/%s.grid", v->name);
+        grid = read_file(path, &grid_size);
+        CHECK_MSG(mlf && grid, "vector %s missing", v->name);
+        if (!mlf || !grid) continue;
+        CHECK(grid_size == (size_t)v->frames * V * 12);
+        got = (int32_t *)malloc(grid_size + 4);
+        CHECK_MSG(decode_buf(mlf, mlf_size, 0, 0, NULL, got, v->frames, &n, V) == ML_OK && n == v->frames,
+                  "vector %s does not decode", v->name);
+        for (k = 0; k < grid_size / 4; k++) {
+            uint32_t u = (uint32_t)grid[4 * k] | ((uint32_t)grid[4 * k + 1] << 8) |
+                         ((uint32_t)grid[4 * k + 2] << 16) | ((uint32_t)grid[4 * k + 3] << 24);
+            if ((uint32_t)got[k] != u) { same = 0; break; }
+        }
+        CHECK_MSG(same, "vector %s decodes to other integers", v->name);
+        CHECK(decode_buf(mlf, mlf_size, 1, 0, NULL, got, v->frames, &n, V) == ML_OK && n == v->frames);
+        f = vector_frames(v, &tri, &ntri);
+        a.V = V; a.T = v->frames; a.ntri = ntri; a.tri = tri; a.xyz = f;
+        CHECK(encode_anim(&a, vector_config(v), &m) == ML_OK);
+        CHECK_MSG(m.size == mlf_size && memcmp(m.data, mlf, mlf_size) == 0,
+                  "vector %s: the encoder no longer produces these bytes (format change?)", v->name);
+        free(m.data); free(f); free(tri); free(got); free(mlf); free(grid);
+    }
+    TEST_MAIN_END("test_vectors");
+}

@@ -1,0 +1,68 @@
+/* mkvectors DIR: writes the conformance vectors of tests/vector_set.h into DIR
+ * (NAME.mlf and NAME.grid for each) and DIR/README.md listing them. Run it only when
+ * the format changes on purpose (with a new format version); the vectors are
+ * committed and tests/test_vectors.c holds the library to them. */
+#include <stdio.h>
+#include <string.h>
+#include "../tests/vector_set.h"
+#include "../tests/codec_util.h"
+
+static int write_file(const char *path, const void *data, size_t size)
+{
+    FILE *f = fopen(path, "wb");
+    if (!f) { fprintf(stderr, "mkvectors: cannot write %s\n", path); return 1; }
+    if (size && fwrite(data, 1, size, f) != size) { fclose(f); fprintf(stderr, "mkvectors: write failed: %s\n", path); return 1; }
+    return fclose(f) != 0;
+}
+
+int main(int argc, char **argv)
+{
+    size_t i;
+    char path[1024];
+    FILE *readme;
+    (void)anim_make; (void)anim_free;  /* shared test helpers this tool does not need */
+    if (argc != 2) { fprintf(stderr, "usage: mkvectors DIR\n"); return 2; }
+    snprintf(path, sizeof(path), "%s/README.md", argv[1]);
+    if (!(readme = fopen(path, "w"))) { fprintf(stderr, "mkvectors: cannot write %s\n", path); return 1; }
+    fprintf(readme, "# Conformance vectors, format version %d\n\n"
+            "Each `NAME.mlf` must decode to `NAME.grid`: the integer grid coordinates\n"
+            "(section 12 of format.md) as int32 little-endian, x y z per vertex, vertex by\n"
+            "vertex, frame by frame. Made by `tools/mkvectors.c` from `tests/vector_set.h`;\n"
+            "checked by `tests/test_vectors.c` (decode, and re-encode to identical bytes).\n\n"
+            "| vector | vertices | frames | filter | levels | segment GOPs | coding | what it covers |\n"
+            "|---|---|---|---|---|---|---|---|\n", ML_FORMAT_VERSION);
+    for (i = 0; i < VECTOR_COUNT; i++) {
+        const vector_def *v = &vector_set[i];
+        static const char *fname[] = { "[2,0]", "[2,2]", "[4,2]", "[6,2]" };
+        uint32_t *tri, ntri, n = 0, V = v->gx * v->gy;
+        float *f = vector_frames(v, &tri, &ntri);
+        mem_out m = { 0, 0, 0 };
+        anim a;
+        int32_t *grid;
+        ml_status s;
+        a.V = V; a.T = v->frames; a.ntri = ntri; a.tri = tri; a.xyz = f;
+        if ((s = encode_anim(&a, vector_config(v), &m)) != ML_OK) { fprintf(stderr, "mkvectors: %s: %s\n", v->name, ml_status_string(s)); return 1; }
+        grid = (int32_t *)malloc(((size_t)v->frames * V * 3 + 1) * sizeof(int32_t));
+        s = decode_buf(m.data, m.size, 0, 0, NULL, grid, v->frames, &n, V);
+        if (s != ML_OK || n != v->frames) { fprintf(stderr, "mkvectors: %s does not decode\n", v->name); return 1; }
+        snprintf(path, sizeof(path), "%s/%s.mlf", argv[1], v->name);
+        if (write_file(path, m.data, m.size)) return 1;
+        snprintf(path, sizeof(path), "%s/%s.grid", argv[1], v->name);
+        /* int32 little-endian whatever the host */
+        {
+            size_t k, count = (size_t)v->frames * V * 3;
+            unsigned char *le = (unsigned char *)malloc(count * 4 + 1);
+            for (k = 0; k < count; k++) {
+                uint32_t u = (uint32_t)grid[k];
+                le[4 * k] = (unsigned char)u; le[4 * k + 1] = (unsigned char)(u >> 8);
+                le[4 * k + 2] = (unsigned char)(u >> 16); le[4 * k + 3] = (unsigned char)(u >> 24);
+            }
+            if (write_file(path, le, count * 4)) return 1;
+            free(le);
+        }
+        fprintf(readme, "| %s | %u | %u | %s | %u | %u | %s | %s |\n", v->name, V, v->frames, fname[v->filter],
+                v->levels, v->segment_gops, v->lossless ? "lossless" : "lossy", v->what);
+        free(grid); free(m.data); free(f); free(tri);
+    }
+    return fclose(readme) != 0;
+}
