@@ -9,6 +9,7 @@
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 static const char *const command_name = "decode";
 
@@ -101,5 +102,8 @@ int cmd_decode(int argc, char **argv)
         return cli_usage_error(command_name, "expected one input stream (a .mlf file or '-')");
     if (!output)
         return cli_usage_error(command_name, "missing the output: -o OUT (a folder or a .pc2 file)");
+    if (strcmp(output, "-") == 0)
+        return cli_usage_error(command_name, "frames cannot be written to standard output; "
+                               "name a folder or a .pc2 file");
     return run_decode(positional[0], output, force);
 }

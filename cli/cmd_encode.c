@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static const char *const command_name = "encode";
 
@@ -24,7 +25,7 @@ static const char usage[] =
     "of their names), a .pc2 point cache with --topology, a single .obj, or a .mlf.\n"
     "\n"
     "Options:\n"
-    "  -o, --output FILE   the stream to write (required)\n"
+    "  -o, --output FILE   the stream to write (required; '-' for standard output)\n"
     "  --quality Q         0 to 100, higher is finer (default 50)\n"
     "  --lossless          exact on the quantization grid (excludes --quality)\n"
     "  --filter N,M        temporal lifting filter: 2,0 2,2 4,2 or 6,2 (default 4,2)\n"
@@ -176,19 +177,62 @@ static int scan_bounds(const encode_args *a, ml_encoder_config *config, char *er
     return got < 0 ? -1 : 0;
 }
 
-static void describe_push_error(const encode_args *a, ml_status status, uint32_t frame,
-                                const file_sink *sink, char *err, size_t errlen)
+/* The vertex of xyz farthest outside the box lo..hi (for a range error: the
+ * encoder says a coordinate is off its grid, this says which one most likely is).
+ * Returns vertex_count if every vertex is inside. */
+static uint32_t farthest_outside(const float *xyz, uint32_t vertex_count, const float lo[3],
+                                 const float hi[3])
 {
-    const char *in = cli_display_name(a->input);
-    if (status == ML_ERR_RANGE)
-        cli_set_error(err, errlen, "%s: frame %lu: %s; the grid comes from the first frame "
-                      "unless --bounds is given (try --bounds auto)", in, (unsigned long)frame,
-                      ml_status_string(status));
-    else if (status == ML_ERR_WRITE)
+    uint32_t i, worst = vertex_count;
+    double worst_distance = 0.0;
+    int c;
+    for (i = 0; i < vertex_count; i++)
+        for (c = 0; c < 3; c++) {
+            double v = xyz[3 * (size_t)i + c];
+            double d = v < lo[c] ? lo[c] - v : v > hi[c] ? v - hi[c] : 0.0;
+            if (d > worst_distance) {
+                worst_distance = d;
+                worst = i;
+            }
+        }
+    return worst;
+}
+
+static void bounds_of(const float *xyz, uint32_t vertex_count, float lo[3], float hi[3])
+{
+    uint32_t i;
+    int c;
+    for (c = 0; c < 3; c++)
+        lo[c] = hi[c] = xyz[c];
+    for (i = 1; i < vertex_count; i++)
+        for (c = 0; c < 3; c++) {
+            float v = xyz[3 * (size_t)i + c];
+            if (v < lo[c]) lo[c] = v;
+            if (v > hi[c]) hi[c] = v;
+        }
+}
+
+static void describe_push_error(const encode_args *a, seq_reader *reader, ml_status status,
+                                uint32_t frame, const float *xyz, const float lo[3],
+                                const float hi[3], const file_sink *sink, char *err, size_t errlen)
+{
+    const char *source = reader ? seq_reader_frame_source(reader) : cli_display_name(a->input);
+    if (status == ML_ERR_RANGE) {
+        uint32_t vertices = seq_reader_vertex_count(reader);
+        uint32_t v = farthest_outside(xyz, vertices, lo, hi);
+        char where[160] = "";
+        if (v < vertices)
+            snprintf(where, sizeof where, " (vertex %lu is at %g %g %g)", (unsigned long)v + 1,
+                     xyz[3 * (size_t)v], xyz[3 * (size_t)v + 1], xyz[3 * (size_t)v + 2]);
+        cli_set_error(err, errlen, "%s: frame %lu: %s%s; the grid comes from %s (try --bounds auto)",
+                      source, (unsigned long)frame, ml_status_string(status), where,
+                      a->bounds ? "--bounds" : "the first frame unless --bounds is given");
+    } else if (status == ML_ERR_WRITE) {
         cli_set_error(err, errlen, "%s: write error: %s", a->output, strerror(sink->saved_errno));
-    else
-        cli_set_error(err, errlen, "%s: encoding frame %lu failed: %s", in, (unsigned long)frame,
-                      ml_status_string(status));
+    } else {
+        cli_set_error(err, errlen, "%s: encoding frame %lu failed: %s", source,
+                      (unsigned long)frame, ml_status_string(status));
+    }
 }
 
 static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_bounds)
@@ -203,6 +247,8 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
     const uint32_t *triangles;
     uint32_t vertices, triangle_count, frames = 0, num, den;
     int got, result = CLI_EXIT_ERROR;
+    float lo[3], hi[3];
+    int to_stdout = strcmp(a->output, "-") == 0;
     progress prog;
 
     memset(&staged, 0, sizeof staged);
@@ -224,9 +270,15 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
         goto done;
     }
 
-    if (staged_output_begin(&staged, a->output, 0, a->force, err, sizeof err) != 0)
+    if (to_stdout) {
+        /* A pipe cannot be staged: a failure leaves a stream the reader will find
+         * truncated, which is the best a pipe allows. */
+        sink.file = stdout;
+    } else if (staged_output_begin(&staged, a->output, 0, a->force, err, sizeof err) != 0) {
         goto done;
-    sink.file = fopen(staged.temp_path, "wb");
+    } else {
+        sink.file = fopen(staged.temp_path, "wb");
+    }
     if (!sink.file) {
         cli_set_error(err, sizeof err, "%s: cannot write the temporary file: %s", a->output,
                       strerror(errno));
@@ -243,9 +295,17 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
 
     progress_begin(&prog, "encoding");
     while ((got = seq_reader_next(reader, xyz, err, sizeof err)) == 1) {
+        if (frames == 0) {
+            if (config->use_bounds) {
+                memcpy(lo, config->bounds_min, sizeof lo);
+                memcpy(hi, config->bounds_max, sizeof hi);
+            } else {
+                bounds_of(xyz, vertices, lo, hi);
+            }
+        }
         status = ml_encoder_push_frame(encoder, xyz);
         if (status != ML_OK) {
-            describe_push_error(a, status, frames, &sink, err, sizeof err);
+            describe_push_error(a, reader, status, frames, xyz, lo, hi, &sink, err, sizeof err);
             got = -1;
             break;
         }
@@ -261,18 +321,20 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
     }
     status = ml_encoder_finish(encoder);
     if (status != ML_OK) {
-        describe_push_error(a, status, frames, &sink, err, sizeof err);
+        describe_push_error(a, reader, status, frames, xyz, lo, hi, &sink, err, sizeof err);
         goto done;
     }
-    got = fclose(sink.file);
+    got = to_stdout ? fflush(stdout) : fclose(sink.file);
     sink.file = NULL;
     if (got != 0) {
         cli_set_error(err, sizeof err, "%s: write error: %s", a->output, strerror(errno));
         goto done;
     }
-    if (staged_output_commit(&staged, err, sizeof err) != 0)
+    if (!to_stdout && staged_output_commit(&staged, err, sizeof err) != 0)
         goto done;
-    printf("%s: %lu frames, %lu vertices, %llu bytes, %.4f bpvf\n", a->output,
+    /* With the stream on stdout, the summary goes to stderr. */
+    fprintf(to_stdout ? stderr : stdout, "%s: %lu frames, %lu vertices, %llu bytes, %.4f bpvf\n",
+            to_stdout ? "<stdout>" : a->output,
            (unsigned long)frames, (unsigned long)vertices, (unsigned long long)sink.bytes,
            8.0 * (double)sink.bytes / ((double)vertices * (double)frames));
     result = CLI_EXIT_OK;
@@ -281,7 +343,7 @@ done:
     if (result != CLI_EXIT_OK)
         cli_print_error(command_name, err);
     ml_encoder_destroy(encoder);
-    if (sink.file)
+    if (sink.file && sink.file != stdout)
         fclose(sink.file);
     staged_output_abort(&staged);
     seq_reader_close(reader);
@@ -323,6 +385,9 @@ int cmd_encode(int argc, char **argv)
     a.input = positional[0];
     if (!a.output)
         return cli_usage_error(command_name, "missing the output: -o OUT.mlf");
+    if (strcmp(a.output, "-") == 0 && isatty(STDOUT_FILENO))
+        return cli_usage_error(command_name, "-o - writes a binary stream to standard output, "
+                               "which is a terminal here; redirect it or name a file");
 
     ml_encoder_config_default(&config);
     status = configure(&a, &config, &auto_bounds);

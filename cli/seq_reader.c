@@ -17,6 +17,7 @@ typedef enum input_kind { INPUT_OBJ_FOLDER, INPUT_OBJ_FILE, INPUT_PC2, INPUT_MLF
 
 struct seq_reader {
     input_kind kind;
+    char *name;               /* the input as named in messages */
     uint32_t vertex_count;
     uint32_t frame_count;     /* 0 = unknown */
     uint32_t frames_read;
@@ -169,6 +170,13 @@ int seq_reader_open(const char *path, const char *topology_path, unsigned flags,
         return -1;
     }
     r->kind = kind;
+    r->name = malloc(strlen(cli_display_name(path)) + 1);
+    if (!r->name) {
+        free(r);
+        cli_set_error(err, errlen, "%s: out of memory", cli_display_name(path));
+        return -1;
+    }
+    strcpy(r->name, cli_display_name(path));
     switch (kind) {
     case INPUT_OBJ_FOLDER:
         status = open_obj_folder(r, path, err, errlen);
@@ -214,6 +222,16 @@ int seq_reader_fps(const seq_reader *reader, uint32_t *num, uint32_t *den)
     *num = reader->fps_num;
     *den = reader->fps_den;
     return 1;
+}
+
+const char *seq_reader_frame_source(seq_reader *reader)
+{
+    if (reader->kind == INPUT_OBJ_FOLDER && reader->frames_read > 0) {
+        const char *path = frame_folder_path(&reader->folder, reader->frames_read - 1);
+        if (path)
+            return path;
+    }
+    return reader->name;
 }
 
 const char *seq_reader_kind_name(const seq_reader *reader)
@@ -268,5 +286,6 @@ void seq_reader_close(seq_reader *r)
     frame_folder_close(&r->folder);
     pc2_reader_close(r->pc2);
     mlf_source_close(r->mlf);
+    free(r->name);
     free(r);
 }

@@ -40,6 +40,10 @@ const char *seq_reader_kind_name(const seq_reader *reader);
  * 0 after the last one, -1 on an error (with the file, and line for OBJ). */
 int seq_reader_next(seq_reader *reader, float *xyz, char *err, size_t errlen);
 
+/* The file the last frame came from, for messages about that frame: the frame's
+ * OBJ for a folder, else the input itself. Valid until the next call. */
+const char *seq_reader_frame_source(seq_reader *reader);
+
 /* Frames returned so far. */
 uint32_t seq_reader_frames_read(const seq_reader *reader);
 

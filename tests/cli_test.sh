@@ -174,6 +174,12 @@ if [ "$rc" -eq 0 ] && [ "$(kg "$T/out")" = "0.000000" ]; then
 else
     bad "folder and .pc2 decodes are identical" "$(errtext) $(kg "$T/out")"
 fi
+"$ML" encode "$S.pc2" --topology "$S.obj" -o - 2>/dev/null | "$ML" decode - -o "$T/piped.pc2" >/dev/null 2>"$T/err"
+if [ $? -eq 0 ] && cmp "$T/dec.pc2" "$T/piped.pc2" >/dev/null 2>&1; then
+    ok "encode to standard output piped into decode"
+else
+    bad "encode to standard output piped into decode" "$(errtext)"
+fi
 check "decode leaves no temporary files" no_leftovers "$T"
 
 # ---------------------------------------------------------------- info
@@ -365,6 +371,7 @@ expect_rc 2 "missing -o" "$ML" encode "$F"
 expect_rc 2 "option without its value" "$ML" encode "$F" -o
 expect_rc 2 "two inputs to decode" "$ML" decode "$T/folder.mlf" "$T/pc2.mlf" -o "$T/x"
 expect_rc 2 "compare needs two inputs" "$ML" compare "$S.pc2"
+expect_rc 2 "decode cannot write frames to standard output" "$ML" decode "$T/folder.mlf" -o -
 run "$ML" encode "$F" -o "$T/x.mlf" --levels 12
 if grep -- '--levels' "$T/err" >/dev/null; then ok "usage error names the flag"; else bad "usage error names the flag" "$(errtext)"; fi
 if [ ! -e "$T/x.mlf" ]; then ok "usage errors write nothing"; else bad "usage errors write nothing"; fi
