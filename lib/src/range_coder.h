@@ -1,5 +1,5 @@
-/* Adaptive binary range coder (carry-propagating, 32-bit range, 12-bit probabilities,
- * LZMA-style byte output). Each adaptive bit has a probability of zero p/4096 that
+/* Adaptive binary range coder (carry-propagating, 32-bit range, 15-bit probabilities,
+ * LZMA-style byte output). Each adaptive bit has a probability of zero p/32768 that
  * moves 1/32 of the way toward each coded bit. Bypass bits cost exactly one bit.
  * The exact arithmetic is normative: spec/format.md, "Range decoder". */
 #ifndef ML_RANGE_CODER_H
@@ -9,7 +9,7 @@
 #include <stdint.h>
 #include "buffer.h"
 
-#define ML_PROB_BITS 12
+#define ML_PROB_BITS 15
 #define ML_PROB_INIT (1u << (ML_PROB_BITS - 1))
 #define ML_PROB_SHIFT 5
 

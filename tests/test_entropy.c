@@ -1,0 +1,137 @@
+/* Entropy coder: adaptive bits and bypass bits round-trip for every probability
+ * regime, the coded size approaches the source entropy, coefficient arrays of every
+ * shape (all zero, sparse, heavy-tailed, the largest magnitude) round-trip exactly,
+ * and corrupt input never decodes out of range. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "testutil.h"
+#include "coef_coder.h"
+#include "range_coder.h"
+
+static void test_bits(void)
+{
+    const ml_allocator a = ml_allocator_resolve(NULL);
+    const double p1s[] = { 0.001, 0.05, 0.3, 0.5, 0.9, 0.999 };
+    size_t k;
+    uint64_t rng = 99;
+    for (k = 0; k < sizeof(p1s) / sizeof(p1s[0]); k++) {
+        enum { N = 200000 };
+        static unsigned char bits[N];
+        static uint32_t byp[N];
+        ml_buffer out;
+        ml_range_encoder e;
+        ml_range_decoder d;
+        ml_prob pe = ML_PROB_INIT, pd = ML_PROB_INIT;
+        double h = -(p1s[k] * log2(p1s[k]) + (1 - p1s[k]) * log2(1 - p1s[k]));
+        int i, ok = 1;
+        ml_buffer_init(&out, &a);
+        ml_renc_init(&e, &out);
+        for (i = 0; i < N; i++) {
+            bits[i] = (unsigned char)((double)(test_rng_next(&rng) >> 11) / 9007199254740992.0 < p1s[k]);
+            ml_renc_bit(&e, &pe, bits[i]);
+            if ((i & 63) == 0) { byp[i] = (uint32_t)(test_rng_next(&rng) >> 40) & 0xFFFFF; ml_renc_bypass(&e, byp[i], 20); }
+        }
+        ml_renc_flush(&e);
+        /* Near the source entropy plus the bypass bits. An estimator that moves 1/32
+         * toward each bit pays for its own noise: a few percent at moderate skew, more
+         * where the probability floor (31/32768) and the noise meet at extreme skew. */
+        {
+            double tol = (p1s[k] < 0.01 || p1s[k] > 0.99) ? 1.15 : 1.06;
+            CHECK_MSG(8.0 * out.size <= N * h * tol + (N / 64 + 1) * 20 + 64, "p=%g: %zu bytes for entropy %.0f bits",
+                      p1s[k], out.size, N * h);
+        }
+        ml_rdec_init(&d, out.data, out.size);
+        for (i = 0; i < N && ok; i++) {
+            if (ml_rdec_bit(&d, &pd) != bits[i]) ok = 0;
+            if ((i & 63) == 0 && ml_rdec_bypass(&d, 20) != byp[i]) ok = 0;
+        }
+        CHECK_MSG(ok, "bits round trip at p=%g", p1s[k]);
+        CHECK(d.overrun == 0 && d.pos == out.size);
+        ml_buffer_free(&out);
+    }
+}
+
+static void roundtrip_array(const int32_t *v, uint32_t n, const char *what)
+{
+    const ml_allocator a = ml_allocator_resolve(NULL);
+    ml_buffer out;
+    ml_range_encoder e;
+    ml_range_decoder d;
+    ml_coef_model me, md;
+    int32_t *got = (int32_t *)malloc((n + 1) * sizeof(int32_t) * 2);
+    ml_buffer_init(&out, &a);
+    ml_coef_model_init(&me);
+    ml_coef_model_init(&md);
+    ml_renc_init(&e, &out);
+    ml_coef_encode(&e, &me, v, 1, n);
+    /* a second array with stride 2, reusing the adapted model */
+    ml_coef_encode(&e, &me, v, 2, n / 2);
+    ml_renc_flush(&e);
+    ml_rdec_init(&d, out.data, out.size);
+    CHECK(ml_coef_decode(&d, &md, got, 1, n));
+    CHECK_MSG(memcmp(got, v, n * sizeof(int32_t)) == 0, "array round trip: %s", what);
+    CHECK(ml_coef_decode(&d, &md, got, 2, n / 2));
+    {
+        uint32_t i, ok = 1;
+        for (i = 0; i < n / 2; i++) if (got[2 * i] != v[2 * i]) ok = 0;
+        CHECK_MSG(ok, "strided array round trip: %s", what);
+    }
+    CHECK(d.overrun == 0 && d.pos == out.size);
+    free(got);
+    ml_buffer_free(&out);
+}
+
+static void test_arrays(void)
+{
+    enum { N = 5000 };
+    static int32_t v[N];
+    uint64_t rng = 7;
+    uint32_t i;
+    memset(v, 0, sizeof(v));
+    roundtrip_array(v, N, "all zero");
+    v[N - 1] = -1;
+    roundtrip_array(v, N, "one value at the end");
+    for (i = 0; i < N; i++) v[i] = (test_rng_next(&rng) % 10 == 0) ? (int32_t)(test_rng_next(&rng) % 7) - 3 : 0;
+    roundtrip_array(v, N, "sparse small");
+    for (i = 0; i < N; i++) {
+        double u = (double)((test_rng_next(&rng) >> 11) + 1) / 9007199254740993.0;
+        int32_t m = (int32_t)floor(-log(u) * 40.0);
+        v[i] = (test_rng_next(&rng) & 1) ? m : -m;
+    }
+    roundtrip_array(v, N, "laplacian");
+    for (i = 0; i < N; i++) v[i] = (int32_t)(test_rng_next(&rng) % (2u * (ML_COEF_MAX - 1) + 1)) - (ML_COEF_MAX - 1);
+    v[0] = ML_COEF_MAX - 1; v[1] = -(ML_COEF_MAX - 1); v[2] = 2; v[3] = -2;
+    roundtrip_array(v, N, "uniform up to the largest magnitude");
+    roundtrip_array(v, 1, "single value");
+}
+
+/* Random bytes as coded data: decoding terminates and never yields a value beyond
+ * ML_COEF_MAX (it fails instead). */
+static void test_garbage(void)
+{
+    uint64_t rng = 3;
+    int trial;
+    for (trial = 0; trial < 200; trial++) {
+        unsigned char buf[64];
+        int32_t out[1000];
+        ml_range_decoder d;
+        ml_coef_model m;
+        size_t i;
+        int ok;
+        for (i = 0; i < sizeof(buf); i++) buf[i] = (unsigned char)test_rng_next(&rng);
+        ml_coef_model_init(&m);
+        ml_rdec_init(&d, buf, sizeof(buf));
+        ok = ml_coef_decode(&d, &m, out, 1, 1000);
+        if (ok)
+            for (i = 0; i < 1000; i++) CHECK(out[i] < ML_COEF_MAX && out[i] > -ML_COEF_MAX);
+    }
+}
+
+int main(void)
+{
+    test_bits();
+    test_arrays();
+    test_garbage();
+    TEST_MAIN_END("test_entropy");
+}
