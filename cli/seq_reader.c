@@ -59,8 +59,11 @@ static int detect_kind(const char *path, input_kind *kind, char *err, size_t err
         return 0;
     }
     /* Any other name: a PC2 is recognised by its magic, the rest goes to the
-     * decoder, which rejects what is not a meshlift stream by its signature. */
+     * decoder, which rejects what is not a meshlift stream by its signature. A pipe
+     * or device is never sniffed: the bytes read would be lost to the decoder. */
     *kind = INPUT_MLF;
+    if (!S_ISREG(st.st_mode))
+        return 0;
     file = fopen(path, "rb");
     if (!file) {
         cli_set_error(err, errlen, "%s: cannot open: %s", path, strerror(errno));
