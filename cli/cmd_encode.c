@@ -18,28 +18,41 @@
 
 static const char *const command_name = "encode";
 
-static const char usage[] =
-    "Usage: meshlift encode IN -o OUT.mlf [options]\n"
-    "\n"
-    "Compresses an animation. IN is a folder of OBJ frames (taken in the numeric order\n"
-    "of their names), a .pc2 point cache with --topology, a single .obj, or a .mlf.\n"
-    "\n"
-    "Options:\n"
-    "  -o, --output FILE   the stream to write (required; '-' for standard output)\n"
-    "  --quality Q         0 to 100, higher is finer (default 50)\n"
-    "  --lossless          exact on the quantization grid (excludes --quality)\n"
-    "  --filter N,M        temporal lifting filter: 2,0 2,2 4,2 or 6,2 (default 4,2)\n"
-    "  --levels N          temporal wavelet levels 0 to 8; a GOP is 2^N frames (default 4)\n"
-    "  --segment K         a segment that decodes on its own every K GOPs\n"
-    "                      (0: the whole stream is one segment; default: the library's)\n"
-    "  --bits B            quantization grid bits, 4 to 24 (default 16)\n"
-    "  --bounds auto|X0,Y0,Z0,X1,Y1,Z1\n"
-    "                      grid bounds: 'auto' scans every frame first (not for stdin);\n"
-    "                      default: the first frame's bounds with the library's headroom\n"
-    "  --fps F             frame rate: 30, 29.97 or 30000/1001 (default: from IN, else 30)\n"
-    "  --topology FILE     OBJ whose faces a .pc2 input uses (its first frame)\n"
-    "  --force             replace OUT if it exists\n"
-    "  -h, --help          show this help\n";
+/* The defaults shown are the library's own, so the help never goes stale. */
+static void print_usage(FILE *out)
+{
+    ml_encoder_config d;
+    const char *filter;
+    ml_encoder_config_default(&d);
+    filter = ml_filter_name(d.filter);
+    fprintf(out,
+            "Usage: meshlift encode IN -o OUT.mlf [options]\n"
+            "\n"
+            "Compresses an animation. IN is a folder of OBJ frames (taken in the numeric order\n"
+            "of their names), a .pc2 point cache with --topology, a single .obj, or a .mlf.\n"
+            "\n"
+            "Options:\n"
+            "  -o, --output FILE   the stream to write (required; '-' for standard output)\n"
+            "  --quality Q         0 to 100, higher is finer (default %g)\n"
+            "  --lossless          exact on the quantization grid (excludes --quality)\n"
+            "  --filter N,M        temporal lifting filter: %s (default %s)\n"
+            "  --levels N          temporal wavelet levels 0 to %d; a GOP is 2^N frames (default %lu)\n"
+            "  --segment K         a segment that decodes on its own every K GOPs\n"
+            "                      (0: the whole stream is one segment; default %lu)\n"
+            "  --bits B            quantization grid bits, %d to %d (default %lu)\n"
+            "  --bounds auto|X0,Y0,Z0,X1,Y1,Z1\n"
+            "                      grid bounds: 'auto' scans every frame first (not for stdin);\n"
+            "                      default: the first frame's bounds, with headroom\n"
+            "  --fps F             frame rate: 30, 29.97 or 30000/1001\n"
+            "                      (default: from IN, else %lu/%lu)\n"
+            "  --topology FILE     OBJ whose faces a .pc2 input uses (its first frame)\n"
+            "  --force             replace OUT if it exists\n"
+            "  -h, --help          show this help\n",
+            d.quality, ml_filter_choices(), filter ? filter : "?", ML_MAX_LEVELS,
+            (unsigned long)d.levels, (unsigned long)d.segment_gops, ML_MIN_GRID_BITS,
+            ML_MAX_GRID_BITS, (unsigned long)d.grid_bits, (unsigned long)d.fps_num,
+            (unsigned long)d.fps_den);
+}
 
 typedef struct encode_args {
     const char *input, *output, *topology;
@@ -288,7 +301,7 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
     config->write_user = &sink;
     status = ml_encoder_create(config, vertices, triangles, triangle_count, &encoder);
     if (status != ML_OK) {
-        cli_set_error(err, sizeof err, "%s: the encoder refused the mesh or the settings: %s",
+        cli_set_error(err, sizeof err, "%s: the encoder refused this mesh or these settings: %s",
                       cli_display_name(a->input), ml_status_string(status));
         goto done;
     }
@@ -375,7 +388,7 @@ int cmd_encode(int argc, char **argv)
     parsed = cli_parse_args(command_name, argc, argv, options, sizeof options / sizeof options[0],
                             positional, 1, &count);
     if (parsed == CLI_ARGS_HELP) {
-        fputs(usage, stdout);
+        print_usage(stdout);
         return CLI_EXIT_OK;
     }
     if (parsed != CLI_ARGS_OK)
