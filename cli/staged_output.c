@@ -146,7 +146,6 @@ int staged_output_begin(staged_output *out, const char *final_path, int is_folde
     char *dir, *base;
 
     memset(out, 0, sizeof *out);
-    out->final_path = out->temp_path = NULL;
     out->is_folder = is_folder;
     out->force = force;
 

@@ -381,7 +381,6 @@ static void check_pc2_error(const char *name, const char *what)
 static void test_pc2_errors(void)
 {
     pc2_reader *r = NULL;
-    float xyz[3];
     char err[CLI_ERR_SIZE] = "";
 
     write_pc2_raw("magic.pc2", "POINTCACHE3\0", 1, 1, 1, 12);
@@ -424,7 +423,6 @@ static void test_pc2_errors(void)
         CHECK_MSG(contains(err, "point 1") && contains(err, "finite"), "%s", err);
         pc2_reader_close(r);
     }
-    (void)xyz;
 }
 
 /* ------------------------------------------------------------------ sequence reader */
