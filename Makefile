@@ -55,7 +55,7 @@ $(B)/tools/%: tools/%.c $(B)/libmeshlift.a
 # Benchmark programs use the CLI's readers and metrics.
 $(B)/bench/%: bench/%.c $(B)/libmeshlift.a $(filter-out $(B)/cli/main.o,$(CLI_OBJ))
 	@mkdir -p $(dir $@)
-	$(CC) $(CLI_CFLAGS) -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS)
+	$(CC) $(CLI_CFLAGS) -Ilib/src -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS)
 
 tests: $(TEST_BIN)
 tools: $(TOOL_BIN)

@@ -1,7 +1,9 @@
 /* Conformance: every vector in spec/vectors decodes to its expected integers, in
- * one piece and byte by byte, and the encoder reproduces each vector's bytes from
- * the same input (so any change of the bitstream shows up here and needs a new
- * format version and new vectors). Run from the repository root. */
+ * one piece and byte by byte (so old streams keep decoding). The encoder must also
+ * reproduce the lossless vectors' bytes from the same input: there it has no
+ * choice to make, so a difference means the bitstream changed (a new format
+ * version and new vectors). Lossy vectors are free to be encoded better.
+ * Run from the repository root. */
 #include <stdio.h>
 #include "testutil.h"
 #include "vector_set.h"
@@ -56,8 +58,9 @@ int main(void)
         f = vector_frames(v, &tri, &ntri);
         a.V = V; a.T = v->frames; a.ntri = ntri; a.tri = tri; a.xyz = f;
         CHECK(encode_anim(&a, vector_config(v), &m) == ML_OK);
-        CHECK_MSG(m.size == mlf_size && memcmp(m.data, mlf, mlf_size) == 0,
-                  "vector %s: the encoder no longer produces these bytes (format change?)", v->name);
+        if (v->lossless)
+            CHECK_MSG(m.size == mlf_size && memcmp(m.data, mlf, mlf_size) == 0,
+                      "vector %s: the encoder no longer produces these bytes (format change?)", v->name);
         free(m.data); free(f); free(tri); free(got); free(mlf); free(grid);
     }
     TEST_MAIN_END("test_vectors");

@@ -82,10 +82,31 @@ typedef enum ml_filter {
 } ml_filter;
 
 #define ML_MAX_LEVELS 8
+#define ML_MAX_SEGMENT_GOPS (1u << 24)
 #define ML_MIN_GRID_BITS 4
 #define ML_MAX_GRID_BITS 20
 
 /* ---------------------------------------------------------------- encoder */
+
+/* What the encoder aims for; the bit allocation chooses every subband's quantizer
+ * step to meet it with the least rate (or the least error for a rate). */
+typedef enum ml_target {
+    ML_TARGET_QUALITY = 0,  /* the `quality` field: a fixed rate-distortion slope */
+    ML_TARGET_RATE = 1,     /* target_value bits per vertex per frame, every byte of the
+                             * stream counted (the fixed chunks are shared over
+                             * frame_count frames, or the first segment if unknown) */
+    ML_TARGET_KG_ERROR = 2, /* target_value percent KG error (Karni & Gotsman), held on
+                             * every GOP so quality is even over time */
+    ML_TARGET_RMSE = 3,     /* target_value RMSE over the first frame's bounding-box diagonal */
+    ML_TARGET_LAMBDA = 4    /* target_value a fixed Lagrange multiplier in squared grid
+                             * units per bit (as ml_encoder_analysis_lambda gives) */
+} ml_target;
+
+/* How quantizer steps are chosen. */
+typedef enum ml_allocation {
+    ML_ALLOCATION_RD = 0,   /* Lagrangian allocation over the subbands' rate-distortion curves */
+    ML_ALLOCATION_RULE = 1  /* the first version's fixed per-level rule from `quality` (for comparison) */
+} ml_allocation;
 
 /* Receives encoded bytes. Return 0 on success, nonzero to abort encoding (the
  * encoder call then returns ML_ERR_WRITE). */
@@ -98,7 +119,8 @@ typedef struct ml_encoder_config {
 
     ml_filter filter;       /* default ML_FILTER_4_2 */
     uint32_t levels;        /* 0..ML_MAX_LEVELS, default 4; a GOP is 2^levels frames */
-    uint32_t segment_gops;  /* a segment (decodable on its own) every K GOPs; 0 = one segment */
+    uint32_t segment_gops;  /* a segment (decodable on its own, for seeking) every K GOPs,
+                             * 0..ML_MAX_SEGMENT_GOPS, default 8; 0 = one segment */
 
     uint32_t grid_bits;     /* ML_MIN_GRID_BITS..ML_MAX_GRID_BITS, default 16: the first
                              * frame's (or the bounds') largest extent spans 2^bits - 2
@@ -116,7 +138,11 @@ typedef struct ml_encoder_config {
     uint32_t fps_den;
     uint32_t frame_count;   /* frames the caller will push, written in the header; 0 = unknown */
 
-    uint8_t reserved[64];   /* must be zero; room to grow without breaking the ABI */
+    ml_target target;       /* default ML_TARGET_QUALITY */
+    ml_allocation allocation; /* default ML_ALLOCATION_RD */
+    double target_value;    /* for targets other than quality; must be > 0 */
+
+    uint8_t reserved[48];   /* must be zero; room to grow without breaking the ABI */
 } ml_encoder_config;
 
 typedef struct ml_encoder ml_encoder;
@@ -232,7 +258,9 @@ ml_status ml_decoder_pull_frame_grid(ml_decoder *decoder, int32_t *xyz, uint32_t
  * end chunk). Frames already reconstructible can still be pulled afterwards. */
 ml_status ml_decoder_finish(ml_decoder *decoder);
 
-/* Byte offset in the input of the last error's chunk (for messages), or 0. */
+/* Byte offset in the input where the last error lies, for messages: the start of
+ * the chunk that failed; for a truncation, the start of the unfinished chunk (or
+ * the end of input when it stopped between chunks); 0 for a bad signature. */
 uint64_t ml_decoder_error_offset(const ml_decoder *decoder);
 
 /* Frees the decoder. Accepts NULL. */

@@ -90,3 +90,68 @@ int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t str
     }
     return 1;
 }
+
+/* Decision costs -log2(probability) for p sampled every 2^6 of its 15 bits: 512
+ * probabilities x {0, 1}. The caller owns the table, so the library keeps no
+ * mutable global state. */
+#include <math.h>
+
+static double bit_cost(ml_prob p, int bit)
+{
+    double q = bit ? (double)((1u << ML_PROB_BITS) - p) : (double)p;
+    return -log2(q / (double)(1u << ML_PROB_BITS));
+}
+
+/* Updates a probability as the coder does and returns the decision's cost. */
+static double cost_bit(ml_prob *p, int bit, const float *table)
+{
+    double c = table[((unsigned)*p >> 6) * 2 + (bit ? 1 : 0)];
+    if (!bit) *p = (ml_prob)(*p + (((1u << ML_PROB_BITS) - *p) >> ML_PROB_SHIFT));
+    else *p = (ml_prob)(*p - (*p >> ML_PROB_SHIFT));
+    return c;
+}
+
+void ml_coef_cost_table_init(float t[ML_COST_TABLE_SIZE])
+{
+    unsigned i;
+    for (i = 0; i < 512; i++) {
+        ml_prob p = (ml_prob)(i * 64 + 32);
+        t[2 * i] = (float)bit_cost(p, 0);
+        t[2 * i + 1] = (float)bit_cost(p, 1);
+    }
+}
+
+double ml_coef_cost(ml_coef_model *m, const float *table, const int32_t *vals, size_t stride,
+                    uint32_t n, uint32_t step, uint32_t rounding)
+{
+#define v(i) vals[(size_t)(i) * stride]
+    uint32_t i, a = 0, b = 0;
+    int32_t prev = 0;
+    double bits = 0.0;
+    int any = 0;
+    for (i = 0; i < n; i++) if ((uint64_t)mag(v(i)) + rounding >= step) { any = 1; break; }
+    bits += cost_bit(&m->all_zero, any, table);
+    if (!any) return bits;
+    for (i = 0; i < n; i++) {
+        const uint32_t q = (uint32_t)(((uint64_t)mag(v(i)) + rounding) / step);
+        const int cls = ctx_class(a + b);
+        bits += cost_bit(&m->zero[cls], q != 0, table);
+        if (q) {
+            bits += cost_bit(&m->sign[sign_ctx(prev)], v(i) < 0, table);
+            bits += cost_bit(&m->gt1[cls], q > 1, table);
+            if (q > 1) {
+                uint32_t val = q - 1;
+                int L = 0, k;
+                ml_prob *pp = m->prefix[class_group[cls]];
+                while ((val >> (L + 1)) != 0) L++;
+                for (k = 0; k < L; k++) bits += cost_bit(&pp[k], 1, table);
+                bits += cost_bit(&pp[L], 0, table) + L;
+            }
+        }
+        b = a;
+        a = q > 0xFFFF ? 0xFFFF : q;
+        prev = q ? v(i) : 0;
+    }
+    return bits;
+#undef v
+}

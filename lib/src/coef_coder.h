@@ -37,4 +37,15 @@ void ml_coef_encode(ml_range_encoder *e, ml_coef_model *m, const int32_t *v, siz
  * (a corrupt stream), 1 otherwise. */
 int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t stride, uint32_t n);
 
+/* Rate estimation for the bit allocation: the bits ml_coef_encode would spend on an
+ * array v[0], v[stride], ... (n values) after dead-zone quantization q = sign(v) * ((|v| + rounding) / step),
+ * from the same adaptive models and updates (m is updated as the coder would), each
+ * decision priced at -log2 of its probability. No output is produced; the result is
+ * exact up to the range coder's own rounding. */
+#define ML_COST_TABLE_SIZE 1024
+/* Fills the table of decision costs ml_coef_cost reads (once per encoder). */
+void ml_coef_cost_table_init(float table[ML_COST_TABLE_SIZE]);
+double ml_coef_cost(ml_coef_model *m, const float *table, const int32_t *v, size_t stride,
+                    uint32_t n, uint32_t step, uint32_t rounding);
+
 #endif

@@ -305,7 +305,7 @@ ml_status ml_decoder_finish(ml_decoder *d)
     if (d->error) return d->error;
     if (!d->have_tail) {
         d->error = ML_ERR_TRUNCATED;
-        d->error_offset = d->reader.offset;
+        d->error_offset = ml_chunk_reader_at_boundary(&d->reader) ? d->reader.offset : d->reader.chunk_offset;
         return d->error;
     }
     return ML_OK;

@@ -20,6 +20,10 @@
 #include "memory.h"
 #include "quantizer.h"
 #include "bytes.h"
+#include "band_weights.h"
+#include "bit_allocation.h"
+#include "rd_curve.h"
+#include "coef_coder.h"
 
 struct ml_encoder {
     ml_allocator allocator;
@@ -45,7 +49,23 @@ struct ml_encoder {
     int32_t *grid_frame;      /* one frame on the grid */
     int32_t *scratch;
     ml_buffer chunk;
-    uint32_t step[ML_MAX_LEVELS + 1];
+    uint32_t step[ML_MAX_LEVELS + 1];   /* the rule's steps (ML_ALLOCATION_RULE) */
+
+    /* bit allocation */
+    double weight[ML_MAX_LEVELS + 1];   /* synthesis energy of a coefficient of each band */
+    int32_t *ordered;         /* a subband's values in coding order */
+    uint32_t *mag_sorted, *mag_value, *mag_count; /* its magnitudes sorted, and their runs */
+    size_t mag_capacity;
+    ml_rd_curve curve[3 * (ML_MAX_LEVELS + 1)];
+    ml_rd_source source[3 * (ML_MAX_LEVELS + 1)];
+    const int32_t *arrays[3 * (ML_MAX_LEVELS + 1)][ML_MAX_GOP_HIGH];
+    ml_magnitudes sorted[3 * (ML_MAX_LEVELS + 1)];
+    float cost_table[ML_COST_TABLE_SIZE];
+#define ML_DEV_RING 64
+    double gop_deviation[ML_DEV_RING]; /* sum over a GOP's frames of |x - frame mean|^2 (grid units) */
+    double diagonal_grid;     /* first frame's bounding-box diagonal in grid steps */
+    double fixed_bits;        /* signature, HEAD, CONN and TAIL */
+    double lambda_min, lambda_max; /* lambdas used so far (reported by ml_encoder_stats) */
 };
 
 void ml_encoder_config_default(ml_encoder_config *c)
@@ -59,6 +79,8 @@ void ml_encoder_config_default(ml_encoder_config *c)
     c->quality = 50.0f;
     c->fps_num = 30;
     c->fps_den = 1;
+    c->target = ML_TARGET_QUALITY;
+    c->allocation = ML_ALLOCATION_RD;
 }
 
 static int reserved_zero(const uint8_t *p, size_t n)
@@ -74,10 +96,15 @@ static int config_valid(const ml_encoder_config *c)
     if (c->grid_bits < ML_MIN_GRID_BITS || c->grid_bits > ML_MAX_GRID_BITS) return 0;
     if (!c->lossless && !(c->quality >= 0.0f && c->quality <= 100.0f)) return 0;
     if (c->fps_num == 0 || c->fps_den == 0) return 0;
+    if ((int)c->target < 0 || (int)c->target > ML_TARGET_LAMBDA) return 0;
+    if ((int)c->allocation < 0 || (int)c->allocation > ML_ALLOCATION_RULE) return 0;
+    if (c->target != ML_TARGET_QUALITY && !c->lossless && !(c->target_value > 0.0 && c->target_value < 1e30))
+        return 0;
+    if (c->allocation == ML_ALLOCATION_RULE && c->target != ML_TARGET_QUALITY) return 0;
     if ((c->allocator.alloc == NULL) != (c->allocator.free == NULL)) return 0;
     if (!reserved_zero(c->reserved, sizeof(c->reserved))) return 0;
     /* the GOP index of a segment's last GOP must fit the format's u32 */
-    if (c->segment_gops > (1u << 24)) return 0;
+    if (c->segment_gops > ML_MAX_SEGMENT_GOPS) return 0;
     return 1;
 }
 
@@ -138,6 +165,13 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     }
     if (triangle_count) memcpy(e->triangles, triangles, 3 * (size_t)triangle_count * sizeof(uint32_t));
     steps_from_quality(config, e->step);
+    if (!ml_band_weights(config->filter, config->levels, e->weight, &e->allocator)) {
+        ml_encoder_destroy(e);
+        return ML_ERR_OUT_OF_MEMORY;
+    }
+    ml_coef_cost_table_init(e->cost_table);
+    e->lambda_min = 1e300;
+    e->lambda_max = 0.0;
     *out = e;
     return ML_OK;
 }
@@ -152,6 +186,10 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_free(&a, e->triangles);
     ml_free(&a, e->grid_frame);
     ml_free(&a, e->scratch);
+    ml_free(&a, e->ordered);
+    ml_free(&a, e->mag_sorted);
+    ml_free(&a, e->mag_value);
+    ml_free(&a, e->mag_count);
     ml_free(&a, e);
 }
 
@@ -181,6 +219,10 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
         mx[0] = mx[1] = mx[2] = 1.0f;
     }
     if (!ml_grid_from_bounds(&e->grid, e->config.grid_bits, mn, mx)) return ML_ERR_INVALID_ARGUMENT;
+    {
+        double dx = (double)mx[0] - mn[0], dy = (double)mx[1] - mn[1], dz = (double)mx[2] - mn[2];
+        e->diagonal_grid = sqrt(dx * dx + dy * dy + dz * dz) / (double)e->grid.step;
+    }
     memset(&info, 0, sizeof(info));
     info.format_version = ML_FORMAT_VERSION;
     info.vertex_count = e->vertex_count;
@@ -200,6 +242,8 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     e->chunk.size = 0;
     if ((s = ml_conn_encode(e->triangles, e->triangle_count, &e->chunk, &e->allocator)) != ML_OK) return s;
     if ((s = write_chunk(e, "CONN")) != ML_OK) return s;
+    e->fixed_bits = 8.0 * (double)(ML_SIGNATURE_SIZE + 2 * ML_CHUNK_OVERHEAD + ML_HEAD_SIZE + e->chunk.size
+                                   + ML_CHUNK_OVERHEAD + 8);
     e->started = 1;
     return ML_OK;
 }
@@ -221,13 +265,237 @@ static int gop_ready(const ml_encoder *e, uint32_t g)
     return 1;
 }
 
+static uint32_t magnitude(int32_t v) { return v < 0 ? (uint32_t)0 - (uint32_t)v : (uint32_t)v; }
+
+static int ensure_magnitudes(ml_encoder *e, size_t n)
+{
+    if (n <= e->mag_capacity) return 1;
+    ml_free(&e->allocator, e->ordered);
+    ml_free(&e->allocator, e->mag_sorted);
+    ml_free(&e->allocator, e->mag_value);
+    ml_free(&e->allocator, e->mag_count);
+    e->ordered = (int32_t *)ml_alloc_array(&e->allocator, n, sizeof(int32_t));
+    e->mag_sorted = (uint32_t *)ml_alloc_array(&e->allocator, n, sizeof(uint32_t));
+    e->mag_value = (uint32_t *)ml_alloc_array(&e->allocator, n, sizeof(uint32_t));
+    e->mag_count = (uint32_t *)ml_alloc_array(&e->allocator, n, sizeof(uint32_t));
+    e->mag_capacity = (e->ordered && e->mag_sorted && e->mag_value && e->mag_count) ? n : 0;
+    return e->mag_capacity != 0;
+}
+
+/* Rate-distortion curves of the GOP's 3(N+1) subbands; curve 3b+a is band b, axis a.
+ * Rates are simulated at every 4th candidate here and exactly near the chosen
+ * steps later (refine_choice), which keeps the encoder's cost down. */
+static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_frames *fr)
+{
+    const uint32_t N = e->config.levels;
+    const size_t V = e->vertex_count;
+    size_t need = 3 * V, off = 0;
+    uint32_t b, a, k;
+    size_t v;
+    /* every subband's multiset stays alive for the refinement: room for all */
+    for (b = 1; b <= N; b++) need += 3 * (size_t)lay->high_count[b] * V;
+    if (!ensure_magnitudes(e, need)) return 0;
+    for (b = 0; b <= N; b++) {
+        for (a = 0; a < 3; a++) {
+            const uint32_t i = 3 * b + a;
+            ml_rd_source *src = &e->source[i];
+            size_t n = 0;
+            src->stride = 3;
+            src->len = e->vertex_count;
+            src->low_band = b == 0;
+            src->scratch = e->ordered;
+            src->cost_table = e->cost_table;
+            src->arrays = e->arrays[i];
+            src->n_arrays = b == 0 ? 1 : lay->high_count[b];
+            src->top = 0;
+            for (k = 0; k < src->n_arrays; k++) {
+                const int32_t *f = (b == 0 ? fr->low : fr->high[b][k]) + a;
+                e->arrays[i][k] = f;
+                for (v = 0; v < V; v++) {
+                    uint32_t mg = magnitude(f[3 * v]);
+                    if (mg > src->top) src->top = mg;
+                    e->mag_sorted[off + n++] = mg;
+                }
+            }
+            ml_magnitudes_build(&e->sorted[i], e->mag_sorted + off, n, e->mag_value + off, e->mag_count + off);
+            src->sorted = &e->sorted[i];
+            off += n;
+            ml_rd_curve_build(&e->curve[i], src, &e->sorted[i], 8);
+        }
+    }
+    return 1;
+}
+
+/* Makes the rates around each chosen candidate exact; returns nonzero if any
+ * became exact (so the choice may move). */
+static int refine_choice(ml_encoder *e, const uint32_t *choice, uint32_t n)
+{
+    uint32_t i, k, changed = 0;
+    for (i = 0; i < n; i++) {
+        uint32_t lo = choice[i] > 1 ? choice[i] - 1 : 0;
+        for (k = lo; k <= choice[i] + 1 && k < e->curve[i].count; k++) {
+            if (!e->curve[i].exact[k]) { ml_rd_curve_make_exact(&e->curve[i], &e->source[i], k); changed = 1; }
+        }
+    }
+    return (int)changed;
+}
+
+/* Bits the rate target gives a GOP of `frames` frames starting at stream frame
+ * `first`: the target rate minus its share of the fixed chunks. */
+static double gop_bit_budget(const ml_encoder *e, uint32_t first, uint32_t frames)
+{
+    const double per_frame = e->config.target_value * (double)e->vertex_count;
+    double share = 0.0;
+    uint32_t amortize = e->config.frame_count;
+    if (!amortize) amortize = (e->config.segment_gops ? e->config.segment_gops : 8) * e->gop_size;
+    if (first < amortize) {
+        uint32_t n = first + frames > amortize ? amortize - first : frames;
+        share = e->fixed_bits * (double)n / (double)amortize;
+    }
+    return per_frame * frames - share;
+}
+
+/* Squared grid error the distortion targets allow a GOP, before the grid's own
+ * rounding (1/12 of a step squared per coordinate) is taken out. */
+static double gop_distortion_budget(const ml_encoder *e, uint32_t gop_global, uint32_t frames)
+{
+    const double coords = 3.0 * (double)e->vertex_count * frames;
+    double allowed;
+    if (e->config.target == ML_TARGET_KG_ERROR) {
+        double r = e->config.target_value / 100.0;
+        allowed = r * r * e->gop_deviation[gop_global % ML_DEV_RING];
+    } else {
+        double r = e->config.target_value * e->diagonal_grid;
+        allowed = r * r * coords;
+    }
+    return allowed - coords / 12.0;
+}
+
+/* Steps from the chosen candidates, and for each high band the reconstruction bias
+ * that fits its values best at that step. */
+static void apply_choice(ml_encoder *e, const uint32_t *choice, ml_gop_header *h)
+{
+    uint32_t b, a;
+    for (b = 0; b <= e->config.levels; b++)
+        for (a = 0; a < 3; a++) {
+            const ml_rd_curve *c = &e->curve[3 * b + a];
+            h->step[b][a] = c->step[choice[3 * b + a]];
+            h->bias[b][a] = b == 0 ? 0 : ml_rd_best_bias(&e->sorted[3 * b + a], h->step[b][a]);
+        }
+}
+
+static void note_lambda(ml_encoder *e, double lambda)
+{
+    if (lambda < e->lambda_min) e->lambda_min = lambda;
+    if (lambda > e->lambda_max) e->lambda_max = lambda;
+}
+
+static ml_status encode_gop_payload(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *lay,
+                                    const ml_gop_frames *fr)
+{
+    e->chunk.size = 0;
+    return ml_gop_encode(&e->chunk, h, lay, fr, e->vertex_count, e->scratch);
+}
+
+/* Chooses the steps of every subband for the configured target and codes the GOP
+ * into e->chunk. A rate target is met on the real coded size: the allocation runs on
+ * estimated rates, then the estimate is rescaled by what coding actually took. */
+static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *lay,
+                          const ml_gop_frames *fr, uint32_t first_frame)
+{
+    const uint32_t n = 3 * (e->config.levels + 1);
+    uint32_t choice[3 * (ML_MAX_LEVELS + 1)], b, a;
+    double wt[3 * (ML_MAX_LEVELS + 1)];
+    ml_alloc_result r;
+    ml_status s;
+    if (e->config.lossless || e->config.allocation == ML_ALLOCATION_RULE) {
+        for (b = 0; b <= e->config.levels; b++)
+            for (a = 0; a < 3; a++) {
+                h->step[b][a] = e->step[b];
+                /* reconstruct high bands a little above the dead-zone bins' lower edge */
+                h->bias[b][a] = (b == 0 || e->step[b] == 1) ? 0 : ML_HIGH_BIAS_16;
+            }
+        return encode_gop_payload(e, h, lay, fr);
+    }
+    if (!build_curves(e, lay, fr)) return ML_ERR_OUT_OF_MEMORY;
+    for (b = 0; b <= e->config.levels; b++)
+        for (a = 0; a < 3; a++) wt[3 * b + a] = e->weight[b];
+    switch (e->config.target) {
+    case ML_TARGET_RATE: {
+        const double budget = gop_bit_budget(e, first_frame, h->frame_count);
+        double aim = budget, best_err = 1e300;
+        uint32_t best[3 * (ML_MAX_LEVELS + 1)];
+        int it;
+        for (it = 0; it < 6; it++) {
+            double got, err;
+            int round;
+            for (round = 0; round < 4; round++) {
+                ml_alloc_for_rate(e->curve, wt, n, aim, choice, &r);
+                if (!refine_choice(e, choice, n)) break;
+            }
+            apply_choice(e, choice, h);
+            if ((s = encode_gop_payload(e, h, lay, fr)) != ML_OK) return s;
+            got = 8.0 * (double)(e->chunk.size + ML_CHUNK_OVERHEAD);
+            err = fabs(got - budget);
+            if (err < best_err) { best_err = err; memcpy(best, choice, sizeof(best)); }
+            if (err <= 0.004 * budget || r.bits <= 0.0) break;
+            aim *= budget / got;
+        }
+        if (memcmp(best, choice, n * sizeof(uint32_t)) != 0) {
+            apply_choice(e, best, h);
+            if ((s = encode_gop_payload(e, h, lay, fr)) != ML_OK) return s;
+        }
+        note_lambda(e, r.lambda);
+        return ML_OK;
+    }
+    case ML_TARGET_KG_ERROR:
+    case ML_TARGET_RMSE: {
+        double allowed = gop_distortion_budget(e, h->gop_index, h->frame_count);
+        if (allowed <= 0.0) {
+            for (b = 0; b < n; b++) choice[b] = 0;   /* finer than the grid allows: lossless */
+            r.lambda = 0.0;
+        } else {
+            int round;
+            for (round = 0; round < 4; round++) {
+                ml_alloc_for_distortion(e->curve, wt, n, allowed, choice, &r);
+                if (!refine_choice(e, choice, n)) break;
+            }
+        }
+        break;
+    }
+    case ML_TARGET_LAMBDA: {
+        int round;
+        for (round = 0; round < 4; round++) {
+            ml_alloc_at_lambda(e->curve, wt, n, e->config.target_value, choice, &r);
+            if (!refine_choice(e, choice, n)) break;
+        }
+        break;
+    }
+    case ML_TARGET_QUALITY:
+    default: {
+        /* the slope at which a coefficient of the low band gets the rule's step b:
+         * at high rate d(wD)/dR = -w ln2 s^2 / 6 */
+        double step = pow(2.0, (100.0 - (double)e->config.quality) / 9.0);
+        int round;
+        for (round = 0; round < 4; round++) {
+            ml_alloc_at_lambda(e->curve, wt, n, log(2.0) / 6.0 * step * step * e->weight[0], choice, &r);
+            if (!refine_choice(e, choice, n)) break;
+        }
+        break;
+    }
+    }
+    note_lambda(e, r.lambda);
+    apply_choice(e, choice, h);
+    return encode_gop_payload(e, h, lay, fr);
+}
+
 static ml_status write_gop(ml_encoder *e, uint32_t g)
 {
     const uint32_t N = e->config.levels;
     ml_gop_layout lay;
     ml_gop_header h;
     ml_gop_frames fr;
-    uint32_t j, k, a, release[ML_MAX_LEVELS];
+    uint32_t j, k, release[ML_MAX_LEVELS];
     const int last = e->seg_ended && (g + 1) * e->gop_size >= e->seg_frames;
     ml_status s;
     ml_gop_layout_of(N, g, e->seg_ended ? e->seg_frames : 0, &lay);
@@ -235,18 +503,11 @@ static ml_status write_gop(ml_encoder *e, uint32_t g)
     h.gop_index = e->gops_total;
     h.flags = last ? ML_GOP_LAST_OF_SEGMENT : 0;
     h.frame_count = last ? e->seg_frames - g * e->gop_size : e->gop_size;
-    for (j = 0; j <= N; j++)
-        for (a = 0; a < 3; a++) {
-            h.step[j][a] = e->step[j];
-            /* reconstruct high bands a little above the dead-zone bins' lower edge */
-            h.bias[j][a] = (j == 0 || e->step[j] == 1) ? 0 : 2;
-        }
     fr.low = ml_frame_ring_at(&e->transform.low, g);
     for (j = 1; j <= N; j++)
         for (k = 0; k < lay.high_count[j]; k++)
             fr.high[j][k] = ml_frame_ring_at(&e->transform.stage[j - 1].high, lay.high_first[j] + k);
-    e->chunk.size = 0;
-    if ((s = ml_gop_encode(&e->chunk, &h, &lay, &fr, e->vertex_count, e->scratch)) != ML_OK) return s;
+    if ((s = code_gop(e, &h, &lay, &fr, e->frames_coded)) != ML_OK) return s;
     if ((s = write_chunk(e, "GOPD")) != ML_OK) return s;
     for (j = 1; j <= N; j++) release[j - 1] = lay.high_first[j] + lay.high_count[j];
     ml_lift_fwd_release(&e->transform, release, g + 1);
@@ -272,6 +533,24 @@ static ml_status drain(ml_encoder *e)
     return ML_OK;
 }
 
+/* Sum over vertices of the squared distance to the frame's mean position: the
+ * frame's share of ||G - E(G)||^2 in the KG error. */
+static double frame_deviation(const int32_t *q, uint32_t V)
+{
+    double mean[3] = { 0.0, 0.0, 0.0 }, dev = 0.0;
+    uint32_t v;
+    int a;
+    for (v = 0; v < V; v++)
+        for (a = 0; a < 3; a++) mean[a] += q[3 * v + a];
+    for (a = 0; a < 3; a++) mean[a] /= (double)V;
+    for (v = 0; v < V; v++)
+        for (a = 0; a < 3; a++) {
+            double d = q[3 * v + a] - mean[a];
+            dev += d * d;
+        }
+    return dev;
+}
+
 ml_status ml_encoder_push_frame(ml_encoder *e, const float *xyz)
 {
     ml_status s;
@@ -287,6 +566,12 @@ ml_status ml_encoder_push_frame(ml_encoder *e, const float *xyz)
     /* a frame off the grid is refused without consuming it */
     if (!ml_grid_quantize(&e->grid, xyz, e->vertex_count, e->grid_frame)) return ML_ERR_RANGE;
     if (!ml_lift_fwd_push(&e->transform, e->grid_frame)) return fail(e, ML_ERR_OUT_OF_MEMORY);
+    {
+        /* the GOP this frame belongs to, for the KG target's per-GOP budget */
+        uint32_t gop = e->gops_total - e->seg_gops_done + e->seg_frames / e->gop_size;
+        if (e->seg_frames % e->gop_size == 0) e->gop_deviation[gop % ML_DEV_RING] = 0.0;
+        e->gop_deviation[gop % ML_DEV_RING] += frame_deviation(e->grid_frame, e->vertex_count);
+    }
     e->seg_frames++;
     e->frames_total++;
     if (e->config.segment_gops && e->seg_frames == e->config.segment_gops * e->gop_size) {

@@ -5,6 +5,7 @@
 #include "lifting.h"
 #include "quantizer.h"
 #include "range_coder.h"
+#include "rd_curve.h"
 
 void ml_gop_layout_of(uint32_t levels, uint32_t g, uint32_t seg_len, ml_gop_layout *out)
 {
@@ -30,7 +31,7 @@ static uint32_t band_at(uint32_t levels, uint32_t i) { return i == 0 ? 0 : level
  * band, a dead zone for the high bands (most of their values are near zero). */
 static uint32_t rounding_of(uint32_t band, uint32_t step)
 {
-    return band == 0 ? step / 2 : (uint32_t)(((uint64_t)step * 6) >> 4);
+    return band == 0 ? step / 2 : (uint32_t)(((uint64_t)step * ML_HIGH_ROUNDING_16) >> 4);
 }
 
 ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_layout *lay,

@@ -1,0 +1,62 @@
+#include "bit_allocation.h"
+
+#include <math.h>
+
+void ml_alloc_at_lambda(const ml_rd_curve *curves, const double *weights, uint32_t n,
+                        double lambda, uint32_t *choice, ml_alloc_result *r)
+{
+    uint32_t i, k;
+    r->lambda = lambda;
+    r->bits = 0.0;
+    r->wsse = 0.0;
+    for (i = 0; i < n; i++) {
+        const ml_rd_curve *c = &curves[i];
+        uint32_t best = 0;
+        double best_j = 0.0;
+        for (k = 0; k < c->count; k++) {
+            double j = weights[i] * c->sse[k] + lambda * c->bits[k];
+            if (k == 0 || j < best_j) { best_j = j; best = k; }
+        }
+        choice[i] = best;
+        r->bits += c->bits[best];
+        r->wsse += weights[i] * c->sse[best];
+    }
+}
+
+/* lambda spans squared grid units per bit, from far below one step of 1 to far
+ * above the largest step. */
+#define LOG_LAMBDA_MIN (-30.0)
+#define LOG_LAMBDA_MAX (60.0)
+#define BISECTIONS 48
+
+/* Distortion grows and rate falls with lambda. For a distortion target the answer
+ * is the largest lambda still meeting it (invariant: lo meets, hi does not); for a
+ * rate target the smallest lambda meeting it (invariant: hi meets, lo does not). */
+static void bisect(const ml_rd_curve *curves, const double *weights, uint32_t n, double target,
+                   int by_rate, uint32_t *choice, ml_alloc_result *r)
+{
+    double lo = LOG_LAMBDA_MIN, hi = LOG_LAMBDA_MAX;
+    int it;
+    for (it = 0; it < BISECTIONS; it++) {
+        double mid = 0.5 * (lo + hi);
+        ml_alloc_result t;
+        int meets;
+        ml_alloc_at_lambda(curves, weights, n, pow(2.0, mid), choice, &t);
+        meets = by_rate ? t.bits <= target : t.wsse <= target;
+        if (by_rate) { if (meets) hi = mid; else lo = mid; }
+        else { if (meets) lo = mid; else hi = mid; }
+    }
+    ml_alloc_at_lambda(curves, weights, n, pow(2.0, by_rate ? hi : lo), choice, r);
+}
+
+void ml_alloc_for_distortion(const ml_rd_curve *curves, const double *weights, uint32_t n,
+                             double target_wsse, uint32_t *choice, ml_alloc_result *r)
+{
+    bisect(curves, weights, n, target_wsse, 0, choice, r);
+}
+
+void ml_alloc_for_rate(const ml_rd_curve *curves, const double *weights, uint32_t n,
+                       double target_bits, uint32_t *choice, ml_alloc_result *r)
+{
+    bisect(curves, weights, n, target_bits, 1, choice, r);
+}

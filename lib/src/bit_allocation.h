@@ -1,0 +1,33 @@
+/* Lagrangian bit allocation over subbands (Payan & Antonini section V): for a
+ * multiplier lambda each subband takes the candidate step minimising
+ *     w_b * SSE_b(step) + lambda * bits_b(step),
+ * and lambda is found by bisection (in log scale) so that the total weighted
+ * distortion, or the total rate, meets a target. Subbands are independent given
+ * lambda, so the search costs (subbands x candidates) per bisection step. */
+#ifndef ML_BIT_ALLOCATION_H
+#define ML_BIT_ALLOCATION_H
+
+#include <stdint.h>
+#include "rd_curve.h"
+
+typedef struct ml_alloc_result {
+    double lambda;
+    double bits;        /* estimated */
+    double wsse;        /* estimated weighted squared error */
+} ml_alloc_result;
+
+/* choice[i] receives the chosen candidate index of subband i. */
+void ml_alloc_at_lambda(const ml_rd_curve *curves, const double *weights, uint32_t n,
+                        double lambda, uint32_t *choice, ml_alloc_result *r);
+
+/* The allocation with the largest total rate whose weighted distortion stays at or
+ * below target_wsse (the coarsest if none does). */
+void ml_alloc_for_distortion(const ml_rd_curve *curves, const double *weights, uint32_t n,
+                             double target_wsse, uint32_t *choice, ml_alloc_result *r);
+
+/* The allocation with the smallest distortion whose estimated rate stays at or
+ * below target_bits (the coarsest if none does). */
+void ml_alloc_for_rate(const ml_rd_curve *curves, const double *weights, uint32_t n,
+                       double target_bits, uint32_t *choice, ml_alloc_result *r);
+
+#endif

@@ -1,0 +1,149 @@
+#include "rd_curve.h"
+
+#include <math.h>
+#include <string.h>
+#include "quantizer.h"
+#include "coef_coder.h"
+
+uint32_t ml_rd_ladder(uint32_t step[ML_RD_STEPS])
+{
+    uint32_t n = 0, k;
+    for (k = 0; n < ML_RD_STEPS; k++) {
+        uint32_t s = (uint32_t)floor(pow(2.0, k / 4.0) + 0.5);
+        if (s > (1u << 19)) break;
+        if (n == 0 || s != step[n - 1]) step[n++] = s;
+    }
+    return n;
+}
+
+/* In-place radix sort of 32-bit values (LSD, 8 bits a pass) with a scratch array. */
+static void radix_sort(uint32_t *a, uint32_t *tmp, size_t n)
+{
+    int pass;
+    for (pass = 0; pass < 4; pass++) {
+        size_t cnt[257] = { 0 }, i;
+        const int sh = pass * 8;
+        uint32_t *src = (pass & 1) ? tmp : a, *dst = (pass & 1) ? a : tmp;
+        for (i = 0; i < n; i++) cnt[((src[i] >> sh) & 255) + 1]++;
+        for (i = 0; i < 256; i++) cnt[i + 1] += cnt[i];
+        for (i = 0; i < n; i++) dst[cnt[(src[i] >> sh) & 255]++] = src[i];
+    }
+}
+
+void ml_magnitudes_build(ml_magnitudes *m, uint32_t *mag, size_t n, uint32_t *value, uint32_t *count)
+{
+    size_t i;
+    uint32_t u = 0;
+    double sq = 0.0;
+    /* value doubles as the radix scratch before it receives the distinct values */
+    radix_sort(mag, value, n);
+    for (i = 0; i < n; i++) {
+        if (u == 0 || value[u - 1] != mag[i]) { value[u] = mag[i]; count[u] = 0; u++; }
+        count[u - 1]++;
+        sq += (double)mag[i] * (double)mag[i];
+    }
+    m->value = value;
+    m->count = count;
+    m->unique = u;
+    m->total = n;
+    m->sum_sq = sq;
+}
+
+/* Squared error of quantizing the multiset with (step, rounding) and reconstructing
+ * at q * step + offset. */
+static double distortion(const ml_magnitudes *m, uint32_t step, uint32_t rounding, uint32_t offset)
+{
+    uint32_t i;
+    double d = 0.0;
+    for (i = 0; i < m->unique; i++) {
+        uint32_t q = (uint32_t)(((uint64_t)m->value[i] + rounding) / step);
+        double r = q ? (double)q * step + offset : 0.0, e = (double)m->value[i] - r;
+        d += e * e * m->count[i];
+    }
+    return d;
+}
+
+static uint32_t high_rounding(uint32_t s) { return s == 1 ? 0 : (uint32_t)(((uint64_t)s * ML_HIGH_ROUNDING_16) >> 4); }
+
+static double simulate_rate(const ml_rd_source *src, uint32_t step)
+{
+    ml_coef_model model;
+    uint32_t arr, v;
+    double bits = 0.0;
+    ml_coef_model_init(&model);
+    if (src->low_band) {
+        int32_t prev = 0;
+        for (v = 0; v < src->len; v++) {
+            int32_t q = ml_quantize(src->arrays[0][v * src->stride], step, step / 2);
+            src->scratch[v] = q - prev;
+            prev = q;
+        }
+        return ml_coef_cost(&model, src->cost_table, src->scratch, 1, src->len, 1, 0);
+    }
+    if ((uint64_t)src->top + high_rounding(step) < step) return 0.05 * src->n_arrays; /* all-zero flags */
+    for (arr = 0; arr < src->n_arrays; arr++)
+        bits += ml_coef_cost(&model, src->cost_table, src->arrays[arr], src->stride, src->len,
+                             step, high_rounding(step));
+    return bits;
+}
+
+static double candidate_sse(const ml_rd_source *src, const ml_magnitudes *m, uint32_t s)
+{
+    return src->low_band ? distortion(m, s, s / 2, 0)
+                         : distortion(m, s, high_rounding(s), s == 1 ? 0 : ml_dequant_offset(s, ML_HIGH_BIAS_16));
+}
+
+void ml_rd_curve_make_exact(ml_rd_curve *c, const ml_rd_source *src, uint32_t k)
+{
+    if (k >= c->count || c->exact[k]) return;
+    c->bits[k] = simulate_rate(src, c->step[k]);
+    c->sse[k] = candidate_sse(src, src->sorted, c->step[k]);
+    c->exact[k] = 1;
+}
+
+static double log_interp(double a, double b, double t)
+{
+    const double fa = a > 1e-3 ? a : 1e-3, fb = b > 1e-3 ? b : 1e-3;
+    return exp(log(fa) + (log(fb) - log(fa)) * t);
+}
+
+void ml_rd_curve_build(ml_rd_curve *c, const ml_rd_source *src, const ml_magnitudes *sorted,
+                       uint32_t spacing)
+{
+    uint32_t k, prev = 0;
+    (void)sorted;
+    c->count = ml_rd_ladder(c->step);
+    for (k = 0; k < c->count; k++) c->exact[k] = 0;
+    if (spacing < 1) spacing = 1;
+    for (k = 0; k < c->count; k++) {
+        if (k % spacing != 0 && k + 1 != c->count) continue;
+        ml_rd_curve_make_exact(c, src, k);
+        /* fill the candidates since the previous simulated one, log-linearly */
+        if (k > prev + 1) {
+            uint32_t i;
+            for (i = prev + 1; i < k; i++) {
+                double t = (double)(i - prev) / (double)(k - prev);
+                c->bits[i] = log_interp(c->bits[prev], c->bits[k], t);
+                c->sse[i] = log_interp(c->sse[prev], c->sse[k], t);
+            }
+        }
+        prev = k;
+    }
+}
+
+uint32_t ml_rd_best_bias(const ml_magnitudes *m, uint32_t step)
+{
+    const uint32_t rounding = high_rounding(step);
+    double sum = 0.0, n = 0.0, b;
+    uint32_t i;
+    if (step <= 1) return 0;
+    for (i = 0; i < m->unique; i++) {
+        uint32_t q = (uint32_t)(((uint64_t)m->value[i] + rounding) / step);
+        if (!q) continue;
+        sum += ((double)m->value[i] - (double)q * step) * m->count[i];
+        n += m->count[i];
+    }
+    if (n == 0.0) return ML_HIGH_BIAS_16;
+    b = floor(16.0 * sum / (n * step) + 0.5);
+    return b < 0.0 ? 0u : (b > 15.0 ? 15u : (uint32_t)b);
+}

@@ -1,0 +1,79 @@
+/* Rate-distortion curve of one subband (one band, one axis, within one GOP) over a
+ * ladder of candidate quantizer steps, for the bit allocation.
+ *
+ * Distortion is exact: the squared error in the coefficient domain of quantizing
+ * every coefficient with the encoder's dead-zone quantizer and the decoder's
+ * reconstruction, computed from the subband's sorted distinct magnitudes.
+ * Rate is the coefficient coder's own cost: its adaptive models run over the
+ * quantized arrays in coding order without producing output (ml_coef_cost), so
+ * the allocation sees what coding will spend. bench/alloc_models measures it
+ * against the real coder and against the paper's generalized Gaussian model; a
+ * zero-order entropy was off by up to 3.5x at coarse steps, a static
+ * context-conditional entropy by up to 1.75x (the adaptive coder follows local
+ * statistics along the array). */
+#ifndef ML_RD_CURVE_H
+#define ML_RD_CURVE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define ML_RD_STEPS 80  /* step_k = round(2^(k/4)), distinct, k = 0.. up to 2^19 */
+
+typedef struct ml_rd_curve {
+    uint32_t count;
+    uint32_t step[ML_RD_STEPS];
+    double bits[ML_RD_STEPS];
+    double sse[ML_RD_STEPS];
+    uint8_t exact[ML_RD_STEPS];   /* bits[k] simulated (1) or interpolated (0) */
+} ml_rd_curve;
+
+/* The subband a curve describes, kept so rates can be simulated later on demand. */
+typedef struct ml_rd_source {
+    const int32_t *const *arrays; /* coding order: n_arrays arrays of len values each, */
+    size_t stride;                /* consecutive values stride apart */
+    uint32_t n_arrays, len;
+    int low_band;
+    int32_t *scratch;       /* low band: len values */
+    uint32_t top;           /* largest magnitude */
+    const struct ml_magnitudes *sorted; /* the magnitudes as a multiset (for distortion) */
+    const float *cost_table;
+} ml_rd_source;
+
+/* Simulates the rate of candidate k exactly (if not done yet). */
+void ml_rd_curve_make_exact(ml_rd_curve *c, const ml_rd_source *src, uint32_t k);
+
+/* The candidate ladder (the same for every subband). Returns its length. */
+uint32_t ml_rd_ladder(uint32_t step[ML_RD_STEPS]);
+
+/* A multiset of magnitudes, sorted and run-length compressed: the working form. */
+typedef struct ml_magnitudes {
+    uint32_t *value;
+    uint32_t *count;
+    uint32_t unique;
+    uint64_t total;
+    double sum_sq;      /* sum of squared magnitudes (the distortion at q = 0) */
+} ml_magnitudes;
+
+/* Builds the multiset from n magnitudes in mag[] (sorted in place). value/count
+ * must hold n entries each. */
+void ml_magnitudes_build(ml_magnitudes *m, uint32_t *mag, size_t n, uint32_t *value, uint32_t *count);
+
+/* Builds the curve of a subband: distortion exactly at every candidate from the
+ * magnitudes multiset `sorted`; rate simulated at every `spacing`-th candidate
+ * (1 = all) and interpolated (log-linear) in between — call ml_rd_curve_make_exact
+ * around the candidates an allocation picks. High bands use the dead-zone quantizer
+ * (rounding 6/16, bias 2/16); the low band rounds to nearest and codes differences
+ * of the quantized values along the vertex index. */
+void ml_rd_curve_build(ml_rd_curve *c, const ml_rd_source *src, const ml_magnitudes *sorted,
+                       uint32_t spacing);
+
+/* The reconstruction bias (0..15, in 1/16 of the step) that minimises the squared
+ * error of a high band quantized with `step`: the mean position of its values
+ * inside their non-zero bins. */
+uint32_t ml_rd_best_bias(const ml_magnitudes *m, uint32_t step);
+
+/* Encoder quantizer settings the curves assume (shared with the GOP coder). */
+#define ML_HIGH_ROUNDING_16 6
+#define ML_HIGH_BIAS_16 2
+
+#endif
