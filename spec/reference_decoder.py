@@ -1,0 +1,1014 @@
+#!/usr/bin/env python3
+"""Educational decoder for the meshlift bitstream, format version 1.
+
+Written from spec/format.md alone (plus the conformance vectors in spec/vectors/),
+section by section, to check that the written specification is complete.  Each
+function names the section of format.md it implements.  It is meant to be clear,
+not fast: every segment is decoded whole (no streaming), every coordinate is
+transformed on its own.
+
+Usage:
+    python3 spec/reference_decoder.py FILE.mlf [--grid OUT.grid] [--positions OUT.f32]
+    python3 spec/reference_decoder.py --check-vectors spec/vectors
+
+Exit status 0 on success, 1 on an invalid/unsupported stream (the message gives the
+byte offset in the file and the rule violated) or on a vector mismatch, 2 on usage
+errors.
+
+Standard library only.
+
+Points where format.md (draft of 2026-12-12) is ambiguous or seems wrong, and
+what this decoder assumes (all 10 vectors pass with these choices):
+  - 8, normalize: a single "if range < 2^24" step, as written.  With 15-bit
+    probabilities (p in [31, 32737]) one step can leave range < 2^24 and range
+    can then collapse to 0; a "while" loop is probably meant.  The vectors never
+    let range fall below 2^24, so they pass either way (NORMALIZE_LOOP).
+  - 8: the first byte of the coded data is shifted out of code and ignored;
+    nothing requires it to be 0 (an LZMA-style encoder always writes 0).
+  - 1: non-minimal varints are accepted (not forbidden).
+  - 4: a CONN method other than 0 is reported as unsupported.
+  - 5/7: with K > 0, a segment may end before local index K-1 (the flag is only
+    required at K-1); with K = 0, a last-of-segment flag on an earlier GOP is
+    accepted as a segment boundary.
+  - 11: a clamped sample is used clamped by the later steps and levels.
+  - 12: the binary64 product is exact only for |g| < 2^29, not for every
+    |g| < 2^31; separate multiply and add (no FMA) are used.
+  - 13: on an error, the frames of every complete segment are delivered.
+"""
+
+import os
+import struct
+import sys
+import zlib
+
+
+# ---------------------------------------------------------------------------
+# Errors (section 13: "A decoder must detect and report ... never guess")
+# ---------------------------------------------------------------------------
+
+class StreamError(Exception):
+    """An invalid stream.  offset: byte offset in the file; section: spec section."""
+
+    kind = "invalid stream"
+
+    def __init__(self, offset, section, rule):
+        Exception.__init__(self, rule)
+        self.offset = offset
+        self.section = section
+        self.rule = rule
+
+    def __str__(self):
+        return "offset %d: %s (format.md section %s): %s" % (
+            self.offset, self.kind, self.section, self.rule)
+
+
+class Unsupported(StreamError):
+    """A stream this decoder may not decode (unknown critical chunk, newer
+    version, beyond this decoder's limits)."""
+
+    kind = "unsupported"
+
+
+class Truncated(StreamError):
+    """The stream ends inside a chunk or before TAIL."""
+
+    kind = "truncated stream"
+
+
+# ---------------------------------------------------------------------------
+# Section 1. Introduction and conventions
+# ---------------------------------------------------------------------------
+
+def u8(buf, pos):
+    return buf[pos]
+
+
+def u16(buf, pos):
+    return struct.unpack_from("<H", buf, pos)[0]
+
+
+def u32(buf, pos):
+    return struct.unpack_from("<I", buf, pos)[0]
+
+
+def f32(buf, pos):
+    """f32: an IEEE 754 binary32 stored as its u32 bit pattern (returned as a
+    Python float, i.e. exactly widened to binary64)."""
+    return struct.unpack_from("<f", buf, pos)[0]
+
+
+def f32_is_finite(buf, pos):
+    bits = u32(buf, pos)
+    return (bits >> 23) & 0xFF != 0xFF
+
+
+def read_varint(buf, pos, end, file_offset, section, what):
+    """Section 1: unsigned LEB128, at most 5 bytes, value below 2^32 (in a 5th
+    byte, bits 4..6 must be 0).  buf[pos:end] is the readable region;
+    file_offset is the file offset of buf[0].  Returns (value, new_pos).
+
+    Note: the spec does not forbid non-minimal ("overlong") encodings such as
+    80 00 for 0; they are accepted here."""
+    value = 0
+    start = pos
+    for i in range(5):
+        if pos >= end:
+            raise StreamError(file_offset + start, section,
+                              "%s: varint runs past the end of its data" % what)
+        byte = buf[pos]
+        pos += 1
+        if i == 4:
+            if byte & 0x80:
+                raise StreamError(file_offset + start, section,
+                                  "%s: varint longer than 5 bytes" % what)
+            if byte & 0x70:
+                raise StreamError(file_offset + start, section,
+                                  "%s: varint value not below 2^32 "
+                                  "(bits 4..6 of the 5th byte must be 0)" % what)
+        value |= (byte & 0x7F) << (7 * i)
+        if not byte & 0x80:
+            return value, pos
+    raise AssertionError("unreachable")
+
+
+def floor_shift(a, s):
+    """floor(a / 2^s), mathematical floor also for negative a."""
+    return a >> s
+
+
+# ---------------------------------------------------------------------------
+# Section 2. Stream structure: signature and chunks
+# ---------------------------------------------------------------------------
+
+SIGNATURE = b"\x8aMLF\r\n\x1a\n"
+CRITICAL_V1 = (b"HEAD", b"CONN", b"GOPD", b"TAIL")
+
+
+def is_type_byte(c):
+    return (0x30 <= c <= 0x39) or (0x41 <= c <= 0x5A) or (0x61 <= c <= 0x7A)
+
+
+def show_type(ctype):
+    """A chunk type for messages (it may hold bytes that are not letters or digits)."""
+    return "".join(chr(c) if is_type_byte(c) else "\\x%02X" % c for c in ctype)
+
+
+def is_critical(ctype):
+    return 0x41 <= ctype[0] <= 0x5A
+
+
+def check_signature(data):
+    """Section 2: the 8-byte signature."""
+    if len(data) < 8:
+        if data == SIGNATURE[:len(data)]:
+            raise Truncated(len(data), "2", "stream ends inside the signature")
+        raise StreamError(0, "2", "bad signature")
+    if data[:8] != SIGNATURE:
+        for i in range(8):
+            if data[i] != SIGNATURE[i]:
+                raise StreamError(i, "2", "bad signature (byte %d is 0x%02X, expected 0x%02X)"
+                                  % (i, data[i], SIGNATURE[i]))
+
+
+def read_chunks(data, limits):
+    """Section 2: split the stream after the signature into chunks.
+
+    Yields (offset, type, payload_offset, payload) for each chunk with a valid
+    CRC and valid type bytes, in file order.  Truncation, CRC and type-byte
+    errors are raised as they are met, so the caller has processed all earlier
+    chunks by then."""
+    pos = 8
+    n = len(data)
+    while pos < n:
+        if n - pos < 8:
+            raise Truncated(pos, "2", "stream ends inside a chunk header")
+        length = u32(data, pos)
+        ctype = bytes(data[pos + 4:pos + 8])
+        if length > limits.max_payload:
+            # Section 13: refuse before allocating memory for it.
+            raise Unsupported(pos, "13", "chunk payload of %d bytes exceeds this "
+                              "decoder's limit of %d" % (length, limits.max_payload))
+        if n - (pos + 8) < length + 4:
+            raise Truncated(pos, "2", "stream ends inside chunk %s (payload %d bytes)"
+                            % (show_type(ctype), length))
+        payload_off = pos + 8
+        payload = data[payload_off:payload_off + length]
+        crc = u32(data, payload_off + length)
+        for i in range(4):
+            if not is_type_byte(ctype[i]):
+                raise StreamError(pos + 4 + i, "2",
+                                  "chunk type byte 0x%02X is not an ASCII letter or digit"
+                                  % ctype[i])
+        computed = zlib.crc32(ctype + payload) & 0xFFFFFFFF
+        if computed != crc:
+            raise StreamError(payload_off + length, "2",
+                              "CRC mismatch in chunk %s (stored 0x%08X, computed 0x%08X)"
+                              % (show_type(ctype), crc, computed))
+        yield pos, ctype, payload_off, payload
+        pos = payload_off + length + 4
+
+
+# ---------------------------------------------------------------------------
+# Section 3. Chunk HEAD (48 bytes)
+# ---------------------------------------------------------------------------
+
+FILTER_NAMES = {0: "[2,0]", 1: "[2,2]", 2: "[4,2]", 3: "[6,2]"}
+
+
+class Head(object):
+    pass
+
+
+def parse_head(payload, off, limits):
+    """Section 3."""
+    if len(payload) < 2:
+        raise StreamError(off, "3", "HEAD payload too short for format_version")
+    h = Head()
+    h.format_version = u16(payload, 0)
+    if h.format_version > 1:
+        raise Unsupported(off, "3", "format_version %d is newer than 1" % h.format_version)
+    if h.format_version != 1:
+        raise StreamError(off, "3", "format_version must be 1 (is %d)" % h.format_version)
+    if len(payload) != 48:
+        raise StreamError(off - 8, "3", "HEAD payload must be 48 bytes (is %d)" % len(payload))
+    h.flags = u16(payload, 2)
+    h.V = u32(payload, 4)
+    h.T = u32(payload, 8)
+    h.fps_num = u32(payload, 12)
+    h.fps_den = u32(payload, 16)
+    h.frame_count = u32(payload, 20)
+    h.filter = u8(payload, 24)
+    h.N = u8(payload, 25)
+    h.grid_bits = u8(payload, 26)
+    h.reserved = u8(payload, 27)
+    h.K = u32(payload, 28)
+    h.origin = (f32(payload, 32), f32(payload, 36), f32(payload, 40))
+    h.step = f32(payload, 44)
+
+    def bad(field_off, rule):
+        raise StreamError(off + field_off, "3", rule)
+
+    if h.flags != 0:
+        bad(2, "HEAD flags must be 0 (is %d)" % h.flags)
+    if h.V < 1:
+        bad(4, "vertex_count must be >= 1")
+    if h.fps_num < 1:
+        bad(12, "fps_num must be >= 1")
+    if h.fps_den < 1:
+        bad(16, "fps_den must be >= 1")
+    if h.filter > 3:
+        bad(24, "filter must be 0..3 (is %d)" % h.filter)
+    if h.N > 8:
+        bad(25, "levels must be 0..8 (is %d)" % h.N)
+    if not 4 <= h.grid_bits <= 20:
+        bad(26, "grid_bits must be 4..20 (is %d)" % h.grid_bits)
+    if h.reserved != 0:
+        bad(27, "HEAD reserved byte must be 0 (is %d)" % h.reserved)
+    for i in range(3):
+        if not f32_is_finite(payload, 32 + 4 * i):
+            bad(32 + 4 * i, "origin %s must be finite" % "xyz"[i])
+    if not f32_is_finite(payload, 44):
+        bad(44, "step must be finite")
+    if not h.step > 0:
+        bad(44, "step must be > 0 (is %r)" % h.step)
+    # Section 13: limits of this decoder (>= the minimum every decoder supports).
+    if h.V > limits.max_vertices:
+        raise Unsupported(off + 4, "13", "vertex_count %d exceeds this decoder's limit %d"
+                          % (h.V, limits.max_vertices))
+    if h.T > limits.max_triangles:
+        raise Unsupported(off + 8, "13", "triangle_count %d exceeds this decoder's limit %d"
+                          % (h.T, limits.max_triangles))
+    h.G = 1 << h.N
+    return h
+
+
+# ---------------------------------------------------------------------------
+# Section 4. Chunk CONN
+# ---------------------------------------------------------------------------
+
+def parse_conn(payload, off, head):
+    """Section 4.  Returns the list of triangles (i0, i1, i2)."""
+    T, V = head.T, head.V
+    if len(payload) < 5:
+        raise StreamError(off, "4", "CONN payload too short for method and raw_size")
+    method = u8(payload, 0)
+    if method != 0:
+        # The spec says only "0 = triangle list (the only method of version 1)";
+        # it does not say whether another value is invalid or unsupported.
+        raise Unsupported(off, "4", "CONN method %d (only 0 is defined)" % method)
+    raw_size = u32(payload, 1)
+    if not 3 * T <= raw_size <= 15 * T:
+        raise StreamError(off + 1, "4", "raw_size %d not in [3T, 15T] = [%d, %d]"
+                          % (raw_size, 3 * T, 15 * T))
+    # zlib stream (RFC 1950) inflating to exactly raw_size bytes, ending exactly
+    # at the payload's end.
+    d = zlib.decompressobj()
+    try:
+        raw = d.decompress(bytes(payload[5:]), raw_size + 1)
+        if len(raw) <= raw_size and not d.eof:
+            raw += d.flush()
+    except zlib.error as e:
+        raise StreamError(off + 5, "4", "CONN data is not a valid zlib stream (%s)" % e)
+    if len(raw) != raw_size:
+        raise StreamError(off + 5, "4", "CONN data inflates to %s bytes, raw_size is %d"
+                          % ("more than %d" % raw_size if len(raw) > raw_size else len(raw),
+                             raw_size))
+    if not d.eof:
+        raise StreamError(off + 5, "4", "CONN zlib stream is incomplete")
+    if d.unused_data:
+        raise StreamError(off + len(payload) - len(d.unused_data), "4",
+                          "CONN zlib stream ends before the payload's end")
+    # 3T zigzag-coded delta varints filling raw_size exactly.  Offsets inside the
+    # inflated data cannot be given as file offsets; the CONN data offset is used.
+    indices = []
+    pos = 0
+    prev = 0
+    for i in range(3 * T):
+        try:
+            z, pos = read_varint(raw, pos, len(raw), 0, "4", "CONN index %d" % i)
+        except StreamError as e:
+            raise StreamError(off + 5, "4", "%s (at inflated byte %d)" % (e.rule, e.offset))
+        delta = -(z >> 1) - 1 if (z & 1) else (z >> 1)
+        index = prev + delta
+        if not 0 <= index < V:
+            raise StreamError(off + 5, "4", "triangle index %d (= %d) not in [0, V=%d) "
+                              "(at inflated byte %d)" % (i, index, V, pos))
+        indices.append(index)
+        prev = index
+    if pos != raw_size:
+        raise StreamError(off + 5, "4", "the 3T varints fill %d of raw_size %d bytes"
+                          % (pos, raw_size))
+    return [tuple(indices[3 * t:3 * t + 3]) for t in range(T)]
+
+
+# ---------------------------------------------------------------------------
+# Section 5. Chunk GOPD
+# ---------------------------------------------------------------------------
+
+class GopHeader(object):
+    pass
+
+
+def band_order(N):
+    """Section 5: LF, then HF_N, HF_{N-1}, ..., HF_1.  LF is encoded as 0, HF_j as j."""
+    return [0] + list(range(N, 0, -1))
+
+
+def parse_gopd_header(payload, off, head, expected_index):
+    """Section 5: the fields before the coded data."""
+    g = GopHeader()
+    if len(payload) < 8:
+        raise StreamError(off, "5", "GOPD payload too short (%d bytes)" % len(payload))
+    g.gop_index = u32(payload, 0)
+    g.flags = u8(payload, 4)
+    g.reserved = u8(payload, 5)
+    g.n = u16(payload, 6)
+    if g.gop_index != expected_index:
+        raise StreamError(off, "5", "gop_index %d, expected %d (0 for the first GOPD, "
+                          "+1 for each next one)" % (g.gop_index, expected_index))
+    if g.flags & 0xFE:
+        raise StreamError(off + 4, "5", "GOPD flags bits 1..7 must be 0 (flags 0x%02X)" % g.flags)
+    g.last = bool(g.flags & 1)
+    if g.reserved != 0:
+        raise StreamError(off + 5, "5", "GOPD reserved byte must be 0 (is %d)" % g.reserved)
+    if not 1 <= g.n <= head.G:
+        raise StreamError(off + 6, "5", "frame_count %d not in 1..G=%d" % (g.n, head.G))
+    if g.n != head.G and not g.last:
+        raise StreamError(off + 6, "5", "frame_count %d must equal G=%d unless the "
+                          "last-of-segment flag is set" % (g.n, head.G))
+    # Step table: for each band in band order, for each axis: varint step, u8 bias.
+    g.step = {}
+    g.bias = {}
+    pos = 8
+    for b in band_order(head.N):
+        for a in range(3):
+            name = "step[%s][%s]" % ("LF" if b == 0 else "HF_%d" % b, "xyz"[a])
+            s, npos = read_varint(payload, pos, len(payload), off, "5", name)
+            if not 1 <= s <= 1 << 24:
+                raise StreamError(off + pos, "5", "%s = %d not in 1..2^24" % (name, s))
+            pos = npos
+            if pos >= len(payload):
+                raise StreamError(off + pos, "5", "GOPD payload ends inside the step table")
+            bias = payload[pos]
+            if bias > 15:
+                raise StreamError(off + pos, "5", "bias of %s = %d not in 0..15" % (name, bias))
+            pos += 1
+            g.step[b, a] = s
+            g.bias[b, a] = bias
+    g.coded_off = off + pos
+    g.coded = bytes(payload[pos:])
+    return g
+
+
+# ---------------------------------------------------------------------------
+# Section 6. Chunk TAIL (8 bytes)
+# ---------------------------------------------------------------------------
+
+def parse_tail(payload, off, state):
+    """Section 6."""
+    if len(payload) != 8:
+        raise StreamError(off - 8, "6", "TAIL payload must be 8 bytes (is %d)" % len(payload))
+    frame_count = u32(payload, 0)
+    gop_count = u32(payload, 4)
+    if frame_count != state.total_frames:
+        raise StreamError(off, "6", "TAIL frame_count %d != sum of GOPD frame counts %d"
+                          % (frame_count, state.total_frames))
+    if state.head.frame_count != 0 and frame_count != state.head.frame_count:
+        raise StreamError(off, "6", "TAIL frame_count %d != HEAD frame_count %d"
+                          % (frame_count, state.head.frame_count))
+    if gop_count != state.gop_count:
+        raise StreamError(off + 4, "6", "TAIL gop_count %d != number of GOPD chunks %d"
+                          % (gop_count, state.gop_count))
+    if state.gop_count > 0 and not state.last_gop_was_last_of_segment:
+        raise StreamError(off, "6", "the last GOPD does not have the last-of-segment flag set")
+
+
+# ---------------------------------------------------------------------------
+# Section 7. Time structure: frames, GOPs, segments
+# ---------------------------------------------------------------------------
+
+def band_lengths(L, N):
+    """Section 7: len_j (j = 0..N) and nd_j (j = 1..N; nd[0] unused)."""
+    length = [L]
+    nd = [0]
+    for j in range(1, N + 1):
+        nd.append(length[j - 1] // 2)
+        length.append(length[j - 1] - length[j - 1] // 2)
+    return length, nd
+
+
+def gop_high_sample_counts(head, g, last, n_g):
+    """Section 7: how many high samples of each level j GOP g (local) holds.
+
+    For a GOP that is not its segment's last: 2^(N-j).  For the last one,
+    L = g * G + n_g is known and the bound nd_j applies.  Returns a dict j -> count."""
+    N = head.N
+    counts = {}
+    if last:
+        L = g * head.G + n_g
+        _, nd = band_lengths(L, N)
+    for j in range(1, N + 1):
+        lo = g << (N - j)
+        hi = (g + 1) << (N - j)
+        if last:
+            hi = min(hi, nd[j])
+        counts[j] = hi - lo
+        assert counts[j] >= 0
+    return counts
+
+
+# ---------------------------------------------------------------------------
+# Section 8. Range decoder
+# ---------------------------------------------------------------------------
+
+PROB_INIT = 16384
+
+# The spec's normalize is a single "if range < 2^24" step.  With 15-bit
+# probabilities (p in [31, 32737]) one step is not always enough to bring range
+# back to >= 2^24.  NORMALIZE_LOOP selects "while" instead of "if" (used only to
+# test the alternative interpretation; see the report).
+NORMALIZE_LOOP = False
+
+
+class RangeDecoder(object):
+    """Section 8."""
+
+    def __init__(self, data, file_offset):
+        self.data = data
+        self.file_offset = file_offset
+        self.pos = 0
+        self.range = 0xFFFFFFFF
+        self.code = 0
+        for _ in range(5):
+            self.code = ((self.code << 8) | self.next_byte()) & 0xFFFFFFFF
+
+    def next_byte(self):
+        # Reading past the end of the coded data yields 0 bytes.
+        b = self.data[self.pos] if self.pos < len(self.data) else 0
+        self.pos += 1
+        return b
+
+    def normalize(self):
+        if NORMALIZE_LOOP:
+            while self.range < (1 << 24):
+                self.range = (self.range << 8) & 0xFFFFFFFF
+                self.code = ((self.code << 8) | self.next_byte()) & 0xFFFFFFFF
+        elif self.range < (1 << 24):
+            self.range = (self.range << 8) & 0xFFFFFFFF
+            self.code = ((self.code << 8) | self.next_byte()) & 0xFFFFFFFF
+
+    def decode_bit(self, probs, idx):
+        """An adaptive bit; probs[idx] is the state p (probability of a 0 is p/32768)."""
+        p = probs[idx]
+        bound = (self.range >> 15) * p
+        if self.code < bound:
+            self.range = bound
+            probs[idx] = p + ((32768 - p) >> 5)
+            bit = 0
+        else:
+            self.code -= bound
+            self.range -= bound
+            probs[idx] = p - (p >> 5)
+            bit = 1
+        self.normalize()
+        return bit
+
+    def decode_bypass(self):
+        self.range >>= 1
+        if self.code >= self.range:
+            self.code -= self.range
+            bit = 1
+        else:
+            bit = 0
+        self.normalize()
+        return bit
+
+    def decode_bypass_bits(self, n):
+        """n bypass bits, most significant first."""
+        v = 0
+        for _ in range(n):
+            v = (v << 1) | self.decode_bypass()
+        return v
+
+    def offset(self):
+        """File offset of the next byte to read (for error messages)."""
+        return self.file_offset + min(self.pos, len(self.data))
+
+    def finish(self):
+        """After the last coefficient: exactly all bytes read, nothing past."""
+        if self.pos != len(self.data):
+            if self.pos > len(self.data):
+                msg = "range decoder read %d byte(s) past the end of the coded data" % (
+                    self.pos - len(self.data))
+            else:
+                msg = "%d byte(s) of coded data left unread" % (len(self.data) - self.pos)
+            raise StreamError(self.file_offset + min(self.pos, len(self.data)), "8",
+                              "coded data not consumed exactly: " + msg)
+
+
+# ---------------------------------------------------------------------------
+# Section 9. Coefficient arrays
+# ---------------------------------------------------------------------------
+
+class Model(object):
+    """Section 9: the adaptive bits of one (band, axis)."""
+
+    def __init__(self):
+        self.all_zero = [PROB_INIT]
+        self.zero = [PROB_INIT] * 6
+        self.sign = [PROB_INIT] * 3
+        self.gt1 = [PROB_INIT] * 6
+        self.prefix = [[PROB_INIT] * 32 for _ in range(3)]
+
+
+def context_class(s):
+    if s < 3:
+        return s
+    if s < 5:
+        return 3
+    if s < 9:
+        return 4
+    return 5
+
+
+def class_group(c):
+    if c <= 2:
+        return 0
+    if c <= 4:
+        return 1
+    return 2
+
+
+def sign_ctx(prev):
+    if prev == 0:
+        return 0
+    return 1 if prev > 0 else 2
+
+
+def decode_array(rc, model, n):
+    """Section 9: one axis of one coefficient frame, n = V values."""
+    if rc.decode_bit(model.all_zero, 0) == 0:
+        return [0] * n
+    out = [0] * n
+    a = 0
+    b = 0
+    prev = 0
+    for i in range(n):
+        c = context_class(a + b)
+        v = 0
+        m = 0
+        if rc.decode_bit(model.zero, c) == 1:
+            neg = rc.decode_bit(model.sign, sign_ctx(prev))
+            m = 1
+            if rc.decode_bit(model.gt1, c) == 1:
+                L = 0
+                prefix = model.prefix[class_group(c)]
+                while rc.decode_bit(prefix, L) == 1:
+                    L += 1
+                    if L >= 30:
+                        raise StreamError(rc.offset(), "9", "magnitude prefix length "
+                                          "reaches 30 (value %d of the array)" % i)
+                m = ((1 << L) | rc.decode_bypass_bits(L)) + 1
+                if m >= 1 << 30:
+                    raise StreamError(rc.offset(), "9", "magnitude %d >= 2^30" % m)
+            v = -m if neg else m
+        out[i] = v
+        b = a
+        a = min(m, 65535)
+        prev = v
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Section 10. Dequantization
+# ---------------------------------------------------------------------------
+
+def dequantize(q, s, bias, err_offset):
+    """Section 10: quantized value q of a band/axis with step s and bias."""
+    offset = (s * bias) // 16
+    if abs(q) > (((1 << 30) - offset) // s):
+        raise StreamError(err_offset, "10", "quantized value %d too large for step %d, "
+                          "bias %d (|q| > floor((2^30 - offset) / s))" % (q, s, bias))
+    if q == 0:
+        return 0
+    sign = 1 if q > 0 else -1
+    return sign * (abs(q) * s + offset)
+
+
+def decode_gop_coefficients(head, gh, local_g):
+    """Sections 8, 9, 10: decode the coded data of one GOPD.
+
+    Returns (lf, hf) where lf is one coefficient frame (3V ints, vertex-major)
+    and hf[j] is the list of this GOP's coefficient frames of HF_j, in
+    increasing k."""
+    V, N = head.V, head.N
+    rc = RangeDecoder(gh.coded, gh.coded_off)
+    models = {}
+    for b in band_order(N):
+        for a in range(3):
+            models[b, a] = Model()
+
+    # 1. LF: differences along the vertex index; running sums.
+    lf = [0] * (3 * V)
+    for a in range(3):
+        e = decode_array(rc, models[0, a], V)
+        q = 0
+        for i in range(V):
+            q += e[i]
+            if abs(q) > 1 << 30:
+                raise StreamError(rc.offset(), "9", "LF running sum |q_%d| = %d exceeds 2^30 "
+                                  "(axis %s)" % (i, abs(q), "xyz"[a]))
+            lf[3 * i + a] = dequantize(q, gh.step[0, a], gh.bias[0, a], rc.offset())
+
+    # 2. High bands in band order, samples in increasing k, axes x, y, z.
+    counts = gop_high_sample_counts(head, local_g, gh.last, gh.n)
+    hf = {}
+    for j in band_order(N)[1:]:
+        hf[j] = []
+        for _ in range(counts[j]):
+            frame = [0] * (3 * V)
+            for a in range(3):
+                qs = decode_array(rc, models[j, a], V)
+                s, bias = gh.step[j, a], gh.bias[j, a]
+                for i in range(V):
+                    frame[3 * i + a] = dequantize(qs[i], s, bias, rc.offset())
+            hf[j].append(frame)
+    rc.finish()
+    return lf, hf
+
+
+# ---------------------------------------------------------------------------
+# Section 11. Inverse temporal lifting
+# ---------------------------------------------------------------------------
+
+# filter -> (coefficients c_0..c_{P-1}, sh, update)
+FILTERS = {
+    0: ((1,), 1, False),            # [2,0]
+    1: ((1,), 1, True),             # [2,2]
+    2: ((9, -1), 4, True),          # [4,2]
+    3: ((150, -25, 3), 8, True),    # [6,2]
+}
+
+INT32_MIN = -(1 << 31)
+INT32_MAX = (1 << 31) - 1
+
+
+def clamp32(v):
+    return INT32_MIN if v < INT32_MIN else INT32_MAX if v > INT32_MAX else v
+
+
+def reflect(u, n):
+    """Whole-sample symmetric extension of index u into a signal of length n."""
+    if n == 1:
+        return 0
+    p = 2 * (n - 1)
+    u = u % p
+    if u >= n:
+        u = p - u
+    return u
+
+
+def synthesize_level(low, high, m, filt):
+    """Section 11, "Synthesis of one level": x[0..m) from s' (low) and d (high)."""
+    coeffs, sh, update = FILTERS[filt]
+    assert len(low) == m - m // 2 and len(high) == m // 2
+    x = [0] * m
+    # Undo the update.
+    for k in range((m + 1) // 2):
+        if update and m > 1:
+            l = reflect(2 * k - 1, m)
+            r = reflect(2 * k + 1, m)
+            x[2 * k] = clamp32(low[k] - ((high[(l - 1) // 2] + high[(r - 1) // 2] + 2) // 4))
+        else:
+            x[2 * k] = clamp32(low[k])
+    # Undo the prediction.
+    for k in range(m // 2):
+        t = 2 * k + 1
+        acc = 1 << (sh - 1)
+        for i, c in enumerate(coeffs):
+            acc += c * (x[reflect(t - 1 - 2 * i, m)] + x[reflect(t + 1 + 2 * i, m)])
+        x[t] = clamp32(high[k] + floor_shift(acc, sh))
+    return x
+
+
+def inverse_transform_segment(head, lf_frames, hf_frames, L):
+    """Section 11, "A segment": lf_frames is the list of the segment's LF
+    coefficient frames (len_N of them), hf_frames[j] the list of its HF_j frames
+    (nd_j of them).  Returns the L frames of grid coordinates (3V ints each)."""
+    N = head.N
+    length, nd = band_lengths(L, N)
+    assert len(lf_frames) == length[N]
+    for j in range(1, N + 1):
+        assert len(hf_frames[j]) == nd[j]
+    out = [[0] * (3 * head.V) for _ in range(L)]
+    for c in range(3 * head.V):   # every coordinate independently
+        signal = [f[c] for f in lf_frames]
+        for j in range(N, 0, -1):
+            high = [f[c] for f in hf_frames[j]]
+            signal = synthesize_level(signal, high, length[j - 1], head.filter)
+        for t in range(L):
+            out[t][c] = signal[t]
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Section 12. From grid to positions
+# ---------------------------------------------------------------------------
+
+def grid_to_positions(head, frame):
+    """Section 12: binary64 multiply-add, rounded once to binary32.  Returns the
+    packed little-endian f32 bytes of one frame."""
+    out = bytearray()
+    for i, g in enumerate(frame):
+        x = head.origin[i % 3] + float(g) * head.step   # exact product in binary64
+        try:
+            out += struct.pack("<f", x)                 # round to nearest even
+        except OverflowError:
+            # Not covered by the spec: a binary64 value beyond the binary32 range.
+            # IEEE round-to-nearest gives an infinity.
+            out += struct.pack("<f", float("inf") if x > 0 else float("-inf"))
+    return bytes(out)
+
+
+# ---------------------------------------------------------------------------
+# Section 13. Decoder requirements and limits; the decoding driver
+# ---------------------------------------------------------------------------
+
+class Limits(object):
+    """This decoder's limits: the reference decoder's defaults, which are above
+    the minimum every decoder must support (V <= 2^20, T <= 2^21, payloads of
+    2^26 bytes, N <= 8)."""
+    max_vertices = 1 << 22
+    max_triangles = 1 << 23
+    max_payload = 1 << 28
+
+
+class DecodeState(object):
+    def __init__(self):
+        self.head = None
+        self.triangles = None
+        self.seen_conn = False
+        self.seen_tail = False
+        self.gop_count = 0
+        self.total_frames = 0
+        self.last_gop_was_last_of_segment = False
+        # the current segment
+        self.seg_local = 0
+        self.seg_lf = []
+        self.seg_hf = {}
+        self.frames = []       # every reconstructed frame, in order
+
+
+def decode_stream(data, limits=None):
+    """Decode and validate a whole stream (sections 2..11).
+
+    Returns the DecodeState (state.frames holds the grid frames).  On an error,
+    raises StreamError with state.frames attached as exc.frames: the frames
+    reconstructed before the error (section 13: deliver every frame it could
+    reconstruct before reporting a truncation)."""
+    if limits is None:
+        limits = Limits()
+    state = DecodeState()
+    try:
+        _decode_stream(data, limits, state)
+    except StreamError as e:
+        e.frames = state.frames
+        e.state = state
+        raise
+    return state
+
+
+def _decode_stream(data, limits, state):
+    check_signature(data)
+    chunks = read_chunks(data, limits)
+    # Section 2, order: HEAD first.
+    for off, ctype, poff, payload in chunks:
+        if state.seen_tail:
+            # Cannot happen: read_chunks is stopped after TAIL below.
+            raise AssertionError
+        if state.head is None:
+            if ctype != b"HEAD":
+                raise StreamError(off, "2", "the first chunk must be HEAD (found %s)"
+                                  % ctype.decode("ascii"))
+            state.head = parse_head(payload, poff, limits)
+            continue
+        if ctype == b"HEAD":
+            raise StreamError(off, "2", "HEAD repeated")
+        elif ctype == b"CONN":
+            if state.seen_conn:
+                raise StreamError(off, "2", "CONN repeated (exactly one)")
+            state.triangles = parse_conn(payload, poff, state.head)
+            state.seen_conn = True
+        elif ctype == b"GOPD":
+            if not state.seen_conn:
+                raise StreamError(off, "2", "GOPD before CONN")
+            decode_gopd(payload, poff, state)
+        elif ctype == b"TAIL":
+            if not state.seen_conn:
+                raise StreamError(off, "2", "TAIL before CONN (CONN missing)")
+            parse_tail(payload, poff, state)
+            state.seen_tail = True
+            end = poff + len(payload) + 4
+            if end != len(data):
+                raise StreamError(end, "2", "%d byte(s) after TAIL" % (len(data) - end))
+            return
+        elif is_critical(ctype):
+            raise Unsupported(off, "2", "unknown critical chunk %s" % ctype.decode("ascii"))
+        else:
+            pass   # unknown ancillary chunk: skipped (its CRC was checked)
+    # End of data before TAIL.
+    if state.head is None:
+        raise Truncated(len(data), "2", "stream ends before HEAD")
+    if not state.seen_conn:
+        raise Truncated(len(data), "2", "stream ends before CONN")
+    raise Truncated(len(data), "2", "stream ends before TAIL")
+
+
+def decode_gopd(payload, poff, state):
+    """Sections 5, 7: one GOPD in its segment; at a segment's last GOP, the
+    segment is transformed (section 11) and its frames delivered."""
+    head = state.head
+    gh = parse_gopd_header(payload, poff, head, state.gop_count)
+    g = state.seg_local
+    # Section 5: if K > 0, the GOP with local index K-1 must have the last flag.
+    if head.K > 0 and g == head.K - 1 and not gh.last:
+        raise StreamError(poff + 4, "5", "GOP with local index K-1 = %d in its segment "
+                          "lacks the last-of-segment flag" % g)
+    # Section 3: K = 0 means the whole stream is one segment.  The spec does not
+    # state as a "must" that no earlier GOP then has the flag; this decoder
+    # accepts it (it is then simply a segment boundary).
+    lf, hf = decode_gop_coefficients(head, gh, g)
+    state.seg_lf.append(lf)
+    for j, frames in hf.items():
+        state.seg_hf.setdefault(j, []).extend(frames)
+    state.gop_count += 1
+    state.total_frames += gh.n
+    state.last_gop_was_last_of_segment = gh.last
+    if gh.last:
+        L = g * head.G + gh.n
+        for j in range(1, head.N + 1):
+            state.seg_hf.setdefault(j, [])
+        frames = inverse_transform_segment(head, state.seg_lf, state.seg_hf, L)
+        state.frames.extend(frames)
+        state.seg_local = 0
+        state.seg_lf = []
+        state.seg_hf = {}
+    else:
+        state.seg_local = g + 1
+
+
+# ---------------------------------------------------------------------------
+# Command line
+# ---------------------------------------------------------------------------
+
+def frames_to_grid_bytes(frames):
+    out = bytearray()
+    for f in frames:
+        out += struct.pack("<%di" % len(f), *f)
+    return bytes(out)
+
+
+def check_vectors(directory):
+    names = sorted(f[:-4] for f in os.listdir(directory) if f.endswith(".mlf"))
+    passed = failed = 0
+    for name in names:
+        with open(os.path.join(directory, name + ".mlf"), "rb") as fh:
+            data = fh.read()
+        grid_path = os.path.join(directory, name + ".grid")
+        try:
+            with open(grid_path, "rb") as fh:
+                expected = fh.read()
+        except IOError as e:
+            print("%s: MISMATCH (cannot read expected grid: %s)" % (name, e))
+            failed += 1
+            continue
+        try:
+            state = decode_stream(data)
+        except StreamError as e:
+            print("%s: MISMATCH (decode error: %s)" % (name, e))
+            failed += 1
+            continue
+        V = state.head.V
+        got = frames_to_grid_bytes(state.frames)
+        if got == expected:
+            print("%s: ok (%d frames)" % (name, len(state.frames)))
+            passed += 1
+            continue
+        failed += 1
+        n_exp = len(expected) // 4
+        exp_vals = struct.unpack("<%di" % n_exp, expected[:4 * n_exp])
+        got_vals = [v for f in state.frames for v in f]
+        for idx in range(min(len(got_vals), len(exp_vals))):
+            if got_vals[idx] != exp_vals[idx]:
+                print("%s: MISMATCH at frame %d, vertex %d, axis %s (got %d, expected %d)"
+                      % (name, idx // (3 * V), (idx // 3) % V, "xyz"[idx % 3],
+                         got_vals[idx], exp_vals[idx]))
+                break
+        else:
+            print("%s: MISMATCH in length: decoded %d frames, expected %s"
+                  % (name, len(state.frames),
+                     "%d frames" % (n_exp // (3 * V)) if n_exp % (3 * V) == 0
+                     else "%d bytes" % len(expected)))
+    print("%d passed, %d failed" % (passed, failed))
+    return 0 if failed == 0 else 1
+
+
+def usage():
+    sys.stderr.write("usage: %s FILE.mlf [--grid OUT.grid] [--positions OUT.f32]\n"
+                     "       %s --check-vectors DIR\n" % (sys.argv[0], sys.argv[0]))
+    return 2
+
+
+def main(argv):
+    if len(argv) == 2 and argv[0] == "--check-vectors":
+        return check_vectors(argv[1])
+    path = None
+    grid_out = None
+    pos_out = None
+    i = 0
+    while i < len(argv):
+        if argv[i] == "--grid" and i + 1 < len(argv):
+            grid_out = argv[i + 1]
+            i += 2
+        elif argv[i] == "--positions" and i + 1 < len(argv):
+            pos_out = argv[i + 1]
+            i += 2
+        elif path is None and not argv[i].startswith("--"):
+            path = argv[i]
+            i += 1
+        else:
+            return usage()
+    if path is None:
+        return usage()
+    with open(path, "rb") as fh:
+        data = fh.read()
+    error = None
+    try:
+        state = decode_stream(data)
+        frames = state.frames
+    except StreamError as e:
+        error = e
+        frames = e.frames
+        state = e.state
+    # Deliver every frame reconstructed (also before an error, section 13).
+    if grid_out is not None:
+        with open(grid_out, "wb") as fh:
+            fh.write(frames_to_grid_bytes(frames))
+    if pos_out is not None and state.head is not None:
+        with open(pos_out, "wb") as fh:
+            for f in frames:
+                fh.write(grid_to_positions(state.head, f))
+    if error is not None:
+        sys.stderr.write("%s: %s\n" % (path, error))
+        if frames:
+            sys.stderr.write("%s: %d frame(s) decoded before the error\n" % (path, len(frames)))
+        return 1
+    h = state.head
+    sys.stderr.write("%s: ok: V=%d T=%d frames=%d filter=%s levels=%d K=%d GOPs=%d\n"
+                     % (path, h.V, h.T, len(frames), FILTER_NAMES[h.filter], h.N, h.K,
+                        state.gop_count))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
