@@ -34,7 +34,16 @@ static void print_usage(FILE *out)
             "Options:\n"
             "  -o, --output FILE   the stream to write (required; '-' for standard output)\n"
             "  --quality Q         0 to 100, higher is finer (default %g)\n"
-            "  --lossless          exact on the quantization grid (excludes --quality)\n"
+            "  --lossless          exact on the quantization grid\n"
+            "  --rate R            aim at R bits per vertex per frame, every byte counted\n"
+            "  --kg-error E        aim at a KG error of E percent (Karni & Gotsman)\n"
+            "  --rmse E            aim at an RMSE of E times the first frame's box diagonal\n"
+            "                      (one of --quality, --lossless, --rate, --kg-error, --rmse)\n"
+            "  --two-pass          with --rate, --kg-error or --rmse: read the input twice and\n"
+            "                      use one rate-distortion slope for the whole sequence\n"
+            "                      (default: each GOP meets the target as frames arrive)\n"
+            "  --allocation A      rd (default: rate-distortion optimised steps) or rule\n"
+            "                      (the first version's per-level rule, for comparison)\n"
             "  --filter N,M        temporal lifting filter: %s (default %s)\n"
             "  --levels N          temporal wavelet levels 0 to %d; a GOP is 2^N frames (default %lu)\n"
             "  --segment K         a segment that decodes on its own every K GOPs\n"
@@ -57,7 +66,8 @@ static void print_usage(FILE *out)
 typedef struct encode_args {
     const char *input, *output, *topology;
     const char *quality, *filter, *levels, *segment, *bits, *bounds, *fps;
-    int lossless, force;
+    const char *rate, *kg_error, *rmse, *allocation;
+    int lossless, force, two_pass;
 } encode_args;
 
 /* Bytes leave the encoder through this callback into the staged file. */
@@ -109,10 +119,36 @@ static int parse_bounds_list(const char *text, float lo[3], float hi[3])
 /* Fills the encoder configuration from the flags; a bad value is a usage error. */
 static int configure(const encode_args *a, ml_encoder_config *config, int *auto_bounds)
 {
+    int targets = (a->quality != NULL) + a->lossless + (a->rate != NULL) + (a->kg_error != NULL) +
+                  (a->rmse != NULL);
     *auto_bounds = 0;
-    if (a->lossless && a->quality)
-        return cli_usage_error(command_name, "--quality and --lossless exclude each other");
+    if (targets > 1)
+        return cli_usage_error(command_name, "--quality, --lossless, --rate, --kg-error and --rmse "
+                               "exclude each other");
     config->lossless = a->lossless;
+    if (a->rate || a->kg_error || a->rmse) {
+        const char *flag = a->rate ? "--rate" : a->kg_error ? "--kg-error" : "--rmse";
+        const char *text = a->rate ? a->rate : a->kg_error ? a->kg_error : a->rmse;
+        double v;
+        if (cli_parse_double(text, &v) != 0 || !(v > 0.0) || v > 1e6)
+            return cli_usage_error(command_name, "%s must be a positive number, not '%s'", flag, text);
+        config->target = a->rate ? ML_TARGET_RATE : a->kg_error ? ML_TARGET_KG_ERROR : ML_TARGET_RMSE;
+        config->target_value = v;
+    }
+    if (a->two_pass) {
+        if (!(a->rate || a->kg_error || a->rmse))
+            return cli_usage_error(command_name, "--two-pass needs --rate, --kg-error or --rmse");
+        if (strcmp(a->input, "-") == 0)
+            return cli_usage_error(command_name, "--two-pass reads the input twice, which standard "
+                                   "input cannot do");
+    }
+    if (a->allocation) {
+        if (strcmp(a->allocation, "rd") == 0) config->allocation = ML_ALLOCATION_RD;
+        else if (strcmp(a->allocation, "rule") == 0) config->allocation = ML_ALLOCATION_RULE;
+        else return cli_usage_error(command_name, "--allocation must be rd or rule, not '%s'", a->allocation);
+        if (config->allocation == ML_ALLOCATION_RULE && (a->rate || a->kg_error || a->rmse))
+            return cli_usage_error(command_name, "--allocation rule works from --quality only");
+    }
     if (a->quality) {
         double q;
         if (cli_parse_double(a->quality, &q) != 0 || q < 0.0 || q > 100.0)
@@ -248,6 +284,66 @@ static void describe_push_error(const encode_args *a, seq_reader *reader, ml_sta
     }
 }
 
+/* First pass of --two-pass: every frame through an analysis-only encoder, which
+ * gives the one Lagrange multiplier meeting the target over the whole sequence. */
+static int analysis_pass(const encode_args *a, ml_encoder_config *config, char *err, size_t errlen)
+{
+    seq_reader *reader;
+    ml_encoder *encoder = NULL;
+    ml_encoder_config c = *config;
+    const uint32_t *triangles;
+    uint32_t vertices, triangle_count;
+    float *xyz;
+    int got, result = -1;
+    double lambda;
+    ml_status status;
+    progress prog;
+    if (seq_reader_open(a->input, a->topology, 0, &reader, err, errlen) != 0)
+        return -1;
+    vertices = seq_reader_vertex_count(reader);
+    triangles = seq_reader_triangles(reader, &triangle_count);
+    c.analysis_only = 1;
+    c.write = NULL;
+    c.frame_count = seq_reader_frame_count(reader);
+    xyz = malloc(3 * sizeof(float) * (size_t)vertices);
+    if (!xyz) {
+        cli_set_error(err, errlen, "%s: out of memory", cli_display_name(a->input));
+        goto done;
+    }
+    status = ml_encoder_create(&c, vertices, triangles, triangle_count, &encoder);
+    if (status != ML_OK) {
+        cli_set_error(err, errlen, "%s: the encoder refused this mesh or these settings: %s",
+                      cli_display_name(a->input), ml_status_string(status));
+        goto done;
+    }
+    progress_begin(&prog, "analysing");
+    while ((got = seq_reader_next(reader, xyz, err, errlen)) == 1) {
+        status = ml_encoder_push_frame(encoder, xyz);
+        if (status != ML_OK) {
+            cli_set_error(err, errlen, "%s: frame %lu: %s", seq_reader_frame_source(reader),
+                          (unsigned long)seq_reader_frames_read(reader), ml_status_string(status));
+            got = -1;
+            break;
+        }
+        progress_update(&prog, seq_reader_frames_read(reader), c.frame_count);
+    }
+    progress_end(&prog);
+    if (got < 0) goto done;
+    if ((status = ml_encoder_finish(encoder)) != ML_OK ||
+        (status = ml_encoder_analysis_lambda(encoder, config->target, config->target_value, &lambda)) != ML_OK) {
+        cli_set_error(err, errlen, "%s: analysis failed: %s", cli_display_name(a->input), ml_status_string(status));
+        goto done;
+    }
+    config->target = ML_TARGET_LAMBDA;
+    config->target_value = lambda;
+    result = 0;
+done:
+    ml_encoder_destroy(encoder);
+    seq_reader_close(reader);
+    free(xyz);
+    return result;
+}
+
 static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_bounds)
 {
     char err[CLI_ERR_SIZE];
@@ -267,6 +363,8 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
     memset(&staged, 0, sizeof staged);
     memset(&sink, 0, sizeof sink);
     if (auto_bounds && scan_bounds(a, config, err, sizeof err) != 0)
+        goto done;
+    if (a->two_pass && analysis_pass(a, config, err, sizeof err) != 0)
         goto done;
     if (seq_reader_open(a->input, a->topology, 0, &reader, err, sizeof err) != 0)
         goto done;
@@ -374,6 +472,11 @@ int cmd_encode(int argc, char **argv)
     cli_option options[] = {
         {"output", 'o', &a.output, NULL},
         {"quality", 0, &a.quality, NULL},
+        {"rate", 0, &a.rate, NULL},
+        {"kg-error", 0, &a.kg_error, NULL},
+        {"rmse", 0, &a.rmse, NULL},
+        {"two-pass", 0, NULL, &a.two_pass},
+        {"allocation", 0, &a.allocation, NULL},
         {"lossless", 0, NULL, &a.lossless},
         {"filter", 0, &a.filter, NULL},
         {"levels", 0, &a.levels, NULL},

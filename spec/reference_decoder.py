@@ -463,11 +463,10 @@ def gop_high_sample_counts(head, g, last, n_g):
 
 PROB_INIT = 16384
 
-# The spec's normalize is a single "if range < 2^24" step.  With 15-bit
-# probabilities (p in [31, 32737]) one step is not always enough to bring range
-# back to >= 2^24.  NORMALIZE_LOOP selects "while" instead of "if" (used only to
-# test the alternative interpretation; see the report).
-NORMALIZE_LOOP = False
+# Section 8: normalize is a loop ("while range < 2^24"): with 15-bit
+# probabilities one decision can shrink range by about 2^10.  (The first draft
+# said "if"; this decoder found that; False reproduces the old reading.)
+NORMALIZE_LOOP = True
 
 
 class RangeDecoder(object):
@@ -642,6 +641,9 @@ def decode_gop_coefficients(head, gh, local_g):
     and hf[j] is the list of this GOP's coefficient frames of HF_j, in
     increasing k."""
     V, N = head.V, head.N
+    # Section 8: the first byte of the coded data must be 0.
+    if len(gh.coded) < 1 or gh.coded[0] != 0:
+        raise StreamError(gh.coded_off, "8", "the first byte of the coded data must be 0")
     rc = RangeDecoder(gh.coded, gh.coded_off)
     models = {}
     for b in band_order(N):
@@ -792,6 +794,7 @@ class DecodeState(object):
         self.gop_count = 0
         self.total_frames = 0
         self.last_gop_was_last_of_segment = False
+        self.segment_ended_early = False
         # the current segment
         self.seg_local = 0
         self.seg_lf = []
@@ -874,9 +877,11 @@ def decode_gopd(payload, poff, state):
     if head.K > 0 and g == head.K - 1 and not gh.last:
         raise StreamError(poff + 4, "5", "GOP with local index K-1 = %d in its segment "
                           "lacks the last-of-segment flag" % g)
-    # Section 3: K = 0 means the whole stream is one segment.  The spec does not
-    # state as a "must" that no earlier GOP then has the flag; this decoder
-    # accepts it (it is then simply a segment boundary).
+    # Section 5: a segment may end early (before local index K-1, or at all
+    # when K = 0) only at the stream's last GOP: after such a GOP only TAIL.
+    if state.segment_ended_early:
+        raise StreamError(poff, "5", "a GOPD follows a GOP that ended its segment early "
+                          "(only the stream's last GOP may)")
     lf, hf = decode_gop_coefficients(head, gh, g)
     state.seg_lf.append(lf)
     for j, frames in hf.items():
@@ -884,6 +889,7 @@ def decode_gopd(payload, poff, state):
     state.gop_count += 1
     state.total_frames += gh.n
     state.last_gop_was_last_of_segment = gh.last
+    state.segment_ended_early = gh.last and (head.K == 0 or g + 1 < head.K)
     if gh.last:
         L = g * head.G + gh.n
         for j in range(1, head.N + 1):

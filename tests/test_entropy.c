@@ -128,8 +128,46 @@ static void test_garbage(void)
     }
 }
 
+/* Contexts driven to their extremes, then runs of their unlikely bit: each such bit
+ * shrinks the range by about 2^10, so normalisation must shift more than one byte
+ * (an `if` instead of a loop lets the range collapse and the round trip fail).
+ * Whether a run hits depends on the range when it starts, so the lead-in length
+ * varies over many trials. */
+static void test_extreme_runs(void)
+{
+    const ml_allocator a = ml_allocator_resolve(NULL);
+    static unsigned char bits[6][3400];
+    int trial, failures = 0;
+    for (trial = 0; trial < 300; trial++) {
+        ml_buffer out;
+        ml_range_encoder e;
+        ml_range_decoder d;
+        ml_prob pe[6], pd[6];
+        const int lead = 2000 + trial * 3, total = lead + 400;
+        int c, i, ok = 1;
+        ml_buffer_init(&out, &a);
+        ml_renc_init(&e, &out);
+        for (c = 0; c < 6; c++) { pe[c] = pd[c] = ML_PROB_INIT; }
+        for (c = 0; c < 6; c++)
+            for (i = 0; i < total; i++) {
+                int likely = 1, phase = i < lead ? 0 : (i - lead) % 100;  /* p of 0 driven to its floor */
+                bits[c][i] = (unsigned char)(i >= lead && phase < 3 ? !likely : likely);
+            }
+        for (i = 0; i < total; i++)
+            for (c = 0; c < 6; c++) ml_renc_bit(&e, &pe[c], bits[c][i]);
+        ml_renc_flush(&e);
+        ml_rdec_init(&d, out.data, out.size);
+        for (i = 0; i < total && ok; i++)
+            for (c = 0; c < 6; c++) if (ml_rdec_bit(&d, &pd[c]) != bits[c][i]) ok = 0;
+        if (!ok || d.overrun != 0 || d.pos != out.size) failures++;
+        ml_buffer_free(&out);
+    }
+    CHECK_MSG(failures == 0, "%d of 300 runs of unlikely bits at extreme probabilities failed to round-trip", failures);
+}
+
 int main(void)
 {
+    test_extreme_runs();
     test_bits();
     test_arrays();
     test_garbage();

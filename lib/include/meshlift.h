@@ -141,8 +141,12 @@ typedef struct ml_encoder_config {
     ml_target target;       /* default ML_TARGET_QUALITY */
     ml_allocation allocation; /* default ML_ALLOCATION_RD */
     double target_value;    /* for targets other than quality; must be > 0 */
+    int analysis_only;      /* nonzero: first pass of a two-pass encode. Nothing is
+                             * written (write may be NULL); after finish,
+                             * ml_encoder_analysis_lambda gives the one lambda that meets
+                             * a target over the whole sequence, for ML_TARGET_LAMBDA */
 
-    uint8_t reserved[48];   /* must be zero; room to grow without breaking the ABI */
+    uint8_t reserved[44];   /* must be zero; room to grow without breaking the ABI */
 } ml_encoder_config;
 
 typedef struct ml_encoder ml_encoder;
@@ -173,6 +177,14 @@ ml_status ml_encoder_push_frame(ml_encoder *encoder, const float *xyz);
  * Errors: ML_ERR_WRITE, ML_ERR_OUT_OF_MEMORY, ML_ERR_STATE, ML_ERR_INVALID_ARGUMENT
  * (frame_count was given and a different number of frames was pushed). */
 ml_status ml_encoder_finish(ml_encoder *encoder);
+
+/* After ml_encoder_finish() of an analysis_only encoder: the Lagrange multiplier
+ * that meets `target` (ML_TARGET_RATE, ML_TARGET_KG_ERROR or ML_TARGET_RMSE with
+ * `value` as in the config) over the whole sequence with one rate-distortion slope,
+ * the optimal allocation across GOPs. Errors: ML_ERR_STATE (not an analysed and
+ * finished encoder), ML_ERR_INVALID_ARGUMENT. */
+ml_status ml_encoder_analysis_lambda(const ml_encoder *encoder, ml_target target, double value,
+                                     double *lambda);
 
 /* Frames pushed so far whose GOP chunk has not been written yet (the encoder's
  * latency at this moment). */

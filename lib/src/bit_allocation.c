@@ -60,3 +60,63 @@ void ml_alloc_for_rate(const ml_rd_curve *curves, const double *weights, uint32_
 {
     bisect(curves, weights, n, target_bits, 1, choice, r);
 }
+
+static void totals(const ml_rd_curve *curves, const double *weights, uint32_t n, const uint32_t *choice,
+                   ml_alloc_result *r)
+{
+    uint32_t i;
+    r->bits = 0.0;
+    r->wsse = 0.0;
+    for (i = 0; i < n; i++) {
+        r->bits += curves[i].bits[choice[i]];
+        r->wsse += weights[i] * curves[i].sse[choice[i]];
+    }
+}
+
+void ml_alloc_fill_rate(const ml_rd_curve *curves, const double *weights, uint32_t n,
+                        double target_bits, uint32_t *choice, ml_alloc_result *r)
+{
+    totals(curves, weights, n, choice, r);
+    for (;;) {
+        uint32_t i, best = n;
+        double best_gain = 0.0;
+        for (i = 0; i < n; i++) {
+            const ml_rd_curve *c = &curves[i];
+            uint32_t k = choice[i];
+            double db, dd;
+            if (k == 0) continue;
+            db = c->bits[k - 1] - c->bits[k];
+            dd = weights[i] * (c->sse[k] - c->sse[k - 1]);
+            if (r->bits + (db > 0 ? db : 0) > target_bits || dd <= 0.0) continue;
+            if (db <= 0.0) { best = i; break; }          /* free improvement */
+            if (dd / db > best_gain) { best_gain = dd / db; best = i; }
+        }
+        if (best == n) break;
+        choice[best]--;
+        totals(curves, weights, n, choice, r);
+    }
+}
+
+void ml_alloc_fill_distortion(const ml_rd_curve *curves, const double *weights, uint32_t n,
+                              double target_wsse, uint32_t *choice, ml_alloc_result *r)
+{
+    totals(curves, weights, n, choice, r);
+    for (;;) {
+        uint32_t i, best = n;
+        double best_saving = 0.0;
+        for (i = 0; i < n; i++) {
+            const ml_rd_curve *c = &curves[i];
+            uint32_t k = choice[i];
+            double db, dd;
+            if (k + 1 >= c->count) continue;
+            db = c->bits[k] - c->bits[k + 1];
+            dd = weights[i] * (c->sse[k + 1] - c->sse[k]);
+            if (db <= 0.0 || r->wsse + (dd > 0 ? dd : 0) > target_wsse) continue;
+            if (dd <= 0.0) { best = i; break; }          /* free saving */
+            if (db / dd > best_saving) { best_saving = db / dd; best = i; }
+        }
+        if (best == n) break;
+        choice[best]++;
+        totals(curves, weights, n, choice, r);
+    }
+}

@@ -30,4 +30,14 @@ void ml_alloc_for_distortion(const ml_rd_curve *curves, const double *weights, u
 void ml_alloc_for_rate(const ml_rd_curve *curves, const double *weights, uint32_t n,
                        double target_bits, uint32_t *choice, ml_alloc_result *r);
 
+/* Greedy fine-tuning after a Lagrangian choice, for targets the ladder's steps
+ * cannot meet closely with one slope: fill_rate moves single subbands one step
+ * finer, the best distortion gain per bit first, while the rate stays within
+ * target_bits; fill_distortion moves them one step coarser, the most bits saved
+ * per unit of distortion first, while the distortion stays within target_wsse. */
+void ml_alloc_fill_rate(const ml_rd_curve *curves, const double *weights, uint32_t n,
+                        double target_bits, uint32_t *choice, ml_alloc_result *r);
+void ml_alloc_fill_distortion(const ml_rd_curve *curves, const double *weights, uint32_t n,
+                              double target_wsse, uint32_t *choice, ml_alloc_result *r);
+
 #endif

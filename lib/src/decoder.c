@@ -36,6 +36,7 @@ struct ml_decoder {
     uint32_t next_gop;        /* global index the next GOP chunk must carry */
     uint32_t seg_gop;         /* local index of the next GOP in its segment */
     int seg_closed;           /* the current segment's last GOP was read */
+    int seg_closed_early;     /* ... before its K-th GOP: only TAIL may follow */
     uint32_t seg_first_frame; /* global index of the current segment's frame 0 */
     uint32_t seg_pulled;      /* frames of the current segment already pulled */
     uint32_t seg_len;         /* frames of the current segment, once closed */
@@ -150,6 +151,7 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     if (h.gop_index != d->next_gop) return ML_ERR_CORRUPT;
     last = (h.flags & ML_GOP_LAST_OF_SEGMENT) != 0;
     if (h.frame_count < 1 || h.frame_count > G || (!last && h.frame_count != G)) return ML_ERR_CORRUPT;
+    if (d->seg_closed_early) return ML_ERR_CORRUPT;  /* only the stream's last GOP ends a segment early */
     if (d->seg_closed) {
         /* a new segment: the previous one's frames have all been pulled, since push
          * takes no byte while the transform can still produce a frame */
@@ -177,7 +179,11 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     d->frames_total += h.frame_count;
     d->next_gop++;
     d->seg_gop++;
-    if (last) { d->seg_closed = 1; d->seg_len = seg_len; }
+    if (last) {
+        d->seg_closed = 1;
+        d->seg_len = seg_len;
+        d->seg_closed_early = K == 0 || g + 1 < K;
+    }
     return ML_OK;
 }
 

@@ -60,12 +60,25 @@ struct ml_encoder {
     ml_rd_source source[3 * (ML_MAX_LEVELS + 1)];
     const int32_t *arrays[3 * (ML_MAX_LEVELS + 1)][ML_MAX_GOP_HIGH];
     ml_magnitudes sorted[3 * (ML_MAX_LEVELS + 1)];
+    /* near segment ends: a multiset per coefficient frame, scaled by its weight */
+    ml_magnitudes frame_sorted[3 * (ML_MAX_LEVELS + 1)][ML_MAX_GOP_HIGH];
+    double frame_scale[3 * (ML_MAX_LEVELS + 1)][ML_MAX_GOP_HIGH];
+    double frame_weight[ML_MAX_LEVELS + 1][ML_MAX_GOP_HIGH];
     float cost_table[ML_COST_TABLE_SIZE];
+    double *weight_scratch;   /* for the weights of GOPs near segment ends */
 #define ML_DEV_RING 64
     double gop_deviation[ML_DEV_RING]; /* sum over a GOP's frames of |x - frame mean|^2 (grid units) */
     double diagonal_grid;     /* first frame's bounding-box diagonal in grid steps */
     double fixed_bits;        /* signature, HEAD, CONN and TAIL */
-    double lambda_min, lambda_max; /* lambdas used so far (reported by ml_encoder_stats) */
+    double lambda_min, lambda_max; /* lambdas used so far */
+
+    /* two-pass analysis: the sequence's totals at each lambda of a fixed grid */
+#define ML_ANALYSIS_LAMBDAS 721    /* log2 lambda = -20, -19.875, ..., 70 */
+#define ML_ANALYSIS_LOG2(l) (-20.0 + 0.125 * (l))
+    double analysis_bits[ML_ANALYSIS_LAMBDAS];
+    double analysis_wsse[ML_ANALYSIS_LAMBDAS];
+    double analysis_overhead_bits;  /* GOP chunk framing and headers */
+    double analysis_deviation;      /* sum of the frames' deviations (KG denominator) */
 };
 
 void ml_encoder_config_default(ml_encoder_config *c)
@@ -92,7 +105,7 @@ static int reserved_zero(const uint8_t *p, size_t n)
 
 static int config_valid(const ml_encoder_config *c)
 {
-    if (!c->write || !ml_filter_get(c->filter) || c->levels > ML_MAX_LEVELS) return 0;
+    if ((!c->write && !c->analysis_only) || !ml_filter_get(c->filter) || c->levels > ML_MAX_LEVELS) return 0;
     if (c->grid_bits < ML_MIN_GRID_BITS || c->grid_bits > ML_MAX_GRID_BITS) return 0;
     if (!c->lossless && !(c->quality >= 0.0f && c->quality <= 100.0f)) return 0;
     if (c->fps_num == 0 || c->fps_den == 0) return 0;
@@ -170,6 +183,11 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
         return ML_ERR_OUT_OF_MEMORY;
     }
     ml_coef_cost_table_init(e->cost_table);
+    e->weight_scratch = (double *)ml_alloc_array(&e->allocator, ML_GOP_WEIGHT_SCRATCH(config->levels), sizeof(double));
+    if (!e->weight_scratch) {
+        ml_encoder_destroy(e);
+        return ML_ERR_OUT_OF_MEMORY;
+    }
     e->lambda_min = 1e300;
     e->lambda_max = 0.0;
     *out = e;
@@ -187,6 +205,7 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_free(&a, e->grid_frame);
     ml_free(&a, e->scratch);
     ml_free(&a, e->ordered);
+    ml_free(&a, e->weight_scratch);
     ml_free(&a, e->mag_sorted);
     ml_free(&a, e->mag_value);
     ml_free(&a, e->mag_count);
@@ -198,6 +217,7 @@ static ml_status fail(ml_encoder *e, ml_status s) { e->error = s; return s; }
 static ml_status write_chunk(ml_encoder *e, const char *type)
 {
     if (e->chunk.failed) return ML_ERR_OUT_OF_MEMORY;
+    if (e->config.analysis_only) return ML_OK;
     if (e->chunk.size > 0xFFFFFFFFu - 16) return ML_ERR_OUT_OF_MEMORY;
     return ml_chunk_write(e->config.write, e->config.write_user, type, e->chunk.data, (uint32_t)e->chunk.size);
 }
@@ -237,8 +257,10 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     memcpy(info.grid_origin, e->grid.origin, sizeof(info.grid_origin));
     info.grid_step = e->grid.step;
     ml_header_pack(&info, head);
-    if (e->config.write(e->config.write_user, ml_signature, ML_SIGNATURE_SIZE) != 0) return ML_ERR_WRITE;
-    if ((s = ml_chunk_write(e->config.write, e->config.write_user, "HEAD", head, ML_HEAD_SIZE)) != ML_OK) return s;
+    if (!e->config.analysis_only) {
+        if (e->config.write(e->config.write_user, ml_signature, ML_SIGNATURE_SIZE) != 0) return ML_ERR_WRITE;
+        if ((s = ml_chunk_write(e->config.write, e->config.write_user, "HEAD", head, ML_HEAD_SIZE)) != ML_OK) return s;
+    }
     e->chunk.size = 0;
     if ((s = ml_conn_encode(e->triangles, e->triangle_count, &e->chunk, &e->allocator)) != ML_OK) return s;
     if ((s = write_chunk(e, "CONN")) != ML_OK) return s;
@@ -285,15 +307,18 @@ static int ensure_magnitudes(ml_encoder *e, size_t n)
 /* Rate-distortion curves of the GOP's 3(N+1) subbands; curve 3b+a is band b, axis a.
  * Rates are simulated at every 4th candidate here and exactly near the chosen
  * steps later (refine_choice), which keeps the encoder's cost down. */
-static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_frames *fr)
+static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_frames *fr,
+                        uint32_t spacing, const double *band_weight, int per_frame)
 {
     const uint32_t N = e->config.levels;
     const size_t V = e->vertex_count;
     size_t need = 3 * V, off = 0;
     uint32_t b, a, k;
     size_t v;
-    /* every subband's multiset stays alive for the refinement: room for all */
+    /* every subband's multisets stay alive for the refinement: room for all, twice
+     * (per subband, and per frame near segment ends) */
     for (b = 1; b <= N; b++) need += 3 * (size_t)lay->high_count[b] * V;
+    need *= 2;
     if (!ensure_magnitudes(e, need)) return 0;
     for (b = 0; b <= N; b++) {
         for (a = 0; a < 3; a++) {
@@ -319,8 +344,26 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
             }
             ml_magnitudes_build(&e->sorted[i], e->mag_sorted + off, n, e->mag_value + off, e->mag_count + off);
             src->sorted = &e->sorted[i];
+            src->n_sorted = 1;
+            src->sorted_scale = NULL;
+            if (per_frame) {
+                /* each coefficient frame's error counts with its own weight, relative
+                 * to the band's (which the allocation multiplies by) */
+                for (k = 0; k < src->n_arrays; k++) {
+                    const int32_t *f = e->arrays[i][k];
+                    uint32_t *mk = e->mag_sorted + off + n + (size_t)k * V;
+                    for (v = 0; v < V; v++) mk[v] = magnitude(f[3 * v]);
+                    ml_magnitudes_build(&e->frame_sorted[i][k], mk, V, e->mag_value + off + n + (size_t)k * V,
+                                        e->mag_count + off + n + (size_t)k * V);
+                    e->frame_scale[i][k] = band_weight[b] > 0 ? e->frame_weight[b][k] / band_weight[b] : 1.0;
+                }
+                src->sorted = e->frame_sorted[i];
+                src->n_sorted = src->n_arrays;
+                src->sorted_scale = e->frame_scale[i];
+                off += n;
+            }
             off += n;
-            ml_rd_curve_build(&e->curve[i], src, &e->sorted[i], 8);
+            ml_rd_curve_build(&e->curve[i], src, &e->sorted[i], spacing);
         }
     }
     return 1;
@@ -401,8 +444,10 @@ static ml_status encode_gop_payload(ml_encoder *e, ml_gop_header *h, const ml_go
  * into e->chunk. A rate target is met on the real coded size: the allocation runs on
  * estimated rates, then the estimate is rescaled by what coding actually took. */
 static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *lay,
-                          const ml_gop_frames *fr, uint32_t first_frame)
+                          const ml_gop_frames *fr, uint32_t first_frame, uint32_t g)
 {
+    double band_weight[ML_MAX_LEVELS + 1];
+    int per_frame;
     const uint32_t n = 3 * (e->config.levels + 1);
     uint32_t choice[3 * (ML_MAX_LEVELS + 1)], b, a;
     double wt[3 * (ML_MAX_LEVELS + 1)];
@@ -417,9 +462,30 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
             }
         return encode_gop_payload(e, h, lay, fr);
     }
-    if (!build_curves(e, lay, fr)) return ML_ERR_OUT_OF_MEMORY;
+    ml_band_weights_gop(e->config.filter, e->config.levels, g, e->seg_ended ? e->seg_frames : 0,
+                        e->weight, band_weight, e->weight_scratch);
+    per_frame = ml_band_weights_gop_frames(e->config.filter, e->config.levels, g, e->seg_ended ? e->seg_frames : 0,
+                                           e->frame_weight, e->weight_scratch);
     for (b = 0; b <= e->config.levels; b++)
-        for (a = 0; a < 3; a++) wt[3 * b + a] = e->weight[b];
+        for (a = 0; a < 3; a++) wt[3 * b + a] = band_weight[b];
+    /* the analysis and a fixed lambda (its second pass) see exact curves, so both
+     * make the same choice at the same lambda */
+    if (!build_curves(e, lay, fr, (e->config.analysis_only || e->config.target == ML_TARGET_LAMBDA) ? 1 : 8,
+                      band_weight, per_frame))
+        return ML_ERR_OUT_OF_MEMORY;
+    if (e->config.analysis_only) {
+        uint32_t l;
+        for (l = 0; l < ML_ANALYSIS_LAMBDAS; l++) {
+            ml_alloc_at_lambda(e->curve, wt, n, pow(2.0, ML_ANALYSIS_LOG2(l)), choice, &r);
+            e->analysis_bits[l] += r.bits;
+            e->analysis_wsse[l] += r.wsse;
+        }
+        /* chunk framing, GOP header, about 2 bytes a step, the coder's flush */
+        e->analysis_overhead_bits += 8.0 * (ML_CHUNK_OVERHEAD + 8 + 2 * n + 5);
+        e->analysis_deviation += e->gop_deviation[h->gop_index % ML_DEV_RING];
+        e->chunk.size = 0;
+        return ML_OK;
+    }
     switch (e->config.target) {
     case ML_TARGET_RATE: {
         const double budget = gop_bit_budget(e, first_frame, h->frame_count);
@@ -431,6 +497,7 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
             int round;
             for (round = 0; round < 4; round++) {
                 ml_alloc_for_rate(e->curve, wt, n, aim, choice, &r);
+                ml_alloc_fill_rate(e->curve, wt, n, aim, choice, &r);
                 if (!refine_choice(e, choice, n)) break;
             }
             apply_choice(e, choice, h);
@@ -458,6 +525,7 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
             int round;
             for (round = 0; round < 4; round++) {
                 ml_alloc_for_distortion(e->curve, wt, n, allowed, choice, &r);
+                ml_alloc_fill_distortion(e->curve, wt, n, allowed, choice, &r);
                 if (!refine_choice(e, choice, n)) break;
             }
         }
@@ -507,7 +575,7 @@ static ml_status write_gop(ml_encoder *e, uint32_t g)
     for (j = 1; j <= N; j++)
         for (k = 0; k < lay.high_count[j]; k++)
             fr.high[j][k] = ml_frame_ring_at(&e->transform.stage[j - 1].high, lay.high_first[j] + k);
-    if ((s = code_gop(e, &h, &lay, &fr, e->frames_coded)) != ML_OK) return s;
+    if ((s = code_gop(e, &h, &lay, &fr, e->frames_coded, g)) != ML_OK) return s;
     if ((s = write_chunk(e, "GOPD")) != ML_OK) return s;
     for (j = 1; j <= N; j++) release[j - 1] = lay.high_first[j] + lay.high_count[j];
     ml_lift_fwd_release(&e->transform, release, g + 1);
@@ -598,8 +666,47 @@ ml_status ml_encoder_finish(ml_encoder *e)
     }
     ml_put_u32(tail, e->frames_total);
     ml_put_u32(tail + 4, e->gops_total);
-    if ((s = ml_chunk_write(e->config.write, e->config.write_user, "TAIL", tail, 8)) != ML_OK) return fail(e, s);
+    if (!e->config.analysis_only &&
+        (s = ml_chunk_write(e->config.write, e->config.write_user, "TAIL", tail, 8)) != ML_OK) return fail(e, s);
     e->finished = 1;
+    return ML_OK;
+}
+
+/* The grid lambda whose total (the sequence's distortion or rate, monotone in
+ * lambda) comes closest to `want`, in ratio. No interpolation between grid points:
+ * on a short sequence the totals are coarse step functions of lambda, and a point
+ * between two grid values can land on either side of a step; the second pass makes
+ * exactly the analysis's choices at a grid lambda. */
+static double grid_pick(const double *f, double want)
+{
+    int l, pick = 0;
+    double best = 1e300;
+    for (l = 0; l < ML_ANALYSIS_LAMBDAS; l++) {
+        double miss = f[l] > 0.0 && want > 0.0 ? fabs(log(f[l] / want)) : fabs(f[l] - want);
+        if (miss < best) { best = miss; pick = l; }
+    }
+    return ML_ANALYSIS_LOG2(pick);
+}
+
+ml_status ml_encoder_analysis_lambda(const ml_encoder *e, ml_target target, double value, double *lambda)
+{
+    double log2_lambda, coords;
+    if (!e || !lambda) return ML_ERR_INVALID_ARGUMENT;
+    coords = 3.0 * (double)e->vertex_count * e->frames_total;
+    if (!e->config.analysis_only || !e->finished) return ML_ERR_STATE;
+    if (!(value > 0.0)) return ML_ERR_INVALID_ARGUMENT;
+    if (target == ML_TARGET_RATE) {
+        double want = value * (double)e->vertex_count * e->frames_total - e->fixed_bits - e->analysis_overhead_bits;
+        log2_lambda = grid_pick(e->analysis_bits, want);
+    } else if (target == ML_TARGET_KG_ERROR || target == ML_TARGET_RMSE) {
+        double allowed;
+        if (target == ML_TARGET_KG_ERROR) allowed = (value / 100.0) * (value / 100.0) * e->analysis_deviation;
+        else allowed = (value * e->diagonal_grid) * (value * e->diagonal_grid) * coords;
+        log2_lambda = grid_pick(e->analysis_wsse, allowed - coords / 12.0);
+    } else {
+        return ML_ERR_INVALID_ARGUMENT;
+    }
+    *lambda = pow(2.0, log2_lambda);
     return ML_OK;
 }
 

@@ -128,6 +128,7 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
     const size_t V = vertex_count;
     for (b = 0; b <= lay->levels; b++)
         for (a = 0; a < 3; a++) ml_coef_model_init(&model[b][a]);
+    if (size < 1 || data[0] != 0) return ML_ERR_CORRUPT;   /* the encoder's initial cache byte */
     ml_rdec_init(&rc, data, size);
     for (a = 0; a < 3; a++) {
         int32_t *x = frames->low + a;

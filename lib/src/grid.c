@@ -2,6 +2,12 @@
 
 #include <math.h>
 
+/* The spec defines the float conversion as a separate multiply and add; clang would
+ * otherwise fuse them (gcc does not contract in ISO C mode). */
+#ifdef __clang__
+#pragma STDC FP_CONTRACT OFF
+#endif
+
 static int finite_f(float v) { return v == v && v - v == 0.0f; }
 
 int ml_bounds_of(const float *xyz, size_t count, float mn[3], float mx[3])

@@ -37,7 +37,8 @@ void ml_renc_bit(ml_range_encoder *e, ml_prob *p, int bit)
         e->range -= bound;
         *p = (ml_prob)(*p - (*p >> ML_PROB_SHIFT));
     }
-    if (e->range < (1u << 24)) {
+    /* a loop: with 15-bit probabilities one unlikely bit can take range below 2^16 */
+    while (e->range < (1u << 24)) {
         e->range <<= 8;
         shift_low(e);
     }

@@ -61,7 +61,8 @@ static inline int ml_rdec_bit(ml_range_decoder *d, ml_prob *p)
         *p = (ml_prob)(*p - (*p >> ML_PROB_SHIFT));
         bit = 1;
     }
-    if (d->range < (1u << 24)) {
+    /* a loop: with 15-bit probabilities one unlikely bit can take range below 2^16 */
+    while (d->range < (1u << 24)) {
         d->range <<= 8;
         d->code = (d->code << 8) | ml_rdec_byte(d);
     }

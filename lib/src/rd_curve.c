@@ -87,17 +87,24 @@ static double simulate_rate(const ml_rd_source *src, uint32_t step)
     return bits;
 }
 
-static double candidate_sse(const ml_rd_source *src, const ml_magnitudes *m, uint32_t s)
+static double candidate_sse(const ml_rd_source *src, uint32_t s)
 {
-    return src->low_band ? distortion(m, s, s / 2, 0)
-                         : distortion(m, s, high_rounding(s), s == 1 ? 0 : ml_dequant_offset(s, ML_HIGH_BIAS_16));
+    uint32_t i;
+    double d = 0.0;
+    for (i = 0; i < src->n_sorted; i++) {
+        const ml_magnitudes *m = &src->sorted[i];
+        double di = src->low_band ? distortion(m, s, s / 2, 0)
+                                  : distortion(m, s, high_rounding(s), s == 1 ? 0 : ml_dequant_offset(s, ML_HIGH_BIAS_16));
+        d += src->sorted_scale ? src->sorted_scale[i] * di : di;
+    }
+    return d;
 }
 
 void ml_rd_curve_make_exact(ml_rd_curve *c, const ml_rd_source *src, uint32_t k)
 {
     if (k >= c->count || c->exact[k]) return;
     c->bits[k] = simulate_rate(src, c->step[k]);
-    c->sse[k] = candidate_sse(src, src->sorted, c->step[k]);
+    c->sse[k] = candidate_sse(src, c->step[k]);
     c->exact[k] = 1;
 }
 

@@ -35,7 +35,9 @@ typedef struct ml_rd_source {
     int low_band;
     int32_t *scratch;       /* low band: len values */
     uint32_t top;           /* largest magnitude */
-    const struct ml_magnitudes *sorted; /* the magnitudes as a multiset (for distortion) */
+    const struct ml_magnitudes *sorted; /* the magnitudes as multisets (for distortion): */
+    uint32_t n_sorted;                  /* one for the subband, or one per array, */
+    const double *sorted_scale;         /* each scaled (NULL: all 1) */
     const float *cost_table;
 } ml_rd_source;
 
