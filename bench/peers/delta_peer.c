@@ -16,12 +16,16 @@
 
 typedef struct coded { unsigned char *conn, *geom; size_t conn_n, geom_n, conn_raw_n; } coded;
 
-static int encode(const peer_seq *s, const quant *q, comp_kind k, uint16_t *grid, unsigned char *packed, coded *out)
+static int encode(const peer_args *a, const peer_seq *s, const quant *q, comp_kind k, uint16_t *grid,
+                  unsigned char *packed, coded *out)
 {
+    char name[64];
     unsigned char *raw;
     size_t n = (size_t)s->V * s->F;
     quant_points(q, s->xyz, n, grid);
     delta_pack(grid, s->V, s->F, packed);
+    snprintf(name, sizeof name, "bits%d.raw", q->bits);
+    peer_dump(a, name, packed, n * 6);
     out->conn_raw_n = tri_delta_code(s->tri, s->T, &raw);
     if (comp_compress(k, raw, out->conn_raw_n, &out->conn, &out->conn_n) != 0) return -1;
     free(raw);
@@ -77,7 +81,7 @@ int main(int argc, char **argv)
              * noise); decoding is repeated */
             {
                 double t0 = peer_now();
-                if (encode(&s, &q, k, grid, packed, &c) != 0) return 1;
+                if (encode(&a, &s, &q, k, grid, packed, &c) != 0) return 1;
                 row.enc_s = peer_now() - t0;
             }
             for (r = 0; r < a.repeat; r++) {
@@ -88,7 +92,7 @@ int main(int argc, char **argv)
             }
             if (memcmp(tri, s.tri, (size_t)s.T * 3 * sizeof(uint32_t)) != 0) { fprintf(stderr, "delta_peer: triangles differ\n"); return 1; }
             row.codec = k == COMP_ZSTD ? "zstd-delta" : "xz-delta";
-            snprintf(row.params, sizeof row.params, "bits=%d %s conn=%zuB", bits, comp_name(k), c.conn_n);
+            snprintf(row.params, sizeof row.params, "bits=%d %s conn=%zuB geom=%zuB", bits, comp_name(k), c.conn_n, c.geom_n);
             /* header: grid, and the two stream lengths */
             row.bytes = QUANT_HEADER_BYTES + 8 + c.conn_n + c.geom_n;
             row.err = peer_measure(&s, dec);

@@ -83,22 +83,23 @@ std::unique_ptr<draco::Mesh> decode_buffer(const draco::EncoderBuffer &b)
 }
 
 /* Decoded point -> original vertex. One extra encoding with the same connectivity
- * and settings, but positions that name their vertex: vertex i at the integer
- * point (i mod 256, i / 256 mod 256, i / 65536), exact on any grid of 8 bits or
- * more, so each decoded position reads back as its original index. (A generic
- * attribute carrying the index does not work: it changes the traversal order.) */
+ * and settings, but positions that name their vertex: vertex i at the integer point
+ * (i mod b, i / b mod b, i / b^2) with b = 2^min(qp, 8), whose box spans b - 1 on the
+ * x axis, so that Draco's grid step is at most 1 and each decoded position rounds
+ * back to its original index. (A generic attribute carrying the index does not
+ * work: it changes the traversal order.) */
 std::vector<uint32_t> point_map(const peer_seq &s, int qp, int cl)
 {
     int pos_att;
+    const uint32_t base = 1u << std::min(qp, 8);
+    if ((uint64_t)s.V > (uint64_t)base * base * base) { std::fprintf(stderr, "draco_peer: too many vertices for qp %d\n", qp); std::exit(1); }
     auto m = make_mesh(s, &pos_att);
     std::vector<float> code((size_t)s.V * 3);
     for (uint32_t i = 0; i < s.V; i++) {
-        code[3 * i] = (float)(i & 255);
-        code[3 * i + 1] = (float)((i >> 8) & 255);
-        code[3 * i + 2] = (float)(i >> 16);
+        code[3 * i] = (float)(i % base);
+        code[3 * i + 1] = (float)(i / base % base);
+        code[3 * i + 2] = (float)(i / base / base);
     }
-    /* pin the box to 0..255 on every axis so the grid step is exactly 1 at qp 8 */
-    code[0] = 0; code[1] = 0; code[2] = 0;
     set_frame(*m, pos_att, code.data(), s.V);
     draco::Encoder enc;
     configure(enc, qp, cl);
@@ -110,7 +111,7 @@ std::vector<uint32_t> point_map(const peer_seq &s, int qp, int cl)
     for (uint32_t p = 0; p < d->num_points(); p++) {
         float v[3];
         pa->GetMappedValue(draco::PointIndex(p), v);
-        uint32_t id = (uint32_t)std::lround(v[0]) | (uint32_t)std::lround(v[1]) << 8 | (uint32_t)std::lround(v[2]) << 16;
+        uint32_t id = (uint32_t)std::lround(v[0]) + base * ((uint32_t)std::lround(v[1]) + base * (uint32_t)std::lround(v[2]));
         if (id >= s.V) { std::fprintf(stderr, "draco_peer: bad id %u\n", id); std::exit(1); }
         map[p] = id;
     }
@@ -191,6 +192,11 @@ int main(int argc, char **argv)
                 if (!enc.EncodeMeshToBuffer(*mesh, &fr.buf[t]).ok()) { std::fprintf(stderr, "draco_peer: encode failed\n"); return 1; }
                 fr.bytes += 4 + fr.buf[t].size();
             }
+            {
+                char name[64];
+                std::snprintf(name, sizeof name, "qp%d-cl%d-frame0.drc", qp, cl);
+                peer_dump(&a, name, fr.buf[0].data(), fr.buf[0].size());
+            }
             row.enc_s = peer_now() - t0;
             row.dec_s = 1e30;
             std::unique_ptr<draco::Mesh> last;
@@ -219,7 +225,7 @@ int main(int argc, char **argv)
                     std::memcpy(&orig_order[((size_t)t * s.V + map[p]) * 3], &pts[t][3 * p], 3 * sizeof(float));
             }
             row.codec = "draco";
-            std::snprintf(row.params, sizeof row.params, "qp=%d cl=%d speed=%d", qp, cl, 10 - cl);
+            std::snprintf(row.params, sizeof row.params, "qp=%d cl=%d speed=%d frame0=%zuB", qp, cl, 10 - cl, fr.buf[0].size());
             row.bytes = fr.bytes;
             row.err = peer_measure(&s, orig_order.data());
             row.copy_s = copy_s;

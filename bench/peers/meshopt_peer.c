@@ -61,12 +61,12 @@ static int same_triangles(const uint32_t *a, const uint32_t *b, uint32_t T)
 
 /* The stream: [u32 index bytes][index buffer] then per frame [u32 bytes][vertex
  * buffer]; with zstd, all of it compressed as one block. */
-typedef struct stream { unsigned char *data; size_t size, raw_size; } stream;
+typedef struct stream { unsigned char *data; size_t size, raw_size, index_size; } stream;
 
 static void put32(unsigned char *p, uint32_t v) { p[0] = (unsigned char)v; p[1] = (unsigned char)(v >> 8); p[2] = (unsigned char)(v >> 16); p[3] = (unsigned char)(v >> 24); }
 static uint32_t get32(const unsigned char *p) { return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24; }
 
-static int encode(const peer_seq *s, const prep *p, const quant *q, int delta, int zstd,
+static int encode(const peer_args *a, const peer_seq *s, const prep *p, const quant *q, int delta, int zstd,
                   uint16_t *grid, uint16_t *verts, stream *out)
 {
     size_t n = (size_t)s->T * 3, vb = meshopt_encodeVertexBufferBound(s->V, 8);
@@ -77,6 +77,7 @@ static int encode(const peer_seq *s, const prep *p, const quant *q, int delta, i
     quant_points(q, s->xyz, (size_t)s->V * s->F, grid);
     k = meshopt_encodeIndexBuffer(raw + 4, ib, p->idx, n);
     put32(raw, (uint32_t)k);
+    out->index_size = k;
     pos = 4 + k;
     for (t = 0; t < s->F; t++) {
         const uint16_t *cur = grid + (size_t)t * s->V * 3, *prev = cur - (size_t)s->V * 3;
@@ -89,6 +90,13 @@ static int encode(const peer_seq *s, const prep *p, const quant *q, int delta, i
         }
         k = meshopt_encodeVertexBuffer(raw + pos + 4, vb, verts, s->V, 8);
         if (!k) { free(raw); return -1; }
+        if (t == 0 && !delta && !zstd) { /* frame 0's vertices, raw and coded, for checks */
+            char name[64];
+            snprintf(name, sizeof name, "bits%d-frame0.u16x4", q->bits);
+            peer_dump(a, name, verts, (size_t)s->V * 8);
+            snprintf(name, sizeof name, "bits%d-frame0.meshopt", q->bits);
+            peer_dump(a, name, raw + pos + 4, k);
+        }
         put32(raw + pos, (uint32_t)k);
         pos += 4 + k;
     }
@@ -174,7 +182,7 @@ int main(int argc, char **argv)
             /* zstd -19 is slow: one encode gives its time; decoding is repeated */
             for (r = 0; r < enc_runs; r++) {
                 double t0 = peer_now();
-                if (encode(&s, &p, &q, delta, zstd, grid, verts, &st) != 0) { fprintf(stderr, "meshopt_peer: encode failed\n"); return 1; }
+                if (encode(&a, &s, &p, &q, delta, zstd, grid, verts, &st) != 0) { fprintf(stderr, "meshopt_peer: encode failed\n"); return 1; }
                 t0 = peer_now() - t0;
                 if (t0 < row.enc_s) row.enc_s = t0;
                 if (r + 1 < enc_runs) free(st.data);
@@ -190,7 +198,7 @@ int main(int argc, char **argv)
                 for (i = 0; i < s.V; i++)
                     memcpy(orig_order + ((size_t)t * s.V + i) * 3, dec + ((size_t)t * s.V + p.remap[i]) * 3, 3 * sizeof(float));
             row.codec = mode == 0 ? "meshopt-frame" : mode == 1 ? "meshopt-delta" : mode == 2 ? "meshopt-frame+zstd" : "meshopt-delta+zstd";
-            snprintf(row.params, sizeof row.params, "bits=%d", bits);
+            snprintf(row.params, sizeof row.params, "bits=%d index=%zuB", bits, st.index_size);
             row.bytes = QUANT_HEADER_BYTES + st.size;
             row.err = peer_measure(&s, orig_order);
             row.copy_s = copy_s;

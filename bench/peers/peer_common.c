@@ -21,9 +21,10 @@ int peer_parse_args(int argc, char **argv, peer_args *a, const char *prog)
         else if (!strcmp(s, "--name") && v) { a->name = v; i++; }
         else if (!strcmp(s, "--repeat") && v) { a->repeat = atoi(v); i++; }
         else if (!strcmp(s, "--quick")) a->quick = 1;
+        else if (!strcmp(s, "--dump") && v) { a->dump = v; i++; }
         else if (s[0] != '-' && !a->in) a->in = s;
         else {
-            fprintf(stderr, "usage: %s IN [--topology OBJ] [--name LABEL] [--repeat R] [--quick]\n", prog);
+            fprintf(stderr, "usage: %s IN [--topology OBJ] [--name LABEL] [--repeat R] [--quick] [--dump PREFIX]\n", prog);
             return -1;
         }
     }
@@ -89,14 +90,16 @@ double peer_memcpy_seconds(const peer_seq *s, int repeat)
     int i;
     uint32_t t;
     if (!dst) return 0.0;
-    /* copy frame by frame, as mlbench does, into a destination touched beforehand so
-     * page faults are not part of the reference */
-    memset(dst, 0, frame * s->F);
-    for (i = 0; i < repeat; i++) {
+    /* copy frame by frame, as mlbench does. One untimed copy first faults the
+     * destination's pages in (a memset would not: the compiler may turn malloc +
+     * memset(0) into calloc, whose pages stay unmapped); then at least 3 timed runs,
+     * the copy being cheap */
+    if (repeat < 3) repeat = 3;
+    for (i = -1; i < repeat; i++) {
         double t0 = peer_now();
         for (t = 0; t < s->F; t++) memcpy(dst + t * frame, (const char *)s->xyz + t * frame, frame);
         t0 = peer_now() - t0;
-        if (t0 < best) best = t0;
+        if (i >= 0 && t0 < best) best = t0;
     }
     free(dst);
     return best;
@@ -128,6 +131,18 @@ void peer_print_row(const peer_args *a, const peer_seq *s, const peer_row *r)
            r->copy_s > 0 ? vf / r->copy_s / 1e6 : 0.0, r->enc_peak, r->dec_peak, r->enc_latency,
            r->dec_latency);
     fflush(stdout);
+}
+
+void peer_dump(const peer_args *a, const char *suffix, const void *data, size_t n)
+{
+    char path[1024];
+    FILE *f;
+    if (!a->dump) return;
+    snprintf(path, sizeof path, "%s-%s", a->dump, suffix);
+    if (!(f = fopen(path, "wb")) || fwrite(data, 1, n, f) != n || fclose(f) != 0) {
+        fprintf(stderr, "peer: cannot write %s\n", path);
+        exit(1);
+    }
 }
 
 void peer_bbox(const peer_seq *s, float lo[3], float hi[3])

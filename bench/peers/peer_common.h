@@ -18,9 +18,10 @@ typedef struct peer_seq {
 } peer_seq;
 
 /* Command line shared by all peers: IN [--topology OBJ] [--name LABEL] [--repeat R]
- * [--quick]. Unknown arguments are left for the peer: args_extra[i] is 1 for them. */
+ * [--quick] [--dump PREFIX]. */
 typedef struct peer_args {
     const char *in, *topology, *name;
+    const char *dump;     /* write intermediate streams to PREFIX-*, for checks by hand */
     int repeat;
     int quick;            /* fewer operating points, for a smoke test */
 } peer_args;
@@ -57,6 +58,9 @@ typedef struct peer_row {
     uint32_t enc_latency, dec_latency;
 } peer_row;
 void peer_print_row(const peer_args *a, const peer_seq *s, const peer_row *r);
+
+/* With --dump PREFIX, writes n bytes to PREFIX-suffix (else does nothing). */
+void peer_dump(const peer_args *a, const char *suffix, const void *data, size_t n);
 
 /* Bounding box of the whole sequence (lo, hi: 3 floats each). */
 void peer_bbox(const peer_seq *s, float lo[3], float hi[3]);
