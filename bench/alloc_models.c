@@ -49,29 +49,34 @@ static void ggd_fit(double mean_abs, double mean_sq, double *shape, double *scal
 }
 
 /* Model bits per sample (entropy of the dead-zone bins plus sign) and squared error
- * per sample, by numerical integration of the density over [0, 40 a]. */
+ * per sample. Integrated in u = (|x|/a)^b, where the mass of |x| is a Gamma(1/b)
+ * density: heavy-tailed fits (b ~ 0.1-0.5) have a tiny scale a and mass out to
+ * a * 40^(1/b), which a grid in x would miss. */
 static void ggd_rd(double b, double a, double step, double rounding, double offset, double *bits, double *sse)
 {
-    const int n = 20000;
-    const double top = 40.0 * a, dx = top / n;
-    double norm = 0.0, h = 0.0, d = 0.0, pbin = 0.0;
+    const double k = 1.0 / b, umax = 3.0 * k + 60.0;
+    const int n = 40000;
+    const double du = umax / n, lg = lgamma(k);
+    double h = 0.0, d = 0.0, pbin = 0.0, total = 0.0;
     long cur = 0;
     int i;
-    for (i = 0; i < n; i++) norm += exp(-pow((i + 0.5) * dx / a, b)) * dx;
-    norm *= 2.0;
     for (i = 0; i < n; i++) {
-        double x = (i + 0.5) * dx, p = 2.0 * exp(-pow(x / a, b)) * dx / norm;
-        long q = (long)floor((x + rounding) / step);
+        double u = (i + 0.5) * du, x = a * pow(u, k);
+        double p = exp(-u + (k - 1.0) * log(u) - lg) * du;   /* mass of |x| in this slice */
+        double qd = floor((x + rounding) / step);
+        long q = qd > 1e15 ? (long)1e15 : (long)qd;
         double r = q ? q * step + offset : 0.0;
         if (q != cur) {
-            if (pbin > 0) h -= pbin * log2(cur ? pbin / 2.0 : pbin) + (cur ? 0.0 : 0.0);
+            if (pbin > 0) h -= pbin * log2(cur ? pbin / 2.0 : pbin);
             pbin = 0.0;
             cur = q;
         }
         pbin += p;
+        total += p;
         d += p * (x - r) * (x - r);
     }
     if (pbin > 0) h -= pbin * log2(cur ? pbin / 2.0 : pbin);
+    (void)total;
     *bits = h;
     *sse = d;
 }
@@ -201,6 +206,8 @@ int main(int argc, char **argv)
                             for (kq = first; kq < last; kq++)
                                 arrays[kq - first] = coef + (size_t)(band == 0 ? kq : len_j + kq) * V * 3 + a;
                             for (v = 0; v < n; v++) if (mag[v] > top) top = mag[v];
+                            memset(&src, 0, sizeof(src));
+                            src.n_sorted = 1;
                             src.arrays = arrays; src.stride = 3; src.n_arrays = last - first; src.len = V;
                             src.low_band = band == 0; src.scratch = scr; src.top = top; src.cost_table = table;
                             ml_magnitudes_build(&m, mag, n, val, cnt);

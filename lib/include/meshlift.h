@@ -105,7 +105,8 @@ typedef enum ml_target {
 /* How quantizer steps are chosen. */
 typedef enum ml_allocation {
     ML_ALLOCATION_RD = 0,   /* Lagrangian allocation over the subbands' rate-distortion curves */
-    ML_ALLOCATION_RULE = 1  /* the first version's fixed per-level rule from `quality` (for comparison) */
+    ML_ALLOCATION_RULE = 1, /* the first version's fixed per-level rule from `quality` (for comparison) */
+    ML_ALLOCATION_FIXED = 2 /* the steps in `fixed_steps`, for every GOP (for tools and searches) */
 } ml_allocation;
 
 /* Receives encoded bytes. Return 0 on success, nonzero to abort encoding (the
@@ -146,7 +147,11 @@ typedef struct ml_encoder_config {
                              * ml_encoder_analysis_lambda gives the one lambda that meets
                              * a target over the whole sequence, for ML_TARGET_LAMBDA */
 
-    uint8_t reserved[44];   /* must be zero; room to grow without breaking the ABI */
+    const uint32_t *fixed_steps; /* ML_ALLOCATION_FIXED: 3 * (levels + 1) steps, band by band
+                             * (low band, then high bands of levels 1..N), x y z each;
+                             * read during create only */
+
+    uint8_t reserved[36];   /* must be zero; room to grow without breaking the ABI */
 } ml_encoder_config;
 
 typedef struct ml_encoder ml_encoder;

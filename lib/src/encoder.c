@@ -50,6 +50,7 @@ struct ml_encoder {
     int32_t *scratch;
     ml_buffer chunk;
     uint32_t step[ML_MAX_LEVELS + 1];   /* the rule's steps (ML_ALLOCATION_RULE) */
+    uint32_t fixed_step[ML_MAX_LEVELS + 1][3]; /* ML_ALLOCATION_FIXED */
 
     /* bit allocation */
     double weight[ML_MAX_LEVELS + 1];   /* synthesis energy of a coefficient of each band */
@@ -110,10 +111,16 @@ static int config_valid(const ml_encoder_config *c)
     if (!c->lossless && !(c->quality >= 0.0f && c->quality <= 100.0f)) return 0;
     if (c->fps_num == 0 || c->fps_den == 0) return 0;
     if ((int)c->target < 0 || (int)c->target > ML_TARGET_LAMBDA) return 0;
-    if ((int)c->allocation < 0 || (int)c->allocation > ML_ALLOCATION_RULE) return 0;
+    if ((int)c->allocation < 0 || (int)c->allocation > ML_ALLOCATION_FIXED) return 0;
+    if (c->allocation == ML_ALLOCATION_FIXED) {
+        uint32_t i;
+        if (!c->fixed_steps) return 0;
+        for (i = 0; i < 3 * (c->levels + 1); i++)
+            if (c->fixed_steps[i] < 1 || c->fixed_steps[i] > ML_STEP_MAX) return 0;
+    }
     if (c->target != ML_TARGET_QUALITY && !c->lossless && !(c->target_value > 0.0 && c->target_value < 1e30))
         return 0;
-    if (c->allocation == ML_ALLOCATION_RULE && c->target != ML_TARGET_QUALITY) return 0;
+    if (c->allocation != ML_ALLOCATION_RD && c->target != ML_TARGET_QUALITY) return 0;
     if ((c->allocator.alloc == NULL) != (c->allocator.free == NULL)) return 0;
     if (!reserved_zero(c->reserved, sizeof(c->reserved))) return 0;
     /* the GOP index of a segment's last GOP must fit the format's u32 */
@@ -178,6 +185,12 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     }
     if (triangle_count) memcpy(e->triangles, triangles, 3 * (size_t)triangle_count * sizeof(uint32_t));
     steps_from_quality(config, e->step);
+    if (config->allocation == ML_ALLOCATION_FIXED) {
+        uint32_t b, a;
+        for (b = 0; b <= config->levels; b++)
+            for (a = 0; a < 3; a++) e->fixed_step[b][a] = config->fixed_steps[3 * b + a];
+    }
+    e->config.fixed_steps = NULL;  /* not kept: the caller's array may go away */
     if (!ml_band_weights(config->filter, config->levels, e->weight, &e->allocator)) {
         ml_encoder_destroy(e);
         return ML_ERR_OUT_OF_MEMORY;
@@ -453,12 +466,13 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
     double wt[3 * (ML_MAX_LEVELS + 1)];
     ml_alloc_result r;
     ml_status s;
-    if (e->config.lossless || e->config.allocation == ML_ALLOCATION_RULE) {
+    if (e->config.lossless || e->config.allocation != ML_ALLOCATION_RD) {
         for (b = 0; b <= e->config.levels; b++)
             for (a = 0; a < 3; a++) {
-                h->step[b][a] = e->step[b];
+                h->step[b][a] = e->config.lossless ? 1
+                              : e->config.allocation == ML_ALLOCATION_FIXED ? e->fixed_step[b][a] : e->step[b];
                 /* reconstruct high bands a little above the dead-zone bins' lower edge */
-                h->bias[b][a] = (b == 0 || e->step[b] == 1) ? 0 : ML_HIGH_BIAS_16;
+                h->bias[b][a] = (b == 0 || h->step[b][a] == 1) ? 0 : ML_HIGH_BIAS_16;
             }
         return encode_gop_payload(e, h, lay, fr);
     }
