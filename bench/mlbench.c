@@ -1,7 +1,8 @@
 /* mlbench: one meshlift operating point measured inside the process.
  *
- *   mlbench IN [--topology OBJ] [--quality Q | --lossless] [--filter n,m] [--levels N]
- *              [--segment K] [--repeat R] [--csv] [--name LABEL]
+ *   mlbench IN [--topology OBJ] [--quality Q | --lossless | --kg-error E | --rate R]
+ *              [--allocation rd|rule] [--filter n,m] [--levels N] [--segment K]
+ *              [--repeat R] [--csv] [--name LABEL]
  *
  * Loads the whole sequence into memory first (so file I/O is not timed), then
  * encodes into memory and decodes from memory R times each (the fastest run counts),
@@ -113,6 +114,9 @@ int main(int argc, char **argv)
         if (!strcmp(a, "--topology") && v) { topo = v; i++; }
         else if (!strcmp(a, "--quality") && v) { ec.quality = (float)atof(v); i++; }
         else if (!strcmp(a, "--lossless")) ec.lossless = 1;
+        else if (!strcmp(a, "--allocation") && v) { ec.allocation = !strcmp(v, "rule") ? ML_ALLOCATION_RULE : ML_ALLOCATION_RD; i++; }
+        else if (!strcmp(a, "--kg-error") && v) { ec.target = ML_TARGET_KG_ERROR; ec.target_value = atof(v); i++; }
+        else if (!strcmp(a, "--rate") && v) { ec.target = ML_TARGET_RATE; ec.target_value = atof(v); i++; }
         else if (!strcmp(a, "--filter") && v) { if (!parse_filter(v, &ec.filter)) { fprintf(stderr, "mlbench: bad --filter %s\n", v); return 2; } i++; }
         else if (!strcmp(a, "--levels") && v) { ec.levels = (uint32_t)atoi(v); i++; }
         else if (!strcmp(a, "--segment") && v) { ec.segment_gops = (uint32_t)atoi(v); i++; }
