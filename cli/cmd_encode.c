@@ -295,7 +295,7 @@ static int analysis_pass(const encode_args *a, ml_encoder_config *config, char *
     uint32_t vertices, triangle_count;
     float *xyz;
     int got, result = -1;
-    double lambda;
+    static ml_rd_plan plan;   /* lives until the second pass's encoder is created */
     ml_status status;
     progress prog;
     if (seq_reader_open(a->input, a->topology, 0, &reader, err, errlen) != 0)
@@ -330,12 +330,12 @@ static int analysis_pass(const encode_args *a, ml_encoder_config *config, char *
     progress_end(&prog);
     if (got < 0) goto done;
     if ((status = ml_encoder_finish(encoder)) != ML_OK ||
-        (status = ml_encoder_analysis_lambda(encoder, config->target, config->target_value, &lambda)) != ML_OK) {
+        (status = ml_encoder_analysis_plan(encoder, config->target, config->target_value, &plan)) != ML_OK) {
         cli_set_error(err, errlen, "%s: analysis failed: %s", cli_display_name(a->input), ml_status_string(status));
         goto done;
     }
-    config->target = ML_TARGET_LAMBDA;
-    config->target_value = lambda;
+    config->target = ML_TARGET_PLAN;
+    config->plan = &plan;
     result = 0;
 done:
     ml_encoder_destroy(encoder);

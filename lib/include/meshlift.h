@@ -98,9 +98,22 @@ typedef enum ml_target {
     ML_TARGET_KG_ERROR = 2, /* target_value percent KG error (Karni & Gotsman), held on
                              * every GOP so quality is even over time */
     ML_TARGET_RMSE = 3,     /* target_value RMSE over the first frame's bounding-box diagonal */
-    ML_TARGET_LAMBDA = 4    /* target_value a fixed Lagrange multiplier in squared grid
+    ML_TARGET_LAMBDA = 4,   /* target_value a fixed Lagrange multiplier in squared grid
                              * units per bit (as ml_encoder_analysis_lambda gives) */
+    ML_TARGET_PLAN = 5      /* follow `plan` (from ml_encoder_analysis_plan): the second
+                             * pass of a two-pass encode */
 } ml_target;
+
+/* What the first pass of a two-pass encode found: the two neighbouring slopes whose
+ * totals bracket the target, and the budget. The second pass codes each GOP at one
+ * of the two slopes, keeping the running total on the budget (time-sharing between
+ * two points of the sequence's rate-distortion hull). */
+typedef struct ml_rd_plan {
+    double lambda_low, lambda_high;  /* lambda_low <= lambda_high */
+    double budget;                   /* total bits (rate) or weighted squared error */
+    uint32_t frames;                 /* frames the budget covers */
+    int by_rate;                     /* 1: budget is bits, 0: weighted squared error */
+} ml_rd_plan;
 
 /* How quantizer steps are chosen. */
 typedef enum ml_allocation {
@@ -147,11 +160,12 @@ typedef struct ml_encoder_config {
                              * ml_encoder_analysis_lambda gives the one lambda that meets
                              * a target over the whole sequence, for ML_TARGET_LAMBDA */
 
+    const ml_rd_plan *plan; /* ML_TARGET_PLAN: copied during create */
     const uint32_t *fixed_steps; /* ML_ALLOCATION_FIXED: 3 * (levels + 1) steps, band by band
                              * (low band, then high bands of levels 1..N), x y z each;
                              * read during create only */
 
-    uint8_t reserved[36];   /* must be zero; room to grow without breaking the ABI */
+    uint8_t reserved[28];   /* must be zero; room to grow without breaking the ABI */
 } ml_encoder_config;
 
 typedef struct ml_encoder ml_encoder;
@@ -190,6 +204,12 @@ ml_status ml_encoder_finish(ml_encoder *encoder);
  * finished encoder), ML_ERR_INVALID_ARGUMENT. */
 ml_status ml_encoder_analysis_lambda(const ml_encoder *encoder, ml_target target, double value,
                                      double *lambda);
+
+/* As ml_encoder_analysis_lambda, but the plan that meets the target closely even
+ * where the sequence's totals move in coarse steps with lambda (short or very
+ * low-rate sequences): give it to the second pass as ML_TARGET_PLAN. */
+ml_status ml_encoder_analysis_plan(const ml_encoder *encoder, ml_target target, double value,
+                                   ml_rd_plan *plan);
 
 /* Frames pushed so far whose GOP chunk has not been written yet (the encoder's
  * latency at this moment). */

@@ -80,6 +80,9 @@ struct ml_encoder {
     double analysis_wsse[ML_ANALYSIS_LAMBDAS];
     double analysis_overhead_bits;  /* GOP chunk framing and headers */
     double analysis_deviation;      /* sum of the frames' deviations (KG denominator) */
+
+    ml_rd_plan plan;          /* ML_TARGET_PLAN */
+    double plan_used;         /* bits or weighted error spent so far */
 };
 
 void ml_encoder_config_default(ml_encoder_config *c)
@@ -110,7 +113,10 @@ static int config_valid(const ml_encoder_config *c)
     if (c->grid_bits < ML_MIN_GRID_BITS || c->grid_bits > ML_MAX_GRID_BITS) return 0;
     if (!c->lossless && !(c->quality >= 0.0f && c->quality <= 100.0f)) return 0;
     if (c->fps_num == 0 || c->fps_den == 0) return 0;
-    if ((int)c->target < 0 || (int)c->target > ML_TARGET_LAMBDA) return 0;
+    if ((int)c->target < 0 || (int)c->target > ML_TARGET_PLAN) return 0;
+    if (c->target == ML_TARGET_PLAN &&
+        (!c->plan || !(c->plan->lambda_low > 0.0) || c->plan->lambda_high < c->plan->lambda_low ||
+         !(c->plan->budget >= 0.0) || c->plan->frames == 0)) return 0;
     if ((int)c->allocation < 0 || (int)c->allocation > ML_ALLOCATION_FIXED) return 0;
     if (c->allocation == ML_ALLOCATION_FIXED) {
         uint32_t i;
@@ -118,7 +124,8 @@ static int config_valid(const ml_encoder_config *c)
         for (i = 0; i < 3 * (c->levels + 1); i++)
             if (c->fixed_steps[i] < 1 || c->fixed_steps[i] > ML_STEP_MAX) return 0;
     }
-    if (c->target != ML_TARGET_QUALITY && !c->lossless && !(c->target_value > 0.0 && c->target_value < 1e30))
+    if (c->target != ML_TARGET_QUALITY && c->target != ML_TARGET_PLAN && !c->lossless &&
+        !(c->target_value > 0.0 && c->target_value < 1e30))
         return 0;
     if (c->allocation != ML_ALLOCATION_RD && c->target != ML_TARGET_QUALITY) return 0;
     if ((c->allocator.alloc == NULL) != (c->allocator.free == NULL)) return 0;
@@ -191,6 +198,8 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
             for (a = 0; a < 3; a++) e->fixed_step[b][a] = config->fixed_steps[3 * b + a];
     }
     e->config.fixed_steps = NULL;  /* not kept: the caller's array may go away */
+    if (config->target == ML_TARGET_PLAN) e->plan = *config->plan;
+    e->config.plan = NULL;
     if (!ml_band_weights(config->filter, config->levels, e->weight, &e->allocator)) {
         ml_encoder_destroy(e);
         return ML_ERR_OUT_OF_MEMORY;
@@ -484,7 +493,8 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
         for (a = 0; a < 3; a++) wt[3 * b + a] = band_weight[b];
     /* the analysis and a fixed lambda (its second pass) see exact curves, so both
      * make the same choice at the same lambda */
-    if (!build_curves(e, lay, fr, (e->config.analysis_only || e->config.target == ML_TARGET_LAMBDA) ? 1 : 8,
+    if (!build_curves(e, lay, fr, (e->config.analysis_only || e->config.target == ML_TARGET_LAMBDA ||
+                                   e->config.target == ML_TARGET_PLAN) ? 1 : 8,
                       band_weight, per_frame))
         return ML_ERR_OUT_OF_MEMORY;
     if (e->config.analysis_only) {
@@ -543,6 +553,22 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
                 if (!refine_choice(e, choice, n)) break;
             }
         }
+        break;
+    }
+    case ML_TARGET_PLAN: {
+        /* the cheaper slope (high lambda) when it keeps the running total within
+         * this GOP's share of the budget, else the richer one */
+        ml_alloc_result r_high;
+        uint32_t choice_high[3 * (ML_MAX_LEVELS + 1)];
+        const double share = e->plan.budget * (double)(first_frame + h->frame_count) / (double)e->plan.frames;
+        ml_alloc_at_lambda(e->curve, wt, n, e->plan.lambda_high, choice_high, &r_high);
+        ml_alloc_at_lambda(e->curve, wt, n, e->plan.lambda_low, choice, &r);
+        if (e->plan_used + (e->plan.by_rate ? r_high.bits : r_high.wsse) <= share ||
+            (e->plan.by_rate && e->plan_used + r.bits > share)) {
+            memcpy(choice, choice_high, sizeof(choice_high));
+            r = r_high;
+        }
+        e->plan_used += e->plan.by_rate ? r.bits : r.wsse;
         break;
     }
     case ML_TARGET_LAMBDA: {
@@ -721,6 +747,47 @@ ml_status ml_encoder_analysis_lambda(const ml_encoder *e, ml_target target, doub
         return ML_ERR_INVALID_ARGUMENT;
     }
     *lambda = pow(2.0, log2_lambda);
+    return ML_OK;
+}
+
+ml_status ml_encoder_analysis_plan(const ml_encoder *e, ml_target target, double value, ml_rd_plan *plan)
+{
+    const double *f;
+    double want, coords;
+    int l, lo = -1, hi = -1;
+    if (!e || !plan) return ML_ERR_INVALID_ARGUMENT;
+    if (!e->config.analysis_only || !e->finished) return ML_ERR_STATE;
+    if (!(value > 0.0)) return ML_ERR_INVALID_ARGUMENT;
+    coords = 3.0 * (double)e->vertex_count * e->frames_total;
+    if (target == ML_TARGET_RATE) {
+        f = e->analysis_bits;
+        want = value * (double)e->vertex_count * e->frames_total - e->fixed_bits - e->analysis_overhead_bits;
+    } else if (target == ML_TARGET_KG_ERROR || target == ML_TARGET_RMSE) {
+        double allowed = target == ML_TARGET_KG_ERROR ? (value / 100.0) * (value / 100.0) * e->analysis_deviation
+                       : (value * e->diagonal_grid) * (value * e->diagonal_grid) * coords;
+        f = e->analysis_wsse;
+        want = allowed - coords / 12.0;
+    } else {
+        return ML_ERR_INVALID_ARGUMENT;
+    }
+    /* the neighbouring grid slopes whose totals bracket the budget: rate falls and
+     * distortion rises with lambda */
+    for (l = 0; l + 1 < ML_ANALYSIS_LAMBDAS; l++) {
+        int bracket = target == ML_TARGET_RATE ? (f[l] >= want && f[l + 1] <= want)
+                                               : (f[l] <= want && f[l + 1] >= want);
+        if (bracket) { lo = l; hi = l + 1; break; }
+    }
+    if (lo < 0) {
+        double single;
+        ml_encoder_analysis_lambda(e, target, value, &single);
+        plan->lambda_low = plan->lambda_high = single;
+    } else {
+        plan->lambda_low = pow(2.0, ML_ANALYSIS_LOG2(lo));
+        plan->lambda_high = pow(2.0, ML_ANALYSIS_LOG2(hi));
+    }
+    plan->budget = want > 0.0 ? want : 0.0;
+    plan->frames = e->frames_total ? e->frames_total : 1;
+    plan->by_rate = target == ML_TARGET_RATE;
     return ML_OK;
 }
 
