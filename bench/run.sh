@@ -18,12 +18,6 @@ RES=bench/results
 START=$(date +%s)
 progress() { now=$(date +%s); printf '[bench %2d:%02d] %s\n' $(((now - START) / 60)) $(((now - START) % 60)) "$*"; }
 
-sh tools/setup-bench.sh
-# Debian's python3 (the one with python3-matplotlib), whatever else is first in PATH
-PY=/usr/bin/python3
-progress "building the peer programs"
-sh bench/peers/build.sh "$B"
-
 # The inputs: NAME|PATH|TOPOLOGY, one a line.
 INPUTS=""
 missing=""
@@ -48,11 +42,18 @@ done
 INPUTS=$(printf '%s\n' "$INPUTS" | sed '/^$/d')
 if [ -z "$INPUTS" ]; then echo "bench: nothing to measure; exiting."; exit 0; fi
 
+sh tools/setup-bench.sh
+# Debian's python3 (the one with python3-matplotlib), whatever else is first in PATH
+PY=/usr/bin/python3
+progress "building the peer programs"
+sh bench/peers/build.sh "$B"
+
+
 if [ -n "$BENCH_QUICK" ]; then
   QUALITIES="10 50 80"; LEVEL_QUALITIES="20 60"; REPEAT=1; QUICK=--quick
 else
   # KG from about 4% down to about 0.03% on the shared sequences
-  QUALITIES="10 18 26 34 42 50 58 66 74 82"; LEVEL_QUALITIES="12 28 44 60 76"; REPEAT=3; QUICK=
+  QUALITIES="10 18 26 34 42 50 58 66 74 82"; LEVEL_QUALITIES="12 28 44 60 76 90"; REPEAT=3; QUICK=
 fi
 mkdir -p "$RES" "$B/bench/raw"
 HEADER="sequence,codec,params,bytes,bpvf,kg_percent,rmse_over_diag,max_over_diag,enc_s,dec_s,enc_mvfps,dec_mvfps,memcpy_mvfps,enc_peak_bytes,dec_peak_bytes,enc_latency_frames,dec_latency_frames"
@@ -99,5 +100,6 @@ esac
 
 progress "summary and plots"
 END=$(date +%s)
-"$PY" bench/summarize.py --results "$RES" --seconds $((END - START)) --inputs "$B/bench/raw/inputs.txt" $STREAM $SEQS
+"$PY" bench/summarize.py --results "$RES" --seconds $((END - START)) --inputs "$B/bench/raw/inputs.txt" \
+  --baselines "$DATA/../baselines/README.md" $STREAM $SEQS
 progress "done: $RES/summary.md"
