@@ -225,10 +225,10 @@ def parse_head(payload, off, limits):
         raise StreamError(off, "3", "HEAD payload too short for format_version")
     h = Head()
     h.format_version = u16(payload, 0)
-    if h.format_version > 1:
-        raise Unsupported(off, "3", "format_version %d is newer than 1" % h.format_version)
-    if h.format_version != 1:
-        raise StreamError(off, "3", "format_version must be 1 (is %d)" % h.format_version)
+    if h.format_version > 2:
+        raise Unsupported(off, "3", "format_version %d is newer than 2" % h.format_version)
+    if h.format_version < 1:
+        raise StreamError(off, "3", "format_version must be 1 or 2 (is %d)" % h.format_version)
     if len(payload) != 48:
         raise StreamError(off - 8, "3", "HEAD payload must be 48 bytes (is %d)" % len(payload))
     h.flags = u16(payload, 2)
@@ -634,7 +634,37 @@ def dequantize(q, s, bias, err_offset):
     return sign * (abs(q) * s + offset)
 
 
-def decode_gop_coefficients(head, gh, local_g):
+def earlier_neighbours(V, triangles):
+    """Section 9 (version 2): for each vertex v, its mesh neighbours u < v, each once."""
+    lists = [set() for _ in range(V)]
+    for t in triangles:
+        for c in range(3):
+            p, q = t[c], t[(c + 1) % 3]
+            if p != q:
+                lists[max(p, q)].add(min(p, q))
+    return [sorted(x) for x in lists]
+
+
+def predict(earlier, values, v, chain):
+    """Section 9 (version 2): the rounded mean of the earlier neighbours' values;
+    with none, the previous vertex's value for the low band (chain), else 0."""
+    nb = earlier[v]
+    if not nb:
+        return values[v - 1] if chain and v > 0 else 0
+    n = len(nb)
+    return (2 * sum(values[u] for u in nb) + n) // (2 * n)   # Python // is floor division
+
+
+def undo_prediction(earlier, e, chain, offset):
+    q = [0] * len(e)
+    for v in range(len(e)):
+        q[v] = e[v] + predict(earlier, q, v, chain)
+        if abs(q[v]) > 1 << 30:
+            raise StreamError(offset, "9", "reconstructed |q_%d| = %d exceeds 2^30" % (v, abs(q[v])))
+    return q
+
+
+def decode_gop_coefficients(head, gh, local_g, earlier=None):
     """Sections 8, 9, 10: decode the coded data of one GOPD.
 
     Returns (lf, hf) where lf is one coefficient frame (3V ints, vertex-major)
@@ -650,17 +680,23 @@ def decode_gop_coefficients(head, gh, local_g):
         for a in range(3):
             models[b, a] = Model()
 
-    # 1. LF: differences along the vertex index; running sums.
+    # 1. LF. Version 1: differences along the vertex index (running sums);
+    #    version 2: residuals of the spatial prediction.
     lf = [0] * (3 * V)
     for a in range(3):
         e = decode_array(rc, models[0, a], V)
-        q = 0
+        if earlier is not None:
+            qs = undo_prediction(earlier, e, True, rc.offset())
+        else:
+            qs, q = [], 0
+            for i in range(V):
+                q += e[i]
+                if abs(q) > 1 << 30:
+                    raise StreamError(rc.offset(), "9", "LF running sum |q_%d| = %d exceeds 2^30 "
+                                      "(axis %s)" % (i, abs(q), "xyz"[a]))
+                qs.append(q)
         for i in range(V):
-            q += e[i]
-            if abs(q) > 1 << 30:
-                raise StreamError(rc.offset(), "9", "LF running sum |q_%d| = %d exceeds 2^30 "
-                                  "(axis %s)" % (i, abs(q), "xyz"[a]))
-            lf[3 * i + a] = dequantize(q, gh.step[0, a], gh.bias[0, a], rc.offset())
+            lf[3 * i + a] = dequantize(qs[i], gh.step[0, a], gh.bias[0, a], rc.offset())
 
     # 2. High bands in band order, samples in increasing k, axes x, y, z.
     counts = gop_high_sample_counts(head, local_g, gh.last, gh.n)
@@ -671,6 +707,8 @@ def decode_gop_coefficients(head, gh, local_g):
             frame = [0] * (3 * V)
             for a in range(3):
                 qs = decode_array(rc, models[j, a], V)
+                if earlier is not None:
+                    qs = undo_prediction(earlier, qs, False, rc.offset())
                 s, bias = gh.step[j, a], gh.bias[j, a]
                 for i in range(V):
                     frame[3 * i + a] = dequantize(qs[i], s, bias, rc.offset())
@@ -789,6 +827,7 @@ class DecodeState(object):
     def __init__(self):
         self.head = None
         self.triangles = None
+        self.earlier = None
         self.seen_conn = False
         self.seen_tail = False
         self.gop_count = 0
@@ -882,7 +921,9 @@ def decode_gopd(payload, poff, state):
     if state.segment_ended_early:
         raise StreamError(poff, "5", "a GOPD follows a GOP that ended its segment early "
                           "(only the stream's last GOP may)")
-    lf, hf = decode_gop_coefficients(head, gh, g)
+    if head.format_version >= 2 and state.earlier is None:
+        state.earlier = earlier_neighbours(head.V, state.triangles)
+    lf, hf = decode_gop_coefficients(head, gh, g, state.earlier if head.format_version >= 2 else None)
     state.seg_lf.append(lf)
     for j, frames in hf.items():
         state.seg_hf.setdefault(j, []).extend(frames)

@@ -32,6 +32,10 @@ static const vector_def vector_set[] = {
     { "v08_single_frame", 5, 4, 1, ML_FILTER_4_2, 4, 8, 0, 50, "a single frame" },
     { "v09_no_frames", 3, 3, 0, ML_FILTER_4_2, 4, 8, 0, 50, "no frames at all" },
     { "v10_lossy_4-2_L4_K1_lowq", 9, 7, 33, ML_FILTER_4_2, 4, 1, 0, 5, "coarse steps: many zero arrays" },
+    /* format version 2: spatial prediction */
+    { "v11_v2_lossless_4-2_L4_K2", 7, 6, 40, ML_FILTER_4_2, 4, 2, 1, 0, "version 2, lossless: prediction residuals exact" },
+    { "v12_v2_lossy_6-2_L5_K0", 8, 7, 45, ML_FILTER_6_2, 5, 0, 0, 40, "version 2, lossy, one segment" },
+    { "v13_v2_lossy_2-0_L2_K3", 6, 9, 23, ML_FILTER_2_0, 2, 3, 0, 65, "version 2, no update step, partial last GOP" },
 };
 #define VECTOR_COUNT (sizeof(vector_set) / sizeof(vector_set[0]))
 

@@ -1,7 +1,7 @@
-/* mkvectors DIR: writes the conformance vectors of tests/vector_set.h into DIR
- * (NAME.mlf and NAME.grid for each) and DIR/README.md listing them. Run it only when
- * the format changes on purpose (with a new format version); the vectors are
- * committed and tests/test_vectors.c holds the library to them. */
+/* mkvectors DIR: writes the conformance vectors of tests/vector_set.h that DIR does
+ * not have yet (NAME.mlf and NAME.grid) and DIR/README.md listing them all. Existing
+ * vectors are never rewritten: they are streams of older format versions that must
+ * keep decoding. New vectors are written in the current format version. */
 #include <stdio.h>
 #include <string.h>
 #include "../tests/vector_set.h"
@@ -24,13 +24,13 @@ int main(int argc, char **argv)
     if (argc != 2) { fprintf(stderr, "usage: mkvectors DIR\n"); return 2; }
     snprintf(path, sizeof(path), "%s/README.md", argv[1]);
     if (!(readme = fopen(path, "w"))) { fprintf(stderr, "mkvectors: cannot write %s\n", path); return 1; }
-    fprintf(readme, "# Conformance vectors, format version %d\n\n"
+    fprintf(readme, "# Conformance vectors\n\n"
             "Each `NAME.mlf` must decode to `NAME.grid`: the integer grid coordinates\n"
             "(section 12 of format.md) as int32 little-endian, x y z per vertex, vertex by\n"
             "vertex, frame by frame. Made by `tools/mkvectors.c` from `tests/vector_set.h`;\n"
             "checked by `tests/test_vectors.c` (decode, and re-encode to identical bytes).\n\n"
-            "| vector | vertices | frames | filter | levels | segment GOPs | coding | what it covers |\n"
-            "|---|---|---|---|---|---|---|---|\n", ML_FORMAT_VERSION);
+            "| vector | vertices | frames | filter | levels | segment GOPs | coding | format | what it covers |\n"
+            "|---|---|---|---|---|---|---|---|---|\n");
     for (i = 0; i < VECTOR_COUNT; i++) {
         const vector_def *v = &vector_set[i];
         static const char *fname[] = { "[2,0]", "[2,2]", "[4,2]", "[6,2]" };
@@ -41,6 +41,20 @@ int main(int argc, char **argv)
         int32_t *grid;
         ml_status s;
         a.V = V; a.T = v->frames; a.ntri = ntri; a.tri = tri; a.xyz = f;
+        snprintf(path, sizeof(path), "%s/%s.mlf", argv[1], v->name);
+        {
+            FILE *exists = fopen(path, "rb");
+            if (exists) {
+                unsigned char head[30];
+                size_t got = fread(head, 1, sizeof(head), exists);
+                fclose(exists);
+                fprintf(readme, "| %s | %u | %u | %s | %u | %u | %s | %u | %s |\n", v->name, V, v->frames,
+                        fname[v->filter], v->levels, v->segment_gops, v->lossless ? "lossless" : "lossy",
+                        got >= 18 ? (unsigned)(head[16] | head[17] << 8) : 0u, v->what);
+                free(f); free(tri);
+                continue;
+            }
+        }
         if ((s = encode_anim(&a, vector_config(v), &m)) != ML_OK) { fprintf(stderr, "mkvectors: %s: %s\n", v->name, ml_status_string(s)); return 1; }
         grid = (int32_t *)malloc(((size_t)v->frames * V * 3 + 1) * sizeof(int32_t));
         s = decode_buf(m.data, m.size, 0, 0, NULL, grid, v->frames, &n, V);
@@ -60,8 +74,8 @@ int main(int argc, char **argv)
             if (write_file(path, le, count * 4)) return 1;
             free(le);
         }
-        fprintf(readme, "| %s | %u | %u | %s | %u | %u | %s | %s |\n", v->name, V, v->frames, fname[v->filter],
-                v->levels, v->segment_gops, v->lossless ? "lossless" : "lossy", v->what);
+        fprintf(readme, "| %s | %u | %u | %s | %u | %u | %s | %u | %s |\n", v->name, V, v->frames, fname[v->filter],
+                v->levels, v->segment_gops, v->lossless ? "lossless" : "lossy", (unsigned)ML_FORMAT_VERSION, v->what);
         free(grid); free(m.data); free(f); free(tri);
     }
     return fclose(readme) != 0;

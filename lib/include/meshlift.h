@@ -31,8 +31,9 @@ extern "C" {
 /* Packed as major*10000 + minor*100 + patch. */
 #define ML_VERSION_NUMBER (ML_VERSION_MAJOR * 10000 + ML_VERSION_MINOR * 100 + ML_VERSION_PATCH)
 
-/* The bitstream format version this library writes (and the newest it reads). */
-#define ML_FORMAT_VERSION 1
+/* The bitstream format version this library writes (and the newest it reads; every
+ * older version still decodes). 2: spatial prediction of every subband. */
+#define ML_FORMAT_VERSION 2
 
 /* Returns ML_VERSION_NUMBER of the library actually linked. */
 unsigned ml_version(void);

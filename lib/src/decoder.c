@@ -15,6 +15,7 @@
 #include "grid.h"
 #include "header.h"
 #include "lifting.h"
+#include "mesh_adjacency.h"
 #include "memory.h"
 
 struct ml_decoder {
@@ -29,6 +30,8 @@ struct ml_decoder {
     ml_stream_info info;
     ml_grid grid;
     uint32_t *triangles;
+    ml_adjacency adj;         /* format 2: earlier neighbours for the spatial prediction */
+    int have_adj;
 
     ml_lift_inv transform;
     int transform_ready;
@@ -84,6 +87,7 @@ void ml_decoder_destroy(ml_decoder *d)
     ml_chunk_reader_free(&d->reader);
     if (d->transform_ready) ml_lift_inv_free(&d->transform);
     ml_free(&a, d->triangles);
+    ml_adjacency_free(&d->adj, &a);
     ml_free(&a, d);
 }
 
@@ -133,6 +137,11 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
     if (!d->triangles) return ML_ERR_OUT_OF_MEMORY;
     s = ml_conn_decode(p, size, d->info.vertex_count, d->info.triangle_count, d->triangles, &d->allocator);
     if (s != ML_OK) return s;
+    if (d->info.format_version >= 2) {
+        if (!ml_adjacency_build(&d->adj, &d->allocator, d->info.vertex_count, d->triangles, d->info.triangle_count))
+            return ML_ERR_OUT_OF_MEMORY;
+        d->have_adj = 1;
+    }
     d->have_conn = 1;
     return ML_OK;
 }
@@ -173,7 +182,8 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     for (j = 1; j <= N; j++)
         for (k = 0; k < lay.high_count[j]; k++)
             if (!(fr.high[j][k] = ml_lift_inv_high_slot(&d->transform, j))) return ML_ERR_LIMIT;
-    s = ml_gop_decode(p + data_offset, size - data_offset, &h, &lay, &fr, d->info.vertex_count);
+    s = ml_gop_decode(p + data_offset, size - data_offset, &h, &lay, &fr, d->info.vertex_count,
+                      d->have_adj ? &d->adj : NULL);
     if (s != ML_OK) return s;
     if (last) ml_lift_inv_end(&d->transform, seg_len);
     d->frames_total += h.frame_count;

@@ -17,6 +17,7 @@
 #include "grid.h"
 #include "header.h"
 #include "lifting.h"
+#include "mesh_adjacency.h"
 #include "memory.h"
 #include "quantizer.h"
 #include "bytes.h"
@@ -46,6 +47,7 @@ struct ml_encoder {
     uint32_t frames_coded;    /* frames covered by written GOP chunks */
     uint32_t gops_total;
 
+    ml_adjacency adj;         /* earlier neighbours in coded vertex order (spatial prediction) */
     int32_t *grid_frame;      /* one frame on the grid */
     int32_t *scratch;
     ml_buffer chunk;
@@ -184,7 +186,7 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     ml_buffer_init(&e->chunk, &e->allocator);
     e->triangles = (uint32_t *)ml_alloc_array(&e->allocator, 3 * (size_t)triangle_count, sizeof(uint32_t));
     e->grid_frame = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
-    e->scratch = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
+    e->scratch = (int32_t *)ml_alloc_array(&e->allocator, W + vertex_count, sizeof(int32_t));
     if (!e->triangles || !e->grid_frame || !e->scratch ||
         !ml_lift_fwd_init(&e->transform, &e->allocator, ml_filter_get(config->filter), config->levels, W)) {
         ml_encoder_destroy(e);
@@ -226,6 +228,7 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_free(&a, e->triangles);
     ml_free(&a, e->grid_frame);
     ml_free(&a, e->scratch);
+    ml_adjacency_free(&e->adj, &a);
     ml_free(&a, e->ordered);
     ml_free(&a, e->weight_scratch);
     ml_free(&a, e->mag_sorted);
@@ -286,6 +289,9 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     e->chunk.size = 0;
     if ((s = ml_conn_encode(e->triangles, e->triangle_count, &e->chunk, &e->allocator)) != ML_OK) return s;
     if ((s = write_chunk(e, "CONN")) != ML_OK) return s;
+    /* the prediction works over the triangles in the order CONN codes them */
+    if (!ml_adjacency_build(&e->adj, &e->allocator, e->vertex_count, e->triangles, e->triangle_count))
+        return ML_ERR_OUT_OF_MEMORY;
     e->fixed_bits = 8.0 * (double)(ML_SIGNATURE_SIZE + 2 * ML_CHUNK_OVERHEAD + ML_HEAD_SIZE + e->chunk.size
                                    + ML_CHUNK_OVERHEAD + 8);
     e->started = 1;
@@ -351,6 +357,8 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
             src->len = e->vertex_count;
             src->low_band = b == 0;
             src->scratch = e->ordered;
+            src->scratch2 = e->ordered + V;
+            src->adj = &e->adj;
             src->cost_table = e->cost_table;
             src->arrays = e->arrays[i];
             src->n_arrays = b == 0 ? 1 : lay->high_count[b];
@@ -459,7 +467,7 @@ static ml_status encode_gop_payload(ml_encoder *e, ml_gop_header *h, const ml_go
                                     const ml_gop_frames *fr)
 {
     e->chunk.size = 0;
-    return ml_gop_encode(&e->chunk, h, lay, fr, e->vertex_count, e->scratch);
+    return ml_gop_encode(&e->chunk, h, lay, fr, e->vertex_count, &e->adj, e->scratch);
 }
 
 /* Chooses the steps of every subband for the configured target and codes the GOP

@@ -34,12 +34,21 @@ static uint32_t rounding_of(uint32_t band, uint32_t step)
     return band == 0 ? step / 2 : (uint32_t)(((uint64_t)step * ML_HIGH_ROUNDING_16) >> 4);
 }
 
-ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_layout *lay,
-                        const ml_gop_frames *frames, uint32_t vertex_count, int32_t *scratch)
+/* Residuals of the spatial prediction of q (stride 3) into res (contiguous). */
+static void prediction_residuals(const ml_adjacency *adj, const int32_t *q, uint32_t V, int chain, int32_t *res)
 {
+    uint32_t v;
+    for (v = 0; v < V; v++) res[v] = q[3 * (size_t)v] - ml_predict(adj, q, 3, v, chain);
+}
+
+ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_layout *lay,
+                        const ml_gop_frames *frames, uint32_t vertex_count, const ml_adjacency *adj,
+                        int32_t *scratch)
+{
+    int32_t *residual = scratch + 3 * (size_t)vertex_count;
     ml_coef_model model[ML_MAX_LEVELS + 1][3];
     ml_range_encoder rc;
-    uint32_t i, b, a, k, v;
+    uint32_t i, b, a, k;
     const size_t V = vertex_count;
     ml_buffer_append_u32(out, h->gop_index);
     ml_buffer_append_u8(out, h->flags);
@@ -55,17 +64,13 @@ ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_lay
     for (b = 0; b <= lay->levels; b++)
         for (a = 0; a < 3; a++) ml_coef_model_init(&model[b][a]);
     ml_renc_init(&rc, out);
-    /* low band: quantize, then differences along the vertex index */
+    /* low band: quantize, then the prediction residuals (with no earlier neighbour,
+     * from the previous vertex) */
     for (a = 0; a < 3; a++) {
         const uint32_t step = h->step[0][a];
-        int32_t prev = 0;
         ml_quantize_array(frames->low + a, scratch + a, V, 3, step, rounding_of(0, step));
-        for (v = 0; v < V; v++) {
-            int32_t q = scratch[3 * v + a];
-            scratch[3 * v + a] = q - prev;
-            prev = q;
-        }
-        ml_coef_encode(&rc, &model[0][a], scratch + a, 3, vertex_count);
+        prediction_residuals(adj, scratch + a, vertex_count, 1, residual);
+        ml_coef_encode(&rc, &model[0][a], residual, 1, vertex_count);
     }
     for (i = 1; i <= lay->levels; i++) {
         b = band_at(lay->levels, i);
@@ -73,7 +78,8 @@ ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_lay
             for (a = 0; a < 3; a++) {
                 const uint32_t step = h->step[b][a];
                 ml_quantize_array(frames->high[b][k] + a, scratch + a, V, 3, step, rounding_of(b, step));
-                ml_coef_encode(&rc, &model[b][a], scratch + a, 3, vertex_count);
+                prediction_residuals(adj, scratch + a, vertex_count, 0, residual);
+                ml_coef_encode(&rc, &model[b][a], residual, 1, vertex_count);
             }
         }
     }
@@ -118,9 +124,22 @@ static int dequantize_axis(int32_t *x, size_t V, uint32_t step, uint32_t bias)
     return 1;
 }
 
+/* Turns decoded residuals (in place, stride 3) back into quantized values, vertex
+ * by vertex: every earlier neighbour is already reconstructed. */
+static int undo_prediction(const ml_adjacency *adj, int32_t *x, uint32_t V, int chain)
+{
+    uint32_t v;
+    for (v = 0; v < V; v++) {
+        int64_t q = (int64_t)x[3 * (size_t)v] + ml_predict(adj, x, 3, v, chain);
+        if (q > ML_COEF_MAX || q < -(int64_t)ML_COEF_MAX) return 0;
+        x[3 * (size_t)v] = (int32_t)q;
+    }
+    return 1;
+}
+
 ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header *h,
                         const ml_gop_layout *lay, const ml_gop_frames *frames,
-                        uint32_t vertex_count)
+                        uint32_t vertex_count, const ml_adjacency *adj)
 {
     ml_coef_model model[ML_MAX_LEVELS + 1][3];
     ml_range_decoder rc;
@@ -132,12 +151,16 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
     ml_rdec_init(&rc, data, size);
     for (a = 0; a < 3; a++) {
         int32_t *x = frames->low + a;
-        int64_t acc = 0;
         if (!ml_coef_decode(&rc, &model[0][a], x, 3, vertex_count)) return ML_ERR_CORRUPT;
-        for (v = 0; v < V; v++) {
-            acc += x[3 * v];
-            if (acc > ML_COEF_MAX || acc < -(int64_t)ML_COEF_MAX) return ML_ERR_CORRUPT;
-            x[3 * v] = (int32_t)acc;
+        if (adj) {
+            if (!undo_prediction(adj, x, vertex_count, 1)) return ML_ERR_CORRUPT;
+        } else {
+            int64_t acc = 0;   /* version 1: differences along the vertex index */
+            for (v = 0; v < V; v++) {
+                acc += x[3 * v];
+                if (acc > ML_COEF_MAX || acc < -(int64_t)ML_COEF_MAX) return ML_ERR_CORRUPT;
+                x[3 * v] = (int32_t)acc;
+            }
         }
         if (!dequantize_axis(x, V, h->step[0][a], h->bias[0][a])) return ML_ERR_CORRUPT;
     }
@@ -147,6 +170,7 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
             for (a = 0; a < 3; a++) {
                 int32_t *x = frames->high[b][k] + a;
                 if (!ml_coef_decode(&rc, &model[b][a], x, 3, vertex_count)) return ML_ERR_CORRUPT;
+                if (adj && !undo_prediction(adj, x, vertex_count, 0)) return ML_ERR_CORRUPT;
                 if (!dequantize_axis(x, V, h->step[b][a], h->bias[b][a])) return ML_ERR_CORRUPT;
             }
         }

@@ -4,8 +4,11 @@
  *   u32 gop index | u8 flags (bit 0: last GOP of its segment) | u8 0 | u16 frames
  *   step table: for band LF, HF_N .. HF_1, for axis x, y, z: varint step, u8 bias
  *   range-coded coefficients in the same band order (spec/format.md "GOPD").
- * The low band is coded as differences along the vertex index (the paper's
- * geometric differential coding); high bands directly. Models restart every GOP so
+ * Every array (one axis of one coefficient frame) is coded as the residual of a
+ * spatial prediction: each vertex's quantized value minus the rounded mean of its
+ * mesh neighbours already decoded (format version 2; version 1 coded the low band
+ * as differences along the vertex index, the paper's geometric differential
+ * coding, and high bands directly). Models restart every GOP so
  * each chunk decodes on its own. */
 #ifndef ML_GOP_CODEC_H
 #define ML_GOP_CODEC_H
@@ -13,6 +16,7 @@
 #include <stdint.h>
 #include "meshlift.h"
 #include "buffer.h"
+#include "mesh_adjacency.h"
 
 #define ML_GOP_LAST_OF_SEGMENT 1u
 #define ML_MAX_GOP_HIGH (1u << (ML_MAX_LEVELS - 1))  /* high frames of level 1 per GOP */
@@ -44,10 +48,12 @@ typedef struct ml_gop_frames {
 } ml_gop_frames;
 
 /* Appends the GOPD payload: header, then the coefficients of `frames` quantized
- * with the header's steps. scratch holds vertex_count*3 int32.
+ * with the header's steps. Every array is coded as the residual of the spatial
+ * prediction over `adj` (format version 2). scratch holds vertex_count*4 int32.
  * Returns ML_OK or ML_ERR_OUT_OF_MEMORY. */
 ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_layout *lay,
-                        const ml_gop_frames *frames, uint32_t vertex_count, int32_t *scratch);
+                        const ml_gop_frames *frames, uint32_t vertex_count, const ml_adjacency *adj,
+                        int32_t *scratch);
 
 /* Parses the header part of a GOPD payload; *data_offset receives where the coded
  * coefficients start. Returns ML_OK or ML_ERR_CORRUPT. */
@@ -55,9 +61,11 @@ ml_status ml_gop_parse_header(const uint8_t *p, uint32_t size, uint32_t levels,
                               ml_gop_header *h, uint32_t *data_offset);
 
 /* Decodes and dequantizes the coefficients into `frames` (the transform's slots).
+ * adj: the spatial prediction of format version 2; NULL for version 1 (the low band
+ * as differences along the vertex index, high bands as they are).
  * Returns ML_OK or ML_ERR_CORRUPT. */
 ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header *h,
                         const ml_gop_layout *lay, const ml_gop_frames *frames,
-                        uint32_t vertex_count);
+                        uint32_t vertex_count, const ml_adjacency *adj);
 
 #endif

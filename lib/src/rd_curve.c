@@ -65,25 +65,27 @@ static double distortion(const ml_magnitudes *m, uint32_t step, uint32_t roundin
 
 static uint32_t high_rounding(uint32_t s) { return s == 1 ? 0 : (uint32_t)(((uint64_t)s * ML_HIGH_ROUNDING_16) >> 4); }
 
+/* The coder's cost of one array at this step: quantize, predict from the earlier
+ * neighbours as the GOP coder does, price the residuals with the coder's models. */
+static double array_cost(const ml_rd_source *src, ml_coef_model *model, const int32_t *x, uint32_t step,
+                         uint32_t rounding, int chain)
+{
+    uint32_t v;
+    for (v = 0; v < src->len; v++) src->scratch[v] = ml_quantize(x[v * src->stride], step, rounding);
+    for (v = 0; v < src->len; v++) src->scratch2[v] = src->scratch[v] - ml_predict(src->adj, src->scratch, 1, v, chain);
+    return ml_coef_cost(model, src->cost_table, src->scratch2, 1, src->len, 1, 0);
+}
+
 static double simulate_rate(const ml_rd_source *src, uint32_t step)
 {
     ml_coef_model model;
-    uint32_t arr, v;
+    uint32_t arr;
     double bits = 0.0;
     ml_coef_model_init(&model);
-    if (src->low_band) {
-        int32_t prev = 0;
-        for (v = 0; v < src->len; v++) {
-            int32_t q = ml_quantize(src->arrays[0][v * src->stride], step, step / 2);
-            src->scratch[v] = q - prev;
-            prev = q;
-        }
-        return ml_coef_cost(&model, src->cost_table, src->scratch, 1, src->len, 1, 0);
-    }
+    if (src->low_band) return array_cost(src, &model, src->arrays[0], step, step / 2, 1);
     if ((uint64_t)src->top + high_rounding(step) < step) return 0.05 * src->n_arrays; /* all-zero flags */
     for (arr = 0; arr < src->n_arrays; arr++)
-        bits += ml_coef_cost(&model, src->cost_table, src->arrays[arr], src->stride, src->len,
-                             step, high_rounding(step));
+        bits += array_cost(src, &model, src->arrays[arr], step, high_rounding(step), 0);
     return bits;
 }
 

@@ -16,6 +16,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include "mesh_adjacency.h"
 
 #define ML_RD_STEPS 80  /* step_k = round(2^(k/4)), distinct, k = 0.. up to 2^19 */
 
@@ -33,7 +34,9 @@ typedef struct ml_rd_source {
     size_t stride;                /* consecutive values stride apart */
     uint32_t n_arrays, len;
     int low_band;
-    int32_t *scratch;       /* low band: len values */
+    int32_t *scratch;       /* len values */
+    int32_t *scratch2;      /* len values */
+    const ml_adjacency *adj; /* the spatial prediction the coder applies */
     uint32_t top;           /* largest magnitude */
     const struct ml_magnitudes *sorted; /* the magnitudes as multisets (for distortion): */
     uint32_t n_sorted;                  /* one for the subband, or one per array, */

@@ -1,0 +1,37 @@
+/* For every vertex, its mesh neighbours with a smaller index (each listed once):
+ * the values a decoder already has when it reaches the vertex in index order, which
+ * the spatial prediction of format version 2 averages. Compressed sparse rows. */
+#ifndef ML_MESH_ADJACENCY_H
+#define ML_MESH_ADJACENCY_H
+
+#include <stdint.h>
+#include "memory.h"
+
+typedef struct ml_adjacency {
+    uint32_t vertex_count;
+    uint32_t *start;      /* vertex_count + 1 offsets into earlier */
+    uint32_t *earlier;    /* neighbours u < v of vertex v: earlier[start[v] .. start[v+1]) */
+} ml_adjacency;
+
+/* Builds the lists from triangle_count triangles (indices < vertex_count, checked by
+ * the caller). Returns 0 when out of memory. */
+int ml_adjacency_build(ml_adjacency *adj, const ml_allocator *a, uint32_t vertex_count,
+                       const uint32_t *triangles, uint32_t triangle_count);
+void ml_adjacency_free(ml_adjacency *adj, const ml_allocator *a);
+
+/* Spatial prediction of value v of an array x (x[u * stride]) from its earlier
+ * neighbours: the rounded mean floor((2 * sum + n) / (2 * n)); with no earlier
+ * neighbour, x[(v-1) * stride] for the low band (`chain` nonzero) or 0. */
+static inline int32_t ml_predict(const ml_adjacency *adj, const int32_t *x, size_t stride, uint32_t v, int chain)
+{
+    const uint32_t s = adj->start[v], e = adj->start[v + 1];
+    int64_t sum = 0, n = e - s, num;
+    uint32_t k;
+    if (n == 0) return (chain && v > 0) ? x[(size_t)(v - 1) * stride] : 0;
+    for (k = s; k < e; k++) sum += x[(size_t)adj->earlier[k] * stride];
+    num = 2 * sum + n;
+    /* floor division by 2n for either sign */
+    return (int32_t)(num >= 0 ? num / (2 * n) : -((-num + 2 * n - 1) / (2 * n)));
+}
+
+#endif
