@@ -139,6 +139,20 @@ static mode_t current_umask(void)
     return mask;
 }
 
+/* Whether a file starts like something meshlift writes: the stream signature or a
+ * PC2 point cache header. */
+static int is_meshlift_output(const char *path)
+{
+    static const unsigned char mlf[8] = { 0x8A, 'M', 'L', 'F', 0x0D, 0x0A, 0x1A, 0x0A };
+    unsigned char head[12];
+    size_t got;
+    FILE *f = fopen(path, "rb");
+    if (!f) return 0;
+    got = fread(head, 1, sizeof head, f);
+    fclose(f);
+    return (got >= 8 && memcmp(head, mlf, 8) == 0) || (got == 12 && memcmp(head, "POINTCACHE2", 12) == 0);
+}
+
 int staged_output_begin(staged_output *out, const char *final_path, int is_folder,
                         int force, char *err, size_t errlen)
 {
@@ -168,8 +182,14 @@ int staged_output_begin(staged_output *out, const char *final_path, int is_folde
     }
 
     if (lstat(final_path, &st) == 0) {
-        if (!force) {
-            cli_set_error(err, errlen, "%s already exists (use --force to replace it)", final_path);
+        if (!force && S_ISREG(st.st_mode) && is_meshlift_output(final_path)) {
+            /* an earlier output of ours (a meshlift stream or a point cache), as when a
+             * script reruns: replacing it loses nothing the user gave, and is said */
+            fprintf(stderr, "meshlift: replacing %s\n", final_path);
+            out->force = 1;
+        } else if (!force) {
+            cli_set_error(err, errlen, "%s already exists and is not a meshlift stream or point cache "
+                          "(use --force to replace it)", final_path);
             goto failed;
         }
         if (S_ISDIR(st.st_mode) && check_replaceable_folder(final_path, err, errlen) != 0)

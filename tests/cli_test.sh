@@ -377,11 +377,18 @@ if grep -- '--levels' "$T/err" >/dev/null; then ok "usage error names the flag";
 if [ ! -e "$T/x.mlf" ]; then ok "usage errors write nothing"; else bad "usage errors write nothing"; fi
 
 # ---------------------------------------------------------------- overwriting
-cp "$T/q30.mlf" "$T/keep.mlf"
-expect_error "encode refuses an existing output" "keep.mlf" "$ML" encode "$F" -o "$T/keep.mlf"
-check "refused output is unchanged" cmp "$T/keep.mlf" "$T/q30.mlf"
+# a file that is not one of ours is refused without --force and left unchanged
+echo "my notes" >"$T/keep.mlf"
+cp "$T/keep.mlf" "$T/keep.orig"
+expect_error "encode refuses an existing file that is not a stream" "keep.mlf" "$ML" encode "$F" -o "$T/keep.mlf"
+check "refused output is unchanged" cmp "$T/keep.mlf" "$T/keep.orig"
 expect_rc 0 "encode --force replaces an existing output" "$ML" encode "$F" -o "$T/keep.mlf" --force
 check "replaced output is the new stream" cmp "$T/keep.mlf" "$T/folder.mlf"
+# an earlier stream under the same name (a rerun) is replaced, and the tool says so
+cp "$T/q30.mlf" "$T/rerun.mlf"
+expect_rc 0 "encode replaces an earlier stream of the same name" "$ML" encode "$F" -o "$T/rerun.mlf"
+if grep "replacing" "$T/err" >/dev/null; then ok "replacing an earlier stream is reported"; else bad "replacing an earlier stream is reported" "$(errtext)"; fi
+check "the rerun wrote the new stream" cmp "$T/rerun.mlf" "$T/folder.mlf"
 cp "$T/dec_folder/frame_000000.obj" "$T/first_frame.obj"
 expect_error "decode refuses an existing folder" "dec_folder" "$ML" decode "$T/q30.mlf" -o "$T/dec_folder"
 check "refused folder is unchanged" cmp "$T/dec_folder/frame_000000.obj" "$T/first_frame.obj"
