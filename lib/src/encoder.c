@@ -56,7 +56,7 @@ struct ml_encoder {
 
     /* bit allocation */
     double weight[ML_MAX_LEVELS + 1];   /* synthesis energy of a coefficient of each band */
-    int32_t *ordered;         /* a subband's values in coding order */
+    int32_t *ordered;         /* 2V values of scratch for the rate simulation */
     uint32_t *mag_sorted, *mag_value, *mag_count; /* its magnitudes sorted, and their runs */
     size_t mag_capacity;
     ml_rd_curve curve[3 * (ML_MAX_LEVELS + 1)];
@@ -187,7 +187,8 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     e->triangles = (uint32_t *)ml_alloc_array(&e->allocator, 3 * (size_t)triangle_count, sizeof(uint32_t));
     e->grid_frame = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
     e->scratch = (int32_t *)ml_alloc_array(&e->allocator, W + vertex_count, sizeof(int32_t));
-    if (!e->triangles || !e->grid_frame || !e->scratch ||
+    e->ordered = (int32_t *)ml_alloc_array(&e->allocator, 2 * (size_t)vertex_count, sizeof(int32_t));
+    if (!e->triangles || !e->grid_frame || !e->scratch || !e->ordered ||
         !ml_lift_fwd_init(&e->transform, &e->allocator, ml_filter_get(config->filter), config->levels, W)) {
         ml_encoder_destroy(e);
         return ML_ERR_OUT_OF_MEMORY;
@@ -320,15 +321,13 @@ static uint32_t magnitude(int32_t v) { return v < 0 ? (uint32_t)0 - (uint32_t)v 
 static int ensure_magnitudes(ml_encoder *e, size_t n)
 {
     if (n <= e->mag_capacity) return 1;
-    ml_free(&e->allocator, e->ordered);
     ml_free(&e->allocator, e->mag_sorted);
     ml_free(&e->allocator, e->mag_value);
     ml_free(&e->allocator, e->mag_count);
-    e->ordered = (int32_t *)ml_alloc_array(&e->allocator, n, sizeof(int32_t));
     e->mag_sorted = (uint32_t *)ml_alloc_array(&e->allocator, n, sizeof(uint32_t));
     e->mag_value = (uint32_t *)ml_alloc_array(&e->allocator, n, sizeof(uint32_t));
     e->mag_count = (uint32_t *)ml_alloc_array(&e->allocator, n, sizeof(uint32_t));
-    e->mag_capacity = (e->ordered && e->mag_sorted && e->mag_value && e->mag_count) ? n : 0;
+    e->mag_capacity = (e->mag_sorted && e->mag_value && e->mag_count) ? n : 0;
     return e->mag_capacity != 0;
 }
 
@@ -343,10 +342,10 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
     size_t need = 3 * V, off = 0;
     uint32_t b, a, k;
     size_t v;
-    /* every subband's multisets stay alive for the refinement: room for all, twice
-     * (per subband, and per frame near segment ends) */
+    /* every subband's multisets stay alive for the refinement: room for all (twice
+     * near segment ends: per subband and per frame) */
     for (b = 1; b <= N; b++) need += 3 * (size_t)lay->high_count[b] * V;
-    need *= 2;
+    if (per_frame) need *= 2;
     if (!ensure_magnitudes(e, need)) return 0;
     for (b = 0; b <= N; b++) {
         for (a = 0; a < 3; a++) {
