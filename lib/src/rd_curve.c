@@ -19,8 +19,14 @@ uint32_t ml_rd_ladder(uint32_t step[ML_RD_STEPS])
 /* In-place radix sort of 32-bit values (LSD, 8 bits a pass) with a scratch array. */
 static void radix_sort(uint32_t *a, uint32_t *tmp, size_t n)
 {
-    int pass;
-    for (pass = 0; pass < 4; pass++) {
+    int pass, passes = 1;
+    uint32_t top = 0;
+    size_t i0;
+    for (i0 = 0; i0 < n; i0++) top |= a[i0];
+    while (passes < 4 && (top >> (8 * passes)) != 0) passes++;
+    /* an even number of passes leaves the result in a */
+    if (passes & 1) passes++;
+    for (pass = 0; pass < passes; pass++) {
         size_t cnt[257] = { 0 }, i;
         const int sh = pass * 8;
         uint32_t *src = (pass & 1) ? tmp : a, *dst = (pass & 1) ? a : tmp;
@@ -66,14 +72,41 @@ static double distortion(const ml_magnitudes *m, uint32_t step, uint32_t roundin
 static uint32_t high_rounding(uint32_t s) { return s == 1 ? 0 : (uint32_t)(((uint64_t)s * ML_HIGH_ROUNDING_16) >> 4); }
 
 /* The coder's cost of one array at this step: quantize, predict from the earlier
- * neighbours as the GOP coder does, price the residuals with the coder's models. */
+ * neighbours as the GOP coder does, price the residuals with the coder's models.
+ * Large arrays are priced on a sample: blocks of ML_RD_BLOCK vertices, one block in
+ * `every` (the whole array is quantized, so each prediction sees all its
+ * neighbours), and the cost is scaled by the share sampled. */
+#define ML_RD_BLOCK 128u
+#define ML_RD_SAMPLE_FROM 1024u   /* vertices; below, every vertex is priced */
+
+static uint32_t sample_every(uint32_t len)
+{
+    uint32_t every = len / ML_RD_SAMPLE_FROM + 1;
+    return every > 8 ? 8 : every;
+}
+
 static double array_cost(const ml_rd_source *src, ml_coef_model *model, const int32_t *x, uint32_t step,
                          uint32_t rounding, int chain)
 {
-    uint32_t v;
-    for (v = 0; v < src->len; v++) src->scratch[v] = ml_quantize(x[v * src->stride], step, rounding);
-    for (v = 0; v < src->len; v++) src->scratch2[v] = src->scratch[v] - ml_predict(src->adj, src->scratch, 1, v, chain);
-    return ml_coef_cost(model, src->cost_table, src->scratch2, 1, src->len, 1, 0);
+    const uint32_t every = sample_every(src->len), span = ML_RD_BLOCK * every;
+    /* an estimate: a reciprocal instead of the coder's exact division (a value
+     * landing in the neighbouring bin now and then does not change the cost) */
+    const double inv = 1.0 / (double)step;
+    uint32_t v, n = 0;
+    for (v = 0; v < src->len; v++) {
+        const int32_t c = x[v * src->stride];
+        const int32_t q = (int32_t)(((double)(c < 0 ? -(int64_t)c : c) + rounding) * inv);
+        src->scratch[v] = c < 0 ? -q : q;
+    }
+    if (every == 1) {
+        for (v = 0; v < src->len; v++) src->scratch2[v] = src->scratch[v] - ml_predict(src->adj, src->scratch, 1, v, chain);
+        return ml_coef_cost(model, src->cost_table, src->scratch2, 1, src->len, 1, 0);
+    }
+    for (v = 0; v < src->len; v++) {
+        if (v % span >= ML_RD_BLOCK) continue;
+        src->scratch2[n++] = src->scratch[v] - ml_predict(src->adj, src->scratch, 1, v, chain);
+    }
+    return ml_coef_cost(model, src->cost_table, src->scratch2, 1, n, 1, 0) * ((double)src->len / (double)n);
 }
 
 static double simulate_rate(const ml_rd_source *src, uint32_t step)
