@@ -100,13 +100,15 @@ int main(int argc, char **argv)
         bfs_order(V, order, rank);
         for (t = 0; t < V; t++) ident[t] = t;
         printf("%s: step %u, [4,2] %u levels; simulated bits per coefficient\n", in, step, levels);
-        printf("%-6s %10s %12s %12s %12s\n", "band", "coeffs", "raw", "mean/index", "mean/bfs");
+        printf("%-6s %10s %12s %12s %12s %12s %12s\n", "band", "coeffs", "raw", "mean/index", "mean/bfs", "+nbr ctx", "+nbr+time");
         for (b = 0; b <= levels; b++) {
             uint32_t start = b == 0 ? 0 : ml_lift_low_length(F, b), len = b == 0 ? ml_lift_low_length(F, levels) : ml_lift_low_length(F, b - 1) / 2, a, f;
-            double raw = 0, mi = 0, mb = 0;
+            double raw = 0, mi = 0, mb = 0, mc = 0, mt = 0;
+            static int32_t prevres[3][1 << 20];
             for (f = 0; f < len; f++)
                 for (a = 0; a < 3; a++) {
-                    ml_coef_model m1, m2, m3;
+                    ml_coef_model m1, m2, m3, m4, m5;
+                    uint32_t *cx = malloc(V * sizeof(uint32_t)), *cx2 = malloc(V * sizeof(uint32_t));
                     uint32_t v;
                     for (v = 0; v < V; v++) q[v] = ml_quantize(coef[(size_t)(start + f) * V * 3 + 3 * v + a], step, b ? step * 6 / 16 : step / 2);
                     ml_coef_model_init(&m1); ml_coef_model_init(&m2); ml_coef_model_init(&m3);
@@ -115,12 +117,52 @@ int main(int argc, char **argv)
                         for (v = 0; v < V; v++) { res[v] = q[v] - prev; prev = q[v]; }
                         raw += ml_coef_cost(&m1, table, res, 1, V, 1, 0);
                     } else raw += ml_coef_cost(&m1, table, q, 1, V, 1, 0);
-                    residuals(q, V, ident, ident, res); mi += ml_coef_cost(&m2, table, res, 1, V, 1, 0);
                     residuals(q, V, order, rank, res); mb += ml_coef_cost(&m3, table, res, 1, V, 1, 0);
+                    residuals(q, V, ident, ident, res); mi += ml_coef_cost(&m2, table, res, 1, V, 1, 0);
+                    /* contexts: twice the mean residual magnitude of the earlier
+                     * neighbours; then plus the same vertex's residual magnitude in the
+                     * previous frame of this band (the coder would reset per GOP) */
+                    for (v = 0; v < V; v++) {
+                        uint64_t sm = 0; uint32_t nn = 0, kk;
+                        for (kk = adj_start[v]; kk < adj_start[v + 1]; kk++)
+                            if (adj[kk] < v) { sm += (uint64_t)(res[adj[kk]] < 0 ? -res[adj[kk]] : res[adj[kk]]); nn++; }
+                        cx[v] = nn ? (uint32_t)((2 * sm + nn / 2) / nn) : 0;
+                        if (cx[v] > 0xFFFF) cx[v] = 0xFFFF;
+                        cx2[v] = cx[v] + (f > 0 && b > 0 ? (uint32_t)(prevres[a][v] < 0 ? -prevres[a][v] : prevres[a][v]) : 0);
+                    }
+                    ml_coef_model_init(&m4); ml_coef_model_init(&m5);
+                    mc += ml_coef_cost_with_context(&m4, table, res, V, cx);
+                    mt += ml_coef_cost_with_context(&m5, table, res, V, cx2);
+                    memcpy(prevres[a], res, V * sizeof(int32_t));
+                    free(cx); free(cx2);
                 }
-            printf("%-6s %10u %12.4f %12.4f %12.4f\n", b == 0 ? "LF" : (b == 1 ? "HF1" : b == 2 ? "HF2" : b == 3 ? "HF3" : "HF4+"),
-                   len * V * 3, raw / (len * V * 3.0), mi / (len * V * 3.0), mb / (len * V * 3.0));
+            if (b == 0) {
+                /* the low band from the previous GOP's: temporal difference, and the
+                 * spatial prediction of that difference */
+                double tcost = 0, tscost = 0;
+                int32_t *qprev = malloc(V * 4), *d = malloc(V * 4);
+                for (a = 0; a < 3; a++)
+                    for (f = 0; f < len; f++) {
+                        ml_coef_model m6, m7;
+                        uint32_t v;
+                        for (v = 0; v < V; v++) q[v] = ml_quantize(coef[(size_t)f * V * 3 + 3 * v + a], step, step / 2);
+                        if (f == 0) { residuals(q, V, ident, ident, res); ml_coef_model_init(&m6); tcost += ml_coef_cost(&m6, table, res, 1, V, 1, 0); tscost += ml_coef_cost(&m6, table, res, 1, V, 1, 0); }
+                        else {
+                            for (v = 0; v < V; v++) d[v] = q[v] - qprev[v];
+                            ml_coef_model_init(&m6); tcost += ml_coef_cost(&m6, table, d, 1, V, 1, 0);
+                            residuals(d, V, ident, ident, res);
+                            ml_coef_model_init(&m7); tscost += ml_coef_cost(&m7, table, res, 1, V, 1, 0);
+                        }
+                        memcpy(qprev, q, V * 4);
+                    }
+                printf("LF temporal: previous GOP %.4f, spatial of the temporal difference %.4f bits/coef\n",
+                       tcost / (len * V * 3.0), tscost / (len * V * 3.0));
+                free(qprev); free(d);
+            }
+            printf("%-6s %10u %12.4f %12.4f %12.4f %12.4f %12.4f\n", b == 0 ? "LF" : (b == 1 ? "HF1" : b == 2 ? "HF2" : b == 3 ? "HF3" : "HF4+"),
+                   len * V * 3, raw / (len * V * 3.0), mi / (len * V * 3.0), mb / (len * V * 3.0), mc / (len * V * 3.0), mt / (len * V * 3.0));
         }
     }
     return 0;
 }
+

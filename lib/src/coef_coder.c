@@ -155,3 +155,34 @@ double ml_coef_cost(ml_coef_model *m, const float *table, const int32_t *vals, s
     return bits;
 #undef v
 }
+
+double ml_coef_cost_with_context(ml_coef_model *m, const float *table, const int32_t *v, uint32_t n,
+                                 const uint32_t *ctx)
+{
+    uint32_t i;
+    int32_t prev = 0;
+    double bits = 0.0;
+    int any = 0;
+    for (i = 0; i < n; i++) if (v[i]) { any = 1; break; }
+    bits += cost_bit(&m->all_zero, any, table);
+    if (!any) return bits;
+    for (i = 0; i < n; i++) {
+        const uint32_t q = mag(v[i]);
+        const int cls = ctx_class(ctx[i]);
+        bits += cost_bit(&m->zero[cls], q != 0, table);
+        if (q) {
+            bits += cost_bit(&m->sign[sign_ctx(prev)], v[i] < 0, table);
+            bits += cost_bit(&m->gt1[cls], q > 1, table);
+            if (q > 1) {
+                uint32_t val = q - 1;
+                int L = 0, k;
+                ml_prob *pp = m->prefix[class_group[cls]];
+                while ((val >> (L + 1)) != 0) L++;
+                for (k = 0; k < L; k++) bits += cost_bit(&pp[k], 1, table);
+                bits += cost_bit(&pp[L], 0, table) + L;
+            }
+        }
+        prev = q ? v[i] : 0;
+    }
+    return bits;
+}

@@ -42,6 +42,12 @@ int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t str
  * from the same adaptive models and updates (m is updated as the coder would), each
  * decision priced at -log2 of its probability. No output is produced; the result is
  * exact up to the range coder's own rounding. */
+/* As ml_coef_cost for already-quantized values (step 1), with the context of value
+ * i given as a magnitude ctx[i] (classed like |v[i-1]| + |v[i-2]|) instead of the
+ * previous values: for measuring other context models (bench/spatial_probe). */
+double ml_coef_cost_with_context(ml_coef_model *m, const float *table, const int32_t *v, uint32_t n,
+                                 const uint32_t *ctx);
+
 #define ML_COST_TABLE_SIZE 1024
 /* Fills the table of decision costs ml_coef_cost reads (once per encoder). */
 void ml_coef_cost_table_init(float table[ML_COST_TABLE_SIZE]);
