@@ -646,13 +646,14 @@ def earlier_neighbours(V, triangles):
 
 
 def predict(earlier, values, v, chain):
-    """Section 9 (version 2): the rounded mean of the earlier neighbours' values;
+    """Section 9 (version 2): the mean of the earlier neighbours' values (by R(n));
     with none, the previous vertex's value for the low band (chain), else 0."""
     nb = earlier[v]
     if not nb:
         return values[v - 1] if chain and v > 0 else 0
     n = len(nb)
-    return (2 * sum(values[u] for u in nb) + n) // (2 * n)   # Python // is floor division
+    r = (65536 + n // 2) // n                                 # R(n)
+    return (sum(values[u] for u in nb) * r + 32768) // 65536   # Python // is floor division
 
 
 def undo_prediction(earlier, e, chain, offset):

@@ -2,6 +2,12 @@
 
 #include <string.h>
 
+const uint32_t ml_predict_reciprocal[ML_PREDICT_TABLE + 1] = {
+    0, 65536, 32768, 21845, 16384, 13107, 10923, 9362, 8192, 7282, 6554, 5958, 5461, 5041, 4681,
+    4369, 4096, 3855, 3641, 3449, 3277, 3121, 2979, 2849, 2731, 2621, 2521, 2427, 2341, 2260,
+    2185, 2114, 2048
+};
+
 /* Heapsort: O(n log n) whatever the input, since a hostile stream may give one
  * vertex millions of neighbours. Short lists (the usual valence) by insertion. */
 static void sift_down(uint32_t *a, uint32_t root, uint32_t n)

@@ -19,19 +19,30 @@ int ml_adjacency_build(ml_adjacency *adj, const ml_allocator *a, uint32_t vertex
                        const uint32_t *triangles, uint32_t triangle_count);
 void ml_adjacency_free(ml_adjacency *adj, const ml_allocator *a);
 
+/* 2^16 / n rounded to nearest, for n = 1..ML_PREDICT_TABLE; larger n use 2^16 / n
+ * computed the same way (spec/format.md section 9). */
+#define ML_PREDICT_TABLE 32
+extern const uint32_t ml_predict_reciprocal[ML_PREDICT_TABLE + 1];
+
+static inline uint32_t ml_reciprocal16(uint32_t n)
+{
+    return n <= ML_PREDICT_TABLE ? ml_predict_reciprocal[n] : (uint32_t)((65536u + n / 2) / n);
+}
+
 /* Spatial prediction of value v of an array x (x[u * stride]) from its earlier
- * neighbours: the rounded mean floor((2 * sum + n) / (2 * n)); with no earlier
- * neighbour, x[(v-1) * stride] for the low band (`chain` nonzero) or 0. */
+ * neighbours: their mean as floor((S * R(n) + 2^15) / 2^16) with R(n) = round(2^16 / n),
+ * which needs no division; with no earlier neighbour, x[(v-1) * stride] for the low
+ * band (`chain` nonzero) or 0. */
 static inline int32_t ml_predict(const ml_adjacency *adj, const int32_t *x, size_t stride, uint32_t v, int chain)
 {
     const uint32_t s = adj->start[v], e = adj->start[v + 1];
-    int64_t sum = 0, n = e - s, num;
+    int64_t sum = 0, t;
     uint32_t k;
-    if (n == 0) return (chain && v > 0) ? x[(size_t)(v - 1) * stride] : 0;
+    if (s == e) return (chain && v > 0) ? x[(size_t)(v - 1) * stride] : 0;
     for (k = s; k < e; k++) sum += x[(size_t)adj->earlier[k] * stride];
-    num = 2 * sum + n;
-    /* floor division by 2n for either sign */
-    return (int32_t)(num >= 0 ? num / (2 * n) : -((-num + 2 * n - 1) / (2 * n)));
+    t = sum * (int64_t)ml_reciprocal16(e - s) + 32768;
+    /* floor division by 2^16 for either sign, without >> on negative values */
+    return (int32_t)(t >= 0 ? t / 65536 : -((-t + 65535) / 65536));
 }
 
 #endif
