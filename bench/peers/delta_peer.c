@@ -53,7 +53,6 @@ int main(int argc, char **argv)
     unsigned char *packed, *raw_conn;
     uint32_t *tri;
     float *dec;
-    double copy_s;
     int bits, kk;
 
     if (peer_parse_args(argc, argv, &a, "delta_peer") != 0) return 2;
@@ -65,7 +64,6 @@ int main(int argc, char **argv)
     tri = (uint32_t *)malloc((size_t)s.T * 3 * sizeof(uint32_t) + 1);
     dec = (float *)malloc(n * 3 * sizeof(float));
     if (!grid || !packed || !raw_conn || !tri || !dec) { fprintf(stderr, "delta_peer: out of memory\n"); return 1; }
-    copy_s = peer_memcpy_seconds(&s, a.repeat);
 
     for (kk = 0; kk < 2; kk++) {
         comp_kind k = kk ? COMP_XZ : COMP_ZSTD;
@@ -96,7 +94,7 @@ int main(int argc, char **argv)
             /* header: grid, and the two stream lengths */
             row.bytes = QUANT_HEADER_BYTES + 8 + c.conn_n + c.geom_n;
             row.err = peer_measure(&s, dec);
-            row.copy_s = copy_s;
+            row.copy_s = peer_memcpy_seconds(&s, a.repeat); /* next to the decode it is compared with */
             /* one compressed block: nothing can be emitted or shown before the end */
             row.enc_latency = row.dec_latency = s.F;
             peer_print_row(&a, &s, &row);

@@ -170,7 +170,6 @@ int main(int argc, char **argv)
     std::vector<std::array<uint32_t, 3>> faces;
     for (uint32_t t = 0; t < s.T; t++) faces.push_back(canon(s.tri[3 * t], s.tri[3 * t + 1], s.tri[3 * t + 2]));
     std::sort(faces.begin(), faces.end());
-    double copy_s = peer_memcpy_seconds(&s, a.repeat);
     const int cls[2] = {10, 7};
 
     for (int ci = 0; ci < 2; ci++) {
@@ -228,7 +227,7 @@ int main(int argc, char **argv)
             std::snprintf(row.params, sizeof row.params, "qp=%d cl=%d speed=%d frame0=%zuB", qp, cl, 10 - cl, fr.buf[0].size());
             row.bytes = fr.bytes;
             row.err = peer_measure(&s, orig_order.data());
-            row.copy_s = copy_s;
+            row.copy_s = peer_memcpy_seconds(&s, a.repeat); /* next to the decode it is compared with */
             row.enc_latency = row.dec_latency = 1;
             peer_print_row(&a, &s, &row);
         }

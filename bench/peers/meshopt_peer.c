@@ -150,7 +150,6 @@ int main(int argc, char **argv)
     uint32_t *idx;
     unsigned char *scratch;
     float *dec, *orig_order;
-    double copy_s;
     int bits, mode;
 
     if (peer_parse_args(argc, argv, &a, "meshopt_peer") != 0) return 2;
@@ -166,7 +165,6 @@ int main(int argc, char **argv)
     dec = (float *)malloc(n * 3 * sizeof(float));
     orig_order = (float *)malloc(n * 3 * sizeof(float));
     if (!grid || !verts || !acc || !idx || !scratch || !dec || !orig_order) { fprintf(stderr, "meshopt_peer: out of memory\n"); return 1; }
-    copy_s = peer_memcpy_seconds(&s, a.repeat);
 
     for (mode = 0; mode < 4; mode++) {
         int delta = mode & 1, zstd = mode >> 1;
@@ -201,7 +199,7 @@ int main(int argc, char **argv)
             snprintf(row.params, sizeof row.params, "bits=%d index=%zuB", bits, st.index_size);
             row.bytes = QUANT_HEADER_BYTES + st.size;
             row.err = peer_measure(&s, orig_order);
-            row.copy_s = copy_s;
+            row.copy_s = peer_memcpy_seconds(&s, a.repeat); /* next to the decode it is compared with */
             /* per frame without zstd (a frame can be shown as soon as it arrives);
              * one zstd block must be complete first */
             row.enc_latency = row.dec_latency = zstd ? s.F : 1;

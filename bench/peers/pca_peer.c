@@ -29,7 +29,7 @@ int main(int argc, char **argv)
     peer_args a;
     peer_seq s;
     pca p;
-    double t_analysis, copy_s;
+    double t_analysis;
     size_t n, conn;
     float *dec;
     int lpc;
@@ -39,7 +39,6 @@ int main(int argc, char **argv)
     n = (size_t)s.V * 3;
     dec = (float *)malloc(n * s.F * sizeof(float));
     if (!dec) { fprintf(stderr, "pca_peer: out of memory\n"); return 1; }
-    copy_s = peer_memcpy_seconds(&s, a.repeat);
     conn = tri_compressed_size(s.tri, s.T, COMP_DEFLATE);
 
     t_analysis = peer_now();
@@ -74,7 +73,7 @@ int main(int argc, char **argv)
                 if (t0 < row.dec_s) row.dec_s = t0;
             }
             row.err = peer_measure(&s, dec);
-            row.copy_s = copy_s;
+            row.copy_s = peer_memcpy_seconds(&s, a.repeat); /* next to the decode it is compared with */
             /* the basis needs every frame before anything is written, and all of it
              * (the whole compressed block) before frame 0 can be shown */
             row.enc_latency = row.dec_latency = s.F;
