@@ -864,8 +864,12 @@ def decode_stream(data, limits=None):
 def _decode_stream(data, limits, state):
     check_signature(data)
     chunks = read_chunks(data, limits)
+    # Section 13, work bound: bytes of the ancillary chunks since the last critical one.
+    state.lead_bytes = 0
     # Section 2, order: HEAD first.
     for off, ctype, poff, payload in chunks:
+        lead = state.lead_bytes
+        state.lead_bytes = 0 if is_critical(ctype) else lead + 12 + len(payload)
         if state.seen_tail:
             # Cannot happen: read_chunks is stopped after TAIL below.
             raise AssertionError
@@ -885,7 +889,7 @@ def _decode_stream(data, limits, state):
         elif ctype == b"GOPD":
             if not state.seen_conn:
                 raise StreamError(off, "2", "GOPD before CONN")
-            decode_gopd(payload, poff, state)
+            decode_gopd(payload, poff, state, 12 + len(payload) + lead)
         elif ctype == b"TAIL":
             if not state.seen_conn:
                 raise StreamError(off, "2", "TAIL before CONN (CONN missing)")
@@ -907,11 +911,16 @@ def _decode_stream(data, limits, state):
     raise Truncated(len(data), "2", "stream ends before TAIL")
 
 
-def decode_gopd(payload, poff, state):
+def decode_gopd(payload, poff, state, span):
     """Sections 5, 7: one GOPD in its segment; at a segment's last GOP, the
-    segment is transformed (section 11) and its frames delivered."""
+    segment is transformed (section 11) and its frames delivered.  span: the
+    chunk's bytes and those of the ancillary chunks just before it (section 13)."""
     head = state.head
     gh = parse_gopd_header(payload, poff, head, state.gop_count)
+    # Section 13, work bound.
+    if gh.n * (head.V + head.T) > 8192 * span:
+        raise StreamError(poff - 8, "13", "GOPD work bound: n_g * (V + T) = %d > 8192 * %d bytes"
+                          % (gh.n * (head.V + head.T), span))
     g = state.seg_local
     # Section 5: if K > 0, the GOP with local index K-1 must have the last flag.
     if head.K > 0 and g == head.K - 1 and not gh.last:

@@ -232,11 +232,19 @@ typedef struct ml_decoder_config {
     ml_chunk_fn on_chunk;      /* optional */
     void *chunk_user;
     /* Limits against hostile streams; a stream beyond one fails with ML_ERR_LIMIT
-     * before anything is allocated for it. 0 in a field means the default. */
+     * before anything is allocated for it. 0 in a field means the default. The
+     * minimum every decoder supports is in spec/format.md, section 13. */
     uint32_t max_vertices;     /* default 1<<22 */
     uint32_t max_triangles;    /* default 1<<23 */
     uint32_t max_chunk_bytes;  /* default 1<<28 */
-    uint8_t reserved[64];      /* must be zero */
+    uint32_t max_frames;       /* frames of the whole stream (HEAD's frame_count and
+                                * the GOPs' sum), default 0xFFFFFFFF */
+    uint64_t max_memory_bytes; /* all the decoder holds at once, counted as it asks
+                                * its allocator (the decoder itself, the chunk being
+                                * read, triangles, the transform window); an
+                                * allocation that would pass it fails the stream with
+                                * ML_ERR_LIMIT instead. Default 1<<30 (1 GiB) */
+    uint8_t reserved[52];      /* must be zero */
 } ml_decoder_config;
 
 typedef struct ml_decoder ml_decoder;

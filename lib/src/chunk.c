@@ -22,6 +22,31 @@ static uint32_t chunk_crc(const char type[4], const uint8_t *payload, uint32_t s
     return (uint32_t)c;
 }
 
+ml_status ml_chunk_write_zeros(ml_write_fn write, void *user, const char type[4], uint32_t size)
+{
+    static const uint8_t zeros[1024];
+    uint8_t head[8], tail[4];
+    uLong c = crc32(0L, Z_NULL, 0);
+    uint32_t left;
+    c = crc32(c, (const Bytef *)type, 4);
+    for (left = size; left > 0;) {
+        uInt n = left > sizeof(zeros) ? (uInt)sizeof(zeros) : (uInt)left;
+        c = crc32(c, zeros, n);
+        left -= n;
+    }
+    ml_put_u32(head, size);
+    memcpy(head + 4, type, 4);
+    ml_put_u32(tail, (uint32_t)c);
+    if (write(user, head, 8) != 0) return ML_ERR_WRITE;
+    for (left = size; left > 0;) {
+        uint32_t n = left > sizeof(zeros) ? (uint32_t)sizeof(zeros) : left;
+        if (write(user, zeros, n) != 0) return ML_ERR_WRITE;
+        left -= n;
+    }
+    if (write(user, tail, 4) != 0) return ML_ERR_WRITE;
+    return ML_OK;
+}
+
 int ml_chunk_type_valid(const char type[4])
 {
     int i;

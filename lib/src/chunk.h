@@ -21,6 +21,15 @@ extern const uint8_t ml_signature[ML_SIGNATURE_SIZE];
 ml_status ml_chunk_write(ml_write_fn write, void *user, const char type[4],
                          const uint8_t *payload, uint32_t size);
 
+/* Writes a chunk of `size` zero bytes (padding, as the `fill` chunk). */
+ml_status ml_chunk_write_zeros(ml_write_fn write, void *user, const char type[4], uint32_t size);
+
+/* Work bound (spec/format.md section 13): n_g * (V + T) of a GOPD must not exceed
+ * ML_WORK_PER_BYTE times the bytes of the GOPD chunk and of the ancillary chunks
+ * directly before it. Encoders pad with a `fill` chunk where it would. */
+#define ML_WORK_PER_BYTE 8192u
+#define ML_FILL_TYPE "fill"
+
 static inline int ml_chunk_is_critical(const char type[4]) { return type[0] >= 'A' && type[0] <= 'Z'; }
 /* Every type byte must be an ASCII letter or digit. */
 int ml_chunk_type_valid(const char type[4]);

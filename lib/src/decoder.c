@@ -18,8 +18,47 @@
 #include "mesh_adjacency.h"
 #include "memory.h"
 
+/* Counts what the decoder holds through its allocator, against max_memory_bytes.
+ * Each block carries its size in a header of ML_METER_HEADER bytes (keeping the
+ * base allocator's alignment for any type). */
+#define ML_METER_HEADER 16u
+typedef struct ml_mem_meter {
+    ml_allocator base;
+    uint64_t used, limit;
+    int hit;                  /* an allocation was refused for the limit */
+    int base_failed;          /* the base allocator returned NULL */
+} ml_mem_meter;
+
+static void *meter_alloc(void *user, size_t size)
+{
+    ml_mem_meter *m = (ml_mem_meter *)user;
+    unsigned char *p;
+    if (size > ((size_t)-1) - ML_METER_HEADER || (uint64_t)size + ML_METER_HEADER > m->limit - m->used) {
+        m->hit = 1;
+        return NULL;
+    }
+    p = (unsigned char *)m->base.alloc(m->base.user, size + ML_METER_HEADER);
+    if (!p) { m->base_failed = 1; return NULL; }
+    memcpy(p, &size, sizeof(size));
+    m->used += (uint64_t)size + ML_METER_HEADER;
+    return p + ML_METER_HEADER;
+}
+
+static void meter_free(void *user, void *ptr)
+{
+    ml_mem_meter *m = (ml_mem_meter *)user;
+    unsigned char *p;
+    size_t size;
+    if (!ptr) return;
+    p = (unsigned char *)ptr - ML_METER_HEADER;
+    memcpy(&size, p, sizeof(size));
+    m->used -= (uint64_t)size + ML_METER_HEADER;
+    m->base.free(m->base.user, p);
+}
+
 struct ml_decoder {
-    ml_allocator allocator;
+    ml_allocator allocator;   /* the meter's: every allocation after create */
+    ml_mem_meter meter;
     ml_decoder_config config;
     ml_chunk_reader reader;
     ml_status error;
@@ -44,6 +83,7 @@ struct ml_decoder {
     uint32_t seg_pulled;      /* frames of the current segment already pulled */
     uint32_t seg_len;         /* frames of the current segment, once closed */
     uint32_t frames_total;    /* frames announced by GOP chunks so far */
+    uint64_t lead_bytes;      /* bytes of the ancillary chunks since the last critical one */
 };
 
 void ml_decoder_config_default(ml_decoder_config *c)
@@ -53,6 +93,8 @@ void ml_decoder_config_default(ml_decoder_config *c)
     c->max_vertices = 1u << 22;
     c->max_triangles = 1u << 23;
     c->max_chunk_bytes = 1u << 28;
+    c->max_frames = 0xFFFFFFFFu;
+    c->max_memory_bytes = (uint64_t)1 << 30;
 }
 
 ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
@@ -69,10 +111,18 @@ ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
     if (!c.max_vertices) c.max_vertices = 1u << 22;
     if (!c.max_triangles) c.max_triangles = 1u << 23;
     if (!c.max_chunk_bytes) c.max_chunk_bytes = 1u << 28;
+    if (!c.max_frames) c.max_frames = 0xFFFFFFFFu;
+    if (!c.max_memory_bytes) c.max_memory_bytes = (uint64_t)1 << 30;
+    if (c.max_memory_bytes < sizeof(*d)) return ML_ERR_LIMIT;
     a = ml_allocator_resolve(&c.allocator);
     d = (ml_decoder *)ml_alloc_zeroed(&a, 1, sizeof(*d));
     if (!d) return ML_ERR_OUT_OF_MEMORY;
-    d->allocator = a;
+    d->meter.base = a;
+    d->meter.limit = c.max_memory_bytes;
+    d->meter.used = sizeof(*d);
+    d->allocator.alloc = meter_alloc;
+    d->allocator.free = meter_free;
+    d->allocator.user = &d->meter;
     d->config = c;
     ml_chunk_reader_init(&d->reader, &d->allocator, c.max_chunk_bytes);
     *out = d;
@@ -81,14 +131,28 @@ ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
 
 void ml_decoder_destroy(ml_decoder *d)
 {
-    ml_allocator a;
+    ml_allocator a, base;
     if (!d) return;
     a = d->allocator;
+    base = d->meter.base;
     ml_chunk_reader_free(&d->reader);
     if (d->transform_ready) ml_lift_inv_free(&d->transform);
     ml_free(&a, d->triangles);
     ml_adjacency_free(&d->adj, &a);
-    ml_free(&a, d);
+    ml_free(&base, d);
+}
+
+/* An allocation refused for max_memory_bytes is a limit, not the allocator's failure. */
+static ml_status memory_status(const ml_decoder *d, ml_status s)
+{
+    return s == ML_ERR_OUT_OF_MEMORY && d->meter.hit ? ML_ERR_LIMIT : s;
+}
+
+/* Why a transform slot could not be had: memory (the limit or the allocator), or
+ * else the window limit. */
+static ml_status slot_failure(const ml_decoder *d)
+{
+    return d->meter.hit || d->meter.base_failed ? ML_ERR_OUT_OF_MEMORY : ML_ERR_LIMIT;
 }
 
 static uint32_t frames_pending(const ml_decoder *d)
@@ -102,7 +166,7 @@ static ml_status produce(ml_decoder *d)
 {
     if (!d->transform_ready || frames_pending(d) > 0) return ML_OK;
     if (!ml_lift_inv_run(&d->transform, 1)) {
-        if (!d->error) { d->error = ML_ERR_OUT_OF_MEMORY; d->error_offset = d->reader.offset; }
+        if (!d->error) { d->error = memory_status(d, ML_ERR_OUT_OF_MEMORY); d->error_offset = d->reader.offset; }
         return d->error;
     }
     return ML_OK;
@@ -160,6 +224,10 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     if (h.gop_index != d->next_gop) return ML_ERR_CORRUPT;
     last = (h.flags & ML_GOP_LAST_OF_SEGMENT) != 0;
     if (h.frame_count < 1 || h.frame_count > G || (!last && h.frame_count != G)) return ML_ERR_CORRUPT;
+    /* the work rule, before anything is allocated or decoded for the GOP */
+    if ((uint64_t)h.frame_count * ((uint64_t)d->info.vertex_count + d->info.triangle_count)
+        > ((uint64_t)size + ML_CHUNK_OVERHEAD + d->lead_bytes) * ML_WORK_PER_BYTE)
+        return ML_ERR_CORRUPT;
     if (d->seg_closed_early) return ML_ERR_CORRUPT;  /* only the stream's last GOP ends a segment early */
     if (d->seg_closed) {
         /* a new segment: the previous one's frames have all been pulled, since push
@@ -173,15 +241,15 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     }
     g = d->seg_gop;
     if (K && g + 1 == K && !last) return ML_ERR_CORRUPT;
-    if ((uint64_t)d->frames_total + h.frame_count > 0xFFFFFFFFu) return ML_ERR_LIMIT;
+    if ((uint64_t)d->frames_total + h.frame_count > d->config.max_frames) return ML_ERR_LIMIT;
     if (last) seg_len = g * G + h.frame_count;
     ml_gop_layout_of(N, g, seg_len, &lay);
-    if (!ml_lift_inv_reserve(&d->transform, lay.high_count)) return ML_ERR_LIMIT;
+    if (!ml_lift_inv_reserve(&d->transform, lay.high_count)) return slot_failure(d);
     fr.low = ml_lift_inv_low_slot(&d->transform);
-    if (!fr.low) return ML_ERR_LIMIT;
+    if (!fr.low) return slot_failure(d);
     for (j = 1; j <= N; j++)
         for (k = 0; k < lay.high_count[j]; k++)
-            if (!(fr.high[j][k] = ml_lift_inv_high_slot(&d->transform, j))) return ML_ERR_LIMIT;
+            if (!(fr.high[j][k] = ml_lift_inv_high_slot(&d->transform, j))) return slot_failure(d);
     s = ml_gop_decode(p + data_offset, size - data_offset, &h, &lay, &fr, d->info.vertex_count,
                       d->have_adj ? &d->adj : NULL);
     if (s != ML_OK) return s;
@@ -207,17 +275,29 @@ static ml_status on_tail(ml_decoder *d, const uint8_t *p, uint32_t size)
     return ML_OK;
 }
 
-static ml_status process_chunk(ml_decoder *d)
+static ml_status dispatch_chunk(ml_decoder *d)
 {
     const char *t = d->reader.type;
     const uint8_t *p = d->reader.payload.data;
     const uint32_t n = d->reader.length;
+    ml_status s;
     if (!d->have_header && memcmp(t, "HEAD", 4) != 0) return ML_ERR_CORRUPT;
-    if (memcmp(t, "HEAD", 4) == 0) return on_head(d, p, n);
+    if (memcmp(t, "HEAD", 4) == 0) {
+        if ((s = on_head(d, p, n)) != ML_OK) return s;
+        return d->info.frame_count > d->config.max_frames ? ML_ERR_LIMIT : ML_OK;
+    }
     if (memcmp(t, "CONN", 4) == 0) return on_conn(d, p, n);
     if (memcmp(t, "GOPD", 4) == 0) return on_gop(d, p, n);
     if (memcmp(t, "TAIL", 4) == 0) return on_tail(d, p, n);
     return ml_chunk_is_critical(t) ? ML_ERR_UNSUPPORTED : ML_OK;
+}
+
+static ml_status process_chunk(ml_decoder *d)
+{
+    ml_status s = dispatch_chunk(d);
+    if (ml_chunk_is_critical(d->reader.type)) d->lead_bytes = 0;
+    else d->lead_bytes += (uint64_t)d->reader.length + ML_CHUNK_OVERHEAD;
+    return memory_status(d, s);
 }
 
 ml_status ml_decoder_push(ml_decoder *d, const void *data, size_t size, size_t *consumed)
@@ -246,7 +326,7 @@ ml_status ml_decoder_push(ml_decoder *d, const void *data, size_t size, size_t *
             s = process_chunk(d);
         }
         if (s != ML_OK) {
-            d->error = s;
+            d->error = memory_status(d, s);
             d->error_offset = s == ML_ERR_BAD_SIGNATURE ? 0 : d->reader.chunk_offset;
             break;
         }

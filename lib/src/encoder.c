@@ -604,6 +604,22 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
     return encode_gop_payload(e, h, lay, fr);
 }
 
+/* The work bound of spec/format.md section 13: a GOPD whose n_g * (V + T) is out of
+ * proportion to its size (a static or degenerate mesh codes to almost nothing) is
+ * preceded by a `fill` chunk of zeros that makes up the difference. */
+static ml_status write_fill_for(ml_encoder *e, uint32_t frames)
+{
+    const uint64_t work = (uint64_t)frames * ((uint64_t)e->vertex_count + e->triangle_count);
+    const uint64_t need = (work + ML_WORK_PER_BYTE - 1) / ML_WORK_PER_BYTE;
+    const uint64_t have = (uint64_t)e->chunk.size + ML_CHUNK_OVERHEAD;
+    uint64_t pad;
+    if (e->config.analysis_only || need <= have) return ML_OK;
+    pad = need - have;
+    pad = pad > ML_CHUNK_OVERHEAD ? pad - ML_CHUNK_OVERHEAD : 0;
+    if (pad > 0xFFFFFFFFu - 16) return ML_ERR_OUT_OF_MEMORY;
+    return ml_chunk_write_zeros(e->config.write, e->config.write_user, ML_FILL_TYPE, (uint32_t)pad);
+}
+
 static ml_status write_gop(ml_encoder *e, uint32_t g)
 {
     const uint32_t N = e->config.levels;
@@ -623,6 +639,7 @@ static ml_status write_gop(ml_encoder *e, uint32_t g)
         for (k = 0; k < lay.high_count[j]; k++)
             fr.high[j][k] = ml_frame_ring_at(&e->transform.stage[j - 1].high, lay.high_first[j] + k);
     if ((s = code_gop(e, &h, &lay, &fr, e->frames_coded, g)) != ML_OK) return s;
+    if (!e->chunk.failed && (s = write_fill_for(e, h.frame_count)) != ML_OK) return s;
     if ((s = write_chunk(e, "GOPD")) != ML_OK) return s;
     for (j = 1; j <= N; j++) release[j - 1] = lay.high_first[j] + lay.high_count[j];
     ml_lift_fwd_release(&e->transform, release, g + 1);
