@@ -99,6 +99,45 @@ check: setup
 	if sh tests/cli_test.sh build/san/meshlift build/san/tools/mlgen; then pass=$$((pass+1)); else echo "FAILED: tests/cli_test.sh"; fail=$$((fail+1)); fi; \
 	echo "$$pass passed, $$fail failed"; test $$fail -eq 0
 
+# Fuzzing (not part of check): each fuzz/fuzz_*.c harness is built with libFuzzer,
+# ASan and UBSan (clang; Debian's libclang-rt-14-dev) and run for FUZZ_SECONDS
+# seconds on a copy of its seed corpus (fuzz/corpus/NAME) under build/fuzz/corpus.
+# A crash, leak, timeout or out-of-memory fails the target and leaves the input in
+# build/fuzz/crash-NAME-*. `make check` replays every committed corpus file through
+# the same harnesses without a fuzzing engine (tests/test_fuzz_replay.c).
+FUZZ_SECONDS ?= 60
+FUZZ_CC ?= clang
+FUZZ_B := build/fuzz
+FUZZ_NAMES := $(patsubst fuzz/fuzz_%.c,%,$(wildcard fuzz/fuzz_*.c))
+FUZZ_CFLAGS := -std=c99 -g -O1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all -Ilib/include -Ilib/src
+FUZZ_LIB_OBJ := $(LIB_SRC:lib/src/%.c=$(FUZZ_B)/lib/%.o)
+FUZZ_FLAGS ?= -timeout=10 -rss_limit_mb=2048 -max_len=20000
+
+$(FUZZ_B)/lib/%.o: lib/src/%.c $(wildcard lib/include/*.h lib/src/*.h)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+
+$(FUZZ_B)/fuzz_%: fuzz/fuzz_%.c fuzz/fuzz_common.h $(FUZZ_LIB_OBJ)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_LIB_OBJ) $(LDLIBS) -o $@
+
+$(B)/tests/test_fuzz_replay: $(wildcard fuzz/*.c fuzz/*.h)
+
+.PHONY: fuzz fuzz-build
+fuzz-build: $(FUZZ_NAMES:%=$(FUZZ_B)/fuzz_%)
+
+fuzz: setup
+	$(MAKE) fuzz-build
+	@set -e; for t in $(FUZZ_NAMES); do \
+	  mkdir -p $(FUZZ_B)/corpus/$$t; \
+	  echo "fuzz: $$t for $(FUZZ_SECONDS) s"; \
+	  if ! $(FUZZ_B)/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -dict=fuzz/meshlift.dict $(FUZZ_FLAGS) \
+	       -print_final_stats=1 -artifact_prefix=$(FUZZ_B)/crash-$$t- \
+	       $(FUZZ_B)/corpus/$$t fuzz/corpus/$$t > $(FUZZ_B)/$$t.log 2>&1; then \
+	    tail -60 $(FUZZ_B)/$$t.log; echo "fuzz: $$t FAILED (log $(FUZZ_B)/$$t.log)"; exit 1; fi; \
+	  grep -E '^#[0-9]+' $(FUZZ_B)/$$t.log | tail -1; \
+	  grep -E '^stat::number_of_executed_units' $(FUZZ_B)/$$t.log; \
+	done
+
 demo: setup
 	$(MAKE) all
 	sh tools/demo.sh $(B)

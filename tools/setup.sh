@@ -2,7 +2,7 @@
 # Installs what building and testing meshlift needs on a fresh Debian machine.
 # Idempotent: skips apt entirely when everything is already there.
 set -e
-pkgs="make gcc clang zlib1g-dev python3"
+pkgs="make gcc clang libclang-rt-14-dev zlib1g-dev python3"
 missing=""
 for p in $pkgs; do
   dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"

@@ -1,0 +1,26 @@
+/* Fuzz target: decode a whole buffer pushed in one piece, pulling float frames.
+ * The decoder must never crash, leak or read outside the input (an exact-size heap
+ * copy), give consecutive frame indices and a final status that is ML_OK or an
+ * error, and stay within its memory limit. */
+#include "fuzz_common.h"
+
+FUZZ_ENTRY(decode)
+{
+    uint8_t *buf = fuzz_copy(data, size);
+    ml_decoder_config dc;
+    fuzz_alloc counter;
+    fuzz_result r;
+    memset(&counter, 0, sizeof(counter));
+    fuzz_decoder_config(&dc, &counter);
+    fuzz_decode(&dc, buf, size, NULL, 0, 1, &r);
+    FUZZ_CHECK(counter.live == 0 && counter.blocks == 0);
+    FUZZ_CHECK(counter.peak <= FUZZ_MAX_MEMORY);
+    if (r.status == ML_OK) FUZZ_CHECK(r.have_info);
+#ifdef FUZZ_REPLAY
+    if (getenv("FUZZ_VERBOSE"))
+        fprintf(stderr, "decode: %zu bytes -> status %d, %u frames, peak %zu bytes\n", size, (int)r.status, r.frames, counter.peak);
+#endif
+    fuzz_result_free(&r);
+    free(buf);
+    return 0;
+}

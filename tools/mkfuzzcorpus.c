@@ -1,0 +1,212 @@
+/* Writes the fuzz harnesses' seed corpora, fuzz/corpus/<target>/seed-*, from real
+ * small encodes made with the library (several filters, level counts, segment
+ * lengths, lossless and lossy, short and partial GOPs, no frames), plus the
+ * conformance vectors of spec/vectors (format versions 1 and 2). Each target gets
+ * the streams in the framing its harness reads (fuzz/fuzz_*.c).
+ * Usage: mkfuzzcorpus [repository root] (default .). Deterministic. */
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include "meshlift.h"
+#include "bytes.h"
+
+typedef struct blob { unsigned char *data; size_t size, cap; } blob;
+
+static int blob_write(void *user, const void *data, size_t size)
+{
+    blob *b = (blob *)user;
+    if (b->size + size > b->cap) {
+        size_t cap = b->cap ? b->cap : 1024;
+        unsigned char *p;
+        while (cap < b->size + size) cap *= 2;
+        p = (unsigned char *)realloc(b->data, cap);
+        if (!p) return 1;
+        b->data = p;
+        b->cap = cap;
+    }
+    memcpy(b->data + b->size, data, size);
+    b->size += size;
+    return 0;
+}
+
+static const char *root = ".";
+
+static void put_file(const char *target, const char *name, const unsigned char *prefix, size_t np,
+                     const unsigned char *data, size_t n)
+{
+    char path[1024];
+    FILE *f;
+    snprintf(path, sizeof(path), "%s/fuzz/corpus/%s", root, target);
+    mkdir(path, 0777);
+    snprintf(path, sizeof(path), "%s/fuzz/corpus/%s/seed-%s", root, target, name);
+    f = fopen(path, "wb");
+    if (!f) { perror(path); exit(1); }
+    if ((np && fwrite(prefix, 1, np, f) != np) || (n && fwrite(data, 1, n, f) != n)) { perror(path); exit(1); }
+    fclose(f);
+}
+
+/* A gx*gy sheet waving and drifting over `frames` frames. */
+static int encode(uint32_t gx, uint32_t gy, uint32_t frames, const ml_encoder_config *base, blob *out)
+{
+    const uint32_t V = gx * gy;
+    uint32_t *tri = (uint32_t *)malloc(sizeof(uint32_t) * 6 * V), T = 0, x, y, t, v;
+    float *xyz = (float *)malloc(sizeof(float) * 3 * V);
+    ml_encoder_config c = *base;
+    ml_encoder *e;
+    ml_status s;
+    for (y = 0; y + 1 < gy; y++)
+        for (x = 0; x + 1 < gx; x++) {
+            uint32_t q = y * gx + x;
+            tri[3 * T] = q; tri[3 * T + 1] = q + 1; tri[3 * T + 2] = q + gx; T++;
+            tri[3 * T] = q + 1; tri[3 * T + 1] = q + gx + 1; tri[3 * T + 2] = q + gx; T++;
+        }
+    c.write = blob_write;
+    c.write_user = out;
+    s = ml_encoder_create(&c, V, tri, T, &e);
+    for (t = 0; t < frames && s == ML_OK; t++) {
+        for (v = 0; v < V; v++) {
+            double u = (double)(v % gx) / gx, w = (double)(v / gx) / gy;
+            xyz[3 * v] = (float)(u + 0.01 * t);
+            xyz[3 * v + 1] = (float)w;
+            xyz[3 * v + 2] = (float)(0.1 * sin(6.0 * u + 0.3 * t) * cos(4.0 * w));
+        }
+        s = ml_encoder_push_frame(e, xyz);
+    }
+    if (s == ML_OK) s = ml_encoder_finish(e);
+    ml_encoder_destroy(e);
+    free(tri);
+    free(xyz);
+    return s == ML_OK;
+}
+
+/* The CONN payload of a stream, for the connectivity harness. */
+static int find_chunk(const blob *b, const char *type, size_t *at, uint32_t *len)
+{
+    size_t pos = 8;
+    while (pos + 12 <= b->size) {
+        uint32_t n = ml_get_u32(b->data + pos);
+        if (memcmp(b->data + pos + 4, type, 4) == 0) { *at = pos + 8; *len = n; return 1; }
+        pos += 12 + (size_t)n;
+    }
+    return 0;
+}
+
+/* One stream as seeds of every target that reads streams. */
+static void seed_stream(const char *name, const blob *b, uint32_t V, uint32_t T, int n)
+{
+    static const unsigned char pieces[][4] = { { 3, 0, 6, 200 }, { 1, 12, 0, 0 }, { 0, 0, 0, 0 } };
+    unsigned char pre[8];
+    size_t at;
+    uint32_t len;
+    put_file("decode", name, NULL, 0, b->data, b->size);
+    put_file("pieces", name, pieces[n % 3], (size_t)pieces[n % 3][0] + 1, b->data, b->size);
+    pre[0] = (unsigned char)(n * 37 % 256);
+    put_file("header", name, pre, 1, b->data, b->size);
+    /* allocation failure at a few calls of the decode (early, middle, none) */
+    pre[0] = (unsigned char)(1 + n * 3); pre[1] = 0; pre[2] = (unsigned char)(n & 3);
+    put_file("alloc", name, pre, 3, b->data, b->size);
+    if (find_chunk(b, "CONN", &at, &len)) {
+        pre[0] = (unsigned char)((V - 1) & 0xFF); pre[1] = (unsigned char)((V - 1) >> 8);
+        pre[2] = (unsigned char)(T & 0xFF); pre[3] = (unsigned char)(T >> 8);
+        put_file("conn", name, pre, 4, b->data + at, len);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    static const struct { uint32_t gx, gy, frames; ml_filter filter; uint32_t levels, K; int lossless; float q; } cfg[] = {
+        { 4, 3, 20, ML_FILTER_4_2, 4, 8, 0, 50 },
+        { 3, 3, 17, ML_FILTER_2_2, 2, 2, 1, 0 },
+        { 5, 4, 9, ML_FILTER_6_2, 5, 0, 0, 30 },
+        { 4, 4, 6, ML_FILTER_2_0, 1, 1, 0, 80 },
+        { 2, 2, 40, ML_FILTER_4_2, 3, 3, 1, 0 },
+        { 3, 2, 1, ML_FILTER_4_2, 4, 8, 0, 50 },
+        { 3, 3, 0, ML_FILTER_4_2, 4, 8, 0, 50 },
+        { 6, 5, 12, ML_FILTER_4_2, 0, 4, 1, 0 },
+        { 4, 3, 33, ML_FILTER_6_2, 8, 0, 0, 10 },
+    };
+    unsigned i;
+    int n = 0;
+    char path[1024];
+    DIR *dir;
+    struct dirent *de;
+    if (argc > 1) root = argv[1];
+    snprintf(path, sizeof(path), "%s/fuzz/corpus", root);
+    mkdir(path, 0777);
+    for (i = 0; i < sizeof(cfg) / sizeof(cfg[0]); i++) {
+        ml_encoder_config c;
+        blob b = { NULL, 0, 0 };
+        char name[64];
+        ml_encoder_config_default(&c);
+        c.filter = cfg[i].filter; c.levels = cfg[i].levels; c.segment_gops = cfg[i].K;
+        c.lossless = cfg[i].lossless; c.quality = cfg[i].q;
+        if (i % 2) c.frame_count = cfg[i].frames;
+        if (!encode(cfg[i].gx, cfg[i].gy, cfg[i].frames, &c, &b)) { fprintf(stderr, "encode %u failed\n", i); return 1; }
+        snprintf(name, sizeof(name), "enc%02u", i);
+        seed_stream(name, &b, cfg[i].gx * cfg[i].gy, 2 * (cfg[i].gx - 1) * (cfg[i].gy - 1), n++);
+        free(b.data);
+    }
+    /* the conformance vectors: version 1 streams exercise the older prediction */
+    snprintf(path, sizeof(path), "%s/spec/vectors", root);
+    dir = opendir(path);
+    if (dir) {
+        char *names[64];
+        int count = 0, k;
+        while ((de = readdir(dir)) != NULL && count < 64) {
+            size_t L = strlen(de->d_name);
+            if (L > 4 && strcmp(de->d_name + L - 4, ".mlf") == 0) names[count++] = strdup(de->d_name);
+        }
+        closedir(dir);
+        for (k = 0; k < count; k++) {   /* sorted: deterministic output */
+            int m;
+            for (m = k + 1; m < count; m++)
+                if (strcmp(names[m], names[k]) < 0) { char *t = names[k]; names[k] = names[m]; names[m] = t; }
+        }
+        for (k = 0; k < count; k++) {
+            FILE *f;
+            blob b = { NULL, 0, 0 };
+            long sz;
+            snprintf(path, sizeof(path), "%s/spec/vectors/%s", root, names[k]);
+            f = fopen(path, "rb");
+            if (f && fseek(f, 0, SEEK_END) == 0 && (sz = ftell(f)) > 0 && sz < 20000 && fseek(f, 0, SEEK_SET) == 0) {
+                b.size = b.cap = (size_t)sz;
+                b.data = (unsigned char *)malloc(b.size);
+                if (b.data && fread(b.data, 1, b.size, f) == b.size) {
+                    uint32_t V = ml_get_u32(b.data + 8 + 8 + 4), T = ml_get_u32(b.data + 8 + 8 + 8);
+                    names[k][strlen(names[k]) - 4] = 0;
+                    seed_stream(names[k], &b, V, T, n++);
+                }
+                free(b.data);
+            }
+            if (f) fclose(f);
+            free(names[k]);
+        }
+    }
+    /* round trip: parameter bytes then frame data (see fuzz/fuzz_roundtrip.c) */
+    {
+        static const unsigned char rt[][16] = {
+            { 3, 2, 9, 0x12, 0x01, 50, 12, 3, 1, 1, 0, 2, 0, 3, 0, 9 },   /* [4,2] 4 levels, quality */
+            { 7, 7, 33, 0x1B, 0x0A, 0, 12, 2, 1, 0, 0, 0, 0, 0, 0, 0 },   /* lossless, 6 levels */
+            { 2, 3, 17, 0x09, 0x23, 70, 6, 5, 0, 40, 0, 7, 1, 3, 0, 90 }, /* fixed steps */
+            { 4, 4, 12, 0x10, 0x51, 40, 10, 1, 1, 5, 1, 5, 0, 5, 0, 5 },  /* own triangles, rule */
+            { 1, 1, 5, 0x00, 0x08, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0 },     /* one vertex, lossless */
+        };
+        for (i = 0; i < sizeof(rt) / sizeof(rt[0]); i++) {
+            unsigned char buf[16 + 2048];
+            unsigned k;
+            char name[32];
+            uint64_t x = 0x9E3779B97F4A7C15ull * (i + 1);
+            memcpy(buf, rt[i], 16);
+            for (k = 16; k < sizeof(buf); k++) {
+                x ^= x >> 12; x ^= x << 25; x ^= x >> 27;
+                buf[k] = (unsigned char)((x * 2685821657736338717ull) >> 60) - 8;   /* small signed steps */
+            }
+            snprintf(name, sizeof(name), "rt%u", i);
+            put_file("roundtrip", name, NULL, 0, buf, sizeof(buf));
+        }
+    }
+    return 0;
+}
