@@ -96,6 +96,7 @@ check: setup
 	done; \
 	if $(CC) $(WARN) -Werror -O1 -g $(SAN) -Ilib/include examples/stream_roundtrip.c $(patsubst %.c,build/san/%.o,$(LIB_SRC)) $(LDLIBS) -o build/san/stream_roundtrip && build/san/stream_roundtrip; then pass=$$((pass+1)); else echo "FAILED: examples/stream_roundtrip.c"; fail=$$((fail+1)); fi; \
 	if python3 spec/reference_decoder.py --check-vectors spec/vectors; then pass=$$((pass+1)); else echo "FAILED: spec/reference_decoder.py"; fail=$$((fail+1)); fi; \
+	if python3 spec/reference_decoder.py --check-invalid tests/vectors/invalid; then pass=$$((pass+1)); else echo "FAILED: spec/reference_decoder.py --check-invalid"; fail=$$((fail+1)); fi; \
 	if sh tests/cli_test.sh build/san/meshlift build/san/tools/mlgen; then pass=$$((pass+1)); else echo "FAILED: tests/cli_test.sh"; fail=$$((fail+1)); fi; \
 	echo "$$pass passed, $$fail failed"; test $$fail -eq 0
 

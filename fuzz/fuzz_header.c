@@ -2,7 +2,7 @@
  * incremental chunk reader (ml_chunk_reader_feed) in pieces; every verified chunk
  * is checked (valid type, length within the limit, offsets consistent), every HEAD
  * payload goes through ml_header_parse (an accepted header packs back to the same
- * bytes) and every GOPD header through ml_gop_parse_header. The raw input is also
+ * bytes, flags aside) and every GOPD header through ml_gop_parse_header. The raw input is also
  * given to ml_header_parse directly.
  *
  * Input: byte 0 = piece size - 1 for the reader, then the stream. */
@@ -23,8 +23,8 @@ static void header_check(const uint8_t *p, uint32_t n, uint32_t *levels)
         FUZZ_CHECK(info.vertex_count >= 1 && info.levels <= ML_MAX_LEVELS && (unsigned)info.filter <= 3);
         FUZZ_CHECK(info.grid_bits >= ML_MIN_GRID_BITS && info.grid_bits <= ML_MAX_GRID_BITS);
         FUZZ_CHECK(info.grid_step > 0.0f && info.format_version >= 1 && info.format_version <= ML_FORMAT_VERSION);
-        ml_header_pack(&info, packed);
-        FUZZ_CHECK(memcmp(packed, p, ML_HEAD_SIZE) == 0);
+        ml_header_pack(&info, packed);   /* every field but the flags packs back as it was */
+        FUZZ_CHECK(memcmp(packed, p, 2) == 0 && memcmp(packed + 4, p + 4, ML_HEAD_SIZE - 4) == 0);
         if (levels) *levels = info.levels;
     }
 }

@@ -1010,15 +1010,52 @@ def check_vectors(directory):
     return 0 if failed == 0 else 1
 
 
+# Invalid streams (tests/vectors/invalid/MANIFEST): each must fail, as the kind
+# of error the C decoder's status names.
+INVALID_KIND = {
+    "ML_ERR_TRUNCATED": Truncated,
+    "ML_ERR_UNSUPPORTED": Unsupported,
+    "ML_ERR_LIMIT": Unsupported,
+}
+
+
+def check_invalid(directory):
+    passed = failed = 0
+    with open(os.path.join(directory, "MANIFEST")) as fh:
+        lines = [l.split() for l in fh if l.strip() and not l.startswith("#")]
+    for fields in lines:
+        name, status = fields[0], fields[1]
+        with open(os.path.join(directory, name + ".mlf"), "rb") as fh:
+            data = fh.read()
+        want = INVALID_KIND.get(status, StreamError)
+        try:
+            decode_stream(data)
+            got = None
+        except StreamError as e:
+            got = e
+        ok = got is not None and type(got) is want
+        if ok:
+            passed += 1
+        else:
+            failed += 1
+            print("%s: expected %s (%s), got %s" % (name, want.kind, status,
+                                                  "no error" if got is None else got))
+    print("invalid vectors: %d passed, %d failed" % (passed, failed))
+    return 0 if failed == 0 else 1
+
+
 def usage():
     sys.stderr.write("usage: %s FILE.mlf [--grid OUT.grid] [--positions OUT.f32]\n"
-                     "       %s --check-vectors DIR\n" % (sys.argv[0], sys.argv[0]))
+                     "       %s --check-vectors DIR\n"
+                     "       %s --check-invalid DIR\n" % (sys.argv[0], sys.argv[0], sys.argv[0]))
     return 2
 
 
 def main(argv):
     if len(argv) == 2 and argv[0] == "--check-vectors":
         return check_vectors(argv[1])
+    if len(argv) == 2 and argv[0] == "--check-invalid":
+        return check_invalid(argv[1])
     path = None
     grid_out = None
     pos_out = None
