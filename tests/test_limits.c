@@ -309,6 +309,86 @@ static void test_work_bound(void)
     anim_free(&a);
 }
 
+/* Failing allocator: the k-th call (1-based) returns NULL; counts live blocks. */
+typedef struct failing { size_t calls, fail_at, live; } failing;
+static void *fail_alloc(void *u, size_t n)
+{
+    failing *f = (failing *)u;
+    if (++f->calls == f->fail_at) return NULL;
+    f->live++;
+    return malloc(n);
+}
+static void fail_free(void *u, void *p)
+{
+    failing *f = (failing *)u;
+    if (!p) return;
+    f->live--;
+    free(p);
+}
+
+/* Every allocation of a decode and of an encode, failed in turn: the call reports
+ * ML_ERR_OUT_OF_MEMORY and nothing leaks. */
+static void test_allocation_failures(void)
+{
+    anim a;
+    ml_encoder_config c;
+    mem_out m = { 0, 0, 0 };
+    size_t total = 0, dec_total = 0, k;
+    int dec_ok = 1, enc_ok = 1;
+    anim_make(&a, 5, 4, 37, 0.3);
+    ml_encoder_config_default(&c);
+    c.segment_gops = 2;
+    CHECK(encode_anim(&a, c, &m) == ML_OK);
+    for (k = 0;; k++) {
+        failing f = { 0, k, 0 };
+        ml_decoder_config dc;
+        ml_status st;
+        ml_decoder_config_default(&dc);
+        dc.allocator.alloc = fail_alloc; dc.allocator.free = fail_free; dc.allocator.user = &f;
+        {
+            ml_decoder *d;
+            size_t pos = 0, used;
+            int32_t *g = (int32_t *)malloc((size_t)a.V * 12);
+            st = ml_decoder_create(&dc, &d);
+            if (st == ML_OK) {
+                while (pos < m.size && st == ML_OK) {
+                    st = ml_decoder_push(d, m.data + pos, m.size - pos, &used);
+                    pos += used;
+                    while (ml_decoder_pull_frame_grid(d, g, NULL) == ML_OK) {}
+                }
+                if (st == ML_OK) st = ml_decoder_finish(d);
+                ml_decoder_destroy(d);
+            }
+            free(g);
+        }
+        if (k == 0) { CHECK(st == ML_OK); total = dec_total = f.calls; continue; }
+        if (st != ML_ERR_OUT_OF_MEMORY || f.live != 0) {
+            dec_ok = 0;
+            fprintf(stderr, "  decoder allocation %zu of %zu failed: status %d, %zu blocks left\n", k, total, (int)st, f.live);
+        }
+        if (k == total) break;
+    }
+    CHECK_MSG(dec_ok, "every failed decoder allocation gives ML_ERR_OUT_OF_MEMORY and frees all");
+    for (k = 0;; k++) {
+        failing f = { 0, k, 0 };
+        mem_out o = { 0, 0, 0 };
+        ml_status st;
+        c.allocator.alloc = fail_alloc; c.allocator.free = fail_free; c.allocator.user = &f;
+        st = encode_anim(&a, c, &o);
+        free(o.data);
+        if (k == 0) { CHECK(st == ML_OK); total = f.calls; continue; }
+        if (st != ML_ERR_OUT_OF_MEMORY || f.live != 0) {
+            enc_ok = 0;
+            fprintf(stderr, "  encoder allocation %zu of %zu failed: status %d, %zu blocks left\n", k, total, (int)st, f.live);
+        }
+        if (k == total) break;
+    }
+    CHECK_MSG(enc_ok, "every failed encoder allocation gives ML_ERR_OUT_OF_MEMORY and frees all");
+    fprintf(stderr, "  allocation failures: each of the decode's %zu calls and the encode's %zu\n", dec_total, total);
+    free(m.data);
+    anim_free(&a);
+}
+
 int main(void)
 {
     SC_USE_ALL();
@@ -316,5 +396,6 @@ int main(void)
     test_memory_limit();
     test_count_limits();
     test_work_bound();
+    test_allocation_failures();
     TEST_MAIN_END("test_limits");
 }
