@@ -4,8 +4,8 @@
  * memory limit.
  *
  * Input: bytes 0-1 = the failing call (little-endian, 1-based; 0 = none), byte 2
- * bit 0 = sticky (every later call fails too), bit 1 = push in 7-byte pieces; then
- * the stream. */
+ * bit 0 = sticky (every later call fails too), bit 1 = push in 7-byte pieces,
+ * bit 2 = keep the stream's CRCs (else they are repaired); then the stream. */
 #include "fuzz_common.h"
 
 FUZZ_ENTRY(alloc)
@@ -20,6 +20,7 @@ FUZZ_ENTRY(alloc)
     counter.fail_at = (size_t)data[0] | ((size_t)data[1] << 8);
     counter.sticky = data[2] & 1;
     buf = fuzz_copy(data + 3, size - 3);
+    if (!(data[2] & 4)) fuzz_fix_crcs(buf, size - 3);
     fuzz_decoder_config(&dc, &counter);
     fuzz_decode(&dc, buf, size - 3, &seven, (data[2] & 2) ? 1 : 0, 1, &r);
     FUZZ_CHECK(counter.live == 0 && counter.blocks == 0);

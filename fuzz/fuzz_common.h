@@ -16,6 +16,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <zlib.h>
 #include "meshlift.h"
 
 #ifdef FUZZ_REPLAY
@@ -42,6 +43,31 @@ static uint8_t *fuzz_copy(const uint8_t *data, size_t size)
     FUZZ_CHECK(p != NULL);
     if (size) memcpy(p, data, size);
     return p;
+}
+
+/* Rewrites the CRC of every whole chunk of buf to match its type and payload, so
+ * mutations reach the chunk parsers instead of stopping at the CRC check (the
+ * harnesses decode both the input as it is and this repaired copy). Returns
+ * nonzero if a CRC changed. */
+static int fuzz_fix_crcs(uint8_t *buf, size_t size)
+{
+    size_t pos = 8;
+    int changed = 0;
+    while (pos + 12 <= size) {
+        uint32_t len = (uint32_t)buf[pos] | ((uint32_t)buf[pos + 1] << 8) | ((uint32_t)buf[pos + 2] << 16) |
+                       ((uint32_t)buf[pos + 3] << 24);
+        uLong c;
+        uint8_t *q;
+        if (len > size - pos - 12) break;
+        c = crc32(crc32(0L, Z_NULL, 0), buf + pos + 4, (uInt)(4 + len));
+        q = buf + pos + 8 + len;
+        if (q[0] != (uint8_t)c || q[1] != (uint8_t)(c >> 8) || q[2] != (uint8_t)(c >> 16) || q[3] != (uint8_t)(c >> 24)) {
+            q[0] = (uint8_t)c; q[1] = (uint8_t)(c >> 8); q[2] = (uint8_t)(c >> 16); q[3] = (uint8_t)(c >> 24);
+            changed = 1;
+        }
+        pos += 12 + (size_t)len;
+    }
+    return changed;
 }
 
 /* Counting allocator: live bytes and blocks, peak, and an optional failure at the

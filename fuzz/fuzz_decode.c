@@ -1,12 +1,12 @@
 /* Fuzz target: decode a whole buffer pushed in one piece, pulling float frames.
  * The decoder must never crash, leak or read outside the input (an exact-size heap
  * copy), give consecutive frame indices and a final status that is ML_OK or an
- * error, and stay within its memory limit. */
+ * error, and stay within its memory limit. Inputs whose CRCs do not match are
+ * decoded a second time with them repaired, so mutations reach every parser. */
 #include "fuzz_common.h"
 
-FUZZ_ENTRY(decode)
+static void decode_one(const uint8_t *buf, size_t size)
 {
-    uint8_t *buf = fuzz_copy(data, size);
     ml_decoder_config dc;
     fuzz_alloc counter;
     fuzz_result r;
@@ -21,6 +21,13 @@ FUZZ_ENTRY(decode)
         fprintf(stderr, "decode: %zu bytes -> status %d, %u frames, peak %zu bytes\n", size, (int)r.status, r.frames, counter.peak);
 #endif
     fuzz_result_free(&r);
+}
+
+FUZZ_ENTRY(decode)
+{
+    uint8_t *buf = fuzz_copy(data, size);
+    decode_one(buf, size);
+    if (fuzz_fix_crcs(buf, size)) decode_one(buf, size);   /* the same with valid CRCs */
     free(buf);
     return 0;
 }

@@ -5,7 +5,8 @@
  * bytes, flags aside) and every GOPD header through ml_gop_parse_header. The raw input is also
  * given to ml_header_parse directly.
  *
- * Input: byte 0 = piece size - 1 for the reader, then the stream. */
+ * Input: byte 0 = piece size - 1 for the reader (odd: the stream's CRCs are
+ * repaired first, so mutated chunks reach the header parsers), then the stream. */
 #include "fuzz_common.h"
 #include "chunk.h"
 #include "gop_codec.h"
@@ -41,6 +42,7 @@ FUZZ_ENTRY(header)
     piece = (size_t)data[0] + 1;
     n = size - 1;
     buf = fuzz_copy(data + 1, n);
+    if (data[0] & 1) fuzz_fix_crcs(buf, n);
     header_check(buf, (uint32_t)n, NULL);
     memset(&counter, 0, sizeof(counter));
     a.alloc = fuzz_alloc_fn;

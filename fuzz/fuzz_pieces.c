@@ -2,8 +2,10 @@
  * from the input must give exactly the same frames (grid integers), the same final
  * status and the same error offset.
  *
- * Input: byte 0 = n (taken mod 16), then n piece sizes (each byte b: a piece of
- * b + 1 bytes, cycled; n = 0 means one byte at a time), then the stream. */
+ * Input: byte 0 = n (low 4 bits; bit 4 set: keep the stream's CRCs as they are,
+ * else repair them so mutations reach the parsers), then n piece sizes (each byte
+ * b: a piece of b + 1 bytes, cycled; n = 0 means one byte at a time), then the
+ * stream. */
 #include "fuzz_common.h"
 
 FUZZ_ENTRY(pieces)
@@ -18,6 +20,7 @@ FUZZ_ENTRY(pieces)
     if (size < 1 + n) return 0;
     for (i = 0; i < n; i++) pieces[i] = data[1 + i];
     buf = fuzz_copy(data + 1 + n, size - 1 - n);
+    if (!(data[0] & 0x10)) fuzz_fix_crcs(buf, size - 1 - n);
     fuzz_decoder_config(&dc, NULL);
     fuzz_decode(&dc, buf, size - 1 - n, NULL, 0, 0, &whole);
     fuzz_decode(&dc, buf, size - 1 - n, n ? pieces : &one, n ? n : 1, 0, &split);
