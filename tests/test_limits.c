@@ -279,6 +279,7 @@ static void test_work_bound(void)
     for (i = 0; i < 3 * a.V * a.T; i++) a.xyz[i] = a.xyz[i % (3 * a.V)];   /* static */
     ml_encoder_config_default(&c);
     c.levels = 8; c.segment_gops = 0; c.quality = 5;
+    c.triangle_list = 1;  /* the grid's row order, where the prediction leaves least */
     CHECK(encode_anim(&a, c, &m) == ML_OK);
     ml_decoder_config_default(&dc);
     dc.on_chunk = on_chunk;

@@ -19,39 +19,64 @@ typedef struct vector_def {
     int lossless;
     float quality;
     const char *what;
+    int conn;   /* 0: the plain grid, coded as a triangle list (CONN method 0);
+                 * 1: a grid with holes, two components and an unused vertex, its
+                 * triangles shuffled and rotated, valence-coded (method 1) with the
+                 * permutation back to that order; 2: the same mesh, reordered */
 } vector_def;
 
 static const vector_def vector_set[] = {
-    { "v01_lossless_4-2_L4_K2", 6, 5, 40, ML_FILTER_4_2, 4, 2, 1, 0, "default filter, lossless, 2.5 GOPs per segment pattern" },
-    { "v02_lossy_4-2_L4_K0", 8, 6, 37, ML_FILTER_4_2, 4, 0, 0, 50, "one segment, partial last GOP, lossy" },
-    { "v03_lossy_2-0_L3_K1", 5, 5, 20, ML_FILTER_2_0, 3, 1, 0, 40, "no update step, a segment per GOP" },
-    { "v04_lossy_2-2_L2_K3", 7, 4, 29, ML_FILTER_2_2, 2, 3, 0, 60, "5/3 filter" },
-    { "v05_lossy_6-2_L5_K0", 6, 6, 70, ML_FILTER_6_2, 5, 0, 0, 45, "longest filter, 5 levels" },
-    { "v06_lossless_6-2_L8_K0", 4, 3, 9, ML_FILTER_6_2, 8, 0, 1, 0, "8 levels on a stream shorter than one GOP" },
-    { "v07_lossless_4-2_L0_K4", 4, 4, 6, ML_FILTER_4_2, 0, 4, 1, 0, "no transform (GOP of one frame)" },
-    { "v08_single_frame", 5, 4, 1, ML_FILTER_4_2, 4, 8, 0, 50, "a single frame" },
-    { "v09_no_frames", 3, 3, 0, ML_FILTER_4_2, 4, 8, 0, 50, "no frames at all" },
-    { "v10_lossy_4-2_L4_K1_lowq", 9, 7, 33, ML_FILTER_4_2, 4, 1, 0, 5, "coarse steps: many zero arrays" },
+    { "v01_lossless_4-2_L4_K2", 6, 5, 40, ML_FILTER_4_2, 4, 2, 1, 0, "default filter, lossless, 2.5 GOPs per segment pattern", 0 },
+    { "v02_lossy_4-2_L4_K0", 8, 6, 37, ML_FILTER_4_2, 4, 0, 0, 50, "one segment, partial last GOP, lossy", 0 },
+    { "v03_lossy_2-0_L3_K1", 5, 5, 20, ML_FILTER_2_0, 3, 1, 0, 40, "no update step, a segment per GOP", 0 },
+    { "v04_lossy_2-2_L2_K3", 7, 4, 29, ML_FILTER_2_2, 2, 3, 0, 60, "5/3 filter", 0 },
+    { "v05_lossy_6-2_L5_K0", 6, 6, 70, ML_FILTER_6_2, 5, 0, 0, 45, "longest filter, 5 levels", 0 },
+    { "v06_lossless_6-2_L8_K0", 4, 3, 9, ML_FILTER_6_2, 8, 0, 1, 0, "8 levels on a stream shorter than one GOP", 0 },
+    { "v07_lossless_4-2_L0_K4", 4, 4, 6, ML_FILTER_4_2, 0, 4, 1, 0, "no transform (GOP of one frame)", 0 },
+    { "v08_single_frame", 5, 4, 1, ML_FILTER_4_2, 4, 8, 0, 50, "a single frame", 0 },
+    { "v09_no_frames", 3, 3, 0, ML_FILTER_4_2, 4, 8, 0, 50, "no frames at all", 0 },
+    { "v10_lossy_4-2_L4_K1_lowq", 9, 7, 33, ML_FILTER_4_2, 4, 1, 0, 5, "coarse steps: many zero arrays", 0 },
     /* format version 2: spatial prediction */
-    { "v11_v2_lossless_4-2_L4_K2", 7, 6, 40, ML_FILTER_4_2, 4, 2, 1, 0, "version 2, lossless: prediction residuals exact" },
-    { "v12_v2_lossy_6-2_L5_K0", 8, 7, 45, ML_FILTER_6_2, 5, 0, 0, 40, "version 2, lossy, one segment" },
-    { "v13_v2_lossy_2-0_L2_K3", 6, 9, 23, ML_FILTER_2_0, 2, 3, 0, 65, "version 2, no update step, partial last GOP" },
+    { "v11_v2_lossless_4-2_L4_K2", 7, 6, 40, ML_FILTER_4_2, 4, 2, 1, 0, "version 2, lossless: prediction residuals exact", 0 },
+    { "v12_v2_lossy_6-2_L5_K0", 8, 7, 45, ML_FILTER_6_2, 5, 0, 0, 40, "version 2, lossy, one segment", 0 },
+    { "v13_v2_lossy_2-0_L2_K3", 6, 9, 23, ML_FILTER_2_0, 2, 3, 0, 65, "version 2, no update step, partial last GOP", 0 },
 };
 #define VECTOR_COUNT (sizeof(vector_set) / sizeof(vector_set[0]))
+
+/* The triangles of vector v: the grid's two triangles per quad; for conn >= 1 with
+ * the column of quads in the middle cut out (two components), a hole every few quads,
+ * the first triangle left out (vertex 0 unused), and the list shuffled and each
+ * triangle's corners rotated, so the permutation has something to restore. */
+static uint32_t *vector_triangles(const vector_def *v, uint32_t *ntri)
+{
+    uint32_t x, y, n = 0, k, *t = (uint32_t *)malloc((6 * (size_t)v->gx * v->gy + 1) * sizeof(uint32_t));
+    const uint32_t cut = v->gx / 2 - 1;
+    for (y = 0; y + 1 < v->gy; y++)
+        for (x = 0; x + 1 < v->gx; x++) {
+            uint32_t i = y * v->gx + x;
+            if (v->conn && (x == cut || (x % 4 == 2 && y % 3 == 1 && x + 1 != cut && x != cut + 1))) continue;
+            if (!(v->conn && x == 0 && y == 0)) { t[n++] = i; t[n++] = i + 1; t[n++] = i + v->gx; }
+            t[n++] = i + 1; t[n++] = i + v->gx + 1; t[n++] = i + v->gx;
+        }
+    *ntri = n / 3;
+    if (v->conn) {
+        uint32_t *s = (uint32_t *)malloc(((size_t)n + 1) * sizeof(uint32_t)), m = *ntri;
+        for (k = 0; k < m; k++) {
+            uint32_t to = m % 5 ? (k * 5 + 3) % m : m - 1 - k, r = k % 3, c;
+            for (c = 0; c < 3; c++) s[3 * to + c] = t[3 * k + (c + r) % 3];
+        }
+        free(t);
+        t = s;
+    }
+    return t;
+}
 
 /* Integer-valued motion: a parabolic wave with a drift; every value is k/256. */
 static float *vector_frames(const vector_def *v, uint32_t **tri, uint32_t *ntri)
 {
-    uint32_t V = v->gx * v->gy, x, y, t, n = 0;
+    uint32_t V = v->gx * v->gy, x, y, t;
     float *f = (float *)malloc(((size_t)v->frames * V * 3 + 1) * sizeof(float));
-    *ntri = 2 * (v->gx - 1) * (v->gy - 1);
-    *tri = (uint32_t *)malloc((3 * (size_t)*ntri + 1) * sizeof(uint32_t));
-    for (y = 0; y + 1 < v->gy; y++)
-        for (x = 0; x + 1 < v->gx; x++) {
-            uint32_t i = y * v->gx + x;
-            (*tri)[n++] = i; (*tri)[n++] = i + 1; (*tri)[n++] = i + v->gx;
-            (*tri)[n++] = i + 1; (*tri)[n++] = i + v->gx + 1; (*tri)[n++] = i + v->gx;
-        }
+    *tri = vector_triangles(v, ntri);
     for (t = 0; t < v->frames; t++)
         for (y = 0; y < v->gy; y++)
             for (x = 0; x < v->gx; x++) {
@@ -77,6 +102,8 @@ static ml_encoder_config vector_config(const vector_def *v)
     c.fps_num = 24;
     c.fps_den = 1;
     c.frame_count = v->frames;
+    c.triangle_list = v->conn == 0;
+    c.reorder = v->conn == 2;
     return c;
 }
 

@@ -166,7 +166,20 @@ typedef struct ml_encoder_config {
                              * (low band, then high bands of levels 1..N), x y z each;
                              * read during create only */
 
-    uint8_t reserved[28];   /* must be zero; room to grow without breaking the ABI */
+    int reorder;            /* 0 (default): the decoder gives vertices and triangles back
+                             * exactly as given to ml_encoder_create (same indices, same
+                             * triangle order, same corner order), at the cost of a
+                             * permutation coded once in the connectivity chunk. 1: it
+                             * gives them in the connectivity coder's traversal order
+                             * (the same mesh, renumbered; triangles reordered, corners
+                             * possibly rotated; HEAD flag bit 0), and the permutation
+                             * is not coded. Meshes the valence coder cannot take keep
+                             * their order either way. */
+    int triangle_list;      /* 0 (default) or 1: code the connectivity as the plain
+                             * triangle list (CONN method 0) even when the valence coder
+                             * could take the mesh (for comparisons and old-style streams) */
+
+    uint8_t reserved[20];   /* must be zero; room to grow without breaking the ABI */
 } ml_encoder_config;
 
 typedef struct ml_encoder ml_encoder;
@@ -287,6 +300,27 @@ ml_status ml_decoder_get_info(const ml_decoder *decoder, ml_stream_info *info);
  * Returns ML_OK, or ML_NEED_INPUT when it is not in yet. */
 ml_status ml_decoder_get_triangles(const ml_decoder *decoder, const uint32_t **triangles,
                                    uint32_t *count);
+
+/* How the connectivity is coded (spec/format.md section 4). */
+typedef enum ml_conn_method {
+    ML_CONN_METHOD_TRIANGLE_LIST = 0, /* deflated triangle list: the fallback for meshes the
+                                       * valence coder cannot take (non-manifold, degenerate
+                                       * or repeated triangles, inconsistent orientation) */
+    ML_CONN_METHOD_VALENCE = 1        /* Touma-Gotsman valence coding */
+} ml_conn_method;
+
+typedef struct ml_conn_info {
+    ml_conn_method method;
+    int traversal_order;        /* nonzero: vertices and triangles come in the coder's
+                                 * traversal order (the stream was encoded with reorder) */
+    int has_permutation;        /* nonzero: the chunk codes the way back to the input order */
+    uint32_t payload_bytes;     /* size of the CONN payload */
+    uint32_t permutation_bytes; /* the part of it that is the permutation */
+} ml_conn_info;
+
+/* Describes the connectivity chunk once it has been read. Returns ML_OK, or
+ * ML_NEED_INPUT when it is not in yet. */
+ml_status ml_decoder_get_connectivity(const ml_decoder *decoder, ml_conn_info *info);
 
 /* Takes the next reconstructed frame, in order: writes vertex_count*3 floats to xyz
  * and its index to *frame_index (may be NULL).

@@ -1,23 +1,72 @@
-/* The CONN chunk: the triangle list. Method 0 (format version 1): the 3T indices as
- * zigzag LEB128 varints of the difference to the previous index (the first to 0),
- * deflated with zlib. */
+/* The CONN chunk (spec/format.md section 4).
+ *
+ * Method 0, triangle list: the 3T indices as zigzag LEB128 varints of the
+ * difference to the previous index (the first to 0), deflated with zlib.
+ * Method 1, valence coding (conn_valence.h): the connectivity in the coder's
+ * traversal numbering, then (unless HEAD flag bit 0 says the vertices stay in
+ * traversal order) the permutation back to the input order (conn_perm.h).
+ * The encoder takes method 1 whenever the mesh is an oriented manifold with at least
+ * one triangle, and falls back to method 0 otherwise. */
 #ifndef ML_CONNECTIVITY_H
 #define ML_CONNECTIVITY_H
 
 #include <stdint.h>
 #include "meshlift.h"
 #include "buffer.h"
+#include "conn_valence.h"
 
 #define ML_CONN_TRIANGLE_LIST 0
+#define ML_CONN_VALENCE 1
 
-/* Appends the CONN payload for the triangles to out. Returns ML_OK or
- * ML_ERR_OUT_OF_MEMORY. */
+/* HEAD flag bit 0: the vertices (and triangles) are in the coder's traversal
+ * order; CONN method 1 then has no permutation part. */
+#define ML_HEAD_FLAG_TRAVERSAL 1u
+
+/* What the encoder coded. */
+typedef struct ml_conn_coded {
+    uint32_t method;
+    uint32_t head_flags;  /* ML_HEAD_FLAG_TRAVERSAL or 0 */
+    uint32_t *order;      /* V: input vertex -> coded index (method 1); NULL: identity */
+    uint32_t *tri;        /* 3T: the triangles in coded numbering and order (what the
+                           * decoder's geometry order sees); NULL: the input list */
+    uint32_t perm_bytes;  /* bytes of the permutation part (method 1) */
+    int verdict;          /* ml_hmesh_verdict: why method 1 was not taken */
+    ml_valence_stats stats;
+} ml_conn_coded;
+
+/* Appends the CONN payload for triangles tri of a V-vertex mesh: method 1 when it
+ * can (and force_list is 0), method 0 otherwise; reorder drops the permutation.
+ * Fills *res (free with ml_conn_coded_free). Returns ML_OK or ML_ERR_OUT_OF_MEMORY. */
+ml_status ml_conn_encode_mesh(const uint32_t *tri, uint32_t triangle_count, uint32_t vertex_count,
+                              int force_list, int reorder, ml_buffer *out, ml_conn_coded *res,
+                              const ml_allocator *a);
+void ml_conn_coded_free(ml_conn_coded *res, const ml_allocator *a);
+
+/* What the decoder read. */
+typedef struct ml_conn_decoded {
+    uint32_t method;
+    uint32_t *perm;       /* V: coded index -> input index, when the permutation was
+                           * coded; NULL otherwise */
+    uint32_t *coded_tri;  /* 3T: the triangles in coded numbering (method 1 with a
+                           * permutation); NULL: the same as tri */
+    uint32_t perm_bytes;
+} ml_conn_decoded;
+
+/* Decodes a CONN payload: tri (3T entries, allocated by the caller) receives the
+ * triangle list the user sees (the input order, or the traversal order when
+ * head_flags has ML_HEAD_FLAG_TRAVERSAL). Every index is checked against V and every
+ * count against T. Fills *res (free with ml_conn_decoded_free). Returns ML_OK,
+ * ML_ERR_UNSUPPORTED (unknown method), ML_ERR_CORRUPT or ML_ERR_OUT_OF_MEMORY. */
+ml_status ml_conn_decode_full(const uint8_t *payload, uint32_t size, uint32_t vertex_count,
+                              uint32_t triangle_count, uint32_t head_flags, uint32_t *tri,
+                              ml_conn_decoded *res, const ml_allocator *a);
+void ml_conn_decoded_free(ml_conn_decoded *res, const ml_allocator *a);
+
+/* Method 0 alone: appends a triangle-list CONN payload. */
 ml_status ml_conn_encode(const uint32_t *tri, uint32_t triangle_count, ml_buffer *out,
                          const ml_allocator *a);
 
-/* Decodes a CONN payload into tri (3*triangle_count entries, allocated by the caller),
- * checking every index against vertex_count. Returns ML_OK, ML_ERR_UNSUPPORTED
- * (unknown method) or ML_ERR_CORRUPT. */
+/* Any method, as a stream without HEAD flags: tri gets the input-order list. */
 ml_status ml_conn_decode(const uint8_t *payload, uint32_t size, uint32_t vertex_count,
                          uint32_t triangle_count, uint32_t *tri, const ml_allocator *a);
 

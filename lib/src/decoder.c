@@ -69,6 +69,9 @@ struct ml_decoder {
     ml_stream_info info;
     ml_grid grid;
     uint32_t *triangles;
+    uint32_t head_flags;
+    uint32_t *perm;           /* coded vertex -> input vertex, when CONN has a permutation */
+    ml_conn_info conn;
     ml_adjacency adj;         /* format 2: earlier neighbours for the spatial prediction */
     int have_adj;
 
@@ -138,6 +141,7 @@ void ml_decoder_destroy(ml_decoder *d)
     ml_chunk_reader_free(&d->reader);
     if (d->transform_ready) ml_lift_inv_free(&d->transform);
     ml_free(&a, d->triangles);
+    ml_free(&a, d->perm);
     ml_adjacency_free(&d->adj, &a);
     ml_free(&base, d);
 }
@@ -177,7 +181,7 @@ static ml_status on_head(ml_decoder *d, const uint8_t *p, uint32_t size)
     ml_status s;
     size_t width;
     if (d->have_header) return ML_ERR_CORRUPT;
-    if ((s = ml_header_parse(p, size, &d->info)) != ML_OK) return s;
+    if ((s = ml_header_parse_flags(p, size, &d->info, &d->head_flags)) != ML_OK) return s;
     if (d->info.vertex_count > d->config.max_vertices || d->info.triangle_count > d->config.max_triangles)
         return ML_ERR_LIMIT;
     d->grid.bits = d->info.grid_bits;
@@ -195,17 +199,33 @@ static ml_status on_head(ml_decoder *d, const uint8_t *p, uint32_t size)
 
 static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
+    ml_conn_decoded cd;
     ml_status s;
     if (d->have_conn || d->next_gop > 0) return ML_ERR_CORRUPT;
     d->triangles = (uint32_t *)ml_alloc_array(&d->allocator, 3 * (size_t)d->info.triangle_count, sizeof(uint32_t));
     if (!d->triangles) return ML_ERR_OUT_OF_MEMORY;
-    s = ml_conn_decode(p, size, d->info.vertex_count, d->info.triangle_count, d->triangles, &d->allocator);
+    /* method 1 (valence coding) exists from format version 2 */
+    if (size > 0 && p[0] != 0 && d->info.format_version < 2) return ML_ERR_UNSUPPORTED;
+    s = ml_conn_decode_full(p, size, d->info.vertex_count, d->info.triangle_count, d->head_flags, d->triangles,
+                            &cd, &d->allocator);
     if (s != ML_OK) return s;
     if (d->info.format_version >= 2) {
-        if (!ml_adjacency_build(&d->adj, &d->allocator, d->info.vertex_count, d->triangles, d->info.triangle_count))
+        /* the geometry's vertex order is the coded one */
+        if (!ml_adjacency_build(&d->adj, &d->allocator, d->info.vertex_count,
+                                cd.coded_tri ? cd.coded_tri : d->triangles, d->info.triangle_count)) {
+            ml_conn_decoded_free(&cd, &d->allocator);
             return ML_ERR_OUT_OF_MEMORY;
+        }
         d->have_adj = 1;
     }
+    d->perm = cd.perm;
+    cd.perm = NULL;
+    ml_conn_decoded_free(&cd, &d->allocator);
+    d->conn.method = cd.method == 1 ? ML_CONN_METHOD_VALENCE : ML_CONN_METHOD_TRIANGLE_LIST;
+    d->conn.traversal_order = (d->head_flags & ML_HEAD_FLAG_TRAVERSAL) != 0;
+    d->conn.has_permutation = d->perm != NULL;
+    d->conn.payload_bytes = size;
+    d->conn.permutation_bytes = cd.perm_bytes;
     d->have_conn = 1;
     return ML_OK;
 }
@@ -352,6 +372,14 @@ ml_status ml_decoder_get_triangles(const ml_decoder *d, const uint32_t **triangl
     return ML_OK;
 }
 
+ml_status ml_decoder_get_connectivity(const ml_decoder *d, ml_conn_info *info)
+{
+    if (!d || !info) return ML_ERR_INVALID_ARGUMENT;
+    if (!d->have_conn) return ML_NEED_INPUT;
+    *info = d->conn;
+    return ML_OK;
+}
+
 /* Hands out the next queued frame's integers, or says why there is none. */
 static ml_status next_frame(ml_decoder *d, const int32_t **frame, uint32_t *index)
 {
@@ -378,7 +406,14 @@ ml_status ml_decoder_pull_frame(ml_decoder *d, float *xyz, uint32_t *frame_index
     ml_status s;
     if (!d || !xyz) return ML_ERR_INVALID_ARGUMENT;
     if ((s = next_frame(d, &f, frame_index)) != ML_OK) return s;
-    ml_grid_dequantize(&d->grid, f, d->info.vertex_count, xyz);
+    if (d->perm) {
+        /* back to the input vertex order */
+        uint32_t v;
+        for (v = 0; v < d->info.vertex_count; v++)
+            ml_grid_dequantize(&d->grid, f + 3 * (size_t)v, 1, xyz + 3 * (size_t)d->perm[v]);
+    } else {
+        ml_grid_dequantize(&d->grid, f, d->info.vertex_count, xyz);
+    }
     frame_taken(d);
     return ML_OK;
 }
@@ -389,7 +424,13 @@ ml_status ml_decoder_pull_frame_grid(ml_decoder *d, int32_t *xyz, uint32_t *fram
     ml_status s;
     if (!d || !xyz) return ML_ERR_INVALID_ARGUMENT;
     if ((s = next_frame(d, &f, frame_index)) != ML_OK) return s;
-    memcpy(xyz, f, 3 * (size_t)d->info.vertex_count * sizeof(int32_t));
+    if (d->perm) {
+        uint32_t v;
+        for (v = 0; v < d->info.vertex_count; v++)
+            memcpy(xyz + 3 * (size_t)d->perm[v], f + 3 * (size_t)v, 3 * sizeof(int32_t));
+    } else {
+        memcpy(xyz, f, 3 * (size_t)d->info.vertex_count * sizeof(int32_t));
+    }
     frame_taken(d);
     return ML_OK;
 }

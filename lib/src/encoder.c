@@ -32,6 +32,8 @@ struct ml_encoder {
     uint32_t vertex_count;
     uint32_t triangle_count;
     uint32_t *triangles;
+    uint32_t *vertex_order;   /* input vertex -> coded index (CONN method 1), or NULL */
+    float *permuted;          /* a pushed frame in coded vertex order */
 
     ml_grid grid;
     int started;              /* header and connectivity written */
@@ -132,6 +134,7 @@ static int config_valid(const ml_encoder_config *c)
     if (c->allocation != ML_ALLOCATION_RD && c->target != ML_TARGET_QUALITY) return 0;
     if ((c->allocator.alloc == NULL) != (c->allocator.free == NULL)) return 0;
     if (!reserved_zero(c->reserved, sizeof(c->reserved))) return 0;
+    if ((c->reorder != 0 && c->reorder != 1) || (c->triangle_list != 0 && c->triangle_list != 1)) return 0;
     /* the GOP index of a segment's last GOP must fit the format's u32 */
     if (c->segment_gops > ML_MAX_SEGMENT_GOPS) return 0;
     return 1;
@@ -227,6 +230,8 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_lift_fwd_free(&e->transform);
     ml_buffer_free(&e->chunk);
     ml_free(&a, e->triangles);
+    ml_free(&a, e->vertex_order);
+    ml_free(&a, e->permuted);
     ml_free(&a, e->grid_frame);
     ml_free(&a, e->scratch);
     ml_adjacency_free(&e->adj, &a);
@@ -254,6 +259,7 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     ml_stream_info info;
     uint8_t head[ML_HEAD_SIZE];
     float mn[3], mx[3];
+    ml_conn_coded conn;
     ml_status s;
     if (e->config.use_bounds) {
         memcpy(mn, e->config.bounds_min, sizeof(mn));
@@ -282,17 +288,31 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     info.grid_bits = e->grid.bits;
     memcpy(info.grid_origin, e->grid.origin, sizeof(info.grid_origin));
     info.grid_step = e->grid.step;
-    ml_header_pack(&info, head);
+    /* CONN first: its method decides the HEAD flags and the vertex order of the
+     * geometry (the valence coder's traversal order) */
+    e->chunk.size = 0;
+    if ((s = ml_conn_encode_mesh(e->triangles, e->triangle_count, e->vertex_count, e->config.triangle_list,
+                                 e->config.reorder, &e->chunk, &conn, &e->allocator)) != ML_OK) return s;
+    e->vertex_order = conn.order;
+    conn.order = NULL;
+    if (e->vertex_order &&
+        !(e->permuted = (float *)ml_alloc_array(&e->allocator, 3 * (size_t)e->vertex_count, sizeof(float)))) {
+        ml_conn_coded_free(&conn, &e->allocator);
+        return ML_ERR_OUT_OF_MEMORY;
+    }
+    /* the prediction works over the triangles as CONN codes them */
+    if (!ml_adjacency_build(&e->adj, &e->allocator, e->vertex_count, conn.tri ? conn.tri : e->triangles,
+                            e->triangle_count)) {
+        ml_conn_coded_free(&conn, &e->allocator);
+        return ML_ERR_OUT_OF_MEMORY;
+    }
+    ml_conn_coded_free(&conn, &e->allocator);
+    ml_header_pack_flags(&info, conn.head_flags, head);
     if (!e->config.analysis_only) {
         if (e->config.write(e->config.write_user, ml_signature, ML_SIGNATURE_SIZE) != 0) return ML_ERR_WRITE;
         if ((s = ml_chunk_write(e->config.write, e->config.write_user, "HEAD", head, ML_HEAD_SIZE)) != ML_OK) return s;
     }
-    e->chunk.size = 0;
-    if ((s = ml_conn_encode(e->triangles, e->triangle_count, &e->chunk, &e->allocator)) != ML_OK) return s;
     if ((s = write_chunk(e, "CONN")) != ML_OK) return s;
-    /* the prediction works over the triangles in the order CONN codes them */
-    if (!ml_adjacency_build(&e->adj, &e->allocator, e->vertex_count, e->triangles, e->triangle_count))
-        return ML_ERR_OUT_OF_MEMORY;
     e->fixed_bits = 8.0 * (double)(ML_SIGNATURE_SIZE + 2 * ML_CHUNK_OVERHEAD + ML_HEAD_SIZE + e->chunk.size
                                    + ML_CHUNK_OVERHEAD + 8);
     e->started = 1;
@@ -694,6 +714,13 @@ ml_status ml_encoder_push_frame(ml_encoder *e, const float *xyz)
         s = start_stream(e, xyz);
         if (s == ML_ERR_RANGE || s == ML_ERR_INVALID_ARGUMENT) return s; /* nothing written yet */
         if (s != ML_OK) return fail(e, s);
+    }
+    if (e->vertex_order) {
+        /* the geometry is coded in the connectivity's vertex order */
+        uint32_t v;
+        for (v = 0; v < e->vertex_count; v++)
+            memcpy(e->permuted + 3 * (size_t)e->vertex_order[v], xyz + 3 * (size_t)v, 3 * sizeof(float));
+        xyz = e->permuted;
     }
     /* a frame off the grid is refused without consuming it */
     if (!ml_grid_quantize(&e->grid, xyz, e->vertex_count, e->grid_frame)) return ML_ERR_RANGE;

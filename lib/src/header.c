@@ -6,10 +6,15 @@
 
 void ml_header_pack(const ml_stream_info *info, uint8_t out[ML_HEAD_SIZE])
 {
+    ml_header_pack_flags(info, 0, out);
+}
+
+void ml_header_pack_flags(const ml_stream_info *info, uint32_t flags, uint8_t out[ML_HEAD_SIZE])
+{
     int a;
     memset(out, 0, ML_HEAD_SIZE);
     ml_put_u16(out + 0, info->format_version);
-    ml_put_u16(out + 2, 0); /* flags: none defined */
+    ml_put_u16(out + 2, flags);
     ml_put_u32(out + 4, info->vertex_count);
     ml_put_u32(out + 8, info->triangle_count);
     ml_put_u32(out + 12, info->fps_num);
@@ -28,14 +33,23 @@ static int finite_f(float v) { return v == v && v - v == 0.0f; }
 
 ml_status ml_header_parse(const uint8_t *p, uint32_t size, ml_stream_info *info)
 {
+    uint32_t flags;
+    return ml_header_parse_flags(p, size, info, &flags);
+}
+
+ml_status ml_header_parse_flags(const uint8_t *p, uint32_t size, ml_stream_info *info, uint32_t *flags)
+{
     int a;
+    *flags = 0;
     memset(info, 0, sizeof(*info));
     if (size < 2) return ML_ERR_CORRUPT;
     info->format_version = ml_get_u16(p);
     if (info->format_version == 0) return ML_ERR_CORRUPT;
     if (info->format_version > ML_FORMAT_VERSION) return ML_ERR_UNSUPPORTED;
     if (size != ML_HEAD_SIZE) return ML_ERR_CORRUPT;
-    if (ml_get_u16(p + 2) != 0 || p[27] != 0) return ML_ERR_CORRUPT;  /* reserved */
+    *flags = ml_get_u16(p + 2);
+    if ((*flags & ~ML_HEAD_FLAGS_KNOWN) || (info->format_version < 2 && *flags) || p[27] != 0)
+        return ML_ERR_CORRUPT;  /* reserved */
     info->vertex_count = ml_get_u32(p + 4);
     info->triangle_count = ml_get_u32(p + 8);
     info->fps_num = ml_get_u32(p + 12);

@@ -12,4 +12,13 @@ void ml_header_pack(const ml_stream_info *info, uint8_t out[ML_HEAD_SIZE]);
  * format version), or ML_ERR_CORRUPT (a field out of its range). */
 ml_status ml_header_parse(const uint8_t *payload, uint32_t size, ml_stream_info *info);
 
+/* HEAD flags (u16 at offset 2). Bit 0 (format version >= 2): vertices and triangles
+ * in the connectivity coder's traversal order (no permutation in CONN). */
+#define ML_HEAD_FLAGS_KNOWN 1u
+void ml_header_pack_flags(const ml_stream_info *info, uint32_t flags, uint8_t out[ML_HEAD_SIZE]);
+/* As ml_header_parse, also giving the flags (an unknown flag, or any flag in a
+ * version 1 header, is corrupt). */
+ml_status ml_header_parse_flags(const uint8_t *payload, uint32_t size, ml_stream_info *info,
+                                uint32_t *flags);
+
 #endif

@@ -1,0 +1,477 @@
+#include "conn_perm.h"
+
+#include <stdlib.h>
+#include <string.h>
+#include "conn_bitio.h"
+#include "memory.h"
+
+#define EGP 24
+#define NONE 0xFFFFFFFFu
+
+/* ------------------------------------------------------------------ Fenwick tree
+ * over n positions holding 0 or 1 (all 1 at first): counts below a position and
+ * the position of the k-th 1, both O(log n). */
+typedef struct fen { uint32_t *t; uint32_t n, top; } fen;
+
+static int fen_init(fen *f, uint32_t n, const ml_allocator *a)
+{
+    uint32_t i;
+    f->n = n;
+    f->t = (uint32_t *)ml_alloc_array(a, (size_t)n + 1, sizeof(uint32_t));
+    if (!f->t) return 0;
+    f->t[0] = 0;
+    for (i = 1; i <= n; i++) f->t[i] = i & (0u - i);
+    f->top = 1;
+    while (f->top <= n / 2) f->top *= 2;
+    return 1;
+}
+
+static void fen_clear(fen *f, uint32_t i)
+{
+    uint32_t x;
+    for (x = i + 1; x <= f->n; x += x & (0u - x)) f->t[x]--;
+}
+
+/* ones in [0, i) */
+static uint32_t fen_prefix(const fen *f, uint32_t i)
+{
+    uint32_t s = 0;
+    while (i) { s += f->t[i]; i &= i - 1; }
+    return s;
+}
+
+/* position of the k-th one (0-based; k below the total) */
+static uint32_t fen_select(const fen *f, uint32_t k)
+{
+    uint32_t pos = 0, step;
+    for (step = f->top; step; step >>= 1)
+        if (pos + step <= f->n && f->t[pos + step] <= k) { pos += step; k -= f->t[pos]; }
+    return pos;
+}
+
+/* ------------------------------------------------------------------ models */
+
+typedef struct pm_model {
+    ml_abit vmodel;                /* 0: walk, 1: rank differences */
+    ml_abit isn[4];                /* walk: the next vertex is a neighbour */
+    ml_abit idx[8][EGP];           /* ... which one, by the count of candidates */
+    ml_abit vz, vs, vm[EGP];       /* vertex rank difference */
+    ml_abit adj[4];                /* triangle: neighbour of the previous one (ctx: previous edge) */
+    ml_abit e2[4], e1[4];          /* ... across which edge */
+    ml_abit r0[3], r2[3];          /* ... with which corner first (ctx: edge) */
+    ml_abit next_new;              /* first corner = the last new vertex + 1 */
+    ml_abit tz, ts, tm[EGP];       /* first corner difference */
+    ml_abit ci[6][EGP];            /* rank among the first corner's unused triangles */
+} pm_model;
+
+static void pm_init(pm_model *m) { ml_abit_init((ml_abit *)(void *)m, sizeof(*m) / sizeof(ml_abit)); }
+
+/* v in [lo, hi] with lo <= 0: a zero flag (when 0 and another value are possible),
+ * a sign (when both signs are), then |v| - 1 in Exp-Golomb, bounded. */
+static int64_t code_signed(ml_bitio *io, ml_abit *z, ml_abit *s, ml_abit *m, int64_t v, int64_t lo, int64_t hi)
+{
+    int can_zero = hi >= 0, can_neg = lo < 0, can_pos = hi > 0, neg;
+    int64_t max;
+    uint32_t mag;
+    if (can_zero) {
+        if (!can_neg && !can_pos) return 0;
+        if (!ml_bio_abit(io, z, v != 0)) return 0;
+    }
+    if (!can_neg && !can_pos) { io->bad = 1; return 0; }
+    neg = can_neg && can_pos ? ml_bio_abit(io, s, v < 0) : can_neg;
+    max = neg ? -lo - 1 : hi - 1;
+    mag = ml_bio_eg(io, m, EGP, (uint32_t)((v < 0 ? -v : v) - 1), (uint32_t)max);
+    return neg ? -(int64_t)mag - 1 : (int64_t)mag + 1;
+}
+
+/* ------------------------------------------------------------------ vertices */
+
+typedef struct pm_vert {
+    uint32_t V;
+    uint32_t *as, *adj;    /* neighbours of each traversal vertex, ascending */
+    uint32_t *cand;        /* scratch: one vertex's unvisited neighbours */
+    uint8_t *visited;
+    fen F;
+} pm_vert;
+
+static void vert_free(pm_vert *v, const ml_allocator *a)
+{
+    ml_free(a, v->as); ml_free(a, v->adj); ml_free(a, v->cand); ml_free(a, v->visited); ml_free(a, v->F.t);
+}
+
+static int cmp_u32(const void *x, const void *y)
+{
+    uint32_t a = *(const uint32_t *)x, b = *(const uint32_t *)y;
+    return a < b ? -1 : a > b;
+}
+
+/* The neighbours of every vertex of the decoded triangles, sorted, without repeats. */
+static ml_status vert_init(pm_vert *v, uint32_t V, uint32_t T, const uint32_t *dtri, const ml_allocator *a)
+{
+    uint32_t i, k, c, maxdeg = 0;
+    memset(v, 0, sizeof(*v));
+    v->V = V;
+    v->as = (uint32_t *)ml_alloc_zeroed(a, (size_t)V + 1, sizeof(uint32_t));
+    v->adj = (uint32_t *)ml_alloc_array(a, 6 * (size_t)T, sizeof(uint32_t));
+    v->visited = (uint8_t *)ml_alloc_zeroed(a, V, 1);
+    if (!v->as || !v->adj || !v->visited) return ML_ERR_OUT_OF_MEMORY;
+    for (k = 0; k < T; k++)
+        for (c = 0; c < 3; c++) { v->as[dtri[3 * k + c] + 1] += 2; }
+    for (i = 0; i < V; i++) v->as[i + 1] += v->as[i];
+    for (k = 0; k < T; k++)
+        for (c = 0; c < 3; c++) {
+            uint32_t x = dtri[3 * k + c], y = dtri[3 * k + (c + 1) % 3];
+            v->adj[v->as[x]++] = y;
+            v->adj[v->as[y]++] = x;
+        }
+    for (i = V; i > 0; i--) v->as[i] = v->as[i - 1];
+    v->as[0] = 0;
+    /* sort and drop repeats, compacting in place */
+    {
+        uint32_t w = 0, start = 0;
+        for (i = 0; i < V; i++) {
+            uint32_t end = v->as[i + 1], j, first = w;
+            qsort(v->adj + start, end - start, sizeof(uint32_t), cmp_u32);
+            for (j = start; j < end; j++)
+                if (j == start || v->adj[j] != v->adj[j - 1]) v->adj[w++] = v->adj[j];
+            v->as[i] = first;
+            if (w - first > maxdeg) maxdeg = w - first;
+            start = end;
+        }
+        v->as[V] = w;
+    }
+    v->cand = (uint32_t *)ml_alloc_array(a, (size_t)maxdeg + 1, sizeof(uint32_t));
+    if (!v->cand || !fen_init(&v->F, V, a)) return ML_ERR_OUT_OF_MEMORY;
+    return ML_OK;
+}
+
+static void vert_reset(pm_vert *v)
+{
+    uint32_t i;
+    memset(v->visited, 0, v->V);
+    for (i = 1; i <= v->V; i++) v->F.t[i] = i & (0u - i);
+}
+
+/* Model 0, the walk: original index i = 0, 1, ... gets traversal vertex Q[i]:
+ * one of the unvisited neighbours of Q[i - 1] (by rank among them, ascending), or
+ * a jump by rank among all unvisited vertices relative to Q[i - 1]. */
+static ml_status code_walk(ml_bitio *io, pm_model *m, pm_vert *v, uint32_t *Q, int enc)
+{
+    const uint32_t V = v->V;
+    uint32_t i;
+    for (i = 0; i < V; i++) {
+        uint32_t q = enc ? Q[i] : 0, ref = 0, r, c = 0, k;
+        int64_t d;
+        if (i > 0) {
+            uint32_t u = Q[i - 1];
+            for (k = v->as[u]; k < v->as[u + 1]; k++)
+                if (!v->visited[v->adj[k]]) v->cand[c++] = v->adj[k];
+            if (c) {
+                uint32_t hit = NONE, j;
+                if (enc)
+                    for (j = 0; j < c; j++) if (v->cand[j] == q) hit = j;
+                if (ml_bio_abit(io, &m->isn[c < 4 ? c - 1 : 3], hit != NONE)) {
+                    j = ml_bio_eg(io, m->idx[c < 8 ? c - 1 : 7], EGP, hit, c - 1);
+                    if (io->bad) return ML_ERR_CORRUPT;
+                    q = v->cand[j];
+                    goto take;
+                }
+            }
+            ref = fen_prefix(&v->F, u);
+        }
+        r = enc ? fen_prefix(&v->F, q) : 0;
+        d = code_signed(io, &m->vz, &m->vs, m->vm, (int64_t)r - ref, -(int64_t)ref, (int64_t)(V - i) - 1 - ref);
+        if (io->bad) return ML_ERR_CORRUPT;
+        q = fen_select(&v->F, (uint32_t)((int64_t)ref + d));
+    take:
+        if (io->bad) return ML_ERR_CORRUPT;
+        v->visited[q] = 1;
+        fen_clear(&v->F, q);
+        Q[i] = q;
+    }
+    return ML_OK;
+}
+
+/* Model 1: traversal vertex t = 0, 1, ... gets original index P[t], by rank among
+ * the unused indices relative to P[t - 1] (0 for the first). */
+static ml_status code_ranks(ml_bitio *io, pm_model *m, pm_vert *v, uint32_t *P, int enc)
+{
+    const uint32_t V = v->V;
+    uint32_t t, prev = 0;
+    for (t = 0; t < V; t++) {
+        uint32_t ref = fen_prefix(&v->F, prev), r = enc ? fen_prefix(&v->F, P[t]) : 0, p;
+        int64_t d = code_signed(io, &m->vz, &m->vs, m->vm, (int64_t)r - ref, -(int64_t)ref,
+                                (int64_t)(V - t) - 1 - ref);
+        if (io->bad) return ML_ERR_CORRUPT;
+        p = fen_select(&v->F, (uint32_t)((int64_t)ref + d));
+        fen_clear(&v->F, p);
+        P[t] = prev = p;
+    }
+    return ML_OK;
+}
+
+/* The vertex part with model `model` (coded first). P: traversal -> original;
+ * Q: scratch (original -> traversal). */
+static ml_status code_vertices(ml_bitio *io, pm_model *m, pm_vert *v, int model, uint32_t *P, uint32_t *Q, int enc)
+{
+    uint32_t i;
+    ml_status st;
+    model = ml_bio_abit(io, &m->vmodel, model);
+    if (io->bad) return ML_ERR_CORRUPT;
+    if (model == 1) return code_ranks(io, m, v, P, enc);
+    if (enc)
+        for (i = 0; i < v->V; i++) Q[P[i]] = i;
+    if ((st = code_walk(io, m, v, Q, enc)) != ML_OK) return st;
+    for (i = 0; i < v->V; i++) P[Q[i]] = i;
+    return ML_OK;
+}
+
+/* ------------------------------------------------------------------ triangles */
+
+typedef struct pm_tri {
+    uint32_t V, T;
+    uint32_t *E;           /* 3T: the decoded triangles in original numbering */
+    uint32_t *start;       /* V + 1: slots by first corner */
+    uint32_t *snext;       /* 3T: the corner after the slot's */
+    uint32_t *skc;         /* 3T: 3k + c, triangle k from its corner c */
+    uint32_t *slot_of;     /* 3T: slot of 3k + c */
+    uint8_t *used, *seen;
+    fen G;                 /* unused slots */
+} pm_tri;
+
+typedef struct slot_key { uint32_t next, kc; } slot_key;
+
+static int cmp_slot(const void *x, const void *y)
+{
+    const slot_key *a = (const slot_key *)x, *b = (const slot_key *)y;
+    if (a->next != b->next) return a->next < b->next ? -1 : 1;
+    return a->kc < b->kc ? -1 : a->kc > b->kc;
+}
+
+static void tri_free(pm_tri *t, const ml_allocator *a)
+{
+    ml_free(a, t->E); ml_free(a, t->start); ml_free(a, t->snext); ml_free(a, t->skc);
+    ml_free(a, t->slot_of); ml_free(a, t->used); ml_free(a, t->seen); ml_free(a, t->G.t);
+}
+
+/* Every corner of every triangle is a slot; slots are grouped by their vertex and
+ * sorted by (next corner's vertex, 3k + c). */
+static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtri, const uint32_t *P,
+                          const ml_allocator *a)
+{
+    const uint32_t H = 3 * T;
+    uint32_t i, v;
+    slot_key *keys;
+    memset(t, 0, sizeof(*t));
+    t->V = V; t->T = T;
+    t->E = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
+    t->start = (uint32_t *)ml_alloc_zeroed(a, (size_t)V + 1, sizeof(uint32_t));
+    t->snext = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
+    t->skc = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
+    t->slot_of = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
+    t->used = (uint8_t *)ml_alloc_zeroed(a, T, 1);
+    t->seen = (uint8_t *)ml_alloc_zeroed(a, V, 1);
+    keys = (slot_key *)ml_alloc_array(a, H, sizeof(slot_key));
+    if (!t->E || !t->start || !t->snext || !t->skc || !t->slot_of || !t->used || !t->seen || !keys ||
+        !fen_init(&t->G, H, a)) {
+        ml_free(a, keys);
+        return ML_ERR_OUT_OF_MEMORY;
+    }
+    for (i = 0; i < H; i++) t->E[i] = P[dtri[i]];
+    for (i = 0; i < H; i++) t->start[t->E[i] + 1]++;
+    for (v = 0; v < V; v++) t->start[v + 1] += t->start[v];
+    for (i = 0; i < H; i++) {
+        uint32_t s = t->start[t->E[i]]++;
+        keys[s].next = t->E[i - i % 3 + (i % 3 + 1) % 3];
+        keys[s].kc = i;
+    }
+    for (v = V; v > 0; v--) t->start[v] = t->start[v - 1];
+    t->start[0] = 0;
+    for (v = 0; v < V; v++)
+        if (t->start[v + 1] - t->start[v] > 1)
+            qsort(keys + t->start[v], t->start[v + 1] - t->start[v], sizeof(slot_key), cmp_slot);
+    for (i = 0; i < H; i++) {
+        t->snext[i] = keys[i].next;
+        t->skc[i] = keys[i].kc;
+        t->slot_of[keys[i].kc] = i;
+    }
+    ml_free(a, keys);
+    return ML_OK;
+}
+
+/* The first slot of vertex y whose next corner is x, or NONE. */
+static uint32_t find_slot(const pm_tri *t, uint32_t y, uint32_t x)
+{
+    uint32_t lo = t->start[y], hi = t->start[y + 1];
+    while (lo < hi) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if (t->snext[mid] < x) lo = mid + 1; else hi = mid;
+    }
+    return lo < t->start[y + 1] && t->snext[lo] == x ? lo : NONE;
+}
+
+/* The original triangle list: each triangle is the unused neighbour of the
+ * previous one across its edge e (corners e, e+1), with a rotation, or else given
+ * by its first corner and its rank among that vertex's unused slots. In the
+ * encoder, orig is the list and kinv[t] the decoded index of original triangle t;
+ * out receives the list either way. */
+static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t *orig, const uint32_t *kinv,
+                                uint32_t *out)
+{
+    const uint32_t T = t->T, V = t->V;
+    uint32_t i, pc[3] = { 0, 0, 0 }, pe = 3, prev_a = 0, next_new = 0;
+    for (i = 0; i < T; i++) {
+        uint32_t kc = NONE, e = 3, k, c, j, o[3];
+        uint32_t ki = orig ? kinv[i] : 0;
+        if (i > 0) {
+            uint32_t s[3], avail = 0, match = NONE;
+            for (j = 0; j < 3; j++) {
+                s[j] = find_slot(t, pc[(j + 1) % 3], pc[j]);
+                if (s[j] != NONE && !t->used[t->skc[s[j]] / 3]) {
+                    avail++;
+                    if (orig && t->skc[s[j]] / 3 == ki) match = j;
+                } else {
+                    s[j] = NONE;
+                }
+            }
+            if (avail && ml_bio_abit(io, &m->adj[pe], match != NONE)) {
+                uint32_t rot;
+                if (ml_bio_abit(io, &m->e2[pe], match == 2)) e = 2;
+                else e = (uint32_t)ml_bio_abit(io, &m->e1[pe], match == 1);
+                if (io->bad || s[e] == NONE) return ML_ERR_CORRUPT;
+                k = t->skc[s[e]] / 3;
+                c = t->skc[s[e]] % 3;
+                /* corners (y, x, z) from c; rot: which comes first in the original */
+                rot = 0;
+                if (orig) {
+                    while (rot < 3 && t->E[3 * k + (c + rot) % 3] != orig[3 * i]) rot++;
+                    if (rot == 3) return ML_ERR_UNSUPPORTED;
+                }
+                if (ml_bio_abit(io, &m->r0[e], rot != 0)) rot = ml_bio_abit(io, &m->r2[e], rot == 2) ? 2 : 1;
+                else rot = 0;
+                kc = 3 * k + (c + rot) % 3;
+            }
+        }
+        if (kc == NONE) {
+            uint32_t a = orig ? orig[3 * i] : 0, base, cnt, jj = 0;
+            int nn = 0;
+            e = 3;
+            if (next_new < V) nn = ml_bio_abit(io, &m->next_new, a == next_new);
+            if (nn) {
+                a = next_new;
+            } else {
+                int64_t d = code_signed(io, &m->tz, &m->ts, m->tm, (int64_t)a - prev_a, -(int64_t)prev_a,
+                                        (int64_t)V - 1 - prev_a);
+                a = (uint32_t)((int64_t)prev_a + d);
+            }
+            if (io->bad) return ML_ERR_CORRUPT;
+            base = fen_prefix(&t->G, t->start[a]);
+            cnt = fen_prefix(&t->G, t->start[a + 1]) - base;
+            if (cnt == 0) return ML_ERR_CORRUPT;
+            if (orig) {
+                for (c = 0; c < 3 && t->E[3 * ki + c] != a; c++) {}
+                if (c == 3) return ML_ERR_UNSUPPORTED;
+                jj = fen_prefix(&t->G, t->slot_of[3 * ki + c]) - base;
+            }
+            jj = ml_bio_eg(io, m->ci[cnt < 6 ? cnt - 1 : 5], EGP, jj, cnt - 1);
+            if (io->bad) return ML_ERR_CORRUPT;
+            kc = t->skc[fen_select(&t->G, base + jj)];
+        }
+        k = kc / 3;
+        c = kc % 3;
+        for (j = 0; j < 3; j++) o[j] = t->E[3 * k + (c + j) % 3];
+        if (orig && (k != ki || o[0] != orig[3 * i] || o[1] != orig[3 * i + 1] || o[2] != orig[3 * i + 2]))
+            return ML_ERR_UNSUPPORTED;
+        t->used[k] = 1;
+        for (j = 0; j < 3; j++) {
+            fen_clear(&t->G, t->slot_of[3 * k + j]);
+            out[3 * i + j] = o[j];
+            if (!t->seen[o[j]]) { t->seen[o[j]] = 1; next_new = o[j] + 1; }
+            pc[j] = o[j];
+        }
+        pe = e;
+        prev_a = o[0];
+    }
+    return ML_OK;
+}
+
+/* ------------------------------------------------------------------ entry points */
+
+ml_status ml_perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
+                         const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he,
+                         const ml_allocator *a)
+{
+    pm_vert v;
+    pm_tri t;
+    pm_model m;
+    ml_bitio io;
+    uint32_t *P = NULL, *Q = NULL, *kinv = NULL, *out = NULL, k;
+    ml_status st;
+    int model, best = 0;
+    size_t best_size = 0;
+    memset(&t, 0, sizeof(t));
+    if ((st = vert_init(&v, V, T, dtri, a)) != ML_OK) goto done;
+    P = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
+    Q = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
+    kinv = (uint32_t *)ml_alloc_array(a, T, sizeof(uint32_t));
+    out = (uint32_t *)ml_alloc_array(a, 3 * (size_t)T, sizeof(uint32_t));
+    if (!P || !Q || !kinv || !out) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
+    /* the vertex model that codes smaller */
+    for (model = 0; model < 2; model++) {
+        ml_buffer scratch;
+        ml_range_encoder se;
+        ml_buffer_init(&scratch, a);
+        ml_renc_init(&se, &scratch);
+        memset(&io, 0, sizeof(io));
+        io.enc = &se;
+        pm_init(&m);
+        vert_reset(&v);
+        memcpy(P, perm, (size_t)V * sizeof(uint32_t));
+        st = code_vertices(&io, &m, &v, model, P, Q, 1);
+        ml_renc_flush(&se);
+        if (st == ML_OK && scratch.failed) st = ML_ERR_OUT_OF_MEMORY;
+        if (st == ML_OK && (model == 0 || scratch.size < best_size)) { best = model; best_size = scratch.size; }
+        ml_buffer_free(&scratch);
+        if (st != ML_OK) goto done;
+    }
+    memset(&io, 0, sizeof(io));
+    io.enc = e;
+    pm_init(&m);
+    vert_reset(&v);
+    memcpy(P, perm, (size_t)V * sizeof(uint32_t));
+    if ((st = code_vertices(&io, &m, &v, best, P, Q, 1)) != ML_OK) goto done;
+    for (k = 0; k < T; k++) kinv[tri_he[k] / 3] = k;
+    if ((st = tri_init(&t, V, T, dtri, perm, a)) != ML_OK) goto done;
+    st = code_triangles(&io, &m, &t, tri, kinv, out);
+done:
+    vert_free(&v, a);
+    tri_free(&t, a);
+    ml_free(a, P); ml_free(a, Q); ml_free(a, kinv); ml_free(a, out);
+    return st;
+}
+
+ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint32_t *dtri,
+                         uint32_t *perm, uint32_t *tri, const ml_allocator *a)
+{
+    pm_vert v;
+    pm_tri t;
+    pm_model m;
+    ml_bitio io;
+    uint32_t *Q = NULL;
+    ml_status st;
+    memset(&t, 0, sizeof(t));
+    memset(&io, 0, sizeof(io));
+    io.dec = d;
+    pm_init(&m);
+    if ((st = vert_init(&v, V, T, dtri, a)) != ML_OK) goto done;
+    Q = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
+    if (!Q) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
+    if ((st = code_vertices(&io, &m, &v, 0, perm, Q, 0)) != ML_OK) goto done;
+    if ((st = tri_init(&t, V, T, dtri, perm, a)) != ML_OK) goto done;
+    st = code_triangles(&io, &m, &t, NULL, NULL, tri);
+done:
+    vert_free(&v, a);
+    tri_free(&t, a);
+    ml_free(a, Q);
+    return st;
+}

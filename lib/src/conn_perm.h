@@ -1,0 +1,33 @@
+/* The permutation part of CONN method 1: what restores the encoder's input order
+ * from the valence coder's output (spec/format.md 4.4).
+ *
+ * Input to both directions: the decoded triangles D (3T vertex indices in
+ * traversal numbering, in coding order). Coded:
+ *   1. the vertex permutation P (traversal index -> original index), with one of
+ *      two models the encoder picks: a walk along the original order whose steps
+ *      are mostly to a mesh neighbour, or rank differences in traversal order;
+ *   2. the original triangle list: each triangle as the neighbour of the previous
+ *      one across one of its edges (with its rotation), or by its first corner and
+ *      its rank among that vertex's unused triangles.
+ * Every decoding step costs O(log T) or (the walk) O(valence) once per vertex. */
+#ifndef ML_CONN_PERM_H
+#define ML_CONN_PERM_H
+
+#include <stdint.h>
+#include "meshlift.h"
+#include "range_coder.h"
+
+/* perm[t]: original index of traversal vertex t; tri: the original triangle list;
+ * tri_he[k]: decoded triangle k is original triangle tri_he[k] / 3 (from its corner
+ * tri_he[k] % 3). Returns ML_OK, ML_ERR_OUT_OF_MEMORY, or ML_ERR_UNSUPPORTED when
+ * the inputs disagree (a bug: the caller falls back). */
+ml_status ml_perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
+                         const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he,
+                         const ml_allocator *a);
+
+/* Fills perm (V) and tri (3T, the original list). Returns ML_OK, ML_ERR_CORRUPT or
+ * ML_ERR_OUT_OF_MEMORY. */
+ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint32_t *dtri,
+                         uint32_t *perm, uint32_t *tri, const ml_allocator *a);
+
+#endif
