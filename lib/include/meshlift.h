@@ -281,7 +281,9 @@ typedef struct ml_stream_info {
 void ml_decoder_config_default(ml_decoder_config *config);
 
 /* Creates a decoder. On error *out is NULL.
- * Errors: ML_ERR_INVALID_ARGUMENT, ML_ERR_OUT_OF_MEMORY. */
+ * Errors: ML_ERR_INVALID_ARGUMENT (also a vertex or triangle limit too large for
+ * this platform's address space), ML_ERR_OUT_OF_MEMORY, ML_ERR_LIMIT
+ * (max_memory_bytes below what the decoder's own state needs). */
 ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out);
 
 /* Feeds up to size bytes. *consumed receives how many were taken; fewer than size

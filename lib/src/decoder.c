@@ -117,6 +117,9 @@ ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
     if (!c.max_frames) c.max_frames = 0xFFFFFFFFu;
     if (!c.max_memory_bytes) c.max_memory_bytes = (uint64_t)1 << 30;
     if (c.max_memory_bytes < sizeof(*d)) return ML_ERR_LIMIT;
+    /* sizes of 3V or 3T 32-bit values, with room to spare, must be addressable */
+    if ((uint64_t)c.max_vertices * 64 > (uint64_t)((size_t)-1) || (uint64_t)c.max_triangles * 64 > (uint64_t)((size_t)-1))
+        return ML_ERR_INVALID_ARGUMENT;
     a = ml_allocator_resolve(&c.allocator);
     d = (ml_decoder *)ml_alloc_zeroed(&a, 1, sizeof(*d));
     if (!d) return ML_ERR_OUT_OF_MEMORY;

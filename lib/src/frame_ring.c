@@ -30,6 +30,7 @@ static int grow(ml_frame_ring *r)
     uint32_t i;
     int32_t *p;
     if (cap > r->max_frames * 2u + 4u || cap < r->capacity) return 0;
+    if (r->width && cap > ((size_t)-1) / sizeof(int32_t) / r->width) return 0;   /* cap * width * 4 fits */
     p = (int32_t *)ml_alloc_array(r->allocator, (size_t)cap * r->width, sizeof(int32_t));
     if (!p) return 0;
     for (i = r->begin; i != r->end; i++)
