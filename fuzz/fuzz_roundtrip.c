@@ -1,8 +1,10 @@
 /* Fuzz target: round trip. A small mesh and its frames are derived from the input,
  * encoded with settings from the input (lossless or lossy; quality, rule or fixed
  * steps; any filter, levels, segment length, grid bits; grid or arbitrary
- * triangles), decoded, and checked:
- *   - the stream decodes with ML_OK to exactly the frames pushed, and the triangles;
+ * triangles; valence coder or triangle list; input or traversal order), decoded,
+ * and checked:
+ *   - the stream decodes with ML_OK to exactly the frames pushed, and the triangles
+ *     (in traversal order only their count, and the frames only in number);
  *   - lossless: every grid coordinate equals the input's on the stream's grid;
  *   - lossy: every grid coordinate is within the bound the steps imply.
  *
@@ -110,10 +112,13 @@ FUZZ_ENTRY(roundtrip)
         c.lossless = (b >> 3) & 1;
         c.allocation = (ml_allocation)((b >> 4) % 3);
         own_tri = (b >> 6) & 1;
+        c.reorder = (b >> 7) & 1;
         c.quality = (float)(rt_byte(&in) % 101);
         c.grid_bits = ML_MIN_GRID_BITS + rt_byte(&in) % (ML_MAX_GRID_BITS - ML_MIN_GRID_BITS + 1);
         scale = ldexp(1.0, -(int)(rt_byte(&in) % 12));
-        if (rt_byte(&in) & 1) c.frame_count = F;
+        b = rt_byte(&in);
+        if (b & 1) c.frame_count = F;
+        c.triangle_list = (b >> 1) & 1;
     }
     for (i = 0; i < 3 * (c.levels + 1); i++) {
         uint32_t b0 = rt_byte(&in), b1 = rt_byte(&in);
@@ -173,6 +178,7 @@ FUZZ_ENTRY(roundtrip)
         ml_decoder_config dc;
         ml_decoder *d;
         ml_stream_info info;
+        ml_conn_info ci;
         ml_grid g;
         uint32_t mx[ML_MAX_LEVELS + 1][3], n = 0, idx;
         double bound[3];
@@ -191,7 +197,10 @@ FUZZ_ENTRY(roundtrip)
         memcpy(g.origin, info.grid_origin, sizeof(g.origin));
         g.step = info.grid_step;
         FUZZ_CHECK(ml_decoder_get_triangles(d, &dtri, &dT) == ML_OK && dT == T);
-        FUZZ_CHECK(T == 0 || memcmp(dtri, tri, 3 * (size_t)T * sizeof(uint32_t)) == 0);
+        FUZZ_CHECK(ml_decoder_get_connectivity(d, &ci) == ML_OK);
+        for (i = 0; i < 3 * T; i++) FUZZ_CHECK(dtri[i] < V);
+        if (!ci.traversal_order) FUZZ_CHECK(T == 0 || memcmp(dtri, tri, 3 * (size_t)T * sizeof(uint32_t)) == 0);
+        else FUZZ_CHECK(c.reorder);
         rt_max_steps(out.data, out.size, c.levels, mx);
         for (a = 0; a < 3; a++) bound[a] = rt_bound(c.filter, c.levels, mx, a);
         for (;;) {
@@ -206,7 +215,7 @@ FUZZ_ENTRY(roundtrip)
             if (ps != ML_OK) break;
             FUZZ_CHECK(idx == n && n < pushed);
             FUZZ_CHECK(ml_grid_quantize(&g, frames + (size_t)n * V * 3, V, want));
-            for (v = 0; v < 3 * V; v++) {
+            for (v = 0; v < 3 * V && !ci.traversal_order; v++) {
                 double err = fabs((double)got[v] - (double)want[v]);
                 if (c.lossless ? err != 0.0 : err > bound[v % 3]) {
                     fprintf(stderr, "frame %u value %u: got %d want %d (bound %g, lossless %d)\n",

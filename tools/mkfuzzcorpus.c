@@ -109,24 +109,31 @@ static void seed_stream(const char *name, const blob *b, uint32_t V, uint32_t T,
     pre[0] = (unsigned char)(1 + n * 3); pre[1] = 0; pre[2] = (unsigned char)(n & 3);
     put_file("alloc", name, pre, 3, b->data, b->size);
     if (find_chunk(b, "CONN", &at, &len)) {
+        size_t hat;
+        uint32_t hlen;
         pre[0] = (unsigned char)((V - 1) & 0xFF); pre[1] = (unsigned char)((V - 1) >> 8);
         pre[2] = (unsigned char)(T & 0xFF); pre[3] = (unsigned char)(T >> 8);
-        put_file("conn", name, pre, 4, b->data + at, len);
+        pre[4] = find_chunk(b, "HEAD", &hat, &hlen) ? (unsigned char)(b->data[hat + 2] & 1) : 0;   /* HEAD flags */
+        put_file("conn", name, pre, 5, b->data + at, len);
     }
 }
 
 int main(int argc, char **argv)
 {
-    static const struct { uint32_t gx, gy, frames; ml_filter filter; uint32_t levels, K; int lossless; float q; } cfg[] = {
-        { 4, 3, 20, ML_FILTER_4_2, 4, 8, 0, 50 },
-        { 3, 3, 17, ML_FILTER_2_2, 2, 2, 1, 0 },
-        { 5, 4, 9, ML_FILTER_6_2, 5, 0, 0, 30 },
-        { 4, 4, 6, ML_FILTER_2_0, 1, 1, 0, 80 },
-        { 2, 2, 40, ML_FILTER_4_2, 3, 3, 1, 0 },
-        { 3, 2, 1, ML_FILTER_4_2, 4, 8, 0, 50 },
-        { 3, 3, 0, ML_FILTER_4_2, 4, 8, 0, 50 },
-        { 6, 5, 12, ML_FILTER_4_2, 0, 4, 1, 0 },
-        { 4, 3, 33, ML_FILTER_6_2, 8, 0, 0, 10 },
+    /* conn: 0 the encoder's choice (the valence coder for these sheets), 1 the
+     * traversal order (no permutation), 2 the triangle list */
+    static const struct { uint32_t gx, gy, frames; ml_filter filter; uint32_t levels, K; int lossless; float q; int conn; } cfg[] = {
+        { 4, 3, 20, ML_FILTER_4_2, 4, 8, 0, 50, 0 },
+        { 3, 3, 17, ML_FILTER_2_2, 2, 2, 1, 0, 1 },
+        { 5, 4, 9, ML_FILTER_6_2, 5, 0, 0, 30, 2 },
+        { 4, 4, 6, ML_FILTER_2_0, 1, 1, 0, 80, 0 },
+        { 2, 2, 40, ML_FILTER_4_2, 3, 3, 1, 0, 0 },
+        { 3, 2, 1, ML_FILTER_4_2, 4, 8, 0, 50, 2 },
+        { 3, 3, 0, ML_FILTER_4_2, 4, 8, 0, 50, 0 },
+        { 6, 5, 12, ML_FILTER_4_2, 0, 4, 1, 0, 1 },
+        { 4, 3, 33, ML_FILTER_6_2, 8, 0, 0, 10, 0 },
+        { 7, 6, 10, ML_FILTER_4_2, 2, 2, 0, 60, 2 },
+        { 7, 6, 10, ML_FILTER_4_2, 2, 2, 0, 60, 0 },
     };
     unsigned i;
     int n = 0;
@@ -143,6 +150,8 @@ int main(int argc, char **argv)
         ml_encoder_config_default(&c);
         c.filter = cfg[i].filter; c.levels = cfg[i].levels; c.segment_gops = cfg[i].K;
         c.lossless = cfg[i].lossless; c.quality = cfg[i].q;
+        c.reorder = cfg[i].conn == 1;
+        c.triangle_list = cfg[i].conn == 2;
         if (i % 2) c.frame_count = cfg[i].frames;
         if (!encode(cfg[i].gx, cfg[i].gy, cfg[i].frames, &c, &b)) { fprintf(stderr, "encode %u failed\n", i); return 1; }
         snprintf(name, sizeof(name), "enc%02u", i);
