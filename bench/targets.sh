@@ -21,7 +21,7 @@ inputs() {
 inputs | while IFS='|' read -r name in topo; do
   top=""; [ -n "$topo" ] && top="--topology $topo"
   for mode in stream two-pass; do
-    tp=""; [ $mode = two-pass ] && tp="--two-pass"
+    tp="--one-pass"; [ $mode = two-pass ] && tp="--two-pass"
     for spec in "rate 0.5" "rate 1" "rate 2" "rate 4" "rate 8" "rate 16" "kg-error 2" "kg-error 1" "kg-error 0.3" "kg-error 0.1" "rmse 0.001" "rmse 0.0003" "rmse 0.0001"; do
       set -- $spec
       if ! $ML encode "$in" $top -o "$tmp/s.mlf" --force --$1 $2 $tp >"$tmp/enc" 2>&1; then
