@@ -26,7 +26,11 @@ what this decoder assumes (all 10 vectors pass with these choices):
   - 8: the first byte of the coded data is shifted out of code and ignored;
     nothing requires it to be 0 (an LZMA-style encoder always writes 0).
   - 1: non-minimal varints are accepted (not forbidden).
-  - 4: a CONN method other than 0 is reported as unsupported.
+  - 4: a CONN method other than 0 (or 1 from version 2) is reported as unsupported.
+  - 4.2 - 4.4 (method 1, added later): active lists are plain Python lists and the
+    ranks of 4.4 are counted by scanning, O(n) per step instead of the O(log n) the
+    text suggests; the part's first byte must be 0, as 4.2 says; reading past a
+    part's end stops decoding at once.
   - 5/7: with K > 0, a segment may end before local index K-1 (the flag is only
     required at K-1); with K = 0, a last-of-segment flag on an earlier GOP is
     accepted as a segment boundary.
@@ -248,8 +252,8 @@ def parse_head(payload, off, limits):
     def bad(field_off, rule):
         raise StreamError(off + field_off, "3", rule)
 
-    if h.flags != 0:
-        bad(2, "HEAD flags must be 0 (is %d)" % h.flags)
+    if h.flags & ~1 or (h.format_version < 2 and h.flags != 0):
+        bad(2, "HEAD flags: only bit 0 is defined, from version 2 (flags %d)" % h.flags)
     if h.V < 1:
         bad(4, "vertex_count must be >= 1")
     if h.fps_num < 1:
@@ -287,15 +291,21 @@ def parse_head(payload, off, limits):
 # ---------------------------------------------------------------------------
 
 def parse_conn(payload, off, head):
-    """Section 4.  Returns the list of triangles (i0, i1, i2)."""
+    """Section 4.  Returns (coded triangles, output triangles, perm or None): the
+    coded list is what the geometry uses (section 9), the output list what a user
+    gets; perm maps coded vertices to output vertices."""
     T, V = head.T, head.V
-    if len(payload) < 5:
+    if len(payload) < 1:
+        raise StreamError(off, "4", "CONN payload empty")
+    if len(payload) < 5 and payload[0] != 1:
         raise StreamError(off, "4", "CONN payload too short for method and raw_size")
     method = u8(payload, 0)
+    if method == 1 and head.format_version >= 2:
+        return parse_conn_valence(payload, off, head)
     if method != 0:
-        # The spec says only "0 = triangle list (the only method of version 1)";
-        # it does not say whether another value is invalid or unsupported.
-        raise Unsupported(off, "4", "CONN method %d (only 0 is defined)" % method)
+        raise Unsupported(off, "4", "CONN method %d (0, and 1 from version 2, are defined)" % method)
+    if head.flags & 1:
+        raise StreamError(off, "4.1", "HEAD flag bit 0 is set with CONN method 0")
     raw_size = u32(payload, 1)
     if not 3 * T <= raw_size <= 15 * T:
         raise StreamError(off + 1, "4", "raw_size %d not in [3T, 15T] = [%d, %d]"
@@ -338,7 +348,434 @@ def parse_conn(payload, off, head):
     if pos != raw_size:
         raise StreamError(off + 5, "4", "the 3T varints fill %d of raw_size %d bytes"
                           % (pos, raw_size))
-    return [tuple(indices[3 * t:3 * t + 3]) for t in range(T)]
+    tris = [tuple(indices[3 * t:3 * t + 3]) for t in range(T)]
+    return tris, tris, None
+
+
+# ---------------------------------------------------------------------------
+# Section 4.2 - 4.4. CONN method 1: valence coding and the permutation
+# ---------------------------------------------------------------------------
+
+class CState(object):
+    """Section 4.2: an adaptive bit of CONN (probability p of a 0, count n)."""
+    __slots__ = ("p", "n")
+
+    def __init__(self):
+        self.p = 16384
+        self.n = 0
+
+
+def cstates(count):
+    return [CState() for _ in range(count)]
+
+
+class ConnPart(object):
+    """One range-coded part of a method 1 CONN (section 4.2)."""
+
+    def __init__(self, data, file_offset, what):
+        if len(data) < 1 or data[0] != 0:
+            raise StreamError(file_offset, "4.2", "the %s part must start with a 0 byte" % what)
+        self.rc = RangeDecoder(data, file_offset)
+        self.what = what
+        self.file_offset = file_offset
+
+    def invalid(self, rule):
+        raise StreamError(self.rc.offset(), "4", "CONN %s part: %s" % (self.what, rule))
+
+    def past_end(self):
+        if self.rc.pos > len(self.rc.data):
+            self.invalid("read past the end of the part")
+
+    def cbit(self, s):
+        rc = self.rc
+        bound = (rc.range >> 15) * s.p
+        if rc.code < bound:
+            rc.range = bound
+            bit = 0
+        else:
+            rc.code -= bound
+            rc.range -= bound
+            bit = 1
+        rc.normalize()
+        self.past_end()
+        shift = min(7, (s.n + 1).bit_length())      # 1 + floor(log2(n + 1))
+        if bit == 0:
+            s.p += (32768 - s.p) >> shift
+        else:
+            s.p -= s.p >> shift
+        s.p = min(max(s.p, 32), 32736)
+        if s.n < 63:
+            s.n += 1
+        return bit
+
+    def eg(self, P, mx):
+        k = 0
+        while self.cbit(P[min(k, 23)]) == 1:
+            k += 1
+            if k > 31:
+                self.invalid("Exp-Golomb prefix longer than 31")
+        v = ((1 << k) | self.rc.decode_bypass_bits(k)) - 1
+        self.past_end()
+        if v > mx:
+            self.invalid("value %d above its maximum %d" % (v, mx))
+        return v
+
+    def signed(self, Z, S, M, lo, hi):
+        if hi >= 0:
+            if lo == 0 and hi == 0:
+                return 0
+            if self.cbit(Z) == 0:
+                return 0
+        if lo < 0 and hi > 0:
+            neg = self.cbit(S)
+        else:
+            neg = 1 if lo < 0 else 0
+        m = self.eg(M, -lo - 1 if neg else hi - 1) + 1
+        return -m if neg else m
+
+    def finish(self):
+        self.rc.finish()
+
+
+class Occ(object):
+    """Section 4.3: an occurrence of vertex v with `free` unconquered edges."""
+    __slots__ = ("v", "free", "alive")
+
+    def __init__(self, v, free):
+        self.v = v
+        self.free = free
+        self.alive = True
+
+
+class AList(object):
+    """A cyclic active list (a Python list in cyclic order) and its focus."""
+
+    def __init__(self, occs, focus):
+        self.occ = occs
+        self.focus = focus
+
+    def idx(self, o):
+        for i, x in enumerate(self.occ):
+            if x is o:
+                return i
+        raise AssertionError("occurrence not on its list")
+
+    def next(self, o, steps=1):
+        return self.occ[(self.idx(o) + steps) % len(self.occ)]
+
+    def prev(self, o):
+        return self.occ[(self.idx(o) - 1) % len(self.occ)]
+
+
+def decode_valence_part(part, V, T):
+    """Section 4.3.  Returns (coded triangle list, number of real vertices)."""
+    ADD, SPLIT, MERGE = 0, 1, 2
+    st = dict(more=CState(), op=CState(), merge=CState(), dummy=CState(),
+              val=[cstates(12) for _ in range(10)], val_esc=cstates(24), dval=cstates(24),
+              off=cstates(24), side=CState(), fa=cstates(24), stack=cstates(24), pos=cstates(24))
+    out = []
+    valence = {}           # vertex -> valence; real vertices are ints, dummies ("d", k)
+    counts = dict(R=0, D=0, Td=0)
+    stack = []             # lists, the top last
+
+    def is_dummy(x):
+        return isinstance(x, tuple)
+
+    def new_real(val):
+        if counts["R"] == V:
+            part.invalid("more than V = %d real vertices" % V)
+        x = counts["R"]
+        counts["R"] += 1
+        valence[x] = val
+        return x
+
+    def new_dummy(val):
+        if counts["D"] >= V // 3:
+            part.invalid("more than floor(V / 3) dummy vertices")
+        x = ("d", counts["D"])
+        counts["D"] += 1
+        valence[x] = val
+        return x
+
+    def emit(a, b, c):
+        if a == b or b == c or a == c:
+            part.invalid("a triangle repeats a vertex")
+        if is_dummy(a) or is_dummy(b) or is_dummy(c):
+            counts["Td"] += 1
+            if counts["Td"] > V:
+                part.invalid("more than V dummy triangles")
+        else:
+            if len(out) == T:
+                part.invalid("more than T = %d triangles" % T)
+            out.append((a, b, c))
+
+    def ctx(a, b):
+        return min(max(a + b, 8), 16) - 8
+
+    def gate_ctx(f, n):
+        if is_dummy(f.v) or is_dummy(n.v):
+            return 9
+        return ctx(valence[f.v], valence[n.v])
+
+    def valence_symbol(c):
+        k = 0
+        while k < 12 and part.cbit(st["val"][c][k]) == 1:
+            k += 1
+        if k == 12:
+            k = 12 + part.eg(st["val_esc"], max(T - 13, 0))
+        if T == 0 or k > T - 1:
+            part.invalid("valence %d above T + 2" % (k + 3))
+        return k + 3
+
+    def resolve(L, C):
+        W = list(reversed(C))          # C[0] on top (the end of the Python list)
+        while W:
+            o = W.pop()
+            if not o.alive or o.free != 0:
+                continue
+            p = L.prev(o)
+            n = L.next(o)
+            if len(L.occ) == 3:
+                if p.free != 0 or n.free != 0:
+                    part.invalid("a list of three with a full and a non-full occurrence")
+                emit(o.v, n.v, p.v)
+                for x in L.occ:
+                    x.alive = False
+                L.occ = []
+                return
+            if p.free == 0 or n.free == 0:
+                part.invalid("two neighbouring full occurrences")
+            emit(o.v, n.v, p.v)
+            L.occ.remove(o)
+            o.alive = False
+            p.free -= 1
+            n.free -= 1
+            if L.focus is o:
+                L.focus = n if n.free < p.free else p
+            W.append(n)
+            W.append(p)
+
+    cur = [None]
+
+    def next_list():
+        if cur[0] is not None and not cur[0].occ:
+            cur[0] = stack.pop() if stack else None
+
+    def free_symbol(w):
+        if w.free < 2:
+            part.invalid("the third vertex's occurrence has fewer than 2 free edges")
+        return 0 if w.free == 2 else part.eg(st["fa"], w.free - 2)
+
+    while part.cbit(st["more"]) == 1:
+        d0 = valence_symbol(ctx(6, 6))
+        d1 = valence_symbol(ctx(d0, 6))
+        d2 = valence_symbol(ctx(d0, d1))
+        a, b, c = new_real(d0), new_real(d1), new_real(d2)
+        emit(a, b, c)
+        oa, ob, oc = Occ(a, d0 - 2), Occ(b, d1 - 2), Occ(c, d2 - 2)
+        cur[0] = AList([oa, oc, ob], oa)
+        while cur[0] is not None:
+            L = cur[0]
+            f = L.focus
+            n = L.next(f)
+            can_split = len(L.occ) >= 5
+            can_merge = len(stack) > 0
+            op = ADD
+            if (can_split or can_merge) and part.cbit(st["op"]) == 1:
+                if can_split and can_merge:
+                    op = MERGE if part.cbit(st["merge"]) == 1 else SPLIT
+                else:
+                    op = MERGE if can_merge else SPLIT
+            if op == ADD:
+                if part.cbit(st["dummy"]) == 1:
+                    w = new_dummy(part.eg(st["dval"], max(V - 3, 0)) + 3)
+                else:
+                    w = new_real(valence_symbol(gate_ctx(f, n)))
+                emit(f.v, n.v, w)
+                L.occ.insert(L.idx(f) + 1, Occ(w, valence[w] - 2))
+                f.free -= 1
+                n.free -= 1
+                resolve(L, [f, n])
+                next_list()
+                continue
+            if op == SPLIT:
+                M = len(L.occ) - 4
+                m = part.eg(st["off"], (M - 1) // 2)
+                s = part.cbit(st["side"]) if 2 * m + 1 != M else 0
+                u = M - 1 - m if s == 1 else m
+                w = L.next(n, u + 2)
+                K = None
+            else:
+                h = 0 if len(stack) == 1 else part.eg(st["stack"], len(stack) - 1)
+                K = stack[len(stack) - 1 - h]
+                p = part.eg(st["pos"], len(K.occ) - 1)
+                w = K.next(K.focus, p)
+            fa = free_symbol(w)
+            owner = L if K is None else K
+            x = owner.prev(w)
+            mw = w.free
+            emit(f.v, n.v, w.v)
+            wb = Occ(w.v, mw - 2 - fa)
+            w.free = fa
+            if K is None:
+                # L = (... p f n ... x w y ...) -> A = (f w y ... p), B = (n ... x wb)
+                i_f = L.idx(f)
+                seq = L.occ[i_f:] + L.occ[:i_f]          # f n ... x w y ... p
+                i_w = seq.index(w)
+                A = AList([f] + seq[i_w:], f)
+                B = AList(seq[1:i_w] + [wb], n)
+                f.free -= 1
+                n.free -= 1
+                resolve(A, [f, w])
+                resolve(B, [n, wb])
+                if A.occ and B.occ:
+                    if len(B.occ) < len(A.occ):
+                        cur[0] = B
+                        stack.append(A)
+                    else:
+                        cur[0] = A
+                        stack.append(B)
+                else:
+                    cur[0] = A if A.occ else B
+                next_list()
+            else:
+                # L = (... p f n ...), K = (... x w y ...) -> (... p f w y ... x wb n ...)
+                i_f = L.idx(f)
+                seqL = L.occ[i_f + 1:] + L.occ[:i_f + 1]   # n ... p f
+                i_w = K.idx(w)
+                seqK = K.occ[i_w:] + K.occ[:i_w]           # w y ... x
+                L.occ = seqL + seqK + [wb]
+                stack.remove(K)
+                f.free -= 1
+                n.free -= 1
+                resolve(L, [f, w, wb, n])
+                next_list()
+    if len(out) != T:
+        part.invalid("%d triangles decoded, T = %d" % (len(out), T))
+    return out, counts["R"]
+
+
+def decode_permutation_part(part, V, T, D):
+    """Section 4.4.  Returns (perm, output triangle list)."""
+    st = dict(vmodel=CState(), isn=cstates(4), idx=[cstates(24) for _ in range(8)],
+              vz=CState(), vs=CState(), vm=cstates(24), adj=cstates(4), e2=cstates(4),
+              e1=cstates(4), r0=cstates(3), r2=cstates(3), newv=CState(), tz=CState(),
+              ts=CState(), tm=cstates(24), ci=[cstates(24) for _ in range(6)])
+    perm = [None] * V
+    if part.cbit(st["vmodel"]) == 0:
+        nbr = [set() for _ in range(V)]
+        for (a, b, c) in D:
+            for x, y in ((a, b), (b, c), (c, a)):
+                nbr[x].add(y)
+                nbr[y].add(x)
+        nbr = [sorted(s) for s in nbr]
+        taken = [False] * V
+        Q = []
+        for i in range(V):
+            ref = 0
+            if i > 0:
+                u = Q[i - 1]
+                C = [x for x in nbr[u] if not taken[x]]
+                if C and part.cbit(st["isn"][min(len(C), 4) - 1]) == 1:
+                    q = C[part.eg(st["idx"][min(len(C), 8) - 1], len(C) - 1)]
+                    Q.append(q)
+                    taken[q] = True
+                    continue
+                ref = sum(1 for x in range(u) if not taken[x])
+            r = ref + part.signed(st["vz"], st["vs"], st["vm"], -ref, V - i - 1 - ref)
+            free = [x for x in range(V) if not taken[x]]
+            q = free[r]
+            Q.append(q)
+            taken[q] = True
+        for i, q in enumerate(Q):
+            perm[q] = i
+    else:
+        used = [False] * V
+        prev = 0
+        for t in range(V):
+            ref = sum(1 for x in range(prev) if not used[x])
+            r = ref + part.signed(st["vz"], st["vs"], st["vm"], -ref, V - t - 1 - ref)
+            free = [x for x in range(V) if not used[x]]
+            perm[t] = free[r]
+            used[perm[t]] = True
+            prev = perm[t]
+    E = [(perm[a], perm[b], perm[c]) for (a, b, c) in D]
+    slots = {}
+    for k, tri in enumerate(E):
+        for c in range(3):
+            slots.setdefault(tri[c], []).append((tri[(c + 1) % 3], 3 * k + c))
+    for a in slots:
+        slots[a].sort()
+    unused = [True] * T
+
+    def find(y, x):
+        for (nxt, kc) in slots.get(y, []):
+            if nxt == x:
+                return kc
+        return None
+
+    out = []
+    seen = [False] * V
+    prev_e, prev_a, next_new = 3, 0, 0
+    for i in range(T):
+        chosen = None
+        e = 3
+        if i > 0:
+            q = out[i - 1]
+            s = []
+            for j in range(3):
+                kc = find(q[(j + 1) % 3], q[j])
+                s.append(kc if kc is not None and unused[kc // 3] else None)
+            if any(x is not None for x in s) and part.cbit(st["adj"][prev_e]) == 1:
+                e = 2 if part.cbit(st["e2"][prev_e]) == 1 else part.cbit(st["e1"][prev_e])
+                if s[e] is None:
+                    part.invalid("no unused neighbour across edge %d" % e)
+                k, c = s[e] // 3, s[e] % 3
+                rot = 0 if part.cbit(st["r0"][e]) == 0 else (2 if part.cbit(st["r2"][e]) == 1 else 1)
+                chosen = (k, (c + rot) % 3)
+        if chosen is None:
+            e = 3
+            if next_new < V and part.cbit(st["newv"]) == 1:
+                a = next_new
+            else:
+                a = prev_a + part.signed(st["tz"], st["ts"], st["tm"], -prev_a, V - 1 - prev_a)
+            U = [kc for (nxt, kc) in slots.get(a, []) if unused[kc // 3]]
+            if not U:
+                part.invalid("vertex %d has no unused triangle" % a)
+            kc = U[part.eg(st["ci"][min(len(U), 6) - 1], len(U) - 1)]
+            chosen = (kc // 3, kc % 3)
+        k, c = chosen
+        tri = (E[k][c], E[k][(c + 1) % 3], E[k][(c + 2) % 3])
+        unused[k] = False
+        out.append(tri)
+        for v in tri:
+            if not seen[v]:
+                seen[v] = True
+                next_new = v + 1
+        prev_e, prev_a = e, tri[0]
+    return perm, out
+
+
+def parse_conn_valence(payload, off, head):
+    """Section 4.2.  Returns (coded triangles, output triangles, perm or None)."""
+    V, T = head.V, head.T
+    conn_size, pos = read_varint(payload, 1, len(payload), off, "4.2", "CONN conn_size")
+    if conn_size > len(payload) - pos:
+        raise StreamError(off + 1, "4.2", "conn_size %d is more than the %d bytes that follow"
+                          % (conn_size, len(payload) - pos))
+    part = ConnPart(payload[pos:pos + conn_size], off + pos, "connectivity")
+    coded, _ = decode_valence_part(part, V, T)
+    part.finish()
+    rest = payload[pos + conn_size:]
+    rest_off = off + pos + conn_size
+    if head.flags & 1:
+        if len(rest) != 0:
+            raise StreamError(rest_off, "4.2", "HEAD flag bit 0 is set but a permutation part follows")
+        return coded, coded, None
+    part = ConnPart(rest, rest_off, "permutation")
+    perm, output = decode_permutation_part(part, V, T, coded)
+    part.finish()
+    return coded, output, perm
 
 
 # ---------------------------------------------------------------------------
@@ -828,6 +1265,8 @@ class DecodeState(object):
     def __init__(self):
         self.head = None
         self.triangles = None
+        self.coded_triangles = None
+        self.perm = None
         self.earlier = None
         self.seen_conn = False
         self.seen_tail = False
@@ -884,7 +1323,7 @@ def _decode_stream(data, limits, state):
         elif ctype == b"CONN":
             if state.seen_conn:
                 raise StreamError(off, "2", "CONN repeated (exactly one)")
-            state.triangles = parse_conn(payload, poff, state.head)
+            state.coded_triangles, state.triangles, state.perm = parse_conn(payload, poff, state.head)
             state.seen_conn = True
         elif ctype == b"GOPD":
             if not state.seen_conn:
@@ -911,6 +1350,14 @@ def _decode_stream(data, limits, state):
     raise Truncated(len(data), "2", "stream ends before TAIL")
 
 
+def output_order(frame, perm):
+    """Section 4: coded vertex i is output vertex perm[i]."""
+    out = [0] * len(frame)
+    for i, o in enumerate(perm):
+        out[3 * o:3 * o + 3] = frame[3 * i:3 * i + 3]
+    return out
+
+
 def decode_gopd(payload, poff, state, span):
     """Sections 5, 7: one GOPD in its segment; at a segment's last GOP, the
     segment is transformed (section 11) and its frames delivered.  span: the
@@ -932,7 +1379,7 @@ def decode_gopd(payload, poff, state, span):
         raise StreamError(poff, "5", "a GOPD follows a GOP that ended its segment early "
                           "(only the stream's last GOP may)")
     if head.format_version >= 2 and state.earlier is None:
-        state.earlier = earlier_neighbours(head.V, state.triangles)
+        state.earlier = earlier_neighbours(head.V, state.coded_triangles)
     lf, hf = decode_gop_coefficients(head, gh, g, state.earlier if head.format_version >= 2 else None)
     state.seg_lf.append(lf)
     for j, frames in hf.items():
@@ -946,6 +1393,8 @@ def decode_gopd(payload, poff, state, span):
         for j in range(1, head.N + 1):
             state.seg_hf.setdefault(j, [])
         frames = inverse_transform_segment(head, state.seg_lf, state.seg_hf, L)
+        if state.perm is not None:
+            frames = [output_order(f, state.perm) for f in frames]
         state.frames.extend(frames)
         state.seg_local = 0
         state.seg_lf = []

@@ -460,6 +460,38 @@ static void test_head_flags(void)
     CHECK(ml_header_parse_flags(p, ML_HEAD_SIZE, &out, &flags) == ML_OK && flags == 0);
 }
 
+/* The conformance vectors of method 1 say what they are. */
+static void test_vectors_conn(void)
+{
+    static const char *names[3] = { "spec/vectors/v14_v2_valence_perm.mlf", "spec/vectors/v15_v2_valence_reorder.mlf",
+                                    "spec/vectors/v16_v2_valence_torus.mlf" };
+    int i;
+    for (i = 0; i < 3; i++) {
+        FILE *f = fopen(names[i], "rb");
+        unsigned char *buf;
+        long n;
+        ml_decoder_config dc;
+        ml_decoder *d;
+        size_t used;
+        ml_conn_info info;
+        CHECK_MSG(f != NULL, "%s missing", names[i]);
+        if (!f) continue;
+        fseek(f, 0, SEEK_END); n = ftell(f); fseek(f, 0, SEEK_SET);
+        buf = (unsigned char *)malloc((size_t)n);
+        CHECK(fread(buf, 1, (size_t)n, f) == (size_t)n);
+        fclose(f);
+        ml_decoder_config_default(&dc);
+        CHECK(ml_decoder_create(&dc, &d) == ML_OK);
+        /* frames are not pulled: the decoder stops after the first GOP, CONN is in */
+        ml_decoder_push(d, buf, (size_t)n, &used);
+        CHECK(ml_decoder_get_connectivity(d, &info) == ML_OK);
+        CHECK(info.method == ML_CONN_METHOD_VALENCE);
+        CHECK(info.has_permutation == (i != 1) && info.traversal_order == (i == 1));
+        ml_decoder_destroy(d);
+        free(buf);
+    }
+}
+
 int main(void)
 {
     (void)anim_make; (void)anim_free; (void)decode_buf;
@@ -469,5 +501,6 @@ int main(void)
     test_bounded_work();
     test_codec();
     test_head_flags();
+    test_vectors_conn();
     TEST_MAIN_END("test_connectivity");
 }

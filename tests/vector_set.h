@@ -22,7 +22,9 @@ typedef struct vector_def {
     int conn;   /* 0: the plain grid, coded as a triangle list (CONN method 0);
                  * 1: a grid with holes, two components and an unused vertex, its
                  * triangles shuffled and rotated, valence-coded (method 1) with the
-                 * permutation back to that order; 2: the same mesh, reordered */
+                 * permutation back to that order; 2: the same mesh, reordered;
+                 * 3: the grid closed into a torus (a handle: MERGE) with holes,
+                 * shuffled, with the permutation */
 } vector_def;
 
 static const vector_def vector_set[] = {
@@ -40,6 +42,10 @@ static const vector_def vector_set[] = {
     { "v11_v2_lossless_4-2_L4_K2", 7, 6, 40, ML_FILTER_4_2, 4, 2, 1, 0, "version 2, lossless: prediction residuals exact", 0 },
     { "v12_v2_lossy_6-2_L5_K0", 8, 7, 45, ML_FILTER_6_2, 5, 0, 0, 40, "version 2, lossy, one segment", 0 },
     { "v13_v2_lossy_2-0_L2_K3", 6, 9, 23, ML_FILTER_2_0, 2, 3, 0, 65, "version 2, no update step, partial last GOP", 0 },
+    /* CONN method 1: valence coding */
+    { "v14_v2_valence_perm", 13, 8, 24, ML_FILTER_4_2, 3, 2, 1, 0, "valence-coded CONN with the permutation: holes, two components, an unused vertex", 1 },
+    { "v15_v2_valence_reorder", 11, 9, 20, ML_FILTER_2_2, 2, 0, 1, 0, "valence-coded CONN in traversal order (reorder, HEAD flag bit 0)", 2 },
+    { "v16_v2_valence_torus", 10, 9, 18, ML_FILTER_6_2, 2, 1, 1, 0, "valence-coded CONN of a torus with holes (merge, dummy vertices), with the permutation", 3 },
 };
 #define VECTOR_COUNT (sizeof(vector_set) / sizeof(vector_set[0]))
 
@@ -51,7 +57,18 @@ static uint32_t *vector_triangles(const vector_def *v, uint32_t *ntri)
 {
     uint32_t x, y, n = 0, k, *t = (uint32_t *)malloc((6 * (size_t)v->gx * v->gy + 1) * sizeof(uint32_t));
     const uint32_t cut = v->gx / 2 - 1;
-    for (y = 0; y + 1 < v->gy; y++)
+    if (v->conn == 3) {
+        /* quads wrap around in both directions */
+        for (y = 0; y < v->gy; y++)
+            for (x = 0; x < v->gx; x++) {
+                uint32_t a = y * v->gx + x, b = y * v->gx + (x + 1) % v->gx;
+                uint32_t c = ((y + 1) % v->gy) * v->gx + x, d = ((y + 1) % v->gy) * v->gx + (x + 1) % v->gx;
+                if (x % 4 == 2 && y % 3 == 1) continue;
+                t[n++] = a; t[n++] = b; t[n++] = c;
+                t[n++] = b; t[n++] = d; t[n++] = c;
+            }
+    }
+    for (y = 0; v->conn != 3 && y + 1 < v->gy; y++)
         for (x = 0; x + 1 < v->gx; x++) {
             uint32_t i = y * v->gx + x;
             if (v->conn && (x == cut || (x % 4 == 2 && y % 3 == 1 && x + 1 != cut && x != cut + 1))) continue;

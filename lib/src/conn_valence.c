@@ -370,7 +370,7 @@ static uint32_t code_valence(vc *s, uint32_t ctx, uint32_t v)
         if (!ml_bio_abit(io, &s->mod.val[ctx][k], sym > k)) break;
     if (k == VAL_UNARY)
         k = VAL_UNARY + ml_bio_eg(io, s->mod.val_esc, EGP, sym - VAL_UNARY, max < VAL_UNARY ? 0 : max - VAL_UNARY);
-    if (io->bad || k > max) { io->bad = 1; return 0; }
+    if (io->bad || s->T == 0 || k > max) { io->bad = 1; return 0; }
     return k + 3;
 }
 
