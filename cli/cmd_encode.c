@@ -57,6 +57,9 @@ static void print_usage(FILE *out)
             "  --fps F             frame rate: 30, 29.97 or 30000/1001\n"
             "                      (default: from IN, else %lu/%lu)\n"
             "  --topology FILE     OBJ whose faces a .pc2 input uses (its first frame)\n"
+            "  --reorder           let the decoder give vertices and triangles in the\n"
+            "                      connectivity coder's traversal order (default: exactly\n"
+            "                      as in IN, at the cost of a permutation in the stream)\n"
             "  --force             replace OUT if it exists\n"
             "  -h, --help          show this help\n",
             d.quality, ml_filter_choices(), filter ? filter : "?", ML_MAX_LEVELS,
@@ -69,7 +72,7 @@ typedef struct encode_args {
     const char *input, *output, *topology;
     const char *quality, *filter, *levels, *segment, *bits, *bounds, *fps;
     const char *rate, *kg_error, *rmse, *allocation;
-    int lossless, force, two_pass, one_pass;
+    int lossless, force, two_pass, one_pass, reorder;
 } encode_args;
 
 /* Bytes leave the encoder through this callback into the staged file. */
@@ -128,6 +131,7 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
         return cli_usage_error(command_name, "--quality, --lossless, --rate, --kg-error and --rmse "
                                "exclude each other");
     config->lossless = a->lossless;
+    config->reorder = a->reorder ? 1 : 0;
     if (a->rate || a->kg_error || a->rmse) {
         const char *flag = a->rate ? "--rate" : a->kg_error ? "--kg-error" : "--rmse";
         const char *text = a->rate ? a->rate : a->kg_error ? a->kg_error : a->rmse;
@@ -492,6 +496,7 @@ int cmd_encode(int argc, char **argv)
         {"bounds", 0, &a.bounds, NULL},
         {"fps", 0, &a.fps, NULL},
         {"topology", 0, &a.topology, NULL},
+        {"reorder", 0, NULL, &a.reorder},
         {"force", 0, NULL, &a.force},
     };
 

@@ -17,8 +17,10 @@ static const char *const command_name = "info";
 static const char usage[] =
     "Usage: meshlift info IN.mlf [--json]\n"
     "\n"
-    "Prints the header of a meshlift stream (IN may be '-' for standard input), its\n"
-    "chunks, the bytes of each GOP, the total size and the bits per vertex per frame.\n"
+    "Prints the header of a meshlift stream (IN may be '-' for standard input), how\n"
+    "its connectivity is coded (valence coding or the triangle-list fallback, its bytes\n"
+    "and bits per vertex, the permutation to the input order if present), its chunks,\n"
+    "the bytes of each GOP, the total size and the bits per vertex per frame.\n"
     "The stream is decoded completely to check it.\n"
     "\n"
     "Options:\n"
@@ -90,7 +92,34 @@ typedef struct stream_summary {
     uint32_t frames;
     uint64_t total_bytes;
     double bpvf;
+    ml_conn_info conn;
 } stream_summary;
+
+/* Connectivity bits per vertex of the CONN chunk, without and with the permutation. */
+static double conn_bpv(const stream_summary *s, uint32_t bytes)
+{
+    return s->info->vertex_count ? 8.0 * (double)bytes / (double)s->info->vertex_count : 0.0;
+}
+
+static void print_connectivity_text(const stream_summary *s)
+{
+    const ml_conn_info *c = &s->conn;
+    uint32_t coded = c->payload_bytes - c->permutation_bytes;
+    if (c->method == ML_CONN_METHOD_VALENCE)
+        printf("connectivity: valence coding (CONN method 1), %lu bytes, %.4f bits per vertex\n",
+               (unsigned long)coded, conn_bpv(s, coded));
+    else
+        printf("connectivity: triangle list (CONN method 0: the fallback for meshes the valence "
+               "coder cannot take), %lu bytes, %.4f bits per vertex\n", (unsigned long)coded,
+               conn_bpv(s, coded));
+    if (c->has_permutation)
+        printf("permutation: %lu bytes, %.4f bits per vertex (vertices and triangles in the input order)\n",
+               (unsigned long)c->permutation_bytes, conn_bpv(s, c->permutation_bytes));
+    else if (c->traversal_order)
+        printf("permutation: none (vertices and triangles in the coder's traversal order)\n");
+    else
+        printf("permutation: none (the triangle list keeps the input order)\n");
+}
 
 static void print_text(const stream_summary *s, const chunk_list *chunks)
 {
@@ -119,6 +148,7 @@ static void print_text(const stream_summary *s, const chunk_list *chunks)
     printf("grid origin: %.9g %.9g %.9g\n", in->grid_origin[0], in->grid_origin[1],
            in->grid_origin[2]);
     printf("grid step: %.9g\n", in->grid_step);
+    print_connectivity_text(s);
     printf("chunks: %lu\n", (unsigned long)chunks->count);
     for (i = 0; i < chunks->count; i++) {
         const chunk_entry *c = &chunks->items[i];
@@ -187,6 +217,14 @@ static void print_json(const stream_summary *s, const chunk_list *chunks)
     printf("],\n  \"total_bytes\": %llu", (unsigned long long)s->total_bytes);
     printf(",\n  \"bpvf\": ");
     json_number(stdout, s->bpvf);
+    printf(",\n  \"connectivity\": {\"method\": \"%s\", \"bytes\": %lu, \"bits_per_vertex\": ",
+           s->conn.method == ML_CONN_METHOD_VALENCE ? "valence" : "triangle_list",
+           (unsigned long)(s->conn.payload_bytes - s->conn.permutation_bytes));
+    json_number(stdout, conn_bpv(s, s->conn.payload_bytes - s->conn.permutation_bytes));
+    printf(", \"permutation\": %s, \"permutation_bytes\": %lu, \"permutation_bits_per_vertex\": ",
+           s->conn.has_permutation ? "true" : "false", (unsigned long)s->conn.permutation_bytes);
+    json_number(stdout, conn_bpv(s, s->conn.permutation_bytes));
+    printf(", \"traversal_order\": %s}", s->conn.traversal_order ? "true" : "false");
     printf("\n}\n");
 }
 
@@ -205,6 +243,7 @@ static int run_info(const char *input, int json)
     if (mlf_source_open(input, record_chunk, &chunks, &source, err, sizeof err) != 0)
         goto done;
     summary.info = mlf_source_info(source);
+    mlf_source_connectivity(source, &summary.conn);
     xyz = malloc(3 * sizeof(float) * (size_t)summary.info->vertex_count);
     if (!xyz) {
         cli_set_error(err, sizeof err, "%s: out of memory", summary.name);

@@ -171,6 +171,11 @@ const uint32_t *mlf_source_triangles(const mlf_source *source, uint32_t *count)
     return source->triangles;
 }
 
+void mlf_source_connectivity(const mlf_source *source, ml_conn_info *info)
+{
+    if (ml_decoder_get_connectivity(source->decoder, info) != ML_OK) memset(info, 0, sizeof(*info));
+}
+
 int mlf_source_next(mlf_source *s, float *xyz, char *err, size_t errlen)
 {
     for (;;) {

@@ -26,6 +26,9 @@ const ml_stream_info *mlf_source_info(const mlf_source *source);
 /* The triangle list (owned by the decoder); *count is 0 for a stream without faces. */
 const uint32_t *mlf_source_triangles(const mlf_source *source, uint32_t *count);
 
+/* How the stream codes its connectivity (valid once open succeeded). */
+void mlf_source_connectivity(const mlf_source *source, ml_conn_info *info);
+
 /* Decodes the next frame into xyz (3 * vertex_count floats). Returns 1 with a
  * frame, 0 at the normal end of the stream, -1 on an error (truncation, CRC, ...)
  * with the status string, byte offset and file name in err. */

@@ -214,6 +214,32 @@ else
     bad "info reads standard input" "$(errtext)"
 fi
 
+# ---------------------------------------------------------------- connectivity
+run "$ML" info "$T/pc2.mlf"
+if [ "$rc" -eq 0 ] && grep '^connectivity: valence coding' "$T/out" >/dev/null &&
+   grep '^permutation: [0-9]* bytes' "$T/out" >/dev/null; then
+    ok "info reports the valence-coded connectivity and its permutation"
+else
+    bad "info reports the valence-coded connectivity and its permutation" "$(errtext)"
+fi
+"$ML" decode "$T/pc2.mlf" -o "$T/dec_conn" >/dev/null 2>&1
+if grep '^f' "$S.obj" >"$T/faces_in" && grep '^f' "$T/dec_conn/$(ls "$T/dec_conn" | head -n 1)" >"$T/faces_out" &&
+   cmp -s "$T/faces_in" "$T/faces_out"; then
+    ok "decoded faces are the input's, in its order"
+else
+    bad "decoded faces are the input's, in its order"
+fi
+run "$ML" encode "$S.pc2" --topology "$S.obj" --reorder -o "$T/reorder.mlf"
+expect_ok_reorder=$rc
+run "$ML" info "$T/reorder.mlf" --json
+if [ "$expect_ok_reorder" -eq 0 ] && [ "$rc" -eq 0 ] && grep '"traversal_order": true' "$T/out" >/dev/null &&
+   grep '"permutation": false' "$T/out" >/dev/null &&
+   [ "$(wc -c <"$T/reorder.mlf")" -lt "$(wc -c <"$T/pc2.mlf")" ]; then
+    ok "encode --reorder drops the permutation"
+else
+    bad "encode --reorder drops the permutation" "$(errtext)"
+fi
+
 # ---------------------------------------------------------------- compare, quality
 run "$ML" compare "$S.pc2" "$T/dec.pc2"
 if [ "$rc" -eq 0 ] && grep '^KG error: [0-9.]* %$' "$T/out" >/dev/null &&
