@@ -410,11 +410,23 @@ static void test_codec(void)
     CHECK(ml_conn_encode_mesh(m.tri, m.T, m.V, 0, 1, &scratch, &cc, &a) == ML_OK);
     CHECK(cc.order && memcmp(tri, cc.tri, 12 * (size_t)m.T) == 0);
     {
+        /* the public function gives the same order */
         int same = 1;
-        for (t = 0; cc.order && t < frames; t++)
+        uint32_t *order = (uint32_t *)malloc(4 * (size_t)m.V);
+        CHECK(ml_encoder_vertex_order(m.V, m.tri, m.T, 0, NULL, order) == ML_OK);
+        CHECK(cc.order && memcmp(order, cc.order, 4 * (size_t)m.V) == 0);
+        for (t = 0; t < frames; t++)
             for (v = 0; v < m.V; v++)
-                if (memcmp(got + ((size_t)t * m.V + cc.order[v]) * 3, ref + ((size_t)t * m.V + v) * 3, 12)) same = 0;
+                if (memcmp(got + ((size_t)t * m.V + order[v]) * 3, ref + ((size_t)t * m.V + v) * 3, 12)) same = 0;
         CHECK_MSG(same, "reordered frames are not the coded permutation of the input");
+        CHECK(ml_encoder_vertex_order(m.V, m.tri, m.T, 1, NULL, order) == ML_OK);
+        for (v = 0; v < m.V; v++) if (order[v] != v) same = 0;
+        CHECK_MSG(same, "the order of a triangle-list stream is the identity");
+        v = m.tri[0];
+        m.tri[0] = m.V;
+        CHECK(ml_encoder_vertex_order(m.V, m.tri, m.T, 0, NULL, order) == ML_ERR_INVALID_ARGUMENT);
+        m.tri[0] = v;
+        free(order);
     }
     ml_conn_coded_free(&cc, &a);
     ml_buffer_free(&scratch);

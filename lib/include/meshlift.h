@@ -232,6 +232,17 @@ uint32_t ml_encoder_frames_pending(const ml_encoder *encoder);
 /* Frees the encoder. Accepts NULL. */
 void ml_encoder_destroy(ml_encoder *encoder);
 
+/* The vertex order the encoder gives a mesh: order[v] (vertex_count entries) is the
+ * index input vertex v has in a stream encoded with `reorder`, i.e. the connectivity
+ * coder's traversal order (the order the geometry is coded in either way); the
+ * identity for meshes coded as a triangle list (not an oriented manifold, no
+ * triangles, or `triangle_list` set: pass that flag here too). For remapping other
+ * per-vertex data to a reordered stream. allocator may be NULL (malloc/free).
+ * Errors: ML_ERR_INVALID_ARGUMENT (NULL pointers, vertex_count 0, an index out of
+ * range), ML_ERR_OUT_OF_MEMORY. */
+ml_status ml_encoder_vertex_order(uint32_t vertex_count, const uint32_t *triangles, uint32_t triangle_count,
+                                  int triangle_list, const ml_allocator *allocator, uint32_t *order);
+
 /* ---------------------------------------------------------------- decoder */
 
 /* Called by the decoder for every chunk it has read and verified, in stream order:

@@ -276,3 +276,26 @@ ml_status ml_conn_decode(const uint8_t *payload, uint32_t size, uint32_t vertex_
     ml_conn_decoded_free(&res, a);
     return st;
 }
+
+ml_status ml_encoder_vertex_order(uint32_t vertex_count, const uint32_t *triangles, uint32_t triangle_count,
+                                  int triangle_list, const ml_allocator *allocator, uint32_t *order)
+{
+    ml_allocator a;
+    ml_buffer scratch;
+    ml_conn_coded res;
+    ml_status st;
+    uint64_t i;
+    if (!order || vertex_count == 0 || (triangle_count && !triangles)) return ML_ERR_INVALID_ARGUMENT;
+    if (allocator && (allocator->alloc == NULL) != (allocator->free == NULL)) return ML_ERR_INVALID_ARGUMENT;
+    for (i = 0; i < 3 * (uint64_t)triangle_count; i++)
+        if (triangles[i] >= vertex_count) return ML_ERR_INVALID_ARGUMENT;
+    a = ml_allocator_resolve(allocator);
+    ml_buffer_init(&scratch, &a);
+    st = ml_conn_encode_mesh(triangles, triangle_count, vertex_count, triangle_list != 0, 1, &scratch, &res, &a);
+    if (st == ML_OK) {
+        for (i = 0; i < vertex_count; i++) order[i] = res.order ? res.order[i] : (uint32_t)i;
+        ml_conn_coded_free(&res, &a);
+    }
+    ml_buffer_free(&scratch);
+    return st;
+}
