@@ -139,6 +139,27 @@ fuzz: setup
 	  grep -E '^stat::number_of_executed_units' $(FUZZ_B)/$$t.log; \
 	done
 
+# Line and region coverage of the library by the fuzz corpora (committed seeds and
+# whatever `make fuzz` kept under build/fuzz/corpus): each harness with a plain main
+# (fuzz/standalone_main.c) and clang's source-based coverage, then llvm-cov's report.
+.PHONY: fuzz-coverage
+fuzz-coverage:
+	@mkdir -p $(FUZZ_B)/cov
+	@rm -f $(FUZZ_B)/cov/*.profraw
+	@set -e; for t in $(FUZZ_NAMES); do \
+	  $(FUZZ_CC) -std=c99 -O1 -fprofile-instr-generate -fcoverage-mapping -Ilib/include -Ilib/src \
+	    fuzz/fuzz_$$t.c fuzz/standalone_main.c $(LIB_SRC) $(LDLIBS) -o $(FUZZ_B)/cov/$$t; \
+	  find fuzz/corpus/$$t $(FUZZ_B)/corpus/$$t -type f 2>/dev/null | \
+	    LLVM_PROFILE_FILE=$(FUZZ_B)/cov/$$t-%p.profraw xargs -r -n 200 $(FUZZ_B)/cov/$$t; \
+	  llvm-profdata merge -sparse $(FUZZ_B)/cov/$$t-*.profraw -o $(FUZZ_B)/cov/$$t.profdata; \
+	  echo "fuzz-coverage: $$t"; \
+	  llvm-cov report $(FUZZ_B)/cov/$$t -instr-profile=$(FUZZ_B)/cov/$$t.profdata $(LIB_SRC) | tail -1; \
+	done; \
+	llvm-profdata merge -sparse $(FUZZ_B)/cov/*-*.profraw -o $(FUZZ_B)/cov/all.profdata; \
+	echo "fuzz-coverage: all harnesses, per file"; \
+	llvm-cov report $(FUZZ_B)/cov/decode $(patsubst %,-object %,$(filter-out $(FUZZ_B)/cov/decode,$(FUZZ_NAMES:%=$(FUZZ_B)/cov/%))) \
+	  -instr-profile=$(FUZZ_B)/cov/all.profdata $(LIB_SRC)
+
 demo: setup
 	$(MAKE) all
 	sh tools/demo.sh $(B)
