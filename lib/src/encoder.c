@@ -378,6 +378,10 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
             src->scratch = e->ordered;
             src->scratch2 = e->ordered + V;
             src->adj = &e->adj;
+            /* passes that trust the estimates (the analysis and its second pass) price
+             * every vertex; the others correct with the real coded size or only need
+             * the slopes */
+            src->exact = spacing == 1;
             src->cost_table = e->cost_table;
             src->arrays = e->arrays[i];
             src->n_arrays = b == 0 ? 1 : lay->high_count[b];
@@ -496,7 +500,7 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
                           const ml_gop_frames *fr, uint32_t first_frame, uint32_t g)
 {
     double band_weight[ML_MAX_LEVELS + 1];
-    int per_frame;
+    int per_frame, plan_rate = 0;
     const uint32_t n = 3 * (e->config.levels + 1);
     uint32_t choice[3 * (ML_MAX_LEVELS + 1)], b, a;
     double wt[3 * (ML_MAX_LEVELS + 1)];
@@ -595,7 +599,8 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
             memcpy(choice, choice_high, sizeof(choice_high));
             r = r_high;
         }
-        e->plan_used += e->plan.by_rate ? r.bits : r.wsse;
+        if (!e->plan.by_rate) e->plan_used += r.wsse;
+        plan_rate = e->plan.by_rate;   /* the real coded size is added below */
         break;
     }
     case ML_TARGET_LAMBDA: {
@@ -621,7 +626,9 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
     }
     note_lambda(e, r.lambda);
     apply_choice(e, choice, h);
-    return encode_gop_payload(e, h, lay, fr);
+    s = encode_gop_payload(e, h, lay, fr);
+    if (plan_rate) e->plan_used += 8.0 * (double)(e->chunk.size + ML_CHUNK_OVERHEAD);
+    return s;
 }
 
 /* The work bound of spec/format.md section 13: a GOPD whose n_g * (V + T) is out of

@@ -88,7 +88,7 @@ static uint32_t sample_every(uint32_t len)
 static double array_cost(const ml_rd_source *src, ml_coef_model *model, const int32_t *x, uint32_t step,
                          uint32_t rounding, int chain)
 {
-    const uint32_t every = sample_every(src->len), span = ML_RD_BLOCK * every;
+    const uint32_t every = src->exact ? 1 : sample_every(src->len), span = ML_RD_BLOCK * every;
     /* an estimate: a reciprocal instead of the coder's exact division (a value
      * landing in the neighbouring bin now and then does not change the cost) */
     const double inv = 1.0 / (double)step;

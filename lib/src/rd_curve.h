@@ -42,6 +42,7 @@ typedef struct ml_rd_source {
     uint32_t n_sorted;                  /* one for the subband, or one per array, */
     const double *sorted_scale;         /* each scaled (NULL: all 1) */
     const float *cost_table;
+    int exact;                    /* price every vertex (no block sampling) */
 } ml_rd_source;
 
 /* Simulates the rate of candidate k exactly (if not done yet). */
