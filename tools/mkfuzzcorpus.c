@@ -48,21 +48,28 @@ static void put_file(const char *target, const char *name, const unsigned char *
     fclose(f);
 }
 
-/* A gx*gy sheet waving and drifting over `frames` frames. */
-static int encode(uint32_t gx, uint32_t gy, uint32_t frames, const ml_encoder_config *base, blob *out)
+/* A gx*gy grid waving and drifting over `frames` frames; topology 0: a sheet,
+ * 1: a cylinder (x wraps), 2: a torus (x and y wrap: the valence coder's merges),
+ * 3: two sheets side by side (two components). *T receives the triangle count. */
+static int encode(uint32_t gx, uint32_t gy, uint32_t frames, const ml_encoder_config *base, blob *out,
+                  int topology, uint32_t *Tout)
 {
     const uint32_t V = gx * gy;
-    uint32_t *tri = (uint32_t *)malloc(sizeof(uint32_t) * 6 * V), T = 0, x, y, t, v;
+    uint32_t *tri = (uint32_t *)malloc(sizeof(uint32_t) * 6 * V + 4), T = 0, x, y, t, v;
     float *xyz = (float *)malloc(sizeof(float) * 3 * V);
     ml_encoder_config c = *base;
     ml_encoder *e;
     ml_status s;
-    for (y = 0; y + 1 < gy; y++)
-        for (x = 0; x + 1 < gx; x++) {
-            uint32_t q = y * gx + x;
-            tri[3 * T] = q; tri[3 * T + 1] = q + 1; tri[3 * T + 2] = q + gx; T++;
-            tri[3 * T] = q + 1; tri[3 * T + 1] = q + gx + 1; tri[3 * T + 2] = q + gx; T++;
+    const uint32_t xe = topology == 1 || topology == 2 ? gx : gx - 1, ye = topology == 2 ? gy : gy - 1;
+    for (y = 0; y < ye; y++)
+        for (x = 0; x < xe; x++) {
+            uint32_t x1 = (x + 1) % gx, y1 = (y + 1) % gy;
+            uint32_t a = y * gx + x, b = y * gx + x1, cc = y1 * gx + x, d = y1 * gx + x1;
+            if (topology == 3 && x == gx / 2 - 1) continue;   /* a gap between two halves */
+            tri[3 * T] = a; tri[3 * T + 1] = b; tri[3 * T + 2] = cc; T++;
+            tri[3 * T] = b; tri[3 * T + 1] = d; tri[3 * T + 2] = cc; T++;
         }
+    *Tout = T;
     c.write = blob_write;
     c.write_user = out;
     s = ml_encoder_create(&c, V, tri, T, &e);
@@ -122,18 +129,23 @@ int main(int argc, char **argv)
 {
     /* conn: 0 the encoder's choice (the valence coder for these sheets), 1 the
      * traversal order (no permutation), 2 the triangle list */
-    static const struct { uint32_t gx, gy, frames; ml_filter filter; uint32_t levels, K; int lossless; float q; int conn; } cfg[] = {
-        { 4, 3, 20, ML_FILTER_4_2, 4, 8, 0, 50, 0 },
-        { 3, 3, 17, ML_FILTER_2_2, 2, 2, 1, 0, 1 },
-        { 5, 4, 9, ML_FILTER_6_2, 5, 0, 0, 30, 2 },
-        { 4, 4, 6, ML_FILTER_2_0, 1, 1, 0, 80, 0 },
-        { 2, 2, 40, ML_FILTER_4_2, 3, 3, 1, 0, 0 },
-        { 3, 2, 1, ML_FILTER_4_2, 4, 8, 0, 50, 2 },
-        { 3, 3, 0, ML_FILTER_4_2, 4, 8, 0, 50, 0 },
-        { 6, 5, 12, ML_FILTER_4_2, 0, 4, 1, 0, 1 },
-        { 4, 3, 33, ML_FILTER_6_2, 8, 0, 0, 10, 0 },
-        { 7, 6, 10, ML_FILTER_4_2, 2, 2, 0, 60, 2 },
-        { 7, 6, 10, ML_FILTER_4_2, 2, 2, 0, 60, 0 },
+    static const struct { uint32_t gx, gy, frames; ml_filter filter; uint32_t levels, K; int lossless; float q; int conn, topo; } cfg[] = {
+        { 6, 5, 8, ML_FILTER_4_2, 2, 2, 0, 50, 0, 2 },    /* torus */
+        { 7, 4, 6, ML_FILTER_4_2, 1, 0, 1, 0, 0, 1 },     /* cylinder */
+        { 8, 3, 5, ML_FILTER_2_2, 2, 1, 0, 40, 1, 2 },    /* torus, traversal order */
+        { 8, 4, 5, ML_FILTER_4_2, 2, 0, 0, 50, 0, 3 },    /* two components */
+        { 9, 9, 4, ML_FILTER_4_2, 2, 0, 0, 50, 0, 0 },    /* a larger sheet */
+        { 4, 3, 20, ML_FILTER_4_2, 4, 8, 0, 50, 0, 0 },
+        { 3, 3, 17, ML_FILTER_2_2, 2, 2, 1, 0, 1, 0 },
+        { 5, 4, 9, ML_FILTER_6_2, 5, 0, 0, 30, 2, 0 },
+        { 4, 4, 6, ML_FILTER_2_0, 1, 1, 0, 80, 0, 0 },
+        { 2, 2, 40, ML_FILTER_4_2, 3, 3, 1, 0, 0, 0 },
+        { 3, 2, 1, ML_FILTER_4_2, 4, 8, 0, 50, 2, 0 },
+        { 3, 3, 0, ML_FILTER_4_2, 4, 8, 0, 50, 0, 0 },
+        { 6, 5, 12, ML_FILTER_4_2, 0, 4, 1, 0, 1, 0 },
+        { 4, 3, 33, ML_FILTER_6_2, 8, 0, 0, 10, 0, 0 },
+        { 7, 6, 10, ML_FILTER_4_2, 2, 2, 0, 60, 2, 0 },
+        { 7, 6, 10, ML_FILTER_4_2, 2, 2, 0, 60, 0, 0 },
     };
     unsigned i;
     int n = 0;
@@ -147,15 +159,16 @@ int main(int argc, char **argv)
         ml_encoder_config c;
         blob b = { NULL, 0, 0 };
         char name[64];
+        uint32_t T = 0;
         ml_encoder_config_default(&c);
         c.filter = cfg[i].filter; c.levels = cfg[i].levels; c.segment_gops = cfg[i].K;
         c.lossless = cfg[i].lossless; c.quality = cfg[i].q;
         c.reorder = cfg[i].conn == 1;
         c.triangle_list = cfg[i].conn == 2;
         if (i % 2) c.frame_count = cfg[i].frames;
-        if (!encode(cfg[i].gx, cfg[i].gy, cfg[i].frames, &c, &b)) { fprintf(stderr, "encode %u failed\n", i); return 1; }
+        if (!encode(cfg[i].gx, cfg[i].gy, cfg[i].frames, &c, &b, cfg[i].topo, &T)) { fprintf(stderr, "encode %u failed\n", i); return 1; }
         snprintf(name, sizeof(name), "enc%02u", i);
-        seed_stream(name, &b, cfg[i].gx * cfg[i].gy, 2 * (cfg[i].gx - 1) * (cfg[i].gy - 1), n++);
+        seed_stream(name, &b, cfg[i].gx * cfg[i].gy, T, n++);
         free(b.data);
     }
     /* the conformance vectors: version 1 streams exercise the older prediction */
