@@ -3,9 +3,10 @@
  * status and the same error offset.
  *
  * Input: byte 0 = n (low 4 bits; bit 4 set: keep the stream's CRCs as they are,
- * else repair them so mutations reach the parsers), then n piece sizes (each byte
- * b: a piece of b + 1 bytes, cycled; n = 0 means one byte at a time), then the
- * stream. */
+ * else repair them so mutations reach the parsers; bits 5-7 = k: memory limit
+ * 9216 + 1024 k^2 bytes, near the decoder's own needs, or the usual one for k = 0),
+ * then n piece sizes (each byte b: a piece of b + 1 bytes, cycled; n = 0 means one
+ * byte at a time), then the stream. */
 #include "fuzz_common.h"
 
 FUZZ_ENTRY(pieces)
@@ -22,6 +23,7 @@ FUZZ_ENTRY(pieces)
     buf = fuzz_copy(data + 1 + n, size - 1 - n);
     if (!(data[0] & 0x10)) fuzz_fix_crcs(buf, size - 1 - n);
     fuzz_decoder_config(&dc, NULL);
+    if (data[0] >> 5) dc.max_memory_bytes = 9216u + 1024u * (uint64_t)(data[0] >> 5) * (data[0] >> 5);
     fuzz_decode(&dc, buf, size - 1 - n, NULL, 0, 0, &whole);
     fuzz_decode(&dc, buf, size - 1 - n, n ? pieces : &one, n ? n : 1, 0, &split);
     if (whole.status != split.status || whole.frames != split.frames ||

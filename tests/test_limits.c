@@ -310,6 +310,91 @@ static void test_work_bound(void)
     anim_free(&a);
 }
 
+/* Decodes s in pieces of `piece` bytes (0: whole) under a memory limit. */
+static ml_status run_pieces(const unsigned char *s, size_t n, size_t piece, uint64_t limit, uint64_t *offset,
+                            uint32_t *frames, uint64_t *digest)
+{
+    ml_decoder_config dc;
+    ml_decoder *d;
+    ml_status st = ML_OK;
+    size_t pos = 0;
+    int32_t *g = NULL;
+    ml_stream_info info;
+    uint64_t h = 1469598103934665603ull;
+    uint32_t k = 0;
+    ml_decoder_config_default(&dc);
+    dc.max_memory_bytes = limit;
+    if (ml_decoder_create(&dc, &d) != ML_OK) return ML_ERR_INVALID_ARGUMENT;
+    while (pos < n && st == ML_OK) {
+        size_t used, want = piece && n - pos > piece ? piece : n - pos;
+        st = ml_decoder_push(d, s + pos, want, &used);
+        pos += used;
+        if (!g && ml_decoder_get_info(d, &info) == ML_OK) g = (int32_t *)malloc((size_t)info.vertex_count * 12);
+        while (g && ml_decoder_pull_frame_grid(d, g, NULL) == ML_OK) {
+            size_t i;
+            for (i = 0; i < (size_t)info.vertex_count * 3; i++) h = (h ^ (uint32_t)g[i]) * 1099511628211ull;
+            k++;
+        }
+    }
+    if (st == ML_OK) st = ml_decoder_finish(d);
+    *offset = ml_decoder_error_offset(d);
+    *frames = k;
+    *digest = h;
+    ml_decoder_destroy(d);
+    free(g);
+    return st;
+}
+
+/* However the input is split, a stream fails a memory limit the same way: same
+ * status, same offset, same frames before it. (The chunk buffer once grew by
+ * different steps when its bytes came in small pieces, so a limit near the
+ * decoder's needs gave ML_ERR_LIMIT for one split and not for another.) */
+static void test_limit_any_pieces(void)
+{
+    anim a;
+    ml_encoder_config c;
+    mem_out m = { 0, 0, 0 };
+    uint64_t limit;
+    int same = 1, limited = 0;
+    sc_buf s = { NULL, 0, 0 };
+    sc_chunks *ch = (sc_chunks *)malloc(sizeof(sc_chunks));
+    unsigned char *note = (unsigned char *)calloc(20000, 1);
+    anim_make(&a, 12, 9, 40, 0.3);
+    ml_encoder_config_default(&c);
+    c.segment_gops = 2;
+    CHECK(encode_anim(&a, c, &m) == ML_OK);
+    /* a 20000-byte ancillary chunk after HEAD: the chunk buffer's growth is then
+     * the decoder's peak */
+    CHECK(sc_split(m.data, m.size, ch));
+    sc_put(&s, m.data, ch->at[1]);
+    sc_chunk(&s, "note", note, 20000);
+    sc_put(&s, m.data + ch->at[1], m.size - ch->at[1]);
+    free(m.data);
+    m.data = s.data; m.size = s.size;
+    free(ch);
+    free(note);
+    for (limit = 8192; limit < (1u << 19); limit = limit * 33 / 32) {
+        uint64_t off[3], dig[3];
+        uint32_t fr[3];
+        ml_status st[3];
+        const size_t pieces[3] = { 0, 1, 7 };
+        int p;
+        for (p = 0; p < 3; p++) st[p] = run_pieces(m.data, m.size, pieces[p], limit, &off[p], &fr[p], &dig[p]);
+        if (st[0] == ML_ERR_LIMIT) limited++;
+        for (p = 1; p < 3; p++)
+            if (st[p] != st[0] || off[p] != off[0] || fr[p] != fr[0] || dig[p] != dig[0]) {
+                same = 0;
+                fprintf(stderr, "  limit %llu: whole %d at %llu (%u frames), pieces of %zu: %d at %llu (%u frames)\n",
+                        (unsigned long long)limit, (int)st[0], (unsigned long long)off[0], fr[0], pieces[p],
+                        (int)st[p], (unsigned long long)off[p], fr[p]);
+            }
+    }
+    CHECK_MSG(same, "a memory limit fails a stream the same way whatever the pieces");
+    CHECK(limited > 3);
+    free(m.data);
+    anim_free(&a);
+}
+
 /* Failing allocator: the k-th call (1-based) returns NULL; counts live blocks. */
 typedef struct failing { size_t calls, fail_at, live; } failing;
 static void *fail_alloc(void *u, size_t n)
@@ -398,5 +483,6 @@ int main(void)
     test_count_limits();
     test_work_bound();
     test_allocation_failures();
+    test_limit_any_pieces();
     TEST_MAIN_END("test_limits");
 }

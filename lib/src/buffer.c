@@ -16,20 +16,23 @@ void ml_buffer_free(ml_buffer *b)
 
 int ml_buffer_reserve(ml_buffer *b, size_t extra)
 {
-    size_t need, cap;
-    uint8_t *p;
+    size_t need;
     if (b->failed) return 0;
     if (extra > ((size_t)-1) - b->size) { b->failed = 1; return 0; }
     need = b->size + extra;
-    if (need <= b->capacity) return 1;
-    cap = b->capacity ? b->capacity : 256;
-    while (cap < need) cap = cap > ((size_t)-1) / 2 ? need : cap * 2;
-    p = (uint8_t *)ml_alloc_array(b->allocator, cap, 1);
-    if (!p) { b->failed = 1; return 0; }
-    if (b->size) memcpy(p, b->data, b->size);
-    ml_free(b->allocator, b->data);
-    b->data = p;
-    b->capacity = cap;
+    /* One doubling at a time, so the allocations a buffer makes depend only on the
+     * sizes it reaches, never on how its bytes were split into appends: the
+     * decoder's memory limit then fails the same way however the input arrives.
+     * (The steps before the content is appended copy only what is already held.) */
+    while (need > b->capacity) {
+        size_t cap = b->capacity ? (b->capacity > ((size_t)-1) / 2 ? need : b->capacity * 2) : 256;
+        uint8_t *p = (uint8_t *)ml_alloc_array(b->allocator, cap, 1);
+        if (!p) { b->failed = 1; return 0; }
+        if (b->size) memcpy(p, b->data, b->size);
+        ml_free(b->allocator, b->data);
+        b->data = p;
+        b->capacity = cap;
+    }
     return 1;
 }
 
