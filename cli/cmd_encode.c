@@ -41,9 +41,10 @@ static void print_usage(FILE *out)
             "                      (one of --quality, --lossless, --rate, --kg-error, --rmse)\n"
             "  --two-pass          with --rate, --kg-error or --rmse: read the input twice and\n"
             "                      use one rate-distortion slope for the whole sequence (the\n"
-            "                      default for a target when the input is a file)\n"
+            "                      default for --kg-error and --rmse when IN is a file)\n"
             "  --one-pass          with a target: stream, each GOP meeting the target as\n"
-            "                      frames arrive (the only way for standard input)\n"
+            "                      frames arrive (the default for --rate; the only way for\n"
+            "                      standard input)\n"
             "  --allocation A      rd (default: rate-distortion optimised steps) or rule\n"
             "                      (the first version's per-level rule, for comparison)\n"
             "  --filter N,M        temporal lifting filter: %s (default %s)\n"
@@ -521,10 +522,12 @@ int cmd_encode(int argc, char **argv)
     status = configure(&a, &config, &auto_bounds);
     if (status != CLI_EXIT_OK)
         return status;
-    /* A target on a file: two passes by default, since one slope for the whole
-     * sequence meets it with the fewest bits (up to 20% fewer than holding it on
-     * every GOP); standard input can only stream. */
-    if ((a.rate || a.kg_error || a.rmse) && !a.one_pass && strcmp(a.input, "-") != 0)
+    /* A quality target on a file: two passes by default, since one slope for the
+     * whole sequence meets it with the fewest bits (up to 20% fewer than holding it on
+     * every GOP, measured on samba at KG 1%). A rate target streams by default: per
+     * GOP on the real coded size it lands within 1%, two passes within 3%.
+     * Standard input can only stream. */
+    if ((a.kg_error || a.rmse) && !a.one_pass && strcmp(a.input, "-") != 0)
         a.two_pass = 1;
     return run_encode(&a, &config, auto_bounds);
 }
