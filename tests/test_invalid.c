@@ -1,6 +1,8 @@
 /* Invalid streams: every file of tests/vectors/invalid (tools/mkinvalid, one or a
  * few per rule of spec/format.md) is rejected with the status its MANIFEST names
- * and the byte offset it names, fed whole, byte by byte and in random pieces.
+ * and the byte offset it names, fed whole, byte by byte and in random pieces, and
+ * before failing delivers exactly the frames the stream cut at that offset gives
+ * (so no frame is made from a chunk that fails).
  * Then truncation: every prefix (each byte length) of three real encodes decodes
  * under the sanitizers to ML_ERR_TRUNCATED after an exact prefix of the frames,
  * never fewer than the frames of the segments whose last GOP arrived, and never
@@ -32,17 +34,20 @@ static unsigned char *slurp(const char *path, size_t *size)
     return p;
 }
 
-/* Decodes buf in pieces (0: whole; 1: bytes; else random 1..piece): final status
- * and the error offset. */
-static ml_status decode_status(const unsigned char *buf, size_t size, size_t piece, uint64_t *offset)
+/* Decodes buf in pieces (0: whole; 1: bytes; else random 1..piece): final status,
+ * the error offset, and the frames delivered (count and a digest of their grid). */
+static ml_status decode_status(const unsigned char *buf, size_t size, size_t piece, uint64_t *offset,
+                               uint32_t *frames, uint64_t *digest)
 {
     ml_decoder_config dc;
     ml_decoder *d;
     ml_status s = ML_OK, fs;
     size_t pos = 0;
     uint64_t seed = 12345;
-    float *f = NULL;
+    int32_t *f = NULL;
     ml_stream_info info;
+    uint64_t h = 1469598103934665603ull;
+    uint32_t n = 0;
     ml_decoder_config_default(&dc);
     if (ml_decoder_create(&dc, &d) != ML_OK) return ML_ERR_OUT_OF_MEMORY;
     while (pos < size) {
@@ -56,12 +61,19 @@ static ml_status decode_status(const unsigned char *buf, size_t size, size_t pie
         s = ml_decoder_push(d, buf + pos, want, &used);
         pos += used;
         if (s != ML_OK) break;
-        if (!f && ml_decoder_get_info(d, &info) == ML_OK) f = (float *)malloc((size_t)info.vertex_count * 12);
-        while (f && ml_decoder_pull_frame(d, f, NULL) == ML_OK) {}
+        if (!f && ml_decoder_get_info(d, &info) == ML_OK) f = (int32_t *)malloc((size_t)info.vertex_count * 12);
+        while (f && ml_decoder_pull_frame_grid(d, f, NULL) == ML_OK) {
+            size_t i;
+            for (i = 0; i < 3 * (size_t)info.vertex_count; i++) h = (h ^ (uint32_t)f[i]) * 1099511628211ull;
+            n++;
+        }
     }
     fs = ml_decoder_finish(d);
     if (s == ML_OK) s = fs;
+    while (f && ml_decoder_pull_frame_grid(d, f, NULL) == ML_OK) n++;   /* none expected */
     *offset = ml_decoder_error_offset(d);
+    *frames = n;
+    *digest = h;
     ml_decoder_destroy(d);
     free(f);
     return s;
@@ -88,12 +100,22 @@ static void test_vectors(void)
         buf = slurp(path, &size);
         CHECK_MSG(buf != NULL, "cannot read %s", path);
         if (!buf) continue;
-        for (p = 0; p < 3; p++) {
-            const size_t pieces[3] = { 0, 1, 61 };
-            uint64_t off = 0;
-            ml_status got = decode_status(buf, size, pieces[p], &off);
-            CHECK_MSG(got == want && off == want_off, "%s (pieces %zu): status %d (%s) offset %llu, expected %s at %llu",
-                      name, pieces[p], (int)got, ml_status_string(got), (unsigned long long)off, status, want_off);
+        {
+            /* the frames before the error: those of the stream cut at its offset */
+            uint64_t cut_off, cut_digest;
+            uint32_t cut_frames;
+            (void)decode_status(buf, want_off < size ? (size_t)want_off : size, 0, &cut_off, &cut_frames, &cut_digest);
+            for (p = 0; p < 3; p++) {
+                const size_t pieces[3] = { 0, 1, 61 };
+                uint64_t off = 0, digest;
+                uint32_t frames;
+                ml_status got = decode_status(buf, size, pieces[p], &off, &frames, &digest);
+                CHECK_MSG(got == want && off == want_off, "%s (pieces %zu): status %d (%s) offset %llu, expected %s at %llu",
+                          name, pieces[p], (int)got, ml_status_string(got), (unsigned long long)off, status, want_off);
+                CHECK_MSG(frames == cut_frames && digest == cut_digest,
+                          "%s (pieces %zu): %u frames before the error, the stream cut there gives %u%s", name,
+                          pieces[p], frames, cut_frames, frames == cut_frames ? " (different ones)" : "");
+            }
         }
         free(buf);
         n++;

@@ -233,12 +233,38 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
     return ML_OK;
 }
 
+/* The transform's input rings before a GOP takes its slots: a GOP that fails gives
+ * its slots back, so no frame is ever made from its partly decoded (or never
+ * written) coefficients; the frames the earlier GOPs make are still delivered. */
+typedef struct gop_mark { uint32_t low_end, high_end[ML_MAX_LEVELS]; } gop_mark;
+
+static ml_frame_ring *low_ring(ml_decoder *d)
+{
+    return d->info.levels ? &d->transform.stage[d->info.levels - 1].low_in : &d->transform.out;
+}
+
+static void mark_slots(ml_decoder *d, gop_mark *m)
+{
+    uint32_t j;
+    m->low_end = low_ring(d)->end;
+    for (j = 0; j < d->info.levels; j++) m->high_end[j] = d->transform.stage[j].high_in.end;
+}
+
+static ml_status forget_slots(ml_decoder *d, const gop_mark *m, ml_status s)
+{
+    uint32_t j;
+    low_ring(d)->end = m->low_end;
+    for (j = 0; j < d->info.levels; j++) d->transform.stage[j].high_in.end = m->high_end[j];
+    return s;
+}
+
 static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
     const uint32_t N = d->info.levels, G = d->gop_size, K = d->info.segment_gops;
     ml_gop_header h;
     ml_gop_layout lay;
     ml_gop_frames fr;
+    gop_mark mark;
     uint32_t data_offset, j, k, g, seg_len = 0;
     int last;
     ml_status s;
@@ -267,15 +293,17 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     if ((uint64_t)d->frames_total + h.frame_count > d->config.max_frames) return ML_ERR_LIMIT;
     if (last) seg_len = g * G + h.frame_count;
     ml_gop_layout_of(N, g, seg_len, &lay);
-    if (!ml_lift_inv_reserve(&d->transform, lay.high_count)) return slot_failure(d);
+    mark_slots(d, &mark);
+    if (!ml_lift_inv_reserve(&d->transform, lay.high_count)) return forget_slots(d, &mark, slot_failure(d));
     fr.low = ml_lift_inv_low_slot(&d->transform);
-    if (!fr.low) return slot_failure(d);
+    if (!fr.low) return forget_slots(d, &mark, slot_failure(d));
     for (j = 1; j <= N; j++)
         for (k = 0; k < lay.high_count[j]; k++)
-            if (!(fr.high[j][k] = ml_lift_inv_high_slot(&d->transform, j))) return slot_failure(d);
+            if (!(fr.high[j][k] = ml_lift_inv_high_slot(&d->transform, j)))
+                return forget_slots(d, &mark, slot_failure(d));
     s = ml_gop_decode(p + data_offset, size - data_offset, &h, &lay, &fr, d->info.vertex_count,
                       d->have_adj ? &d->adj : NULL);
-    if (s != ML_OK) return s;
+    if (s != ML_OK) return forget_slots(d, &mark, s);
     if (last) ml_lift_inv_end(&d->transform, seg_len);
     d->frames_total += h.frame_count;
     d->next_gop++;
