@@ -1,7 +1,8 @@
 /* Fuzz target: decode a whole buffer pushed in one piece, pulling float frames.
  * The decoder must never crash, leak or read outside the input (an exact-size heap
  * copy), give consecutive frame indices and a final status that is ML_OK or an
- * error, and stay within its memory limit. Inputs whose CRCs do not match are
+ * error, and stay within its memory limit. Before an error it delivers exactly
+ * the frames of the stream cut at the error's offset. Inputs whose CRCs do not match are
  * decoded a second time with them repaired, so mutations reach every parser. */
 #include "fuzz_common.h"
 
@@ -16,6 +17,16 @@ static void decode_one(const uint8_t *buf, size_t size)
     FUZZ_CHECK(counter.live == 0 && counter.blocks == 0);
     FUZZ_CHECK(counter.peak <= FUZZ_MAX_MEMORY);
     if (r.status == ML_OK) FUZZ_CHECK(r.have_info);
+    /* a chunk that fails gives no frame of its own: the frames before the error
+     * are exactly those of the stream cut where the error lies */
+    if (r.status < 0 && r.status != ML_ERR_TRUNCATED && r.status != ML_ERR_LIMIT && r.error_offset < size) {
+        fuzz_result cut;
+        fuzz_decoder_config(&dc, NULL);
+        fuzz_decode(&dc, buf, (size_t)r.error_offset, NULL, 0, 1, &cut);
+        FUZZ_CHECK(cut.frames == r.frames);
+        FUZZ_CHECK(r.frames == 0 || memcmp(cut.digest, r.digest, r.frames * sizeof(uint64_t)) == 0);
+        fuzz_result_free(&cut);
+    }
 #ifdef FUZZ_REPLAY
     if (getenv("FUZZ_VERBOSE"))
         fprintf(stderr, "decode: %zu bytes -> status %d, %u frames, peak %zu bytes\n", size, (int)r.status, r.frames, counter.peak);
