@@ -59,7 +59,8 @@ typedef enum ml_status {
     ML_ERR_TRUNCATED = -9,        /* input ended inside a chunk or before the end chunk */
     ML_ERR_LIMIT = -10,           /* the stream exceeds a limit of the decoder config */
     ML_ERR_RANGE = -11,           /* encoder: a coordinate is NaN/infinite or too far off the grid */
-    ML_ERR_TRAILING_DATA = -12    /* bytes follow the end chunk */
+    ML_ERR_TRAILING_DATA = -12,   /* bytes follow the end chunk */
+    ML_ERR_ABORTED = -13          /* decoder: the on_ancillary callback asked to stop */
 } ml_status;
 
 /* Returns a static, human-readable description of a status. Never NULL. */
@@ -225,6 +226,18 @@ ml_status ml_encoder_analysis_lambda(const ml_encoder *encoder, ml_target target
 ml_status ml_encoder_analysis_plan(const ml_encoder *encoder, ml_target target, double value,
                                    ml_rd_plan *plan);
 
+/* Adds an application chunk to the stream: an ancillary chunk (type: four ASCII
+ * letters or digits, the first not an upper-case letter; not `fill`) with `size`
+ * bytes of payload, copied. Decoders that do not know the type skip it; ours hands
+ * it to ml_decoder_config.on_ancillary. Chunks added before the first frame are
+ * written right after the connectivity chunk, in the order added, and counted in
+ * the stream's rate (ML_TARGET_RATE budgets around them); chunks added later are
+ * written at once, between GOP chunks, and not budgeted. In an analysis_only
+ * encoder they are only counted. Errors: ML_ERR_INVALID_ARGUMENT (a bad type,
+ * size above 2^32 - 17, data NULL with size > 0), ML_ERR_STATE (after finish or an
+ * error), ML_ERR_WRITE, ML_ERR_OUT_OF_MEMORY. */
+ml_status ml_encoder_add_chunk(ml_encoder *encoder, const char type[4], const void *data, size_t size);
+
 /* Frames pushed so far whose GOP chunk has not been written yet (the encoder's
  * latency at this moment). */
 uint32_t ml_encoder_frames_pending(const ml_encoder *encoder);
@@ -251,6 +264,13 @@ ml_status ml_encoder_vertex_order(uint32_t vertex_count, const uint32_t *triangl
 typedef void (*ml_chunk_fn)(void *user, const char type[4], uint64_t offset,
                             uint32_t payload_size);
 
+/* Called with the payload of every verified ancillary chunk the decoder does not
+ * interpret itself (application chunks, ml_encoder_add_chunk), in stream order; the
+ * payload is valid during the call only. Return 0 to go on, nonzero to stop the
+ * stream with ML_ERR_ABORTED. */
+typedef int (*ml_ancillary_fn)(void *user, const char type[4], const void *payload,
+                               uint32_t payload_size);
+
 typedef struct ml_decoder_config {
     ml_allocator allocator;
     ml_chunk_fn on_chunk;      /* optional */
@@ -268,7 +288,10 @@ typedef struct ml_decoder_config {
                                 * read, triangles, the transform window); an
                                 * allocation that would pass it fails the stream with
                                 * ML_ERR_LIMIT instead. Default 1<<30 (1 GiB) */
-    uint8_t reserved[52];      /* must be zero */
+    ml_ancillary_fn on_ancillary; /* optional: application chunks' payloads. A nonzero
+                                * return fails the stream with ML_ERR_ABORTED */
+    void *ancillary_user;
+    uint8_t reserved[36];      /* must be zero */
 } ml_decoder_config;
 
 typedef struct ml_decoder ml_decoder;

@@ -340,7 +340,10 @@ static ml_status dispatch_chunk(ml_decoder *d)
     if (memcmp(t, "CONN", 4) == 0) return on_conn(d, p, n);
     if (memcmp(t, "GOPD", 4) == 0) return on_gop(d, p, n);
     if (memcmp(t, "TAIL", 4) == 0) return on_tail(d, p, n);
-    return ml_chunk_is_critical(t) ? ML_ERR_UNSUPPORTED : ML_OK;
+    if (ml_chunk_is_critical(t)) return ML_ERR_UNSUPPORTED;
+    if (d->config.on_ancillary && memcmp(t, ML_FILL_TYPE, 4) != 0 &&
+        d->config.on_ancillary(d->config.ancillary_user, t, p, n) != 0) return ML_ERR_ABORTED;
+    return ML_OK;
 }
 
 static ml_status process_chunk(ml_decoder *d)

@@ -53,6 +53,8 @@ struct ml_encoder {
     int32_t *grid_frame;      /* one frame on the grid */
     int32_t *scratch;
     ml_buffer chunk;
+    ml_buffer app_chunks;     /* application chunks added before the stream started:
+                               * type (4), size (u32), payload, one after another */
     uint32_t step[ML_MAX_LEVELS + 1];   /* the rule's steps (ML_ALLOCATION_RULE) */
     uint32_t fixed_step[ML_MAX_LEVELS + 1][3]; /* ML_ALLOCATION_FIXED */
 
@@ -187,6 +189,7 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     e->gop_size = 1u << config->levels;
     W = 3 * (size_t)vertex_count;
     ml_buffer_init(&e->chunk, &e->allocator);
+    ml_buffer_init(&e->app_chunks, &e->allocator);
     e->triangles = (uint32_t *)ml_alloc_array(&e->allocator, 3 * (size_t)triangle_count, sizeof(uint32_t));
     e->grid_frame = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
     e->scratch = (int32_t *)ml_alloc_array(&e->allocator, W + vertex_count, sizeof(int32_t));
@@ -229,6 +232,7 @@ void ml_encoder_destroy(ml_encoder *e)
     a = e->allocator;
     ml_lift_fwd_free(&e->transform);
     ml_buffer_free(&e->chunk);
+    ml_buffer_free(&e->app_chunks);
     ml_free(&a, e->triangles);
     ml_free(&a, e->vertex_order);
     ml_free(&a, e->permuted);
@@ -251,6 +255,49 @@ static ml_status write_chunk(ml_encoder *e, const char *type)
     if (e->config.analysis_only) return ML_OK;
     if (e->chunk.size > 0xFFFFFFFFu - 16) return ML_ERR_OUT_OF_MEMORY;
     return ml_chunk_write(e->config.write, e->config.write_user, type, e->chunk.data, (uint32_t)e->chunk.size);
+}
+
+/* The application chunks queued before the stream started, after CONN; their
+ * bytes join the fixed part of the rate. */
+static ml_status write_app_chunks(ml_encoder *e)
+{
+    size_t pos = 0;
+    while (pos + 8 <= e->app_chunks.size) {
+        const uint8_t *rec = e->app_chunks.data + pos;
+        const uint32_t size = ml_get_u32(rec + 4);
+        char type[4];
+        memcpy(type, rec, 4);
+        if (!e->config.analysis_only) {
+            ml_status s = ml_chunk_write(e->config.write, e->config.write_user, type, rec + 8, size);
+            if (s != ML_OK) return s;
+        }
+        e->fixed_bits += 8.0 * ((double)size + ML_CHUNK_OVERHEAD);
+        pos += 8 + (size_t)size;
+    }
+    ml_buffer_free(&e->app_chunks);
+    ml_buffer_init(&e->app_chunks, &e->allocator);
+    return ML_OK;
+}
+
+ml_status ml_encoder_add_chunk(ml_encoder *e, const char type[4], const void *data, size_t size)
+{
+    if (!e || !type || (size && !data)) return ML_ERR_INVALID_ARGUMENT;
+    if (!ml_chunk_type_valid(type) || ml_chunk_is_critical(type) || memcmp(type, ML_FILL_TYPE, 4) == 0)
+        return ML_ERR_INVALID_ARGUMENT;
+    if (size > 0xFFFFFFFFu - 16) return ML_ERR_INVALID_ARGUMENT;
+    if (e->error) return ML_ERR_STATE;
+    if (e->finished) return ML_ERR_STATE;
+    if (e->started) {
+        ml_status s = ML_OK;
+        if (!e->config.analysis_only)
+            s = ml_chunk_write(e->config.write, e->config.write_user, type, (const uint8_t *)data, (uint32_t)size);
+        return s == ML_OK ? ML_OK : fail(e, s);
+    }
+    if (!ml_buffer_reserve(&e->app_chunks, 8 + size)) return ML_ERR_OUT_OF_MEMORY;
+    ml_buffer_append(&e->app_chunks, type, 4);
+    ml_buffer_append_u32(&e->app_chunks, (uint32_t)size);
+    ml_buffer_append(&e->app_chunks, data, size);
+    return ML_OK;
 }
 
 /* Signature, HEAD and CONN, once the grid is known. */
@@ -315,6 +362,7 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     if ((s = write_chunk(e, "CONN")) != ML_OK) return s;
     e->fixed_bits = 8.0 * (double)(ML_SIGNATURE_SIZE + 2 * ML_CHUNK_OVERHEAD + ML_HEAD_SIZE + e->chunk.size
                                    + ML_CHUNK_OVERHEAD + 8);
+    if ((s = write_app_chunks(e)) != ML_OK) return s;
     e->started = 1;
     return ML_OK;
 }

@@ -28,6 +28,7 @@ const char *ml_status_string(ml_status s)
     case ML_ERR_LIMIT: return "stream exceeds a decoder limit";
     case ML_ERR_RANGE: return "coordinate not finite or too far outside the grid";
     case ML_ERR_TRAILING_DATA: return "data after the end chunk";
+    case ML_ERR_ABORTED: return "stopped by the application chunk callback";
     }
     return "unknown status";
 }
