@@ -139,6 +139,9 @@ typedef struct fuzz_result {
     uint64_t error_offset;
     int have_info;
     ml_stream_info info;
+    int resilient;             /* indices may jump over frames lost to damage */
+    uint32_t next_index;       /* the least index the next frame may have */
+    uint32_t frames_lost, damages;
 } fuzz_result;
 
 static void fuzz_result_free(fuzz_result *r) { free(r->digest); memset(r, 0, sizeof(*r)); }
@@ -153,7 +156,10 @@ static ml_status fuzz_pull_all(ml_decoder *d, fuzz_result *r, uint32_t V, int as
         ml_status s = as_float ? ml_decoder_pull_frame(d, xyz, &idx) : ml_decoder_pull_frame_grid(d, grid, &idx);
         uint64_t h = 1469598103934665603ull;
         if (s != ML_OK) return s;
-        FUZZ_CHECK(idx == r->frames);
+        if (r->resilient) FUZZ_CHECK(idx >= r->next_index);
+        else FUZZ_CHECK(idx == r->frames);
+        r->next_index = idx + 1;
+        h = fuzz_hash(h, &idx, sizeof(idx));
         h = as_float ? fuzz_hash(h, xyz, (size_t)V * 3 * sizeof(float))
                      : fuzz_hash(h, grid, (size_t)V * 3 * sizeof(int32_t));
         if (r->frames == r->cap) {
@@ -182,6 +188,7 @@ static void fuzz_decode(const ml_decoder_config *dc, const uint8_t *buf, size_t 
     int32_t *grid = NULL;
     float *xyz = NULL;
     memset(r, 0, sizeof(*r));
+    r->resilient = dc->resilient;
     r->status = ml_decoder_create(dc, &d);
     if (r->status != ML_OK) { FUZZ_CHECK(d == NULL); return; }
     while (pos < size) {
@@ -227,9 +234,13 @@ static void fuzz_decode(const ml_decoder_config *dc, const uint8_t *buf, size_t 
     }
     if (grid) {
         ps = fuzz_pull_all(d, r, V, as_float, grid, xyz);
-        if (s == ML_OK) FUZZ_CHECK(ps == ML_END);
+        if (s == ML_OK && r->resilient && ps < 0) s = ps;  /* held input decoded after finish */
+        else if (s == ML_OK) FUZZ_CHECK(ps == ML_END);
         else FUZZ_CHECK(ps == s);
     }
+    r->frames_lost = ml_decoder_frames_lost(d);
+    r->damages = ml_decoder_damage_count(d);
+    if (!r->resilient) FUZZ_CHECK(r->frames_lost == 0 && r->damages == 0);
     r->status = s;
     r->error_offset = ml_decoder_error_offset(d);
     FUZZ_CHECK(s == ML_OK || s < 0);

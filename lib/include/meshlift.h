@@ -271,6 +271,22 @@ typedef void (*ml_chunk_fn)(void *user, const char type[4], uint64_t offset,
 typedef int (*ml_ancillary_fn)(void *user, const char type[4], const void *payload,
                                uint32_t payload_size);
 
+/* Resilient decoding (ml_decoder_config.resilient): what was lost to damaged data.
+ * Reported once decoding has resumed past the damage (at the next segment, or at the
+ * end chunk), or at finish when it never resumed. */
+typedef struct ml_damage {
+    ml_status status;          /* what was wrong first: ML_ERR_BAD_CRC, ML_ERR_CORRUPT, ... */
+    char chunk_type[4];        /* the type field of the first damaged chunk, as read */
+    uint64_t offset;           /* byte offset of that chunk's start in the input */
+    uint64_t resume_offset;    /* where decoding resumed (the end of input if it did not) */
+    uint32_t first_frame;      /* the frames lost: first_frame .. first_frame + frame_count - 1 */
+    uint32_t frame_count;      /* 0 when nothing was lost (a damaged application chunk), or
+                                * when the number is unknown (no end chunk, frame count
+                                * not in the header) */
+} ml_damage;
+
+typedef void (*ml_damage_fn)(void *user, const ml_damage *damage);
+
 typedef struct ml_decoder_config {
     ml_allocator allocator;
     ml_chunk_fn on_chunk;      /* optional */
@@ -291,7 +307,17 @@ typedef struct ml_decoder_config {
     ml_ancillary_fn on_ancillary; /* optional: application chunks' payloads. A nonzero
                                 * return fails the stream with ML_ERR_ABORTED */
     void *ancillary_user;
-    uint8_t reserved[36];      /* must be zero */
+    /* Nonzero: damaged data after the connectivity chunk (a CRC mismatch, a chunk that
+     * breaks a rule, a garbled chunk header) does not stop the stream: the decoder
+     * delivers every frame it can reconstruct before the damage, skips to the next
+     * segment's first GOP chunk (finding it byte by byte if chunk lengths are damaged),
+     * reports the frames lost through on_damage, and goes on. Frame indices then jump
+     * over the lost frames. Limits, unsupported features and damage to the header or
+     * connectivity still stop the stream. Default 0. */
+    int resilient;
+    ml_damage_fn on_damage;    /* optional: each damage, once its extent is known */
+    void *damage_user;
+    uint8_t reserved[12];      /* must be zero */
 } ml_decoder_config;
 
 typedef struct ml_decoder ml_decoder;
@@ -371,13 +397,26 @@ ml_status ml_decoder_pull_frame_grid(ml_decoder *decoder, int32_t *xyz, uint32_t
 
 /* Declares the end of input. Returns ML_OK if the stream was complete, else the
  * reason it is not (ML_ERR_TRUNCATED when input stopped inside a chunk or before the
- * end chunk). Frames already reconstructible can still be pulled afterwards. */
+ * end chunk). Frames already reconstructible can still be pulled afterwards. In
+ * resilient mode the decoder may still hold input it is resynchronising on; then
+ * finish returns ML_OK and the verdict is what pull gives after the last frame
+ * (ML_END or the error), as it always is. */
 ml_status ml_decoder_finish(ml_decoder *decoder);
 
 /* Byte offset in the input where the last error lies, for messages: the start of
  * the chunk that failed; for a truncation, the start of the unfinished chunk (or
  * the end of input when it stopped between chunks); 0 for a bad signature. */
 uint64_t ml_decoder_error_offset(const ml_decoder *decoder);
+
+/* The type of the chunk where the last error lies, as a NUL-terminated string of 4
+ * characters (bytes outside ASCII letters and digits shown as '?'), or "" when the
+ * error is not in a chunk (signature, end of input between chunks). */
+const char *ml_decoder_error_chunk(const ml_decoder *decoder);
+
+/* Resilient decoding: the frames lost to damage so far (those reported through
+ * on_damage), and the number of damages reported. */
+uint32_t ml_decoder_frames_lost(const ml_decoder *decoder);
+uint32_t ml_decoder_damage_count(const ml_decoder *decoder);
 
 /* Frees the decoder. Accepts NULL. */
 void ml_decoder_destroy(ml_decoder *decoder);

@@ -80,6 +80,36 @@ void ml_chunk_reader_init(ml_chunk_reader *r, const ml_allocator *a, uint32_t ma
 
 void ml_chunk_reader_free(ml_chunk_reader *r) { ml_buffer_free(&r->payload); }
 
+int ml_chunk_reader_take_failed(const ml_chunk_reader *r, ml_buffer *out)
+{
+    const uint64_t total = r->offset - r->chunk_offset;
+    uint8_t head[8];
+    uint64_t rest;
+    size_t from_payload;
+    if (total < 8) return 1;   /* nothing beyond a partial header */
+    ml_put_u32(head, r->length);
+    memcpy(head + 4, r->type, 4);
+    ml_buffer_append(out, head + 1, 7);
+    rest = total - 8;
+    from_payload = rest < r->payload.size ? (size_t)rest : r->payload.size;
+    if (from_payload) ml_buffer_append(out, r->payload.data, from_payload);
+    rest -= from_payload;
+    /* the CRC bytes, still in head[] when the CRC did not match */
+    if (rest > 0) ml_buffer_append(out, r->head, rest > 4 ? 4 : (size_t)rest);
+    return !out->failed;
+}
+
+void ml_chunk_reader_restart(ml_chunk_reader *r, uint64_t offset)
+{
+    const ml_allocator *a = r->payload.allocator;
+    r->state = ML_CHUNK_HEADER;
+    r->head_fill = 0;
+    ml_buffer_free(&r->payload);   /* a damaged length may have made it huge */
+    ml_buffer_init(&r->payload, a);
+    r->offset = offset;
+    r->chunk_offset = offset;
+}
+
 int ml_chunk_reader_at_boundary(const ml_chunk_reader *r)
 {
     return r->state == ML_CHUNK_HEADER && r->head_fill == 0;

@@ -62,6 +62,13 @@ void ml_chunk_reader_free(ml_chunk_reader *r);
  * type, length over the limit, out of memory). */
 ml_status ml_chunk_reader_feed(ml_chunk_reader *r, const uint8_t *data, size_t size,
                                size_t *used, int *done);
+/* Resilient decoding: after the reader failed on a chunk (bad CRC, invalid type,
+ * length over the limit), appends to out the bytes it consumed of that chunk from
+ * the chunk's second byte on (the place to look for the next chunk header). Returns
+ * 0 if out ran out of memory. */
+int ml_chunk_reader_take_failed(const ml_chunk_reader *r, ml_buffer *out);
+/* Sets the reader to expect a chunk header at input offset `offset`. */
+void ml_chunk_reader_restart(ml_chunk_reader *r, uint64_t offset);
 /* Nonzero if the reader stopped between chunks (a clean place for input to end). */
 int ml_chunk_reader_at_boundary(const ml_chunk_reader *r);
 

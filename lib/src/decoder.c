@@ -87,7 +87,24 @@ struct ml_decoder {
     uint32_t seg_len;         /* frames of the current segment, once closed */
     uint32_t frames_total;    /* frames announced by GOP chunks so far */
     uint64_t lead_bytes;      /* bytes of the ancillary chunks since the last critical one */
+    char error_chunk[5];      /* type of the chunk the error lies in, or "" */
+
+    /* resilient decoding (spec section 13.4) */
+    ml_buffer resync;         /* input held after a garbled chunk: scanned for the next
+                               * chunk header, then fed to the reader from there */
+    size_t resync_pos;        /* next byte of resync to scan or to feed */
+    uint64_t resync_offset;   /* input offset of resync.data[0] */
+    int scanning;             /* looking for a chunk header */
+    int damaged;              /* a damage not yet reported: skipping to the next segment */
+    ml_damage damage;         /* the first damage since the last report */
+    uint32_t frames_lost, damage_count;
+    uint64_t input_bytes;     /* bytes taken by push */
+    uint64_t resync_work;     /* bytes scanned or fed again, bounded by the input's size */
 };
+
+/* Resynchronisation may look at each byte of input again, but not without bound. */
+#define ML_RESYNC_WORK_PER_BYTE 64u
+#define ML_RESYNC_PIECE 4096u
 
 void ml_decoder_config_default(ml_decoder_config *c)
 {
@@ -131,6 +148,7 @@ ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
     d->allocator.user = &d->meter;
     d->config = c;
     ml_chunk_reader_init(&d->reader, &d->allocator, c.max_chunk_bytes);
+    ml_buffer_init(&d->resync, &d->allocator);
     *out = d;
     return ML_OK;
 }
@@ -142,6 +160,7 @@ void ml_decoder_destroy(ml_decoder *d)
     a = d->allocator;
     base = d->meter.base;
     ml_chunk_reader_free(&d->reader);
+    ml_buffer_free(&d->resync);
     if (d->transform_ready) ml_lift_inv_free(&d->transform);
     ml_free(&a, d->triangles);
     ml_free(&a, d->perm);
@@ -177,6 +196,21 @@ static ml_status produce(ml_decoder *d)
         return d->error;
     }
     return ML_OK;
+}
+
+/* The first frame not delivered from the current segment. */
+static uint32_t frames_delivered(const ml_decoder *d) { return d->seg_first_frame + d->seg_pulled; }
+
+/* Resilient mode: the damage's extent is known (decoding resumes at resume). */
+static void report_damage(ml_decoder *d, uint32_t first, uint32_t count, uint64_t resume)
+{
+    d->damage.first_frame = first;
+    d->damage.frame_count = count;
+    d->damage.resume_offset = resume;
+    d->frames_lost = count > 0xFFFFFFFFu - d->frames_lost ? 0xFFFFFFFFu : d->frames_lost + count;
+    d->damage_count++;
+    d->damaged = 0;
+    if (d->config.on_damage) d->config.on_damage(d->config.damage_user, &d->damage);
 }
 
 static ml_status on_head(ml_decoder *d, const uint8_t *p, uint32_t size)
@@ -270,6 +304,26 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     ml_status s;
     if (!d->have_conn) return ML_ERR_CORRUPT;
     if ((s = ml_gop_parse_header(p, size, N, &h, &data_offset)) != ML_OK) return s;
+    if (d->damaged) {
+        /* resilient mode, after a damage: go on at the expected GOP if nothing was
+         * lost, else at the next segment's first GOP; skip the GOPs in between */
+        if (h.gop_index == d->next_gop) {
+            report_damage(d, frames_delivered(d), 0, d->reader.chunk_offset);
+        } else if (K && h.gop_index > d->next_gop && h.gop_index % K == 0) {
+            const uint64_t first = (uint64_t)h.gop_index * G;
+            const uint32_t from = frames_delivered(d);
+            if (first > d->config.max_frames || first < from) return ML_ERR_CORRUPT;
+            report_damage(d, from, (uint32_t)first - from, d->reader.chunk_offset);
+            d->seg_first_frame = (uint32_t)first;
+            d->seg_pulled = d->seg_gop = d->seg_len = 0;
+            d->seg_closed = d->seg_closed_early = 0;
+            ml_lift_inv_reset(&d->transform);
+            d->next_gop = h.gop_index;
+            d->frames_total = (uint32_t)first;
+        } else {
+            return ML_OK;
+        }
+    }
     if (h.gop_index != d->next_gop) return ML_ERR_CORRUPT;
     last = (h.flags & ML_GOP_LAST_OF_SEGMENT) != 0;
     if (h.frame_count < 1 || h.frame_count > G || (!last && h.frame_count != G)) return ML_ERR_CORRUPT;
@@ -319,6 +373,17 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
 static ml_status on_tail(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
     if (!d->have_conn || size != 8) return ML_ERR_CORRUPT;
+    if (d->damaged) {
+        /* resilient mode: the end chunk says how many frames there were */
+        const uint32_t frames = ml_get_u32(p), gops = ml_get_u32(p + 4), from = frames_delivered(d);
+        if (frames < from || gops < d->next_gop || frames > d->config.max_frames ||
+            (d->info.frame_count && d->info.frame_count != frames)) return ML_ERR_CORRUPT;
+        report_damage(d, from, frames - from, d->reader.chunk_offset);
+        d->frames_total = frames;
+        d->next_gop = gops;
+        d->have_tail = 1;
+        return ML_OK;
+    }
     if (ml_get_u32(p) != d->frames_total || ml_get_u32(p + 4) != d->next_gop) return ML_ERR_CORRUPT;
     if (d->next_gop > 0 && !d->seg_closed) return ML_ERR_CORRUPT;
     if (d->info.frame_count && d->info.frame_count != d->frames_total) return ML_ERR_CORRUPT;
@@ -354,37 +419,213 @@ static ml_status process_chunk(ml_decoder *d)
     return memory_status(d, s);
 }
 
+static void set_error(ml_decoder *d, ml_status s, uint64_t offset, int in_chunk)
+{
+    uint32_t i;
+    d->error = memory_status(d, s);
+    d->error_offset = offset;
+    d->error_chunk[0] = 0;
+    if (in_chunk) {
+        for (i = 0; i < 4; i++) {
+            const char c = d->reader.type[i];
+            d->error_chunk[i] = (char)(((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9')) ? c : '?');
+        }
+        d->error_chunk[4] = 0;
+    }
+}
+
+/* Resilient mode: is this failure damage to skip over? need_scan: the reader lost
+ * its place (a garbled chunk), so the next chunk header must be searched for. */
+static int is_damage(const ml_decoder *d, ml_status s, int from_reader, int *need_scan)
+{
+    if (!d->config.resilient || !d->have_conn || d->have_tail) return 0;
+    if (from_reader) {
+        *need_scan = 1;
+        return s == ML_ERR_BAD_CRC || s == ML_ERR_CORRUPT || s == ML_ERR_LIMIT ||
+               (s == ML_ERR_OUT_OF_MEMORY && d->meter.hit);
+    }
+    *need_scan = 0;
+    return s == ML_ERR_CORRUPT;
+}
+
+/* Records a damage and, for a garbled chunk, starts the search for the next header
+ * at the chunk's second byte (its own bytes, then what was held after them). */
+static ml_status begin_damage(ml_decoder *d, ml_status s, int need_scan)
+{
+    if (!d->damaged) {
+        memset(&d->damage, 0, sizeof(d->damage));
+        d->damage.status = s;
+        memcpy(d->damage.chunk_type, d->reader.type, 4);
+        d->damage.offset = d->reader.chunk_offset;
+        d->damaged = 1;
+    }
+    d->meter.hit = 0;
+    if (need_scan) {
+        ml_buffer held;
+        ml_buffer_init(&held, &d->allocator);
+        if (!ml_chunk_reader_take_failed(&d->reader, &held)) { ml_buffer_free(&held); return ML_ERR_OUT_OF_MEMORY; }
+        if (d->resync_pos < d->resync.size)
+            ml_buffer_append(&held, d->resync.data + d->resync_pos, d->resync.size - d->resync_pos);
+        if (held.failed) { ml_buffer_free(&held); return ML_ERR_OUT_OF_MEMORY; }
+        ml_buffer_free(&d->resync);
+        d->resync = held;
+        d->resync_pos = 0;
+        d->resync_offset = d->reader.chunk_offset + 1;
+        d->resync_work += held.size;
+        d->scanning = 1;
+        ml_chunk_reader_restart(&d->reader, d->resync_offset);
+    }
+    return ML_OK;
+}
+
+/* A plausible chunk header to resume at: a GOP chunk or the end chunk. */
+static int resync_candidate(const ml_decoder *d, const uint8_t *p)
+{
+    const uint32_t length = ml_get_u32(p);
+    if (memcmp(p + 4, "GOPD", 4) == 0) return length > 0 && length <= d->config.max_chunk_bytes;
+    return memcmp(p + 4, "TAIL", 4) == 0 && length == 8;
+}
+
+/* One step of the search: finds a header in the held bytes (the reader is set to
+ * read from there), or moves a piece of input into them. Returns 0 when it needs
+ * input it does not have. */
+static int resync_scan(ml_decoder *d, const uint8_t *bytes, size_t size, size_t *pos)
+{
+    while (d->resync_pos + 8 <= d->resync.size) {
+        if (resync_candidate(d, d->resync.data + d->resync_pos)) {
+            d->scanning = 0;
+            ml_chunk_reader_restart(&d->reader, d->resync_offset + d->resync_pos);
+            return 1;
+        }
+        d->resync_pos++;
+        d->resync_work++;
+    }
+    if (*pos >= size) return 0;
+    {
+        /* keep the last bytes (a header may start there), then add a piece of input */
+        const size_t keep = d->resync.size - d->resync_pos;
+        size_t take = size - *pos;
+        if (take > ML_RESYNC_PIECE) take = ML_RESYNC_PIECE;
+        if (keep) memmove(d->resync.data, d->resync.data + d->resync_pos, keep);
+        d->resync_offset += d->resync_pos;
+        d->resync.size = keep;
+        d->resync_pos = 0;
+        ml_buffer_append(&d->resync, bytes + *pos, take);
+        if (d->resync.failed) return 0;
+        *pos += take;
+    }
+    return 1;
+}
+
+/* Moves bytes into the decoder (first those held for resynchronisation, then
+ * bytes[*pos..size)) until a frame is ready, an error, or the input runs out. */
+static void run_input(ml_decoder *d, const uint8_t *bytes, size_t size, size_t *pos)
+{
+    while (!d->error) {
+        const int held = d->resync_pos < d->resync.size;
+        const uint8_t *src;
+        size_t avail, used;
+        int done, need_scan = 0;
+        ml_status s;
+        if (produce(d) != ML_OK || frames_pending(d) > 0) break;
+        if (!held && *pos >= size) break;
+        if (d->have_tail) {
+            set_error(d, ML_ERR_TRAILING_DATA, held ? d->resync_offset + d->resync_pos : d->reader.offset, 0);
+            break;
+        }
+        if (d->resync_work > ML_RESYNC_WORK_PER_BYTE * (d->input_bytes + 65536)) {
+            /* a hostile stream of nested false headers */
+            set_error(d, ML_ERR_CORRUPT, d->resync_offset + d->resync_pos, 0);
+            break;
+        }
+        if (d->scanning) {
+            const size_t before = *pos;
+            const int more = resync_scan(d, bytes, size, pos);
+            d->input_bytes += *pos - before;
+            if (d->resync.failed) { set_error(d, ML_ERR_OUT_OF_MEMORY, d->resync_offset, 0); break; }
+            if (!more) break;
+            continue;
+        }
+        if (held) { src = d->resync.data + d->resync_pos; avail = d->resync.size - d->resync_pos; }
+        else { src = bytes + *pos; avail = size - *pos; }
+        s = ml_chunk_reader_feed(&d->reader, src, avail, &used, &done);
+        if (held) {
+            d->resync_pos += used;
+            d->resync_work += used;
+            if (d->resync_pos == d->resync.size) {
+                ml_buffer_free(&d->resync);
+                ml_buffer_init(&d->resync, &d->allocator);
+                d->resync_pos = 0;
+            }
+        } else {
+            *pos += used;
+            d->input_bytes += used;
+        }
+        if (s != ML_OK) {
+            if (s != ML_ERR_BAD_SIGNATURE && is_damage(d, s, 1, &need_scan)) {
+                if ((s = begin_damage(d, s, need_scan)) == ML_OK) continue;
+            }
+            set_error(d, s, s == ML_ERR_BAD_SIGNATURE ? 0 : d->reader.chunk_offset, s != ML_ERR_BAD_SIGNATURE);
+            break;
+        }
+        if (!done) continue;
+        if (d->config.on_chunk)
+            d->config.on_chunk(d->config.chunk_user, d->reader.type, d->reader.chunk_offset, d->reader.length);
+        s = process_chunk(d);
+        if (s != ML_OK) {
+            if (is_damage(d, s, 0, &need_scan) && (s = begin_damage(d, s, 0)) == ML_OK) continue;
+            set_error(d, s, d->reader.chunk_offset, 1);
+            break;
+        }
+    }
+}
+
+/* Bytes held for resynchronisation that can still be decoded (a search needs 8). */
+static int input_held(const ml_decoder *d)
+{
+    const size_t left = d->resync.size - d->resync_pos;
+    return d->scanning ? left >= 8 : left > 0;
+}
+
+/* After finish, once every held byte was used: the verdict on the input. */
+static void conclude(ml_decoder *d)
+{
+    size_t none = 0;
+    if (d->error || d->have_tail) return;
+    if (input_held(d)) {
+        run_input(d, NULL, 0, &none);
+        if (d->error || d->have_tail || input_held(d)) return;
+    }
+    /* resilient: input that ends inside a chunk may be a damaged length field that
+     * swallowed the rest of the stream: search its bytes for a header too */
+    if (d->config.resilient && d->have_conn && !d->scanning &&
+        (d->reader.state == ML_CHUNK_PAYLOAD || d->reader.state == ML_CHUNK_CRC)) {
+        if (begin_damage(d, ML_ERR_TRUNCATED, 1) != ML_OK) {
+            set_error(d, ML_ERR_OUT_OF_MEMORY, d->reader.offset, 0);
+            return;
+        }
+        run_input(d, NULL, 0, &none);
+        if (d->error || d->have_tail || input_held(d)) return;
+    }
+    if (d->damaged) {
+        const uint32_t from = frames_delivered(d);
+        const uint32_t count = d->info.frame_count > from ? d->info.frame_count - from : 0;
+        report_damage(d, from, count, d->reader.offset);
+    }
+    set_error(d, ML_ERR_TRUNCATED,
+              ml_chunk_reader_at_boundary(&d->reader) || d->scanning ? d->reader.offset : d->reader.chunk_offset,
+              !ml_chunk_reader_at_boundary(&d->reader) && !d->scanning && d->reader.state != ML_CHUNK_SIGNATURE &&
+                  (d->reader.state != ML_CHUNK_HEADER));
+}
+
 ml_status ml_decoder_push(ml_decoder *d, const void *data, size_t size, size_t *consumed)
 {
-    const uint8_t *bytes = (const uint8_t *)data;
     size_t pos = 0;
     if (consumed) *consumed = 0;
     if (!d || !consumed || (size && !data)) return ML_ERR_INVALID_ARGUMENT;
     if (d->error) return d->error;
     if (d->finished) return ML_ERR_STATE;
-    while (pos < size) {
-        size_t used;
-        int done;
-        ml_status s;
-        if (produce(d) != ML_OK || frames_pending(d) > 0) break;
-        if (d->have_tail) {
-            d->error = ML_ERR_TRAILING_DATA;
-            d->error_offset = d->reader.offset;
-            break;
-        }
-        s = ml_chunk_reader_feed(&d->reader, bytes + pos, size - pos, &used, &done);
-        pos += used;
-        if (s == ML_OK && done) {
-            if (d->config.on_chunk)
-                d->config.on_chunk(d->config.chunk_user, d->reader.type, d->reader.chunk_offset, d->reader.length);
-            s = process_chunk(d);
-        }
-        if (s != ML_OK) {
-            d->error = memory_status(d, s);
-            d->error_offset = s == ML_ERR_BAD_SIGNATURE ? 0 : d->reader.chunk_offset;
-            break;
-        }
-    }
+    run_input(d, (const uint8_t *)data, size, &pos);
     *consumed = pos;
     return d->error;
 }
@@ -418,6 +659,12 @@ ml_status ml_decoder_get_connectivity(const ml_decoder *d, ml_conn_info *info)
 static ml_status next_frame(ml_decoder *d, const int32_t **frame, uint32_t *index)
 {
     produce(d);
+    if (frames_pending(d) == 0 && input_held(d)) {
+        /* input held for resynchronisation is decoded as frames are taken */
+        size_t none = 0;
+        run_input(d, NULL, 0, &none);
+    }
+    if (d->finished && frames_pending(d) == 0) conclude(d);
     if (frames_pending(d) > 0) {
         *frame = ml_frame_ring_at(&d->transform.out, d->seg_pulled);
         if (index) *index = d->seg_first_frame + d->seg_pulled;
@@ -473,16 +720,19 @@ ml_status ml_decoder_finish(ml_decoder *d)
 {
     if (!d) return ML_ERR_INVALID_ARGUMENT;
     d->finished = 1;
-    if (d->error) return d->error;
-    if (!d->have_tail) {
-        d->error = ML_ERR_TRUNCATED;
-        d->error_offset = ml_chunk_reader_at_boundary(&d->reader) ? d->reader.offset : d->reader.chunk_offset;
-        return d->error;
-    }
-    return ML_OK;
+    conclude(d);
+    return d->error;
 }
 
 uint64_t ml_decoder_error_offset(const ml_decoder *d)
 {
     return d ? d->error_offset : 0;
 }
+
+const char *ml_decoder_error_chunk(const ml_decoder *d)
+{
+    return d && d->error ? d->error_chunk : "";
+}
+
+uint32_t ml_decoder_frames_lost(const ml_decoder *d) { return d ? d->frames_lost : 0; }
+uint32_t ml_decoder_damage_count(const ml_decoder *d) { return d ? d->damage_count : 0; }
