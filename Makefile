@@ -10,18 +10,27 @@ LIB_CFLAGS := $(WARN) -Ilib/include $(CFLAGS)
 # The CLI uses POSIX (directories, isatty, rename).
 CLI_CFLAGS := $(WARN) -D_POSIX_C_SOURCE=200809L -Ilib/include -Icli $(CFLAGS)
 LDLIBS  := -lz -lm
+# The glTF import/export (cli/gltf_*.cpp) is C++11 on tinygltf (Debian's
+# libtinygltf-dev, a shared library); everything that links the CLI's objects links
+# it and the C++ runtime.
+CXX     ?= g++
+CXXWARN := -std=c++11 -Wall -Wextra
+CLI_CXXFLAGS := $(CXXWARN) -isystem /usr/include/stb -Ilib/include -Icli $(CFLAGS)
+GLTF_LIBS := -ltinygltf -lstdc++
 
 B ?= build
 
 LIB_SRC := $(wildcard lib/src/*.c)
 CLI_SRC := $(wildcard cli/*.c)
+CLI_CXX_SRC := $(wildcard cli/*.cpp)
 TEST_SRC := $(wildcard tests/test_*.c)
+TEST_CXX_SRC := $(wildcard tests/test_*.cpp)
 TOOL_SRC := $(wildcard tools/*.c)
 BENCH_SRC := $(wildcard bench/*.c)
 
 LIB_OBJ := $(LIB_SRC:%.c=$(B)/%.o)
-CLI_OBJ := $(CLI_SRC:%.c=$(B)/%.o)
-TEST_BIN := $(TEST_SRC:tests/%.c=$(B)/tests/%)
+CLI_OBJ := $(CLI_SRC:%.c=$(B)/%.o) $(CLI_CXX_SRC:%.cpp=$(B)/%.o)
+TEST_BIN := $(TEST_SRC:tests/%.c=$(B)/tests/%) $(TEST_CXX_SRC:tests/%.cpp=$(B)/tests/%)
 TOOL_BIN := $(TOOL_SRC:tools/%.c=$(B)/tools/%)
 BENCH_BIN := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
 
@@ -40,13 +49,22 @@ $(B)/cli/%.o: cli/%.c $(wildcard cli/*.h lib/include/*.h)
 	@mkdir -p $(dir $@)
 	$(CC) $(CLI_CFLAGS) -c $< -o $@
 
+$(B)/cli/%.o: cli/%.cpp $(wildcard cli/*.h lib/include/*.h)
+	@mkdir -p $(dir $@)
+	$(CXX) $(CLI_CXXFLAGS) -c $< -o $@
+
 $(B)/meshlift: $(CLI_OBJ) $(B)/libmeshlift.a
-	$(CC) $(CFLAGS) -o $@ $(CLI_OBJ) $(B)/libmeshlift.a $(LDLIBS)
+	$(CXX) $(CFLAGS) -o $@ $(CLI_OBJ) $(B)/libmeshlift.a $(LDLIBS) $(GLTF_LIBS)
 
 # Tests may use the library's internal headers and the CLI's I/O modules.
 $(B)/tests/%: tests/%.c tests/testutil.h $(B)/libmeshlift.a $(filter-out $(B)/cli/main.o,$(CLI_OBJ))
 	@mkdir -p $(dir $@)
-	$(CC) $(CLI_CFLAGS) -Ilib/src -Itests -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS)
+	$(CC) $(CLI_CFLAGS) -Ilib/src -Itests -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS) $(GLTF_LIBS)
+
+# C++ tests (the glTF import/export): the same, compiled as C++11.
+$(B)/tests/%: tests/%.cpp tests/testutil.h $(B)/libmeshlift.a $(filter-out $(B)/cli/main.o,$(CLI_OBJ))
+	@mkdir -p $(dir $@)
+	$(CXX) $(CLI_CXXFLAGS) -Ilib/src -Itests -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS) $(GLTF_LIBS)
 
 $(B)/tools/%: tools/%.c $(B)/libmeshlift.a
 	@mkdir -p $(dir $@)
@@ -55,7 +73,7 @@ $(B)/tools/%: tools/%.c $(B)/libmeshlift.a
 # Benchmark programs use the CLI's readers and metrics.
 $(B)/bench/%: bench/%.c $(B)/libmeshlift.a $(filter-out $(B)/cli/main.o,$(CLI_OBJ))
 	@mkdir -p $(dir $@)
-	$(CC) $(CLI_CFLAGS) -Ilib/src -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS)
+	$(CC) $(CLI_CFLAGS) -Ilib/src -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS) $(GLTF_LIBS)
 
 tests: $(TEST_BIN)
 tools: $(TOOL_BIN)
@@ -69,6 +87,8 @@ check-warnings:
 	    echo "warnings: $$cc"; \
 	    for f in $(LIB_SRC); do $$cc $(WARN) -Werror -Ilib/include -O2 -fsyntax-only $$f || exit 1; done; \
 	    for f in $(CLI_SRC); do $$cc $(WARN) -Werror -D_POSIX_C_SOURCE=200809L -Ilib/include -Icli -O2 -fsyntax-only $$f || exit 1; done; \
+	    cxx=g++; [ $$cc = clang ] && cxx=clang++; \
+	    for f in $(CLI_CXX_SRC) $(TEST_CXX_SRC); do $$cxx $(CXXWARN) -Werror -isystem /usr/include/stb -Ilib/include -Icli -Ilib/src -Itests -O2 -fsyntax-only $$f || exit 1; done; \
 	  else echo "check-warnings: $$cc not installed (run tools/setup.sh)"; exit 1; fi; \
 	done
 
@@ -91,7 +111,7 @@ check: setup
 	$(MAKE) check-exact
 	$(MAKE) B=build/san CFLAGS="-O1 -g $(SAN)" tests all
 	@set -e; pass=0; fail=0; \
-	for t in $(TEST_SRC:tests/%.c=build/san/tests/%); do \
+	for t in $(TEST_SRC:tests/%.c=build/san/tests/%) $(TEST_CXX_SRC:tests/%.cpp=build/san/tests/%); do \
 	  if $$t; then pass=$$((pass+1)); else echo "FAILED: $$t"; fail=$$((fail+1)); fi; \
 	done; \
 	if $(CC) $(WARN) -Werror -O1 -g $(SAN) -Ilib/include examples/stream_roundtrip.c $(patsubst %.c,build/san/%.o,$(LIB_SRC)) $(LDLIBS) -o build/san/stream_roundtrip && build/san/stream_roundtrip; then pass=$$((pass+1)); else echo "FAILED: examples/stream_roundtrip.c"; fail=$$((fail+1)); fi; \

@@ -3,6 +3,7 @@
  * is one frame plus the encoder's GOP buffer, whatever the number of frames. */
 #include "cli_common.h"
 #include "commands.h"
+#include "gltf_io.h"
 #include "meshlift.h"
 #include "ml_names.h"
 #include "progress.h"
@@ -29,7 +30,8 @@ static void print_usage(FILE *out)
             "Usage: meshlift encode IN -o OUT.mlf [options]\n"
             "\n"
             "Compresses an animation. IN is a folder of OBJ frames (taken in the numeric order\n"
-            "of their names), a .pc2 point cache with --topology, a single .obj, or a .mlf.\n"
+            "of their names), a .pc2 point cache with --topology, a single .obj, a .mlf, or\n"
+            "a glTF 2.0 file (.gltf, .glb: one animation baked, see the glTF options).\n"
             "\n"
             "Options:\n"
             "  -o, --output FILE   the stream to write (required; '-' for standard output)\n"
@@ -62,6 +64,15 @@ static void print_usage(FILE *out)
             "                      connectivity coder's traversal order (default: exactly\n"
             "                      as in IN, at the cost of a permutation in the stream)\n"
             "  --force             replace OUT if it exists\n"
+            "\n"
+            "glTF input (every triangle primitive of every mesh instance of the scene, as\n"
+            "one mesh; parts, UVs and materials kept as application chunks):\n"
+            "  --animation A       the animation to bake, by name or index (default: the first)\n"
+            "  --scene N           the scene (default: the file's default scene)\n"
+            "  --fps F             sampling rate (default: the animation's own key rate when\n"
+            "                      its keys are evenly spaced, else 30)\n"
+            "  --keep-normals      store the first frame's normals (default: recomputed on\n"
+            "                      glTF export)\n"
             "  -h, --help          show this help\n",
             d.quality, ml_filter_choices(), filter ? filter : "?", ML_MAX_LEVELS,
             (unsigned long)d.levels, (unsigned long)d.segment_gops, ML_MIN_GRID_BITS,
@@ -73,7 +84,8 @@ typedef struct encode_args {
     const char *input, *output, *topology;
     const char *quality, *filter, *levels, *segment, *bits, *bounds, *fps;
     const char *rate, *kg_error, *rmse, *allocation;
-    int lossless, force, two_pass, one_pass, reorder;
+    const char *animation, *scene;
+    int lossless, force, two_pass, one_pass, reorder, keep_normals;
 } encode_args;
 
 /* Bytes leave the encoder through this callback into the staged file. */
@@ -199,6 +211,47 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
     return CLI_EXIT_OK;
 }
 
+/* Opens the input, with the glTF options (the rate parsed into config by configure). */
+static int open_input(const encode_args *a, const ml_encoder_config *config, seq_reader **reader,
+                      char *err, size_t errlen)
+{
+    gltf_import_options gltf;
+    seq_reader_options options;
+    memset(&gltf, 0, sizeof gltf);
+    memset(&options, 0, sizeof options);
+    gltf.animation = a->animation;
+    gltf.scene = a->scene;
+    gltf.keep_normals = a->keep_normals;
+    if (a->fps) {
+        gltf.fps_num = config->fps_num;
+        gltf.fps_den = config->fps_den;
+    }
+    options.gltf = &gltf;
+    return seq_reader_open_ex(a->input, a->topology, 0, &options, reader, err, errlen);
+}
+
+/* glTF input: its parts table and attributes go into the stream before the first
+ * frame (spec/app_chunks.md). */
+static int add_app_chunks(const seq_reader *reader, ml_encoder *encoder, const char *input,
+                          char *err, size_t errlen)
+{
+    size_t i;
+    for (i = 0; i < seq_reader_app_chunk_count(reader); i++) {
+        char type[4];
+        const void *data;
+        size_t size;
+        ml_status status;
+        seq_reader_app_chunk(reader, i, type, &data, &size);
+        status = ml_encoder_add_chunk(encoder, type, data, size);
+        if (status != ML_OK) {
+            cli_set_error(err, errlen, "%s: cannot add its %.4s chunk: %s", cli_display_name(input),
+                          type, ml_status_string(status));
+            return -1;
+        }
+    }
+    return 0;
+}
+
 /* For --bounds auto: one pass over the whole input for its bounding box. */
 static int scan_bounds(const encode_args *a, ml_encoder_config *config, char *err, size_t errlen)
 {
@@ -208,7 +261,7 @@ static int scan_bounds(const encode_args *a, ml_encoder_config *config, char *er
     int got, c, first = 1;
     progress prog;
 
-    if (seq_reader_open(a->input, a->topology, 0, &reader, err, errlen) != 0)
+    if (open_input(a, config, &reader, err, errlen) != 0)
         return -1;
     vertices = seq_reader_vertex_count(reader);
     xyz = malloc(3 * sizeof(float) * (size_t)vertices);
@@ -309,7 +362,7 @@ static int analysis_pass(const encode_args *a, ml_encoder_config *config, char *
     static ml_rd_plan plan;   /* lives until the second pass's encoder is created */
     ml_status status;
     progress prog;
-    if (seq_reader_open(a->input, a->topology, 0, &reader, err, errlen) != 0)
+    if (open_input(a, config, &reader, err, errlen) != 0)
         return -1;
     vertices = seq_reader_vertex_count(reader);
     triangles = seq_reader_triangles(reader, &triangle_count);
@@ -327,6 +380,8 @@ static int analysis_pass(const encode_args *a, ml_encoder_config *config, char *
                       cli_display_name(a->input), ml_status_string(status));
         goto done;
     }
+    if (add_app_chunks(reader, encoder, a->input, err, errlen) != 0)
+        goto done;
     progress_begin(&prog, "analysing");
     while ((got = seq_reader_next(reader, xyz, err, errlen)) == 1) {
         status = ml_encoder_push_frame(encoder, xyz);
@@ -377,7 +432,7 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
         goto done;
     if (a->two_pass && analysis_pass(a, config, err, sizeof err) != 0)
         goto done;
-    if (seq_reader_open(a->input, a->topology, 0, &reader, err, sizeof err) != 0)
+    if (open_input(a, config, &reader, err, sizeof err) != 0)
         goto done;
     vertices = seq_reader_vertex_count(reader);
     triangles = seq_reader_triangles(reader, &triangle_count);
@@ -414,6 +469,8 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
                       cli_display_name(a->input), ml_status_string(status));
         goto done;
     }
+    if (add_app_chunks(reader, encoder, a->input, err, sizeof err) != 0)
+        goto done;
 
     progress_begin(&prog, "encoding");
     while ((got = seq_reader_next(reader, xyz, err, sizeof err)) == 1) {
@@ -499,6 +556,9 @@ int cmd_encode(int argc, char **argv)
         {"topology", 0, &a.topology, NULL},
         {"reorder", 0, NULL, &a.reorder},
         {"force", 0, NULL, &a.force},
+        {"animation", 0, &a.animation, NULL},
+        {"scene", 0, &a.scene, NULL},
+        {"keep-normals", 0, NULL, &a.keep_normals},
     };
 
     parsed = cli_parse_args(command_name, argc, argv, options, sizeof options / sizeof options[0],
@@ -510,7 +570,8 @@ int cmd_encode(int argc, char **argv)
     if (parsed != CLI_ARGS_OK)
         return CLI_EXIT_USAGE;
     if (count != 1)
-        return cli_usage_error(command_name, "expected one input (an OBJ folder, .pc2, .obj or .mlf)");
+        return cli_usage_error(command_name, "expected one input (an OBJ folder, .pc2, .obj, .mlf, "
+                               ".gltf or .glb)");
     a.input = positional[0];
     if (!a.output)
         return cli_usage_error(command_name, "missing the output: -o OUT.mlf");
@@ -518,6 +579,15 @@ int cmd_encode(int argc, char **argv)
         return cli_usage_error(command_name, "-o - writes a binary stream to standard output, "
                                "which is a terminal here; redirect it or name a file");
 
+    if (strcmp(a.input, "-") != 0 && gltf_is_gltf_path(a.input)) {
+        if (a.reorder)
+            return cli_usage_error(command_name, "--reorder is not available for glTF input: the "
+                                   "parts table, UVs and normals stored with the stream refer to "
+                                   "the vertices in their input order");
+    } else if (a.animation || a.scene || a.keep_normals) {
+        return cli_usage_error(command_name, "--animation, --scene and --keep-normals are for glTF "
+                               "input (.gltf, .glb)");
+    }
     ml_encoder_config_default(&config);
     status = configure(&a, &config, &auto_bounds);
     if (status != CLI_EXIT_OK)

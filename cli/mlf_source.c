@@ -77,6 +77,13 @@ static int ended_early(const mlf_source *s, char *err, size_t errlen)
 int mlf_source_open(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
                     mlf_source **out, char *err, size_t errlen)
 {
+    return mlf_source_open_ex(path, on_chunk, chunk_user, NULL, NULL, out, err, errlen);
+}
+
+int mlf_source_open_ex(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
+                       ml_ancillary_fn on_ancillary, void *ancillary_user,
+                       mlf_source **out, char *err, size_t errlen)
+{
     ml_decoder_config config;
     ml_status status;
     mlf_source *s;
@@ -106,6 +113,8 @@ int mlf_source_open(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
     ml_decoder_config_default(&config);
     config.on_chunk = on_chunk;
     config.chunk_user = chunk_user;
+    config.on_ancillary = on_ancillary;
+    config.ancillary_user = ancillary_user;
     config.max_vertices = CLI_MAX_VERTICES;
     config.max_triangles = CLI_MAX_TRIANGLES;
     status = ml_decoder_create(&config, &s->decoder);

@@ -21,6 +21,12 @@ typedef struct mlf_source mlf_source;
 int mlf_source_open(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
                     mlf_source **out, char *err, size_t errlen);
 
+/* As mlf_source_open, with on_ancillary (may be NULL) passed to the decoder config:
+ * it receives the payload of every application chunk (ml_decoder_config). */
+int mlf_source_open_ex(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
+                       ml_ancillary_fn on_ancillary, void *ancillary_user,
+                       mlf_source **out, char *err, size_t errlen);
+
 const ml_stream_info *mlf_source_info(const mlf_source *source);
 
 /* The triangle list (owned by the decoder); *count is 0 for a stream without faces. */

@@ -13,7 +13,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-typedef enum input_kind { INPUT_OBJ_FOLDER, INPUT_OBJ_FILE, INPUT_PC2, INPUT_MLF } input_kind;
+typedef enum input_kind { INPUT_OBJ_FOLDER, INPUT_OBJ_FILE, INPUT_PC2, INPUT_MLF, INPUT_GLTF } input_kind;
 
 struct seq_reader {
     input_kind kind;
@@ -29,6 +29,7 @@ struct seq_reader {
     frame_folder folder;      /* OBJ folder */
     pc2_reader *pc2;
     mlf_source *mlf;
+    gltf_scene *gltf;
 };
 
 static int detect_kind(const char *path, input_kind *kind, char *err, size_t errlen)
@@ -56,6 +57,10 @@ static int detect_kind(const char *path, input_kind *kind, char *err, size_t err
     }
     if (cli_has_extension(path, ".pc2")) {
         *kind = INPUT_PC2;
+        return 0;
+    }
+    if (S_ISREG(st.st_mode) && gltf_is_gltf_path(path)) {
+        *kind = INPUT_GLTF;
         return 0;
     }
     /* Any other name: a PC2 is recognised by its magic, the rest goes to the
@@ -136,10 +141,35 @@ static int open_pc2(seq_reader *r, const char *path, const char *topology_path, 
     return 0;
 }
 
-static int open_mlf(seq_reader *r, const char *path, char *err, size_t errlen)
+static int open_gltf(seq_reader *r, const char *path, const seq_reader_options *options,
+                     char *err, size_t errlen)
+{
+    size_t i;
+    if (gltf_scene_open(path, options->gltf, &r->gltf, err, errlen) != 0)
+        return -1;
+    r->vertex_count = gltf_scene_vertex_count(r->gltf);
+    r->frame_count = gltf_scene_frame_count(r->gltf);
+    gltf_scene_fps(r->gltf, &r->fps_num, &r->fps_den);
+    r->triangles = gltf_scene_triangles(r->gltf, &r->triangle_count);
+    for (i = 0; options->on_ancillary && i < gltf_scene_chunk_count(r->gltf); i++) {
+        char type[4];
+        const void *data;
+        size_t size;
+        gltf_scene_chunk(r->gltf, i, type, &data, &size);
+        if (options->on_ancillary(options->ancillary_user, type, data, (uint32_t)size) != 0) {
+            cli_set_error(err, errlen, "%s: stopped at its %.4s chunk", path, type);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static int open_mlf(seq_reader *r, const char *path, const seq_reader_options *options,
+                    char *err, size_t errlen)
 {
     const ml_stream_info *info;
-    if (mlf_source_open(path, NULL, NULL, &r->mlf, err, errlen) != 0)
+    if (mlf_source_open_ex(path, NULL, NULL, options->on_ancillary, options->ancillary_user,
+                           &r->mlf, err, errlen) != 0)
         return -1;
     info = mlf_source_info(r->mlf);
     r->vertex_count = info->vertex_count;
@@ -155,11 +185,21 @@ static int open_mlf(seq_reader *r, const char *path, char *err, size_t errlen)
 int seq_reader_open(const char *path, const char *topology_path, unsigned flags,
                     seq_reader **out, char *err, size_t errlen)
 {
+    return seq_reader_open_ex(path, topology_path, flags, NULL, out, err, errlen);
+}
+
+int seq_reader_open_ex(const char *path, const char *topology_path, unsigned flags,
+                       const seq_reader_options *options, seq_reader **out, char *err,
+                       size_t errlen)
+{
+    static const seq_reader_options none;
     seq_reader *r;
     input_kind kind;
     int status;
 
     *out = NULL;
+    if (!options)
+        options = &none;
     if (detect_kind(path, &kind, err, errlen) != 0)
         return -1;
     if (topology_path && kind != INPUT_PC2) {
@@ -190,15 +230,18 @@ int seq_reader_open(const char *path, const char *topology_path, unsigned flags,
     case INPUT_PC2:
         status = open_pc2(r, path, topology_path, flags, err, errlen);
         break;
+    case INPUT_GLTF:
+        status = open_gltf(r, path, options, err, errlen);
+        break;
     default:
-        status = open_mlf(r, path, err, errlen);
+        status = open_mlf(r, path, options, err, errlen);
         break;
     }
     if (status != 0) {
         seq_reader_close(r);
         return -1;
     }
-    if (kind != INPUT_MLF) {
+    if (kind != INPUT_MLF && kind != INPUT_GLTF) {
         if (kind != INPUT_PC2)
             r->vertex_count = r->mesh.vertex_count;
         r->triangles = r->mesh.triangles;
@@ -227,6 +270,22 @@ int seq_reader_fps(const seq_reader *reader, uint32_t *num, uint32_t *den)
     return 1;
 }
 
+size_t seq_reader_app_chunk_count(const seq_reader *reader)
+{
+    return reader->gltf ? gltf_scene_chunk_count(reader->gltf) : 0;
+}
+
+void seq_reader_app_chunk(const seq_reader *reader, size_t index, char type[4], const void **data,
+                          size_t *size)
+{
+    gltf_scene_chunk(reader->gltf, index, type, data, size);
+}
+
+int seq_reader_is_gltf(const seq_reader *reader)
+{
+    return reader->kind == INPUT_GLTF;
+}
+
 const char *seq_reader_frame_source(seq_reader *reader)
 {
     if (reader->kind == INPUT_OBJ_FOLDER && reader->frames_read > 0) {
@@ -243,6 +302,7 @@ const char *seq_reader_kind_name(const seq_reader *reader)
     case INPUT_OBJ_FOLDER: return "OBJ folder";
     case INPUT_OBJ_FILE: return "OBJ file";
     case INPUT_PC2: return "PC2 point cache";
+    case INPUT_GLTF: return "glTF file";
     default: return "meshlift stream";
     }
 }
@@ -272,6 +332,11 @@ int seq_reader_next(seq_reader *r, float *xyz, char *err, size_t errlen)
     case INPUT_PC2:
         got = pc2_reader_next(r->pc2, xyz, err, errlen);
         break;
+    case INPUT_GLTF:
+        if (r->frames_read >= r->frame_count)
+            return 0;
+        got = gltf_scene_frame(r->gltf, r->frames_read, xyz, err, errlen) == 0 ? 1 : -1;
+        break;
     default:
         got = mlf_source_next(r->mlf, xyz, err, errlen);
         break;
@@ -289,6 +354,7 @@ void seq_reader_close(seq_reader *r)
     frame_folder_close(&r->folder);
     pc2_reader_close(r->pc2);
     mlf_source_close(r->mlf);
+    gltf_scene_close(r->gltf);
     free(r->name);
     free(r);
 }

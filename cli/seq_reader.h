@@ -3,10 +3,14 @@
  *     first file, which every later file must repeat),
  *   - a .pc2 point cache, with the faces from a topology OBJ,
  *   - a single .obj (one frame),
- *   - a meshlift stream (.mlf, or "-" for standard input), decoded incrementally.
+ *   - a meshlift stream (.mlf, or "-" for standard input), decoded incrementally,
+ *   - a glTF 2.0 file (.gltf, .glb), one animation baked frame by frame (gltf_io.h).
  * Only the current frame is held, so memory does not grow with the frame count. */
 #ifndef SEQ_READER_H
 #define SEQ_READER_H
+
+#include "gltf_io.h"
+#include "meshlift.h"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -21,6 +25,29 @@ typedef struct seq_reader seq_reader;
  * refused for other inputs. Returns 0, or -1 with a message naming the file. */
 int seq_reader_open(const char *path, const char *topology_path, unsigned flags,
                     seq_reader **out, char *err, size_t errlen);
+
+/* What seq_reader_open_ex takes beyond seq_reader_open (a zeroed struct, or NULL,
+ * means none of it). */
+typedef struct seq_reader_options {
+    const gltf_import_options *gltf; /* glTF input: animation, scene, rate, normals */
+    ml_ancillary_fn on_ancillary;    /* receives the input's application chunks: a
+                                      * stream's as they are decoded, a glTF file's
+                                      * (gltf_io.h) during open */
+    void *ancillary_user;
+} seq_reader_options;
+
+int seq_reader_open_ex(const char *path, const char *topology_path, unsigned flags,
+                       const seq_reader_options *options, seq_reader **out, char *err,
+                       size_t errlen);
+
+/* The application chunks to store with a stream encoded from this input (glTF
+ * input only; 0 for the others). */
+size_t seq_reader_app_chunk_count(const seq_reader *reader);
+void seq_reader_app_chunk(const seq_reader *reader, size_t index, char type[4], const void **data,
+                          size_t *size);
+
+/* Nonzero for glTF input. */
+int seq_reader_is_gltf(const seq_reader *reader);
 
 uint32_t seq_reader_vertex_count(const seq_reader *reader);
 
