@@ -106,7 +106,7 @@ static void test_targets(void)
     const double rates[] = { 1.0, 4.0, 8.0 }, kgs[] = { 1.0, 0.2 };
     float *dec;
     uint32_t n, i;
-    anim_make(&a, 40, 30, 48, 0.15);
+    anim_make(&a, 40, 30, 160, 0.15);
     dec = (float *)malloc((size_t)a.T * a.V * 3 * sizeof(float));
     for (i = 0; i < 3; i++) {
         ml_encoder_config c;
@@ -121,12 +121,14 @@ static void test_targets(void)
     }
     for (i = 0; i < 2; i++) {
         int pass;
-        for (pass = 1; pass <= 2; pass++) {
+        /* pass 0: streaming without knowing the length; 1: streaming, length known
+         * (both one slope, settling as GOPs arrive); 2: two passes */
+        for (pass = 0; pass <= 2; pass++) {
             ml_encoder_config c;
             mem_out m = { 0, 0, 0 };
             double kg;
             ml_encoder_config_default(&c);
-            c.target = ML_TARGET_KG_ERROR; c.target_value = kgs[i]; c.frame_count = a.T;
+            c.target = ML_TARGET_KG_ERROR; c.target_value = kgs[i]; c.frame_count = pass ? a.T : 0;
             if (pass == 2) {
                 /* two-pass: analysis, then one lambda for the whole sequence */
                 ml_encoder_config an = c;
