@@ -435,5 +435,34 @@ expect_error "--force never replaces a folder of other files" "precious" \
 check "the other files are still there" test -f "$T/precious/notes.txt"
 check "nothing temporary is left behind" no_leftovers "$T"
 
+# glTF (tests/gltf: a hand-written triangle fan with UVs, a material and a LINEAR
+# translation keyed every 0.5 s; the same file with a POINTS primitive).
+G=$(dirname "$0")/gltf
+expect_rc 0 "encode takes a glTF file" "$ML" encode "$G/fan.gltf" -o "$T/fan.mlf" --lossless
+if grep -F "3 frames, 5 vertices" "$T/out" >/dev/null; then ok "glTF bake: the key rate (2 fps), first and last key"; else bad "glTF bake: the key rate (2 fps), first and last key" "$(cat "$T/out")"; fi
+run "$ML" info "$T/fan.mlf"
+if grep -E '^ *gPRT ' "$T/out" >/dev/null && grep -E '^ *gATR ' "$T/out" >/dev/null && grep -E '^ *gMAT ' "$T/out" >/dev/null; then
+    ok "the stream carries the glTF chunks"
+else
+    bad "the stream carries the glTF chunks" "$(head -c 400 "$T/out")"
+fi
+expect_rc 0 "encode --fps resamples a glTF animation" "$ML" encode "$G/fan.gltf" -o "$T/fan30.mlf" --fps 30
+if grep -F "31 frames" "$T/out" >/dev/null; then ok "glTF at 30 fps: 31 frames over 1 s"; else bad "glTF at 30 fps: 31 frames over 1 s" "$(cat "$T/out")"; fi
+expect_rc 0 "decode writes a .glb" "$ML" decode "$T/fan.mlf" -o "$T/fan.glb"
+check "the .glb starts with the glTF magic" sh -c "head -c 4 '$T/fan.glb' | grep -q glTF"
+expect_rc 0 "decode writes a .gltf" "$ML" decode "$T/fan.mlf" -o "$T/fan_out.gltf"
+run "$ML" compare "$T/fan.mlf" "$T/fan.glb"
+if [ "$rc" -eq 0 ] && less "$(kg "$T/out")" 0.00001; then ok "the exported .glb re-imports to the decoded frames"; else bad "the exported .glb re-imports to the decoded frames" "$(errtext) $(head -c 300 "$T/out")"; fi
+run "$ML" compare "$G/fan.gltf" "$T/fan.mlf"
+if [ "$rc" -eq 0 ] && less "$(kg "$T/out")" 0.01; then ok "lossless glTF round trip on the grid"; else bad "lossless glTF round trip on the grid" "$(errtext)"; fi
+expect_rc 0 "a PC2 stream exports as one glTF mesh" "$ML" decode "$T/q30.mlf" -o "$T/plain.glb"
+expect_error "a POINTS primitive is refused, naming it" "mesh 0 ('fan') primitive 0 has mode POINTS" \
+    "$ML" encode "$G/points.gltf" -o "$T/points.mlf"
+check "no stream is left for the refused glTF" test ! -e "$T/points.mlf"
+expect_rc 2 "--reorder is refused for glTF input" "$ML" encode "$G/fan.gltf" -o "$T/r.mlf" --reorder
+expect_rc 2 "--animation is for glTF input only" "$ML" encode "$T/fan.mlf" -o "$T/r.mlf" --animation 0
+expect_error "an unknown animation is named" "no such animation" \
+    "$ML" encode "$G/fan.gltf" -o "$T/r.mlf" --animation walk
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
