@@ -1,6 +1,6 @@
 #!/bin/sh
 # Accuracy of the encoder's targets: for each sequence, --rate R (0.5 .. 16 bpvf),
-# --kg-error E and --rmse E, streaming (per-GOP) and --two-pass; prints the achieved
+# --kg-error E and --rmse E, streaming (one slope, settling) and --two-pass; prints the achieved
 # value beside the target and the relative error, and the spread of bpvf across
 # segments for streaming --rate. Usage: sh bench/targets.sh DATA BUILD [OUT.csv]
 set -u

@@ -592,11 +592,11 @@ int cmd_encode(int argc, char **argv)
     status = configure(&a, &config, &auto_bounds);
     if (status != CLI_EXIT_OK)
         return status;
-    /* A quality target on a file: two passes by default, since one slope for the
-     * whole sequence meets it with the fewest bits (up to 20% fewer than holding it on
-     * every GOP, measured on samba at KG 1%). A rate target streams by default: per
-     * GOP on the real coded size it lands within 1%, two passes within 3%.
-     * Standard input can only stream. */
+    /* A quality target on a file: two passes by default, since the slope found over
+     * the whole sequence meets it with the fewest bits (streaming estimates the slope
+     * as GOPs arrive, up to 5% more bits). A rate target streams by default: per GOP on
+     * the real coded size it lands within 1%, two passes within 3%. Standard input
+     * can only stream. */
     if ((a.kg_error || a.rmse) && !a.one_pass && strcmp(a.input, "-") != 0)
         a.two_pass = 1;
     return run_encode(&a, &config, auto_bounds);

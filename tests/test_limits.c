@@ -455,22 +455,30 @@ static void test_allocation_failures(void)
         if (k == total) break;
     }
     CHECK_MSG(dec_ok, "every failed decoder allocation gives ML_ERR_OUT_OF_MEMORY and frees all");
-    for (k = 0;; k++) {
-        failing f = { 0, k, 0 };
-        mem_out o = { 0, 0, 0 };
-        ml_status st;
-        c.allocator.alloc = fail_alloc; c.allocator.free = fail_free; c.allocator.user = &f;
-        st = encode_anim(&a, c, &o);
-        free(o.data);
-        if (k == 0) { CHECK(st == ML_OK); total = f.calls; continue; }
-        if (st != ML_ERR_OUT_OF_MEMORY || f.live != 0) {
-            enc_ok = 0;
-            fprintf(stderr, "  encoder allocation %zu of %zu failed: status %d, %zu blocks left\n", k, total, (int)st, f.live);
+    {
+        int target;
+        /* the default quality target, and a KG target (its error measurement too) */
+        for (target = 0; target < 2; target++) {
+            if (target == 1) { c.target = ML_TARGET_KG_ERROR; c.target_value = 0.5; }
+            for (k = 0;; k++) {
+                failing f = { 0, k, 0 };
+                mem_out o = { 0, 0, 0 };
+                ml_status st;
+                c.allocator.alloc = fail_alloc; c.allocator.free = fail_free; c.allocator.user = &f;
+                st = encode_anim(&a, c, &o);
+                free(o.data);
+                if (k == 0) { CHECK(st == ML_OK); total = f.calls; continue; }
+                if (st != ML_ERR_OUT_OF_MEMORY || f.live != 0) {
+                    enc_ok = 0;
+                    fprintf(stderr, "  encoder allocation %zu of %zu failed: status %d, %zu blocks left\n", k, total, (int)st, f.live);
+                }
+                if (k == total) break;
+            }
+            fprintf(stderr, "  allocation failures: each of the encode's %zu calls (target %d)\n", total, (int)c.target);
         }
-        if (k == total) break;
     }
     CHECK_MSG(enc_ok, "every failed encoder allocation gives ML_ERR_OUT_OF_MEMORY and frees all");
-    fprintf(stderr, "  allocation failures: each of the decode's %zu calls and the encode's %zu\n", dec_total, total);
+    fprintf(stderr, "  allocation failures: each of the decode's %zu calls\n", dec_total);
     free(m.data);
     anim_free(&a);
 }

@@ -97,9 +97,13 @@ typedef enum ml_target {
     ML_TARGET_RATE = 1,     /* target_value bits per vertex per frame, every byte of the
                              * stream counted (the fixed chunks are shared over
                              * frame_count frames, or the first segment if unknown) */
-    ML_TARGET_KG_ERROR = 2, /* target_value percent KG error (Karni & Gotsman), held on
-                             * every GOP so quality is even over time */
-    ML_TARGET_RMSE = 3,     /* target_value RMSE over the first frame's bounding-box diagonal */
+    ML_TARGET_KG_ERROR = 2, /* target_value percent KG error (Karni & Gotsman) over the
+                             * stream. Streaming keeps one rate-distortion slope across
+                             * the stream (estimated from the GOPs so far, settling as
+                             * they arrive), corrected by the real error of the frames
+                             * already reconstructed, so quality is even over time */
+    ML_TARGET_RMSE = 3,     /* target_value RMSE over the first frame's bounding-box
+                             * diagonal; streamed as ML_TARGET_KG_ERROR */
     ML_TARGET_LAMBDA = 4,   /* target_value a fixed Lagrange multiplier in squared grid
                              * units per bit (as ml_encoder_analysis_lambda gives) */
     ML_TARGET_PLAN = 5      /* follow `plan` (from ml_encoder_analysis_plan): the second

@@ -25,6 +25,7 @@
 #include "bit_allocation.h"
 #include "rd_curve.h"
 #include "coef_coder.h"
+#include "error_synth.h"
 
 struct ml_encoder {
     ml_allocator allocator;
@@ -86,6 +87,17 @@ struct ml_encoder {
     double analysis_wsse[ML_ANALYSIS_LAMBDAS];
     double analysis_overhead_bits;  /* GOP chunk framing and headers */
     double analysis_deviation;      /* sum of the frames' deviations (KG denominator) */
+
+    /* streaming quality targets: one slope for the stream (see code_gop) */
+    double stream_wsse[ML_ANALYSIS_LAMBDAS]; /* every GOP so far at each grid lambda */
+    double stream_allowed;    /* the distortion the target allows those GOPs */
+    uint32_t stream_gops;     /* GOPs coded for the target */
+    double gop_model[ML_DEV_RING];  /* each coded GOP's modelled distortion */
+    double gop_allow[ML_DEV_RING];  /* ... and the part of the target it may take */
+    uint32_t gop_end[ML_DEV_RING];  /* ... and the stream frame after its last */
+    uint32_t gop_first[ML_DEV_RING];
+    ml_error_synth synth;     /* the real error of what was coded, a little behind */
+    int use_synth;
 
     ml_rd_plan plan;          /* ML_TARGET_PLAN */
     double plan_used;         /* bits or weighted error spent so far */
@@ -221,6 +233,14 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     }
     e->lambda_min = 1e300;
     e->lambda_max = 0.0;
+    if (!config->analysis_only && !config->lossless && config->allocation == ML_ALLOCATION_RD &&
+        (config->target == ML_TARGET_KG_ERROR || config->target == ML_TARGET_RMSE)) {
+        if (!ml_error_synth_init(&e->synth, &e->allocator, config->filter, config->levels, vertex_count)) {
+            ml_encoder_destroy(e);
+            return ML_ERR_OUT_OF_MEMORY;
+        }
+        e->use_synth = 1;
+    }
     *out = e;
     return ML_OK;
 }
@@ -231,6 +251,7 @@ void ml_encoder_destroy(ml_encoder *e)
     if (!e) return;
     a = e->allocator;
     ml_lift_fwd_free(&e->transform);
+    ml_error_synth_free(&e->synth);
     ml_buffer_free(&e->chunk);
     ml_buffer_free(&e->app_chunks);
     ml_free(&a, e->triangles);
@@ -541,6 +562,66 @@ static ml_status encode_gop_payload(ml_encoder *e, ml_gop_header *h, const ml_go
     return ml_gop_encode(&e->chunk, h, lay, fr, e->vertex_count, &e->adj, e->scratch);
 }
 
+/* log2 of the lambda at which a total that rises with lambda (given on the analysis
+ * grid) reaches `want`, interpolated between grid points in the log domain. */
+static double grid_solve(const double *f, double want)
+{
+    int l;
+    if (f[0] >= want) return ML_ANALYSIS_LOG2(0);
+    for (l = 0; l + 1 < ML_ANALYSIS_LAMBDAS; l++) {
+        if (f[l + 1] >= want) {
+            double lo = f[l] > 0.0 ? log(f[l]) : log(want) - 50.0, hi = log(f[l + 1]);
+            double t = hi > lo ? (log(want) - lo) / (hi - lo) : 0.0;
+            return ML_ANALYSIS_LOG2(l) + 0.125 * (t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t);
+        }
+    }
+    return ML_ANALYSIS_LOG2(ML_ANALYSIS_LAMBDAS - 1);
+}
+
+/* Streaming quality targets keep one slope for the stream, so quality is even over
+ * time and bits go where they buy the most error: the slope that would meet the
+ * target over all the GOPs seen so far (this one included) were they all coded with
+ * it. It settles as GOPs accumulate. Two corrections keep the total on target:
+ * the allocation's model (independent coefficient errors) is scaled by what the
+ * real error of the frames already reconstructed shows (error_synth); and what the
+ * GOPs coded so far took beyond their allowance is paid back over a horizon of H
+ * GOPs (the rest of the stream when its length is known, else as many GOPs as have
+ * passed, at least 8). */
+static double stream_slope(ml_encoder *e, double allowed, uint32_t first_frame)
+{
+    const double past_allowed = e->stream_allowed - allowed, seen = (double)e->stream_gops + 1.0;
+    double model_past = 0.0, beta = 1.0, past, horizon = seen > 8.0 ? seen : 8.0, want;
+    uint32_t g;
+    for (g = e->stream_gops > ML_DEV_RING ? e->stream_gops - ML_DEV_RING : 0; g < e->stream_gops; g++)
+        model_past += e->gop_model[g % ML_DEV_RING];
+    past = model_past;
+    if (e->use_synth) {
+        /* the GOPs whose frames have all been measured, once there are two */
+        double measured_model = 0.0, real = -1.0;
+        uint32_t done = 0;
+        for (g = e->stream_gops > ML_DEV_RING ? e->stream_gops - ML_DEV_RING : 0; g < e->stream_gops; g++) {
+            const uint32_t i = g % ML_DEV_RING;
+            if (e->gop_end[i] > e->synth.frames) break;
+            measured_model += e->gop_model[i];
+            real = ml_error_synth_sse_before(&e->synth, e->gop_end[i]);
+            done++;
+        }
+        if (done >= 2 && real > 0.0 && measured_model > 0.0) {
+            beta = real / measured_model;
+            if (beta < 0.5) beta = 0.5;
+            if (beta > 2.0) beta = 2.0;
+            past = real + beta * (model_past - measured_model);
+        }
+    }
+    if (e->config.frame_count > first_frame) {
+        horizon = ceil((double)(e->config.frame_count - first_frame) / (double)e->gop_size);
+        if (horizon < 2.0) horizon = 2.0;
+    }
+    want = e->stream_allowed + seen * (past_allowed - past) / horizon;
+    if (want < 0.02 * e->stream_allowed) want = 0.02 * e->stream_allowed;
+    return grid_solve(e->stream_wsse, want / beta);
+}
+
 /* Chooses the steps of every subband for the configured target and codes the GOP
  * into e->chunk. A rate target is met on the real coded size: the allocation runs on
  * estimated rates, then the estimate is rescaled by what coding actually took. */
@@ -620,18 +701,31 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
     }
     case ML_TARGET_KG_ERROR:
     case ML_TARGET_RMSE: {
-        double allowed = gop_distortion_budget(e, h->gop_index, h->frame_count);
-        if (allowed <= 0.0) {
+        const double allowed = gop_distortion_budget(e, h->gop_index, h->frame_count);
+        const uint32_t slot = e->stream_gops % ML_DEV_RING;
+        uint32_t l;
+        e->stream_allowed += allowed;
+        for (l = 0; l < ML_ANALYSIS_LAMBDAS; l++) {
+            ml_alloc_at_lambda(e->curve, wt, n, pow(2.0, ML_ANALYSIS_LOG2(l)), choice, &r);
+            e->stream_wsse[l] += r.wsse;
+        }
+        if (e->stream_allowed <= 0.0) {
             for (b = 0; b < n; b++) choice[b] = 0;   /* finer than the grid allows: lossless */
             r.lambda = 0.0;
+            r.wsse = 0.0;
         } else {
             int round;
+            const double log2_lambda = stream_slope(e, allowed, first_frame);
             for (round = 0; round < 4; round++) {
-                ml_alloc_for_distortion(e->curve, wt, n, allowed, choice, &r);
-                ml_alloc_fill_distortion(e->curve, wt, n, allowed, choice, &r);
+                ml_alloc_at_lambda(e->curve, wt, n, pow(2.0, log2_lambda), choice, &r);
                 if (!refine_choice(e, choice, n)) break;
             }
         }
+        e->gop_model[slot] = r.wsse;
+        e->gop_allow[slot] = allowed;
+        e->gop_first[slot] = first_frame;
+        e->gop_end[slot] = first_frame + h->frame_count;
+        e->stream_gops++;
         break;
     }
     case ML_TARGET_PLAN: {
@@ -714,6 +808,9 @@ static ml_status write_gop(ml_encoder *e, uint32_t g)
         for (k = 0; k < lay.high_count[j]; k++)
             fr.high[j][k] = ml_frame_ring_at(&e->transform.stage[j - 1].high, lay.high_first[j] + k);
     if ((s = code_gop(e, &h, &lay, &fr, e->frames_coded, g)) != ML_OK) return s;
+    if (e->use_synth && !e->chunk.failed &&
+        (s = ml_error_synth_add(&e->synth, &h, &lay, &fr, e->chunk.data, (uint32_t)e->chunk.size, e->vertex_count,
+                                &e->adj, g, last ? e->seg_frames : 0)) != ML_OK) return s;
     if (!e->chunk.failed && (s = write_fill_for(e, h.frame_count)) != ML_OK) return s;
     if ((s = write_chunk(e, "GOPD")) != ML_OK) return s;
     for (j = 1; j <= N; j++) release[j - 1] = lay.high_first[j] + lay.high_count[j];

@@ -1,0 +1,48 @@
+/* The encoder's measurement of its own reconstruction error: each coded GOP's
+ * quantization error (the coefficients minus what the decoder will reconstruct
+ * from the chunk, decoded here exactly as the decoder does) goes through the
+ * streaming inverse transform, and the squared error of every frame it yields is
+ * added up. It lags the encoder by the transform's look-ahead; the streaming
+ * quality targets use it to correct the allocation's distortion model (which
+ * assumes independent coefficient errors). */
+#ifndef ML_ERROR_SYNTH_H
+#define ML_ERROR_SYNTH_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "meshlift.h"
+#include "lifting.h"
+#include "gop_codec.h"
+#include "mesh_adjacency.h"
+
+typedef struct ml_error_synth {
+    ml_lift_inv transform;
+    int ready;
+    uint32_t levels;
+    uint32_t seg_taken;       /* frames of the current segment measured */
+    int seg_open;             /* the current segment has GOPs in the transform */
+    uint32_t frames;          /* frames measured since the stream began */
+    double sse;               /* their squared error, grid units */
+#define ML_SYNTH_HISTORY 1024u
+    double sse_after[ML_SYNTH_HISTORY]; /* sse once frame f was measured, at f % size */
+} ml_error_synth;
+
+/* The squared error of stream frames 0 .. f - 1 (f <= frames, and f within the last
+ * ML_SYNTH_HISTORY frames measured), or -1 when it is no longer known. */
+double ml_error_synth_sse_before(const ml_error_synth *s, uint32_t f);
+
+int ml_error_synth_init(ml_error_synth *s, const ml_allocator *a, ml_filter filter, uint32_t levels,
+                        uint32_t vertex_count);
+void ml_error_synth_free(ml_error_synth *s);
+
+/* Adds the GOP just coded: its header and layout, the encoder's coefficients
+ * (orig; not modified), the chunk payload (header included) and the segment's length
+ * when this GOP is its last (else 0). local_gop 0 starts a segment. Measures every
+ * frame that becomes computable. Returns ML_OK, ML_ERR_OUT_OF_MEMORY, or the
+ * decoder's verdict on the payload (never expected). */
+ml_status ml_error_synth_add(ml_error_synth *s, const ml_gop_header *h, const ml_gop_layout *lay,
+                             const ml_gop_frames *orig, const uint8_t *payload, uint32_t size,
+                             uint32_t vertex_count, const ml_adjacency *adj, uint32_t local_gop,
+                             uint32_t seg_len);
+
+#endif
