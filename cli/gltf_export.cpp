@@ -252,7 +252,10 @@ void build(gltf_writer *w, Builder &b)
             std::vector<float> uv(at.uv.begin() + 2 * (size_t)fv, at.uv.begin() + 2 * ((size_t)fv + vc));
             prim.attributes["TEXCOORD_0"] = b.floats(uv, 2, TINYGLTF_TYPE_VEC2, TINYGLTF_TARGET_ARRAY_BUFFER, false);
         }
-        if (!idx.empty()) prim.indices = b.indices(idx, vc);
+        if (!idx.empty())
+            prim.indices = b.indices(idx, vc);
+        else
+            prim.mode = TINYGLTF_MODE_POINTS;  // a part without triangles (all degenerate)
         prim.material = (p.material >= 0 && (size_t)p.material < mats.size()) ? p.material : default_material;
         if (F > 1) {
             std::vector<float> delta(3 * (size_t)vc);

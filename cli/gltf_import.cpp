@@ -115,6 +115,7 @@ struct gltf_scene {
     std::vector<Channel> channels;
     std::vector<int> parent;
     std::vector<std::vector<double>> ibm;  // per skin: 16 per joint, or empty (identity)
+    bool draco_required = false, meshopt_required = false;
     std::string animation_name;
     double t_start = 0, t_end = 0;
     uint32_t fps_num = 30, fps_den = 1, frames = 1;
@@ -198,10 +199,6 @@ const unsigned char *view_range(const Model &m, int view, size_t offset, size_t 
     if (view < 0 || (size_t)view >= m.bufferViews.size())
         fail(what + ": buffer view " + std::to_string(view) + " does not exist");
     const tinygltf::BufferView &bv = m.bufferViews[view];
-    if (bv.extensions.count("EXT_meshopt_compression") || bv.extensions.count("KHR_meshopt_compression"))
-        fail("buffer view " + std::to_string(view) + " (" + what +
-             ") is compressed with EXT_meshopt_compression, which meshlift cannot read; "
-             "decompress the file first (e.g. gltfpack or gltf-transform)");
     if (bv.buffer < 0 || (size_t)bv.buffer >= m.buffers.size())
         fail("buffer view " + std::to_string(view) + ": buffer " + std::to_string(bv.buffer) +
              " does not exist");
@@ -321,11 +318,26 @@ void load_model(gltf_scene *s, const char *path)
             if (c == '\n') c = ';';
         fail("not a readable glTF 2.0 file: " + (err.empty() ? std::string("tinygltf refused it") : err));
     }
-    for (const std::string &e : s->model.extensionsRequired)
-        if (e == "KHR_draco_mesh_compression" || e == "EXT_meshopt_compression" ||
-            e == "KHR_meshopt_compression")
-            fail("the file requires " + e + ", which meshlift cannot read; decompress it first "
-                 "(e.g. gltf-transform or gltfpack)");
+    // Compressed buffer views: readable only through their uncompressed fallback,
+    // which exists when the extension is not required and the buffer has the data.
+    const Model &m = s->model;
+    for (const std::string &e : m.extensionsRequired) {
+        if (e == "KHR_draco_mesh_compression") s->draco_required = true;
+        if (e == "EXT_meshopt_compression" || e == "KHR_meshopt_compression") s->meshopt_required = true;
+    }
+    for (size_t i = 0; i < m.bufferViews.size(); i++) {
+        const tinygltf::BufferView &bv = m.bufferViews[i];
+        const char *ext = bv.extensions.count("EXT_meshopt_compression") ? "EXT_meshopt_compression"
+                        : bv.extensions.count("KHR_meshopt_compression") ? "KHR_meshopt_compression" : nullptr;
+        if (!ext) continue;
+        bool fallback = bv.buffer >= 0 && (size_t)bv.buffer < m.buffers.size() &&
+                        m.buffers[bv.buffer].data.size() >= bv.byteOffset + bv.byteLength;
+        if (s->meshopt_required || !fallback)
+            fail("buffer view " + std::to_string(i) + " is compressed with " + ext +
+                 (fallback ? "" : " without uncompressed fallback data") +
+                 ", which meshlift cannot read; decompress the file first (e.g. gltfpack -noq or "
+                 "gltf-transform)");
+    }
 }
 
 Interp parse_interp(const std::string &s, const std::string &where)
@@ -503,6 +515,13 @@ void collect_parts(gltf_scene *s, int scene_index, bool keep_normals)
                 fail("node " + std::to_string(c) + " has two parents or is its own child");
             s->parent[c] = (int)i;
         }
+    // A cycle of single parents (A under B under A) is no forest either; joints may
+    // lie outside the scene, so every node is checked, not only those reached.
+    for (size_t i = 0; i < m.nodes.size(); i++) {
+        size_t steps = 0;
+        for (int p = s->parent[i]; p >= 0; p = s->parent[p])
+            if (++steps > m.nodes.size()) fail("node " + std::to_string(i) + " is its own ancestor (a cycle)");
+    }
     std::vector<int> order;
     std::vector<char> seen(m.nodes.size(), 0);
     std::vector<int> stack(roots.rbegin(), roots.rend());
@@ -526,9 +545,16 @@ void collect_parts(gltf_scene *s, int scene_index, bool keep_normals)
         for (size_t pi = 0; pi < mesh.primitives.size(); pi++) {
             const tinygltf::Primitive &pr = mesh.primitives[pi];
             std::string label = mesh_label(m, node.mesh, (int)pi);
-            if (pr.extensions.count("KHR_draco_mesh_compression"))
-                fail(label + " is compressed with KHR_draco_mesh_compression, which meshlift cannot "
-                     "read; decompress the file first (e.g. gltf-transform)");
+            if (pr.extensions.count("KHR_draco_mesh_compression")) {
+                // Usable only through uncompressed fallback accessors (extension not
+                // required, POSITION backed by a buffer view).
+                auto p = pr.attributes.find("POSITION");
+                bool fallback = !s->draco_required && p != pr.attributes.end() && p->second >= 0 &&
+                                (size_t)p->second < m.accessors.size() && m.accessors[p->second].bufferView >= 0;
+                if (!fallback)
+                    fail(label + " is compressed with KHR_draco_mesh_compression, which meshlift cannot "
+                         "read; decompress the file first (e.g. gltf-transform)");
+            }
             static const char *const mode_names[] = {"POINTS", "LINES", "LINE_LOOP", "LINE_STRIP"};
             if (pr.mode >= 0 && pr.mode <= 3)
                 fail(label + " has mode " + mode_names[pr.mode] + "; meshlift takes triangle "
@@ -764,9 +790,8 @@ void sample(const Channel &c, double t, double *out)
     if (c.path == PATH_R) normalize4(out);
 }
 
-const Mat4 &global_of(gltf_scene *s, int n)
+Mat4 local_of(const gltf_scene *s, int n)
 {
-    if (s->global_done[n]) return s->global[n];
     const tinygltf::Node &node = s->model.nodes[n];
     Mat4 local;
     if (node.matrix.size() == 16) {
@@ -775,10 +800,21 @@ const Mat4 &global_of(gltf_scene *s, int n)
         const NodeState &st = s->state[n];
         local = trs(st.t, st.r, st.s);
     }
-    // Iterative would avoid deep recursion; hierarchies are shallow in practice and
-    // were checked acyclic.
-    s->global[n] = s->parent[n] >= 0 ? mul(global_of(s, s->parent[n]), local) : local;
-    s->global_done[n] = 1;
+    return local;
+}
+
+// The node's global matrix, computed once per frame: up the (acyclic, checked)
+// chain of parents to the first known one, then down, without recursion.
+const Mat4 &global_of(gltf_scene *s, int n)
+{
+    if (s->global_done[n]) return s->global[n];
+    std::vector<int> chain;
+    for (int p = n; p >= 0 && !s->global_done[p]; p = s->parent[p]) chain.push_back(p);
+    for (size_t k = chain.size(); k-- > 0;) {
+        int c = chain[k], p = s->parent[c];
+        s->global[c] = p >= 0 ? mul(s->global[p], local_of(s, c)) : local_of(s, c);
+        s->global_done[c] = 1;
+    }
     return s->global[n];
 }
 

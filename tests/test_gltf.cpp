@@ -42,12 +42,15 @@ struct Asset {
     std::vector<unsigned char> bin;
     std::vector<std::string> views, accessors;
 
+    int target = 0;  // the target of the next views (34962 vertex data, 34963 indices, 0 none)
+
     int view(const void *data, size_t size, int stride = 0)
     {
         while (bin.size() % 4) bin.push_back(0);
         std::ostringstream o;
         o << "{\"buffer\":0,\"byteOffset\":" << bin.size() << ",\"byteLength\":" << size;
         if (stride) o << ",\"byteStride\":" << stride;
+        if (target) o << ",\"target\":" << target;
         o << "}";
         const unsigned char *p = (const unsigned char *)data;
         bin.insert(bin.end(), p, p + size);
@@ -106,14 +109,18 @@ struct Files {
 std::string build_asset(Asset &a)
 {
     const int F = 5126, UB = 5121, US = 5123;
+    a.target = 34962;
     // Mesh 0, primitive 0: quad, indices, two targets (0 sparse), JOINTS/WEIGHTS _0 and _1.
     std::vector<float> p0 = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
     int pos0 = a.packed(p0, F, 4, "VEC3", false, minmax3(p0));
     std::vector<uint8_t> idx0 = {0, 1, 2, 0, 2, 3};
+    a.target = 34963;
     int ind0 = a.packed(idx0, UB, 6, "SCALAR");
+    a.target = 0;  // the sparse target's views
     std::vector<uint8_t> sp_idx = {2};
     std::vector<float> sp_val = {0, 0, 1};
     int sv_i = a.view(sp_idx.data(), 1), sv_v = a.view(sp_val.data(), 12);
+    a.target = 34962;
     std::ostringstream sp;
     sp << "{\"componentType\":" << F << ",\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[0,0,1],"
        << "\"sparse\":{\"count\":1,\"indices\":{\"bufferView\":" << sv_i << ",\"componentType\":" << UB
@@ -121,9 +128,11 @@ std::string build_asset(Asset &a)
     int t00 = a.accessor(sp.str());
     std::vector<float> d1 = {0, 0, 0, 0, 0, 0.1f, 0, 0, 0.2f, 0, 0, 0.3f};
     int t01 = a.packed(d1, F, 4, "VEC3", false, minmax3(d1));
-    std::vector<uint8_t> j0 = {0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0};
-    std::vector<uint8_t> w0 = {255, 0, 0, 0, 128, 128, 0, 0, 0, 255, 0, 0, 64, 64, 0, 0};
-    std::vector<uint8_t> j1 = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
+    // vertex 3's weights sum to 64/255 + 0.5 on purpose (the importer normalises);
+    // the rest is valid glTF (Khronos glTF-Validator: that sum is its only error)
+    std::vector<uint8_t> j0 = {0, 0, 0, 0, 0, 1, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0};
+    std::vector<uint8_t> w0 = {255, 0, 0, 0, 128, 127, 0, 0, 255, 0, 0, 0, 64, 0, 0, 0};
+    std::vector<uint8_t> j1 = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0};
     std::vector<float> w1 = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.5f, 0, 0, 0};
     int aj0 = a.packed(j0, UB, 4, "VEC4"), aw0 = a.packed(w0, UB, 4, "VEC4", true);
     int aj1 = a.packed(j1, UB, 4, "VEC4"), aw1 = a.packed(w1, F, 4, "VEC4");
@@ -146,6 +155,7 @@ std::string build_asset(Asset &a)
     std::vector<float> d2 = {0, 1, 0, 0, 1, 0, 0, 1, 0};
     int t20 = a.packed(d2, F, 3, "VEC3", false, minmax3(d2));
     // Skin: inverse bind matrices T(-0.5,0,0) and T(0,-1,0).
+    a.target = 0;
     std::vector<float> ibm = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, -0.5f, 0, 0, 1,
                               1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, -1, 0, 1};
     int aibm = a.packed(ibm, F, 2, "MAT4");
@@ -258,7 +268,7 @@ std::vector<V3> expected(double t)
     if (t > 2) { mw0 = 1; mw1 = 0.2; }
     // primitive 0
     V3 p0[4] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
-    double ja[4] = {1, 128 / 255.0, 0, 64 / 255.0}, jb[4] = {0, 128 / 255.0, 1, 64 / 255.0 + 0.5};
+    double ja[4] = {1, 128 / 255.0, 0, 64 / 255.0}, jb[4] = {0, 127 / 255.0, 1, 0.5};
     for (int i = 0; i < 4; i++) {
         V3 p = p0[i];
         if (i == 2) p.z += mw0 * 1.0;
@@ -530,11 +540,17 @@ int main()
     // ---- unsupported or broken input, each message naming the file and the element
     check_error(dir, "points", replace_once(json, "\"mode\":5", "\"mode\":0"), {"points.gltf", "mesh 0 ('body') primitive 1", "POINTS"});
     check_error(dir, "lines", replace_once(json, "\"mode\":5", "\"mode\":1"), {"lines.gltf", "LINES"});
-    check_error(dir, "draco", replace_once(json, "\"mode\":5", "\"mode\":5,\"extensions\":{\"KHR_draco_mesh_compression\":{\"bufferView\":0,\"attributes\":{\"POSITION\":0}}}"),
-                {"draco.gltf", "primitive 1", "KHR_draco_mesh_compression"});
+    // Draco and meshopt: refused when required; the uncompressed fallback is read otherwise
+    std::string draco = replace_once(json, "\"mode\":5", "\"mode\":5,\"extensions\":{\"KHR_draco_mesh_compression\":{\"bufferView\":0,\"attributes\":{\"POSITION\":0}}}");
+    check_error(dir, "draco", replace_once(draco, "\"asset\":{", "\"extensionsUsed\":[\"KHR_draco_mesh_compression\"],\"extensionsRequired\":[\"KHR_draco_mesh_compression\"],\"asset\":{"),
+                {"draco.gltf", "mesh 0 ('body') primitive 1", "KHR_draco_mesh_compression"});
+    write_file(dir + "/draco_fallback.gltf", draco);
+    CHECK(open_error(dir + "/draco_fallback.gltf").empty());
     check_error(dir, "meshopt", replace_once(replace_once(json, "{\"buffer\":0,", "{\"extensions\":{\"EXT_meshopt_compression\":{\"buffer\":0,\"byteLength\":48,\"byteStride\":12,\"count\":4,\"mode\":\"ATTRIBUTES\"}},\"buffer\":0,"),
                                              "\"asset\":{", "\"extensionsUsed\":[\"EXT_meshopt_compression\"],\"extensionsRequired\":[\"EXT_meshopt_compression\"],\"asset\":{"),
-                {"meshopt.gltf", "EXT_meshopt_compression"});
+                {"meshopt.gltf", "buffer view 0", "EXT_meshopt_compression"});
+    check_error(dir, "cycle", replace_once(json, "\"matrix\":[1,0,0,0,0,1,0,0,0,0,1,0,0,1,0,1]}", "\"matrix\":[1,0,0,0,0,1,0,0,0,0,1,0,0,1,0,1],\"children\":[1]}"),
+                {"cycle.gltf", "node 1 has two parents"});
     check_error(dir, "nobuffer", replace_once(json, "asset.bin", "missing.bin"), {"nobuffer.gltf", "missing.bin"});
     {
         // index 9 in a primitive of 4 vertices
@@ -576,6 +592,8 @@ int main()
         }
     }
     std::string cmd = "rm -rf '" + dir + "'";
-    if (system(cmd.c_str()) != 0) fprintf(stderr, "test_gltf: could not remove %s\n", dir.c_str());
+    if (getenv("TEST_GLTF_KEEP"))  // to look at (or validate) the files written
+        fprintf(stderr, "test_gltf: files kept in %s\n", dir.c_str());
+    else if (system(cmd.c_str()) != 0) fprintf(stderr, "test_gltf: could not remove %s\n", dir.c_str());
     TEST_MAIN_END("test_gltf");
 }
