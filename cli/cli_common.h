@@ -6,7 +6,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
-enum { CLI_EXIT_OK = 0, CLI_EXIT_ERROR = 1, CLI_EXIT_USAGE = 2 };
+/* CLI_EXIT_DAMAGED: decode --resilient wrote its output, but frames were lost to
+ * damaged input (and replaced by their nearest decoded frames). */
+enum { CLI_EXIT_OK = 0, CLI_EXIT_ERROR = 1, CLI_EXIT_USAGE = 2, CLI_EXIT_DAMAGED = 3 };
 
 /* Size of the error buffers the I/O modules fill. Long enough for two paths. */
 #define CLI_ERR_SIZE 2048

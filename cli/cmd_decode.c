@@ -28,18 +28,28 @@ static const char usage[] =
     "Options:\n"
     "  -o, --output OUT    the folder, .pc2, .glb or .gltf file to write (required)\n"
     "  --force             replace OUT if it exists\n"
+    "  --resilient         go on past damaged data (CRC mismatch, garbled chunks): skip to\n"
+    "                      the next segment, report each damage and the frames lost on\n"
+    "                      standard error, write every frame (a lost one as the nearest\n"
+    "                      decoded frame) and exit with status 3 if any was lost\n"
     "  --animation A, --scene N, --fps F, --keep-normals\n"
     "                      for glTF input, as for 'encode'\n"
     "  -h, --help          show this help\n";
 
 typedef struct decode_args {
     const char *input, *output, *animation, *scene, *fps;
-    int force, keep_normals;
+    int force, keep_normals, resilient;
 } decode_args;
 
-static int to_gltf_writer(void *user, const char type[4], const void *payload, uint32_t size)
+/* The exit status of a decode that wrote its output. */
+static int decoded_status(const decode_args *a, const seq_reader *reader)
 {
-    return gltf_writer_chunk((gltf_writer *)user, type, payload, size);
+    const uint32_t lost = seq_reader_frames_lost(reader);
+    if (lost == 0)
+        return CLI_EXIT_OK;
+    fprintf(stderr, "meshlift decode: %s: %lu frames lost to damage, replaced by their nearest decoded "
+            "frames\n", cli_display_name(a->input), (unsigned long)lost);
+    return CLI_EXIT_DAMAGED;
 }
 
 /* Application chunks arrive while the reader opens and decodes; a glTF writer
@@ -123,16 +133,16 @@ static int run_decode_gltf(const decode_args *a, const seq_reader_options *optio
         goto done;
     }
     for (i = 0; i < store->count; i++)
-        to_gltf_writer(writer, store->items[i].type, store->items[i].data, store->items[i].size);
+        gltf_writer_chunk(writer, store->items[i].type, store->items[i].data, store->items[i].size);
     frames = gltf_writer_frames_written(writer);
     got = gltf_writer_finish(writer, err, sizeof err);
     writer = NULL;
     if (got != 0)
         goto done;
     printf("%s: %lu frames, %lu vertices\n", a->output, (unsigned long)frames, (unsigned long)vertices);
-    result = CLI_EXIT_OK;
+    result = decoded_status(a, reader);
 done:
-    if (result != CLI_EXIT_OK)
+    if (result != CLI_EXIT_OK && result != CLI_EXIT_DAMAGED)
         cli_print_error(command_name, err);
     gltf_writer_abort(writer);
     seq_reader_close(reader);
@@ -185,10 +195,10 @@ static int run_decode(const decode_args *a, const seq_reader_options *options)
     if (got != 0)
         goto done;
     printf("%s: %lu frames, %lu vertices\n", output, (unsigned long)frames, (unsigned long)vertices);
-    result = CLI_EXIT_OK;
+    result = decoded_status(a, reader);
 
 done:
-    if (result != CLI_EXIT_OK)
+    if (result != CLI_EXIT_OK && result != CLI_EXIT_DAMAGED)
         cli_print_error(command_name, err);
     seq_writer_abort(writer);
     seq_reader_close(reader);
@@ -212,6 +222,7 @@ int cmd_decode(int argc, char **argv)
         {"scene", 0, &a.scene, NULL},
         {"fps", 0, &a.fps, NULL},
         {"keep-normals", 0, NULL, &a.keep_normals},
+        {"resilient", 0, NULL, &a.resilient},
     };
     memset(&a, 0, sizeof a);
     memset(&gltf, 0, sizeof gltf);
@@ -246,6 +257,7 @@ int cmd_decode(int argc, char **argv)
     gltf.scene = a.scene;
     gltf.keep_normals = a.keep_normals;
     reader_options.gltf = &gltf;
+    reader_options.resilient = a.resilient;
     if (cli_has_extension(a.output, ".glb") || cli_has_extension(a.output, ".gltf")) {
         reader_options.on_ancillary = store_chunk;
         reader_options.ancillary_user = &store;

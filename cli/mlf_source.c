@@ -22,14 +22,53 @@ struct mlf_source {
     ml_stream_info info;
     const uint32_t *triangles;
     uint32_t triangle_count;
+
+    /* resilient mode: lost frames are filled so the output keeps every index */
+    int resilient;
+    uint32_t next_index;           /* the next frame index to hand out */
+    uint32_t known_end;            /* frames the stream has, as the damage reports say */
+    uint32_t lost;
+    float *last, *pending;         /* the last frame handed out; a frame after a gap */
+    int have_last, have_pending;
+    uint32_t pending_index;
 };
+
+static void report_damage(void *user, const ml_damage *d)
+{
+    mlf_source *s = user;
+    char type[5];
+    int i;
+    for (i = 0; i < 4; i++) {
+        char c = d->chunk_type[i];
+        type[i] = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ? c : '?';
+    }
+    type[4] = 0;
+    if (d->frame_count > 0)
+        fprintf(stderr, "meshlift: %s: damaged data at byte %llu (%s chunk: %s): frames %lu-%lu lost "
+                "(each replaced by the nearest decoded frame); decoding resumed at byte %llu\n",
+                s->name, (unsigned long long)d->offset, type, ml_status_string(d->status),
+                (unsigned long)d->first_frame, (unsigned long)(d->first_frame + d->frame_count - 1),
+                (unsigned long long)d->resume_offset);
+    else
+        fprintf(stderr, "meshlift: %s: damaged data at byte %llu (%s chunk: %s): no frame lost; "
+                "decoding resumed at byte %llu\n", s->name, (unsigned long long)d->offset, type,
+                ml_status_string(d->status), (unsigned long long)d->resume_offset);
+    s->lost += d->frame_count;
+    if (d->first_frame + d->frame_count > s->known_end)
+        s->known_end = d->first_frame + d->frame_count;
+}
 
 enum { FED = 1, INPUT_OVER = 0, FEED_ERROR = -1, DECODER_FULL = 2 };
 
 static int stream_error(const mlf_source *s, ml_status status, char *err, size_t errlen)
 {
-    cli_set_error(err, errlen, "%s: %s (byte offset %llu)", s->name, ml_status_string(status),
-                  (unsigned long long)ml_decoder_error_offset(s->decoder));
+    const char *chunk = ml_decoder_error_chunk(s->decoder);
+    if (chunk[0])
+        cli_set_error(err, errlen, "%s: %s (the %s chunk at byte offset %llu)", s->name,
+                      ml_status_string(status), chunk, (unsigned long long)ml_decoder_error_offset(s->decoder));
+    else
+        cli_set_error(err, errlen, "%s: %s (byte offset %llu)", s->name, ml_status_string(status),
+                      (unsigned long long)ml_decoder_error_offset(s->decoder));
     return FEED_ERROR;
 }
 
@@ -80,8 +119,27 @@ int mlf_source_open(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
     return mlf_source_open_ex(path, on_chunk, chunk_user, NULL, NULL, out, err, errlen);
 }
 
+static int open_source(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
+                       ml_ancillary_fn on_ancillary, void *ancillary_user, int resilient,
+                       mlf_source **out, char *err, size_t errlen);
+
 int mlf_source_open_ex(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
                        ml_ancillary_fn on_ancillary, void *ancillary_user,
+                       mlf_source **out, char *err, size_t errlen)
+{
+    return open_source(path, on_chunk, chunk_user, on_ancillary, ancillary_user, 0, out, err, errlen);
+}
+
+int mlf_source_open_resilient(const char *path, ml_ancillary_fn on_ancillary, void *ancillary_user,
+                              int resilient, mlf_source **out, char *err, size_t errlen)
+{
+    return open_source(path, NULL, NULL, on_ancillary, ancillary_user, resilient, out, err, errlen);
+}
+
+uint32_t mlf_source_frames_lost(const mlf_source *source) { return source->lost; }
+
+static int open_source(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
+                       ml_ancillary_fn on_ancillary, void *ancillary_user, int resilient,
                        mlf_source **out, char *err, size_t errlen)
 {
     ml_decoder_config config;
@@ -117,6 +175,12 @@ int mlf_source_open_ex(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
     config.ancillary_user = ancillary_user;
     config.max_vertices = CLI_MAX_VERTICES;
     config.max_triangles = CLI_MAX_TRIANGLES;
+    if (resilient) {
+        config.resilient = 1;
+        config.on_damage = report_damage;
+        config.damage_user = s;
+        s->resilient = 1;
+    }
     status = ml_decoder_create(&config, &s->decoder);
     if (status != ML_OK) {
         cli_set_error(err, errlen, "%s: cannot create the decoder: %s", name,
@@ -139,6 +203,11 @@ int mlf_source_open_ex(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
     }
     if (s->info.vertex_count == 0) {
         cli_set_error(err, errlen, "%s: the stream header declares no vertices", name);
+        goto failed;
+    }
+    if (s->resilient && (!(s->last = malloc(3 * sizeof(float) * (size_t)s->info.vertex_count)) ||
+                         !(s->pending = malloc(3 * sizeof(float) * (size_t)s->info.vertex_count)))) {
+        cli_set_error(err, errlen, "%s: out of memory", name);
         goto failed;
     }
     while (ml_decoder_get_triangles(s->decoder, &s->triangles, &s->triangle_count) != ML_OK) {
@@ -185,8 +254,36 @@ void mlf_source_connectivity(const mlf_source *source, ml_conn_info *info)
     if (ml_decoder_get_connectivity(source->decoder, info) != ML_OK) memset(info, 0, sizeof(*info));
 }
 
+/* Resilient mode: hands out frame next_index from what is held, if it can. */
+static int fill_gap(mlf_source *s, float *xyz, int at_end)
+{
+    const size_t bytes = 3 * sizeof(float) * (size_t)s->info.vertex_count;
+    if (s->have_pending) {
+        if (s->next_index < s->pending_index) {
+            memcpy(xyz, s->have_last ? s->last : s->pending, bytes);
+        } else {
+            memcpy(xyz, s->pending, bytes);
+            memcpy(s->last, s->pending, bytes);
+            s->have_last = 1;
+            s->have_pending = 0;
+        }
+        s->next_index++;
+        return 1;
+    }
+    if (at_end && s->have_last && s->next_index < s->known_end) {
+        memcpy(xyz, s->last, bytes);   /* frames lost at the end of the stream */
+        s->next_index++;
+        return 1;
+    }
+    return 0;
+}
+
+static int next_resilient(mlf_source *s, float *xyz, char *err, size_t errlen);
+
 int mlf_source_next(mlf_source *s, float *xyz, char *err, size_t errlen)
 {
+    if (s->resilient)
+        return next_resilient(s, xyz, err, errlen);
     for (;;) {
         ml_status status = ml_decoder_pull_frame(s->decoder, xyz, NULL);
         int fed;
@@ -220,6 +317,56 @@ int mlf_source_next(mlf_source *s, float *xyz, char *err, size_t errlen)
     }
 }
 
+static int next_resilient(mlf_source *s, float *xyz, char *err, size_t errlen)
+{
+    for (;;) {
+        uint32_t index;
+        ml_status status;
+        int fed;
+        if (fill_gap(s, xyz, 0))
+            return 1;
+        status = ml_decoder_pull_frame(s->decoder, s->pending, &index);
+        if (status == ML_OK) {
+            s->stalled_pushes = 0;
+            s->have_pending = 1;
+            s->pending_index = index;
+            continue;
+        }
+        if (status == ML_END) {
+            if (fill_gap(s, xyz, 1))
+                return 1;
+            if (s->finish_status < 0)
+                return ended_early(s, err, errlen);
+            return 0;
+        }
+        if (status < 0)
+            return stream_error(s, status, err, errlen);
+        fed = feed(s, err, errlen);
+        if (fed == FEED_ERROR)
+            return -1;
+        if (fed == INPUT_OVER) {
+            /* resilient: held input may still decode after finish */
+            status = ml_decoder_pull_frame(s->decoder, s->pending, &index);
+            if (status == ML_OK) {
+                s->have_pending = 1;
+                s->pending_index = index;
+                continue;
+            }
+            if (status == ML_END)
+                continue;
+            return stream_error(s, status < 0 ? status : ML_ERR_TRUNCATED, err, errlen);
+        }
+        if (fed == DECODER_FULL && ++s->stalled_pushes >= 2) {
+            cli_set_error(err, errlen, "%s: the decoder stopped taking input without producing a "
+                          "frame (byte offset %llu)", s->name,
+                          (unsigned long long)(s->bytes_read - (s->block_len - s->block_pos)));
+            return -1;
+        }
+        if (fed == FED)
+            s->stalled_pushes = 0;
+    }
+}
+
 uint64_t mlf_source_bytes_read(const mlf_source *source)
 {
     return source->bytes_read;
@@ -234,5 +381,7 @@ void mlf_source_close(mlf_source *s)
         fclose(s->file);
     free(s->block);
     free(s->name);
+    free(s->last);
+    free(s->pending);
     free(s);
 }

@@ -27,6 +27,18 @@ int mlf_source_open_ex(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
                        ml_ancillary_fn on_ancillary, void *ancillary_user,
                        mlf_source **out, char *err, size_t errlen);
 
+/* As mlf_source_open_ex, decoding in resilient mode when resilient is nonzero
+ * (ml_decoder_config.resilient): each damage is reported on standard error with the
+ * file name, the damaged chunk and its byte offset, the frames lost and where
+ * decoding resumed; mlf_source_next gives every frame index in order all the same,
+ * each lost frame replaced by the last frame decoded before it (or, at the start,
+ * by the first one after it). */
+int mlf_source_open_resilient(const char *path, ml_ancillary_fn on_ancillary, void *ancillary_user,
+                              int resilient, mlf_source **out, char *err, size_t errlen);
+
+/* Resilient mode: frames lost to damage so far (replaced in the output). */
+uint32_t mlf_source_frames_lost(const mlf_source *source);
+
 const ml_stream_info *mlf_source_info(const mlf_source *source);
 
 /* The triangle list (owned by the decoder); *count is 0 for a stream without faces. */

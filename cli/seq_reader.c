@@ -168,8 +168,8 @@ static int open_mlf(seq_reader *r, const char *path, const seq_reader_options *o
                     char *err, size_t errlen)
 {
     const ml_stream_info *info;
-    if (mlf_source_open_ex(path, NULL, NULL, options->on_ancillary, options->ancillary_user,
-                           &r->mlf, err, errlen) != 0)
+    if (mlf_source_open_resilient(path, options->on_ancillary, options->ancillary_user, options->resilient,
+                                  &r->mlf, err, errlen) != 0)
         return -1;
     info = mlf_source_info(r->mlf);
     r->vertex_count = info->vertex_count;
@@ -254,6 +254,11 @@ int seq_reader_open_ex(const char *path, const char *topology_path, unsigned fla
 uint32_t seq_reader_vertex_count(const seq_reader *reader) { return reader->vertex_count; }
 uint32_t seq_reader_frame_count(const seq_reader *reader) { return reader->frame_count; }
 uint32_t seq_reader_frames_read(const seq_reader *reader) { return reader->frames_read; }
+
+uint32_t seq_reader_frames_lost(const seq_reader *reader)
+{
+    return reader->mlf ? mlf_source_frames_lost(reader->mlf) : 0;
+}
 
 const uint32_t *seq_reader_triangles(const seq_reader *reader, uint32_t *count)
 {

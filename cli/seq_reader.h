@@ -34,7 +34,12 @@ typedef struct seq_reader_options {
                                       * stream's as they are decoded, a glTF file's
                                       * (gltf_io.h) during open */
     void *ancillary_user;
+    int resilient;                   /* a stream: go on past damaged data, reporting
+                                      * it and filling the frames lost (mlf_source.h) */
 } seq_reader_options;
+
+/* Frames lost to damage and filled in (a resilient stream; 0 otherwise). */
+uint32_t seq_reader_frames_lost(const seq_reader *reader);
 
 int seq_reader_open_ex(const char *path, const char *topology_path, unsigned flags,
                        const seq_reader_options *options, seq_reader **out, char *err,

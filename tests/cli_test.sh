@@ -464,5 +464,28 @@ expect_rc 2 "--animation is for glTF input only" "$ML" encode "$T/fan.mlf" -o "$
 expect_error "an unknown animation is named" "no such animation" \
     "$ML" encode "$G/fan.gltf" -o "$T/r.mlf" --animation walk
 
+# ---------------------------------------------------------------- damaged streams
+# A flipped byte in the 4th GOP chunk (segment 1 of 2-GOP segments): a plain decode
+# names the chunk and its offset and writes nothing; --resilient writes every frame,
+# reports the frames lost and exits 3.
+"$GEN" "$T/long" --frames 200 --grid 12 >/dev/null 2>&1
+"$ML" encode "$T/long.pc2" --topology "$T/long.obj" -o "$T/long.mlf" --segment 2 >/dev/null 2>&1
+off=$("$ML" info "$T/long.mlf" | awk '/GOPD offset/ { n++; if (n == 4) print $3 }')
+cp "$T/long.mlf" "$T/damaged.mlf"
+printf '\377' | dd of="$T/damaged.mlf" bs=1 seek=$((off + 100)) conv=notrunc 2>/dev/null
+expect_error "a CRC mismatch names the chunk and its byte offset" "CRC mismatch (damaged data) (the GOPD chunk at byte offset $off)" \
+    "$ML" decode "$T/damaged.mlf" -o "$T/damaged.pc2"
+check "no output is left for a damaged stream" test ! -e "$T/damaged.pc2"
+expect_rc 3 "decode --resilient goes on past the damage (exit 3)" "$ML" decode "$T/damaged.mlf" -o "$T/damaged.pc2" --resilient
+if grep -F "damaged data at byte $off (GOPD chunk" "$T/err" >/dev/null && grep -F "frames 33-63 lost" "$T/err" >/dev/null; then
+    ok "--resilient reports the damaged chunk and the frames lost"
+else
+    bad "--resilient reports the damaged chunk and the frames lost" "$(errtext)"
+fi
+run "$ML" compare "$T/long.pc2" "$T/damaged.pc2"
+if grep -F "frames: 200" "$T/out" >/dev/null; then ok "--resilient writes every frame"; else bad "--resilient writes every frame" "$(head -c 300 "$T/out")"; fi
+expect_rc 0 "--resilient on an intact stream exits 0" "$ML" decode "$T/long.mlf" -o "$T/intact.pc2" --resilient
+check "--resilient on an intact stream gives the plain decode" sh -c "'$ML' decode '$T/long.mlf' -o '$T/plain.pc2' >/dev/null 2>&1 && cmp '$T/intact.pc2' '$T/plain.pc2'"
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
