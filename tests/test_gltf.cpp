@@ -571,6 +571,23 @@ int main()
         CHECK(gltf_scene_open(gltf.c_str(), &opt, &scene, err, sizeof err) == 0);
         gltf_scene_close(scene);
     }
+    // a fan becomes triangles (v1 v2 v0), (v2 v3 v0); a scene that is not there is named
+    {
+        std::string fan = dir + "/fan.gltf";
+        write_file(fan, replace_once(json, "\"mode\":5", "\"mode\":6"));
+        CHECK_MSG(gltf_scene_open(fan.c_str(), nullptr, &scene, err, sizeof err) == 0, "%s", err);
+        if (scene) {
+            tri = gltf_scene_triangles(scene, &tri_count);
+            const uint32_t want[6] = {5, 6, 4, 6, 7, 4};
+            CHECK(tri_count == 5 && memcmp(tri + 6, want, sizeof want) == 0);
+            gltf_scene_close(scene);
+            scene = nullptr;
+        }
+        gltf_import_options opt;
+        memset(&opt, 0, sizeof opt);
+        opt.scene = "1";
+        CHECK(gltf_scene_open(gltf.c_str(), &opt, &scene, err, sizeof err) != 0 && strstr(err, "scene 1 does not exist"));
+    }
     // a stream without the chunks (OBJ or PC2 input) exports as one mesh, default material
     {
         gltf_writer *w = nullptr;
