@@ -1,6 +1,6 @@
 /* Fuzz target: round trip. A small mesh and its frames are derived from the input,
  * encoded with settings from the input (lossless or lossy; quality, rule or fixed
- * steps; any filter, levels, segment length, grid bits; grid or arbitrary
+ * steps; quality, KG, rate or RMSE targets; any filter, levels, segment length, grid bits; grid or arbitrary
  * triangles; valence coder or triangle list; input or traversal order), decoded,
  * and checked:
  *   - the stream decodes with ML_OK to exactly the frames pushed, and the triangles
@@ -119,6 +119,16 @@ FUZZ_ENTRY(roundtrip)
         b = rt_byte(&in);
         if (b & 1) c.frame_count = F;
         c.triangle_list = (b >> 1) & 1;
+        /* bits 2-3: the target of the bit allocation (quality, KG error, rate, RMSE),
+         * its value from the quality byte */
+        if (c.allocation == ML_ALLOCATION_RD) {
+            switch ((b >> 2) & 3) {
+            case 1: c.target = ML_TARGET_KG_ERROR; c.target_value = 0.05 + 0.05 * c.quality; break;
+            case 2: c.target = ML_TARGET_RATE; c.target_value = 0.5 + 0.155 * c.quality; break;
+            case 3: c.target = ML_TARGET_RMSE; c.target_value = 1e-5 * (1.0 + c.quality); break;
+            default: break;
+            }
+        }
     }
     for (i = 0; i < 3 * (c.levels + 1); i++) {
         uint32_t b0 = rt_byte(&in), b1 = rt_byte(&in);
