@@ -42,6 +42,10 @@ struct gltf_writer {
 
 namespace {
 
+// Above this many frames the animation's one-hot weights are a sparse accessor
+// (dense, F x F floats grow quadratically: 256 frames are 256 KB).
+const uint32_t SPARSE_WEIGHTS_FROM = 256;
+
 struct Failure {
     std::string message;
 };
@@ -284,16 +288,36 @@ void build(gltf_writer *w, Builder &b)
         b.model.scenes[0].nodes.push_back((int)b.model.nodes.size() - 1);
     }
     if (F > 1) {
-        std::vector<float> times(F), weights((size_t)F * F, 0.0f);
-        for (uint32_t f = 0; f < F; f++) {
-            times[f] = (float)((double)f * w->fps_den / w->fps_num);
-            weights[(size_t)f * F + f] = 1.0f;
-        }
+        std::vector<float> times(F);
+        for (uint32_t f = 0; f < F; f++) times[f] = (float)((double)f * w->fps_den / w->fps_num);
         tinygltf::Animation an;
         an.name = "meshlift frames";
         tinygltf::AnimationSampler s;
         s.input = b.floats(times, 1, TINYGLTF_TYPE_SCALAR, 0, true);
-        s.output = b.floats(weights, 1, TINYGLTF_TYPE_SCALAR, 0, false);
+        if (F <= SPARSE_WEIGHTS_FROM) {
+            std::vector<float> weights((size_t)F * F, 0.0f);
+            for (uint32_t f = 0; f < F; f++) weights[(size_t)f * F + f] = 1.0f;
+            s.output = b.floats(weights, 1, TINYGLTF_TYPE_SCALAR, 0, false);
+        } else {
+            // F x F one-hot weights as a sparse accessor: zeros, and a 1 at k * F + k
+            // (4 bytes per frame instead of 4 F).
+            std::vector<uint32_t> at(F);
+            std::vector<float> ones(F, 1.0f);
+            for (uint32_t f = 0; f < F; f++) at[f] = f * F + f;
+            tinygltf::Accessor a;
+            a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+            a.type = TINYGLTF_TYPE_SCALAR;
+            a.count = (size_t)F * F;
+            a.sparse.isSparse = true;
+            a.sparse.count = (int)F;
+            a.sparse.indices.bufferView = b.view(at.data(), at.size() * 4, 0);
+            a.sparse.indices.byteOffset = 0;
+            a.sparse.indices.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+            a.sparse.values.bufferView = b.view(ones.data(), ones.size() * 4, 0);
+            a.sparse.values.byteOffset = 0;
+            b.model.accessors.push_back(a);
+            s.output = (int)b.model.accessors.size() - 1;
+        }
         s.interpolation = "STEP";
         an.samplers.push_back(s);
         for (size_t n = 0; n < b.model.nodes.size(); n++) {

@@ -608,6 +608,32 @@ int main()
                   m.meshes[0].primitives[0].attributes.count("NORMAL") == 1);
         }
     }
+    // past 256 frames the one-hot weights are a sparse accessor; it re-imports
+    {
+        gltf_writer *w = nullptr;
+        const uint32_t t1[3] = {0, 1, 2};
+        std::string out = dir + "/long.glb";
+        const uint32_t F = 300;
+        CHECK(gltf_writer_open(out.c_str(), 0, 3, t1, 1, 30, 1, &w, err, sizeof err) == 0);
+        for (uint32_t k = 0; w && k < F; k++) {
+            const float f[9] = {0, 0, 0.01f * k, 1, 0, 0, 0, 1, -0.02f * k};
+            gltf_writer_frame(w, f, err, sizeof err);
+        }
+        if (w) CHECK_MSG(gltf_writer_finish(w, err, sizeof err) == 0, "%s", err);
+        CHECK_MSG(gltf_scene_open(out.c_str(), nullptr, &scene, err, sizeof err) == 0, "%s", err);
+        if (scene) {
+            CHECK(gltf_scene_frame_count(scene) == F);
+            double worst_long = 0;
+            float f[9];
+            for (uint32_t k = 0; k < F && k < gltf_scene_frame_count(scene); k++) {
+                gltf_scene_frame(scene, k, f, err, sizeof err);
+                worst_long = std::max(worst_long, (double)std::fabs(f[2] - 0.01f * k) + std::fabs(f[8] + 0.02f * k) + std::fabs(f[3] - 1));
+            }
+            CHECK_MSG(worst_long < 1e-5, "%u-frame export re-imports off by %g", F, worst_long);
+            gltf_scene_close(scene);
+            scene = nullptr;
+        }
+    }
     std::string cmd = "rm -rf '" + dir + "'";
     if (getenv("TEST_GLTF_KEEP"))  // to look at (or validate) the files written
         fprintf(stderr, "test_gltf: files kept in %s\n", dir.c_str());
