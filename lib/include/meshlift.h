@@ -164,7 +164,11 @@ typedef struct ml_encoder_config {
     int analysis_only;      /* nonzero: first pass of a two-pass encode. Nothing is
                              * written (write may be NULL); after finish,
                              * ml_encoder_analysis_lambda gives the one lambda that meets
-                             * a target over the whole sequence, for ML_TARGET_LAMBDA */
+                             * a target over the whole sequence, for ML_TARGET_LAMBDA.
+                             * With a KG or RMSE target set here (the one the plan will
+                             * be asked for), the analysis also codes the GOPs as
+                             * streaming would and measures their real error, which
+                             * corrects the allocation's distortion model in the plan */
 
     const ml_rd_plan *plan; /* ML_TARGET_PLAN: copied during create */
     const uint32_t *fixed_steps; /* ML_ALLOCATION_FIXED: 3 * (levels + 1) steps, band by band

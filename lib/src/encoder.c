@@ -87,15 +87,18 @@ struct ml_encoder {
     double analysis_wsse[ML_ANALYSIS_LAMBDAS];
     double analysis_overhead_bits;  /* GOP chunk framing and headers */
     double analysis_deviation;      /* sum of the frames' deviations (KG denominator) */
+    double analysis_beta;           /* real over modelled distortion, measured on the way */
 
     /* streaming quality targets: one slope for the stream (see code_gop) */
     double stream_wsse[ML_ANALYSIS_LAMBDAS]; /* every GOP so far at each grid lambda */
     double stream_allowed;    /* the distortion the target allows those GOPs */
     uint32_t stream_gops;     /* GOPs coded for the target */
+    double stream_model;      /* their modelled distortion */
+    uint32_t measured_gops;   /* the first of them whose frames were all measured */
+    double measured_model, measured_real; /* their modelled and real distortion */
     double gop_model[ML_DEV_RING];  /* each coded GOP's modelled distortion */
     double gop_allow[ML_DEV_RING];  /* ... and the part of the target it may take */
     uint32_t gop_end[ML_DEV_RING];  /* ... and the stream frame after its last */
-    uint32_t gop_first[ML_DEV_RING];
     ml_error_synth synth;     /* the real error of what was coded, a little behind */
     int use_synth;
 
@@ -233,8 +236,9 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     }
     e->lambda_min = 1e300;
     e->lambda_max = 0.0;
-    if (!config->analysis_only && !config->lossless && config->allocation == ML_ALLOCATION_RD &&
-        (config->target == ML_TARGET_KG_ERROR || config->target == ML_TARGET_RMSE)) {
+    if (!config->lossless && config->allocation == ML_ALLOCATION_RD &&
+        (config->target == ML_TARGET_KG_ERROR || config->target == ML_TARGET_RMSE ||
+         (config->target == ML_TARGET_PLAN && !config->plan->by_rate))) {
         if (!ml_error_synth_init(&e->synth, &e->allocator, config->filter, config->levels, vertex_count)) {
             ml_encoder_destroy(e);
             return ML_ERR_OUT_OF_MEMORY;
@@ -587,32 +591,39 @@ static double grid_solve(const double *f, double want)
  * GOPs coded so far took beyond their allowance is paid back over a horizon of H
  * GOPs (the rest of the stream when its length is known, else as many GOPs as have
  * passed, at least 8). */
+/* Brings the record of measured GOPs up to date: those whose frames the error
+ * measurement has all reconstructed, their modelled and their real distortion. */
+static void update_measured(ml_encoder *e)
+{
+    while (e->measured_gops < e->stream_gops) {
+        const uint32_t i = e->measured_gops % ML_DEV_RING;
+        double real;
+        if (e->gop_end[i] > e->synth.frames) break;
+        real = ml_error_synth_sse_before(&e->synth, e->gop_end[i]);
+        if (real < 0.0) break;   /* not expected: the history outlasts the lag */
+        e->measured_model += e->gop_model[i];
+        e->measured_real = real;
+        e->measured_gops++;
+    }
+}
+
+/* Real over modelled distortion of the GOPs measured so far (1 before two are). */
+static double model_correction(ml_encoder *e)
+{
+    double beta;
+    if (!e->use_synth) return 1.0;
+    update_measured(e);
+    if (e->measured_gops < 2 || e->measured_real <= 0.0 || e->measured_model <= 0.0) return 1.0;
+    beta = e->measured_real / e->measured_model;
+    return beta < 0.5 ? 0.5 : beta > 2.0 ? 2.0 : beta;
+}
+
 static double stream_slope(ml_encoder *e, double allowed, uint32_t first_frame)
 {
     const double past_allowed = e->stream_allowed - allowed, seen = (double)e->stream_gops + 1.0;
-    double model_past = 0.0, beta = 1.0, past, horizon = seen > 8.0 ? seen : 8.0, want;
-    uint32_t g;
-    for (g = e->stream_gops > ML_DEV_RING ? e->stream_gops - ML_DEV_RING : 0; g < e->stream_gops; g++)
-        model_past += e->gop_model[g % ML_DEV_RING];
-    past = model_past;
-    if (e->use_synth) {
-        /* the GOPs whose frames have all been measured, once there are two */
-        double measured_model = 0.0, real = -1.0;
-        uint32_t done = 0;
-        for (g = e->stream_gops > ML_DEV_RING ? e->stream_gops - ML_DEV_RING : 0; g < e->stream_gops; g++) {
-            const uint32_t i = g % ML_DEV_RING;
-            if (e->gop_end[i] > e->synth.frames) break;
-            measured_model += e->gop_model[i];
-            real = ml_error_synth_sse_before(&e->synth, e->gop_end[i]);
-            done++;
-        }
-        if (done >= 2 && real > 0.0 && measured_model > 0.0) {
-            beta = real / measured_model;
-            if (beta < 0.5) beta = 0.5;
-            if (beta > 2.0) beta = 2.0;
-            past = real + beta * (model_past - measured_model);
-        }
-    }
+    const double beta = model_correction(e);
+    double past = e->stream_model, horizon = seen > 8.0 ? seen : 8.0, want;
+    if (beta != 1.0) past = e->measured_real + beta * (e->stream_model - e->measured_model);
     if (e->config.frame_count > first_frame) {
         horizon = ceil((double)(e->config.frame_count - first_frame) / (double)e->gop_size);
         if (horizon < 2.0) horizon = 2.0;
@@ -668,7 +679,9 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
         e->analysis_overhead_bits += 8.0 * (ML_CHUNK_OVERHEAD + 8 + 2 * n + 5);
         e->analysis_deviation += e->gop_deviation[h->gop_index % ML_DEV_RING];
         e->chunk.size = 0;
-        return ML_OK;
+        /* with a quality target, the analysis also codes the GOPs as streaming would
+         * and measures their real error: what corrects the model in the plan */
+        if (!e->use_synth) return ML_OK;
     }
     switch (e->config.target) {
     case ML_TARGET_RATE: {
@@ -721,9 +734,9 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
                 if (!refine_choice(e, choice, n)) break;
             }
         }
+        e->stream_model += r.wsse;
         e->gop_model[slot] = r.wsse;
         e->gop_allow[slot] = allowed;
-        e->gop_first[slot] = first_frame;
         e->gop_end[slot] = first_frame + h->frame_count;
         e->stream_gops++;
         break;
@@ -734,14 +747,25 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
         ml_alloc_result r_high;
         uint32_t choice_high[3 * (ML_MAX_LEVELS + 1)];
         const double share = e->plan.budget * (double)(first_frame + h->frame_count) / (double)e->plan.frames;
+        double used = e->plan_used, scale = 1.0;
         ml_alloc_at_lambda(e->curve, wt, n, e->plan.lambda_high, choice_high, &r_high);
         ml_alloc_at_lambda(e->curve, wt, n, e->plan.lambda_low, choice, &r);
-        if (e->plan_used + (e->plan.by_rate ? r_high.bits : r_high.wsse) <= share ||
+        if (!e->plan.by_rate && (scale = model_correction(e)) != 1.0)
+            /* a distortion budget on the real error, as far as it is measured */
+            used = e->measured_real + scale * (e->plan_used - e->measured_model);
+        if (used + scale * (e->plan.by_rate ? r_high.bits : r_high.wsse) <= share ||
             (e->plan.by_rate && e->plan_used + r.bits > share)) {
             memcpy(choice, choice_high, sizeof(choice_high));
             r = r_high;
         }
-        if (!e->plan.by_rate) e->plan_used += r.wsse;
+        if (!e->plan.by_rate) {
+            const uint32_t slot = e->stream_gops % ML_DEV_RING;
+            e->plan_used += r.wsse;
+            e->stream_model += r.wsse;
+            e->gop_model[slot] = r.wsse;
+            e->gop_end[slot] = first_frame + h->frame_count;
+            e->stream_gops++;
+        }
         plan_rate = e->plan.by_rate;   /* the real coded size is added below */
         break;
     }
@@ -911,9 +935,13 @@ ml_status ml_encoder_finish(ml_encoder *e)
     ml_put_u32(tail + 4, e->gops_total);
     if (!e->config.analysis_only &&
         (s = ml_chunk_write(e->config.write, e->config.write_user, "TAIL", tail, 8)) != ML_OK) return fail(e, s);
+    if (e->config.analysis_only) e->analysis_beta = model_correction(e);
     e->finished = 1;
     return ML_OK;
 }
+
+/* How much the analysis found the real error above the model's (1 if unknown). */
+static double analysis_beta(const ml_encoder *e) { return e->analysis_beta > 0.0 ? e->analysis_beta : 1.0; }
 
 /* The grid lambda whose total (the sequence's distortion or rate, monotone in
  * lambda) comes closest to `want`, in ratio. No interpolation between grid points:
@@ -945,7 +973,7 @@ ml_status ml_encoder_analysis_lambda(const ml_encoder *e, ml_target target, doub
         double allowed;
         if (target == ML_TARGET_KG_ERROR) allowed = (value / 100.0) * (value / 100.0) * e->analysis_deviation;
         else allowed = (value * e->diagonal_grid) * (value * e->diagonal_grid) * coords;
-        log2_lambda = grid_pick(e->analysis_wsse, allowed - coords / 12.0);
+        log2_lambda = grid_pick(e->analysis_wsse, (allowed - coords / 12.0) / analysis_beta(e));
     } else {
         return ML_ERR_INVALID_ARGUMENT;
     }
@@ -969,7 +997,7 @@ ml_status ml_encoder_analysis_plan(const ml_encoder *e, ml_target target, double
         double allowed = target == ML_TARGET_KG_ERROR ? (value / 100.0) * (value / 100.0) * e->analysis_deviation
                        : (value * e->diagonal_grid) * (value * e->diagonal_grid) * coords;
         f = e->analysis_wsse;
-        want = allowed - coords / 12.0;
+        want = (allowed - coords / 12.0) / analysis_beta(e);
     } else {
         return ML_ERR_INVALID_ARGUMENT;
     }
