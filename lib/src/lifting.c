@@ -80,6 +80,144 @@ static void update_kernel(int32_t *out, const int32_t *base, const int32_t *dl,
     }
 }
 
+/* ---------------------------------------------------------------- fast kernels */
+
+/* The streaming pipelines run these on whole frames. They compute in 32-bit
+ * unsigned arithmetic (wrapping, so never undefined), in blocks of ML_LIFT_BLOCK
+ * with a fixed trip count that compilers vectorise even at -O2, and OR together
+ * every input offset by the bound B: when all inputs lie in [-B, B), no
+ * intermediate leaves (-2^31, 2^31) and every result lies in (-2^30, 2^30), so the
+ * wrapped arithmetic equals the exact one and the saturation above never applies.
+ * B is the largest power of two for which that holds with the filter's taps. Valid
+ * streams stay far inside (grid coordinates are below 2^24; [6,2], the widest
+ * filter, allows 2^22 per sample). When an input is out of range the frame is
+ * computed again by the exact kernels above, so the output is the definition's
+ * either way (tests/test_lift_fast.c checks both paths against the reference). */
+#define ML_LIFT_BLOCK 16
+
+/* floor(acc / 2^sh) for acc in (-2^31, 2^31) held as uint32 (two's complement):
+ * acc + 2^31 is then nonnegative and below 2^32, its shift is exact, and the
+ * result is below 2^31, so the conversion is well defined. */
+#define FLOOR_SHIFT_U32(acc, sh) ((int32_t)(((acc) + 0x80000000u) >> (sh)) - (int32_t)(0x80000000u >> (sh)))
+/* v (held as uint32) back to int32 when it lies in [-2^30, 2^30): well defined for
+ * any bits (the masked value is below 2^31). */
+#define TO_I32(v) ((int32_t)(((v) + 0x40000000u) & 0x7FFFFFFFu) - 0x40000000)
+
+/* True when every value OR-ed into acc (each as x + B) had x in [-B, B), B = 2^logb. */
+static int in_bound(uint32_t acc, int logb) { return (acc >> (logb + 1)) == 0; }
+
+#define PREDICT_BODY1(i)                                                                    \
+    do {                                                                                    \
+        const uint32_t ua = (uint32_t)a[i], ub = (uint32_t)b[i], ux = (uint32_t)base[i];    \
+        const uint32_t acc = ua + ub + bias;                                                \
+        const uint32_t p = (uint32_t)FLOOR_SHIFT_U32(acc, sh);                              \
+        out[i] = TO_I32(sign < 0 ? ux - p : ux + p);                                        \
+        bad |= (ua + B) | (ub + B) | (ux + B);                                              \
+    } while (0)
+
+#define PREDICT_BODY2(i)                                                                    \
+    do {                                                                                    \
+        const uint32_t ua0 = (uint32_t)a0[i], ub0 = (uint32_t)b0[i];                        \
+        const uint32_t ua1 = (uint32_t)a1[i], ub1 = (uint32_t)b1[i], ux = (uint32_t)base[i]; \
+        const uint32_t acc = c0 * (ua0 + ub0) + c1 * (ua1 + ub1) + bias;                    \
+        const uint32_t p = (uint32_t)FLOOR_SHIFT_U32(acc, sh);                              \
+        out[i] = TO_I32(sign < 0 ? ux - p : ux + p);                                        \
+        bad |= (ua0 + B) | (ub0 + B) | (ua1 + B) | (ub1 + B) | (ux + B);                    \
+    } while (0)
+
+#define PREDICT_BODY3(i)                                                                    \
+    do {                                                                                    \
+        const uint32_t ua0 = (uint32_t)a0[i], ub0 = (uint32_t)b0[i];                        \
+        const uint32_t ua1 = (uint32_t)a1[i], ub1 = (uint32_t)b1[i];                        \
+        const uint32_t ua2 = (uint32_t)a2[i], ub2 = (uint32_t)b2[i], ux = (uint32_t)base[i]; \
+        const uint32_t acc = c0 * (ua0 + ub0) + c1 * (ua1 + ub1) + c2 * (ua2 + ub2) + bias; \
+        const uint32_t p = (uint32_t)FLOOR_SHIFT_U32(acc, sh);                              \
+        out[i] = TO_I32(sign < 0 ? ux - p : ux + p);                                        \
+        bad |= (ua0 + B) | (ub0 + B) | (ua1 + B) | (ub1 + B) | (ua2 + B) | (ub2 + B) | (ux + B); \
+    } while (0)
+
+/* The blocks, then the tail; `sign` is a compile-time constant in each caller. */
+#define BLOCKED(BODY)                                                                       \
+    do {                                                                                    \
+        size_t w0 = 0, i;                                                                   \
+        for (; w0 + ML_LIFT_BLOCK <= width; w0 += ML_LIFT_BLOCK) {                          \
+            for (i = w0; i < w0 + ML_LIFT_BLOCK; i++) BODY(i);                              \
+        }                                                                                   \
+        for (i = w0; i < width; i++) BODY(i);                                               \
+    } while (0)
+
+static int predict_fast1(int32_t *restrict out, const int32_t *restrict base, const int32_t *restrict a,
+                         const int32_t *restrict b, size_t width, int sh, int sign)
+{
+    const uint32_t B = 1u << 29, bias = 1u << (sh - 1);
+    uint32_t bad = 0;
+    if (sign < 0) BLOCKED(PREDICT_BODY1); else { sign = 1; BLOCKED(PREDICT_BODY1); }
+    return in_bound(bad, 29);
+}
+
+static int predict_fast2(int32_t *restrict out, const int32_t *restrict base, const int32_t *restrict a0,
+                         const int32_t *restrict b0, const int32_t *restrict a1, const int32_t *restrict b1,
+                         size_t width, uint32_t c0, uint32_t c1, int sh, int sign)
+{
+    const uint32_t B = 1u << 26, bias = 1u << (sh - 1);
+    uint32_t bad = 0;
+    if (sign < 0) BLOCKED(PREDICT_BODY2); else { sign = 1; BLOCKED(PREDICT_BODY2); }
+    return in_bound(bad, 26);
+}
+
+static int predict_fast3(int32_t *restrict out, const int32_t *restrict base, const int32_t *restrict a0,
+                         const int32_t *restrict b0, const int32_t *restrict a1, const int32_t *restrict b1,
+                         const int32_t *restrict a2, const int32_t *restrict b2, size_t width,
+                         uint32_t c0, uint32_t c1, uint32_t c2, int sh, int sign)
+{
+    const uint32_t B = 1u << 22, bias = 1u << (sh - 1);
+    uint32_t bad = 0;
+    if (sign < 0) BLOCKED(PREDICT_BODY3); else { sign = 1; BLOCKED(PREDICT_BODY3); }
+    return in_bound(bad, 22);
+}
+
+/* predict_kernel on a frame, through the fast path when the inputs allow. */
+static void predict_frame(const ml_filter_info *f, int32_t *out, const int32_t *base,
+                          const int32_t *const *ev, size_t width, int sign)
+{
+    const int sh = f->predict_shift;
+    int ok = 0;
+    if (f->predict_pairs == 1 && sh >= 1 && sh <= 8)
+        ok = predict_fast1(out, base, ev[0], ev[1], width, sh, sign);
+    else if (f->predict_pairs == 2 && sh >= 1 && sh <= 8)
+        ok = predict_fast2(out, base, ev[0], ev[1], ev[2], ev[3], width, (uint32_t)f->predict_coef[0],
+                           (uint32_t)f->predict_coef[1], sh, sign);
+    else if (f->predict_pairs == 3 && sh >= 1 && sh <= 8)
+        ok = predict_fast3(out, base, ev[0], ev[1], ev[2], ev[3], ev[4], ev[5], width,
+                           (uint32_t)f->predict_coef[0], (uint32_t)f->predict_coef[1],
+                           (uint32_t)f->predict_coef[2], sh, sign);
+    if (!ok) predict_kernel(f, out, base, ev, width, sign);
+}
+
+#define UPDATE_BODY(i)                                                                      \
+    do {                                                                                    \
+        const uint32_t ul = (uint32_t)dl[i], ur = (uint32_t)dr[i], ux = (uint32_t)base[i];  \
+        const uint32_t u = (uint32_t)FLOOR_SHIFT_U32(ul + ur + 2u, 2);                      \
+        out[i] = TO_I32(sign > 0 ? ux + u : ux - u);                                        \
+        bad |= (ul + B) | (ur + B) | (ux + B);                                              \
+    } while (0)
+
+static int update_fast(int32_t *restrict out, const int32_t *restrict base, const int32_t *restrict dl,
+                       const int32_t *restrict dr, size_t width, int sign)
+{
+    const uint32_t B = 1u << 29;
+    uint32_t bad = 0;
+    if (sign > 0) BLOCKED(UPDATE_BODY); else { sign = -1; BLOCKED(UPDATE_BODY); }
+    return in_bound(bad, 29);
+}
+
+/* update_kernel on a frame, through the fast path when the inputs allow. */
+static void update_frame(int32_t *out, const int32_t *base, const int32_t *dl, const int32_t *dr,
+                         size_t width, int sign)
+{
+    if (!update_fast(out, base, dl, dr, width, sign)) update_kernel(out, base, dl, dr, width, sign);
+}
+
 /* ---------------------------------------------------------------- reference */
 
 /* One analysis level of signal a[0..m) into low[0..ceil(m/2)) and high[0..m/2). */
@@ -269,7 +407,7 @@ static int fwd_stage_step(ml_lift_fwd *t, uint32_t i)
             if (ok) {
                 int32_t *slot = ml_frame_ring_append(&st->high);
                 if (!slot || !ring_ok(&st->odd, st->next_d)) { t->failed = 1; return 0; }
-                predict_kernel(f, slot, ml_frame_ring_at(&st->odd, st->next_d), ev, t->width, -1);
+                predict_frame(f, slot, ml_frame_ring_at(&st->odd, st->next_d), ev, t->width, -1);
                 st->next_d++;
                 progress = 1;
             }
@@ -296,7 +434,7 @@ static int fwd_stage_step(ml_lift_fwd *t, uint32_t i)
                 slot = fwd_input_slot(t, i + 1);
                 if (!slot) { t->failed = 1; return 0; }
                 base = ml_frame_ring_at(&st->even, st->next_s);
-                if (update) update_kernel(slot, base, dl, dr, t->width, +1);
+                if (update) update_frame(slot, base, dl, dr, t->width, +1);
                 else memcpy(slot, base, t->width * sizeof(int32_t));
                 st->next_s++;
                 progress = 1;
@@ -481,7 +619,7 @@ static int inv_stage_step(ml_lift_inv *t, uint32_t i, uint32_t dest_cap)
                 slot = ml_frame_ring_append(&st->even);
                 if (!slot) return -1;
                 base = ml_frame_ring_at(&st->low_in, st->next_s);
-                if (update) update_kernel(slot, base, dl, dr, t->width, -1);
+                if (update) update_frame(slot, base, dl, dr, t->width, -1);
                 else memcpy(slot, base, t->width * sizeof(int32_t));
                 st->next_s++;
                 progress = 1;
@@ -505,7 +643,7 @@ static int inv_stage_step(ml_lift_inv *t, uint32_t i, uint32_t dest_cap)
                 if (!ring_ok(&st->high_in, st->next_o)) return -1;
                 slot = ml_frame_ring_append(&st->odd);
                 if (!slot) return -1;
-                predict_kernel(f, slot, ml_frame_ring_at(&st->high_in, st->next_o), ev, t->width, +1);
+                predict_frame(f, slot, ml_frame_ring_at(&st->high_in, st->next_o), ev, t->width, +1);
                 st->next_o++;
                 progress = 1;
             }

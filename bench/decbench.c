@@ -1,0 +1,229 @@
+/* decbench: decode speed of one meshlift stream, measured inside the process.
+ *
+ *   decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--loop N]
+ *
+ * Reads IN.mlf into memory, then decodes it R times (default 15) from memory, fed in
+ * pieces of BYTES (default 4096, as mlbench), pulling float frames (or grid integers
+ * with --grid), and between the decodes copies the decoded size with memcpy: it
+ * prints the median (and fastest) decode and memcpy throughput in vertex-frames per
+ * second and their ratio, all from the same run, so the numbers hold on a loaded
+ * machine. --loop N only decodes N times (for perf record).
+ *
+ * Built with -DDECBENCH_AB (bench/ab_decode.sh) it also links a second copy of the
+ * library whose symbols carry the prefix old_ (the library of another commit) and
+ * alternates old and new decodes of the same stream: it checks the two give the
+ * same bytes, frame by frame, and prints both medians and the speed-up. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "meshlift.h"
+
+#ifdef DECBENCH_AB
+ml_status old_ml_decoder_create(const ml_decoder_config *config, ml_decoder **out);
+ml_status old_ml_decoder_push(ml_decoder *decoder, const void *data, size_t size, size_t *consumed);
+ml_status old_ml_decoder_get_info(const ml_decoder *decoder, ml_stream_info *info);
+ml_status old_ml_decoder_pull_frame(ml_decoder *decoder, float *xyz, uint32_t *frame_index);
+ml_status old_ml_decoder_pull_frame_grid(ml_decoder *decoder, int32_t *xyz, uint32_t *frame_index);
+ml_status old_ml_decoder_finish(ml_decoder *decoder);
+void old_ml_decoder_destroy(ml_decoder *decoder);
+void old_ml_decoder_config_default(ml_decoder_config *config);
+#endif
+
+typedef struct api {
+    ml_status (*create)(const ml_decoder_config *, ml_decoder **);
+    ml_status (*push)(ml_decoder *, const void *, size_t, size_t *);
+    ml_status (*info)(const ml_decoder *, ml_stream_info *);
+    ml_status (*pull)(ml_decoder *, float *, uint32_t *);
+    ml_status (*pull_grid)(ml_decoder *, int32_t *, uint32_t *);
+    ml_status (*finish)(ml_decoder *);
+    void (*destroy)(ml_decoder *);
+    void (*config_default)(ml_decoder_config *);
+} api;
+
+static const api api_new = { ml_decoder_create, ml_decoder_push, ml_decoder_get_info, ml_decoder_pull_frame,
+                             ml_decoder_pull_frame_grid, ml_decoder_finish, ml_decoder_destroy,
+                             ml_decoder_config_default };
+#ifdef DECBENCH_AB
+static const api api_old = { old_ml_decoder_create, old_ml_decoder_push, old_ml_decoder_get_info,
+                             old_ml_decoder_pull_frame, old_ml_decoder_pull_frame_grid, old_ml_decoder_finish,
+                             old_ml_decoder_destroy, old_ml_decoder_config_default };
+#endif
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Decodes the whole stream into out (frames * V * 3 values); returns the seconds
+ * taken, or a negative value on error. */
+static double decode(const api *a, const unsigned char *data, size_t size, size_t piece, int grid,
+                     void *out, uint32_t V, uint32_t max_frames, uint32_t *frames)
+{
+    ml_decoder_config dc;
+    ml_decoder *d;
+    size_t pos = 0, used;
+    uint32_t n = 0;
+    double t0 = now();
+    a->config_default(&dc);
+    if (a->create(&dc, &d) != ML_OK) return -1.0;
+    while (pos < size) {
+        size_t want = size - pos < piece ? size - pos : piece;
+        if (a->push(d, data + pos, want, &used) != ML_OK) { a->destroy(d); return -1.0; }
+        pos += used;
+        for (;;) {
+            ml_status s;
+            if (n >= max_frames) break;
+            s = grid ? a->pull_grid(d, (int32_t *)out + (size_t)n * V * 3, NULL)
+                     : a->pull(d, (float *)out + (size_t)n * V * 3, NULL);
+            if (s != ML_OK) break;
+            n++;
+        }
+    }
+    if (a->finish(d) != ML_OK) { a->destroy(d); return -1.0; }
+    while (n < max_frames && (grid ? a->pull_grid(d, (int32_t *)out + (size_t)n * V * 3, NULL)
+                                   : a->pull(d, (float *)out + (size_t)n * V * 3, NULL)) == ML_OK) n++;
+    a->destroy(d);
+    *frames = n;
+    return now() - t0;
+}
+
+static int cmp_double(const void *x, const void *y)
+{
+    double a = *(const double *)x, b = *(const double *)y;
+    return a < b ? -1 : a > b;
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof(double), cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+int main(int argc, char **argv)
+{
+    const char *in = NULL;
+    int repeat = 15, grid = 0, loop = 0, i;
+    size_t piece = 4096, size = 0, cap = 1 << 20, frame_bytes;
+    unsigned char *data;
+    FILE *f;
+    ml_stream_info info;
+    uint32_t V, F, n;
+    void *out, *src;
+    double *t_new, *t_copy, vf;
+#ifdef DECBENCH_AB
+    double *t_old;
+    void *out_old;
+    uint32_t n_old;
+#endif
+
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--repeat") && v) { repeat = atoi(v); i++; }
+        else if (!strcmp(a, "--piece") && v) { piece = (size_t)atol(v); i++; }
+        else if (!strcmp(a, "--loop") && v) { loop = atoi(v); i++; }
+        else if (!strcmp(a, "--grid")) grid = 1;
+        else if (a[0] != '-' && !in) in = a;
+        else { fprintf(stderr, "usage: decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--loop N]\n"); return 2; }
+    }
+    if (!in) { fprintf(stderr, "decbench: no input\n"); return 2; }
+    if (repeat < 1) repeat = 1;
+    if (piece < 1) piece = 1;
+    if (!(f = fopen(in, "rb"))) { fprintf(stderr, "decbench: cannot open %s\n", in); return 1; }
+    data = (unsigned char *)malloc(cap);
+    for (;;) {
+        size_t k;
+        if (size == cap) data = (unsigned char *)realloc(data, cap *= 2);
+        if (!data) { fprintf(stderr, "decbench: out of memory\n"); return 1; }
+        k = fread(data + size, 1, cap - size, f);
+        if (k == 0) break;
+        size += k;
+    }
+    fclose(f);
+
+    /* frame count and vertex count: from the header, else by decoding once */
+    {
+        ml_decoder_config dc;
+        ml_decoder *d;
+        size_t used;
+        ml_decoder_config_default(&dc);
+        if (ml_decoder_create(&dc, &d) != ML_OK) return 1;
+        ml_decoder_push(d, data, size < 4096 ? size : 4096, &used);
+        if (ml_decoder_get_info(d, &info) != ML_OK) { fprintf(stderr, "decbench: no header\n"); return 1; }
+        ml_decoder_destroy(d);
+    }
+    V = info.vertex_count;
+    F = info.frame_count;
+    if (F == 0) { fprintf(stderr, "decbench: the stream does not give its frame count\n"); return 1; }
+    frame_bytes = (size_t)V * 3 * 4;
+    out = malloc(frame_bytes * F);
+    src = malloc(frame_bytes * F);
+    if (!out || !src) { fprintf(stderr, "decbench: out of memory\n"); return 1; }
+    memset(src, 1, frame_bytes * F);
+    vf = (double)V * F;
+
+    if (loop > 0) {
+        for (i = 0; i < loop; i++)
+            if (decode(&api_new, data, size, piece, grid, out, V, F, &n) < 0 || n != F) {
+                fprintf(stderr, "decbench: decode failed\n");
+                return 1;
+            }
+        return 0;
+    }
+
+    t_new = (double *)malloc(sizeof(double) * (size_t)repeat);
+    t_copy = (double *)malloc(sizeof(double) * (size_t)repeat);
+#ifdef DECBENCH_AB
+    t_old = (double *)malloc(sizeof(double) * (size_t)repeat);
+    out_old = malloc(frame_bytes * F);
+    if (!out_old) return 1;
+#endif
+    for (i = 0; i < repeat; i++) {
+        double t0;
+        uint32_t t;
+#ifdef DECBENCH_AB
+        t_old[i] = decode(&api_old, data, size, piece, grid, out_old, V, F, &n_old);
+        if (t_old[i] < 0 || n_old != F) { fprintf(stderr, "decbench: old decode failed\n"); return 1; }
+#endif
+        t_new[i] = decode(&api_new, data, size, piece, grid, out, V, F, &n);
+        if (t_new[i] < 0 || n != F) { fprintf(stderr, "decbench: decode failed (%u of %u frames)\n", n, F); return 1; }
+#ifdef DECBENCH_AB
+        if (memcmp(out, out_old, frame_bytes * F) != 0) {
+            for (t = 0; t < F; t++)
+                if (memcmp((char *)out + t * frame_bytes, (char *)out_old + t * frame_bytes, frame_bytes)) break;
+            fprintf(stderr, "decbench: MISMATCH between old and new decode at frame %u\n", t);
+            return 1;
+        }
+#endif
+        t0 = now();
+        for (t = 0; t < F; t++) memcpy((char *)out + t * frame_bytes, (char *)src + t * frame_bytes, frame_bytes);
+        t_copy[i] = now() - t0;
+    }
+    {
+        double mn = t_new[0], mc = t_copy[0];
+        for (i = 1; i < repeat; i++) { if (t_new[i] < mn) mn = t_new[i]; if (t_copy[i] < mc) mc = t_copy[i]; }
+        printf("input %s: %u vertices, %u frames, %zu bytes, %.4f bpvf, %s frames, pieces of %zu bytes, %d runs\n",
+               in, V, F, size, 8.0 * (double)size / vf, grid ? "grid" : "float", piece, repeat);
+        {
+            double med_new = median(t_new, repeat), med_copy = median(t_copy, repeat);
+            printf("decode: median %.2f M vertex-frames/s (fastest %.2f)\n", vf / med_new / 1e6, vf / mn / 1e6);
+            printf("memcpy: median %.2f M vertex-frames/s (fastest %.2f)\n", vf / med_copy / 1e6, vf / mc / 1e6);
+            printf("decode / memcpy: %.4f (medians)\n", med_copy / med_new);
+#ifdef DECBENCH_AB
+            {
+                double med_old = median(t_old, repeat);
+                printf("old decode: median %.2f M vertex-frames/s; new / old speed: %.3fx (medians); outputs identical\n",
+                       vf / med_old / 1e6, med_old / med_new);
+            }
+#endif
+        }
+    }
+    free(data); free(out); free(src); free(t_new); free(t_copy);
+#ifdef DECBENCH_AB
+    free(t_old); free(out_old);
+#endif
+    return 0;
+}
