@@ -79,6 +79,7 @@ struct ml_encoder {
     double diagonal_grid;     /* first frame's bounding-box diagonal in grid steps */
     double fixed_bits;        /* signature, HEAD, CONN and TAIL */
     double lambda_min, lambda_max; /* lambdas used so far */
+    double rate_carry;        /* rate target: bits earlier GOPs left (or overspent) */
 
     /* two-pass analysis: the sequence's totals at each lambda of a fixed grid */
 #define ML_ANALYSIS_LAMBDAS 721    /* log2 lambda = -20, -19.875, ..., 70 */
@@ -88,6 +89,7 @@ struct ml_encoder {
     double analysis_overhead_bits;  /* GOP chunk framing and headers */
     double analysis_deviation;      /* sum of the frames' deviations (KG denominator) */
     double analysis_beta;           /* real over modelled distortion, measured on the way */
+    double analysis_rate_model, analysis_rate_real; /* rate targets: bits modelled and coded */
 
     /* streaming quality targets: one slope for the stream (see code_gop) */
     double stream_wsse[ML_ANALYSIS_LAMBDAS]; /* every GOP so far at each grid lambda */
@@ -104,6 +106,7 @@ struct ml_encoder {
 
     ml_rd_plan plan;          /* ML_TARGET_PLAN */
     double plan_used;         /* bits or weighted error spent so far */
+    double plan_model_bits;   /* the bits the model expected for them (rate plans) */
 };
 
 void ml_encoder_config_default(ml_encoder_config *c)
@@ -681,14 +684,19 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
         e->chunk.size = 0;
         /* with a quality target, the analysis also codes the GOPs as streaming would
          * and measures their real error: what corrects the model in the plan */
-        if (!e->use_synth) return ML_OK;
+        if (!e->use_synth && !(e->config.target == ML_TARGET_RATE && e->config.target_value > 0.0)) return ML_OK;
     }
     switch (e->config.target) {
     case ML_TARGET_RATE: {
-        const double budget = gop_bit_budget(e, first_frame, h->frame_count);
-        double aim = budget, best_err = 1e300;
+        /* the GOP's share of the rate, plus what earlier GOPs left unspent (a GOP
+         * that is lossless below its share) or minus what they overspent: the
+         * total stays on target, segment ends that cost more can be paid for */
+        const double nominal = gop_bit_budget(e, first_frame, h->frame_count);
+        double budget = nominal + e->rate_carry, aim, best_err = 1e300;
         uint32_t best[3 * (ML_MAX_LEVELS + 1)];
         int it;
+        if (budget < 0.5 * nominal) budget = 0.5 * nominal;
+        aim = budget;
         for (it = 0; it < 6; it++) {
             double got, err;
             int round;
@@ -709,6 +717,14 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
             apply_choice(e, best, h);
             if ((s = encode_gop_payload(e, h, lay, fr)) != ML_OK) return s;
         }
+        if (e->config.analysis_only) {
+            /* how the model's rates compare with the coder's, for the plan */
+            const uint32_t *final_choice = memcmp(best, choice, n * sizeof(uint32_t)) != 0 ? best : choice;
+            for (b = 0; b < n; b++) e->analysis_rate_model += e->curve[b].bits[final_choice[b]];
+            e->analysis_rate_real += 8.0 * (double)e->chunk.size;
+        }
+        e->rate_carry = budget - 8.0 * (double)(e->chunk.size + ML_CHUNK_OVERHEAD);
+        if (e->rate_carry > 8.0 * nominal) e->rate_carry = 8.0 * nominal;
         note_lambda(e, r.lambda);
         return ML_OK;
     }
@@ -742,8 +758,6 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
         break;
     }
     case ML_TARGET_PLAN: {
-        /* the cheaper slope (high lambda) when it keeps the running total within
-         * this GOP's share of the budget, else the richer one */
         ml_alloc_result r_high;
         uint32_t choice_high[3 * (ML_MAX_LEVELS + 1)];
         const double share = e->plan.budget * (double)(first_frame + h->frame_count) / (double)e->plan.frames;
@@ -753,8 +767,12 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
         if (!e->plan.by_rate && (scale = model_correction(e)) != 1.0)
             /* a distortion budget on the real error, as far as it is measured */
             used = e->measured_real + scale * (e->plan_used - e->measured_model);
-        if (used + scale * (e->plan.by_rate ? r_high.bits : r_high.wsse) <= share ||
-            (e->plan.by_rate && e->plan_used + r.bits > share)) {
+        if (e->plan.by_rate && e->plan_model_bits > 0.0)
+            /* rates: the model's estimate scaled by what coding took so far */
+            scale = e->plan_used / e->plan_model_bits;
+        /* a rate budget: the richer slope while it keeps the running total within
+         * this GOP's share; a distortion budget: the cheaper one while it does */
+        if (e->plan.by_rate ? e->plan_used + scale * r.bits > share : used + scale * r_high.wsse <= share) {
             memcpy(choice, choice_high, sizeof(choice_high));
             r = r_high;
         }
@@ -767,6 +785,7 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
             e->stream_gops++;
         }
         plan_rate = e->plan.by_rate;   /* the real coded size is added below */
+        if (plan_rate) e->plan_model_bits += r.bits;
         break;
     }
     case ML_TARGET_LAMBDA: {
@@ -943,6 +962,13 @@ ml_status ml_encoder_finish(ml_encoder *e)
 /* How much the analysis found the real error above the model's (1 if unknown). */
 static double analysis_beta(const ml_encoder *e) { return e->analysis_beta > 0.0 ? e->analysis_beta : 1.0; }
 
+/* How the coder's rates compared with the model's in the analysis (1 if unknown). */
+static double analysis_rho(const ml_encoder *e)
+{
+    return e->analysis_rate_model > 0.0 && e->analysis_rate_real > 0.0 ? e->analysis_rate_real / e->analysis_rate_model
+                                                                          : 1.0;
+}
+
 /* The grid lambda whose total (the sequence's distortion or rate, monotone in
  * lambda) comes closest to `want`, in ratio. No interpolation between grid points:
  * on a short sequence the totals are coarse step functions of lambda, and a point
@@ -968,7 +994,7 @@ ml_status ml_encoder_analysis_lambda(const ml_encoder *e, ml_target target, doub
     if (!(value > 0.0)) return ML_ERR_INVALID_ARGUMENT;
     if (target == ML_TARGET_RATE) {
         double want = value * (double)e->vertex_count * e->frames_total - e->fixed_bits - e->analysis_overhead_bits;
-        log2_lambda = grid_pick(e->analysis_bits, want);
+        log2_lambda = grid_pick(e->analysis_bits, want / analysis_rho(e));
     } else if (target == ML_TARGET_KG_ERROR || target == ML_TARGET_RMSE) {
         double allowed;
         if (target == ML_TARGET_KG_ERROR) allowed = (value / 100.0) * (value / 100.0) * e->analysis_deviation;
@@ -992,7 +1018,8 @@ ml_status ml_encoder_analysis_plan(const ml_encoder *e, ml_target target, double
     coords = 3.0 * (double)e->vertex_count * e->frames_total;
     if (target == ML_TARGET_RATE) {
         f = e->analysis_bits;
-        want = value * (double)e->vertex_count * e->frames_total - e->fixed_bits - e->analysis_overhead_bits;
+        want = (value * (double)e->vertex_count * e->frames_total - e->fixed_bits - e->analysis_overhead_bits) /
+               analysis_rho(e);
     } else if (target == ML_TARGET_KG_ERROR || target == ML_TARGET_RMSE) {
         double allowed = target == ML_TARGET_KG_ERROR ? (value / 100.0) * (value / 100.0) * e->analysis_deviation
                        : (value * e->diagonal_grid) * (value * e->diagonal_grid) * coords;
