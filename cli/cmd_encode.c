@@ -516,6 +516,12 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
             to_stdout ? "<stdout>" : a->output,
            (unsigned long)frames, (unsigned long)vertices, (unsigned long long)sink.bytes,
            8.0 * (double)sink.bytes / ((double)vertices * (double)frames));
+    if (a->rate && config->target_value > 0.0 && frames > 0 &&
+        8.0 * (double)sink.bytes / ((double)vertices * (double)frames) < 0.98 * config->target_value)
+        /* the rate controller falls short only where no step can get finer */
+        fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: every step is as fine as "
+                "the grid allows (lossless on the grid); a finer grid (--bits) can use more bits\n",
+                config->target_value);
     result = CLI_EXIT_OK;
 
 done:

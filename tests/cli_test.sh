@@ -487,5 +487,11 @@ if grep -F "frames: 200" "$T/out" >/dev/null; then ok "--resilient writes every 
 expect_rc 0 "--resilient on an intact stream exits 0" "$ML" decode "$T/long.mlf" -o "$T/intact.pc2" --resilient
 check "--resilient on an intact stream gives the plain decode" sh -c "'$ML' decode '$T/long.mlf' -o '$T/plain.pc2' >/dev/null 2>&1 && cmp '$T/intact.pc2' '$T/plain.pc2'"
 
+# a rate above what lossless coding takes: lossless, and a note that says so
+expect_rc 0 "encode --rate above the lossless rate" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/over.mlf" --rate 100
+if grep -F "note: below the 100 bpvf asked for" "$T/err" >/dev/null; then ok "a rate above lossless is noted"; else bad "a rate above lossless is noted" "$(errtext)"; fi
+"$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/lossless.mlf" --lossless >/dev/null 2>&1
+check "a rate above lossless codes losslessly" sh -c "'$ML' decode '$T/over.mlf' -o '$T/over.pc2' >/dev/null 2>&1 && '$ML' decode '$T/lossless.mlf' -o '$T/lossless.pc2' >/dev/null 2>&1 && cmp '$T/over.pc2' '$T/lossless.pc2'"
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
