@@ -59,11 +59,19 @@ void ml_magnitudes_build(ml_magnitudes *m, uint32_t *mag, size_t n, uint32_t *va
  * at q * step + offset. */
 static double distortion(const ml_magnitudes *m, uint32_t step, uint32_t rounding, uint32_t offset)
 {
+    /* the quantizer's floor((v + rounding) / step), by a reciprocal and one
+     * correction either way (exact: v + rounding < 2^33, well inside a double) */
+    const double inv = 1.0 / (double)step;
     uint32_t i;
     double d = 0.0;
     for (i = 0; i < m->unique; i++) {
-        uint32_t q = (uint32_t)(((uint64_t)m->value[i] + rounding) / step);
-        double r = q ? (double)q * step + offset : 0.0, e = (double)m->value[i] - r;
+        const uint64_t num = (uint64_t)m->value[i] + rounding;
+        uint64_t q = (uint64_t)((double)num * inv);
+        double r, e;
+        if (q * step > num) q--;
+        else if ((q + 1) * step <= num) q++;
+        r = q ? (double)q * step + offset : 0.0;
+        e = (double)m->value[i] - r;
         d += e * e * m->count[i];
     }
     return d;
