@@ -58,6 +58,17 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* CPU time of this thread: unaffected by other processes taking the core, so the
+ * steadier number on a shared machine (the wall-clock one is the headline). */
+static double cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double last_cpu;
+
 /* Decodes the whole stream into out (frames * V * 3 values); returns the seconds
  * taken, or a negative value on error. */
 static double decode(const api *a, const unsigned char *data, size_t size, size_t piece, int grid,
@@ -67,7 +78,7 @@ static double decode(const api *a, const unsigned char *data, size_t size, size_
     ml_decoder *d;
     size_t pos = 0, used;
     uint32_t n = 0;
-    double t0 = now();
+    double t0 = now(), c0 = cpu_now();
     a->config_default(&dc);
     if (a->create(&dc, &d) != ML_OK) return -1.0;
     while (pos < size) {
@@ -88,6 +99,7 @@ static double decode(const api *a, const unsigned char *data, size_t size, size_
                                    : a->pull(d, (float *)out + (size_t)n * V * 3, NULL)) == ML_OK) n++;
     a->destroy(d);
     *frames = n;
+    last_cpu = cpu_now() - c0;
     return now() - t0;
 }
 
@@ -113,9 +125,9 @@ int main(int argc, char **argv)
     ml_stream_info info;
     uint32_t V, F, n;
     void *out, *src;
-    double *t_new, *t_copy, vf;
+    double *t_new, *t_copy, *c_new, *c_copy, vf;
 #ifdef DECBENCH_AB
-    double *t_old;
+    double *t_old, *c_old;
     void *out_old;
     uint32_t n_old;
 #endif
@@ -176,8 +188,11 @@ int main(int argc, char **argv)
 
     t_new = (double *)malloc(sizeof(double) * (size_t)repeat);
     t_copy = (double *)malloc(sizeof(double) * (size_t)repeat);
+    c_new = (double *)malloc(sizeof(double) * (size_t)repeat);
+    c_copy = (double *)malloc(sizeof(double) * (size_t)repeat);
 #ifdef DECBENCH_AB
     t_old = (double *)malloc(sizeof(double) * (size_t)repeat);
+    c_old = (double *)malloc(sizeof(double) * (size_t)repeat);
     out_old = malloc(frame_bytes * F);
     if (!out_old) return 1;
 #endif
@@ -187,9 +202,11 @@ int main(int argc, char **argv)
 #ifdef DECBENCH_AB
         t_old[i] = decode(&api_old, data, size, piece, grid, out_old, V, F, &n_old);
         if (t_old[i] < 0 || n_old != F) { fprintf(stderr, "decbench: old decode failed\n"); return 1; }
+        c_old[i] = last_cpu;
 #endif
         t_new[i] = decode(&api_new, data, size, piece, grid, out, V, F, &n);
         if (t_new[i] < 0 || n != F) { fprintf(stderr, "decbench: decode failed (%u of %u frames)\n", n, F); return 1; }
+        c_new[i] = last_cpu;
 #ifdef DECBENCH_AB
         if (memcmp(out, out_old, frame_bytes * F) != 0) {
             for (t = 0; t < F; t++)
@@ -198,9 +215,13 @@ int main(int argc, char **argv)
             return 1;
         }
 #endif
-        t0 = now();
-        for (t = 0; t < F; t++) memcpy((char *)out + t * frame_bytes, (char *)src + t * frame_bytes, frame_bytes);
-        t_copy[i] = now() - t0;
+        {
+            double c0 = cpu_now();
+            t0 = now();
+            for (t = 0; t < F; t++) memcpy((char *)out + t * frame_bytes, (char *)src + t * frame_bytes, frame_bytes);
+            t_copy[i] = now() - t0;
+            c_copy[i] = cpu_now() - c0;
+        }
     }
     {
         double mn = t_new[0], mc = t_copy[0];
@@ -212,18 +233,23 @@ int main(int argc, char **argv)
             printf("decode: median %.2f M vertex-frames/s (fastest %.2f)\n", vf / med_new / 1e6, vf / mn / 1e6);
             printf("memcpy: median %.2f M vertex-frames/s (fastest %.2f)\n", vf / med_copy / 1e6, vf / mc / 1e6);
             printf("decode / memcpy: %.4f (medians)\n", med_copy / med_new);
+            printf("thread CPU time: decode median %.2f M vertex-frames/s, memcpy %.2f, ratio %.4f\n",
+                   vf / median(c_new, repeat) / 1e6, vf / median(c_copy, repeat) / 1e6,
+                   median(c_copy, repeat) / median(c_new, repeat));
 #ifdef DECBENCH_AB
             {
                 double med_old = median(t_old, repeat);
                 printf("old decode: median %.2f M vertex-frames/s; new / old speed: %.3fx (medians); outputs identical\n",
                        vf / med_old / 1e6, med_old / med_new);
+                printf("thread CPU time: old decode median %.2f M vertex-frames/s; new / old %.3fx\n",
+                       vf / median(c_old, repeat) / 1e6, median(c_old, repeat) / median(c_new, repeat));
             }
 #endif
         }
     }
-    free(data); free(out); free(src); free(t_new); free(t_copy);
+    free(data); free(out); free(src); free(t_new); free(t_copy); free(c_new); free(c_copy);
 #ifdef DECBENCH_AB
-    free(t_old); free(out_old);
+    free(t_old); free(c_old); free(out_old);
 #endif
     return 0;
 }

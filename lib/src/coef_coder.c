@@ -55,39 +55,47 @@ void ml_coef_encode(ml_range_encoder *e, ml_coef_model *m, const int32_t *v, siz
     }
 }
 
+/* ctx_class(a + b) for a, b clipped to 9 (the class only tells sums below 9 apart). */
+static const unsigned char class_of_sum[19] = { 0, 1, 2, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5 };
+
 int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t stride, uint32_t n)
 {
+    /* The decoder's state in a local copy (kept in registers; written back at the
+     * end), the context as the sum of the last two magnitudes clipped to 9 and the
+     * sign context of the last value. */
+    ml_range_decoder r = *d;
     uint32_t i, a = 0, b = 0;
-    int32_t prev = 0;
-    if (!ml_rdec_bit(d, &m->all_zero)) {
+    unsigned sctx = 0;
+    if (!ml_rdec_bit(&r, &m->all_zero)) {
+        *d = r;
         for (i = 0; i < n; i++) v[(size_t)i * stride] = 0;
         return 1;
     }
     for (i = 0; i < n; i++) {
-        const int cls = ctx_class(a + b);
-        uint32_t am = 0;
-        int32_t x = 0;
-        if (ml_rdec_bit(d, &m->zero[cls])) {
-            int neg = ml_rdec_bit(d, &m->sign[sign_ctx(prev)]);
-            am = 1;
-            if (ml_rdec_bit(d, &m->gt1[cls])) {
+        const unsigned cls = class_of_sum[a + b];
+        b = a;
+        if (!ml_rdec_bit(&r, &m->zero[cls])) {
+            v[(size_t)i * stride] = 0;
+            a = 0;
+            sctx = 0;
+        } else {
+            const int neg = ml_rdec_bit(&r, &m->sign[sctx]);
+            uint32_t am = 1;
+            if (ml_rdec_bit(&r, &m->gt1[cls])) {
                 ml_prob *pp = m->prefix[class_group[cls]];
                 int L = 0;
-                uint32_t val;
-                while (ml_rdec_bit(d, &pp[L])) {
-                    if (++L >= 30) return 0;   /* beyond ML_COEF_MAX */
+                while (ml_rdec_bit(&r, &pp[L])) {
+                    if (++L >= 30) { *d = r; return 0; }   /* beyond ML_COEF_MAX */
                 }
-                val = (1u << L) | ml_rdec_bypass(d, L);
-                am = val + 1;
-                if (am >= ML_COEF_MAX) return 0;
+                am = ((1u << L) | ml_rdec_bypass(&r, L)) + 1;
+                if (am >= ML_COEF_MAX) { *d = r; return 0; }
             }
-            x = neg ? -(int32_t)am : (int32_t)am;
+            v[(size_t)i * stride] = neg ? -(int32_t)am : (int32_t)am;
+            a = am > 9 ? 9 : am;
+            sctx = neg ? 2u : 1u;
         }
-        v[(size_t)i * stride] = x;
-        b = a;
-        a = am > 0xFFFF ? 0xFFFF : am;
-        prev = x;
     }
+    *d = r;
     return 1;
 }
 

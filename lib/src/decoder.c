@@ -689,9 +689,7 @@ ml_status ml_decoder_pull_frame(ml_decoder *d, float *xyz, uint32_t *frame_index
     if ((s = next_frame(d, &f, frame_index)) != ML_OK) return s;
     if (d->perm) {
         /* back to the input vertex order */
-        uint32_t v;
-        for (v = 0; v < d->info.vertex_count; v++)
-            ml_grid_dequantize(&d->grid, f + 3 * (size_t)v, 1, xyz + 3 * (size_t)d->perm[v]);
+        ml_grid_dequantize_permuted(&d->grid, f, d->info.vertex_count, d->perm, xyz);
     } else {
         ml_grid_dequantize(&d->grid, f, d->info.vertex_count, xyz);
     }

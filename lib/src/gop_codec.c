@@ -124,17 +124,89 @@ static int dequantize_axis(int32_t *x, size_t V, uint32_t step, uint32_t bias)
     return 1;
 }
 
-/* Turns decoded residuals (in place, stride 3) back into quantized values, vertex
- * by vertex: every earlier neighbour is already reconstructed. */
-static int undo_prediction(const ml_adjacency *adj, int32_t *x, uint32_t V, int chain)
+/* Format version 2, one coefficient frame: x holds the decoded prediction residuals
+ * of the three axes (xyz interleaved). Turns them into quantized values in place,
+ * vertex by vertex (every earlier neighbour is already reconstructed), the three
+ * axes in one pass: x[3v + a] += ml_predict(adj, x + a, 3, v, chain). Fails when a
+ * value's magnitude passes lim[a] (ml_dequant_limit, which is below ML_COEF_MAX, so
+ * this is the check of both the prediction and the dequantization).
+ *
+ * Most vertices (those with one to five earlier neighbours, at most four besides
+ * v - 1) take a path without a loop or a branch on the neighbour count: four list
+ * entries are read from the list's start (the lists are padded, so this stays in
+ * the array) and those past the neighbours other than v - 1 masked off, and the
+ * value of v - 1 (a neighbour of nearly every vertex in traversal order; it is the
+ * last of the sorted list) is taken from a register rather than reloaded from the
+ * store just made, which shortens the chain from one vertex to the next. The sums
+ * are computed modulo 2^64 (unsigned, so masking is defined); every value is below
+ * 2^30 in magnitude, so the true sum times R(n) lies in (-2^62, 2^62) and the
+ * result equals ml_floor16 of it exactly. */
+static int undo_prediction3(const ml_adjacency *adj, int32_t *x, uint32_t V, int chain, const uint32_t lim[3])
 {
-    uint32_t v;
+    const uint32_t *start = adj->start, *nb = adj->earlier;
+    const uint64_t l0 = lim[0], l1 = lim[1], l2 = lim[2];
+    const uint64_t round = 32768u + ((uint64_t)1 << 62);
+    const int64_t big = (int64_t)1 << 46;
+    int64_t q0 = 0, q1 = 0, q2 = 0;   /* the values of vertex v - 1 */
+    uint32_t v, s = start[0];
     for (v = 0; v < V; v++) {
-        int64_t q = (int64_t)x[3 * (size_t)v] + ml_predict(adj, x, 3, v, chain);
-        if (q > ML_COEF_MAX || q < -(int64_t)ML_COEF_MAX) return 0;
-        x[3 * (size_t)v] = (int32_t)q;
+        const uint32_t e = start[v + 1], n = e - s;
+        int32_t *xv = x + 3 * (size_t)v;
+        const uint32_t prev = n - 1 < 5 && nb[e - 1] + 1 == v;
+        const uint32_t others = n - prev;
+        if (n - 1 < 5 && others <= 4) {
+            const uint64_t R = ml_predict_reciprocal[n];
+            const uint64_t pm = prev ? ~(uint64_t)0 : 0;
+            const uint32_t *l = nb + s;
+            const int32_t *n0 = x + 3 * (size_t)l[0], *n1 = x + 3 * (size_t)l[1];
+            const int32_t *n2 = x + 3 * (size_t)l[2], *n3 = x + 3 * (size_t)l[3];
+            const uint64_t m0 = others > 0 ? ~(uint64_t)0 : 0, m1 = others > 1 ? ~(uint64_t)0 : 0;
+            const uint64_t m2 = others > 2 ? ~(uint64_t)0 : 0, m3 = others > 3 ? ~(uint64_t)0 : 0;
+#define OTHERS(a) (((uint64_t)(int64_t)n0[a] & m0) + ((uint64_t)(int64_t)n1[a] & m1) + \
+                   ((uint64_t)(int64_t)n2[a] & m2) + ((uint64_t)(int64_t)n3[a] & m3))
+            const uint64_t s0 = OTHERS(0), s1 = OTHERS(1), s2 = OTHERS(2);
+#undef OTHERS
+            q0 = xv[0] + ((int64_t)((((s0 + ((uint64_t)q0 & pm)) * R) + round) >> 16) - big);
+            q1 = xv[1] + ((int64_t)((((s1 + ((uint64_t)q1 & pm)) * R) + round) >> 16) - big);
+            q2 = xv[2] + ((int64_t)((((s2 + ((uint64_t)q2 & pm)) * R) + round) >> 16) - big);
+        } else {
+            q0 = (int64_t)xv[0] + ml_predict(adj, x + 0, 3, v, chain);
+            q1 = (int64_t)xv[1] + ml_predict(adj, x + 1, 3, v, chain);
+            q2 = (int64_t)xv[2] + ml_predict(adj, x + 2, 3, v, chain);
+        }
+        /* |q| <= lim, as one unsigned comparison each */
+        if (((uint64_t)q0 + l0 > 2 * l0) | ((uint64_t)q1 + l1 > 2 * l1) | ((uint64_t)q2 + l2 > 2 * l2)) return 0;
+        xv[0] = (int32_t)q0;
+        xv[1] = (int32_t)q1;
+        xv[2] = (int32_t)q2;
+        s = e;
     }
     return 1;
+}
+
+/* Dequantizes a coefficient frame in place (xyz interleaved, every |q| within its
+ * axis' ml_dequant_limit): x = 0 for q = 0, else sign(q) * (|q| * step + offset),
+ * in 32-bit unsigned arithmetic (exact: the magnitudes stay below 2^30). Blocks of
+ * 16 vertices with the per-axis constants laid out as the data are, so the loop
+ * has a fixed trip count and vectorises. */
+#define DEQ_BLOCK 48   /* values: 16 vertices */
+static void dequantize3(int32_t *x, size_t V, const uint32_t step[3], const uint32_t off[3])
+{
+    uint32_t st[DEQ_BLOCK], of[DEQ_BLOCK];
+    const size_t n = 3 * V;
+    size_t i, b = 0;
+    for (i = 0; i < DEQ_BLOCK; i++) { st[i] = step[i % 3]; of[i] = off[i % 3]; }
+#define DEQ_ONE(j, k)                                                              \
+    do {                                                                           \
+        const uint32_t u = (uint32_t)x[j];                                         \
+        const uint32_t neg = u >> 31, m = neg ? 0u - u : u;                        \
+        const int32_t r = (int32_t)(m * st[k] + of[k]);                            \
+        x[j] = u == 0 ? 0 : (neg ? -r : r);                                        \
+    } while (0)
+    for (; b + DEQ_BLOCK <= n; b += DEQ_BLOCK)
+        for (i = 0; i < DEQ_BLOCK; i++) DEQ_ONE(b + i, i);
+    for (i = 0; b + i < n; i++) DEQ_ONE(b + i, i);
+#undef DEQ_ONE
 }
 
 ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header *h,
@@ -149,29 +221,48 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
         for (a = 0; a < 3; a++) ml_coef_model_init(&model[b][a]);
     if (size < 1 || data[0] != 0) return ML_ERR_CORRUPT;   /* the encoder's initial cache byte */
     ml_rdec_init(&rc, data, size);
-    for (a = 0; a < 3; a++) {
-        int32_t *x = frames->low + a;
-        if (!ml_coef_decode(&rc, &model[0][a], x, 3, vertex_count)) return ML_ERR_CORRUPT;
-        if (adj) {
-            if (!undo_prediction(adj, x, vertex_count, 1)) return ML_ERR_CORRUPT;
-        } else {
+    if (adj) {
+        /* Format version 2. Each coefficient frame's three arrays are decoded first
+         * (their coding does not depend on the prediction), then reconstructed
+         * together; any failure fails the GOP, so the order of the checks does not
+         * matter. */
+        for (i = 0; i <= lay->levels; i++) {
+            uint32_t lim[3], off[3], step[3], count;
+            b = band_at(lay->levels, i);
+            count = i == 0 ? 1 : lay->high_count[b];
+            for (a = 0; a < 3; a++) {
+                step[a] = h->step[b][a];
+                off[a] = ml_dequant_offset(step[a], h->bias[b][a]);
+                lim[a] = ml_dequant_limit(step[a], off[a]);
+            }
+            for (k = 0; k < count; k++) {
+                int32_t *x = i == 0 ? frames->low : frames->high[b][k];
+                for (a = 0; a < 3; a++)
+                    if (!ml_coef_decode(&rc, &model[b][a], x + a, 3, vertex_count)) return ML_ERR_CORRUPT;
+                if (!undo_prediction3(adj, x, vertex_count, i == 0, lim)) return ML_ERR_CORRUPT;
+                dequantize3(x, V, step, off);
+            }
+        }
+    } else {
+        for (a = 0; a < 3; a++) {
+            int32_t *x = frames->low + a;
             int64_t acc = 0;   /* version 1: differences along the vertex index */
+            if (!ml_coef_decode(&rc, &model[0][a], x, 3, vertex_count)) return ML_ERR_CORRUPT;
             for (v = 0; v < V; v++) {
                 acc += x[3 * v];
                 if (acc > ML_COEF_MAX || acc < -(int64_t)ML_COEF_MAX) return ML_ERR_CORRUPT;
                 x[3 * v] = (int32_t)acc;
             }
+            if (!dequantize_axis(x, V, h->step[0][a], h->bias[0][a])) return ML_ERR_CORRUPT;
         }
-        if (!dequantize_axis(x, V, h->step[0][a], h->bias[0][a])) return ML_ERR_CORRUPT;
-    }
-    for (i = 1; i <= lay->levels; i++) {
-        b = band_at(lay->levels, i);
-        for (k = 0; k < lay->high_count[b]; k++) {
-            for (a = 0; a < 3; a++) {
-                int32_t *x = frames->high[b][k] + a;
-                if (!ml_coef_decode(&rc, &model[b][a], x, 3, vertex_count)) return ML_ERR_CORRUPT;
-                if (adj && !undo_prediction(adj, x, vertex_count, 0)) return ML_ERR_CORRUPT;
-                if (!dequantize_axis(x, V, h->step[b][a], h->bias[b][a])) return ML_ERR_CORRUPT;
+        for (i = 1; i <= lay->levels; i++) {
+            b = band_at(lay->levels, i);
+            for (k = 0; k < lay->high_count[b]; k++) {
+                for (a = 0; a < 3; a++) {
+                    int32_t *x = frames->high[b][k] + a;
+                    if (!ml_coef_decode(&rc, &model[b][a], x, 3, vertex_count)) return ML_ERR_CORRUPT;
+                    if (!dequantize_axis(x, V, h->step[b][a], h->bias[b][a])) return ML_ERR_CORRUPT;
+                }
             }
         }
     }

@@ -1,6 +1,7 @@
 #include "grid.h"
 
 #include <math.h>
+#include <string.h>
 
 /* The spec defines the float conversion as a separate multiply and add; clang would
  * otherwise fuse them (gcc does not contract in ISO C mode). */
@@ -66,16 +67,58 @@ int ml_grid_quantize(const ml_grid *g, const float *xyz, size_t count, int32_t *
     return 1;
 }
 
+/* Blocks of 16 points: the origin laid out as the data are (x y z x y z ...), so the
+ * inner loop has a fixed trip count and vectorises (the conversions and the double
+ * multiply and add are exact IEEE operations either way). */
+#define DQ_POINTS 16
+#define DQ_VALUES (3 * DQ_POINTS)
+
+static void origin_pattern(const ml_grid *g, double o[DQ_VALUES])
+{
+    int i;
+    for (i = 0; i < DQ_VALUES; i++) o[i] = (double)g->origin[i % 3];
+}
+
 void ml_grid_dequantize(const ml_grid *g, const int32_t *q, size_t count, float *xyz)
 {
     const double s = (double)g->step;
-    const double o0 = g->origin[0], o1 = g->origin[1], o2 = g->origin[2];
-    size_t i;
+    const size_t n = 3 * count;
+    double o[DQ_VALUES];
+    size_t b = 0, i;
+    origin_pattern(g, o);
     /* q * s is exact in double (24-bit q times 24-bit s), so the result does not
      * depend on whether the compiler fuses the multiply and the add. */
-    for (i = 0; i < count; i++) {
-        xyz[3 * i + 0] = (float)(o0 + (double)q[3 * i + 0] * s);
-        xyz[3 * i + 1] = (float)(o1 + (double)q[3 * i + 1] * s);
-        xyz[3 * i + 2] = (float)(o2 + (double)q[3 * i + 2] * s);
+    for (; b + DQ_VALUES <= n; b += DQ_VALUES)
+        for (i = 0; i < DQ_VALUES; i++) xyz[b + i] = (float)(o[i] + (double)q[b + i] * s);
+    for (i = 0; b + i < n; i++) xyz[b + i] = (float)(o[i] + (double)q[b + i] * s);
+}
+
+void ml_grid_dequantize_permuted(const ml_grid *g, const int32_t *q, size_t count, const uint32_t *perm,
+                                 float *xyz)
+{
+    const double s = (double)g->step;
+    double o[DQ_VALUES];
+    float t[DQ_VALUES];
+    size_t b = 0, i;
+    origin_pattern(g, o);
+    /* One sequential pass over the output first brings its lines into the cache
+     * (the hardware prefetches it), so the scattered stores below hit the cache
+     * instead of each fetching a line from memory. */
+    memset(xyz, 0, 3 * count * sizeof(float));
+    for (; b + DQ_POINTS <= count; b += DQ_POINTS) {
+        const int32_t *qb = q + 3 * b;
+        for (i = 0; i < DQ_VALUES; i++) t[i] = (float)(o[i] + (double)qb[i] * s);
+        for (i = 0; i < DQ_POINTS; i++) {
+            float *d = xyz + 3 * (size_t)perm[b + i];
+            d[0] = t[3 * i];
+            d[1] = t[3 * i + 1];
+            d[2] = t[3 * i + 2];
+        }
+    }
+    for (; b < count; b++) {
+        float *d = xyz + 3 * (size_t)perm[b];
+        d[0] = (float)(o[0] + (double)q[3 * b] * s);
+        d[1] = (float)(o[1] + (double)q[3 * b + 1] * s);
+        d[2] = (float)(o[2] + (double)q[3 * b + 2] * s);
     }
 }

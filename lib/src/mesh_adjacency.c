@@ -43,12 +43,12 @@ static void sort_small(uint32_t *a, uint32_t n)
 int ml_adjacency_build(ml_adjacency *adj, const ml_allocator *a, uint32_t vertex_count,
                        const uint32_t *tri, uint32_t triangle_count)
 {
-    uint32_t *count, *fill, t, c, v, out;
+    uint32_t *count, *fill, t, c, v, out, k;
     const uint64_t corners = 3 * (uint64_t)triangle_count;
     memset(adj, 0, sizeof(*adj));
     adj->vertex_count = vertex_count;
     adj->start = (uint32_t *)ml_alloc_zeroed(a, (size_t)vertex_count + 1, sizeof(uint32_t));
-    adj->earlier = (uint32_t *)ml_alloc_array(a, (size_t)corners * 2 / 2 + 1, sizeof(uint32_t));
+    adj->earlier = (uint32_t *)ml_alloc_array(a, (size_t)corners + ML_ADJ_PAD, sizeof(uint32_t));
     count = (uint32_t *)ml_alloc_zeroed(a, (size_t)vertex_count + 1, sizeof(uint32_t));
     if (!adj->start || !adj->earlier || !count) {
         ml_free(a, count);
@@ -74,7 +74,7 @@ int ml_adjacency_build(ml_adjacency *adj, const ml_allocator *a, uint32_t vertex
      * compacting in place */
     out = 0;
     for (v = 0; v < vertex_count; v++) {
-        uint32_t s = adj->start[v], e = adj->start[v + 1], k, first = out;
+        uint32_t s = adj->start[v], e = adj->start[v + 1], first = out;
         sort_small(adj->earlier + s, e - s);
         for (k = s; k < e; k++)
             if (k == s || adj->earlier[k] != adj->earlier[k - 1]) adj->earlier[out++] = adj->earlier[k];
@@ -82,6 +82,7 @@ int ml_adjacency_build(ml_adjacency *adj, const ml_allocator *a, uint32_t vertex
     }
     adj->start[vertex_count] = out;
     ml_free(a, count);
+    for (k = 0; k < ML_ADJ_PAD; k++) adj->earlier[out + k] = 0;
     return 1;
 }
 

@@ -10,8 +10,12 @@
 typedef struct ml_adjacency {
     uint32_t vertex_count;
     uint32_t *start;      /* vertex_count + 1 offsets into earlier */
-    uint32_t *earlier;    /* neighbours u < v of vertex v: earlier[start[v] .. start[v+1]) */
+    uint32_t *earlier;    /* neighbours u < v of vertex v: earlier[start[v] .. start[v+1]),
+                           * each list sorted; followed by ML_ADJ_PAD zeros, so up to
+                           * ML_ADJ_PAD entries from any list's start can be read */
 } ml_adjacency;
+
+#define ML_ADJ_PAD 4
 
 /* Builds the lists from triangle_count triangles (indices < vertex_count, checked by
  * the caller). Returns 0 when out of memory. */
@@ -29,6 +33,13 @@ static inline uint32_t ml_reciprocal16(uint32_t n)
     return n <= ML_PREDICT_TABLE ? ml_predict_reciprocal[n] : (uint32_t)((65536u + n / 2) / n);
 }
 
+/* floor(t / 2^16) for |t| < 2^62, without >> on a negative value or a branch. |t|
+ * stays below 2^47 + n 2^29 in the prediction (values below 2^30 in magnitude). */
+static inline int64_t ml_floor16(int64_t t)
+{
+    return (int64_t)(((uint64_t)t + ((uint64_t)1 << 62)) >> 16) - ((int64_t)1 << 46);
+}
+
 /* Spatial prediction of value v of an array x (x[u * stride]) from its earlier
  * neighbours: their mean as floor((S * R(n) + 2^15) / 2^16) with R(n) = round(2^16 / n),
  * which needs no division; with no earlier neighbour, x[(v-1) * stride] for the low
@@ -36,13 +47,11 @@ static inline uint32_t ml_reciprocal16(uint32_t n)
 static inline int32_t ml_predict(const ml_adjacency *adj, const int32_t *x, size_t stride, uint32_t v, int chain)
 {
     const uint32_t s = adj->start[v], e = adj->start[v + 1];
-    int64_t sum = 0, t;
+    int64_t sum = 0;
     uint32_t k;
     if (s == e) return (chain && v > 0) ? x[(size_t)(v - 1) * stride] : 0;
     for (k = s; k < e; k++) sum += x[(size_t)adj->earlier[k] * stride];
-    t = sum * (int64_t)ml_reciprocal16(e - s) + 32768;
-    /* floor division by 2^16 for either sign, without >> on negative values */
-    return (int32_t)(t >= 0 ? t / 65536 : -((-t + 65535) / 65536));
+    return (int32_t)ml_floor16(sum * (int64_t)ml_reciprocal16(e - s) + 32768);
 }
 
 #endif

@@ -74,20 +74,3 @@ void ml_rdec_init(ml_range_decoder *d, const uint8_t *data, size_t size)
     /* The encoder's first output byte is always 0 (the initial cache). */
     for (i = 0; i < 5; i++) d->code = (d->code << 8) | ml_rdec_byte(d);
 }
-
-uint32_t ml_rdec_bypass(ml_range_decoder *d, int nbits)
-{
-    uint32_t v = 0;
-    while (nbits-- > 0) {
-        uint32_t bit;
-        d->range >>= 1;
-        bit = d->code >= d->range;
-        if (bit) d->code -= d->range;
-        v = (v << 1) | bit;
-        if (d->range < (1u << 24)) {
-            d->range <<= 8;
-            d->code = (d->code << 8) | ml_rdec_byte(d);
-        }
-    }
-    return v;
-}

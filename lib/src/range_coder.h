@@ -69,6 +69,21 @@ static inline int ml_rdec_bit(ml_range_decoder *d, ml_prob *p)
     return bit;
 }
 
-uint32_t ml_rdec_bypass(ml_range_decoder *d, int nbits);
+static inline uint32_t ml_rdec_bypass(ml_range_decoder *d, int nbits)
+{
+    uint32_t v = 0;
+    while (nbits-- > 0) {
+        uint32_t bit;
+        d->range >>= 1;
+        bit = d->code >= d->range;
+        if (bit) d->code -= d->range;
+        v = (v << 1) | bit;
+        if (d->range < (1u << 24)) {
+            d->range <<= 8;
+            d->code = (d->code << 8) | ml_rdec_byte(d);
+        }
+    }
+    return v;
+}
 
 #endif
