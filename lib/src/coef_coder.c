@@ -62,23 +62,38 @@ int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t str
 {
     /* The decoder's state in a local copy (kept in registers; written back at the
      * end), the context as the sum of the last two magnitudes clipped to 9 and the
-     * sign context of the last value. */
+     * sign context of the last value. After two zeros in a row the class is 0 until
+     * the next nonzero value: such runs (most of a high band) take a loop of their
+     * own, one adaptive decision and one store per value. */
     ml_range_decoder r = *d;
-    uint32_t i, a = 0, b = 0;
+    size_t o = 0;   /* offset of the next value (a pointer would pass the array's end) */
+    const size_t end = (size_t)n * stride;
+    uint32_t a = 0, b = 0;
     unsigned sctx = 0;
     if (!ml_rdec_bit(&r, &m->all_zero)) {
         *d = r;
-        for (i = 0; i < n; i++) v[(size_t)i * stride] = 0;
+        for (; o != end; o += stride) v[o] = 0;
         return 1;
     }
-    for (i = 0; i < n; i++) {
-        const unsigned cls = class_of_sum[a + b];
+    while (o != end) {
+        unsigned cls = class_of_sum[a + b];
         b = a;
         if (!ml_rdec_bit(&r, &m->zero[cls])) {
-            v[(size_t)i * stride] = 0;
+            v[o] = 0;
+            o += stride;
             a = 0;
             sctx = 0;
-        } else {
+            if (b != 0) continue;
+            /* a = b = 0: a run of class 0 */
+            for (;;) {
+                if (o == end) goto done;
+                if (ml_rdec_bit(&r, &m->zero[0])) break;
+                v[o] = 0;
+                o += stride;
+            }
+            cls = 0;
+        }
+        {
             const int neg = ml_rdec_bit(&r, &m->sign[sctx]);
             uint32_t am = 1;
             if (ml_rdec_bit(&r, &m->gt1[cls])) {
@@ -90,11 +105,13 @@ int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t str
                 am = ((1u << L) | ml_rdec_bypass(&r, L)) + 1;
                 if (am >= ML_COEF_MAX) { *d = r; return 0; }
             }
-            v[(size_t)i * stride] = neg ? -(int32_t)am : (int32_t)am;
+            v[o] = neg ? -(int32_t)am : (int32_t)am;
+            o += stride;
             a = am > 9 ? 9 : am;
             sctx = neg ? 2u : 1u;
         }
     }
+done:
     *d = r;
     return 1;
 }

@@ -141,6 +141,15 @@ static int dequantize_axis(int32_t *x, size_t V, uint32_t step, uint32_t bias)
  * are computed modulo 2^64 (unsigned, so masking is defined); every value is below
  * 2^30 in magnitude, so the true sum times R(n) lies in (-2^62, 2^62) and the
  * result equals ml_floor16 of it exactly. */
+/* Row k: the first k of the four slots used (a table, so no branch on k). */
+static const uint64_t slot_masks[5][4] = {
+    { 0, 0, 0, 0 },
+    { ~(uint64_t)0, 0, 0, 0 },
+    { ~(uint64_t)0, ~(uint64_t)0, 0, 0 },
+    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, 0 },
+    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0 },
+};
+
 static int undo_prediction3(const ml_adjacency *adj, int32_t *x, uint32_t V, int chain, const uint32_t lim[3])
 {
     const uint32_t *start = adj->start, *nb = adj->earlier;
@@ -160,8 +169,8 @@ static int undo_prediction3(const ml_adjacency *adj, int32_t *x, uint32_t V, int
             const uint32_t *l = nb + s;
             const int32_t *n0 = x + 3 * (size_t)l[0], *n1 = x + 3 * (size_t)l[1];
             const int32_t *n2 = x + 3 * (size_t)l[2], *n3 = x + 3 * (size_t)l[3];
-            const uint64_t m0 = others > 0 ? ~(uint64_t)0 : 0, m1 = others > 1 ? ~(uint64_t)0 : 0;
-            const uint64_t m2 = others > 2 ? ~(uint64_t)0 : 0, m3 = others > 3 ? ~(uint64_t)0 : 0;
+            const uint64_t *mk = slot_masks[others];
+            const uint64_t m0 = mk[0], m1 = mk[1], m2 = mk[2], m3 = mk[3];
 #define OTHERS(a) (((uint64_t)(int64_t)n0[a] & m0) + ((uint64_t)(int64_t)n1[a] & m1) + \
                    ((uint64_t)(int64_t)n2[a] & m2) + ((uint64_t)(int64_t)n3[a] & m3))
             const uint64_t s0 = OTHERS(0), s1 = OTHERS(1), s2 = OTHERS(2);
