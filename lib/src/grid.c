@@ -1,7 +1,6 @@
 #include "grid.h"
 
 #include <math.h>
-#include <string.h>
 
 /* The spec defines the float conversion as a separate multiply and add; clang would
  * otherwise fuse them (gcc does not contract in ISO C mode). */
@@ -101,10 +100,6 @@ void ml_grid_dequantize_permuted(const ml_grid *g, const int32_t *q, size_t coun
     float t[DQ_VALUES];
     size_t b = 0, i;
     origin_pattern(g, o);
-    /* One sequential pass over the output first brings its lines into the cache
-     * (the hardware prefetches it), so the scattered stores below hit the cache
-     * instead of each fetching a line from memory. */
-    memset(xyz, 0, 3 * count * sizeof(float));
     for (; b + DQ_POINTS <= count; b += DQ_POINTS) {
         const int32_t *qb = q + 3 * b;
         for (i = 0; i < DQ_VALUES; i++) t[i] = (float)(o[i] + (double)qb[i] * s);

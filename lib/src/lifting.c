@@ -508,7 +508,6 @@ int ml_lift_inv_init(ml_lift_inv *t, const ml_allocator *a, const ml_filter_info
         ml_frame_ring_init(&t->stage[j].low_in, a, width, max_frames);
         ml_frame_ring_init(&t->stage[j].high_in, a, width, max_frames);
         ml_frame_ring_init(&t->stage[j].even, a, width, max_frames);
-        ml_frame_ring_init(&t->stage[j].odd, a, width, max_frames);
     }
     ml_frame_ring_init(&t->out, a, width, max_frames);
     return 1;
@@ -521,7 +520,6 @@ void ml_lift_inv_free(ml_lift_inv *t)
         ml_frame_ring_free(&t->stage[j].low_in);
         ml_frame_ring_free(&t->stage[j].high_in);
         ml_frame_ring_free(&t->stage[j].even);
-        ml_frame_ring_free(&t->stage[j].odd);
     }
     ml_frame_ring_free(&t->out);
 }
@@ -534,7 +532,6 @@ void ml_lift_inv_reset(ml_lift_inv *t)
         ml_frame_ring_reset(&st->low_in, 0);
         ml_frame_ring_reset(&st->high_in, 0);
         ml_frame_ring_reset(&st->even, 0);
-        ml_frame_ring_reset(&st->odd, 0);
         st->n = 0;
         st->ended = 0;
         st->next_s = st->next_o = st->next_out = 0;
@@ -579,7 +576,6 @@ static void inv_stage_gc(ml_lift_inv_stage *st, uint32_t P)
     ml_frame_ring_drop_below(&st->low_in, st->next_s);
     ml_frame_ring_drop_below(&st->high_in, min_u32(sat_sub(st->next_s, 1), st->next_o));
     ml_frame_ring_drop_below(&st->even, sat_sub(min_u32(st->next_out / 2, st->next_o), P + 1));
-    ml_frame_ring_drop_below(&st->odd, st->next_out / 2);
 }
 
 /* Advances stage i as far as its inputs allow, but no further than `ahead` samples
@@ -625,39 +621,37 @@ static int inv_stage_step(ml_lift_inv *t, uint32_t i, uint32_t dest_cap)
                 progress = 1;
             }
         }
-        /* odd: x[2k+1] = d[k] + P(even neighbours) */
-        if (st->next_o < st->high_in.end && st->next_o <= st->next_out / 2 + 1 &&
-            (!st->ended || 2 * (uint64_t)st->next_o + 1 < st->n)) {
-            const int32_t *ev[6];
-            const int64_t tt = 2 * (int64_t)st->next_o + 1;
-            int q, ok = 1;
-            for (q = 0; q < 2 * P && ok; q++) {
-                int64_t u = (q & 1) ? tt + 1 + 2 * (q / 2) : tt - 1 - 2 * (q / 2);
-                int64_t r = resolve_index(u, st->ended, st->n);
-                if (r / 2 >= (int64_t)st->next_s) ok = 0;
-                else if (!ring_ok(&st->even, r / 2)) return -1;
-                else ev[q] = ml_frame_ring_at(&st->even, (uint32_t)(r / 2));
-            }
-            if (ok) {
-                int32_t *slot;
-                if (!ring_ok(&st->high_in, st->next_o)) return -1;
-                slot = ml_frame_ring_append(&st->odd);
-                if (!slot) return -1;
-                predict_frame(f, slot, ml_frame_ring_at(&st->high_in, st->next_o), ev, t->width, +1);
-                st->next_o++;
-                progress = 1;
-            }
-        }
-        /* output in time order */
+        /* output in time order; an odd sample x[2k+1] = d[k] + P(even neighbours) is
+         * computed straight into its output slot when its turn comes (only the even
+         * samples are needed again, by the predictions) */
         while ((!st->ended || st->next_out < st->n) && dest->end - dest->begin < dest_cap) {
-            uint32_t k = st->next_out / 2;
-            const ml_frame_ring *src = (st->next_out & 1) ? &st->odd : &st->even;
+            const uint32_t k = st->next_out / 2;
             int32_t *slot;
-            if (k >= ((st->next_out & 1) ? st->next_o : st->next_s)) break;
-            if (!ring_ok(src, k)) return -1;
-            slot = ml_frame_ring_append(dest);
-            if (!slot) return -1;
-            memcpy(slot, ml_frame_ring_at(src, k), t->width * sizeof(int32_t));
+            if (st->next_out & 1) {
+                const int32_t *ev[6];
+                const int64_t tt = 2 * (int64_t)k + 1;
+                int q, ok = 1;
+                if (k >= st->high_in.end) break;
+                for (q = 0; q < 2 * P && ok; q++) {
+                    int64_t u = (q & 1) ? tt + 1 + 2 * (q / 2) : tt - 1 - 2 * (q / 2);
+                    int64_t r = resolve_index(u, st->ended, st->n);
+                    if (r / 2 >= (int64_t)st->next_s) ok = 0;
+                    else if (!ring_ok(&st->even, r / 2)) return -1;
+                    else ev[q] = ml_frame_ring_at(&st->even, (uint32_t)(r / 2));
+                }
+                if (!ok) break;
+                if (!ring_ok(&st->high_in, k)) return -1;
+                slot = ml_frame_ring_append(dest);
+                if (!slot) return -1;
+                predict_frame(f, slot, ml_frame_ring_at(&st->high_in, k), ev, t->width, +1);
+                st->next_o = k + 1;
+            } else {
+                if (k >= st->next_s) break;
+                if (!ring_ok(&st->even, k)) return -1;
+                slot = ml_frame_ring_append(dest);
+                if (!slot) return -1;
+                memcpy(slot, ml_frame_ring_at(&st->even, k), t->width * sizeof(int32_t));
+            }
             st->next_out++;
             progress = 1;
         }
@@ -691,6 +685,6 @@ size_t ml_lift_inv_bytes(const ml_lift_inv *t)
     uint32_t j;
     for (j = 0; j < t->levels; j++)
         b += ml_frame_ring_bytes(&t->stage[j].low_in) + ml_frame_ring_bytes(&t->stage[j].high_in)
-           + ml_frame_ring_bytes(&t->stage[j].even) + ml_frame_ring_bytes(&t->stage[j].odd);
+           + ml_frame_ring_bytes(&t->stage[j].even);
     return b;
 }

@@ -103,7 +103,8 @@ size_t ml_lift_fwd_bytes(const ml_lift_fwd *t);
 typedef struct ml_lift_inv_stage {
     ml_frame_ring low_in;     /* s'[k]: updated low samples from the coarser level */
     ml_frame_ring high_in;    /* d[k] */
-    ml_frame_ring even, odd;  /* restored x[2k], x[2k+1] */
+    ml_frame_ring even;       /* restored x[2k] (the odd samples are computed straight
+                               * into the output, when their turn comes) */
     uint32_t n;               /* output length once ended */
     int ended;
     uint32_t next_s, next_o, next_out;
