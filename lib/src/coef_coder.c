@@ -84,12 +84,19 @@ int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t str
             a = 0;
             sctx = 0;
             if (b != 0) continue;
-            /* a = b = 0: a run of class 0 */
-            for (;;) {
-                if (o == end) goto done;
-                if (ml_rdec_bit(&r, &m->zero[0])) break;
-                v[o] = 0;
-                o += stride;
+            /* a = b = 0: a run of class 0, its probability in a register (through
+             * memory, each decision would wait for the store of the one before) */
+            {
+                ml_prob pz = m->zero[0];
+                int stop = 0;
+                for (;;) {
+                    if (o == end) { stop = 1; break; }
+                    if (ml_rdec_bit(&r, &pz)) break;
+                    v[o] = 0;
+                    o += stride;
+                }
+                m->zero[0] = pz;
+                if (stop) break;
             }
             cls = 0;
         }
@@ -111,7 +118,6 @@ int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t str
             sctx = neg ? 2u : 1u;
         }
     }
-done:
     *d = r;
     return 1;
 }
@@ -158,7 +164,9 @@ double ml_coef_cost(ml_coef_model *m, const float *table, const int32_t *vals, s
     bits += cost_bit(&m->all_zero, any, table);
     if (!any) return bits;
     for (i = 0; i < n; i++) {
-        const uint32_t q = (uint32_t)(((uint64_t)mag(v(i)) + rounding) / step);
+        /* the rate simulation passes values already quantized (step 1): no division */
+        const uint32_t q = step == 1 ? (uint32_t)((uint64_t)mag(v(i)) + rounding)
+                                     : (uint32_t)(((uint64_t)mag(v(i)) + rounding) / step);
         const int cls = ctx_class(a + b);
         bits += cost_bit(&m->zero[cls], q != 0, table);
         if (q) {
