@@ -84,19 +84,12 @@ int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t str
             a = 0;
             sctx = 0;
             if (b != 0) continue;
-            /* a = b = 0: a run of class 0, its probability in a register (through
-             * memory, each decision would wait for the store of the one before) */
-            {
-                ml_prob pz = m->zero[0];
-                int stop = 0;
-                for (;;) {
-                    if (o == end) { stop = 1; break; }
-                    if (ml_rdec_bit(&r, &pz)) break;
-                    v[o] = 0;
-                    o += stride;
-                }
-                m->zero[0] = pz;
-                if (stop) break;
+            /* a = b = 0: a run of class 0 */
+            for (;;) {
+                if (o == end) goto done;
+                if (ml_rdec_bit(&r, &m->zero[0])) break;
+                v[o] = 0;
+                o += stride;
             }
             cls = 0;
         }
@@ -118,6 +111,7 @@ int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t str
             sctx = neg ? 2u : 1u;
         }
     }
+done:
     *d = r;
     return 1;
 }
