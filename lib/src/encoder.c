@@ -51,6 +51,8 @@ struct ml_encoder {
     uint32_t gops_total;
 
     ml_adjacency adj;         /* earlier neighbours in coded vertex order (spatial prediction) */
+    uint32_t *sample_needed;  /* what the sampled rate simulation quantizes (rd_curve.h) */
+    uint32_t n_sample_needed;
     int32_t *grid_frame;      /* one frame on the grid */
     int32_t *scratch;
     ml_buffer chunk;
@@ -267,6 +269,7 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_free(&a, e->grid_frame);
     ml_free(&a, e->scratch);
     ml_adjacency_free(&e->adj, &a);
+    ml_free(&a, e->sample_needed);
     ml_free(&a, e->ordered);
     ml_free(&a, e->weight_scratch);
     ml_free(&a, e->mag_sorted);
@@ -382,6 +385,8 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
         return ML_ERR_OUT_OF_MEMORY;
     }
     ml_conn_coded_free(&conn, &e->allocator);
+    e->sample_needed = ml_rd_sample_needed(&e->adj, e->vertex_count, &e->allocator, &e->n_sample_needed);
+    if (!e->sample_needed && e->n_sample_needed) return ML_ERR_OUT_OF_MEMORY;
     ml_header_pack_flags(&info, conn.head_flags, head);
     if (!e->config.analysis_only) {
         if (e->config.write(e->config.write_user, ml_signature, ML_SIGNATURE_SIZE) != 0) return ML_ERR_WRITE;
@@ -458,6 +463,8 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
              * every vertex; the others correct with the real coded size or only need
              * the slopes */
             src->exact = spacing == 1;
+            src->needed = e->sample_needed;
+            src->n_needed = e->n_sample_needed;
             src->cost_table = e->cost_table;
             src->arrays = e->arrays[i];
             src->n_arrays = b == 0 ? 1 : lay->high_count[b];

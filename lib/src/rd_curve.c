@@ -4,6 +4,7 @@
 #include <string.h>
 #include "quantizer.h"
 #include "coef_coder.h"
+#include "memory.h"
 
 uint32_t ml_rd_ladder(uint32_t step[ML_RD_STEPS])
 {
@@ -101,11 +102,18 @@ static double array_cost(const ml_rd_source *src, ml_coef_model *model, const in
      * landing in the neighbouring bin now and then does not change the cost) */
     const double inv = 1.0 / (double)step;
     uint32_t v, n = 0;
-    for (v = 0; v < src->len; v++) {
-        const int32_t c = x[v * src->stride];
-        const int32_t q = (int32_t)(((double)(c < 0 ? -(int64_t)c : c) + rounding) * inv);
-        src->scratch[v] = c < 0 ? -q : q;
+#define QUANTIZE(v) do { \
+        const int32_t c = x[(size_t)(v) * src->stride]; \
+        const int32_t q = (int32_t)(((double)(c < 0 ? -(int64_t)c : c) + rounding) * inv); \
+        src->scratch[v] = c < 0 ? -q : q; \
+    } while (0)
+    if (every > 1 && src->needed) {
+        uint32_t i;
+        for (i = 0; i < src->n_needed; i++) QUANTIZE(src->needed[i]);
+    } else {
+        for (v = 0; v < src->len; v++) QUANTIZE(v);
     }
+#undef QUANTIZE
     if (every == 1) {
         for (v = 0; v < src->len; v++) src->scratch2[v] = src->scratch[v] - ml_predict(src->adj, src->scratch, 1, v, chain);
         return ml_coef_cost(model, src->cost_table, src->scratch2, 1, src->len, 1, 0);
@@ -115,6 +123,32 @@ static double array_cost(const ml_rd_source *src, ml_coef_model *model, const in
         src->scratch2[n++] = src->scratch[v] - ml_predict(src->adj, src->scratch, 1, v, chain);
     }
     return ml_coef_cost(model, src->cost_table, src->scratch2, 1, n, 1, 0) * ((double)src->len / (double)n);
+}
+
+uint32_t *ml_rd_sample_needed(const ml_adjacency *adj, uint32_t len, const ml_allocator *a, uint32_t *count)
+{
+    const uint32_t every = sample_every(len), span = ML_RD_BLOCK * every;
+    uint8_t *mark;
+    uint32_t *list, v, n = 0;
+    *count = 0;
+    if (every == 1 || !adj || adj->vertex_count != len) return NULL;
+    mark = (uint8_t *)ml_alloc_zeroed(a, len, 1);
+    if (!mark) { *count = 1; return NULL; }
+    for (v = 0; v < len; v++) {
+        uint32_t k;
+        if (v % span >= ML_RD_BLOCK) continue;
+        mark[v] = 1;
+        if (v > 0) mark[v - 1] = 1;
+        for (k = adj->start[v]; k < adj->start[v + 1]; k++) mark[adj->earlier[k]] = 1;
+    }
+    for (v = 0; v < len; v++) n += mark[v];
+    list = (uint32_t *)ml_alloc_array(a, n ? n : 1, sizeof(uint32_t));
+    if (!list) { ml_free(a, mark); *count = 1; return NULL; }
+    n = 0;
+    for (v = 0; v < len; v++) if (mark[v]) list[n++] = v;
+    ml_free(a, mark);
+    *count = n;
+    return list;
 }
 
 static double simulate_rate(const ml_rd_source *src, uint32_t step)

@@ -43,7 +43,17 @@ typedef struct ml_rd_source {
     const double *sorted_scale;         /* each scaled (NULL: all 1) */
     const float *cost_table;
     int exact;                    /* price every vertex (no block sampling) */
+    const uint32_t *needed;       /* with block sampling, the vertices whose values the
+                                   * sampled predictions read (ml_rd_sample_needed), in
+                                   * increasing order; NULL: quantize every vertex */
+    uint32_t n_needed;
 } ml_rd_source;
+
+/* The vertices a block-sampled rate simulation of arrays of `len` values reads: the
+ * sampled vertices and their earlier neighbours (and v - 1, the low band's fallback),
+ * increasing. Returns NULL when arrays of this length are not sampled (*count 0) or
+ * out of memory (*count 1). Free with ml_free. */
+uint32_t *ml_rd_sample_needed(const ml_adjacency *adj, uint32_t len, const ml_allocator *a, uint32_t *count);
 
 /* Simulates the rate of candidate k exactly (if not done yet). */
 void ml_rd_curve_make_exact(ml_rd_curve *c, const ml_rd_source *src, uint32_t k);
