@@ -40,8 +40,30 @@ static void radix_sort(uint32_t *a, uint32_t *tmp, size_t n)
 void ml_magnitudes_build(ml_magnitudes *m, uint32_t *mag, size_t n, uint32_t *value, uint32_t *count)
 {
     size_t i;
-    uint32_t u = 0;
+    uint32_t u = 0, top = 0;
     double sq = 0.0;
+    for (i = 0; i < n; i++) if (mag[i] > top) top = mag[i];
+    if ((size_t)top < n) {
+        /* small magnitudes (most high bands): count them in `count` itself, then
+         * compact (the run of value w lands at u <= w, after count[w] was read) */
+        uint32_t w;
+        for (w = 0; w <= top; w++) count[w] = 0;
+        for (i = 0; i < n; i++) count[mag[i]]++;
+        for (w = 0; w <= top; w++) {
+            const uint32_t c = count[w];
+            if (!c) continue;
+            value[u] = w;
+            count[u] = c;
+            sq += (double)w * (double)w * c;
+            u++;
+        }
+        m->value = value;
+        m->count = count;
+        m->unique = u;
+        m->total = n;
+        m->sum_sq = sq;
+        return;
+    }
     /* value doubles as the radix scratch before it receives the distinct values */
     radix_sort(mag, value, n);
     for (i = 0; i < n; i++) {

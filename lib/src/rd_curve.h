@@ -70,7 +70,7 @@ typedef struct ml_magnitudes {
     double sum_sq;      /* sum of squared magnitudes (the distortion at q = 0) */
 } ml_magnitudes;
 
-/* Builds the multiset from n magnitudes in mag[] (sorted in place). value/count
+/* Builds the multiset from n magnitudes in mag[] (which it may reorder). value/count
  * must hold n entries each. */
 void ml_magnitudes_build(ml_magnitudes *m, uint32_t *mag, size_t n, uint32_t *value, uint32_t *count);
 
