@@ -426,6 +426,18 @@ const char *ml_decoder_error_chunk(const ml_decoder *decoder);
 uint32_t ml_decoder_frames_lost(const ml_decoder *decoder);
 uint32_t ml_decoder_damage_count(const ml_decoder *decoder);
 
+/* Seeking: the bytes pushed next are the stream from byte `offset` on (any offset
+ * after the connectivity chunk; it need not be a chunk boundary). The decoder drops
+ * the frames it holds, finds the next chunk header, and resumes at the first GOP
+ * that starts a segment (every segment_gops GOPs: the stream's seek points), whose
+ * frame index pull_frame then reports; nothing before it is delivered. To land
+ * exactly on a segment, pass the byte offset of its first GOPD chunk (on_chunk gives
+ * every chunk's offset; the GOPD chunks come in order, so the k-th is GOP k) or of
+ * the `fill` chunk right before it. An earlier error or end is forgotten; the header
+ * and the mesh stay. Errors: ML_ERR_STATE (the connectivity is not in yet),
+ * ML_ERR_INVALID_ARGUMENT. */
+ml_status ml_decoder_seek(ml_decoder *decoder, uint64_t offset);
+
 /* Frees the decoder. Accepts NULL. */
 void ml_decoder_destroy(ml_decoder *decoder);
 

@@ -96,6 +96,7 @@ struct ml_decoder {
     uint64_t resync_offset;   /* input offset of resync.data[0] */
     int scanning;             /* looking for a chunk header */
     int damaged;              /* a damage not yet reported: skipping to the next segment */
+    int seeking;              /* after ml_decoder_seek: waiting for a segment's first GOP */
     ml_damage damage;         /* the first damage since the last report */
     uint32_t frames_lost, damage_count;
     uint64_t input_bytes;     /* bytes taken by push */
@@ -304,7 +305,17 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     ml_status s;
     if (!d->have_conn) return ML_ERR_CORRUPT;
     if ((s = ml_gop_parse_header(p, size, N, &h, &data_offset)) != ML_OK) return s;
-    if (d->damaged) {
+    if (d->seeking) {
+        /* after a seek: decoding starts at the first segment start found */
+        const uint64_t first = (uint64_t)h.gop_index * G;
+        if (K ? h.gop_index % K != 0 : h.gop_index != 0) return ML_OK;
+        if (first > d->config.max_frames) return ML_ERR_CORRUPT;
+        d->seeking = 0;
+        d->damaged = 0;
+        d->seg_first_frame = (uint32_t)first;
+        d->next_gop = h.gop_index;
+        d->frames_total = (uint32_t)first;
+    } else if (d->damaged) {
         /* resilient mode, after a damage: go on at the expected GOP if nothing was
          * lost, else at the next segment's first GOP; skip the GOPs in between */
         if (h.gop_index == d->next_gop) {
@@ -373,6 +384,18 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
 static ml_status on_tail(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
     if (!d->have_conn || size != 8) return ML_ERR_CORRUPT;
+    if (d->seeking) {
+        /* a seek past the last segment start: nothing more to decode */
+        const uint32_t frames = ml_get_u32(p);
+        if (frames > d->config.max_frames || (d->info.frame_count && d->info.frame_count != frames))
+            return ML_ERR_CORRUPT;
+        d->seeking = 0;
+        d->damaged = 0;
+        d->seg_first_frame = d->frames_total = frames;
+        d->next_gop = ml_get_u32(p + 4);
+        d->have_tail = 1;
+        return ML_OK;
+    }
     if (d->damaged) {
         /* resilient mode: the end chunk says how many frames there were */
         const uint32_t frames = ml_get_u32(p), gops = ml_get_u32(p + 4), from = frames_delivered(d);
@@ -478,11 +501,13 @@ static ml_status begin_damage(ml_decoder *d, ml_status s, int need_scan)
     return ML_OK;
 }
 
-/* A plausible chunk header to resume at: a GOP chunk or the end chunk. */
+/* A plausible chunk header to resume at: a GOP chunk, the end chunk, or the padding
+ * an encoder may write right before a GOP chunk (it counts toward its work bound). */
 static int resync_candidate(const ml_decoder *d, const uint8_t *p)
 {
     const uint32_t length = ml_get_u32(p);
     if (memcmp(p + 4, "GOPD", 4) == 0) return length > 0 && length <= d->config.max_chunk_bytes;
+    if (memcmp(p + 4, ML_FILL_TYPE, 4) == 0) return length <= d->config.max_chunk_bytes;
     return memcmp(p + 4, "TAIL", 4) == 0 && length == 8;
 }
 
@@ -733,4 +758,30 @@ const char *ml_decoder_error_chunk(const ml_decoder *d)
 }
 
 uint32_t ml_decoder_frames_lost(const ml_decoder *d) { return d ? d->frames_lost : 0; }
+
+ml_status ml_decoder_seek(ml_decoder *d, uint64_t offset)
+{
+    if (!d) return ML_ERR_INVALID_ARGUMENT;
+    if (!d->have_conn) return ML_ERR_STATE;
+    /* what came from the old position is forgotten; the header and the mesh stay */
+    d->error = ML_OK;
+    d->error_offset = 0;
+    d->error_chunk[0] = 0;
+    d->finished = 0;
+    d->have_tail = 0;
+    d->damaged = 0;
+    d->seeking = 1;
+    d->meter.hit = 0;
+    ml_lift_inv_reset(&d->transform);
+    d->seg_pulled = d->seg_gop = d->seg_len = 0;
+    d->seg_closed = d->seg_closed_early = 0;
+    d->lead_bytes = 0;
+    ml_buffer_free(&d->resync);
+    ml_buffer_init(&d->resync, &d->allocator);
+    d->resync_pos = 0;
+    d->resync_offset = offset;
+    d->scanning = 1;
+    ml_chunk_reader_restart(&d->reader, offset);
+    return ML_OK;
+}
 uint32_t ml_decoder_damage_count(const ml_decoder *d) { return d ? d->damage_count : 0; }
