@@ -1,0 +1,125 @@
+/* The adaptive temporal basis mode's transform (issue 7; a draft for format
+ * version 3, spec/basis_mode_draft.md, not part of the current format): the basis
+ * in fixed point, the encoder's coefficients against it, and the decoder's integer
+ * reconstruction.
+ *
+ * A segment of S frames is the mean trajectory mean[0..n) (n = 3S, index
+ * i = a * S + t) plus k basis vectors. Vector j is sent as b_j bits (4..16), an
+ * exponent e_j (0..31) and n integers beta_j[i], |beta_j[i]| <= 2^(b_j-1) - 1, and
+ * stands for beta_j / 2^e_j. With E = max_j e_j (0 when k = 0) the decoder uses
+ * the scaled vectors B'_j[i] = beta_j[i] * 2^(E - e_j), valid only when
+ * b_j + E - e_j <= 31 for every j (so |B'_j[i]| < 2^30); a segment breaking a rule
+ * is invalid. Vertex v, with the dequantized coefficients c_j(v), is
+ *
+ *   acc   = sum_j c_j(v) * B'_j[i]           modulo 2^64 (two's complement)
+ *   r     = floor(A / 2^E), A = (acc + floor(2^E / 2)) mod 2^64 as a signed value
+ *   x_v[i] = clamp(mean[i] + r, -(2^24 - 1), 2^24 - 1)
+ *
+ * defined for any input (hostile streams included); the clamp never acts on a
+ * stream a conforming encoder writes and is counted, so a decoder can report it. */
+#ifndef ML_BASIS_TRANSFORM_H
+#define ML_BASIS_TRANSFORM_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "memory.h"
+
+#define ML_BASIS_BITS_MIN 4
+#define ML_BASIS_BITS_MAX 16
+#define ML_BASIS_EXP_MAX 31
+#define ML_BASIS_SCALED_BITS 31          /* b_j + E - e_j <= 31 */
+#define ML_BASIS_GRID_MAX ((1 << 24) - 1) /* reconstructed |x| <= this */
+#define ML_BASIS_COEF_MAX ((1 << 30) - 1) /* encoder coefficients are clamped to this */
+
+/* Fixed point of the unit vector u (n doubles, finite) at `bits` bits (4..16):
+ * beta[i] = floor(u[i] * 2^e + 1/2) with e the largest exponent in 0..31 such that
+ * every |beta[i]| <= 2^(bits-1) - 1. Returns e. For a unit vector with n <= 3072,
+ * e <= bits + 5 and e >= bits - 2, so b_j + E - e_j <= 23 always holds. */
+int ml_basis_quantize_vector(const double *u, uint32_t n, uint32_t bits, int32_t *beta);
+
+/* A segment's basis as the decoder uses it. */
+typedef struct ml_basis {
+    uint32_t frames;      /* S >= 1 */
+    uint32_t n;           /* 3 S */
+    uint32_t count;       /* k, 0..n */
+    uint32_t shift;       /* E */
+    int32_t *mean;        /* n */
+    int32_t *scaled;      /* k x n, row j = B'_j */
+    int32_t *beta;        /* k x n, as sent (the encoder's projections use it) */
+    uint8_t *exps;        /* k: e_j */
+    int64_t *norm2;       /* k: sum_i beta_j[i]^2 */
+    uint32_t *scaled_max; /* k: max_i |B'_j[i]| */
+} ml_basis;
+
+/* Checks the fields and builds the scaled vectors: S frames (1..1024), k vectors
+ * beta (k x n), bits[j] in 4..16, exps[j] in 0..31, |beta_j[i]| <= 2^(bits[j]-1) - 1,
+ * bits[j] + E - exps[j] <= 31, |mean[i]| <= 2^24 - 1. Returns ML_OK,
+ * ML_ERR_CORRUPT when a rule fails (an invalid stream), ML_ERR_OUT_OF_MEMORY.
+ * The inputs are copied. */
+int ml_basis_init(ml_basis *b, const ml_allocator *a, uint32_t S, uint32_t k, const int32_t *mean,
+                  const int32_t *beta, const uint8_t *bits, const uint8_t *exps);
+void ml_basis_free(ml_basis *b, const ml_allocator *a);
+
+/* ---- encoder: coefficients ---- */
+
+/* The dead-zone quantizer of one vector's coefficients (quantizer.h). */
+typedef struct ml_basis_quant {
+    uint32_t step;      /* 1..ML_STEP_MAX */
+    uint32_t rounding;  /* encoder rounding, e.g. floor(step * 6 / 16) */
+    uint32_t offset;    /* ml_dequant_offset(step, bias) */
+} ml_basis_quant;
+
+/* Coefficients of every vertex of the segment (frames as in basis_pca.h, V vertices)
+ * for the first k vectors of b (k <= b->count), out[j * V + v].
+ * The projection of a residual r (n integers) on vector j is computed exactly in
+ * integers: c = round(2^e_j * sum_i r[i] beta_j[i] / sum_i beta_j[i]^2) (the
+ * least-squares coefficient against beta_j / 2^e_j; half away from zero; 0 for a
+ * zero vector), clamped to +-ML_BASIS_COEF_MAX; residual entries are clamped to
+ * +-2^26 first (only reachable with degenerate quantizers), so every sum fits
+ * 64 bits. The result is the same on every platform.
+ * quant NULL (open loop): r = x_v - mean for every vector, out = c (unquantized).
+ * quant given (closed loop, as the probe recommends): vector by vector, out = the
+ * quantized q = ml_quantize(c, step, rounding), and the residual becomes
+ * x_v - mean - (the decoder's reconstruction from the dequantized q of vectors
+ * 0..j), exactly the decoder's formula. Returns ML_OK, ML_ERR_OUT_OF_MEMORY,
+ * ML_ERR_INVALID_ARGUMENT (k > count). */
+int ml_basis_coefficients(const ml_allocator *a, const ml_basis *b, const int32_t *frames, uint32_t V,
+                          uint32_t k, const ml_basis_quant *quant, int32_t *out);
+
+/* ---- decoder: reconstruction ---- */
+
+/* The scalar reference: the formula above value by value, frames t0 <= t < t1
+ * (t1 <= S) of all V vertices into out[((t - t0) * V + v) * 3 + a], with the k
+ * dequantized coefficient arrays coef[j * stride + v] (any int32 values). Returns
+ * the number of values clamped. */
+uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, size_t stride, uint32_t V,
+                                        uint32_t t0, uint32_t t1, int32_t *out);
+
+/* The fast path: per segment, a plan checks a bound on |acc| once,
+ * bound = sum_j max_v |c_j(v)| * max_i |B'_j[i]| + floor(2^E / 2), and picks
+ *   ML_BASIS_PATH_32:     bound < 2^31: 32-bit wrapping sums, exact;
+ *   ML_BASIS_PATH_DOUBLE: bound < 2^53: sums in double, every one exact;
+ *   ML_BASIS_PATH_64:     otherwise, 64-bit wrapping sums (always the formula);
+ * then reconstructs blocks of vertices from coefficients converted once per
+ * block. Output and clamp count equal the reference's for every input. */
+enum { ML_BASIS_PATH_64 = 0, ML_BASIS_PATH_DOUBLE = 1, ML_BASIS_PATH_32 = 2 };
+#define ML_BASIS_BLOCK 64
+
+typedef struct ml_basis_plan {
+    const ml_basis *basis;
+    const int32_t *coef;
+    size_t stride;
+    uint32_t V;
+    int path;             /* the fastest exact path; a caller may set a slower one */
+    uint64_t bound;       /* saturated at 2^63 */
+    void *scratch;        /* k x ML_BASIS_BLOCK converted coefficients (8 bytes each) */
+} ml_basis_plan;
+
+/* One pass over the k x V coefficients. Returns ML_OK or ML_ERR_OUT_OF_MEMORY. */
+int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
+                       size_t stride, uint32_t V);
+void ml_basis_plan_free(ml_basis_plan *p, const ml_allocator *a);
+/* As ml_basis_reconstruct_reference, by the plan's path. */
+uint64_t ml_basis_reconstruct(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out);
+
+#endif

@@ -1,0 +1,514 @@
+/* The basis mode's transform (lib/src/basis_pca.h, basis_transform.h): the eigen
+ * solver on known matrices (diagonal, rotated diagonal, repeated eigenvalues, a
+ * random SPD matrix: A v = lambda v, orthonormality, order, sign convention); the
+ * mean and the blocked covariance against the plain sums; the fixed point of unit
+ * vectors and the field rules; every reconstruction path against the scalar
+ * reference on random and extreme inputs (largest magnitudes, k = 0, S = 1, V = 1,
+ * partial blocks, frame ranges); the exact integer projections; a synthetic rank-3
+ * animation reconstructed within the quantization bound. make check runs it under
+ * ASan and UBSan. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "testutil.h"
+#include "basis_pca.h"
+#include "basis_transform.h"
+#include "quantizer.h"
+
+static ml_allocator alloc_default(void) { return ml_allocator_resolve(NULL); }
+
+static double unif(uint64_t *s) { return (double)(test_rng_next(s) >> 11) * (1.0 / 9007199254740992.0); }
+
+/* A random orthogonal matrix (n x n, rows) by Gram-Schmidt of random rows. */
+static void random_orthogonal(double *Q, uint32_t n, uint64_t *s)
+{
+    uint32_t i, j, l;
+    for (i = 0; i < n; i++) {
+        double *q = Q + (size_t)i * n, nn = 0;
+        int pass;
+        for (j = 0; j < n; j++) q[j] = unif(s) - 0.5;
+        for (pass = 0; pass < 2; pass++)
+            for (l = 0; l < i; l++) {
+                const double *p = Q + (size_t)l * n;
+                double d = 0;
+                for (j = 0; j < n; j++) d += p[j] * q[j];
+                for (j = 0; j < n; j++) q[j] -= d * p[j];
+            }
+        for (j = 0; j < n; j++) nn += q[j] * q[j];
+        nn = sqrt(nn);
+        for (j = 0; j < n; j++) q[j] /= nn;
+    }
+}
+
+/* Checks the K eigenpairs of A (n x n) from ml_basis_eigen: residuals, orthonormality,
+ * descending order, sign convention, and (expected != NULL) the values. */
+static void check_eigen(const char *name, const double *A, uint32_t n, uint32_t K, const double *expected)
+{
+    const ml_allocator a = alloc_default();
+    double *C = malloc((size_t)n * n * sizeof(double)), *vec = malloc((size_t)K * n * sizeof(double));
+    double *val = malloc(K * sizeof(double)), anorm = 0, worst_res = 0, worst_orth = 0, worst_val = 0;
+    uint32_t i, j, l;
+    int order = 1, sign = 1;
+    memcpy(C, A, (size_t)n * n * sizeof(double));
+    for (i = 0; i < n * n; i++) if (fabs(A[i]) > anorm) anorm = fabs(A[i]);
+    CHECK_MSG(ml_basis_eigen(&a, C, n, K, vec, val) == ML_OK, "%s: solver failed", name);
+    for (j = 0; j < K; j++) {
+        const double *v = vec + (size_t)j * n;
+        double big = -1, bigv = 0;
+        for (i = 0; i < n; i++) {
+            double s = 0;
+            for (l = 0; l < n; l++) s += A[(size_t)i * n + l] * v[l];
+            if (fabs(s - val[j] * v[i]) > worst_res) worst_res = fabs(s - val[j] * v[i]);
+            if (fabs(v[i]) > big + 1e-12) { big = fabs(v[i]); bigv = v[i]; }
+        }
+        if (bigv < 0) sign = 0;
+        for (l = 0; l <= j; l++) {
+            const double *w = vec + (size_t)l * n;
+            double d = 0;
+            for (i = 0; i < n; i++) d += v[i] * w[i];
+            d -= l == j ? 1.0 : 0.0;
+            if (fabs(d) > worst_orth) worst_orth = fabs(d);
+        }
+        if (j && val[j] > val[j - 1]) order = 0;
+        if (expected && fabs(val[j] - expected[j]) > worst_val) worst_val = fabs(val[j] - expected[j]);
+    }
+    CHECK_MSG(worst_res <= 1e-10 * (anorm > 1 ? anorm : 1) * n, "%s: |Av - lv| = %g", name, worst_res);
+    CHECK_MSG(worst_orth <= 1e-11 * n, "%s: orthonormality off by %g", name, worst_orth);
+    CHECK_MSG(order, "%s: eigenvalues not descending", name);
+    CHECK_MSG(sign, "%s: largest entry of a vector negative", name);
+    CHECK_MSG(worst_val <= 1e-10 * (anorm > 1 ? anorm : 1) * n, "%s: eigenvalue off by %g", name, worst_val);
+    free(C); free(vec); free(val);
+}
+
+/* A = Q^T diag(d) Q */
+static void rotated(double *A, const double *d, uint32_t n, uint64_t *s)
+{
+    double *Q = malloc((size_t)n * n * sizeof(double));
+    uint32_t i, j, l;
+    random_orthogonal(Q, n, s);
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) {
+            double x = 0;
+            for (l = 0; l < n; l++) x += Q[(size_t)l * n + i] * d[l] * Q[(size_t)l * n + j];
+            A[(size_t)i * n + j] = x;
+        }
+    free(Q);
+}
+
+static int cmp_desc(const void *x, const void *y)
+{
+    const double a = *(const double *)x, b = *(const double *)y;
+    return a < b ? 1 : a > b ? -1 : 0;
+}
+
+static void test_eigen(void)
+{
+    uint64_t s = 11;
+    const uint32_t n = 24;
+    double *A = calloc((size_t)n * n, sizeof(double)), d[24], e[24];
+    uint32_t i, j, l;
+    /* diagonal, unsorted entries: the vectors are unit vectors with +1 */
+    for (i = 0; i < n; i++) { d[i] = (double)((i * 7) % n) - 5.0; A[(size_t)i * n + i] = d[i]; }
+    memcpy(e, d, sizeof d);
+    qsort(e, n, sizeof(double), cmp_desc);
+    check_eigen("diagonal", A, n, n, e);
+    {
+        const ml_allocator a = alloc_default();
+        double C[9] = { 1, 0, 0, 0, 5, 0, 0, 0, 3 }, vec[9], val[3];
+        CHECK(ml_basis_eigen(&a, C, 3, 3, vec, val) == ML_OK);
+        CHECK(val[0] == 5 && val[1] == 3 && val[2] == 1);
+        CHECK(vec[1] == 1.0 && vec[5] == 1.0 && vec[6] == 1.0);
+        C[0] = 2;
+        CHECK(ml_basis_eigen(&a, C, 1, 1, vec, val) == ML_OK && val[0] == 2 && vec[0] == 1.0);
+        CHECK(ml_basis_eigen(&a, C, 3, 4, vec, val) == ML_ERR_INVALID_ARGUMENT);
+    }
+    /* rotated diagonal */
+    for (i = 0; i < n; i++) d[i] = 100.0 * unif(&s) - 20.0;
+    rotated(A, d, n, &s);
+    memcpy(e, d, sizeof d);
+    qsort(e, n, sizeof(double), cmp_desc);
+    check_eigen("rotated diagonal", A, n, n, e);
+    check_eigen("rotated diagonal, top 5", A, n, 5, e);
+    /* repeated eigenvalues */
+    for (i = 0; i < n; i++) d[i] = i < 6 ? 3.0 : i < 12 ? 1.0 : i < 20 ? 0.5 : 0.0;
+    rotated(A, d, n, &s);
+    memcpy(e, d, sizeof d);
+    check_eigen("repeated eigenvalues", A, n, n, e);
+    /* a random SPD matrix M M^T + I, larger */
+    {
+        const uint32_t m = 70;
+        double *M = malloc((size_t)m * m * sizeof(double)), *B = malloc((size_t)m * m * sizeof(double));
+        for (i = 0; i < m * m; i++) M[i] = unif(&s) * 2 - 1;
+        for (i = 0; i < m; i++)
+            for (j = 0; j < m; j++) {
+                double x = i == j ? 1.0 : 0.0;
+                for (l = 0; l < m; l++) x += M[(size_t)i * m + l] * M[(size_t)j * m + l];
+                B[(size_t)i * m + j] = x;
+            }
+        check_eigen("random SPD", B, m, m, NULL);
+        check_eigen("random SPD, top 10", B, m, 10, NULL);
+        free(M); free(B);
+    }
+    free(A);
+}
+
+static void test_mean_covariance(void)
+{
+    const ml_allocator a = alloc_default();
+    uint64_t s = 3;
+    const uint32_t V = 301, S = 5, n = 15;
+    int32_t *fr = malloc((size_t)V * S * 3 * sizeof(int32_t)), mean[15];
+    double *C = malloc(n * n * sizeof(double)), *R = malloc(n * n * sizeof(double));
+    uint32_t v, t, ax, i, j, step;
+    {   /* rounding: half up, negative sums floor */
+        int32_t f2[6] = { 1, -1, -3, 2, -2, -4 }, m2[3];   /* one frame, two vertices */
+        ml_basis_mean(f2, 2, 1, m2);
+        CHECK(m2[0] == 2 && m2[1] == -1 && m2[2] == -3);   /* 1.5 -> 2, -1.5 -> -1, -3.5 -> -3 */
+    }
+    for (i = 0; i < V * S * 3; i++) fr[i] = (int32_t)(test_rng_next(&s) % 20001) - 10000;
+    ml_basis_mean(fr, V, S, mean);
+    for (t = 0; t < S; t++)
+        for (ax = 0; ax < 3; ax++) {
+            int64_t sum = 0;
+            for (v = 0; v < V; v++) sum += fr[((size_t)t * V + v) * 3 + ax];
+            CHECK(mean[ax * S + t] == (int32_t)floor((double)sum / V + 0.5));
+        }
+    for (step = 1; step <= 7; step += 3) {
+        uint32_t used;
+        memset(R, 0, n * n * sizeof(double));
+        for (v = 0; v < V; v += step) {
+            double dv[15];
+            for (t = 0; t < S; t++)
+                for (ax = 0; ax < 3; ax++) dv[ax * S + t] = fr[((size_t)t * V + v) * 3 + ax] - mean[ax * S + t];
+            for (i = 0; i < n; i++)
+                for (j = 0; j < n; j++) R[i * n + j] += dv[i] * dv[j];
+        }
+        used = ml_basis_covariance(&a, fr, V, S, mean, step, C);
+        CHECK(used == (V + step - 1) / step);
+        /* integers below 2^53 throughout: both orders are exact */
+        CHECK_MSG(memcmp(C, R, n * n * sizeof(double)) == 0, "covariance, step %u", step);
+    }
+    CHECK(ml_basis_covariance(&a, fr, V, 0, mean, 1, C) == 0);
+    CHECK(ml_basis_covariance(&a, fr, V, S, mean, 0, C) == 0);
+    free(fr); free(C); free(R);
+}
+
+static void test_quantize_vector(void)
+{
+    uint64_t s = 5;
+    const uint32_t n = 3 * 1024;
+    double *u = malloc(n * sizeof(double));
+    int32_t *beta = malloc(n * sizeof(int32_t));
+    uint32_t bits, i, trial;
+    for (trial = 0; trial < 6; trial++) {
+        double nn = 0;
+        for (i = 0; i < n; i++) { u[i] = trial == 5 ? 1.0 : unif(&s) - 0.5; if (trial == 4 && i) u[i] = 0; nn += u[i] * u[i]; }
+        for (i = 0; i < n; i++) u[i] /= sqrt(nn);
+        for (bits = ML_BASIS_BITS_MIN; bits <= ML_BASIS_BITS_MAX; bits++) {
+            const int e = ml_basis_quantize_vector(u, n, bits, beta);
+            const int32_t lim = (1 << (bits - 1)) - 1;
+            int in = 1, close = 1, maximal = 0;
+            for (i = 0; i < n; i++) {
+                if (beta[i] > lim || beta[i] < -lim) in = 0;
+                if (fabs(beta[i] - ldexp(u[i], e)) > 0.5) close = 0;
+                if (floor(fabs(ldexp(u[i], e + 1)) + 0.5) > lim) maximal = 1;
+            }
+            CHECK_MSG(in && close && maximal, "bits %u trial %u: e = %d", bits, trial, e);
+            CHECK(e >= (int)bits - 2 && e <= (int)bits + 4);
+        }
+    }
+    for (i = 0; i < n; i++) u[i] = 0;
+    CHECK(ml_basis_quantize_vector(u, n, 8, beta) == 0 && beta[0] == 0);
+    free(u); free(beta);
+}
+
+static void test_field_rules(void)
+{
+    const ml_allocator a = alloc_default();
+    int32_t mean[6] = { 0, 1, -2, 3, (1 << 24) - 1, -((1 << 24) - 1) }, beta[12] = { 0 };
+    uint8_t bits[2] = { 16, 4 }, exps[2] = { 0, 0 };
+    ml_basis b;
+    CHECK(ml_basis_init(&b, &a, 2, 2, mean, beta, bits, exps) == ML_OK);
+    CHECK(b.shift == 0 && b.count == 2 && b.n == 6);
+    ml_basis_free(&b, &a);
+    CHECK(ml_basis_init(&b, &a, 2, 0, mean, beta, bits, exps) == ML_OK);
+    ml_basis_free(&b, &a);
+    beta[0] = 32767;
+    CHECK(ml_basis_init(&b, &a, 2, 2, mean, beta, bits, exps) == ML_OK);
+    ml_basis_free(&b, &a);
+    beta[0] = 32768;
+    CHECK(ml_basis_init(&b, &a, 2, 2, mean, beta, bits, exps) == ML_ERR_CORRUPT);
+    beta[0] = 0; beta[6] = -8;    /* 4 bits: |beta| <= 7 */
+    CHECK(ml_basis_init(&b, &a, 2, 2, mean, beta, bits, exps) == ML_ERR_CORRUPT);
+    beta[6] = -7;
+    exps[1] = 15;                  /* E = 15: 16 + 15 - 0 = 31, allowed */
+    CHECK(ml_basis_init(&b, &a, 2, 2, mean, beta, bits, exps) == ML_OK);
+    CHECK(b.shift == 15 && b.scaled[0] == 0 && b.scaled[6] == -7);
+    ml_basis_free(&b, &a);
+    exps[1] = 16;                  /* 32 */
+    CHECK(ml_basis_init(&b, &a, 2, 2, mean, beta, bits, exps) == ML_ERR_CORRUPT);
+    exps[1] = 32;
+    CHECK(ml_basis_init(&b, &a, 2, 2, mean, beta, bits, exps) == ML_ERR_CORRUPT);
+    exps[1] = 0; bits[1] = 3;
+    CHECK(ml_basis_init(&b, &a, 2, 2, mean, beta, bits, exps) == ML_ERR_CORRUPT);
+    bits[1] = 17;
+    CHECK(ml_basis_init(&b, &a, 2, 2, mean, beta, bits, exps) == ML_ERR_CORRUPT);
+    bits[1] = 4;
+    mean[3] = 1 << 24;
+    CHECK(ml_basis_init(&b, &a, 2, 2, mean, beta, bits, exps) == ML_ERR_CORRUPT);
+    mean[3] = 0;
+    CHECK(ml_basis_init(&b, &a, 2, 7, mean, beta, bits, exps) == ML_ERR_CORRUPT);  /* k > 3S */
+    CHECK(ml_basis_init(&b, &a, 0, 0, mean, beta, bits, exps) == ML_ERR_CORRUPT);
+}
+
+/* Random basis of k vectors over S frames; `extreme`: largest magnitudes (16-bit
+ * entries at +-32767, the largest shift, means at the grid's ends). */
+static int make_basis(ml_basis *b, uint32_t S, uint32_t k, int extreme, uint64_t *s)
+{
+    const ml_allocator a = alloc_default();
+    const uint32_t n = 3 * S;
+    int32_t *mean = malloc(n * sizeof(int32_t)), *beta = malloc(((size_t)k * n + 1) * sizeof(int32_t));
+    uint8_t *bits = malloc(k + 1), *exps = malloc(k + 1);
+    uint32_t i, j;
+    int r;
+    for (i = 0; i < n; i++)
+        mean[i] = extreme ? ((test_rng_next(s) & 1) ? ML_BASIS_GRID_MAX : -ML_BASIS_GRID_MAX)
+                          : (int32_t)(test_rng_next(s) % 60001) - 30000;
+    for (j = 0; j < k; j++) {
+        bits[j] = (uint8_t)(extreme ? (j ? 4 + test_rng_next(s) % 13 : 16) : 4 + test_rng_next(s) % 13);
+        exps[j] = (uint8_t)(extreme ? (j == 0 ? 0 : 15) : bits[j] - 2 + test_rng_next(s) % 7);
+        for (i = 0; i < n; i++) {
+            const int32_t lim = (1 << (bits[j] - 1)) - 1;
+            beta[(size_t)j * n + i] = extreme ? ((test_rng_next(s) & 1) ? lim : -lim)
+                                              : (int32_t)(test_rng_next(s) % (2 * (uint32_t)lim + 1)) - lim;
+        }
+    }
+    if (extreme && k > 1) exps[0] = 0;   /* E = 15, vector 0 scaled by 2^15: |B'| = 32767 * 2^15 */
+    r = ml_basis_init(b, &a, S, k, mean, beta, bits, exps);
+    free(mean); free(beta); free(bits); free(exps);
+    return r;
+}
+
+/* Every path the bound allows (and the 64-bit one always) against the reference. */
+static void check_paths(const char *name, const ml_basis *b, const int32_t *coef, size_t stride, uint32_t V,
+                        uint32_t t0, uint32_t t1)
+{
+    const ml_allocator a = alloc_default();
+    const size_t nout = (size_t)(t1 - t0) * V * 3 + 1;
+    int32_t *ref = malloc(nout * sizeof(int32_t)), *got = malloc(nout * sizeof(int32_t));
+    ml_basis_plan p;
+    uint64_t cref, cgot;
+    int path, best;
+    cref = ml_basis_reconstruct_reference(b, coef, stride, V, t0, t1, ref);
+    CHECK(ml_basis_plan_init(&p, &a, b, coef, stride, V) == ML_OK);
+    best = p.path;
+    for (path = ML_BASIS_PATH_64; path <= best; path++) {
+        p.path = path;
+        memset(got, 0x55, nout * sizeof(int32_t));
+        cgot = ml_basis_reconstruct(&p, t0, t1, got);
+        CHECK_MSG(cgot == cref && memcmp(ref, got, (nout - 1) * sizeof(int32_t)) == 0,
+                  "%s: path %d differs from the reference (clamped %llu / %llu)", name, path,
+                  (unsigned long long)cgot, (unsigned long long)cref);
+    }
+    ml_basis_plan_free(&p, &a);
+    free(ref); free(got);
+}
+
+static void test_reconstruction(void)
+{
+    const ml_allocator a = alloc_default();
+    uint64_t s = 17;
+    struct { uint32_t S, k, V; int extreme; uint32_t cmax; } cs[] = {
+        { 16, 8, 200, 0, 1000 },       /* 32-bit path */
+        { 16, 8, 200, 0, 1u << 20 },   /* double */
+        { 12, 20, 131, 0, 1u << 30 },  /* 64 */
+        { 1, 3, 1, 0, 1u << 30 },      /* S = 1, V = 1 */
+        { 1, 0, 70, 0, 0 },            /* k = 0 */
+        { 5, 15, 64, 0, 1u << 12 },    /* one whole block */
+        { 7, 21, 129, 1, 0 },          /* extreme: INT32_MIN/MAX coefficients, largest B', means at the ends */
+        { 3, 9, 65, 1, 1u << 30 },
+        { 40, 64, 300, 0, 1u << 14 },
+        { 256, 32, 70, 0, 1u << 16 },
+    };
+    uint32_t c, i;
+    for (c = 0; c < sizeof cs / sizeof cs[0]; c++) {
+        ml_basis b;
+        const uint32_t k = cs[c].k, V = cs[c].V, S = cs[c].S;
+        const size_t stride = V + 3;
+        int32_t *coef = malloc(((size_t)k * stride + 1) * sizeof(int32_t));
+        char name[64];
+        CHECK(make_basis(&b, S, k, cs[c].extreme, &s) == ML_OK);
+        for (i = 0; i < k * stride; i++) {
+            if (cs[c].cmax == 0) {
+                const uint64_t r = test_rng_next(&s) % 3;
+                coef[i] = r == 0 ? INT32_MIN : r == 1 ? INT32_MAX : (int32_t)(test_rng_next(&s) >> 32);
+            } else
+                coef[i] = (int32_t)(test_rng_next(&s) % (2 * (uint64_t)cs[c].cmax + 1)) - (int32_t)cs[c].cmax;
+        }
+        sprintf(name, "S %u k %u V %u%s", S, k, V, cs[c].extreme ? " extreme" : "");
+        check_paths(name, &b, coef, stride, V, 0, S);
+        if (S > 2) check_paths(name, &b, coef, stride, V, 1, S - 1);
+        check_paths(name, &b, coef, stride, V, S - 1, S);
+        {   /* small coefficients on the same basis: the fast paths' bounds */
+            for (i = 0; i < k * stride; i++) coef[i] = (int32_t)(test_rng_next(&s) % 5) - 2;
+            check_paths(name, &b, coef, stride, V, 0, S);
+        }
+        free(coef);
+        ml_basis_free(&b, &a);
+    }
+    {   /* the bound's edge: |acc| = 2^31 - 2^14 takes the 32-bit path, 2^31 does not */
+        ml_basis b;
+        int32_t mean[3] = { 0, 0, 0 }, beta[3] = { 16384, -16384, 1 }, coef[65];
+        uint8_t bits = 16, ex = 0;
+        ml_basis_plan p;
+        int32_t cm;
+        CHECK(ml_basis_init(&b, &a, 1, 1, mean, beta, &bits, &ex) == ML_OK);
+        for (cm = 131071; cm <= 131072; cm++) {
+            for (i = 0; i < 65; i++) coef[i] = (i & 1) ? cm : -cm;
+            CHECK(ml_basis_plan_init(&p, &a, &b, coef, 65, 65) == ML_OK);
+            CHECK(p.path == (cm == 131071 ? ML_BASIS_PATH_32 : ML_BASIS_PATH_DOUBLE));
+            ml_basis_plan_free(&p, &a);
+            check_paths("edge", &b, coef, 65, 65, 0, 1);
+        }
+        ml_basis_free(&b, &a);
+    }
+}
+
+/* A trajectory that is exactly c * B'_j / 2^E comes back exactly, and the
+ * open-loop coefficient is the rounded least-squares one. */
+static void test_coefficients(void)
+{
+    const ml_allocator a = alloc_default();
+    uint64_t s = 23;
+    const uint32_t S = 9, n = 27, V = 100, k = 2;
+    int32_t mean[27], beta[54], *fr = malloc((size_t)V * S * 3 * sizeof(int32_t)), cf[200], q[200];
+    int32_t *rec = malloc((size_t)V * S * 3 * sizeof(int32_t));
+    uint8_t bits[2] = { 10, 10 }, exps[2];
+    ml_basis b;
+    ml_basis_quant qz[2];
+    uint32_t v, t, ax, i, j;
+    int exact = 1, ls = 1;
+    for (i = 0; i < n; i++) { mean[i] = (int32_t)(test_rng_next(&s) % 2001) - 1000; beta[i] = 0; beta[n + i] = 0; }
+    for (t = 0; t < S; t++) { beta[t] = 256; beta[n + S + t] = 256; }    /* x and y blocks, e = 8: unit-ish */
+    exps[0] = exps[1] = 8;
+    CHECK(ml_basis_init(&b, &a, S, k, mean, beta, bits, exps) == ML_OK);
+    for (v = 0; v < V; v++) {
+        const int32_t c0 = (int32_t)(test_rng_next(&s) % 4001) - 2000, c1 = (int32_t)(test_rng_next(&s) % 41) - 20;
+        for (t = 0; t < S; t++) {
+            fr[((size_t)t * V + v) * 3 + 0] = mean[t] + c0;
+            fr[((size_t)t * V + v) * 3 + 1] = mean[S + t] + c1;
+            fr[((size_t)t * V + v) * 3 + 2] = mean[2 * S + t] + (int32_t)(v % 3) - 1;
+        }
+    }
+    CHECK(ml_basis_coefficients(&a, &b, fr, V, k, NULL, cf) == ML_OK);
+    for (j = 0; j < k; j++) { qz[j].step = 1; qz[j].rounding = 0; qz[j].offset = 0; }
+    CHECK(ml_basis_coefficients(&a, &b, fr, V, k, qz, q) == ML_OK);
+    CHECK(ml_basis_reconstruct_reference(&b, q, V, V, 0, S, rec) == 0);
+    for (v = 0; v < V; v++) {
+        /* x block: c0 * 256 / 2^8 per frame: the coefficient is c0 (norm 3) ... */
+        const double d0 = fr[v * 3] - mean[0], d1 = fr[v * 3 + 1] - mean[S];
+        /* least squares against beta / 2^8 = 1 per entry, 9 entries: mean of the block */
+        if (cf[v] != (int32_t)floor(d0 * 9.0 / 9.0 + 0.5) || cf[V + v] != (int32_t)floor(d1 + 0.5)) ls = 0;
+        for (t = 0; t < S; t++)
+            for (ax = 0; ax < 2; ax++)
+                if (rec[((size_t)t * V + v) * 3 + ax] != fr[((size_t)t * V + v) * 3 + ax]) exact = 0;
+    }
+    CHECK_MSG(ls, "open-loop coefficients");
+    CHECK_MSG(exact, "closed loop with step 1 on an exact combination");
+    CHECK(ml_basis_coefficients(&a, &b, fr, V, 3, NULL, cf) == ML_ERR_INVALID_ARGUMENT);
+    {   /* rounding half away from zero, by exact division: 3 entries of 1/2^1 */
+        int32_t m1[3] = { 0, 0, 0 }, be[3] = { 1, 1, 1 }, f1[3] = { 1, 0, 0 }, c1;
+        uint8_t bt = 4, e1 = 0;
+        ml_basis b1;
+        CHECK(ml_basis_init(&b1, &a, 1, 1, m1, be, &bt, &e1) == ML_OK);
+        CHECK(ml_basis_coefficients(&a, &b1, f1, 1, 1, NULL, &c1) == ML_OK && c1 == 0);   /* 1/3 */
+        f1[1] = 1;
+        CHECK(ml_basis_coefficients(&a, &b1, f1, 1, 1, NULL, &c1) == ML_OK && c1 == 1);   /* 2/3 */
+        f1[0] = f1[1] = -1; f1[2] = -1;
+        CHECK(ml_basis_coefficients(&a, &b1, f1, 1, 1, NULL, &c1) == ML_OK && c1 == -1);
+        ml_basis_free(&b1, &a);
+        /* extreme: residuals at the clamp, the largest exponent */
+        be[0] = 1; be[1] = 0; be[2] = 0; e1 = 24; bt = 4;
+        f1[0] = INT32_MAX; f1[1] = INT32_MIN; f1[2] = 0;
+        CHECK(ml_basis_init(&b1, &a, 1, 1, m1, be, &bt, &e1) == ML_OK);
+        CHECK(ml_basis_coefficients(&a, &b1, f1, 1, 1, NULL, &c1) == ML_OK && c1 == ML_BASIS_COEF_MAX);
+        qz[0].step = 3; qz[0].rounding = 1; qz[0].offset = 1;
+        CHECK(ml_basis_coefficients(&a, &b1, f1, 1, 1, qz, &c1) == ML_OK);
+        CHECK((uint32_t)c1 <= ml_dequant_limit(3, 1));
+        ml_basis_free(&b1, &a);
+    }
+    ml_basis_free(&b, &a);
+    free(fr); free(rec);
+}
+
+/* A rank-3 animation: mean + three smooth modes with per-vertex weights, rounded
+ * to the grid. Analysis, 16-bit basis, closed-loop coefficients at step 1 and 6,
+ * reconstruction: the error is within the data's rounding plus the quantization. */
+static void test_rank3(void)
+{
+    const ml_allocator a = alloc_default();
+    uint64_t s = 31;
+    const uint32_t V = 700, S = 24, n = 72, k = 3;
+    int32_t *fr = malloc((size_t)V * S * 3 * sizeof(int32_t)), *rec = malloc((size_t)V * S * 3 * sizeof(int32_t));
+    int32_t mean[72], *beta = malloc(k * n * sizeof(int32_t)), *q = malloc(k * V * sizeof(int32_t));
+    double *C = malloc(n * n * sizeof(double)), vec[3 * 72], val[3], w[3 * 700], *model = malloc((size_t)V * n * sizeof(double));
+    uint8_t bits[3] = { 16, 16, 16 }, exps[3];
+    uint32_t v, t, ax, i, j, st;
+    ml_basis b;
+    for (v = 0; v < V; v++)
+        for (j = 0; j < k; j++) w[v * 3 + j] = (unif(&s) - 0.5) * 4000.0 / (j + 1);
+    for (v = 0; v < V; v++)
+        for (t = 0; t < S; t++)
+            for (ax = 0; ax < 3; ax++) {
+                const double tt = (double)t / S;
+                const double m = 500.0 * ax + w[v * 3] * sin(6.283 * tt + ax) + w[v * 3 + 1] * cos(12.566 * tt * (ax + 1))
+                               + w[v * 3 + 2] * (tt - 0.5) * (ax == 1 ? 2.0 : 1.0);
+                model[(size_t)v * n + ax * S + t] = m;
+                fr[((size_t)t * V + v) * 3 + ax] = (int32_t)floor(m + 0.5);
+            }
+    ml_basis_mean(fr, V, S, mean);
+    CHECK(ml_basis_covariance(&a, fr, V, S, mean, 1, C) == V);
+    CHECK(ml_basis_eigen(&a, C, n, k, vec, val) == ML_OK);
+    for (j = 0; j < k; j++) exps[j] = (uint8_t)ml_basis_quantize_vector(vec + j * n, n, bits[j], beta + j * n);
+    CHECK(ml_basis_init(&b, &a, S, k, mean, beta, bits, exps) == ML_OK);
+    for (st = 1; st <= 6; st += 5) {
+        ml_basis_quant qz[3];
+        double worst = 0, bound = 1.5, se = 0;   /* data rounding 0.5, mean 0.5, output 0.5 */
+        for (j = 0; j < k; j++) {
+            double mx = 0;
+            qz[j].step = st; qz[j].rounding = (st * 6) >> 4; qz[j].offset = ml_dequant_offset(st, 0);
+            for (i = 0; i < n; i++) if (fabs(ldexp(beta[j * n + i], -(int)exps[j])) > mx) mx = fabs(ldexp(beta[j * n + i], -(int)exps[j]));
+            /* each coefficient within a step (closed loop: each vector sees the rest of
+             * the earlier ones' error) plus the 16-bit basis' deviation */
+            bound += (double)st * mx + 4000.0 * sqrt((double)n) * ldexp(1.0, -(int)exps[j]);
+        }
+        CHECK(ml_basis_coefficients(&a, &b, fr, V, k, qz, q) == ML_OK);
+        for (j = 0; j < k; j++)
+            for (v = 0; v < V; v++) q[j * V + v] = ml_dequantize(q[j * V + v], qz[j].step, qz[j].offset);
+        CHECK(ml_basis_reconstruct_reference(&b, q, V, V, 0, S, rec) == 0);
+        for (v = 0; v < V; v++)
+            for (t = 0; t < S; t++)
+                for (ax = 0; ax < 3; ax++) {
+                    const double e = fabs(rec[((size_t)t * V + v) * 3 + ax] - model[(size_t)v * n + ax * S + t]);
+                    if (e > worst) worst = e;
+                    se += e * e;
+                }
+        CHECK_MSG(worst <= bound, "rank 3, step %u: max error %.3f > bound %.3f", st, worst, bound);
+        CHECK_MSG(sqrt(se / ((double)V * n)) <= 0.6 + 0.35 * st, "rank 3, step %u: rms %.3f", st, sqrt(se / ((double)V * n)));
+        check_paths("rank 3", &b, q, V, V, 0, S);
+    }
+    ml_basis_free(&b, &a);
+    free(fr); free(rec); free(beta); free(q); free(C); free(model);
+}
+
+int main(void)
+{
+    test_eigen();
+    test_mean_covariance();
+    test_quantize_vector();
+    test_field_rules();
+    test_reconstruction();
+    test_coefficients();
+    test_rank3();
+    TEST_MAIN_END("test_basis");
+}
