@@ -9,6 +9,7 @@
 #include "../fuzz/fuzz_decode.c"
 #include "../fuzz/fuzz_pieces.c"
 #include "../fuzz/fuzz_resilient.c"
+#include "../fuzz/fuzz_seek.c"
 #include "../fuzz/fuzz_roundtrip.c"
 #include "../fuzz/fuzz_conn.c"
 #include "../fuzz/fuzz_header.c"
@@ -61,7 +62,7 @@ int main(void)
 {
     static const struct { const char *name; entry_fn fn; } targets[] = {
         { "decode", fuzz_entry_decode }, { "pieces", fuzz_entry_pieces },
-        { "resilient", fuzz_entry_resilient },
+        { "resilient", fuzz_entry_resilient }, { "seek", fuzz_entry_seek },
         { "roundtrip", fuzz_entry_roundtrip }, { "conn", fuzz_entry_conn },
         { "header", fuzz_entry_header }, { "alloc", fuzz_entry_alloc },
     };
