@@ -124,6 +124,15 @@ static int dequantize_axis(int32_t *x, size_t V, uint32_t step, uint32_t bias)
     return 1;
 }
 
+/* Row k: the first k of the four slots used (a table, so no branch on k). */
+static const uint64_t slot_masks[5][4] = {
+    { 0, 0, 0, 0 },
+    { ~(uint64_t)0, 0, 0, 0 },
+    { ~(uint64_t)0, ~(uint64_t)0, 0, 0 },
+    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, 0 },
+    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0 },
+};
+
 /* Format version 2, one coefficient frame: x holds the decoded prediction residuals
  * of the three axes (xyz interleaved). Turns them into quantized values in place,
  * vertex by vertex (every earlier neighbour is already reconstructed), the three
@@ -141,15 +150,6 @@ static int dequantize_axis(int32_t *x, size_t V, uint32_t step, uint32_t bias)
  * are computed modulo 2^64 (unsigned, so masking is defined); every value is below
  * 2^30 in magnitude, so the true sum times R(n) lies in (-2^62, 2^62) and the
  * result equals ml_floor16 of it exactly. */
-/* Row k: the first k of the four slots used (a table, so no branch on k). */
-static const uint64_t slot_masks[5][4] = {
-    { 0, 0, 0, 0 },
-    { ~(uint64_t)0, 0, 0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, 0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0 },
-};
-
 static int undo_prediction3(const ml_adjacency *adj, int32_t *x, uint32_t V, int chain, const uint32_t lim[3])
 {
     const uint32_t *start = adj->start, *nb = adj->earlier;
