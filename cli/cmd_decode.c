@@ -28,6 +28,8 @@ static const char usage[] =
     "Options:\n"
     "  -o, --output OUT    the folder, .pc2, .glb or .gltf file to write (required)\n"
     "  --force             replace OUT if it exists\n"
+    "  --frames A:B        only frames A to B (0-based, inclusive; 'A:' to the end); a\n"
+    "                      file is entered at the segment holding A (seeking)\n"
     "  --resilient         go on past damaged data (CRC mismatch, garbled chunks): skip to\n"
     "                      the next segment, report each damage and the frames lost on\n"
     "                      standard error, write every frame (a lost one as the nearest\n"
@@ -37,7 +39,7 @@ static const char usage[] =
     "  -h, --help          show this help\n";
 
 typedef struct decode_args {
-    const char *input, *output, *animation, *scene, *fps;
+    const char *input, *output, *animation, *scene, *fps, *frames;
     int force, keep_normals, resilient;
 } decode_args;
 
@@ -223,6 +225,7 @@ int cmd_decode(int argc, char **argv)
         {"fps", 0, &a.fps, NULL},
         {"keep-normals", 0, NULL, &a.keep_normals},
         {"resilient", 0, NULL, &a.resilient},
+        {"frames", 0, &a.frames, NULL},
     };
     memset(&a, 0, sizeof a);
     memset(&gltf, 0, sizeof gltf);
@@ -258,6 +261,24 @@ int cmd_decode(int argc, char **argv)
     gltf.keep_normals = a.keep_normals;
     reader_options.gltf = &gltf;
     reader_options.resilient = a.resilient;
+    if (a.frames) {
+        char *end;
+        unsigned long first, last = 0xFFFFFFFFul;
+        if (gltf_is_gltf_path(a.input) || !(cli_has_extension(a.input, ".mlf") || strcmp(a.input, "-") == 0))
+            return cli_usage_error(command_name, "--frames is for meshlift streams (.mlf or '-')");
+        first = strtoul(a.frames, &end, 10);
+        if (end == a.frames || *end != ':' || first > 0xFFFFFFFEul)
+            return cli_usage_error(command_name, "--frames takes A:B or A: (frame numbers from 0), not '%s'", a.frames);
+        if (end[1] != 0) {
+            char *end2;
+            last = strtoul(end + 1, &end2, 10);
+            if (*end2 != 0 || last < first || last > 0xFFFFFFFEul)
+                return cli_usage_error(command_name, "--frames A:B needs A <= B, not '%s'", a.frames);
+        }
+        reader_options.has_range = 1;
+        reader_options.first_frame = (uint32_t)first;
+        reader_options.last_frame = (uint32_t)last;
+    }
     if (cli_has_extension(a.output, ".glb") || cli_has_extension(a.output, ".gltf")) {
         reader_options.on_ancillary = store_chunk;
         reader_options.ancillary_user = &store;

@@ -31,6 +31,8 @@ struct mlf_source {
     float *last, *pending;         /* the last frame handed out; a frame after a gap */
     int have_last, have_pending;
     uint32_t pending_index;
+
+    uint32_t range_first, range_last;  /* the frames to hand out */
 };
 
 static void report_damage(void *user, const ml_damage *d)
@@ -175,6 +177,7 @@ static int open_source(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
     config.ancillary_user = ancillary_user;
     config.max_vertices = CLI_MAX_VERTICES;
     config.max_triangles = CLI_MAX_TRIANGLES;
+    s->range_last = 0xFFFFFFFFu;
     if (resilient) {
         config.resilient = 1;
         config.on_damage = report_damage;
@@ -280,15 +283,67 @@ static int fill_gap(mlf_source *s, float *xyz, int at_end)
 
 static int next_resilient(mlf_source *s, float *xyz, char *err, size_t errlen);
 
+/* The byte offset where the segment holding stream frame `frame` begins: right after
+ * the critical chunk before its first GOPD (so a padding chunk in between is read).
+ * Walks the chunk headers of the file, skipping payloads. 0 when the walk fails. */
+static uint64_t segment_offset(mlf_source *s, uint32_t frame)
+{
+    const uint32_t K = s->info.segment_gops, G = 1u << s->info.levels;
+    const uint64_t target = K ? (uint64_t)(frame / ((uint64_t)K * G)) * K : 0;
+    uint64_t at = 8, after_critical = 8, gop = 0;
+    unsigned char head[8];
+    if (target == 0) return 0;
+    for (;;) {
+        uint32_t len;
+        if (fseek(s->file, (long)at, SEEK_SET) != 0 || fread(head, 1, 8, s->file) != 8) return 0;
+        len = (uint32_t)head[0] | (uint32_t)head[1] << 8 | (uint32_t)head[2] << 16 | (uint32_t)head[3] << 24;
+        if (memcmp(head + 4, "GOPD", 4) == 0 && gop++ == target) return after_critical;
+        at += 12 + (uint64_t)len;
+        if (head[4] >= 'A' && head[4] <= 'Z') after_critical = at;
+        if (at > ((uint64_t)1 << 62) || (long)at < 0) return 0;
+    }
+}
+
+int mlf_source_set_range(mlf_source *s, uint32_t first, uint32_t last, char *err, size_t errlen)
+{
+    uint64_t offset;
+    s->range_first = first;
+    s->range_last = last;
+    s->next_index = first;
+    if (first == 0 || !s->owns_file)
+        return 0;
+    offset = segment_offset(s, first);
+    if (offset == 0) {
+        /* no seek: decode from here and drop the frames before `first` */
+        if (fseek(s->file, (long)s->bytes_read, SEEK_SET) != 0) {
+            cli_set_error(err, errlen, "%s: cannot seek: %s", s->name, strerror(errno));
+            return -1;
+        }
+        return 0;
+    }
+    if (ml_decoder_seek(s->decoder, offset) != ML_OK || fseek(s->file, (long)offset, SEEK_SET) != 0) {
+        cli_set_error(err, errlen, "%s: cannot seek to byte %llu", s->name, (unsigned long long)offset);
+        return -1;
+    }
+    s->block_pos = s->block_len = 0;
+    s->bytes_read = offset;
+    return 0;
+}
+
 int mlf_source_next(mlf_source *s, float *xyz, char *err, size_t errlen)
 {
     if (s->resilient)
         return next_resilient(s, xyz, err, errlen);
     for (;;) {
-        ml_status status = ml_decoder_pull_frame(s->decoder, xyz, NULL);
+        uint32_t index;
+        ml_status status = ml_decoder_pull_frame(s->decoder, xyz, &index);
         int fed;
         if (status == ML_OK) {
             s->stalled_pushes = 0;
+            if (index < s->range_first)
+                continue;
+            if (index > s->range_last)
+                return 0;
             return 1;
         }
         if (status == ML_END) {
@@ -323,11 +378,15 @@ static int next_resilient(mlf_source *s, float *xyz, char *err, size_t errlen)
         uint32_t index;
         ml_status status;
         int fed;
+        if (s->next_index > s->range_last)
+            return 0;
         if (fill_gap(s, xyz, 0))
             return 1;
         status = ml_decoder_pull_frame(s->decoder, s->pending, &index);
         if (status == ML_OK) {
             s->stalled_pushes = 0;
+            if (index < s->range_first)
+                continue;
             s->have_pending = 1;
             s->pending_index = index;
             continue;

@@ -36,6 +36,13 @@ int mlf_source_open_ex(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
 int mlf_source_open_resilient(const char *path, ml_ancillary_fn on_ancillary, void *ancillary_user,
                               int resilient, mlf_source **out, char *err, size_t errlen);
 
+/* Limits the frames mlf_source_next gives to first..last (inclusive; last may be
+ * UINT32_MAX for "to the end"). For a file, the decoder seeks to the segment that
+ * holds `first` (found by walking the chunk headers, payloads skipped); from a pipe
+ * the frames before it are decoded and dropped. Call once, after open, before the
+ * first mlf_source_next. Returns 0, or -1 with a message. */
+int mlf_source_set_range(mlf_source *source, uint32_t first, uint32_t last, char *err, size_t errlen);
+
 /* Resilient mode: frames lost to damage so far (replaced in the output). */
 uint32_t mlf_source_frames_lost(const mlf_source *source);
 

@@ -179,6 +179,19 @@ static int open_mlf(seq_reader *r, const char *path, const seq_reader_options *o
         r->fps_den = info->fps_den;
     }
     r->triangles = mlf_source_triangles(r->mlf, &r->triangle_count);
+    if (options->has_range) {
+        if (r->frame_count && options->first_frame >= r->frame_count) {
+            cli_set_error(err, errlen, "%s: the stream has %lu frames; frame %lu is past its end",
+                          cli_display_name(path), (unsigned long)r->frame_count,
+                          (unsigned long)options->first_frame);
+            return -1;
+        }
+        if (mlf_source_set_range(r->mlf, options->first_frame, options->last_frame, err, errlen) != 0)
+            return -1;
+        if (r->frame_count)
+            r->frame_count = (options->last_frame < r->frame_count - 1 ? options->last_frame : r->frame_count - 1)
+                             - options->first_frame + 1;
+    }
     return 0;
 }
 

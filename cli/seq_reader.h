@@ -36,6 +36,9 @@ typedef struct seq_reader_options {
     void *ancillary_user;
     int resilient;                   /* a stream: go on past damaged data, reporting
                                       * it and filling the frames lost (mlf_source.h) */
+    int has_range;                   /* a stream: only frames first_frame..last_frame */
+    uint32_t first_frame, last_frame; /* (inclusive; last UINT32_MAX: to the end), found
+                                      * by seeking when the stream is a file */
 } seq_reader_options;
 
 /* Frames lost to damage and filled in (a resilient stream; 0 otherwise). */

@@ -487,6 +487,17 @@ if grep -F "frames: 200" "$T/out" >/dev/null; then ok "--resilient writes every 
 expect_rc 0 "--resilient on an intact stream exits 0" "$ML" decode "$T/long.mlf" -o "$T/intact.pc2" --resilient
 check "--resilient on an intact stream gives the plain decode" sh -c "'$ML' decode '$T/long.mlf' -o '$T/plain.pc2' >/dev/null 2>&1 && cmp '$T/intact.pc2' '$T/plain.pc2'"
 
+# --frames A:B: the frames of the whole decode, entered by seeking (file) or not (pipe)
+expect_rc 0 "decode --frames 70:129" "$ML" decode "$T/long.mlf" -o "$T/range.pc2" --frames 70:129
+if grep -F "60 frames" "$T/out" >/dev/null; then ok "--frames gives the frames asked for"; else bad "--frames gives the frames asked for" "$(cat "$T/out")"; fi
+"$ML" decode "$T/long.mlf" -o "$T/full.pc2" >/dev/null 2>&1
+tail -c +$((32 + 70 * 144 * 12 + 1)) "$T/full.pc2" | head -c $((60 * 144 * 12)) > "$T/slice.bin"
+tail -c +33 "$T/range.pc2" > "$T/range.bin"
+check "--frames equals the same frames of a whole decode" cmp "$T/slice.bin" "$T/range.bin"
+check "--frames from a pipe gives the same" sh -c "'$ML' decode - -o '$T/range_pipe.pc2' --frames 70:129 < '$T/long.mlf' >/dev/null 2>&1 && cmp '$T/range.pc2' '$T/range_pipe.pc2'"
+expect_error "--frames past the end is an error" "the stream has 200 frames" "$ML" decode "$T/long.mlf" -o "$T/past.pc2" --frames 300:
+expect_rc 2 "--frames B < A is a usage error" "$ML" decode "$T/long.mlf" -o "$T/bad.pc2" --frames 9:3
+
 # a rate above what lossless coding takes: lossless, and a note that says so
 expect_rc 0 "encode --rate above the lossless rate" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/over.mlf" --rate 100
 if grep -F "note: below the 100 bpvf asked for" "$T/err" >/dev/null; then ok "a rate above lossless is noted"; else bad "a rate above lossless is noted" "$(errtext)"; fi
