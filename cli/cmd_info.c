@@ -20,7 +20,8 @@ static const char usage[] =
     "Prints the header of a meshlift stream (IN may be '-' for standard input), how\n"
     "its connectivity is coded (valence coding or the triangle-list fallback, its bytes\n"
     "and bits per vertex, the permutation to the input order if present), its chunks,\n"
-    "the bytes of each GOP, the total size and the bits per vertex per frame.\n"
+    "the bytes of each GOP, the seek points (each segment's first frame and byte\n"
+    "offset), the total size and the bits per vertex per frame.\n"
     "The stream is decoded completely to check it.\n"
     "\n"
     "Options:\n"
@@ -121,6 +122,43 @@ static void print_connectivity_text(const stream_summary *s)
         printf("permutation: none (the triangle list keeps the input order)\n");
 }
 
+/* The stream's seek points: each segment's first frame and the byte offset to seek
+ * to (right after the critical chunk before its first GOPD, so padding in between is
+ * read). Calls fn for each; returns how many. */
+static size_t seek_points(const stream_summary *s, const chunk_list *chunks,
+                          void (*fn)(void *user, size_t i, uint64_t frame, uint64_t offset), void *user)
+{
+    const uint64_t K = s->info->segment_gops, G = (uint64_t)1 << s->info->levels;
+    uint64_t after_critical = 8, gop = 0;
+    size_t i, n = 0;
+    for (i = 0; i < chunks->count; i++) {
+        const chunk_entry *c = &chunks->items[i];
+        if (is_gop(c)) {
+            if (gop == 0 || (K && gop % K == 0)) {
+                if (fn) fn(user, n, gop * G, after_critical);
+                n++;
+            }
+            gop++;
+        }
+        if (c->type[0] >= 'A' && c->type[0] <= 'Z')
+            after_critical = c->offset + 12 + c->payload_size;
+    }
+    return n;
+}
+
+static void seek_point_text(void *user, size_t i, uint64_t frame, uint64_t offset)
+{
+    (void)user;
+    printf("%s frame %llu at byte %llu", i ? "," : "", (unsigned long long)frame, (unsigned long long)offset);
+}
+
+static void seek_point_json(void *user, size_t i, uint64_t frame, uint64_t offset)
+{
+    (void)user;
+    printf("%s{\"first_frame\": %llu, \"offset\": %llu}", i ? ", " : "", (unsigned long long)frame,
+           (unsigned long long)offset);
+}
+
 static void print_text(const stream_summary *s, const chunk_list *chunks)
 {
     const ml_stream_info *in = s->info;
@@ -161,6 +199,10 @@ static void print_text(const stream_summary *s, const chunk_list *chunks)
         if (is_gop(&chunks->items[i]))
             printf("GOP %lu: %llu bytes\n", (unsigned long)gops++,
                    (unsigned long long)chunk_bytes(chunks, i, s->total_bytes));
+    printf("seek points (segment starts, for decode --frames and ml_decoder_seek): %lu:",
+           (unsigned long)seek_points(s, chunks, NULL, NULL));
+    seek_points(s, chunks, seek_point_text, NULL);
+    printf("\n");
     printf("total bytes: %llu\n", (unsigned long long)s->total_bytes);
     printf("bpvf: %.4f\n", s->bpvf);
 }
@@ -214,6 +256,8 @@ static void print_json(const stream_summary *s, const chunk_list *chunks)
                    (unsigned long long)chunk_bytes(chunks, i, s->total_bytes));
             first = 0;
         }
+    printf("],\n  \"seek_points\": [");
+    seek_points(s, chunks, seek_point_json, NULL);
     printf("],\n  \"total_bytes\": %llu", (unsigned long long)s->total_bytes);
     printf(",\n  \"bpvf\": ");
     json_number(stdout, s->bpvf);
