@@ -1,13 +1,15 @@
 /* decbench: decode speed of one meshlift stream, measured inside the process.
  *
- *   decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--loop N]
+ *   decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N]
  *
  * Reads IN.mlf into memory, then decodes it R times (default 15) from memory, fed in
  * pieces of BYTES (default 4096, as mlbench), pulling float frames (or grid integers
  * with --grid), and between the decodes copies the decoded size with memcpy: it
  * prints the median (and fastest) decode and memcpy throughput in vertex-frames per
  * second and their ratio, all from the same run, so the numbers hold on a loaded
- * machine. --loop N only decodes N times (for perf record).
+ * machine. --reuse pulls every frame into the same buffer (a player's vertex buffer,
+ * warm in the cache) instead of one buffer per frame. --loop N only decodes N times
+ * (for perf record).
  *
  * Built with -DDECBENCH_AB (bench/ab_decode.sh) it also links a second copy of the
  * library whose symbols carry the prefix old_ (the library of another commit) and
@@ -68,6 +70,7 @@ static double cpu_now(void)
 }
 
 static double last_cpu;
+static int reuse;
 
 /* Decodes the whole stream into out (frames * V * 3 values); returns the seconds
  * taken, or a negative value on error. */
@@ -88,15 +91,15 @@ static double decode(const api *a, const unsigned char *data, size_t size, size_
         for (;;) {
             ml_status s;
             if (n >= max_frames) break;
-            s = grid ? a->pull_grid(d, (int32_t *)out + (size_t)n * V * 3, NULL)
-                     : a->pull(d, (float *)out + (size_t)n * V * 3, NULL);
+            s = grid ? a->pull_grid(d, (int32_t *)out + (reuse ? 0 : (size_t)n * V * 3), NULL)
+                     : a->pull(d, (float *)out + (reuse ? 0 : (size_t)n * V * 3), NULL);
             if (s != ML_OK) break;
             n++;
         }
     }
     if (a->finish(d) != ML_OK) { a->destroy(d); return -1.0; }
-    while (n < max_frames && (grid ? a->pull_grid(d, (int32_t *)out + (size_t)n * V * 3, NULL)
-                                   : a->pull(d, (float *)out + (size_t)n * V * 3, NULL)) == ML_OK) n++;
+    while (n < max_frames && (grid ? a->pull_grid(d, (int32_t *)out + (reuse ? 0 : (size_t)n * V * 3), NULL)
+                                   : a->pull(d, (float *)out + (reuse ? 0 : (size_t)n * V * 3), NULL)) == ML_OK) n++;
     a->destroy(d);
     *frames = n;
     last_cpu = cpu_now() - c0;
@@ -138,8 +141,9 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--piece") && v) { piece = (size_t)atol(v); i++; }
         else if (!strcmp(a, "--loop") && v) { loop = atoi(v); i++; }
         else if (!strcmp(a, "--grid")) grid = 1;
+        else if (!strcmp(a, "--reuse")) reuse = 1;
         else if (a[0] != '-' && !in) in = a;
-        else { fprintf(stderr, "usage: decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--loop N]\n"); return 2; }
+        else { fprintf(stderr, "usage: decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N]\n"); return 2; }
     }
     if (!in) { fprintf(stderr, "decbench: no input\n"); return 2; }
     if (repeat < 1) repeat = 1;
@@ -208,8 +212,8 @@ int main(int argc, char **argv)
         if (t_new[i] < 0 || n != F) { fprintf(stderr, "decbench: decode failed (%u of %u frames)\n", n, F); return 1; }
         c_new[i] = last_cpu;
 #ifdef DECBENCH_AB
-        if (memcmp(out, out_old, frame_bytes * F) != 0) {
-            for (t = 0; t < F; t++)
+        if (memcmp(out, out_old, reuse ? frame_bytes : frame_bytes * F) != 0) {
+            for (t = 0; t < (reuse ? 1u : F); t++)
                 if (memcmp((char *)out + t * frame_bytes, (char *)out_old + t * frame_bytes, frame_bytes)) break;
             fprintf(stderr, "decbench: MISMATCH between old and new decode at frame %u\n", t);
             return 1;
@@ -218,7 +222,8 @@ int main(int argc, char **argv)
         {
             double c0 = cpu_now();
             t0 = now();
-            for (t = 0; t < F; t++) memcpy((char *)out + t * frame_bytes, (char *)src + t * frame_bytes, frame_bytes);
+            for (t = 0; t < F; t++)
+                memcpy((char *)out + (reuse ? 0 : t * frame_bytes), (char *)src + t * frame_bytes, frame_bytes);
             t_copy[i] = now() - t0;
             c_copy[i] = cpu_now() - c0;
         }
@@ -226,8 +231,9 @@ int main(int argc, char **argv)
     {
         double mn = t_new[0], mc = t_copy[0];
         for (i = 1; i < repeat; i++) { if (t_new[i] < mn) mn = t_new[i]; if (t_copy[i] < mc) mc = t_copy[i]; }
-        printf("input %s: %u vertices, %u frames, %zu bytes, %.4f bpvf, %s frames, pieces of %zu bytes, %d runs\n",
-               in, V, F, size, 8.0 * (double)size / vf, grid ? "grid" : "float", piece, repeat);
+        printf("input %s: %u vertices, %u frames, %zu bytes, %.4f bpvf, %s frames%s, pieces of %zu bytes, %d runs\n",
+               in, V, F, size, 8.0 * (double)size / vf, grid ? "grid" : "float", reuse ? " into one buffer" : "",
+               piece, repeat);
         {
             double med_new = median(t_new, repeat), med_copy = median(t_copy, repeat);
             printf("decode: median %.2f M vertex-frames/s (fastest %.2f)\n", vf / med_new / 1e6, vf / mn / 1e6);

@@ -1,6 +1,7 @@
 #include "grid.h"
 
 #include <math.h>
+#include <string.h>
 
 /* The spec defines the float conversion as a separate multiply and add; clang would
  * otherwise fuse them (gcc does not contract in ISO C mode). */
@@ -100,6 +101,12 @@ void ml_grid_dequantize_permuted(const ml_grid *g, const int32_t *q, size_t coun
     float t[DQ_VALUES];
     size_t b = 0, i;
     origin_pattern(g, o);
+    /* One sequential pass over the output first brings its lines into the cache (the
+     * hardware prefetches it), so the scattered stores below do not each wait for a
+     * line from memory: 1.02-1.05x decode on cow/samba q50 when every frame goes to
+     * a buffer of its own, no cost measured when one buffer is reused (decbench
+     * --reuse, ab_decode.sh). */
+    memset(xyz, 0, 3 * count * sizeof(float));
     for (; b + DQ_POINTS <= count; b += DQ_POINTS) {
         const int32_t *qb = q + 3 * b;
         for (i = 0; i < DQ_VALUES; i++) t[i] = (float)(o[i] + (double)qb[i] * s);
