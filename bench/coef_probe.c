@@ -9,6 +9,8 @@
  *   block B (B = 8, 16, 32) one adaptive "block has a nonzero value" flag before each
  *           block of B values (context: the previous block's flag), then the values of
  *           nonzero blocks as in the format,
+ *   3 streams  the format's coder with each axis in a range-coded stream of its own,
+ *           decoded in lock step (see encode_axis3),
  *   runs    run mode: where the format's context is class 0 (the last two values
  *           zero), the number of zeros before the next nonzero value (or the array's
  *           end) as adaptive Exp-Golomb (prefix bits adaptive by position, suffix
@@ -486,8 +488,85 @@ static void rans_decode_gop(int mode, const gop_arrays *g, uint32_t V, const ran
 
 /* ------------------------------------------------------------------ driver */
 
-enum { BASE, BLOCK8, BLOCK16, BLOCK32, RUNS, RANS_NOCTX, RANS_CLASS, RANS_TIME, NVAR };
-static const char *var_name[NVAR] = { "base (format)", "block 8", "block 16", "block 32", "runs", "rans-noctx", "rans-class", "rans-time" };
+enum { BASE, BLOCK8, BLOCK16, BLOCK32, RUNS, AXIS3, RANS_NOCTX, RANS_CLASS, RANS_TIME, NVAR };
+static const char *var_name[NVAR] = { "base (format)", "block 8", "block 16", "block 32", "runs", "3 streams", "rans-noctx", "rans-class", "rans-time" };
+
+/* 3 streams: the format's coder, each axis in a range-coded stream of its own (the
+ * models are per axis already, so only the two extra flushes and the offsets cost);
+ * the decoder runs the three in lock step, value i of x, y and z in one iteration,
+ * so the three serial chains overlap. Layout: u32 size of the x stream, u32 size of
+ * the y stream, then the three streams. */
+static void encode_axis3(const gop_arrays *g, uint32_t V, ml_buffer *out, var_model *vm)
+{
+    ml_allocator al = ml_allocator_resolve(NULL);
+    ml_buffer part[3];
+    ml_range_encoder e[3];
+    uint32_t k, a;
+    uint8_t hdr[8];
+    for (a = 0; a < 3; a++) { ml_buffer_init(&part[a], &al); ml_renc_init(&e[a], &part[a]); }
+    for (k = 0; k < g->count; k++)
+        ml_coef_encode(&e[k % 3], &vm->coef[g->band[k]][k % 3], g->val + (size_t)k * V, 1, V);
+    for (a = 0; a < 3; a++) ml_renc_flush(&e[a]);
+    ml_put_u32(hdr, (uint32_t)part[0].size);
+    ml_put_u32(hdr + 4, (uint32_t)part[1].size);
+    ml_buffer_append(out, hdr, 8);
+    for (a = 0; a < 3; a++) { ml_buffer_append(out, part[a].data, part[a].size); ml_buffer_free(&part[a]); }
+}
+
+static inline int32_t axis_value(ml_range_decoder *r, ml_coef_model *m, uint32_t *a, uint32_t *b, unsigned *sctx)
+{
+    const unsigned cls = class_of_sum[*a + *b];
+    uint32_t am;
+    int neg;
+    *b = *a;
+    if (!ml_rdec_bit(r, &m->zero[cls])) { *a = 0; *sctx = 0; return 0; }
+    neg = ml_rdec_bit(r, &m->sign[*sctx]);
+    am = 1;
+    if (ml_rdec_bit(r, &m->gt1[cls])) {
+        ml_prob *pp = m->prefix[class_group[cls]];
+        int L = 0;
+        while (L < 29 && ml_rdec_bit(r, &pp[L])) L++;
+        am = ((1u << L) | ml_rdec_bypass(r, L)) + 1;
+    }
+    *a = am > 9 ? 9 : am;
+    *sctx = neg ? 2u : 1u;
+    return neg ? -(int32_t)am : (int32_t)am;
+}
+
+static void decode_axis3(const gop_arrays *g, uint32_t V, const ml_buffer *in, int32_t *dst, var_model *vm)
+{
+    const uint32_t s0 = ml_get_u32(in->data), s1 = ml_get_u32(in->data + 4);
+    ml_range_decoder r0, r1, r2;
+    uint32_t k, i;
+    ml_rdec_init(&r0, in->data + 8, s0);
+    ml_rdec_init(&r1, in->data + 8 + s0, s1);
+    ml_rdec_init(&r2, in->data + 8 + s0 + s1, in->size - 8 - s0 - s1);
+    for (k = 0; k + 2 < g->count; k += 3) {
+        const uint32_t band = g->band[k];
+        ml_coef_model *m0 = &vm->coef[band][0], *m1 = &vm->coef[band][1], *m2 = &vm->coef[band][2];
+        int32_t *v0 = dst + (size_t)k * V, *v1 = v0 + V, *v2 = v1 + V;
+        const int n0 = ml_rdec_bit(&r0, &m0->all_zero), n1 = ml_rdec_bit(&r1, &m1->all_zero);
+        const int n2 = ml_rdec_bit(&r2, &m2->all_zero);
+        uint32_t a0 = 0, b0 = 0, a1 = 0, b1 = 0, a2 = 0, b2 = 0;
+        unsigned c0 = 0, c1 = 0, c2 = 0;
+        if (!n0) memset(v0, 0, V * sizeof(int32_t));
+        if (!n1) memset(v1, 0, V * sizeof(int32_t));
+        if (!n2) memset(v2, 0, V * sizeof(int32_t));
+        if (n0 && n1 && n2) {
+            for (i = 0; i < V; i++) {
+                v0[i] = axis_value(&r0, m0, &a0, &b0, &c0);
+                v1[i] = axis_value(&r1, m1, &a1, &b1, &c1);
+                v2[i] = axis_value(&r2, m2, &a2, &b2, &c2);
+            }
+        } else {
+            for (i = 0; i < V; i++) {
+                if (n0) v0[i] = axis_value(&r0, m0, &a0, &b0, &c0);
+                if (n1) v1[i] = axis_value(&r1, m1, &a1, &b1, &c1);
+                if (n2) v2[i] = axis_value(&r2, m2, &a2, &b2, &c2);
+            }
+        }
+    }
+}
 
 static void encode_gop(int var, const gop_arrays *g, uint32_t V, ml_buffer *out)
 {
@@ -495,6 +574,7 @@ static void encode_gop(int var, const gop_arrays *g, uint32_t V, ml_buffer *out)
     ml_range_encoder e;
     uint32_t k;
     var_model_init(&vm);
+    if (var == AXIS3) { encode_axis3(g, V, out, &vm); return; }
     ml_renc_init(&e, out);
     for (k = 0; k < g->count; k++) {
         const int32_t *v = g->val + (size_t)k * V;
@@ -516,6 +596,7 @@ static void decode_gop(int var, const gop_arrays *g, uint32_t V, const ml_buffer
     ml_range_decoder r;
     uint32_t k;
     var_model_init(&vm);
+    if (var == AXIS3) { decode_axis3(g, V, in, dst, &vm); return; }
     ml_rdec_init(&r, in->data, in->size);
     for (k = 0; k < g->count; k++) {
         int32_t *v = dst + (size_t)k * V;
