@@ -1,5 +1,5 @@
 /* Encoder analysis of the adaptive temporal basis mode (issue 7, a draft for format
- * version 3: spec/basis_mode_draft.md): the mean trajectory of a segment and the
+ * version 3: spec/format.md section 14): the mean trajectory of a segment and the
  * principal axes of its vertices' mean-removed trajectories.
  *
  * A segment holds S frames of V vertices on the integer grid, frame-major as the

@@ -1,5 +1,5 @@
 /* The basis mode's fixed-point basis, encoder coefficients and decoder
- * reconstruction (basis_transform.h; spec/basis_mode_draft.md). */
+ * reconstruction (basis_transform.h; spec/format.md section 14). */
 #include "basis_transform.h"
 
 #include <math.h>

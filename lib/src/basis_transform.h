@@ -1,5 +1,5 @@
 /* The adaptive temporal basis mode's transform (issue 7; a draft for format
- * version 3, spec/basis_mode_draft.md, not part of the current format): the basis
+ * version 3, spec/format.md section 14): the basis
  * in fixed point, the encoder's coefficients against it, and the decoder's integer
  * reconstruction.
  *
