@@ -47,6 +47,10 @@ static void print_usage(FILE *out)
             "  --one-pass          with a target: stream, each GOP meeting the target as\n"
             "                      frames arrive (the default for --rate; the only way for\n"
             "                      standard input)\n"
+            "  --mode M            lifting (default: the temporal wavelet, frames out a few GOPs\n"
+            "                      after they arrive) or basis (a basis learned from each\n"
+            "                      segment's trajectories, up to 256 frames: fewer bits for\n"
+            "                      coordinated motion; latency one segment; lossy only)\n"
             "  --allocation A      rd (default: rate-distortion optimised steps) or rule\n"
             "                      (the first version's per-level rule, for comparison)\n"
             "  --filter N,M        temporal lifting filter: %s (default %s)\n"
@@ -84,7 +88,7 @@ typedef struct encode_args {
     const char *input, *output, *topology;
     const char *quality, *filter, *levels, *segment, *bits, *bounds, *fps;
     const char *rate, *kg_error, *rmse, *allocation;
-    const char *animation, *scene;
+    const char *animation, *scene, *mode;
     int lossless, force, two_pass, one_pass, reorder, keep_normals;
 } encode_args;
 
@@ -153,6 +157,20 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
             return cli_usage_error(command_name, "%s must be a positive number, not '%s'", flag, text);
         config->target = a->rate ? ML_TARGET_RATE : a->kg_error ? ML_TARGET_KG_ERROR : ML_TARGET_RMSE;
         config->target_value = v;
+    }
+    if (a->mode) {
+        if (strcmp(a->mode, "lifting") == 0) config->mode = ML_MODE_LIFTING;
+        else if (strcmp(a->mode, "basis") == 0) config->mode = ML_MODE_BASIS;
+        else return cli_usage_error(command_name, "--mode must be lifting or basis, not '%s'", a->mode);
+    }
+    if (config->mode == ML_MODE_BASIS) {
+        if (a->lossless)
+            return cli_usage_error(command_name, "--lossless is for --mode lifting: the basis mode is lossy");
+        if (a->two_pass)
+            return cli_usage_error(command_name, "--two-pass is for --mode lifting: the basis mode "
+                                   "buffers each segment and meets a target on it in one pass");
+        if (a->allocation && strcmp(a->allocation, "rd") != 0)
+            return cli_usage_error(command_name, "--allocation rule is for --mode lifting");
     }
     if (a->two_pass && a->one_pass)
         return cli_usage_error(command_name, "--two-pass and --one-pass exclude each other");
@@ -553,6 +571,7 @@ int cmd_encode(int argc, char **argv)
         {"one-pass", 0, NULL, &a.one_pass},
         {"allocation", 0, &a.allocation, NULL},
         {"lossless", 0, NULL, &a.lossless},
+        {"mode", 0, &a.mode, NULL},
         {"filter", 0, &a.filter, NULL},
         {"levels", 0, &a.levels, NULL},
         {"segment", 0, &a.segment, NULL},
@@ -603,7 +622,7 @@ int cmd_encode(int argc, char **argv)
      * as GOPs arrive, up to 5% more bits). A rate target streams by default: per GOP on
      * the real coded size it lands within 1%, two passes within 3%. Standard input
      * can only stream. */
-    if ((a.kg_error || a.rmse) && !a.one_pass && strcmp(a.input, "-") != 0)
+    if ((a.kg_error || a.rmse) && !a.one_pass && strcmp(a.input, "-") != 0 && config.mode == ML_MODE_LIFTING)
         a.two_pass = 1;
     return run_encode(&a, &config, auto_bounds);
 }

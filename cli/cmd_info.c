@@ -32,12 +32,14 @@ typedef struct chunk_entry {
     char type[4];
     uint64_t offset;
     uint32_t payload_size;
+    uint32_t frames_before;   /* frames decoded before the chunk was read */
 } chunk_entry;
 
 typedef struct chunk_list {
     chunk_entry *items;
     size_t count, capacity;
     int out_of_memory;
+    const uint32_t *frames_now; /* the frames decoded so far, or NULL */
 } chunk_list;
 
 static void record_chunk(void *user, const char type[4], uint64_t offset, uint32_t payload_size)
@@ -58,6 +60,7 @@ static void record_chunk(void *user, const char type[4], uint64_t offset, uint32
     memcpy(list->items[list->count].type, type, 4);
     list->items[list->count].offset = offset;
     list->items[list->count].payload_size = payload_size;
+    list->items[list->count].frames_before = list->frames_now ? *list->frames_now : 0;
     list->count++;
 }
 
@@ -70,7 +73,22 @@ static uint64_t chunk_bytes(const chunk_list *list, size_t i, uint64_t total)
 
 static int is_gop(const chunk_entry *c)
 {
-    return memcmp(c->type, "GOPD", 4) == 0;
+    return memcmp(c->type, "GOPD", 4) == 0 || memcmp(c->type, "BSEG", 4) == 0;
+}
+
+static const char *mode_text(ml_mode m)
+{
+    return m == ML_MODE_BASIS ? "basis" : "lifting";
+}
+
+/* What the mode means for latency (spec/format.md sections 11 and 14). */
+static const char *latency_text(ml_mode m)
+{
+    return m == ML_MODE_BASIS
+         ? "one segment: the encoder writes a segment's BSEG chunk after its last frame, and the "
+           "decoder gives the segment's first frame once the whole chunk is in"
+         : "a few GOPs: the encoder writes a GOP's chunk once its coefficients are final, and the "
+           "decoder gives frames as the inverse transform completes them";
 }
 
 static void printable_type(const chunk_entry *c, char out[5])
@@ -133,7 +151,11 @@ static size_t seek_points(const stream_summary *s, const chunk_list *chunks,
     size_t i, n = 0;
     for (i = 0; i < chunks->count; i++) {
         const chunk_entry *c = &chunks->items[i];
-        if (is_gop(c)) {
+        if (memcmp(c->type, "BSEG", 4) == 0) {
+            /* the basis mode: every BSEG starts a segment */
+            if (fn) fn(user, n, c->frames_before, after_critical);
+            n++;
+        } else if (is_gop(c)) {
             if (gop == 0 || (K && gop % K == 0)) {
                 if (fn) fn(user, n, gop * G, after_critical);
                 n++;
@@ -179,7 +201,9 @@ static void print_text(const stream_summary *s, const chunk_list *chunks)
     else if (in->frame_count != s->frames)
         printf(" (header says %lu)", (unsigned long)in->frame_count);
     printf("\n");
-    printf("filter: %s\n", filter_text(in->filter));
+    printf("mode: %s\n", mode_text(in->mode));
+    printf("latency: %s\n", latency_text(in->mode));
+    printf("filter: %s%s\n", filter_text(in->filter), in->mode == ML_MODE_BASIS ? " (not used by the basis mode)" : "");
     printf("levels: %lu\n", (unsigned long)in->levels);
     printf("segment GOPs: %lu\n", (unsigned long)in->segment_gops);
     printf("grid bits: %lu\n", (unsigned long)in->grid_bits);
@@ -197,7 +221,7 @@ static void print_text(const stream_summary *s, const chunk_list *chunks)
     }
     for (i = 0; i < chunks->count; i++)
         if (is_gop(&chunks->items[i]))
-            printf("GOP %lu: %llu bytes\n", (unsigned long)gops++,
+            printf("%s %lu: %llu bytes\n", in->mode == ML_MODE_BASIS ? "segment" : "GOP", (unsigned long)gops++,
                    (unsigned long long)chunk_bytes(chunks, i, s->total_bytes));
     printf("seek points (segment starts, for decode --frames and ml_decoder_seek): %lu:",
            (unsigned long)seek_points(s, chunks, NULL, NULL));
@@ -224,6 +248,10 @@ static void print_json(const stream_summary *s, const chunk_list *chunks)
     json_number(stdout, in->fps_den ? (double)in->fps_num / (double)in->fps_den : 0.0);
     printf(",\n  \"frames\": %lu", (unsigned long)s->frames);
     printf(",\n  \"header_frame_count\": %lu", (unsigned long)in->frame_count);
+    printf(",\n  \"mode\": ");
+    json_string(stdout, mode_text(in->mode));
+    printf(",\n  \"latency\": ");
+    json_string(stdout, in->mode == ML_MODE_BASIS ? "one segment" : "a few GOPs");
     printf(",\n  \"filter\": ");
     if (filter)
         json_string(stdout, filter);
@@ -293,6 +321,7 @@ static int run_info(const char *input, int json)
         cli_set_error(err, sizeof err, "%s: out of memory", summary.name);
         goto done;
     }
+    chunks.frames_now = &summary.frames;
     while ((got = mlf_source_next(source, xyz, err, sizeof err)) == 1)
         summary.frames++;
     if (got < 0)

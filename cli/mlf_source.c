@@ -292,6 +292,25 @@ static uint64_t segment_offset(mlf_source *s, uint32_t frame)
     const uint64_t target = K ? (uint64_t)(frame / ((uint64_t)K * G)) * K : 0;
     uint64_t at = 8, after_critical = 8, gop = 0;
     unsigned char head[8];
+    if (s->info.mode == ML_MODE_BASIS) {
+        /* every BSEG starts a segment: its first frame and length are in its payload */
+        unsigned char bh[18];
+        for (;;) {
+            uint32_t len;
+            if (fseek(s->file, (long)at, SEEK_SET) != 0 || fread(bh, 1, 18, s->file) != 18) return 0;
+            len = (uint32_t)bh[0] | (uint32_t)bh[1] << 8 | (uint32_t)bh[2] << 16 | (uint32_t)bh[3] << 24;
+            if (memcmp(bh + 4, "BSEG", 4) == 0) {
+                const uint32_t first = (uint32_t)bh[12] | (uint32_t)bh[13] << 8 | (uint32_t)bh[14] << 16 |
+                                       (uint32_t)bh[15] << 24;
+                const uint32_t frames = (uint32_t)bh[16] | (uint32_t)bh[17] << 8;
+                if (frame < first) return 0;
+                if (frame - first < frames) return first == 0 ? 0 : after_critical;
+            }
+            at += 12 + (uint64_t)len;
+            if (bh[4] >= 'A' && bh[4] <= 'Z') after_critical = at;
+            if (at > ((uint64_t)1 << 62) || (long)at < 0) return 0;
+        }
+    }
     if (target == 0) return 0;
     for (;;) {
         uint32_t len;

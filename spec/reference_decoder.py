@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Educational decoder for the meshlift bitstream, format version 1.
+"""Educational decoder for the meshlift bitstream, format versions 1 to 3.
 
 Written from spec/format.md alone (plus the conformance vectors in spec/vectors/),
 section by section, to check that the written specification is complete.  Each
@@ -38,6 +38,9 @@ what this decoder assumes (all 10 vectors pass with these choices):
   - 12: the binary64 product is exact only for |g| < 2^29, not for every
     |g| < 2^31; separate multiply and add (no FMA) are used.
   - 13: on an error, the frames of every complete segment are delivered.
+  - 14 (version 3, the basis mode; added from the section's text): the
+    reconstruction sums in Python's unbounded integers and reduces modulo 2^64
+    once, which the text allows (the order of the terms does not matter).
 """
 
 import os
@@ -229,10 +232,10 @@ def parse_head(payload, off, limits):
         raise StreamError(off, "3", "HEAD payload too short for format_version")
     h = Head()
     h.format_version = u16(payload, 0)
-    if h.format_version > 2:
-        raise Unsupported(off, "3", "format_version %d is newer than 2" % h.format_version)
+    if h.format_version > 3:
+        raise Unsupported(off, "3", "format_version %d is newer than 3" % h.format_version)
     if h.format_version < 1:
-        raise StreamError(off, "3", "format_version must be 1 or 2 (is %d)" % h.format_version)
+        raise StreamError(off, "3", "format_version must be 1, 2 or 3 (is %d)" % h.format_version)
     if len(payload) != 48:
         raise StreamError(off - 8, "3", "HEAD payload must be 48 bytes (is %d)" % len(payload))
     h.flags = u16(payload, 2)
@@ -266,8 +269,11 @@ def parse_head(payload, off, limits):
         bad(25, "levels must be 0..8 (is %d)" % h.N)
     if not 4 <= h.grid_bits <= 20:
         bad(26, "grid_bits must be 4..20 (is %d)" % h.grid_bits)
-    if h.reserved != 0:
-        bad(27, "HEAD reserved byte must be 0 (is %d)" % h.reserved)
+    if h.format_version < 3 and h.reserved != 0:
+        bad(27, "HEAD reserved byte must be 0 before version 3 (is %d)" % h.reserved)
+    if h.reserved > 1:
+        raise Unsupported(off + 27, "3", "HEAD mode %d (0 lifting, 1 basis are defined)" % h.reserved)
+    h.mode = h.reserved
     for i in range(3):
         if not f32_is_finite(payload, 32 + 4 * i):
             bad(32 + 4 * i, "origin %s must be finite" % "xyz"[i])
@@ -856,7 +862,7 @@ def parse_tail(payload, off, state):
     if gop_count != state.gop_count:
         raise StreamError(off + 4, "6", "TAIL gop_count %d != number of GOPD chunks %d"
                           % (gop_count, state.gop_count))
-    if state.gop_count > 0 and not state.last_gop_was_last_of_segment:
+    if state.head.mode == 0 and state.gop_count > 0 and not state.last_gop_was_last_of_segment:
         raise StreamError(off, "6", "the last GOPD does not have the last-of-segment flag set")
 
 
@@ -1328,7 +1334,15 @@ def _decode_stream(data, limits, state):
         elif ctype == b"GOPD":
             if not state.seen_conn:
                 raise StreamError(off, "2", "GOPD before CONN")
+            if state.head.mode == 1:
+                raise StreamError(off, "3", "GOPD in a basis-mode stream")
             decode_gopd(payload, poff, state, 12 + len(payload) + lead)
+        elif ctype == b"BSEG" and state.head.format_version >= 3:
+            if not state.seen_conn:
+                raise StreamError(off, "2", "BSEG before CONN")
+            if state.head.mode != 1:
+                raise StreamError(off, "3", "BSEG in a lifting-mode stream")
+            decode_bseg(payload, poff, state, 12 + len(payload) + lead)
         elif ctype == b"TAIL":
             if not state.seen_conn:
                 raise StreamError(off, "2", "TAIL before CONN (CONN missing)")
@@ -1401,6 +1415,135 @@ def decode_gopd(payload, poff, state, span):
         state.seg_hf = {}
     else:
         state.seg_local = g + 1
+
+
+# ---------------------------------------------------------------------------
+# Section 14. Chunk BSEG: basis segments (version 3)
+# ---------------------------------------------------------------------------
+
+def decode_bseg(payload, poff, state, span):
+    """Section 14: one basis segment, decoded and reconstructed whole."""
+    head = state.head
+    V = head.V
+    size = len(payload)
+
+    def bad(at, rule):
+        raise StreamError(poff + at, "14", rule)
+
+    if size < 12:
+        bad(0, "BSEG payload shorter than its 12 fixed bytes")
+    gop_index = u32(payload, 0)
+    first_frame = u32(payload, 4)
+    S = u16(payload, 8)
+    k = u16(payload, 10)
+    if gop_index != state.gop_count:
+        bad(0, "gop_index %d, expected %d" % (gop_index, state.gop_count))
+    if first_frame != state.total_frames:
+        bad(4, "first_frame %d, expected %d" % (first_frame, state.total_frames))
+    if not 1 <= S <= 1024:
+        bad(8, "frame_count S must be 1..1024 (is %d)" % S)
+    if k > 3 * S:
+        bad(10, "vector_count %d > 3S = %d" % (k, 3 * S))
+    # 14.4: the work bound
+    work = S * (V + head.T) + k * S * V
+    if work > 8192 * span:
+        bad(-8, "BSEG work bound: S(V+T) + kSV = %d > 8192 * %d bytes" % (work, span))
+    n = 3 * S
+    pos = 12
+    bits, exps, steps, offsets = [], [], [], []
+    for j in range(k):
+        if pos + 2 > size:
+            bad(pos, "vector table runs past the payload")
+        packed = u16(payload, pos)
+        if packed >> 9:
+            bad(pos, "vector %d: bits 9..15 of packed must be 0" % j)
+        b = (packed & 15) + 4
+        e = (packed >> 4) & 31
+        if b > 16:
+            bad(pos, "vector %d: b_j = %d > 16" % (j, b))
+        step, pos = read_varint(payload, pos + 2, size, poff, "14", "step of vector %d" % j)
+        if not 1 <= step <= 1 << 24:
+            bad(pos, "vector %d: step %d outside 1..2^24" % (j, step))
+        if pos >= size:
+            bad(pos, "vector table runs past the payload")
+        bias = payload[pos]
+        pos += 1
+        if bias > 15:
+            bad(pos - 1, "vector %d: bias %d > 15" % (j, bias))
+        bits.append(b)
+        exps.append(e)
+        steps.append(step)
+        offsets.append((step * bias) // 16)
+    E = max(exps) if k else 0
+    for j in range(k):
+        if bits[j] + E - exps[j] > 31:
+            bad(12, "vector %d: b_j + E - e_j = %d > 31" % (j, bits[j] + E - exps[j]))
+    coded = payload[pos:]
+    if len(coded) < 1 or coded[0] != 0:
+        bad(pos, "the first byte of the coded data must be 0")
+    rc = RangeDecoder(coded, poff + pos)
+    # 14.2.1 the mean trajectory
+    mean = [0] * n
+    for a in range(3):
+        d = decode_array(rc, Model(), S)
+        acc = 0
+        for t in range(S):
+            acc += d[t]
+            if abs(acc) > (1 << 24) - 1:
+                raise StreamError(rc.offset(), "14", "|mean[%d]| > 2^24 - 1" % (a * S + t))
+            mean[a * S + t] = acc
+    # 14.2.2 the basis
+    beta = []
+    for j in range(k):
+        d = decode_array(rc, Model(), n)
+        lim = (1 << (bits[j] - 1)) - 1
+        row = [0] * n
+        acc = 0
+        for i in range(n):
+            acc = (0 if i % S == 0 else acc) + d[i]
+            if abs(acc) > lim:
+                raise StreamError(rc.offset(), "14", "|beta_%d[%d]| > 2^(b_j-1) - 1" % (j, i))
+            row[i] = acc
+        beta.append(row)
+    # 14.2.3 the coefficients
+    if k and state.earlier is None:
+        state.earlier = earlier_neighbours(V, state.coded_triangles)
+    coef = []
+    for j in range(k):
+        e = decode_array(rc, Model(), V)
+        lim = ((1 << 30) - offsets[j]) // steps[j]
+        q = [0] * V
+        for v in range(V):
+            q[v] = e[v] + predict(state.earlier, q, v, j == 0)
+            if abs(q[v]) > lim:
+                raise StreamError(rc.offset(), "14", "vector %d: |q_%d| = %d > %d" % (j, v, abs(q[v]), lim))
+        coef.append([0 if x == 0 else (1 if x > 0 else -1) * (abs(x) * steps[j] + offsets[j]) for x in q])
+    rc.finish()
+    # 14.3 the reconstruction
+    scaled = [[x << (E - exps[j]) for x in beta[j]] for j in range(k)]
+    half = (1 << E) // 2
+    gmax = (1 << 24) - 1
+    frames = []
+    for t in range(S):
+        frame = [0] * (3 * V)
+        for v in range(V):
+            cv = [coef[j][v] for j in range(k)]
+            for a in range(3):
+                i = a * S + t
+                acc = 0
+                for j in range(k):
+                    acc += cv[j] * scaled[j][i]
+                A = (acc + half) % (1 << 64)
+                if A >= 1 << 63:
+                    A -= 1 << 64
+                g = mean[i] + (A >> E)          # >> on Python ints is the floor
+                frame[3 * v + a] = max(-gmax, min(gmax, g))
+        frames.append(frame)
+    if state.perm is not None:
+        frames = [output_order(f, state.perm) for f in frames]
+    state.frames.extend(frames)
+    state.gop_count += 1
+    state.total_frames += S
 
 
 # ---------------------------------------------------------------------------

@@ -498,6 +498,22 @@ check "--frames from a pipe gives the same" sh -c "'$ML' decode - -o '$T/range_p
 expect_error "--frames past the end is an error" "the stream has 200 frames" "$ML" decode "$T/long.mlf" -o "$T/past.pc2" --frames 300:
 expect_rc 2 "--frames B < A is a usage error" "$ML" decode "$T/long.mlf" -o "$T/bad.pc2" --frames 9:3
 
+# the basis mode (format version 3)
+expect_rc 0 "encode --mode basis" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/basis.mlf" --mode basis --quality 60
+expect_rc 0 "decode a basis-mode stream" "$ML" decode "$T/basis.mlf" -o "$T/basis.pc2"
+if "$ML" info "$T/basis.mlf" 2>/dev/null | grep -F "mode: basis" >/dev/null && \
+   "$ML" info "$T/basis.mlf" 2>/dev/null | grep -F "latency: one segment" >/dev/null; then ok "info shows the basis mode and its latency"; else bad "info shows the basis mode and its latency" "$(errtext)"; fi
+if "$ML" info "$T/basis.mlf" --json 2>/dev/null | grep -F '"mode": "basis"' >/dev/null; then ok "info --json shows the mode"; else bad "info --json shows the mode" "$(errtext)"; fi
+expect_rc 2 "--mode basis with --lossless is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/bl.mlf" --mode basis --lossless
+expect_rc 2 "an unknown --mode is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/bl.mlf" --mode auto
+expect_rc 0 "encode --mode basis --kg-error (one pass)" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/basis_kg.mlf" --mode basis --kg-error 0.5
+"$ML" encode "$T/long.pc2" --topology "$T/long.obj" -o "$T/long_basis.mlf" --mode basis --quality 60 >/dev/null 2>&1
+"$ML" decode "$T/long_basis.mlf" -o "$T/lb_full.pc2" >/dev/null 2>&1
+"$ML" decode "$T/long_basis.mlf" -o "$T/lb_range.pc2" --frames 150: >/dev/null 2>&1
+tail -c +$((32 + 150 * 144 * 12 + 1)) "$T/lb_full.pc2" > "$T/lb_slice.bin"
+tail -c +33 "$T/lb_range.pc2" > "$T/lb_range.bin"
+check "basis mode: --frames equals the same frames of a whole decode" cmp "$T/lb_slice.bin" "$T/lb_range.bin"
+
 # a rate above what lossless coding takes: lossless, and a note that says so
 expect_rc 0 "encode --rate above the lossless rate" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/over.mlf" --rate 100
 if grep -F "note: below the 100 bpvf asked for" "$T/err" >/dev/null; then ok "a rate above lossless is noted"; else bad "a rate above lossless is noted" "$(errtext)"; fi

@@ -25,27 +25,31 @@ typedef struct vector_def {
                  * permutation back to that order; 2: the same mesh, reordered;
                  * 3: the grid closed into a torus (a handle: MERGE) with holes,
                  * shuffled, with the permutation */
+    int basis;  /* 1: the basis mode (format version 3) */
 } vector_def;
 
 static const vector_def vector_set[] = {
-    { "v01_lossless_4-2_L4_K2", 6, 5, 40, ML_FILTER_4_2, 4, 2, 1, 0, "default filter, lossless, 2.5 GOPs per segment pattern", 0 },
-    { "v02_lossy_4-2_L4_K0", 8, 6, 37, ML_FILTER_4_2, 4, 0, 0, 50, "one segment, partial last GOP, lossy", 0 },
-    { "v03_lossy_2-0_L3_K1", 5, 5, 20, ML_FILTER_2_0, 3, 1, 0, 40, "no update step, a segment per GOP", 0 },
-    { "v04_lossy_2-2_L2_K3", 7, 4, 29, ML_FILTER_2_2, 2, 3, 0, 60, "5/3 filter", 0 },
-    { "v05_lossy_6-2_L5_K0", 6, 6, 70, ML_FILTER_6_2, 5, 0, 0, 45, "longest filter, 5 levels", 0 },
-    { "v06_lossless_6-2_L8_K0", 4, 3, 9, ML_FILTER_6_2, 8, 0, 1, 0, "8 levels on a stream shorter than one GOP", 0 },
-    { "v07_lossless_4-2_L0_K4", 4, 4, 6, ML_FILTER_4_2, 0, 4, 1, 0, "no transform (GOP of one frame)", 0 },
-    { "v08_single_frame", 5, 4, 1, ML_FILTER_4_2, 4, 8, 0, 50, "a single frame", 0 },
-    { "v09_no_frames", 3, 3, 0, ML_FILTER_4_2, 4, 8, 0, 50, "no frames at all", 0 },
-    { "v10_lossy_4-2_L4_K1_lowq", 9, 7, 33, ML_FILTER_4_2, 4, 1, 0, 5, "coarse steps: many zero arrays", 0 },
+    { "v01_lossless_4-2_L4_K2", 6, 5, 40, ML_FILTER_4_2, 4, 2, 1, 0, "default filter, lossless, 2.5 GOPs per segment pattern", 0, 0 },
+    { "v02_lossy_4-2_L4_K0", 8, 6, 37, ML_FILTER_4_2, 4, 0, 0, 50, "one segment, partial last GOP, lossy", 0, 0 },
+    { "v03_lossy_2-0_L3_K1", 5, 5, 20, ML_FILTER_2_0, 3, 1, 0, 40, "no update step, a segment per GOP", 0, 0 },
+    { "v04_lossy_2-2_L2_K3", 7, 4, 29, ML_FILTER_2_2, 2, 3, 0, 60, "5/3 filter", 0, 0 },
+    { "v05_lossy_6-2_L5_K0", 6, 6, 70, ML_FILTER_6_2, 5, 0, 0, 45, "longest filter, 5 levels", 0, 0 },
+    { "v06_lossless_6-2_L8_K0", 4, 3, 9, ML_FILTER_6_2, 8, 0, 1, 0, "8 levels on a stream shorter than one GOP", 0, 0 },
+    { "v07_lossless_4-2_L0_K4", 4, 4, 6, ML_FILTER_4_2, 0, 4, 1, 0, "no transform (GOP of one frame)", 0, 0 },
+    { "v08_single_frame", 5, 4, 1, ML_FILTER_4_2, 4, 8, 0, 50, "a single frame", 0, 0 },
+    { "v09_no_frames", 3, 3, 0, ML_FILTER_4_2, 4, 8, 0, 50, "no frames at all", 0, 0 },
+    { "v10_lossy_4-2_L4_K1_lowq", 9, 7, 33, ML_FILTER_4_2, 4, 1, 0, 5, "coarse steps: many zero arrays", 0, 0 },
     /* format version 2: spatial prediction */
-    { "v11_v2_lossless_4-2_L4_K2", 7, 6, 40, ML_FILTER_4_2, 4, 2, 1, 0, "version 2, lossless: prediction residuals exact", 0 },
-    { "v12_v2_lossy_6-2_L5_K0", 8, 7, 45, ML_FILTER_6_2, 5, 0, 0, 40, "version 2, lossy, one segment", 0 },
-    { "v13_v2_lossy_2-0_L2_K3", 6, 9, 23, ML_FILTER_2_0, 2, 3, 0, 65, "version 2, no update step, partial last GOP", 0 },
+    { "v11_v2_lossless_4-2_L4_K2", 7, 6, 40, ML_FILTER_4_2, 4, 2, 1, 0, "version 2, lossless: prediction residuals exact", 0, 0 },
+    { "v12_v2_lossy_6-2_L5_K0", 8, 7, 45, ML_FILTER_6_2, 5, 0, 0, 40, "version 2, lossy, one segment", 0, 0 },
+    { "v13_v2_lossy_2-0_L2_K3", 6, 9, 23, ML_FILTER_2_0, 2, 3, 0, 65, "version 2, no update step, partial last GOP", 0, 0 },
     /* CONN method 1: valence coding */
-    { "v14_v2_valence_perm", 13, 8, 24, ML_FILTER_4_2, 3, 2, 1, 0, "valence-coded CONN with the permutation: holes, two components, an unused vertex", 1 },
-    { "v15_v2_valence_reorder", 11, 9, 20, ML_FILTER_2_2, 2, 0, 1, 0, "valence-coded CONN in traversal order (reorder, HEAD flag bit 0)", 2 },
-    { "v16_v2_valence_torus", 10, 9, 18, ML_FILTER_6_2, 2, 1, 1, 0, "valence-coded CONN of a torus with holes (merge, dummy vertices), with the permutation", 3 },
+    { "v14_v2_valence_perm", 13, 8, 24, ML_FILTER_4_2, 3, 2, 1, 0, "valence-coded CONN with the permutation: holes, two components, an unused vertex", 1, 0 },
+    { "v15_v2_valence_reorder", 11, 9, 20, ML_FILTER_2_2, 2, 0, 1, 0, "valence-coded CONN in traversal order (reorder, HEAD flag bit 0)", 2, 0 },
+    { "v16_v2_valence_torus", 10, 9, 18, ML_FILTER_6_2, 2, 1, 1, 0, "valence-coded CONN of a torus with holes (merge, dummy vertices), with the permutation", 3, 0 },
+    /* format version 3: the basis mode */
+    { "v17_v3_basis_two_segments", 5, 4, 300, ML_FILTER_4_2, 4, 8, 0, 60, "basis mode (BSEG): two segments of 150 frames, triangle list", 0, 1 },
+    { "v18_v3_basis_valence_perm", 13, 8, 40, ML_FILTER_4_2, 4, 8, 0, 75, "basis mode (BSEG), one segment, valence-coded CONN with the permutation (prediction over holes and two components)", 1, 1 },
 };
 #define VECTOR_COUNT (sizeof(vector_set) / sizeof(vector_set[0]))
 
@@ -121,6 +125,7 @@ static ml_encoder_config vector_config(const vector_def *v)
     c.frame_count = v->frames;
     c.triangle_list = v->conn == 0;
     c.reorder = v->conn == 2;
+    if (v->basis) c.mode = ML_MODE_BASIS;
     return c;
 }
 

@@ -268,9 +268,9 @@ int main(int argc, char **argv)
 
     /* ---- section 3: HEAD fields */
     set_byte(&o, &A, head, 0, 0);
-    emit("head_version_0", "ML_ERR_CORRUPT", at(&A, head), "3", "format_version 1 or 2", &o);
-    set_byte(&o, &A, head, 0, 3);
-    emit("head_version_3", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
+    emit("head_version_0", "ML_ERR_CORRUPT", at(&A, head), "3", "format_version 1, 2 or 3", &o);
+    set_byte(&o, &A, head, 0, 4);
+    emit("head_version_4", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
     set_byte(&o, &A, head, 3, 0x80);
     emit("head_flags", "ML_ERR_CORRUPT", at(&A, head), "3", "flags 0 (an undefined flag bit set)", &o);
     set_byte(&o, &A, head, 27, 1);

@@ -49,7 +49,7 @@ int main(int argc, char **argv)
                 size_t got = fread(head, 1, sizeof(head), exists);
                 fclose(exists);
                 fprintf(readme, "| %s | %u | %u | %s | %u | %u | %s | %u | %s |\n", v->name, V, v->frames,
-                        fname[v->filter], v->levels, v->segment_gops, v->lossless ? "lossless" : "lossy",
+                        fname[v->filter], v->levels, v->segment_gops, v->basis ? "basis" : v->lossless ? "lossless" : "lossy",
                         got >= 18 ? (unsigned)(head[16] | head[17] << 8) : 0u, v->what);
                 free(f); free(tri);
                 continue;
@@ -75,7 +75,8 @@ int main(int argc, char **argv)
             free(le);
         }
         fprintf(readme, "| %s | %u | %u | %s | %u | %u | %s | %u | %s |\n", v->name, V, v->frames, fname[v->filter],
-                v->levels, v->segment_gops, v->lossless ? "lossless" : "lossy", (unsigned)ML_FORMAT_VERSION, v->what);
+                v->levels, v->segment_gops, v->basis ? "basis" : v->lossless ? "lossless" : "lossy",
+                m.size >= 18 ? (unsigned)(m.data[16] | m.data[17] << 8) : 0u, v->what);
         free(grid); free(m.data); free(f); free(tri);
     }
     return fclose(readme) != 0;

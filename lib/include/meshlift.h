@@ -31,9 +31,10 @@ extern "C" {
 /* Packed as major*10000 + minor*100 + patch. */
 #define ML_VERSION_NUMBER (ML_VERSION_MAJOR * 10000 + ML_VERSION_MINOR * 100 + ML_VERSION_PATCH)
 
-/* The bitstream format version this library writes (and the newest it reads; every
- * older version still decodes). 2: spatial prediction of every subband. */
-#define ML_FORMAT_VERSION 2
+/* The newest bitstream format version this library reads and writes (every older
+ * version still decodes). 2: spatial prediction of every subband; 3: the basis mode
+ * (streams in the lifting mode are still written as version 2). */
+#define ML_FORMAT_VERSION 3
 
 /* Returns ML_VERSION_NUMBER of the library actually linked. */
 unsigned ml_version(void);
@@ -128,6 +129,20 @@ typedef enum ml_allocation {
     ML_ALLOCATION_FIXED = 2 /* the steps in `fixed_steps`, for every GOP (for tools and searches) */
 } ml_allocation;
 
+/* How segments are transformed along time (spec/format.md sections 11 and 14). */
+typedef enum ml_mode {
+    ML_MODE_LIFTING = 0,    /* the integer lifting wavelet: frames leave the encoder a few
+                             * GOPs after they arrive (format version 2) */
+    ML_MODE_BASIS = 1       /* a basis learned from each segment's own vertex trajectories
+                             * (format version 3): better compression of coordinated
+                             * motion; latency one segment (up to 256 frames, the whole
+                             * clip when shorter, near-equal parts when frame_count is
+                             * known and longer). Lossy only; targets quality, lambda,
+                             * KG error, RMSE and rate (one pass: each segment is coded
+                             * once it is complete); no analysis_only, plan, lossless or
+                             * fixed allocations */
+} ml_mode;
+
 /* Receives encoded bytes. Return 0 on success, nonzero to abort encoding (the
  * encoder call then returns ML_ERR_WRITE). */
 typedef int (*ml_write_fn)(void *user, const void *data, size_t size);
@@ -188,7 +203,8 @@ typedef struct ml_encoder_config {
                              * triangle list (CONN method 0) even when the valence coder
                              * could take the mesh (for comparisons and old-style streams) */
 
-    uint8_t reserved[20];   /* must be zero; room to grow without breaking the ABI */
+    ml_mode mode;           /* default ML_MODE_LIFTING */
+    uint8_t reserved[16];   /* must be zero; room to grow without breaking the ABI */
 } ml_encoder_config;
 
 typedef struct ml_encoder ml_encoder;
@@ -343,6 +359,7 @@ typedef struct ml_stream_info {
     uint32_t grid_bits;
     float grid_origin[3];      /* position = origin + integer * step (see spec) */
     float grid_step;
+    ml_mode mode;              /* HEAD's mode (format version 3); ML_MODE_LIFTING before */
 } ml_stream_info;
 
 /* Fills *config with the defaults documented on each field. */

@@ -164,15 +164,22 @@ static int tqli(double *d, double *e, uint32_t n, double *zt)
 {
     int m, l, iter, i, N = (int)n;
     uint32_t k;
-    double s, r, p, g, f, dd, c, b;
+    double s, r, p, g, f, dd, c, b, norm = 0.0;
     for (i = 1; i < N; i++) e[i - 1] = e[i];
     e[N - 1] = 0.0;
+    /* an off-diagonal entry below rounding of the matrix's norm is zero too: a
+     * relative test alone never ends on clusters of (near) zero eigenvalues, which
+     * every rank-deficient covariance has (fewer vertices than 3S, static parts) */
+    for (i = 0; i < N; i++) {
+        const double t = fabs(d[i]) + fabs(e[i]);
+        if (t > norm) norm = t;
+    }
     for (l = 0; l < N; l++) {
         iter = 0;
         do {
             for (m = l; m < N - 1; m++) {
                 dd = fabs(d[m]) + fabs(d[m + 1]);
-                if (fabs(e[m]) <= 2.2e-16 * dd) break;
+                if (fabs(e[m]) <= 2.2e-16 * dd || fabs(e[m]) <= 2.2e-16 * norm) break;
             }
             if (m != l) {
                 if (iter++ == 60) return 0;

@@ -14,6 +14,7 @@
 #include "gop_codec.h"
 #include "grid.h"
 #include "header.h"
+#include "basis_segment.h"
 #include "lifting.h"
 #include "mesh_adjacency.h"
 #include "memory.h"
@@ -101,6 +102,18 @@ struct ml_decoder {
     uint32_t frames_lost, damage_count;
     uint64_t input_bytes;     /* bytes taken by push */
     uint64_t resync_work;     /* bytes scanned or fed again, bounded by the input's size */
+
+    /* basis mode (HEAD mode 1, spec section 14): the current BSEG's basis and
+     * coefficients; its frames are reconstructed one at a time as they are pulled */
+    int basis_mode;
+    int have_basis;
+    ml_basis basis;
+    int32_t *bcoef;           /* k x V dequantized coefficients */
+    ml_basis_plan plan;
+    uint32_t bseg_frames;     /* S of the current BSEG */
+    int32_t *bframe;          /* one reconstructed frame (3V) */
+    uint32_t bframe_t;        /* which frame of the segment bframe holds (S: none) */
+    uint64_t clamped;         /* reconstructed values clamped (only hostile streams) */
 };
 
 /* Resynchronisation may look at each byte of input again, but not without bound. */
@@ -154,11 +167,24 @@ ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
     return ML_OK;
 }
 
+static void drop_basis(ml_decoder *d)
+{
+    if (!d->have_basis) return;
+    ml_basis_plan_free(&d->plan, &d->allocator);
+    ml_basis_free(&d->basis, &d->allocator);
+    ml_free(&d->allocator, d->bcoef);
+    d->bcoef = NULL;
+    d->have_basis = 0;
+    d->bseg_frames = 0;
+}
+
 void ml_decoder_destroy(ml_decoder *d)
 {
     ml_allocator a, base;
     if (!d) return;
     a = d->allocator;
+    drop_basis(d);
+    ml_free(&a, d->bframe);
     base = d->meter.base;
     ml_chunk_reader_free(&d->reader);
     ml_buffer_free(&d->resync);
@@ -184,6 +210,7 @@ static ml_status slot_failure(const ml_decoder *d)
 
 static uint32_t frames_pending(const ml_decoder *d)
 {
+    if (d->basis_mode) return d->have_basis ? d->bseg_frames - d->seg_pulled : 0;
     return d->transform_ready ? d->transform.out.end - d->seg_pulled : 0;
 }
 
@@ -191,6 +218,14 @@ static uint32_t frames_pending(const ml_decoder *d)
  * run the inverse transform as far as one more frame. */
 static ml_status produce(ml_decoder *d)
 {
+    if (d->basis_mode) {
+        /* the next frame of a basis segment, straight from its basis and coefficients */
+        if (frames_pending(d) > 0 && d->bframe_t != d->seg_pulled) {
+            d->clamped += ml_basis_reconstruct(&d->plan, d->seg_pulled, d->seg_pulled + 1, d->bframe);
+            d->bframe_t = d->seg_pulled;
+        }
+        return ML_OK;
+    }
     if (!d->transform_ready || frames_pending(d) > 0) return ML_OK;
     if (!ml_lift_inv_run(&d->transform, 1)) {
         if (!d->error) { d->error = memory_status(d, ML_ERR_OUT_OF_MEMORY); d->error_offset = d->reader.offset; }
@@ -231,6 +266,10 @@ static ml_status on_head(ml_decoder *d, const uint8_t *p, uint32_t size)
                           width, 64u + (8u << d->info.levels)))
         return ML_ERR_CORRUPT;
     d->transform_ready = 1;
+    if (d->info.mode == ML_MODE_BASIS) {
+        d->basis_mode = 1;
+        if (!(d->bframe = (int32_t *)ml_alloc_array(&d->allocator, width, sizeof(int32_t)))) return ML_ERR_OUT_OF_MEMORY;
+    }
     d->have_header = 1;
     return ML_OK;
 }
@@ -303,7 +342,7 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     uint32_t data_offset, j, k, g, seg_len = 0;
     int last;
     ml_status s;
-    if (!d->have_conn) return ML_ERR_CORRUPT;
+    if (!d->have_conn || d->basis_mode) return ML_ERR_CORRUPT;
     if ((s = ml_gop_parse_header(p, size, N, &h, &data_offset)) != ML_OK) return s;
     if (d->seeking) {
         /* after a seek: decoding starts at the first segment start found */
@@ -381,6 +420,66 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     return ML_OK;
 }
 
+/* A basis segment (spec section 14): decoded whole, then its frames are pulled. */
+static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
+{
+    const uint64_t V = d->info.vertex_count, T = d->info.triangle_count;
+    ml_bseg_fixed f;
+    ml_basis basis;
+    int32_t *coef;
+    ml_status s;
+    if (d->info.format_version < 3) return ML_ERR_UNSUPPORTED;   /* unknown to versions 1 and 2 */
+    if (!d->have_conn || !d->basis_mode) return ML_ERR_CORRUPT;
+    if ((s = ml_bseg_parse_fixed(p, size, &f)) != ML_OK) return s;
+    if (d->seeking || d->damaged) {
+        /* every BSEG starts a segment: resume at the first one found (seek), or at
+         * the first one not before what is expected (resilient) */
+        const uint32_t from = frames_delivered(d);
+        if (d->seeking) {
+            d->seeking = 0;
+            d->damaged = 0;
+        } else {
+            if (f.gop_index < d->next_gop || f.first_frame < from) return ML_OK;
+            report_damage(d, from, f.first_frame - from, d->reader.chunk_offset);
+        }
+        d->next_gop = f.gop_index;
+        d->frames_total = f.first_frame;
+        d->seg_first_frame = f.first_frame;
+        d->seg_pulled = 0;
+        drop_basis(d);
+    }
+    if (f.gop_index != d->next_gop || f.first_frame != d->frames_total) return ML_ERR_CORRUPT;
+    /* the work rule, before anything is allocated or decoded for the segment */
+    if ((uint64_t)f.frames * (V + T) + (uint64_t)f.count * f.frames * V
+        > ((uint64_t)size + ML_CHUNK_OVERHEAD + d->lead_bytes) * ML_WORK_PER_BYTE)
+        return ML_ERR_CORRUPT;
+    if ((uint64_t)d->frames_total + f.frames > d->config.max_frames) return ML_ERR_LIMIT;
+    /* the previous segment's frames have all been pulled: push takes no byte while
+     * one is pending */
+    if (frames_pending(d) != 0) return ML_ERR_STATE;
+    drop_basis(d);
+    if ((s = ml_bseg_decode(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &coef)) != ML_OK)
+        return s;
+    d->basis = basis;
+    d->bcoef = coef;
+    if (ml_basis_plan_init(&d->plan, &d->allocator, &d->basis, d->bcoef, d->info.vertex_count,
+                           d->info.vertex_count) != ML_OK) {
+        ml_basis_free(&d->basis, &d->allocator);
+        ml_free(&d->allocator, d->bcoef);
+        d->bcoef = NULL;
+        return ML_ERR_OUT_OF_MEMORY;
+    }
+    d->have_basis = 1;
+    d->bseg_frames = f.frames;
+    d->bframe_t = f.frames;
+    d->seg_first_frame = d->frames_total;
+    d->seg_pulled = 0;
+    d->frames_total += f.frames;
+    d->next_gop++;
+    d->seg_closed = 1;
+    return ML_OK;
+}
+
 static ml_status on_tail(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
     if (!d->have_conn || size != 8) return ML_ERR_CORRUPT;
@@ -427,6 +526,7 @@ static ml_status dispatch_chunk(ml_decoder *d)
     }
     if (memcmp(t, "CONN", 4) == 0) return on_conn(d, p, n);
     if (memcmp(t, "GOPD", 4) == 0) return on_gop(d, p, n);
+    if (memcmp(t, "BSEG", 4) == 0) return on_bseg(d, p, n);
     if (memcmp(t, "TAIL", 4) == 0) return on_tail(d, p, n);
     if (ml_chunk_is_critical(t)) return ML_ERR_UNSUPPORTED;
     if (d->config.on_ancillary && memcmp(t, ML_FILL_TYPE, 4) != 0 &&
@@ -506,7 +606,8 @@ static ml_status begin_damage(ml_decoder *d, ml_status s, int need_scan)
 static int resync_candidate(const ml_decoder *d, const uint8_t *p)
 {
     const uint32_t length = ml_get_u32(p);
-    if (memcmp(p + 4, "GOPD", 4) == 0) return length > 0 && length <= d->config.max_chunk_bytes;
+    if (memcmp(p + 4, "GOPD", 4) == 0 || memcmp(p + 4, "BSEG", 4) == 0)
+        return length > 0 && length <= d->config.max_chunk_bytes;
     if (memcmp(p + 4, ML_FILL_TYPE, 4) == 0) return length <= d->config.max_chunk_bytes;
     return memcmp(p + 4, "TAIL", 4) == 0 && length == 8;
 }
@@ -691,7 +792,7 @@ static ml_status next_frame(ml_decoder *d, const int32_t **frame, uint32_t *inde
     }
     if (d->finished && frames_pending(d) == 0) conclude(d);
     if (frames_pending(d) > 0) {
-        *frame = ml_frame_ring_at(&d->transform.out, d->seg_pulled);
+        *frame = d->basis_mode ? d->bframe : ml_frame_ring_at(&d->transform.out, d->seg_pulled);
         if (index) *index = d->seg_first_frame + d->seg_pulled;
         return ML_OK;
     }
@@ -703,6 +804,10 @@ static ml_status next_frame(ml_decoder *d, const int32_t **frame, uint32_t *inde
 static void frame_taken(ml_decoder *d)
 {
     d->seg_pulled++;
+    if (d->basis_mode) {
+        if (d->seg_pulled == d->bseg_frames) drop_basis(d);   /* the segment is done */
+        return;
+    }
     ml_frame_ring_drop_below(&d->transform.out, d->seg_pulled);
 }
 
@@ -773,6 +878,7 @@ ml_status ml_decoder_seek(ml_decoder *d, uint64_t offset)
     d->seeking = 1;
     d->meter.hit = 0;
     ml_lift_inv_reset(&d->transform);
+    drop_basis(d);
     d->seg_pulled = d->seg_gop = d->seg_len = 0;
     d->seg_closed = d->seg_closed_early = 0;
     d->lead_bytes = 0;

@@ -26,6 +26,7 @@
 #include "rd_curve.h"
 #include "coef_coder.h"
 #include "error_synth.h"
+#include "basis_segment.h"
 
 struct ml_encoder {
     ml_allocator allocator;
@@ -106,6 +107,13 @@ struct ml_encoder {
     ml_error_synth synth;     /* the real error of what was coded, a little behind */
     int use_synth;
 
+    /* basis mode (spec/format.md section 14): each segment is buffered on the grid,
+     * frame-major, and coded as one BSEG chunk once complete */
+    int32_t *bseg_frames;     /* bseg_cap frames of 3V */
+    uint32_t bseg_cap;
+    uint32_t bseg_fill;       /* frames buffered */
+    double bseg_deviation;    /* their deviations (the KG target's denominator) */
+
     ml_rd_plan plan;          /* ML_TARGET_PLAN */
     double plan_used;         /* bits or weighted error spent so far */
     double plan_model_bits;   /* the bits the model expected for them (rate plans) */
@@ -159,6 +167,11 @@ static int config_valid(const ml_encoder_config *c)
     if ((c->reorder != 0 && c->reorder != 1) || (c->triangle_list != 0 && c->triangle_list != 1)) return 0;
     /* the GOP index of a segment's last GOP must fit the format's u32 */
     if (c->segment_gops > ML_MAX_SEGMENT_GOPS) return 0;
+    if ((int)c->mode < 0 || (int)c->mode > ML_MODE_BASIS) return 0;
+    /* the basis mode: lossy, the Lagrangian allocation, one pass */
+    if (c->mode == ML_MODE_BASIS &&
+        (c->lossless || c->allocation != ML_ALLOCATION_RD || c->target == ML_TARGET_PLAN || c->analysis_only))
+        return 0;
     return 1;
 }
 
@@ -241,7 +254,7 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     }
     e->lambda_min = 1e300;
     e->lambda_max = 0.0;
-    if (!config->lossless && config->allocation == ML_ALLOCATION_RD &&
+    if (!config->lossless && config->allocation == ML_ALLOCATION_RD && config->mode == ML_MODE_LIFTING &&
         (config->target == ML_TARGET_KG_ERROR || config->target == ML_TARGET_RMSE ||
          (config->target == ML_TARGET_PLAN && !config->plan->by_rate))) {
         if (!ml_error_synth_init(&e->synth, &e->allocator, config->filter, config->levels, vertex_count)) {
@@ -249,6 +262,19 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
             return ML_ERR_OUT_OF_MEMORY;
         }
         e->use_synth = 1;
+    }
+    if (config->mode == ML_MODE_BASIS) {
+        /* the longest segment: 256 frames, or the near-equal parts of a known length */
+        uint32_t cap = ML_BSEG_ENC_FRAMES;
+        if (config->frame_count) {
+            const uint32_t parts = (config->frame_count + ML_BSEG_ENC_FRAMES - 1) / ML_BSEG_ENC_FRAMES;
+            cap = (config->frame_count + parts - 1) / parts;
+        }
+        e->bseg_cap = cap;
+        if (!(e->bseg_frames = (int32_t *)ml_alloc_array(&e->allocator, (size_t)cap * W, sizeof(int32_t)))) {
+            ml_encoder_destroy(e);
+            return ML_ERR_OUT_OF_MEMORY;
+        }
     }
     *out = e;
     return ML_OK;
@@ -275,6 +301,7 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_free(&a, e->mag_sorted);
     ml_free(&a, e->mag_value);
     ml_free(&a, e->mag_count);
+    ml_free(&a, e->bseg_frames);
     ml_free(&a, e);
 }
 
@@ -354,7 +381,9 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
         e->diagonal_grid = sqrt(dx * dx + dy * dy + dz * dz) / (double)e->grid.step;
     }
     memset(&info, 0, sizeof(info));
-    info.format_version = ML_FORMAT_VERSION;
+    /* lifting streams keep version 2's bytes; the basis mode is version 3 */
+    info.format_version = e->config.mode == ML_MODE_BASIS ? 3 : 2;
+    info.mode = e->config.mode;
     info.vertex_count = e->vertex_count;
     info.triangle_count = e->triangle_count;
     info.fps_num = e->config.fps_num;
@@ -887,6 +916,131 @@ static ml_status drain(ml_encoder *e)
     return ML_OK;
 }
 
+static double frame_deviation(const int32_t *q, uint32_t V);
+
+/* Frames of basis segment `index`: ceil(F / 256) near-equal parts of a known
+ * frame_count F, else 256 (the last segment ends with the stream). */
+static uint32_t bseg_length(const ml_encoder *e, uint32_t index)
+{
+    const uint64_t F = e->config.frame_count;
+    uint64_t parts;
+    if (!F) return ML_BSEG_ENC_FRAMES;
+    parts = (F + ML_BSEG_ENC_FRAMES - 1) / ML_BSEG_ENC_FRAMES;
+    if (index >= parts) return ML_BSEG_ENC_FRAMES;
+    return (uint32_t)(F * (index + 1) / parts - F * index / parts);
+}
+
+/* The lambda of a basis segment for the configured target. Quality and lambda
+ * targets use the lifting mode's slope; distortion and rate targets solve the
+ * segment's modelled totals for its share by bisection on log2 lambda. */
+static double bseg_lambda(ml_encoder *e, const ml_bseg_enc *an, uint32_t S, uint32_t first)
+{
+    const double coords = 3.0 * (double)e->vertex_count * S;
+    double want, lo = -20.0, hi = 70.0, D, R;
+    int by_rate, it;
+    switch (e->config.target) {
+    case ML_TARGET_LAMBDA:
+        return e->config.target_value;
+    case ML_TARGET_KG_ERROR: {
+        const double r = e->config.target_value / 100.0;
+        want = r * r * e->bseg_deviation - coords / 12.0;
+        by_rate = 0;
+        break;
+    }
+    case ML_TARGET_RMSE: {
+        const double r = e->config.target_value * e->diagonal_grid;
+        want = r * r * coords - coords / 12.0;
+        by_rate = 0;
+        break;
+    }
+    case ML_TARGET_RATE: {
+        const double nominal = gop_bit_budget(e, first, S);
+        want = nominal + e->rate_carry;
+        if (want < 0.5 * nominal) want = 0.5 * nominal;
+        want -= 8.0 * ML_CHUNK_OVERHEAD;
+        by_rate = 1;
+        break;
+    }
+    case ML_TARGET_QUALITY:
+    default: {
+        const double step = pow(2.0, (100.0 - (double)e->config.quality) / 9.0);
+        return log(2.0) / 6.0 * step * step * e->weight[0];
+    }
+    }
+    /* distortion rises and rate falls with lambda */
+    ml_bseg_model(an, pow(2.0, lo), &D, &R, NULL);
+    if (by_rate ? R <= want : D >= want) return pow(2.0, lo);
+    ml_bseg_model(an, pow(2.0, hi), &D, &R, NULL);
+    if (by_rate ? R >= want : D <= want) return pow(2.0, hi);
+    for (it = 0; it < 48; it++) {
+        const double mid = 0.5 * (lo + hi);
+        ml_bseg_model(an, pow(2.0, mid), &D, &R, NULL);
+        if (by_rate ? R > want : D < want) lo = mid;
+        else hi = mid;
+    }
+    /* the side that meets the target */
+    return pow(2.0, by_rate ? hi : lo);
+}
+
+/* Codes the buffered basis segment as one BSEG chunk (after a `fill` when the
+ * work bound of spec/format.md section 14 asks for one). */
+static ml_status write_bseg(ml_encoder *e)
+{
+    const uint32_t S = e->bseg_fill, first = e->frames_coded;
+    ml_bseg_enc *an;
+    double lambda;
+    ml_status s;
+    if ((s = ml_bseg_analyse(&e->allocator, e->bseg_frames, e->vertex_count, S, &e->adj, e->cost_table, &an)) != ML_OK)
+        return s;
+    lambda = bseg_lambda(e, an, S, first);
+    e->chunk.size = 0;
+    s = ml_bseg_encode(an, lambda, e->gops_total, first, &e->chunk);
+    ml_bseg_enc_free(an);
+    if (s != ML_OK) return s;
+    if (e->config.target == ML_TARGET_RATE) {
+        const double nominal = gop_bit_budget(e, first, S);
+        e->rate_carry += nominal - 8.0 * (double)(e->chunk.size + ML_CHUNK_OVERHEAD);
+        if (e->rate_carry > 8.0 * nominal) e->rate_carry = 8.0 * nominal;
+    }
+    note_lambda(e, lambda);
+    if (!e->config.analysis_only) {
+        const uint64_t k = ml_get_u16(e->chunk.data + 10);
+        const uint64_t work = (uint64_t)S * ((uint64_t)e->vertex_count + e->triangle_count) +
+                              k * S * (uint64_t)e->vertex_count;
+        const uint64_t need = (work + ML_WORK_PER_BYTE - 1) / ML_WORK_PER_BYTE;
+        const uint64_t have = (uint64_t)e->chunk.size + ML_CHUNK_OVERHEAD;
+        if (need > have) {
+            uint64_t pad = need - have;
+            pad = pad > ML_CHUNK_OVERHEAD ? pad - ML_CHUNK_OVERHEAD : 0;
+            if (pad > 0xFFFFFFFFu - 16) return ML_ERR_OUT_OF_MEMORY;
+            if ((s = ml_chunk_write_zeros(e->config.write, e->config.write_user, ML_FILL_TYPE, (uint32_t)pad)) != ML_OK)
+                return s;
+        }
+    }
+    if ((s = write_chunk(e, "BSEG")) != ML_OK) return s;
+    e->gops_total++;
+    e->frames_coded += S;
+    e->bseg_fill = 0;
+    e->bseg_deviation = 0.0;
+    return ML_OK;
+}
+
+/* The basis mode's push: the frame on the grid into the segment buffer. */
+static ml_status push_basis_frame(ml_encoder *e, const float *xyz)
+{
+    const size_t W = 3 * (size_t)e->vertex_count;
+    int32_t *slot = e->bseg_frames + (size_t)e->bseg_fill * W;
+    ml_status s;
+    if (!ml_grid_quantize(&e->grid, xyz, e->vertex_count, slot)) return ML_ERR_RANGE;
+    e->bseg_deviation += frame_deviation(slot, e->vertex_count);
+    e->bseg_fill++;
+    e->frames_total++;
+    if (e->bseg_fill == bseg_length(e, e->gops_total) || e->bseg_fill == e->bseg_cap) {
+        if ((s = write_bseg(e)) != ML_OK) return fail(e, s);
+    }
+    return ML_OK;
+}
+
 /* Sum over vertices of the squared distance to the frame's mean position: the
  * frame's share of ||G - E(G)||^2 in the KG error. */
 static double frame_deviation(const int32_t *q, uint32_t V)
@@ -924,6 +1078,7 @@ ml_status ml_encoder_push_frame(ml_encoder *e, const float *xyz)
             memcpy(e->permuted + 3 * (size_t)e->vertex_order[v], xyz + 3 * (size_t)v, 3 * sizeof(float));
         xyz = e->permuted;
     }
+    if (e->config.mode == ML_MODE_BASIS) return push_basis_frame(e, xyz);
     /* a frame off the grid is refused without consuming it */
     if (!ml_grid_quantize(&e->grid, xyz, e->vertex_count, e->grid_frame)) return ML_ERR_RANGE;
     if (!ml_lift_fwd_push(&e->transform, e->grid_frame)) return fail(e, ML_ERR_OUT_OF_MEMORY);
@@ -952,6 +1107,7 @@ ml_status ml_encoder_finish(ml_encoder *e)
     if (e->config.frame_count && e->config.frame_count != e->frames_total)
         return fail(e, ML_ERR_INVALID_ARGUMENT);
     if (!e->started && (s = start_stream(e, NULL)) != ML_OK) return fail(e, s);
+    if (e->bseg_fill > 0 && (s = write_bseg(e)) != ML_OK) return fail(e, s);
     if (e->seg_frames > 0 && !e->seg_ended) {
         if (!ml_lift_fwd_end(&e->transform)) return fail(e, ML_ERR_OUT_OF_MEMORY);
         e->seg_ended = 1;

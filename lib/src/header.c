@@ -23,7 +23,7 @@ void ml_header_pack_flags(const ml_stream_info *info, uint32_t flags, uint8_t ou
     out[24] = (uint8_t)info->filter;
     out[25] = (uint8_t)info->levels;
     out[26] = (uint8_t)info->grid_bits;
-    out[27] = 0;
+    out[27] = (uint8_t)(info->format_version >= 3 ? info->mode : 0);
     ml_put_u32(out + 28, info->segment_gops);
     for (a = 0; a < 3; a++) ml_put_u32(out + 32 + 4 * a, ml_float_bits(info->grid_origin[a]));
     ml_put_u32(out + 44, ml_float_bits(info->grid_step));
@@ -48,8 +48,11 @@ ml_status ml_header_parse_flags(const uint8_t *p, uint32_t size, ml_stream_info 
     if (info->format_version > ML_FORMAT_VERSION) return ML_ERR_UNSUPPORTED;
     if (size != ML_HEAD_SIZE) return ML_ERR_CORRUPT;
     *flags = ml_get_u16(p + 2);
-    if ((*flags & ~ML_HEAD_FLAGS_KNOWN) || (info->format_version < 2 && *flags) || p[27] != 0)
+    if ((*flags & ~ML_HEAD_FLAGS_KNOWN) || (info->format_version < 2 && *flags) ||
+        (info->format_version < 3 && p[27] != 0))
         return ML_ERR_CORRUPT;  /* reserved */
+    if (p[27] > ML_MODE_BASIS) return ML_ERR_UNSUPPORTED;  /* version 3: the mode */
+    info->mode = (ml_mode)p[27];
     info->vertex_count = ml_get_u32(p + 4);
     info->triangle_count = ml_get_u32(p + 8);
     info->fps_num = ml_get_u32(p + 12);

@@ -1,0 +1,415 @@
+/* The BSEG chunk (basis_segment.h; spec/format.md section 14). */
+#include "basis_segment.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "basis_pca.h"
+#include "bytes.h"
+#include "coef_coder.h"
+#include "quantizer.h"
+#include "range_coder.h"
+#include "rd_curve.h"
+
+/* ------------------------------------------------------------------ decoder */
+
+ml_status ml_bseg_parse_fixed(const uint8_t *p, uint32_t size, ml_bseg_fixed *f)
+{
+    if (size < ML_BSEG_FIXED) return ML_ERR_CORRUPT;
+    f->gop_index = ml_get_u32(p);
+    f->first_frame = ml_get_u32(p + 4);
+    f->frames = ml_get_u16(p + 8);
+    f->count = ml_get_u16(p + 10);
+    if (f->frames < 1 || f->frames > ML_BSEG_MAX_FRAMES || f->count > 3 * f->frames) return ML_ERR_CORRUPT;
+    /* the table, then at least the coded data's first byte */
+    if ((uint64_t)ML_BSEG_FIXED + (uint64_t)f->count * ML_BSEG_ENTRY_MIN + 1 > size) return ML_ERR_CORRUPT;
+    return ML_OK;
+}
+
+ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size, const ml_bseg_fixed *f,
+                         uint32_t V, const ml_adjacency *adj, ml_basis *basis, int32_t **coef_out)
+{
+    const uint32_t S = f->frames, k = f->count, n = 3 * S;
+    uint8_t *bits = NULL, *exps = NULL;
+    uint32_t *step = NULL, *offset = NULL, j, i, v, E = 0;
+    int32_t *mean = NULL, *beta = NULL, *coef = NULL, *tmp = NULL;
+    ml_reader r;
+    ml_range_decoder rc;
+    ml_coef_model model;
+    ml_status s = ML_ERR_CORRUPT;
+    *coef_out = NULL;
+    memset(basis, 0, sizeof(*basis));
+    if ((uint64_t)k * V > (uint64_t)((size_t)-1) / 8) return ML_ERR_OUT_OF_MEMORY;
+    bits = (uint8_t *)ml_alloc_array(a, k + 1, 1);
+    exps = (uint8_t *)ml_alloc_array(a, k + 1, 1);
+    step = (uint32_t *)ml_alloc_array(a, k + 1, sizeof(uint32_t));
+    offset = (uint32_t *)ml_alloc_array(a, k + 1, sizeof(uint32_t));
+    if (!bits || !exps || !step || !offset) { s = ML_ERR_OUT_OF_MEMORY; goto done; }
+    ml_reader_init(&r, p, size);
+    r.pos = ML_BSEG_FIXED;
+    for (j = 0; j < k; j++) {
+        const uint32_t packed = ml_read_u16(&r), b = (packed & 15u) + 4u, e = (packed >> 4) & 31u;
+        uint32_t bias;
+        step[j] = ml_read_varint(&r);
+        bias = ml_read_u8(&r);
+        if (r.failed || (packed >> 9) || b > ML_BASIS_BITS_MAX || step[j] < 1 || step[j] > ML_STEP_MAX || bias > 15)
+            goto done;
+        bits[j] = (uint8_t)b;
+        exps[j] = (uint8_t)e;
+        offset[j] = ml_dequant_offset(step[j], bias);
+        if (e > E) E = e;
+    }
+    for (j = 0; j < k; j++)
+        if (bits[j] + E - exps[j] > ML_BASIS_SCALED_BITS) goto done;
+    if (r.pos >= size || p[r.pos] != 0) goto done;   /* the encoder's initial cache byte */
+    mean = (int32_t *)ml_alloc_array(a, n, sizeof(int32_t));
+    beta = (int32_t *)ml_alloc_array(a, (size_t)k * n + 1, sizeof(int32_t));
+    coef = (int32_t *)ml_alloc_array(a, (size_t)k * V + 1, sizeof(int32_t));
+    tmp = (int32_t *)ml_alloc_array(a, n, sizeof(int32_t));
+    if (!mean || !beta || !coef || !tmp) { s = ML_ERR_OUT_OF_MEMORY; goto done; }
+    ml_rdec_init(&rc, p + r.pos, size - r.pos);
+    /* 1. the mean trajectory: temporal differences per axis block */
+    for (i = 0; i < 3; i++) {
+        int64_t acc = 0;
+        uint32_t t;
+        ml_coef_model_init(&model);
+        if (!ml_coef_decode(&rc, &model, tmp, 1, S)) goto done;
+        for (t = 0; t < S; t++) {
+            acc += tmp[t];
+            if (acc > ML_BASIS_GRID_MAX || acc < -(int64_t)ML_BASIS_GRID_MAX) goto done;
+            mean[i * S + t] = (int32_t)acc;
+        }
+    }
+    /* 2. the basis: temporal differences restarting at each axis block */
+    for (j = 0; j < k; j++) {
+        const int64_t lim = ((int64_t)1 << (bits[j] - 1)) - 1;
+        int32_t *bj = beta + (size_t)j * n;
+        int64_t acc = 0;
+        ml_coef_model_init(&model);
+        if (!ml_coef_decode(&rc, &model, tmp, 1, n)) goto done;
+        for (i = 0; i < n; i++) {
+            acc = (i % S == 0 ? 0 : acc) + tmp[i];
+            if (acc > lim || acc < -lim) goto done;
+            bj[i] = (int32_t)acc;
+        }
+    }
+    /* 3. the coefficients: spatial prediction residuals, chained for vector 0 */
+    for (j = 0; j < k; j++) {
+        int32_t *x = coef + (size_t)j * V;
+        const uint32_t lim = ml_dequant_limit(step[j], offset[j]);
+        ml_coef_model_init(&model);
+        if (!ml_coef_decode(&rc, &model, x, 1, V)) goto done;
+        for (v = 0; v < V; v++) {
+            const int64_t q = (int64_t)x[v] + ml_predict(adj, x, 1, v, j == 0);
+            if (q > (int64_t)lim || q < -(int64_t)lim) goto done;
+            x[v] = (int32_t)q;
+        }
+        for (v = 0; v < V; v++) x[v] = ml_dequantize(x[v], step[j], offset[j]);
+    }
+    if (rc.overrun != 0 || rc.pos != rc.size) goto done;
+    s = ml_basis_init(basis, a, S, k, mean, beta, bits, exps);
+    if (s == ML_OK) { *coef_out = coef; coef = NULL; }
+done:
+    ml_free(a, bits); ml_free(a, exps); ml_free(a, step); ml_free(a, offset);
+    ml_free(a, mean); ml_free(a, beta); ml_free(a, coef); ml_free(a, tmp);
+    return s;
+}
+
+/* ------------------------------------------------------------------ encoder */
+
+#define NB (ML_BASIS_BITS_MAX - ML_BASIS_BITS_MIN + 1)
+#define MAXC 96
+
+typedef struct bcand { uint32_t step, bias; double R, D; } bcand;
+
+typedef struct bvec {
+    double energy;          /* sum over the vertices of the open-loop coefficient squared */
+    uint32_t ncand;
+    bcand c[MAXC];          /* quantizer steps, increasing */
+    double Rb[NB], Db[NB];  /* basis precision b = 4 + index: bits and modelled error */
+} bvec;
+
+struct ml_bseg_enc {
+    ml_allocator a;
+    const int32_t *frames;
+    const ml_adjacency *adj;
+    const float *cost_table;
+    uint32_t V, S, n, K;     /* K candidate vectors */
+    int32_t *mean;
+    double mean_bits;
+    double *vec;             /* K x n unit eigenvectors */
+    bvec *tab;
+    double rest;             /* energy outside the candidates */
+};
+
+void ml_bseg_enc_free(ml_bseg_enc *s)
+{
+    ml_allocator a;
+    if (!s) return;
+    a = s->a;
+    ml_free(&a, s->mean);
+    ml_free(&a, s->vec);
+    ml_free(&a, s->tab);
+    ml_free(&a, s);
+}
+
+static double fresh_cost(const float *table, const int32_t *v, uint32_t n)
+{
+    ml_coef_model m;
+    ml_coef_model_init(&m);
+    return ml_coef_cost(&m, table, v, 1, n, 1, 0);
+}
+
+/* beta's temporal differences within each axis block (S values each). */
+static void block_diffs(const int32_t *x, uint32_t n, uint32_t S, int32_t *d)
+{
+    uint32_t i;
+    for (i = 0; i < n; i++) d[i] = x[i] - (i % S ? x[i - 1] : 0);
+}
+
+static uint32_t varint_size(uint32_t v)
+{
+    uint32_t s = 1;
+    while (v >= 0x80) { v >>= 7; s++; }
+    return s;
+}
+
+static void build_table(ml_bseg_enc *s, uint32_t j, const float *c, int32_t *q, int32_t *res, int32_t *beta)
+{
+    const uint32_t V = s->V, n = s->n;
+    const double *u = s->vec + (size_t)j * n;
+    bvec *tb = s->tab + j;
+    uint32_t v, i, b, prev = 0;
+    int di;
+    double e = 0.0;
+    for (v = 0; v < V; v++) e += (double)c[v] * c[v];
+    tb->energy = e;
+    for (b = 0; b < NB; b++) {
+        const int ex = ml_basis_quantize_vector(u, n, ML_BASIS_BITS_MIN + b, beta);
+        const double sc = ldexp(1.0, -ex);
+        double dot = 0.0, nn = 0.0;
+        for (i = 0; i < n; i++) { dot += u[i] * beta[i] * sc; nn += (beta[i] * sc) * (beta[i] * sc); }
+        block_diffs(beta, n, s->S, res);
+        tb->Rb[b] = fresh_cost(s->cost_table, res, n);
+        tb->Db[b] = nn > 0.0 ? e * (1.0 - dot * dot / nn) : e;
+        if (tb->Db[b] < 0.0) tb->Db[b] = 0.0;
+    }
+    tb->ncand = 0;
+    for (di = 0; di < 4 * 24 && tb->ncand < MAXC; di++) {
+        const uint32_t step = (uint32_t)floor(pow(2.0, di / 4.0) + 0.5);
+        const double rnd = (double)(((uint64_t)step * ML_HIGH_ROUNDING_16) >> 4);
+        double sume = 0.0, sume2 = 0.0, d0 = 0.0, off, bf;
+        uint32_t nz = 0, bias;
+        bcand *cd;
+        if (step == prev || step > ML_STEP_MAX) continue;
+        prev = step;
+        for (v = 0; v < V; v++) {
+            const double x = c[v], m = fabs(x), qm = floor((m + rnd) / step);
+            q[v] = (int32_t)(x < 0 ? -qm : qm);
+            if (qm > 0) {
+                const double er = m - qm * step;
+                sume += er; sume2 += er * er; nz++;
+            } else {
+                d0 += x * x;
+            }
+        }
+        if (!nz) break;
+        bf = floor(16.0 * sume / ((double)nz * step) + 0.5);
+        bias = step <= 1 ? 0u : bf < 0 ? 0u : bf > 15 ? 15u : (uint32_t)bf;
+        off = (double)(((uint64_t)step * bias) >> 4);
+        for (v = 0; v < V; v++) res[v] = q[v] - ml_predict(s->adj, q, 1, v, j == 0);
+        cd = tb->c + tb->ncand++;
+        cd->step = step;
+        cd->bias = bias;
+        cd->D = d0 + sume2 - 2.0 * off * sume + nz * off * off;
+        cd->R = fresh_cost(s->cost_table, res, V);
+    }
+}
+
+ml_status ml_bseg_analyse(const ml_allocator *a, const int32_t *frames, uint32_t V, uint32_t S,
+                          const ml_adjacency *adj, const float *cost_table, ml_bseg_enc **out)
+{
+    const uint32_t n = 3 * S;
+    ml_bseg_enc *s;
+    double *C = NULL, *val = NULL, *d = NULL, total = 0.0, kept = 0.0;
+    float *coef = NULL;
+    int32_t *q = NULL, *res = NULL, *beta = NULL;
+    uint32_t i, j, v, K;
+    ml_status st = ML_ERR_OUT_OF_MEMORY;
+    *out = NULL;
+    if (S < 1 || S > ML_BSEG_MAX_FRAMES || V < 1) return ML_ERR_INVALID_ARGUMENT;
+    s = (ml_bseg_enc *)ml_alloc_zeroed(a, 1, sizeof(*s));
+    if (!s) return ML_ERR_OUT_OF_MEMORY;
+    s->a = *a;
+    s->frames = frames;
+    s->adj = adj;
+    s->cost_table = cost_table;
+    s->V = V; s->S = S; s->n = n;
+    s->mean = (int32_t *)ml_alloc_array(a, n, sizeof(int32_t));
+    C = (double *)ml_alloc_array(a, (size_t)n * n, sizeof(double));
+    val = (double *)ml_alloc_array(a, n, sizeof(double));
+    s->vec = (double *)ml_alloc_array(a, (size_t)n * n, sizeof(double));
+    res = (int32_t *)ml_alloc_array(a, (V > n ? V : n), sizeof(int32_t));
+    q = (int32_t *)ml_alloc_array(a, V, sizeof(int32_t));
+    beta = (int32_t *)ml_alloc_array(a, n, sizeof(int32_t));
+    d = (double *)ml_alloc_array(a, n, sizeof(double));
+    if (!s->mean || !C || !val || !s->vec || !res || !q || !beta || !d) goto fail;
+    ml_basis_mean(frames, V, S, s->mean);
+    for (i = 0; i < 3; i++) {
+        block_diffs(s->mean + i * S, S, S, res);
+        s->mean_bits += fresh_cost(cost_table, res, S);
+    }
+    if (!ml_basis_covariance(a, frames, V, S, s->mean, 1, C)) goto fail;
+    for (i = 0; i < n; i++) total += C[(size_t)i * n + i];
+    if ((st = ml_basis_eigen(a, C, n, n, s->vec, val)) != ML_OK) goto fail;
+    st = ML_ERR_OUT_OF_MEMORY;
+    /* candidates: the vectors holding at least one squared grid step of energy over
+     * the whole segment (one below that never pays for its header) */
+    for (K = 0; K < n && val[K] > 1.0; K++) {}
+    s->K = K;
+    s->tab = (bvec *)ml_alloc_zeroed(a, K + 1, sizeof(bvec));
+    coef = (float *)ml_alloc_array(a, (size_t)K * V + 1, sizeof(float));
+    if (!s->tab || !coef) goto fail;
+    /* open-loop coefficients: projections of the centred trajectories */
+    for (v = 0; v < V; v++) {
+        for (i = 0; i < n; i++) {
+            const uint32_t ax = i / S, t = i % S;
+            d[i] = (double)frames[((size_t)t * V + v) * 3 + ax] - s->mean[i];
+        }
+        for (j = 0; j < K; j++) {
+            const double *u = s->vec + (size_t)j * n;
+            double c = 0.0;
+            for (i = 0; i < n; i++) c += d[i] * u[i];
+            coef[(size_t)j * V + v] = (float)c;
+        }
+    }
+    for (j = 0; j < K; j++) {
+        build_table(s, j, coef + (size_t)j * V, q, res, beta);
+        kept += s->tab[j].energy;
+    }
+    s->rest = total > kept ? total - kept : 0.0;
+    ml_free(a, C); ml_free(a, val); ml_free(a, coef); ml_free(a, res); ml_free(a, q); ml_free(a, beta);
+    ml_free(a, d);
+    *out = s;
+    return ML_OK;
+fail:
+    ml_free(a, C); ml_free(a, val); ml_free(a, coef); ml_free(a, res); ml_free(a, q); ml_free(a, beta);
+    ml_free(a, d);
+    ml_bseg_enc_free(s);
+    return st;
+}
+
+/* One vector at lambda: -1 dropped, else its step candidate; *bsel its precision. */
+static int choose(const bvec *tb, double lambda, int *bsel, double *D, double *R)
+{
+    uint32_t k;
+    int b, bestc = -1, bestb = 0;
+    double jc = 1e300, jb = 1e300, hdr;
+    for (k = 0; k < tb->ncand; k++) {
+        const double J = tb->c[k].D + lambda * tb->c[k].R;
+        if (J < jc) { jc = J; bestc = (int)k; }
+    }
+    for (b = 0; b < NB; b++) {
+        const double J = tb->Db[b] + lambda * tb->Rb[b];
+        if (J < jb) { jb = J; bestb = b; }
+    }
+    *bsel = bestb;
+    if (bestc < 0) { *D = tb->energy; *R = 0.0; return -1; }
+    hdr = 8.0 * (3 + varint_size(tb->c[bestc].step));
+    if (jc + jb + lambda * hdr >= tb->energy) { *D = tb->energy; *R = 0.0; return -1; }
+    *D = tb->c[bestc].D + tb->Db[bestb];
+    *R = tb->c[bestc].R + tb->Rb[bestb] + hdr;
+    return bestc;
+}
+
+void ml_bseg_model(const ml_bseg_enc *s, double lambda, double *distortion, double *bits, uint32_t *kept)
+{
+    double D = s->rest, R = 8.0 * (ML_BSEG_FIXED + 5) + s->mean_bits;
+    uint32_t j, k = 0;
+    for (j = 0; j < s->K; j++) {
+        double dj, rj;
+        int b;
+        if (choose(&s->tab[j], lambda, &b, &dj, &rj) >= 0) k++;
+        D += dj;
+        R += rj;
+    }
+    *distortion = D;
+    *bits = R;
+    if (kept) *kept = k;
+}
+
+ml_status ml_bseg_encode(ml_bseg_enc *s, double lambda, uint32_t gop_index, uint32_t first_frame, ml_buffer *out)
+{
+    const ml_allocator *a = &s->a;
+    const uint32_t V = s->V, S = s->S, n = s->n;
+    uint32_t *sel = NULL, j, k = 0, i, v;
+    uint8_t *bits = NULL, *exps = NULL;
+    int32_t *beta = NULL, *q = NULL, *res = NULL;
+    ml_basis_quant *quant = NULL;
+    ml_basis basis;
+    ml_range_encoder rc;
+    ml_coef_model model;
+    ml_status st = ML_ERR_OUT_OF_MEMORY;
+    memset(&basis, 0, sizeof(basis));
+    sel = (uint32_t *)ml_alloc_array(a, s->K + 1, sizeof(uint32_t));
+    bits = (uint8_t *)ml_alloc_array(a, s->K + 1, 1);
+    exps = (uint8_t *)ml_alloc_array(a, s->K + 1, 1);
+    quant = (ml_basis_quant *)ml_alloc_array(a, s->K + 1, sizeof(ml_basis_quant));
+    beta = (int32_t *)ml_alloc_array(a, (size_t)s->K * n + 1, sizeof(int32_t));
+    res = (int32_t *)ml_alloc_array(a, (V > n ? V : n), sizeof(int32_t));
+    if (!sel || !bits || !exps || !quant || !beta || !res) goto done;
+    for (j = 0; j < s->K; j++) {
+        double dj, rj;
+        int b, c = choose(&s->tab[j], lambda, &b, &dj, &rj);
+        if (c < 0) continue;
+        sel[k] = (uint32_t)c;
+        bits[k] = (uint8_t)(ML_BASIS_BITS_MIN + b);
+        exps[k] = (uint8_t)ml_basis_quantize_vector(s->vec + (size_t)j * n, n, bits[k], beta + (size_t)k * n);
+        quant[k].step = s->tab[j].c[c].step;
+        quant[k].rounding = (uint32_t)(((uint64_t)quant[k].step * ML_HIGH_ROUNDING_16) >> 4);
+        quant[k].offset = ml_dequant_offset(quant[k].step, s->tab[j].c[c].bias);
+        sel[k] = s->tab[j].c[c].bias;   /* kept for the table */
+        k++;
+    }
+    if ((st = ml_basis_init(&basis, a, S, k, s->mean, beta, bits, exps)) != ML_OK) {
+        if (st == ML_ERR_CORRUPT) st = ML_ERR_INVALID_ARGUMENT;  /* not expected: the rules always hold */
+        goto done;
+    }
+    st = ML_ERR_OUT_OF_MEMORY;
+    q = (int32_t *)ml_alloc_array(a, (size_t)k * V + 1, sizeof(int32_t));
+    if (!q) goto done;
+    if ((st = (ml_status)ml_basis_coefficients(a, &basis, s->frames, V, k, quant, q)) != ML_OK) goto done;
+    ml_buffer_append_u32(out, gop_index);
+    ml_buffer_append_u32(out, first_frame);
+    ml_buffer_append_u16(out, S);
+    ml_buffer_append_u16(out, k);
+    for (j = 0; j < k; j++) {
+        ml_buffer_append_u16(out, (uint32_t)(bits[j] - ML_BASIS_BITS_MIN) | ((uint32_t)exps[j] << 4));
+        ml_buffer_append_varint(out, quant[j].step);
+        ml_buffer_append_u8(out, sel[j]);
+    }
+    ml_renc_init(&rc, out);
+    for (i = 0; i < 3; i++) {
+        block_diffs(s->mean + i * S, S, S, res);
+        ml_coef_model_init(&model);
+        ml_coef_encode(&rc, &model, res, 1, S);
+    }
+    for (j = 0; j < k; j++) {
+        block_diffs(beta + (size_t)j * n, n, S, res);
+        ml_coef_model_init(&model);
+        ml_coef_encode(&rc, &model, res, 1, n);
+    }
+    for (j = 0; j < k; j++) {
+        const int32_t *x = q + (size_t)j * V;
+        for (v = 0; v < V; v++) res[v] = x[v] - ml_predict(s->adj, x, 1, v, j == 0);
+        ml_coef_model_init(&model);
+        ml_coef_encode(&rc, &model, res, 1, V);
+    }
+    ml_renc_flush(&rc);
+    st = out->failed ? ML_ERR_OUT_OF_MEMORY : ML_OK;
+done:
+    ml_basis_free(&basis, a);
+    ml_free(a, sel); ml_free(a, bits); ml_free(a, exps); ml_free(a, quant); ml_free(a, beta);
+    ml_free(a, q); ml_free(a, res);
+    return st;
+}

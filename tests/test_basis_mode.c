@@ -1,0 +1,298 @@
+/* The basis mode end to end (format version 3, spec/format.md section 14): round
+ * trips with error bounds, segmentation, targets, invalid BSEG chunks, truncation,
+ * resilient decoding and seeking. */
+#include <math.h>
+#include <stdio.h>
+#include <zlib.h>
+#include "testutil.h"
+#include "codec_util.h"
+#include "bytes.h"
+
+static ml_encoder_config basis_config(uint32_t frames)
+{
+    ml_encoder_config c;
+    ml_encoder_config_default(&c);
+    c.mode = ML_MODE_BASIS;
+    c.frame_count = frames;
+    return c;
+}
+
+/* KG error (percent) of decoded frames against the input, and the largest error
+ * in grid steps. */
+static double kg_error(const anim *a, const float *dec, uint32_t frames, double step, double *max_steps)
+{
+    double err = 0.0, dev = 0.0;
+    uint32_t t, v, k;
+    *max_steps = 0.0;
+    for (t = 0; t < frames; t++) {
+        const float *o = a->xyz + (size_t)t * a->V * 3, *d = dec + (size_t)t * a->V * 3;
+        double mean[3] = { 0, 0, 0 };
+        for (v = 0; v < a->V; v++)
+            for (k = 0; k < 3; k++) mean[k] += o[3 * v + k] / (double)a->V;
+        for (v = 0; v < a->V; v++)
+            for (k = 0; k < 3; k++) {
+                const double e = (double)o[3 * v + k] - d[3 * v + k], m = o[3 * v + k] - mean[k];
+                err += e * e;
+                dev += m * m;
+                if (fabs(e) / step > *max_steps) *max_steps = fabs(e) / step;
+            }
+    }
+    return 100.0 * sqrt(err / dev);
+}
+
+typedef struct chunk_log { uint32_t n; char type[64][4]; uint64_t offset[64]; uint32_t size[64]; } chunk_log;
+
+static void log_chunk(void *user, const char type[4], uint64_t offset, uint32_t size)
+{
+    chunk_log *l = (chunk_log *)user;
+    if (l->n < 64) { memcpy(l->type[l->n], type, 4); l->offset[l->n] = offset; l->size[l->n] = size; l->n++; }
+}
+
+/* Decodes with options; returns the status at the end, frames in grid (may be
+ * NULL), indices checked to increase. */
+static ml_status decode_with(const unsigned char *buf, size_t size, int resilient, uint64_t seek_to,
+                             chunk_log *log, int32_t *grid, uint32_t V, uint32_t *nframes, uint32_t *first_index,
+                             ml_stream_info *info, uint32_t *lost)
+{
+    ml_decoder_config dc;
+    ml_decoder *d;
+    ml_status s = ML_OK, ps;
+    int32_t *tmp = (int32_t *)malloc((size_t)V * 12 + 4);
+    uint32_t idx, n = 0;
+    size_t pos = 0, used;
+    ml_decoder_config_default(&dc);
+    dc.resilient = resilient;
+    dc.on_chunk = log ? log_chunk : NULL;
+    dc.chunk_user = log;
+    ml_decoder_create(&dc, &d);
+    *first_index = 0xFFFFFFFFu;
+    if (seek_to) {
+        /* header and connectivity first, then jump */
+        while (pos < size && ml_decoder_get_connectivity(d, &(ml_conn_info){0}) != ML_OK) {
+            s = ml_decoder_push(d, buf + pos, 1, &used);
+            pos += used;
+            if (s != ML_OK) break;
+        }
+        ml_decoder_seek(d, seek_to);
+        pos = (size_t)seek_to;
+    }
+    while (s == ML_OK) {
+        s = ml_decoder_push(d, buf + pos, size - pos, &used);
+        pos += used;
+        while ((ps = ml_decoder_pull_frame_grid(d, tmp, &idx)) == ML_OK) {
+            if (*first_index == 0xFFFFFFFFu) *first_index = idx;
+            if (grid) memcpy(grid + (size_t)n * V * 3, tmp, (size_t)V * 12);
+            n++;
+        }
+        if (pos == size) break;
+    }
+    if (s == ML_OK) s = ml_decoder_finish(d);
+    while ((ps = ml_decoder_pull_frame_grid(d, tmp, &idx)) == ML_OK) {
+        if (grid) memcpy(grid + (size_t)n * V * 3, tmp, (size_t)V * 12);
+        n++;
+    }
+    if (s == ML_OK && ps != ML_END) s = ps;
+    if (info) ml_decoder_get_info(d, info);
+    if (lost) *lost = ml_decoder_frames_lost(d);
+    *nframes = n;
+    ml_decoder_destroy(d);
+    free(tmp);
+    return s;
+}
+
+/* The payload of the i-th chunk of type `type` in a stream: offset of its length field. */
+static size_t find_chunk(const mem_out *m, const char *type, int which)
+{
+    size_t pos = 8;
+    while (pos + 12 <= m->size) {
+        const uint32_t len = ml_get_u32(m->data + pos);
+        if (memcmp(m->data + pos + 4, type, 4) == 0 && which-- == 0) return pos;
+        pos += 12 + (size_t)len;
+    }
+    return 0;
+}
+
+static void fix_crc(unsigned char *chunk)
+{
+    const uint32_t len = ml_get_u32(chunk);
+    ml_put_u32(chunk + 8 + len, (uint32_t)crc32(0L, chunk + 4, len + 4));
+}
+
+/* A copy of m with a change made by `edit` to the first BSEG, CRC fixed. */
+static ml_status decode_edited(const mem_out *m, const anim *a, int what)
+{
+    unsigned char *c = (unsigned char *)malloc(m->size);
+    size_t at;
+    uint32_t n, first;
+    ml_status s;
+    memcpy(c, m->data, m->size);
+    at = find_chunk(m, "BSEG", 0);
+    switch (what) {
+    case 0: ml_put_u16(c + at + 8 + 10, 3 * ml_get_u16(c + at + 8 + 8) + 1); break;  /* k > 3S */
+    case 1: ml_put_u16(c + at + 8 + 8, 0); break;                                  /* S = 0 */
+    case 2: c[at + 8 + 12 + 1] |= 0x80; break;                                     /* packed bit 15 */
+    case 3: c[at + 8 + 4] ^= 1; break;                                             /* first_frame */
+    case 4: c[at + 8] ^= 1; break;                                                 /* gop_index */
+    case 5: c[at + 8 + 12] = (uint8_t)((c[at + 8 + 12] & 0xF0) | 13); break;      /* b_j = 17 */
+    case 6: c[at + 8 + 14] = 0; break;                                             /* step 0 (one-byte varint) */
+    case 7: c[16 + 27] = 1; c[16] = 2; break;                                      /* mode byte in version 2 */
+    case 8: c[16 + 27] = 2; break;                                                 /* HEAD mode 2 */
+    case 9: c[16 + 27] = 0; break;                                                 /* BSEG in the lifting mode */
+    case 10: c[16] = 2; c[16 + 27] = 0; break;                                     /* BSEG in a version 2 stream */
+    default: { /* the coded data one byte short */
+        const uint32_t len = ml_get_u32(c + at);
+        memmove(c + at + 8 + len - 1, c + at + 8 + len, m->size - (at + 8 + len));
+        ml_put_u32(c + at, len - 1);
+        fix_crc(c + at);
+        s = decode_with(c, m->size - 1, 0, 0, NULL, NULL, a->V, &n, &first, NULL, NULL);
+        free(c);
+        return s;
+    }
+    }
+    if (what >= 7) fix_crc(c + 8);    /* HEAD, right after the signature */
+    else fix_crc(c + at);
+    s = decode_with(c, m->size, 0, 0, NULL, NULL, a->V, &n, &first, NULL, NULL);
+    free(c);
+    return s;
+}
+
+int main(void)
+{
+    anim a;
+    ml_encoder_config c;
+    ml_stream_info info;
+    float *dec;
+    int32_t *g1, *g2;
+    uint32_t n, first, lost, i;
+    double kg50, kg90, mx;
+    mem_out m50 = { 0, 0, 0 }, m90 = { 0, 0, 0 }, ml = { 0, 0, 0 };
+    (void)decode_buf;
+
+    anim_make(&a, 24, 20, 120, 0.15);
+    dec = (float *)malloc((size_t)a.T * a.V * 12);
+    g1 = (int32_t *)malloc((size_t)600 * a.V * 12);
+    g2 = (int32_t *)malloc((size_t)600 * a.V * 12);
+
+    /* configuration: lossy only, one pass */
+    {
+        ml_encoder *e;
+        c = basis_config(a.T);
+        c.write = mem_write; c.write_user = &m50;
+        c.lossless = 1;
+        CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
+        c.lossless = 0; c.analysis_only = 1;
+        CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
+        c.analysis_only = 0; c.mode = (ml_mode)2;
+        CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
+    }
+
+    /* round trips: quality 50 and 90, whole and byte by byte */
+    c = basis_config(a.T);
+    CHECK(encode_anim(&a, c, &m50) == ML_OK);
+    c.quality = 90;
+    CHECK(encode_anim(&a, c, &m90) == ML_OK);
+    CHECK(decode_buf(m50.data, m50.size, 0, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
+    CHECK(decode_with(m50.data, m50.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
+    CHECK(info.format_version == 3 && info.mode == ML_MODE_BASIS);
+    kg50 = kg_error(&a, dec, a.T, info.grid_step, &mx);
+    CHECK_MSG(kg50 > 0.0 && kg50 < 1.0, "KG %g%% at quality 50", kg50);
+    CHECK(decode_buf(m90.data, m90.size, 1, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
+    kg90 = kg_error(&a, dec, a.T, info.grid_step, &mx);
+    CHECK_MSG(kg90 < kg50 / 4 && mx < 8.0, "KG %g%% (quality 50: %g%%), max %g steps at quality 90", kg90, kg50, mx);
+    CHECK(m90.size > m50.size);
+    CHECK(decode_buf(m90.data, m90.size, 0, 0, NULL, g1, a.T, &n, a.V) == ML_OK);
+    CHECK(decode_buf(m90.data, m90.size, 17, 5, NULL, g2, a.T, &n, a.V) == ML_OK);
+    CHECK(memcmp(g1, g2, (size_t)a.T * a.V * 12) == 0);
+    /* the lifting mode still writes version 2 */
+    c = basis_config(a.T);
+    c.mode = ML_MODE_LIFTING;
+    CHECK(encode_anim(&a, c, &ml) == ML_OK);
+    CHECK(decode_with(ml.data, ml.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
+    CHECK(info.format_version == 2 && info.mode == ML_MODE_LIFTING && n == a.T);
+    fprintf(stderr, "basis q50 %zu bytes KG %.4f%%, q90 %zu bytes KG %.4f%%, lifting q50 %zu bytes\n", m50.size, kg50,
+            m90.size, kg90, ml.size);
+
+    /* invalid chunks */
+    for (i = 0; i <= 11; i++) {
+        const ml_status s = decode_edited(&m50, &a, (int)i);
+        const ml_status want = (i == 8 || i == 10) ? ML_ERR_UNSUPPORTED : ML_ERR_CORRUPT;
+        CHECK_MSG(s == want, "edit %u: %s", i, ml_status_string(s));
+    }
+
+    /* segments: 600 frames known -> 3 x 200; unknown -> 256, 256, 88 */
+    {
+        anim b;
+        mem_out mk = { 0, 0, 0 }, mu = { 0, 0, 0 };
+        chunk_log log;
+        uint32_t bsegs = 0, full;
+        anim_make(&b, 8, 6, 600, 0.05);
+        CHECK(encode_anim(&b, basis_config(600), &mk) == ML_OK);
+        CHECK(encode_anim(&b, basis_config(0), &mu) == ML_OK);
+        memset(&log, 0, sizeof(log));
+        CHECK(decode_with(mk.data, mk.size, 0, 0, &log, g1, b.V, &full, &first, NULL, NULL) == ML_OK && full == 600);
+        for (i = 0; i < log.n; i++) if (memcmp(log.type[i], "BSEG", 4) == 0) bsegs++;
+        CHECK(bsegs == 3);
+        {
+            const size_t at = find_chunk(&mk, "BSEG", 1);
+            CHECK(at && ml_get_u16(mk.data + at + 8 + 8) == 200 && ml_get_u32(mk.data + at + 8 + 4) == 200);
+        }
+        {
+            const size_t at = find_chunk(&mu, "BSEG", 2);
+            CHECK(at && ml_get_u16(mu.data + at + 8 + 8) == 88 && ml_get_u32(mu.data + at + 8 + 4) == 512);
+        }
+        /* seeking to the second segment */
+        {
+            const uint64_t off = find_chunk(&mk, "BSEG", 1);
+            CHECK(decode_with(mk.data, mk.size, 0, off, NULL, g2, b.V, &n, &first, NULL, NULL) == ML_OK);
+            CHECK(first == 200 && n == 400);
+            CHECK(memcmp(g2, g1 + (size_t)200 * b.V * 3, (size_t)400 * b.V * 12) == 0);
+        }
+        /* resilient: the second segment damaged */
+        {
+            const size_t at = find_chunk(&mk, "BSEG", 1);
+            mk.data[at + 40] ^= 0x55;
+            CHECK(decode_with(mk.data, mk.size, 0, 0, NULL, NULL, b.V, &n, &first, NULL, NULL) == ML_ERR_BAD_CRC && n == 200);
+            CHECK(decode_with(mk.data, mk.size, 1, 0, NULL, g2, b.V, &n, &first, NULL, &lost) == ML_OK);
+            CHECK_MSG(n == 400 && lost == 200, "%u frames, %u lost", n, lost);
+            CHECK(memcmp(g2, g1, (size_t)200 * b.V * 12) == 0);
+            CHECK(memcmp(g2 + (size_t)200 * b.V * 3, g1 + (size_t)400 * b.V * 3, (size_t)200 * b.V * 12) == 0);
+            mk.data[at + 40] ^= 0x55;
+        }
+        /* truncated inside the third segment: the first two are delivered */
+        {
+            const size_t at = find_chunk(&mk, "BSEG", 2);
+            CHECK(decode_with(mk.data, at + 30, 0, 0, NULL, NULL, b.V, &n, &first, NULL, NULL) == ML_ERR_TRUNCATED);
+            CHECK(n == 400);
+        }
+        /* targets: KG error and rate */
+        {
+            mem_out mt = { 0, 0, 0 };
+            float *bd = (float *)malloc((size_t)600 * b.V * 12);
+            double kg, bpvf;
+            ml_encoder_config t = basis_config(600);
+            t.target = ML_TARGET_KG_ERROR;
+            t.target_value = 0.5;
+            CHECK(encode_anim(&b, t, &mt) == ML_OK);
+            CHECK(decode_buf(mt.data, mt.size, 0, 0, bd, NULL, 600, &n, b.V) == ML_OK);
+            CHECK(decode_with(mt.data, mt.size, 0, 0, NULL, NULL, b.V, &n, &first, &info, NULL) == ML_OK);
+            kg = kg_error(&b, bd, 600, info.grid_step, &mx);
+            CHECK_MSG(fabs(kg / 0.5 - 1.0) < 0.1, "KG target 0.5%%: %g%%", kg);
+            free(mt.data);
+            memset(&mt, 0, sizeof(mt));
+            t.target = ML_TARGET_RATE;
+            t.target_value = 2.0;
+            CHECK(encode_anim(&b, t, &mt) == ML_OK);
+            bpvf = 8.0 * (double)mt.size / (600.0 * b.V);
+            CHECK_MSG(fabs(bpvf / 2.0 - 1.0) < 0.05, "rate target 2: %g bpvf", bpvf);
+            fprintf(stderr, "targets: KG 0.5%% -> %.4f%%, rate 2 -> %.4f bpvf\n", kg, bpvf);
+            free(mt.data);
+            free(bd);
+        }
+        free(mk.data); free(mu.data);
+        anim_free(&b);
+    }
+    free(m50.data); free(m90.data); free(ml.data);
+    free(dec); free(g1); free(g2);
+    anim_free(&a);
+    TEST_MAIN_END("test_basis_mode");
+}
