@@ -109,6 +109,22 @@ static int feed(mlf_source *s, char *err, size_t errlen)
     return FED;
 }
 
+/* feed(), and a stop when the decoder twice refused bytes yet gave no frame (it
+ * refuses them only while a frame waits), rather than spinning forever. */
+static int feed_checked(mlf_source *s, char *err, size_t errlen)
+{
+    const int fed = feed(s, err, errlen);
+    if (fed == DECODER_FULL && ++s->stalled_pushes >= 2) {
+        cli_set_error(err, errlen, "%s: the decoder stopped taking input without producing a "
+                      "frame (byte offset %llu)", s->name,
+                      (unsigned long long)(s->bytes_read - (s->block_len - s->block_pos)));
+        return FEED_ERROR;
+    }
+    if (fed == FED)
+        s->stalled_pushes = 0;
+    return fed;
+}
+
 /* What to report when the input is over but the decoder still wants more. */
 static int ended_early(const mlf_source *s, char *err, size_t errlen)
 {
@@ -373,21 +389,11 @@ int mlf_source_next(mlf_source *s, float *xyz, char *err, size_t errlen)
         }
         if (status < 0)
             return stream_error(s, status, err, errlen);
-        fed = feed(s, err, errlen);
+        fed = feed_checked(s, err, errlen);
         if (fed == FEED_ERROR)
             return -1;
         if (fed == INPUT_OVER)
             return ended_early(s, err, errlen);
-        /* The decoder refuses bytes only while a frame waits, yet none came out:
-         * stop rather than spin forever. */
-        if (fed == DECODER_FULL && ++s->stalled_pushes >= 2) {
-            cli_set_error(err, errlen, "%s: the decoder stopped taking input without producing a "
-                          "frame (byte offset %llu)", s->name,
-                          (unsigned long long)(s->bytes_read - (s->block_len - s->block_pos)));
-            return -1;
-        }
-        if (fed == FED)
-            s->stalled_pushes = 0;
     }
 }
 
@@ -419,7 +425,7 @@ static int next_resilient(mlf_source *s, float *xyz, char *err, size_t errlen)
         }
         if (status < 0)
             return stream_error(s, status, err, errlen);
-        fed = feed(s, err, errlen);
+        fed = feed_checked(s, err, errlen);
         if (fed == FEED_ERROR)
             return -1;
         if (fed == INPUT_OVER) {
@@ -434,14 +440,6 @@ static int next_resilient(mlf_source *s, float *xyz, char *err, size_t errlen)
                 continue;
             return stream_error(s, status < 0 ? status : ML_ERR_TRUNCATED, err, errlen);
         }
-        if (fed == DECODER_FULL && ++s->stalled_pushes >= 2) {
-            cli_set_error(err, errlen, "%s: the decoder stopped taking input without producing a "
-                          "frame (byte offset %llu)", s->name,
-                          (unsigned long long)(s->bytes_read - (s->block_len - s->block_pos)));
-            return -1;
-        }
-        if (fed == FED)
-            s->stalled_pushes = 0;
     }
 }
 
