@@ -5,25 +5,7 @@
 #include <stdio.h>
 #include "testutil.h"
 #include "codec_util.h"
-
-typedef struct chunk_pos { size_t offset; uint32_t length; char type[5]; } chunk_pos;
-
-static int list_chunks(const unsigned char *buf, size_t size, chunk_pos *out, int max)
-{
-    size_t pos = 8;
-    int n = 0;
-    while (pos + 12 <= size && n < max) {
-        uint32_t len = (uint32_t)buf[pos] | (uint32_t)buf[pos + 1] << 8 | (uint32_t)buf[pos + 2] << 16 |
-                       (uint32_t)buf[pos + 3] << 24;
-        out[n].offset = pos;
-        out[n].length = len;
-        memcpy(out[n].type, buf + pos + 4, 4);
-        out[n].type[4] = 0;
-        n++;
-        pos += 12 + (size_t)len;
-    }
-    return n;
-}
+#include "stream_craft.h"
 
 typedef struct seek_result {
     ml_status status;
@@ -83,7 +65,7 @@ int main(void)
     anim a;
     ml_encoder_config cfg;
     mem_out m = { 0 };
-    chunk_pos c[256];
+    static sc_chunks c;
     int n, i, gops = 0, gop_at[64];
     int32_t *clean;
     uint32_t got = 0;
@@ -97,8 +79,10 @@ int main(void)
     CHECK(encode_anim(&a, cfg, &m) == ML_OK);
     clean = (int32_t *)malloc((size_t)a.T * a.V * 3 * sizeof(int32_t));
     CHECK(decode_buf(m.data, m.size, 0, 0, NULL, clean, a.T, &got, a.V) == ML_OK && got == a.T);
-    n = list_chunks(m.data, m.size, c, 256);
-    for (i = 0; i < n && gops < 64; i++) if (strcmp(c[i].type, "GOPD") == 0) gop_at[gops++] = i;
+    SC_USE_ALL();
+    CHECK(sc_split(m.data, m.size, &c));
+    n = (int)c.count;
+    for (i = 0; i < n && gops < 64; i++) if (strcmp(c.type[i], "GOPD") == 0) gop_at[gops++] = i;
     CHECK(gops == 13);   /* 200 frames in GOPs of 16 */
 
     /* seeking before the connectivity is refused */
@@ -113,8 +97,8 @@ int main(void)
 
     /* exactly at each segment's first GOP chunk, after reading only up to CONN */
     for (i = 0; i < gops; i += (int)K) {
-        const size_t conn_end = c[gop_at[0]].offset;
-        seek_decode(&m, conn_end, c[gop_at[i]].offset, 0, 0, clean, a.V, a.T, &r);
+        const size_t conn_end = c.at[gop_at[0]];
+        seek_decode(&m, conn_end, c.at[gop_at[i]], 0, 0, clean, a.V, a.T, &r);
         CHECK_MSG(r.status == ML_OK && !r.mismatch && r.first_index == (uint32_t)i * G &&
                   r.count == a.T - (uint32_t)i * G,
                   "seek to GOP %d: status %d first %u count %u mismatch %d", i, (int)r.status, r.first_index,
@@ -134,8 +118,8 @@ int main(void)
         size_t k;
         for (k = 0; k < sizeof(cases) / sizeof(cases[0]); k++) {
             const int g = cases[k].gop;
-            const size_t offset = c[gop_at[g]].offset + cases[k].into;
-            const size_t prefix = cases[k].prefix_gop >= (size_t)gops ? m.size : c[gop_at[cases[k].prefix_gop]].offset;
+            const size_t offset = c.at[gop_at[g]] + cases[k].into;
+            const size_t prefix = cases[k].prefix_gop >= (size_t)gops ? m.size : c.at[gop_at[cases[k].prefix_gop]];
             const uint32_t next = (uint32_t)((g + (cases[k].into ? 1 : 0) + K - 1) / K * K);
             seek_decode(&m, prefix, offset, cases[k].piece, cases[k].resilient, clean, a.V, a.T, &r);
             CHECK_MSG(r.status == ML_OK && !r.mismatch && r.first_index == next * G && r.count == a.T - next * G,
@@ -144,7 +128,7 @@ int main(void)
         }
     }
     /* past the last segment start: nothing more, a clean end */
-    seek_decode(&m, m.size, c[gop_at[gops - 1]].offset + 5, 0, 0, clean, a.V, a.T, &r);
+    seek_decode(&m, m.size, c.at[gop_at[gops - 1]] + 5, 0, 0, clean, a.V, a.T, &r);
     CHECK_MSG(r.status == ML_OK && r.count == 0, "past the last segment: status %d count %u", (int)r.status, r.count);
 
     free(clean);
