@@ -13,7 +13,7 @@ rss() { sed -n 's/.*Maximum resident set size (kbytes): //p' "$1"; }
 secs() { sed -n 's/.*Elapsed (wall clock) time (h:mm:ss or m:ss): //p' "$1" | awk -F: '{ s = 0; for (i = 1; i <= NF; i++) s = s * 60 + $i; print s }'; }
 for n in 100 10000; do
   "${PY:-python3}" "$here/pingpong.py" "$PC2" $n "$TMP/long.pc2"
-  /usr/bin/time -v "$ML" encode "$TMP/long.pc2" --topology "$OBJ" -o "$TMP/long.mlf" --force 2> "$TMP/enc.txt" >/dev/null \
+  /usr/bin/time -v "$ML" encode "$TMP/long.pc2" --topology "$OBJ" -o "$TMP/long.mlf" --mode lifting --force 2> "$TMP/enc.txt" >/dev/null \
     || { cat "$TMP/enc.txt"; exit 1; }
   echo "$n,encode,$(secs "$TMP/enc.txt"),$(rss "$TMP/enc.txt"),$(stat -c %s "$TMP/long.pc2"),$(stat -c %s "$TMP/long.mlf")" >> "$OUT"
   /usr/bin/time -v "$ML" decode "$TMP/long.mlf" -o "$TMP/out.pc2" --force 2> "$TMP/dec.txt" >/dev/null \

@@ -6,6 +6,7 @@
 #include "gltf_io.h"
 #include "meshlift.h"
 #include "ml_names.h"
+#include "mode_choice.h"
 #include "progress.h"
 #include "seq_reader.h"
 #include "staged_output.h"
@@ -47,10 +48,14 @@ static void print_usage(FILE *out)
             "  --one-pass          with a target: stream, each GOP meeting the target as\n"
             "                      frames arrive (the default for --rate; the only way for\n"
             "                      standard input)\n"
-            "  --mode M            lifting (default: the temporal wavelet, frames out a few GOPs\n"
-            "                      after they arrive) or basis (a basis learned from each\n"
-            "                      segment's trajectories, up to 256 frames: fewer bits for\n"
-            "                      coordinated motion; latency one segment; lossy only)\n"
+            "  --mode M            auto (the default for a file, lossy): encode in both modes,\n"
+            "                      keep the one with fewer bits at equal error (KG measured on\n"
+            "                      each decoded stream; takes both encodes' time);\n"
+            "                      lifting (the default for standard input and --lossless: the\n"
+            "                      temporal wavelet, frames out a few GOPs after they arrive);\n"
+            "                      basis (a basis learned from each segment's trajectories, up\n"
+            "                      to 256 frames: fewer bits for coordinated motion; latency\n"
+            "                      one segment; lossy only)\n"
             "  --allocation A      rd (default: rate-distortion optimised steps) or rule\n"
             "                      (the first version's per-level rule, for comparison)\n"
             "  --filter N,M        temporal lifting filter: %s (default %s)\n"
@@ -161,7 +166,16 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
     if (a->mode) {
         if (strcmp(a->mode, "lifting") == 0) config->mode = ML_MODE_LIFTING;
         else if (strcmp(a->mode, "basis") == 0) config->mode = ML_MODE_BASIS;
-        else return cli_usage_error(command_name, "--mode must be lifting or basis, not '%s'", a->mode);
+        else if (strcmp(a->mode, "auto") != 0)
+            return cli_usage_error(command_name, "--mode must be auto, lifting or basis, not '%s'", a->mode);
+        else if (strcmp(a->input, "-") == 0)
+            return cli_usage_error(command_name, "--mode auto encodes the input once in each mode, "
+                                   "which standard input cannot do; name a mode");
+        else if (a->lossless)
+            return cli_usage_error(command_name, "--mode auto with --lossless: only the lifting mode "
+                                   "is lossless (it is what a lossless encode uses)");
+        else if (a->allocation && strcmp(a->allocation, "rd") != 0)
+            return cli_usage_error(command_name, "--allocation rule is for --mode lifting");
     }
     if (config->mode == ML_MODE_BASIS) {
         if (a->lossless)
@@ -428,29 +442,25 @@ done:
     return result;
 }
 
-static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_bounds)
+/* One encode of the input into sink->file (opened by the caller): the two-pass
+ * analysis when asked, then every frame through the encoder. Returns 0 with the
+ * frames and vertices coded, or -1 with a message in err. */
+static int encode_into(const encode_args *a, ml_encoder_config *config, file_sink *sink,
+                       uint32_t *frames_out, uint32_t *vertices_out, char *err, size_t errlen)
 {
-    char err[CLI_ERR_SIZE];
     seq_reader *reader = NULL;
-    staged_output staged;
-    file_sink sink;
     ml_encoder *encoder = NULL;
     ml_status status;
     float *xyz = NULL;
     const uint32_t *triangles;
-    uint32_t vertices, triangle_count, frames = 0, num, den;
-    int got, result = CLI_EXIT_ERROR;
+    uint32_t vertices = 0, triangle_count, frames = 0, num, den;
+    int got, result = -1;
     float lo[3], hi[3];
-    int to_stdout = strcmp(a->output, "-") == 0;
     progress prog;
 
-    memset(&staged, 0, sizeof staged);
-    memset(&sink, 0, sizeof sink);
-    if (auto_bounds && scan_bounds(a, config, err, sizeof err) != 0)
+    if (a->two_pass && config->mode == ML_MODE_LIFTING && analysis_pass(a, config, err, errlen) != 0)
         goto done;
-    if (a->two_pass && analysis_pass(a, config, err, sizeof err) != 0)
-        goto done;
-    if (open_input(a, config, &reader, err, sizeof err) != 0)
+    if (open_input(a, config, &reader, err, errlen) != 0)
         goto done;
     vertices = seq_reader_vertex_count(reader);
     triangles = seq_reader_triangles(reader, &triangle_count);
@@ -461,10 +471,230 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
     config->frame_count = seq_reader_frame_count(reader);
     xyz = malloc(3 * sizeof(float) * (size_t)vertices);
     if (!xyz) {
-        cli_set_error(err, sizeof err, "%s: out of memory", cli_display_name(a->input));
+        cli_set_error(err, errlen, "%s: out of memory", cli_display_name(a->input));
         goto done;
     }
+    config->write = sink_write;
+    config->write_user = sink;
+    status = ml_encoder_create(config, vertices, triangles, triangle_count, &encoder);
+    if (status != ML_OK) {
+        cli_set_error(err, errlen, "%s: the encoder refused this mesh or these settings: %s",
+                      cli_display_name(a->input), ml_status_string(status));
+        goto done;
+    }
+    if (add_app_chunks(reader, encoder, a->input, err, errlen) != 0)
+        goto done;
 
+    progress_begin(&prog, config->mode == ML_MODE_BASIS ? "encoding (basis mode)" : "encoding");
+    while ((got = seq_reader_next(reader, xyz, err, errlen)) == 1) {
+        if (frames == 0) {
+            if (config->use_bounds) {
+                memcpy(lo, config->bounds_min, sizeof lo);
+                memcpy(hi, config->bounds_max, sizeof hi);
+            } else {
+                bounds_of(xyz, vertices, lo, hi);
+            }
+        }
+        status = ml_encoder_push_frame(encoder, xyz);
+        if (status != ML_OK) {
+            describe_push_error(a, reader, status, frames, xyz, lo, hi, sink, err, errlen);
+            got = -1;
+            break;
+        }
+        frames++;
+        progress_update(&prog, frames, config->frame_count);
+    }
+    progress_end(&prog);
+    if (got < 0)
+        goto done;
+    if (frames == 0) {
+        cli_set_error(err, errlen, "%s: no frames to encode", cli_display_name(a->input));
+        goto done;
+    }
+    status = ml_encoder_finish(encoder);
+    if (status != ML_OK) {
+        describe_push_error(a, reader, status, frames, xyz, lo, hi, sink, err, errlen);
+        goto done;
+    }
+    result = 0;
+done:
+    ml_encoder_destroy(encoder);
+    seq_reader_close(reader);
+    free(xyz);
+    *frames_out = frames;
+    *vertices_out = vertices;
+    return result;
+}
+
+/* The summary line (on stderr when the stream goes to stdout), and the note when a
+ * rate target could not be spent. */
+static void print_summary(const encode_args *a, const ml_encoder_config *config, uint64_t bytes,
+                          uint32_t vertices, uint32_t frames)
+{
+    const int to_stdout = strcmp(a->output, "-") == 0;
+    const double bpvf = mode_bpvf(bytes, vertices, frames);
+    fprintf(to_stdout ? stderr : stdout, "%s: %lu frames, %lu vertices, %llu bytes, %.4f bpvf\n",
+            to_stdout ? "<stdout>" : a->output, (unsigned long)frames, (unsigned long)vertices,
+            (unsigned long long)bytes, bpvf);
+    if (a->rate && config->target_value > 0.0 && bpvf < 0.98 * config->target_value)
+        /* the rate controller falls short only where no step can get finer */
+        fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: every step is as fine as "
+                "the grid allows (lossless on the grid); a finer grid (--bits) can use more bits\n",
+                config->target_value);
+}
+
+/* Encodes once with config into a new staged temporary of `path` (force: may
+ * replace it). On success the temporary holds the stream, closed. */
+static int encode_candidate(const encode_args *a, ml_encoder_config *config, const char *path, int force,
+                            staged_output *staged, file_sink *sink, uint32_t *frames, uint32_t *vertices,
+                            char *err, size_t errlen)
+{
+    int closed;
+    memset(sink, 0, sizeof *sink);
+    if (staged_output_begin(staged, path, 0, force, err, errlen) != 0)
+        return -1;
+    if (!(sink->file = fopen(staged->temp_path, "wb"))) {
+        cli_set_error(err, errlen, "%s: cannot write the temporary file: %s", path, strerror(errno));
+        return -1;
+    }
+    if (encode_into(a, config, sink, frames, vertices, err, errlen) != 0) {
+        fclose(sink->file);
+        sink->file = NULL;
+        return -1;
+    }
+    closed = fclose(sink->file);
+    sink->file = NULL;
+    if (closed != 0) {
+        cli_set_error(err, errlen, "%s: write error: %s", path, strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+/* Copies a finished temporary stream to standard output. */
+static int copy_to_stdout(const char *path, char *err, size_t errlen)
+{
+    char buf[1 << 16];
+    size_t n;
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        cli_set_error(err, errlen, "%s: cannot read the temporary file: %s", path, strerror(errno));
+        return -1;
+    }
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0) {
+        if (fwrite(buf, 1, n, stdout) != n) {
+            cli_set_error(err, errlen, "<stdout>: write error: %s", strerror(errno));
+            fclose(f);
+            return -1;
+        }
+    }
+    fclose(f);
+    if (fflush(stdout) != 0) {
+        cli_set_error(err, errlen, "<stdout>: write error: %s", strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+/* --mode auto: encodes the input in each mode, measures each stream's KG error on
+ * its own decoded frames, keeps the one with the lower rate at equal error
+ * (cli/mode_choice.h) and removes the other. A mode the encoder refuses (the basis
+ * mode's tables for a mesh too large for memory, say) leaves the other. */
+static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bounds)
+{
+    static const ml_mode modes[2] = { ML_MODE_LIFTING, ML_MODE_BASIS };
+    char err[CLI_ERR_SIZE], cand_err[2][CLI_ERR_SIZE];
+    staged_output staged[2];
+    file_sink sink[2];
+    ml_encoder_config cfg[2];
+    mode_candidate cand[2];
+    const int to_stdout = strcmp(a->output, "-") == 0;
+    /* candidates for stdout are staged beside a name in the temporary directory,
+     * never committed there */
+    const char *tmpdir = getenv("TMPDIR");
+    char stdout_path[4096];
+    const char *path = a->output;
+    int i, ok = 0, pick, result = CLI_EXIT_ERROR;
+
+    memset(staged, 0, sizeof staged);
+    memset(sink, 0, sizeof sink);
+    memset(cand, 0, sizeof cand);
+    err[0] = 0;
+    if (auto_bounds && scan_bounds(a, config, err, sizeof err) != 0)
+        goto done;
+    if (to_stdout) {
+        snprintf(stdout_path, sizeof stdout_path, "%s/meshlift-auto.mlf", tmpdir && *tmpdir ? tmpdir : "/tmp");
+        path = stdout_path;
+    }
+    for (i = 0; i < 2; i++) {
+        cfg[i] = *config;
+        cfg[i].mode = modes[i];
+        cand[i].mode_name = i == 0 ? "lifting" : "basis";
+        cand_err[i][0] = 0;
+        if (encode_candidate(a, &cfg[i], path, to_stdout || a->force, &staged[i], &sink[i], &cand[i].frames,
+                             &cand[i].vertices, cand_err[i], sizeof cand_err[i]) != 0) {
+            staged_output_abort(&staged[i]);
+            continue;
+        }
+        cand[i].bytes = sink[i].bytes;
+        cand[i].path = staged[i].temp_path;
+        {
+            /* the KG error of the stream's own decoded frames against the input */
+            seq_reader *reader = NULL;
+            if (open_input(a, &cfg[i], &reader, cand_err[i], sizeof cand_err[i]) != 0 ||
+                mode_candidate_measure(&cand[i], reader, cand_err[i], sizeof cand_err[i]) != 0) {
+                seq_reader_close(reader);
+                staged_output_abort(&staged[i]);
+                cand[i].path = NULL;
+                continue;
+            }
+            seq_reader_close(reader);
+        }
+        cand[i].usable = 1;
+        ok++;
+    }
+    if (!ok) {
+        /* the lifting mode's failure is the one to explain: it takes any input */
+        snprintf(err, sizeof err, "%s", cand_err[0][0] ? cand_err[0] : cand_err[1]);
+        goto done;
+    }
+    pick = mode_choose(cand, 2);
+    if (!cand[1 - pick].usable && cand_err[1 - pick][0])
+        fprintf(stderr, "meshlift encode: note: --mode auto: the %s mode was not tried: %s\n",
+                cand[1 - pick].mode_name, cand_err[1 - pick]);
+    if (to_stdout) {
+        if (copy_to_stdout(cand[pick].path, err, sizeof err) != 0) goto done;
+    } else if (staged_output_commit(&staged[pick], err, sizeof err) != 0) {
+        goto done;
+    }
+    print_summary(a, &cfg[pick], cand[pick].bytes, cand[pick].vertices, cand[pick].frames);
+    mode_choice_print(to_stdout ? stderr : stdout, cand, 2, pick);
+    result = CLI_EXIT_OK;
+
+done:
+    if (result != CLI_EXIT_OK)
+        cli_print_error(command_name, err);
+    for (i = 0; i < 2; i++) {
+        if (sink[i].file) fclose(sink[i].file);
+        staged_output_abort(&staged[i]);
+    }
+    return result;
+}
+
+/* Encodes once, into the output (staged, so a failure leaves no file behind). */
+static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_bounds)
+{
+    char err[CLI_ERR_SIZE];
+    staged_output staged;
+    file_sink sink;
+    uint32_t frames = 0, vertices = 0;
+    int got, result = CLI_EXIT_ERROR;
+    int to_stdout = strcmp(a->output, "-") == 0;
+
+    memset(&staged, 0, sizeof staged);
+    memset(&sink, 0, sizeof sink);
+    if (auto_bounds && scan_bounds(a, config, err, sizeof err) != 0)
+        goto done;
     if (to_stdout) {
         /* A pipe cannot be staged: a failure leaves a stream the reader will find
          * truncated, which is the best a pipe allows. */
@@ -479,48 +709,8 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
                       strerror(errno));
         goto done;
     }
-    config->write = sink_write;
-    config->write_user = &sink;
-    status = ml_encoder_create(config, vertices, triangles, triangle_count, &encoder);
-    if (status != ML_OK) {
-        cli_set_error(err, sizeof err, "%s: the encoder refused this mesh or these settings: %s",
-                      cli_display_name(a->input), ml_status_string(status));
+    if (encode_into(a, config, &sink, &frames, &vertices, err, sizeof err) != 0)
         goto done;
-    }
-    if (add_app_chunks(reader, encoder, a->input, err, sizeof err) != 0)
-        goto done;
-
-    progress_begin(&prog, "encoding");
-    while ((got = seq_reader_next(reader, xyz, err, sizeof err)) == 1) {
-        if (frames == 0) {
-            if (config->use_bounds) {
-                memcpy(lo, config->bounds_min, sizeof lo);
-                memcpy(hi, config->bounds_max, sizeof hi);
-            } else {
-                bounds_of(xyz, vertices, lo, hi);
-            }
-        }
-        status = ml_encoder_push_frame(encoder, xyz);
-        if (status != ML_OK) {
-            describe_push_error(a, reader, status, frames, xyz, lo, hi, &sink, err, sizeof err);
-            got = -1;
-            break;
-        }
-        frames++;
-        progress_update(&prog, frames, config->frame_count);
-    }
-    progress_end(&prog);
-    if (got < 0)
-        goto done;
-    if (frames == 0) {
-        cli_set_error(err, sizeof err, "%s: no frames to encode", cli_display_name(a->input));
-        goto done;
-    }
-    status = ml_encoder_finish(encoder);
-    if (status != ML_OK) {
-        describe_push_error(a, reader, status, frames, xyz, lo, hi, &sink, err, sizeof err);
-        goto done;
-    }
     got = to_stdout ? fflush(stdout) : fclose(sink.file);
     sink.file = NULL;
     if (got != 0) {
@@ -529,28 +719,15 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
     }
     if (!to_stdout && staged_output_commit(&staged, err, sizeof err) != 0)
         goto done;
-    /* With the stream on stdout, the summary goes to stderr. */
-    fprintf(to_stdout ? stderr : stdout, "%s: %lu frames, %lu vertices, %llu bytes, %.4f bpvf\n",
-            to_stdout ? "<stdout>" : a->output,
-           (unsigned long)frames, (unsigned long)vertices, (unsigned long long)sink.bytes,
-           8.0 * (double)sink.bytes / ((double)vertices * (double)frames));
-    if (a->rate && config->target_value > 0.0 && frames > 0 &&
-        8.0 * (double)sink.bytes / ((double)vertices * (double)frames) < 0.98 * config->target_value)
-        /* the rate controller falls short only where no step can get finer */
-        fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: every step is as fine as "
-                "the grid allows (lossless on the grid); a finer grid (--bits) can use more bits\n",
-                config->target_value);
+    print_summary(a, config, sink.bytes, vertices, frames);
     result = CLI_EXIT_OK;
 
 done:
     if (result != CLI_EXIT_OK)
         cli_print_error(command_name, err);
-    ml_encoder_destroy(encoder);
     if (sink.file && sink.file != stdout)
         fclose(sink.file);
     staged_output_abort(&staged);
-    seq_reader_close(reader);
-    free(xyz);
     return result;
 }
 
@@ -624,5 +801,10 @@ int cmd_encode(int argc, char **argv)
      * can only stream. */
     if ((a.kg_error || a.rmse) && !a.one_pass && strcmp(a.input, "-") != 0 && config.mode == ML_MODE_LIFTING)
         a.two_pass = 1;
+    /* --mode auto, the default for a file (not standard input) when the basis
+     * mode can code it at all: lossy, rate-distortion allocation */
+    if (a.mode ? strcmp(a.mode, "auto") == 0
+               : strcmp(a.input, "-") != 0 && !a.lossless && config.allocation == ML_ALLOCATION_RD)
+        return run_auto(&a, &config, auto_bounds);
     return run_encode(&a, &config, auto_bounds);
 }

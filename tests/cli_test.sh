@@ -140,7 +140,7 @@ else
     bad "encode a single .obj as one frame" "$(errtext) $(cat "$T/out")"
 fi
 expect_rc 0 "encode with every option" "$ML" encode "$F" -o "$T/opts.mlf" --quality 50 \
-    --filter 2,2 --levels 3 --segment 2 --bits 14 --fps 29.97
+    --mode lifting --filter 2,2 --levels 3 --segment 2 --bits 14 --fps 29.97
 run "$ML" info "$T/opts.mlf"
 if grep '^fps: 2997/100' "$T/out" >/dev/null && grep '^levels: 3$' "$T/out" >/dev/null &&
    grep '^filter: 2,2$' "$T/out" >/dev/null && grep '^grid bits: 14$' "$T/out" >/dev/null &&
@@ -186,7 +186,7 @@ check "decode leaves no temporary files" no_leftovers "$T"
 run "$ML" info "$T/folder.mlf"
 if [ "$rc" -eq 0 ] && grep '^format version: ' "$T/out" >/dev/null &&
    grep '^vertices: 400$' "$T/out" >/dev/null && grep '^frames: 40' "$T/out" >/dev/null &&
-   grep 'GOPD' "$T/out" >/dev/null && grep '^bpvf: ' "$T/out" >/dev/null; then
+   grep -E 'GOPD|BSEG' "$T/out" >/dev/null && grep '^bpvf: ' "$T/out" >/dev/null; then
     ok "info shows the header, chunks and bpvf"
 else
     bad "info shows the header, chunks and bpvf" "$(errtext)"
@@ -469,7 +469,7 @@ expect_error "an unknown animation is named" "no such animation" \
 # names the chunk and its offset and writes nothing; --resilient writes every frame,
 # reports the frames lost and exits 3.
 "$GEN" "$T/long" --frames 200 --grid 12 >/dev/null 2>&1
-"$ML" encode "$T/long.pc2" --topology "$T/long.obj" -o "$T/long.mlf" --segment 2 >/dev/null 2>&1
+"$ML" encode "$T/long.pc2" --topology "$T/long.obj" -o "$T/long.mlf" --mode lifting --segment 2 >/dev/null 2>&1
 off=$("$ML" info "$T/long.mlf" | awk '/GOPD offset/ { n++; if (n == 4) print $3 }')
 cp "$T/long.mlf" "$T/damaged.mlf"
 printf '\377' | dd of="$T/damaged.mlf" bs=1 seek=$((off + 100)) conv=notrunc 2>/dev/null
@@ -505,7 +505,7 @@ if "$ML" info "$T/basis.mlf" 2>/dev/null | grep -F "mode: basis" >/dev/null && \
    "$ML" info "$T/basis.mlf" 2>/dev/null | grep -F "latency: one segment" >/dev/null; then ok "info shows the basis mode and its latency"; else bad "info shows the basis mode and its latency" "$(errtext)"; fi
 if "$ML" info "$T/basis.mlf" --json 2>/dev/null | grep -F '"mode": "basis"' >/dev/null; then ok "info --json shows the mode"; else bad "info --json shows the mode" "$(errtext)"; fi
 expect_rc 2 "--mode basis with --lossless is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/bl.mlf" --mode basis --lossless
-expect_rc 2 "an unknown --mode is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/bl.mlf" --mode auto
+expect_rc 2 "an unknown --mode is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/bl.mlf" --mode wavelet
 expect_rc 0 "encode --mode basis --kg-error (one pass)" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/basis_kg.mlf" --mode basis --kg-error 0.5
 "$ML" encode "$T/long.pc2" --topology "$T/long.obj" -o "$T/long_basis.mlf" --mode basis --quality 60 >/dev/null 2>&1
 "$ML" decode "$T/long_basis.mlf" -o "$T/lb_full.pc2" >/dev/null 2>&1
@@ -513,6 +513,32 @@ expect_rc 0 "encode --mode basis --kg-error (one pass)" "$ML" encode "$S.pc2" --
 tail -c +$((32 + 150 * 144 * 12 + 1)) "$T/lb_full.pc2" > "$T/lb_slice.bin"
 tail -c +33 "$T/lb_range.pc2" > "$T/lb_range.bin"
 check "basis mode: --frames equals the same frames of a whole decode" cmp "$T/lb_slice.bin" "$T/lb_range.bin"
+
+# --mode auto (the default for a file): both modes encoded, the one with fewer bits
+# at equal error kept, byte for byte the stream that mode alone writes
+expect_rc 0 "encode --mode auto" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/auto.mlf" --mode auto --kg-error 0.5
+kept=$(sed -n 's/^mode auto: kept \([a-z]*\) .*/\1/p' "$T/out")
+if [ -n "$kept" ] && grep -F "lifting " "$T/out" >/dev/null && grep -F "basis " "$T/out" >/dev/null; then
+    ok "--mode auto says which mode it kept and what each measured"
+else
+    bad "--mode auto says which mode it kept and what each measured" "$(cat "$T/out")"
+fi
+"$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/auto_${kept:-none}.mlf" --mode "${kept:-none}" --kg-error 0.5 >/dev/null 2>&1
+check "--mode auto writes the kept mode's own stream" cmp "$T/auto.mlf" "$T/auto_${kept:-none}.mlf"
+if "$ML" info "$T/auto.mlf" 2>/dev/null | grep -F "mode: $kept" >/dev/null; then ok "the stream is in the mode auto kept"; else bad "the stream is in the mode auto kept" "$(errtext)"; fi
+"$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/auto_default.mlf" --kg-error 0.5 >/dev/null 2>&1
+check "--mode auto is the default for a file" cmp "$T/auto.mlf" "$T/auto_default.mlf"
+"$ML" encode "$S.pc2" --topology "$S.obj" -o - --kg-error 0.5 2>/dev/null > "$T/auto_stdout.mlf"
+check "--mode auto to standard output writes the same stream" cmp "$T/auto.mlf" "$T/auto_stdout.mlf"
+check "--mode auto leaves no temporary files" no_leftovers "$T"
+expect_rc 2 "--mode auto from standard input is a usage error" sh -c "'$ML' encode - -o '$T/auto_in.mlf' --mode auto < '$S.pc2'"
+expect_rc 2 "--mode auto with --lossless is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/al.mlf" --mode auto --lossless
+"$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/dl.mlf" --lossless >/dev/null 2>&1
+if "$ML" info "$T/dl.mlf" 2>/dev/null | grep -F "mode: lifting" >/dev/null; then
+    ok "a lossless encode is in the lifting mode"
+else
+    bad "a lossless encode is in the lifting mode" "$(errtext)"
+fi
 
 # a rate above what lossless coding takes: lossless, and a note that says so
 expect_rc 0 "encode --rate above the lossless rate" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/over.mlf" --rate 100

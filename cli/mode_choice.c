@@ -1,0 +1,89 @@
+#include "mode_choice.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+#include "cli_common.h"
+#include "metrics.h"
+#include "mlf_source.h"
+
+double mode_bpvf(uint64_t bytes, uint32_t vertices, uint32_t frames)
+{
+    return vertices && frames ? 8.0 * (double)bytes / ((double)vertices * (double)frames) : 0.0;
+}
+
+int mode_candidate_measure(mode_candidate *cand, seq_reader *input, char *err, size_t errlen)
+{
+    mlf_source *src = NULL;
+    metrics m;
+    metrics_result r;
+    float *a = NULL, *b = NULL;
+    const uint32_t V = seq_reader_vertex_count(input);
+    uint32_t frames = 0;
+    int got_a, got_b, result = -1;
+    if (mlf_source_open(cand->path, NULL, NULL, &src, err, errlen) != 0) return -1;
+    if (mlf_source_info(src)->vertex_count != V) {
+        cli_set_error(err, errlen, "%s: the %s stream has %lu vertices, the input %lu", cand->path,
+                      cand->mode_name, (unsigned long)mlf_source_info(src)->vertex_count, (unsigned long)V);
+        goto done;
+    }
+    a = malloc(3 * sizeof(float) * (size_t)V);
+    b = malloc(3 * sizeof(float) * (size_t)V);
+    if (!a || !b) {
+        cli_set_error(err, errlen, "%s: out of memory", cand->path);
+        goto done;
+    }
+    metrics_init(&m, V);
+    for (;;) {
+        got_a = seq_reader_next(input, a, err, errlen);
+        if (got_a < 0) goto done;
+        got_b = mlf_source_next(src, b, err, errlen);
+        if (got_b < 0) goto done;
+        if (got_a != got_b) {
+            cli_set_error(err, errlen, "%s: the %s stream ends %s the input (frame %lu)", cand->path,
+                          cand->mode_name, got_a ? "before" : "after", (unsigned long)frames);
+            goto done;
+        }
+        if (!got_a) break;
+        metrics_add_frame(&m, a, b);
+        frames++;
+    }
+    metrics_get(&m, &r);
+    cand->kg_error = r.kg_error_percent;
+    result = 0;
+done:
+    mlf_source_close(src);
+    free(a);
+    free(b);
+    return result;
+}
+
+double mode_score(const mode_candidate *cand)
+{
+    /* a lossless candidate (error 0) gets the score of a tiny error, not -inf,
+     * so that two of them still compare by rate */
+    const double e = cand->kg_error > 1e-9 ? cand->kg_error : 1e-9;
+    return mode_bpvf(cand->bytes, cand->vertices, cand->frames) + 3.0 * log2(e);
+}
+
+int mode_choose(const mode_candidate *cand, int n)
+{
+    int i, pick = -1;
+    for (i = 0; i < n; i++) {
+        if (!cand[i].usable) continue;
+        if (pick < 0 || mode_score(&cand[i]) < mode_score(&cand[pick])) pick = i;
+    }
+    return pick;
+}
+
+void mode_choice_print(FILE *out, const mode_candidate *cand, int n, int pick)
+{
+    int i;
+    fprintf(out, "mode auto: kept %s", cand[pick].mode_name);
+    for (i = 0; i < n; i++) {
+        if (!cand[i].usable) continue;
+        fprintf(out, "%s%s %.4f bpvf at KG %.4f%%", i == 0 ? " (" : "; ", cand[i].mode_name,
+                mode_bpvf(cand[i].bytes, cand[i].vertices, cand[i].frames), cand[i].kg_error);
+    }
+    fprintf(out, ")\n");
+}
