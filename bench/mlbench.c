@@ -1,8 +1,8 @@
 /* mlbench: one meshlift operating point measured inside the process.
  *
  *   mlbench IN [--topology OBJ] [--quality Q | --lossless | --kg-error E | --rate R]
- *              [--allocation rd|rule] [--filter n,m] [--levels N] [--segment K]
- *              [--repeat R] [--csv] [--name LABEL]
+ *              [--mode lifting|basis|auto] [--allocation rd|rule] [--filter n,m]
+ *              [--levels N] [--segment K] [--repeat R] [--csv] [--name LABEL]
  *
  * Loads the whole sequence into memory first (so file I/O is not timed), then
  * encodes into memory and decodes from memory R times each (the fastest run counts),
@@ -12,7 +12,11 @@
  * process (the physical reference), peak heap of encoder and decoder (through the
  * allocator hooks), and latency: frames pushed before the first GOP chunk was
  * written, and frames of input represented by the bytes the decoder needed before
- * it returned frame 0. */
+ * it returned frame 0.
+ *
+ * --mode auto measures both modes and reports the one `meshlift encode --mode auto`
+ * keeps (cli/mode_choice.h: fewer bits at equal KG error), with the encode time of
+ * what the CLI does for it: both encodes and a decode of each to measure it. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,6 +24,7 @@
 
 #include "meshlift.h"
 #include "metrics.h"
+#include "mode_choice.h"
 #include "seq_reader.h"
 
 typedef struct counter { size_t cur, peak; } counter;
@@ -58,8 +63,9 @@ static int sink_write(void *user, const void *data, size_t size)
         if (!(p = (unsigned char *)realloc(s->data, cap))) return 1;
         s->data = p; s->cap = cap;
     }
-    /* a chunk header is written as its own 8-byte piece: spot the first GOPD */
-    if (!s->first_gop_seen && size == 8 && memcmp((const char *)data + 4, "GOPD", 4) == 0) {
+    /* a chunk header is written as its own 8-byte piece: spot the first GOPD or BSEG */
+    if (!s->first_gop_seen && size == 8 &&
+        (memcmp((const char *)data + 4, "GOPD", 4) == 0 || memcmp((const char *)data + 4, "BSEG", 4) == 0)) {
         s->first_gop_seen = 1;
         s->frames_at_first_gop = *s->frames_pushed;
     }
@@ -91,22 +97,108 @@ static const char *filter_name(ml_filter f)
     return n[f];
 }
 
+/* One operating point, measured: the stream (in out), its error, the fastest of
+ * `repeat` encodes and decodes, and memcpy of the decoded size in between. */
+typedef struct point {
+    sink out;
+    metrics_result mr;
+    double enc_s, dec_s, copy_s;
+    counter enc_mem, dec_mem;
+    uint32_t latency_dec;
+} point;
+
+static int decode_all(const sink *out, uint32_t V, uint32_t F, float *dec, counter *mem, uint32_t *latency,
+                      int piece)
+{
+    ml_decoder_config dc;
+    ml_decoder *d;
+    size_t pos = 0, used;
+    uint32_t n = 0;
+    ml_decoder_config_default(&dc);
+    if (mem) { dc.allocator.alloc = count_alloc; dc.allocator.free = count_free; dc.allocator.user = mem; }
+    if (ml_decoder_create(&dc, &d) != ML_OK) return 0;
+    while (pos < out->size) {
+        /* in 4 KiB pieces, as a network player would */
+        size_t want = piece && out->size - pos > 4096 ? 4096 : out->size - pos;
+        ml_status s = ml_decoder_push(d, out->data + pos, want, &used);
+        if (s != ML_OK) { fprintf(stderr, "mlbench: decode: %s\n", ml_status_string(s)); ml_decoder_destroy(d); return 0; }
+        pos += used;
+        while (n < F && ml_decoder_pull_frame(d, dec + (size_t)n * V * 3, NULL) == ML_OK) {
+            if (n == 0 && latency) *latency = (uint32_t)((double)pos / (double)out->size * F + 0.999);
+            n++;
+        }
+    }
+    if (ml_decoder_finish(d) != ML_OK || n != F) {
+        fprintf(stderr, "mlbench: decode incomplete (%u of %u)\n", n, F);
+        ml_decoder_destroy(d);
+        return 0;
+    }
+    ml_decoder_destroy(d);
+    return 1;
+}
+
+static int measure(ml_encoder_config ec, const float *seq, uint32_t V, uint32_t F, const uint32_t *tri,
+                   uint32_t ntri, int repeat, float *dec, point *pt)
+{
+    uint32_t frames_pushed = 0, t;
+    metrics m;
+    int i;
+    memset(pt, 0, sizeof *pt);
+    pt->enc_s = pt->dec_s = pt->copy_s = 1e30;
+    pt->out.frames_pushed = &frames_pushed;
+    for (i = 0; i < repeat; i++) {
+        ml_encoder *e;
+        double t0;
+        pt->out.size = 0; pt->out.first_gop_seen = 0; frames_pushed = 0;
+        ec.write = sink_write; ec.write_user = &pt->out;
+        ec.allocator.alloc = count_alloc; ec.allocator.free = count_free; ec.allocator.user = &pt->enc_mem;
+        ec.frame_count = F;
+        t0 = now();
+        if (ml_encoder_create(&ec, V, tri, ntri, &e) != ML_OK) { fprintf(stderr, "mlbench: encoder create failed\n"); return 0; }
+        for (t = 0; t < F; t++) {
+            ml_status s = ml_encoder_push_frame(e, seq + (size_t)t * V * 3);
+            frames_pushed = t + 1;
+            if (s != ML_OK) { fprintf(stderr, "mlbench: encode: %s\n", ml_status_string(s)); return 0; }
+        }
+        if (ml_encoder_finish(e) != ML_OK) { fprintf(stderr, "mlbench: finish failed\n"); return 0; }
+        ml_encoder_destroy(e);
+        t0 = now() - t0;
+        if (t0 < pt->enc_s) pt->enc_s = t0;
+    }
+    pt->out.frames_pushed = NULL;
+    for (i = 0; i < repeat; i++) {
+        double t0 = now();
+        if (!decode_all(&pt->out, V, F, dec, &pt->dec_mem, i == 0 ? &pt->latency_dec : NULL, 1)) return 0;
+        t0 = now() - t0;
+        if (t0 < pt->dec_s) pt->dec_s = t0;
+    }
+    for (i = 0; i < repeat; i++) {
+        double t0 = now();
+        for (t = 0; t < F; t++) memcpy(dec + (size_t)t * V * 3, seq + (size_t)t * V * 3, (size_t)V * 3 * sizeof(float));
+        t0 = now() - t0;
+        if (t0 < pt->copy_s) pt->copy_s = t0;
+    }
+    /* the memcpy overwrote dec: decode once more for the error */
+    if (!decode_all(&pt->out, V, F, dec, NULL, NULL, 0)) return 0;
+    metrics_init(&m, V);
+    for (t = 0; t < F; t++) metrics_add_frame(&m, seq + (size_t)t * V * 3, dec + (size_t)t * V * 3);
+    metrics_get(&m, &pt->mr);
+    return 1;
+}
+
 int main(int argc, char **argv)
 {
-    const char *in = NULL, *topo = NULL, *name = "";
+    const char *in = NULL, *topo = NULL, *name = "", *mode = "lifting";
     ml_encoder_config ec;
     seq_reader *r;
     char err[512];
-    uint32_t V, F = 0, cap = 64, ntri, t, frames_pushed = 0;
+    uint32_t V, F = 0, cap = 64, ntri;
     const uint32_t *tri;
-    float *seq, *dec, *tmp;
+    float *seq, *dec;
     int i, repeat = 3, csv = 0;
-    double best_enc = 1e30, best_dec = 1e30, best_copy = 1e30;
-    counter enc_mem = { 0, 0 }, dec_mem = { 0, 0 };
-    sink out;
-    uint32_t latency_dec = 0;
-    metrics m;
-    metrics_result mr;
+    point pts[2], *pt;
+    const char *codec = "meshlift", *kept = "";
+    double enc_s;
 
     ml_encoder_config_default(&ec);
     for (i = 1; i < argc; i++) {
@@ -117,6 +209,7 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--allocation") && v) { ec.allocation = !strcmp(v, "rule") ? ML_ALLOCATION_RULE : ML_ALLOCATION_RD; i++; }
         else if (!strcmp(a, "--kg-error") && v) { ec.target = ML_TARGET_KG_ERROR; ec.target_value = atof(v); i++; }
         else if (!strcmp(a, "--rate") && v) { ec.target = ML_TARGET_RATE; ec.target_value = atof(v); i++; }
+        else if (!strcmp(a, "--mode") && v && (!strcmp(v, "lifting") || !strcmp(v, "basis") || !strcmp(v, "auto"))) { mode = v; i++; }
         else if (!strcmp(a, "--filter") && v) { if (!parse_filter(v, &ec.filter)) { fprintf(stderr, "mlbench: bad --filter %s\n", v); return 2; } i++; }
         else if (!strcmp(a, "--levels") && v) { ec.levels = (uint32_t)atoi(v); i++; }
         else if (!strcmp(a, "--segment") && v) { ec.segment_gops = (uint32_t)atoi(v); i++; }
@@ -124,7 +217,7 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--name") && v) { name = v; i++; }
         else if (!strcmp(a, "--csv")) csv = 1;
         else if (a[0] != '-' && !in) in = a;
-        else { fprintf(stderr, "usage: mlbench IN [--topology OBJ] [--quality Q|--lossless] [--filter n,m] [--levels N] [--segment K] [--repeat R] [--csv] [--name L]\n"); return 2; }
+        else { fprintf(stderr, "usage: mlbench IN [--topology OBJ] [--quality Q|--lossless|--kg-error E|--rate R] [--mode lifting|basis|auto] [--filter n,m] [--levels N] [--segment K] [--repeat R] [--csv] [--name L]\n"); return 2; }
     }
     if (!in) { fprintf(stderr, "mlbench: no input\n"); return 2; }
     if (repeat < 1) repeat = 1;
@@ -142,106 +235,64 @@ int main(int argc, char **argv)
         F++;
     }
     dec = (float *)malloc((size_t)F * V * 3 * sizeof(float) + 1);
-    tmp = (float *)malloc((size_t)V * 3 * sizeof(float));
+    if (!dec) { fprintf(stderr, "mlbench: out of memory\n"); return 1; }
 
-    memset(&out, 0, sizeof(out));
-    out.frames_pushed = &frames_pushed;
-    for (i = 0; i < repeat; i++) {
-        ml_encoder *e;
-        double t0;
-        out.size = 0; out.first_gop_seen = 0; frames_pushed = 0;
-        ec.write = sink_write; ec.write_user = &out;
-        ec.allocator.alloc = count_alloc; ec.allocator.free = count_free; ec.allocator.user = &enc_mem;
-        ec.frame_count = F;
-        t0 = now();
-        if (ml_encoder_create(&ec, V, tri, ntri, &e) != ML_OK) { fprintf(stderr, "mlbench: encoder create failed\n"); return 1; }
-        for (t = 0; t < F; t++) {
-            ml_status s = ml_encoder_push_frame(e, seq + (size_t)t * V * 3);
-            frames_pushed = t + 1;
-            if (s != ML_OK) { fprintf(stderr, "mlbench: encode: %s\n", ml_status_string(s)); return 1; }
+    if (!strcmp(mode, "auto")) {
+        /* both modes; the CLI's choice, at the cost of both encodes and a decode each */
+        mode_candidate cand[2];
+        int pick;
+        ec.mode = ML_MODE_LIFTING;
+        if (!measure(ec, seq, V, F, tri, ntri, repeat, dec, &pts[0])) return 1;
+        ec.mode = ML_MODE_BASIS;
+        if (!measure(ec, seq, V, F, tri, ntri, repeat, dec, &pts[1])) return 1;
+        for (i = 0; i < 2; i++) {
+            memset(&cand[i], 0, sizeof cand[i]);
+            cand[i].mode_name = i ? "basis" : "lifting";
+            cand[i].usable = 1;
+            cand[i].bytes = pts[i].out.size;
+            cand[i].frames = F;
+            cand[i].vertices = V;
+            cand[i].kg_error = pts[i].mr.kg_error_percent;
         }
-        if (ml_encoder_finish(e) != ML_OK) { fprintf(stderr, "mlbench: finish failed\n"); return 1; }
-        ml_encoder_destroy(e);
-        t0 = now() - t0;
-        if (t0 < best_enc) best_enc = t0;
+        pick = mode_choose(cand, 2);
+        pt = &pts[pick];
+        kept = pick ? " kept=basis" : " kept=lifting";
+        codec = "meshlift-auto";
+        enc_s = pts[0].enc_s + pts[1].enc_s + pts[0].dec_s + pts[1].dec_s;
+        ec.mode = pick ? ML_MODE_BASIS : ML_MODE_LIFTING;
+    } else {
+        ec.mode = !strcmp(mode, "basis") ? ML_MODE_BASIS : ML_MODE_LIFTING;
+        if (ec.mode == ML_MODE_BASIS) codec = "meshlift-basis";
+        if (!measure(ec, seq, V, F, tri, ntri, repeat, dec, &pts[0])) return 1;
+        pt = &pts[0];
+        enc_s = pt->enc_s;
     }
-    for (i = 0; i < repeat; i++) {
-        ml_decoder_config dc;
-        ml_decoder *d;
-        size_t pos = 0, used;
-        uint32_t n = 0;
-        double t0;
-        ml_decoder_config_default(&dc);
-        dc.allocator.alloc = count_alloc; dc.allocator.free = count_free; dc.allocator.user = &dec_mem;
-        t0 = now();
-        if (ml_decoder_create(&dc, &d) != ML_OK) return 1;
-        while (pos < out.size) {
-            /* feed in 4 KiB pieces, as a network player would */
-            size_t want = out.size - pos < 4096 ? out.size - pos : 4096;
-            ml_status s = ml_decoder_push(d, out.data + pos, want, &used);
-            if (s != ML_OK) { fprintf(stderr, "mlbench: decode: %s\n", ml_status_string(s)); return 1; }
-            pos += used;
-            while (ml_decoder_pull_frame(d, dec + (size_t)n * V * 3, NULL) == ML_OK) {
-                if (n == 0 && i == 0) latency_dec = (uint32_t)((double)pos / (double)out.size * F + 0.999);
-                n++;
-            }
-        }
-        if (ml_decoder_finish(d) != ML_OK || n != F) { fprintf(stderr, "mlbench: decode incomplete (%u of %u)\n", n, F); return 1; }
-        ml_decoder_destroy(d);
-        t0 = now() - t0;
-        if (t0 < best_dec) best_dec = t0;
-    }
-    for (i = 0; i < repeat; i++) {
-        double t0 = now();
-        for (t = 0; t < F; t++) memcpy(dec + (size_t)t * V * 3, seq + (size_t)t * V * 3, (size_t)V * 3 * sizeof(float));
-        t0 = now() - t0;
-        if (t0 < best_copy) best_copy = t0;
-    }
-    /* the memcpy overwrote dec: decode once more for the error */
     {
-        ml_decoder_config dc;
-        ml_decoder *d;
-        size_t pos = 0, used;
-        uint32_t n = 0;
-        ml_decoder_config_default(&dc);
-        ml_decoder_create(&dc, &d);
-        while (pos < out.size) {
-            ml_decoder_push(d, out.data + pos, out.size - pos, &used);
-            pos += used;
-            while (ml_decoder_pull_frame(d, tmp, NULL) == ML_OK) {
-                memcpy(dec + (size_t)n * V * 3, tmp, (size_t)V * 3 * sizeof(float));
-                n++;
-            }
-        }
-        ml_decoder_destroy(d);
-    }
-    metrics_init(&m, V);
-    for (t = 0; t < F; t++) metrics_add_frame(&m, seq + (size_t)t * V * 3, dec + (size_t)t * V * 3);
-    metrics_get(&m, &mr);
-    {
-        double vf = (double)V * F, bpvf = 8.0 * (double)out.size / vf;
+        double vf = (double)V * F, bpvf = 8.0 * (double)pt->out.size / vf;
         if (csv)
-            printf("%s,meshlift,filter=%s levels=%u segment=%u %s,%zu,%.4f,%.5f,%.4e,%.4e,%.4f,%.4f,%.1f,%.1f,%.1f,%zu,%zu,%u,%u\n",
-                   name, filter_name(ec.filter), ec.levels, ec.segment_gops,
-                   ec.lossless ? "lossless" : "", out.size, bpvf, mr.kg_error_percent, mr.rmse_over_diag,
-                   mr.max_error_over_diag, best_enc, best_dec, vf / best_enc / 1e6, vf / best_dec / 1e6,
-                   vf / best_copy / 1e6, enc_mem.peak, dec_mem.peak, out.frames_at_first_gop, latency_dec);
+            printf("%s,%s,filter=%s levels=%u segment=%u mode=%s%s %s,%zu,%.4f,%.5f,%.4e,%.4e,%.4f,%.4f,%.1f,%.1f,%.1f,%zu,%zu,%u,%u\n",
+                   name, codec, filter_name(ec.filter), ec.levels, ec.segment_gops, mode, kept,
+                   ec.lossless ? "lossless" : "", pt->out.size, bpvf, pt->mr.kg_error_percent, pt->mr.rmse_over_diag,
+                   pt->mr.max_error_over_diag, enc_s, pt->dec_s, vf / enc_s / 1e6, vf / pt->dec_s / 1e6,
+                   vf / pt->copy_s / 1e6, pt->enc_mem.peak, pt->dec_mem.peak, pt->out.frames_at_first_gop, pt->latency_dec);
         else {
             printf("input %s: %u vertices, %u frames\n", in, V, F);
-            printf("settings: filter [%s], levels %u, segment %u GOPs, %s\n", filter_name(ec.filter), ec.levels,
-                   ec.segment_gops, ec.lossless ? "lossless" : "lossy");
+            printf("settings: mode %s%s, filter [%s], levels %u, segment %u GOPs, %s\n", mode, kept,
+                   filter_name(ec.filter), ec.levels, ec.segment_gops, ec.lossless ? "lossless" : "lossy");
             if (!ec.lossless) printf("quality: %g\n", ec.quality);
-            printf("bytes: %zu\nbpvf: %.4f\nKG error: %.5f %%\nRMSE/diag: %.4e\nmax/diag: %.4e\n", out.size, bpvf,
-                   mr.kg_error_percent, mr.rmse_over_diag, mr.max_error_over_diag);
-            printf("encode: %.4f s, %.2f M vertex-frames/s\n", best_enc, vf / best_enc / 1e6);
-            printf("decode: %.4f s, %.2f M vertex-frames/s\n", best_dec, vf / best_dec / 1e6);
-            printf("memcpy of decoded size: %.2f M vertex-frames/s (decode is %.1fx slower)\n", vf / best_copy / 1e6, best_dec / best_copy);
-            printf("peak heap: encoder %zu bytes, decoder %zu bytes\n", enc_mem.peak, dec_mem.peak);
-            printf("latency: encoder emitted its first GOP after %u frames; decoder returned frame 0 after %u frames of input\n",
-                   out.frames_at_first_gop, latency_dec);
+            printf("bytes: %zu\nbpvf: %.4f\nKG error: %.5f %%\nRMSE/diag: %.4e\nmax/diag: %.4e\n", pt->out.size, bpvf,
+                   pt->mr.kg_error_percent, pt->mr.rmse_over_diag, pt->mr.max_error_over_diag);
+            printf("encode: %.4f s, %.2f M vertex-frames/s\n", enc_s, vf / enc_s / 1e6);
+            printf("decode: %.4f s, %.2f M vertex-frames/s\n", pt->dec_s, vf / pt->dec_s / 1e6);
+            printf("memcpy of decoded size: %.2f M vertex-frames/s (decode is %.1fx slower)\n", vf / pt->copy_s / 1e6,
+                   pt->dec_s / pt->copy_s);
+            printf("peak heap: encoder %zu bytes, decoder %zu bytes\n", pt->enc_mem.peak, pt->dec_mem.peak);
+            printf("latency: encoder emitted its first segment chunk after %u frames; decoder returned frame 0 after %u frames of input\n",
+                   pt->out.frames_at_first_gop, pt->latency_dec);
         }
     }
     seq_reader_close(r);
-    free(seq); free(dec); free(tmp); free(out.data);
+    free(seq); free(dec); free(pts[0].out.data);
+    if (!strcmp(mode, "auto")) free(pts[1].out.data);
     return 0;
 }

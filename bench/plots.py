@@ -9,7 +9,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import rd  # noqa: E402
 
 STYLE = {
-    "meshlift": dict(color="black", lw=2.6, marker="o", ms=5, zorder=10),
+    "meshlift-auto": dict(color="black", lw=2.6, marker="o", ms=5, zorder=11),
+    "meshlift": dict(color="gray", lw=1.8, marker="o", ms=4, zorder=10),
+    "meshlift-basis": dict(color="tab:orange", lw=1.4, marker="*", ms=5, ls="--", zorder=9),
     "draco-cl10": dict(color="tab:red", marker="s"),
     "draco-cl7": dict(color="tab:red", marker="s", ls="--", mfc="none"),
     "meshopt-frame": dict(color="tab:blue", marker="^", ls=":"),

@@ -64,7 +64,7 @@ ml() { # NAME IN TOPO Q|lossless ARGS...
   n=$1; in=$2; topo=$3; q=$4; shift 4
   if [ "$q" = lossless ]; then qa=--lossless; qs=""; else qa="--quality $q"; qs=" q=$q"; fi
   "$B/bench/mlbench" "$in" ${topo:+--topology "$topo"} $qa --csv --name "$n" "$@" |
-    sed -E "s/^([^,]*),meshlift,([^,]*),([^,]*[^ ]) *,/\1,meshlift,\"\2,\3$qs\",/"
+    sed -E "s/^([^,]*),(meshlift[-a-z]*),([^,]*),([^,]*[^ ]) *,/\1,\2,\"\3,\4$qs\",/"
 }
 
 SEQS=""
@@ -83,6 +83,14 @@ while IFS='|' read -r name in topo; do
   done
   progress "$name: meshlift lossless"
   ml "$name" "$in" "$topo" lossless --repeat $REPEAT < /dev/null >> "$raw"
+  # the basis mode, and --mode auto (the CLI's default for files: both modes, the one
+  # with fewer bits at equal error kept); quality 2 reaches KG 1% where the basis
+  # mode is that efficient
+  for m in basis auto; do
+    progress "$name: meshlift --mode $m, quality 2 $QUALITIES"
+    r=$REPEAT; [ $m = auto ] && r=1   # auto repeats what the basis and lifting rows time
+    for q in 2 $QUALITIES; do ml "$name" "$in" "$topo" $q --mode $m --repeat $r < /dev/null >> "$raw"; done
+  done
   for p in draco meshopt delta pca; do
     progress "$name: peer $p"
     "$B/bench/peers/${p}_peer" "$in" ${topo:+--topology "$topo"} --name "$name" --repeat $REPEAT $QUICK < /dev/null >> "$raw" \

@@ -26,7 +26,9 @@ TARGETS = (1.0, 0.3, 0.1)
 
 # Curves shown, in table order: key -> (label, all bytes counted?)
 CURVES = [
-    ("meshlift", "meshlift [4,2], 4 levels (all bytes)", True),
+    ("meshlift-auto", "meshlift --mode auto, the CLI's default for files (all bytes)", True),
+    ("meshlift", "meshlift --mode lifting [4,2], 4 levels (all bytes)", True),
+    ("meshlift-basis", "meshlift --mode basis (all bytes)", True),
     ("draco-cl10", "Draco per frame, cl 10 = speed 0 (all bytes)", True),
     ("draco-cl7", "Draco per frame, cl 7 = speed 3 (all bytes)", True),
     ("meshopt-frame", "meshoptimizer per frame (all bytes)", True),
@@ -105,6 +107,8 @@ def curve_key(r):
         if p.get("lossless"):
             return None
         return "meshlift" if p.get("filter") == "4,2" and p.get("levels") == "4" else None
+    if c in ("meshlift-basis", "meshlift-auto"):
+        return None if p.get("lossless") else c
     if c == "draco":
         return "draco-cl" + p.get("cl", "?")
     return c
@@ -153,7 +157,7 @@ def best_peer(curves, target):
     values over bounds."""
     best = None
     for k, rows in curves.items():
-        if k == "meshlift" or k not in FULL:
+        if k.startswith("meshlift") or k not in FULL:
             continue
         v = rd.rate_at(rd.envelope(rows), target)
         if v[0] is None:
@@ -228,18 +232,20 @@ def section_rates(md, seqs, data):
         md.append("| %s | %s |" % (label, " | ".join(cells)))
     md.append("")
     md.append("### meshlift against the best peer (all bytes counted on both sides)\n")
-    md.append("| sequence | KG | meshlift bpvf | best peer | its bpvf | meshlift / best peer |")
-    md.append("|---|---|---|---|---|---|")
+    md.append("| sequence | KG | best peer | its bpvf | meshlift --mode auto | / best peer | --mode lifting | / best peer |")
+    md.append("|---|---|---|---|---|---|---|---|")
     for s in seqs:
         cur = data[s]["curves"]
         if "meshlift" not in cur:
             continue
-        env = rd.envelope(cur["meshlift"])
+        envs = [rd.envelope(cur[k]) if k in cur else None for k in ("meshlift-auto", "meshlift")]
         for t in TARGETS:
-            ml = rd.rate_at(env, t)
             pv, pk = best_peer(cur, t)
-            md.append("| %s | %g%% | %s | %s | %s | %s |" % (s, t, fmt_rate(ml), LABEL.get(pk, "–"), fmt_rate(pv),
-                                                          ratio_text(ml, pv)))
+            cells = []
+            for env in envs:
+                ml = rd.rate_at(env, t) if env else (None, 0)
+                cells += [fmt_rate(ml), ratio_text(ml, pv)]
+            md.append("| %s | %g%% | %s | %s | %s |" % (s, t, LABEL.get(pk, "–"), fmt_rate(pv), " | ".join(cells)))
     md.append("")
     md.append("Below 1 meshlift needs fewer bits than every peer that counts all its bytes. "
               "The PCA coders are compared with their connectivity added (the triangle list delta-coded "
@@ -311,19 +317,20 @@ def section_speed(md, seqs, data):
             d, e, rel, lo, hi = speed_stats(cur[key])
             md.append("| %s | %s | %.1f | %.4f (%.4f–%.4f) | %.2f |" % (s, label, d, rel, lo, hi, e))
     md.append("")
-    md.append("| sequence | memcpy Mvf/s (median over all rows) | meshlift decode / memcpy | vs meshopt per frame | vs meshopt deltas + zstd | vs Draco |")
-    md.append("|---|---|---|---|---|---|")
+    md.append("| sequence | mode | memcpy Mvf/s (median over all rows) | meshlift decode / memcpy | vs meshopt per frame | vs meshopt deltas + zstd | vs Draco |")
+    md.append("|---|---|---|---|---|---|---|")
     for s in seqs:
         cur = data[s]["curves"]
         allrows = [r for rows in cur.values() for r in rows]
         mem = statistics.median([r["memcpy_mvfps"] for r in allrows]) if allrows else float("nan")
-        if "meshlift" not in cur:
-            continue
-        ml = speed_stats(cur["meshlift"])[2]
-        cells = []
-        for k in ("meshopt-frame", "meshopt-delta+zstd", "draco-cl10"):
-            cells.append("%.3f" % (ml / speed_stats(cur[k])[2]) if k in cur else "–")
-        md.append("| %s | %.0f | %.4f | %s |" % (s, mem, ml, " | ".join(cells)))
+        for key, mode in (("meshlift", "lifting"), ("meshlift-basis", "basis")):
+            if key not in cur:
+                continue
+            ml = speed_stats(cur[key])[2]
+            cells = []
+            for k in ("meshopt-frame", "meshopt-delta+zstd", "draco-cl10"):
+                cells.append("%.3f" % (ml / speed_stats(cur[k])[2]) if k in cur else "–")
+            md.append("| %s | %s | %.0f | %.4f | %s |" % (s, mode, mem, ml, " | ".join(cells)))
     md.append("")
 
 
