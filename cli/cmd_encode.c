@@ -180,9 +180,6 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
     if (config->mode == ML_MODE_BASIS) {
         if (a->lossless)
             return cli_usage_error(command_name, "--lossless is for --mode lifting: the basis mode is lossy");
-        if (a->two_pass)
-            return cli_usage_error(command_name, "--two-pass is for --mode lifting: the basis mode "
-                                   "buffers each segment and meets a target on it in one pass");
         if (a->allocation && strcmp(a->allocation, "rd") != 0)
             return cli_usage_error(command_name, "--allocation rule is for --mode lifting");
     }
@@ -427,13 +424,27 @@ static int analysis_pass(const encode_args *a, ml_encoder_config *config, char *
     }
     progress_end(&prog);
     if (got < 0) goto done;
-    if ((status = ml_encoder_finish(encoder)) != ML_OK ||
-        (status = ml_encoder_analysis_plan(encoder, config->target, config->target_value, &plan)) != ML_OK) {
+    if ((status = ml_encoder_finish(encoder)) != ML_OK) {
         cli_set_error(err, errlen, "%s: analysis failed: %s", cli_display_name(a->input), ml_status_string(status));
         goto done;
     }
-    config->target = ML_TARGET_PLAN;
-    config->plan = &plan;
+    if (config->mode == ML_MODE_BASIS) {
+        /* one slope for every segment (the basis mode's totals are smooth in it) */
+        double lambda;
+        if ((status = ml_encoder_analysis_lambda(encoder, config->target, config->target_value, &lambda)) != ML_OK) {
+            cli_set_error(err, errlen, "%s: analysis failed: %s", cli_display_name(a->input), ml_status_string(status));
+            goto done;
+        }
+        config->target = ML_TARGET_LAMBDA;
+        config->target_value = lambda;
+    } else {
+        if ((status = ml_encoder_analysis_plan(encoder, config->target, config->target_value, &plan)) != ML_OK) {
+            cli_set_error(err, errlen, "%s: analysis failed: %s", cli_display_name(a->input), ml_status_string(status));
+            goto done;
+        }
+        config->target = ML_TARGET_PLAN;
+        config->plan = &plan;
+    }
     result = 0;
 done:
     ml_encoder_destroy(encoder);
@@ -458,7 +469,7 @@ static int encode_into(const encode_args *a, ml_encoder_config *config, file_sin
     float lo[3], hi[3];
     progress prog;
 
-    if (a->two_pass && config->mode == ML_MODE_LIFTING && analysis_pass(a, config, err, errlen) != 0)
+    if (a->two_pass && analysis_pass(a, config, err, errlen) != 0)
         goto done;
     if (open_input(a, config, &reader, err, errlen) != 0)
         goto done;
@@ -799,7 +810,7 @@ int cmd_encode(int argc, char **argv)
      * as GOPs arrive, up to 5% more bits). A rate target streams by default: per GOP on
      * the real coded size it lands within 1%, two passes within 3%. Standard input
      * can only stream. */
-    if ((a.kg_error || a.rmse) && !a.one_pass && strcmp(a.input, "-") != 0 && config.mode == ML_MODE_LIFTING)
+    if ((a.kg_error || a.rmse) && !a.one_pass && strcmp(a.input, "-") != 0)
         a.two_pass = 1;
     /* --mode auto, the default for a file (not standard input) when the basis
      * mode can code it at all: lossy, rate-distortion allocation */

@@ -507,6 +507,9 @@ if "$ML" info "$T/basis.mlf" --json 2>/dev/null | grep -F '"mode": "basis"' >/de
 expect_rc 2 "--mode basis with --lossless is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/bl.mlf" --mode basis --lossless
 expect_rc 2 "an unknown --mode is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/bl.mlf" --mode wavelet
 expect_rc 0 "encode --mode basis --kg-error (one pass)" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/basis_kg.mlf" --mode basis --kg-error 0.5
+expect_rc 0 "encode --mode basis --kg-error --two-pass" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/basis_kg2.mlf" --mode basis --kg-error 0.5 --two-pass
+"$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/basis_kg3.mlf" --mode basis --kg-error 0.5 >/dev/null 2>&1
+check "--kg-error in the basis mode takes two passes by default on a file" cmp "$T/basis_kg2.mlf" "$T/basis_kg3.mlf"
 "$ML" encode "$T/long.pc2" --topology "$T/long.obj" -o "$T/long_basis.mlf" --mode basis --quality 60 >/dev/null 2>&1
 "$ML" decode "$T/long_basis.mlf" -o "$T/lb_full.pc2" >/dev/null 2>&1
 "$ML" decode "$T/long_basis.mlf" -o "$T/lb_range.pc2" --frames 150: >/dev/null 2>&1

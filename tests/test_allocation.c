@@ -2,7 +2,8 @@
  * injected into one band of the integer transform, energy of the reconstruction
  * error); the Lagrangian search meets distortion and rate targets on its curves;
  * and the encoder's targets land where asked on a generated animation: --rate
- * within 2%, KG error and RMSE within 5%, streaming and two-pass. */
+ * within 2%, KG error and RMSE within 5%, streaming and two-pass; in the basis mode
+ * too, whose two passes take one slope for every segment. */
 #include <math.h>
 #include <stdio.h>
 #include "testutil.h"
@@ -154,10 +155,86 @@ static void test_targets(void)
     anim_free(&a);
 }
 
+/* The analysis pass of the basis mode gives one lambda for a clip of three
+ * segments whose motion gets livelier from one to the next; the second pass at it
+ * meets KG and rate targets, and spends no more bits than one pass (each segment
+ * held to its own share of the error). */
+static void test_basis_two_pass(void)
+{
+    anim a;
+    const double kg_target = 0.5, rate_target = 1.0;
+    float *dec;
+    uint32_t n, t, v;
+    anim_make(&a, 24, 20, 600, 0.08);
+    /* livelier after frame 200 and again after 400: a wobble that grows */
+    for (t = 200; t < a.T; t++)
+        for (v = 0; v < a.V; v++)
+            a.xyz[((size_t)t * a.V + v) * 3 + 2] += (float)((t >= 400 ? 0.04 : 0.015) * sin(0.9 * t + 0.37 * v));
+    dec = (float *)malloc((size_t)a.T * a.V * 3 * sizeof(float));
+    {
+        ml_encoder_config c, an;
+        ml_encoder *e;
+        ml_rd_plan plan;
+        mem_out one = { 0, 0, 0 }, two = { 0, 0, 0 };
+        double lambda = 0.0, kg_one, kg_two;
+        ml_encoder_config_default(&c);
+        c.mode = ML_MODE_BASIS;
+        c.target = ML_TARGET_KG_ERROR; c.target_value = kg_target; c.frame_count = a.T;
+        an = c;
+        an.analysis_only = 1;
+        CHECK(ml_encoder_create(&an, a.V, a.tri, a.ntri, &e) == ML_OK);
+        for (t = 0; t < a.T; t++) CHECK(ml_encoder_push_frame(e, a.xyz + (size_t)t * a.V * 3) == ML_OK);
+        CHECK(ml_encoder_finish(e) == ML_OK);
+        CHECK(ml_encoder_analysis_lambda(e, ML_TARGET_KG_ERROR, kg_target, &lambda) == ML_OK && lambda > 0);
+        /* the plan's two bracketing slopes are the lifting mode's tool */
+        CHECK(ml_encoder_analysis_plan(e, ML_TARGET_KG_ERROR, kg_target, &plan) == ML_ERR_INVALID_ARGUMENT);
+        ml_encoder_destroy(e);
+        CHECK(encode_anim(&a, c, &one) == ML_OK);
+        CHECK(decode_buf(one.data, one.size, 0, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
+        kg_one = kg_error(&a, dec);
+        c.target = ML_TARGET_LAMBDA; c.target_value = lambda;
+        CHECK(encode_anim(&a, c, &two) == ML_OK);
+        CHECK(decode_buf(two.data, two.size, 0, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
+        kg_two = kg_error(&a, dec);
+        CHECK_MSG(fabs(kg_two - kg_target) <= 0.05 * kg_target, "basis two-pass KG %g: got %.4f", kg_target, kg_two);
+        CHECK_MSG(fabs(kg_one - kg_target) <= 0.05 * kg_target, "basis one-pass KG %g: got %.4f", kg_target, kg_one);
+        CHECK_MSG(two.size <= one.size, "basis two-pass %zu bytes, one pass %zu", two.size, one.size);
+        printf("basis mode, KG %g%%: one pass %zu bytes at %.4f%%, two passes %zu bytes at %.4f%%\n", kg_target,
+               one.size, kg_one, two.size, kg_two);
+        free(one.data);
+        free(two.data);
+    }
+    {
+        ml_encoder_config c, an;
+        ml_encoder *e;
+        mem_out m = { 0, 0, 0 };
+        double lambda = 0.0, bpvf;
+        ml_encoder_config_default(&c);
+        c.mode = ML_MODE_BASIS;
+        c.frame_count = a.T;
+        an = c;
+        an.analysis_only = 1;
+        an.target = ML_TARGET_RATE; an.target_value = rate_target;
+        CHECK(ml_encoder_create(&an, a.V, a.tri, a.ntri, &e) == ML_OK);
+        for (t = 0; t < a.T; t++) CHECK(ml_encoder_push_frame(e, a.xyz + (size_t)t * a.V * 3) == ML_OK);
+        CHECK(ml_encoder_finish(e) == ML_OK);
+        CHECK(ml_encoder_analysis_lambda(e, ML_TARGET_RATE, rate_target, &lambda) == ML_OK && lambda > 0);
+        ml_encoder_destroy(e);
+        c.target = ML_TARGET_LAMBDA; c.target_value = lambda;
+        CHECK(encode_anim(&a, c, &m) == ML_OK);
+        bpvf = 8.0 * m.size / ((double)a.V * a.T);
+        CHECK_MSG(fabs(bpvf - rate_target) <= 0.03 * rate_target, "basis two-pass rate %g: got %.4f", rate_target, bpvf);
+        free(m.data);
+    }
+    free(dec);
+    anim_free(&a);
+}
+
 int main(void)
 {
     test_weights();
     test_search();
     test_targets();
+    test_basis_two_pass();
     TEST_MAIN_END("test_allocation");
 }

@@ -138,9 +138,11 @@ typedef enum ml_mode {
                              * motion; latency one segment (up to 256 frames, the whole
                              * clip when shorter, near-equal parts when frame_count is
                              * known and longer). Lossy only; targets quality, lambda,
-                             * KG error, RMSE and rate (one pass: each segment is coded
-                             * once it is complete); no analysis_only, plan, lossless or
-                             * fixed allocations */
+                             * KG error, RMSE and rate (one pass: each segment meets its
+                             * share once it is complete; two passes: analysis_only, then
+                             * ML_TARGET_LAMBDA from ml_encoder_analysis_lambda, one
+                             * slope for every segment); no plan, lossless or fixed
+                             * allocations */
 } ml_mode;
 
 /* Receives encoded bytes. Return 0 on success, nonzero to abort encoding (the
@@ -246,7 +248,9 @@ ml_status ml_encoder_analysis_lambda(const ml_encoder *encoder, ml_target target
 
 /* As ml_encoder_analysis_lambda, but the plan that meets the target closely even
  * where the sequence's totals move in coarse steps with lambda (short or very
- * low-rate sequences): give it to the second pass as ML_TARGET_PLAN. */
+ * low-rate sequences): give it to the second pass as ML_TARGET_PLAN. The lifting
+ * mode only (ML_ERR_INVALID_ARGUMENT in the basis mode, whose totals are smooth:
+ * ml_encoder_analysis_lambda interpolates them). */
 ml_status ml_encoder_analysis_plan(const ml_encoder *encoder, ml_target target, double value,
                                    ml_rd_plan *plan);
 

@@ -168,9 +168,11 @@ static int config_valid(const ml_encoder_config *c)
     /* the GOP index of a segment's last GOP must fit the format's u32 */
     if (c->segment_gops > ML_MAX_SEGMENT_GOPS) return 0;
     if ((int)c->mode < 0 || (int)c->mode > ML_MODE_BASIS) return 0;
-    /* the basis mode: lossy, the Lagrangian allocation, one pass */
+    /* the basis mode: lossy, the Lagrangian allocation; two passes through an
+     * analysis and ML_TARGET_LAMBDA (no plan: one slope meets a target closely, the
+     * segments' totals are smooth in lambda) */
     if (c->mode == ML_MODE_BASIS &&
-        (c->lossless || c->allocation != ML_ALLOCATION_RD || c->target == ML_TARGET_PLAN || c->analysis_only))
+        (c->lossless || c->allocation != ML_ALLOCATION_RD || c->target == ML_TARGET_PLAN))
         return 0;
     return 1;
 }
@@ -992,6 +994,24 @@ static ml_status write_bseg(ml_encoder *e)
     ml_status s;
     if ((s = ml_bseg_analyse(&e->allocator, e->bseg_frames, e->vertex_count, S, &e->adj, e->cost_table, &an)) != ML_OK)
         return s;
+    if (e->config.analysis_only) {
+        /* the first of two passes: the segment's modelled totals at every grid lambda */
+        uint32_t l;
+        for (l = 0; l < ML_ANALYSIS_LAMBDAS; l++) {
+            double D, R;
+            ml_bseg_model(an, pow(2.0, ML_ANALYSIS_LOG2(l)), &D, &R, NULL);
+            e->analysis_wsse[l] += D;
+            e->analysis_bits[l] += R;
+        }
+        ml_bseg_enc_free(an);
+        e->analysis_overhead_bits += 8.0 * ML_CHUNK_OVERHEAD;
+        e->analysis_deviation += e->bseg_deviation;
+        e->gops_total++;
+        e->frames_coded += S;
+        e->bseg_fill = 0;
+        e->bseg_deviation = 0.0;
+        return ML_OK;
+    }
     lambda = bseg_lambda(e, an, S, first);
     e->chunk.size = 0;
     s = ml_bseg_encode(an, lambda, e->gops_total, first, &e->chunk);
@@ -1148,6 +1168,21 @@ static double grid_pick(const double *f, double want)
     return ML_ANALYSIS_LOG2(pick);
 }
 
+/* As grid_pick, for totals that are smooth in lambda (the basis mode's: many
+ * vectors, each kept or dropped and its step chosen along the slope): log2 lambda
+ * interpolated linearly in log f between the grid points that bracket `want`. */
+static double grid_interpolate(const double *f, double want)
+{
+    int l;
+    if (!(want > 0.0)) return grid_pick(f, want);
+    for (l = 0; l + 1 < ML_ANALYSIS_LAMBDAS; l++) {
+        const double a = f[l], b = f[l + 1];
+        if (a > 0.0 && b > 0.0 && a != b && ((a <= want && want <= b) || (b <= want && want <= a)))
+            return ML_ANALYSIS_LOG2(l) + 0.125 * log(want / a) / log(b / a);
+    }
+    return grid_pick(f, want);
+}
+
 ml_status ml_encoder_analysis_lambda(const ml_encoder *e, ml_target target, double value, double *lambda)
 {
     double log2_lambda, coords;
@@ -1157,12 +1192,14 @@ ml_status ml_encoder_analysis_lambda(const ml_encoder *e, ml_target target, doub
     if (!(value > 0.0)) return ML_ERR_INVALID_ARGUMENT;
     if (target == ML_TARGET_RATE) {
         double want = value * (double)e->vertex_count * e->frames_total - e->fixed_bits - e->analysis_overhead_bits;
-        log2_lambda = grid_pick(e->analysis_bits, want / analysis_rho(e));
+        log2_lambda = e->config.mode == ML_MODE_BASIS ? grid_interpolate(e->analysis_bits, want)
+                                                      : grid_pick(e->analysis_bits, want / analysis_rho(e));
     } else if (target == ML_TARGET_KG_ERROR || target == ML_TARGET_RMSE) {
         double allowed;
         if (target == ML_TARGET_KG_ERROR) allowed = (value / 100.0) * (value / 100.0) * e->analysis_deviation;
         else allowed = (value * e->diagonal_grid) * (value * e->diagonal_grid) * coords;
-        log2_lambda = grid_pick(e->analysis_wsse, (allowed - coords / 12.0) / analysis_beta(e));
+        log2_lambda = e->config.mode == ML_MODE_BASIS ? grid_interpolate(e->analysis_wsse, allowed - coords / 12.0)
+                                                      : grid_pick(e->analysis_wsse, (allowed - coords / 12.0) / analysis_beta(e));
     } else {
         return ML_ERR_INVALID_ARGUMENT;
     }
@@ -1177,6 +1214,7 @@ ml_status ml_encoder_analysis_plan(const ml_encoder *e, ml_target target, double
     int l, lo = -1, hi = -1;
     if (!e || !plan) return ML_ERR_INVALID_ARGUMENT;
     if (!e->config.analysis_only || !e->finished) return ML_ERR_STATE;
+    if (e->config.mode == ML_MODE_BASIS) return ML_ERR_INVALID_ARGUMENT;  /* ml_encoder_analysis_lambda */
     if (!(value > 0.0)) return ML_ERR_INVALID_ARGUMENT;
     coords = 3.0 * (double)e->vertex_count * e->frames_total;
     if (target == ML_TARGET_RATE) {
