@@ -15,7 +15,8 @@ for f in peer_common quant compress tri_code delta_layout varint jacobi pca pca_
   gcc $CFLAGS -c "bench/peers/$f.c" -o "$O/$f.o"
 done
 g++ $CXXFLAGS -c bench/peers/draco_peer.cpp -o "$O/draco_peer.o"
-LIBS="$B/libmeshlift.a -lz -lm"
+# the CLI objects include the glTF reader (C++ on Debian's tinygltf)
+LIBS="$B/libmeshlift.a -lz -lm -ltinygltf -lstdc++"
 gcc -o "$O/delta_peer" "$O/delta_peer.o" "$O/peer_common.o" "$O/quant.o" "$O/compress.o" "$O/tri_code.o" \
     "$O/delta_layout.o" $CLI_OBJ $LIBS -lzstd -llzma
 # meshoptimizer is C++ inside: link with g++
