@@ -809,9 +809,12 @@ def parse_gopd_header(payload, off, head, expected_index):
     if g.gop_index != expected_index:
         raise StreamError(off, "5", "gop_index %d, expected %d (0 for the first GOPD, "
                           "+1 for each next one)" % (g.gop_index, expected_index))
-    if g.flags & 0xFE:
-        raise StreamError(off + 4, "5", "GOPD flags bits 1..7 must be 0 (flags 0x%02X)" % g.flags)
+    allowed = 0x0F if head.format_version >= 3 else 0x01
+    if g.flags & ~allowed & 0xFF:
+        raise StreamError(off + 4, "5", "GOPD flags bits %s must be 0 (flags 0x%02X)"
+                          % ("4..7" if head.format_version >= 3 else "1..7", g.flags))
     g.last = bool(g.flags & 1)
+    g.temporal = [bool(g.flags & (2 << a)) for a in range(3)]   # version 3: LF modes
     if g.reserved != 0:
         raise StreamError(off + 5, "5", "GOPD reserved byte must be 0 (is %d)" % g.reserved)
     if not 1 <= g.n <= head.G:
@@ -1108,8 +1111,15 @@ def undo_prediction(earlier, e, chain, offset):
     return q
 
 
-def decode_gop_coefficients(head, gh, local_g, earlier=None):
-    """Sections 8, 9, 10: decode the coded data of one GOPD.
+def lf_temporal(P, s):
+    """Section 9 (version 3): the previous GOP's dequantized value P at step s,
+    floor((P + floor(s / 2)) / s)."""
+    return (P + s // 2) // s
+
+
+def decode_gop_coefficients(head, gh, local_g, earlier=None, prev_lf=None):
+    """Sections 8, 9, 10: decode the coded data of one GOPD.  prev_lf: the
+    previous GOP's dequantized LF frame in the segment (None in its first GOP).
 
     Returns (lf, hf) where lf is one coefficient frame (3V ints, vertex-major)
     and hf[j] is the list of this GOP's coefficient frames of HF_j, in
@@ -1129,7 +1139,20 @@ def decode_gop_coefficients(head, gh, local_g, earlier=None):
     lf = [0] * (3 * V)
     for a in range(3):
         e = decode_array(rc, models[0, a], V)
-        if earlier is not None:
+        if earlier is not None and gh.temporal[a]:
+            # version 3: the spatial prediction gives d_v, then q_v = d_v + t_v
+            ds = undo_prediction(earlier, e, True, rc.offset())
+            s = gh.step[0, a]
+            off_ = s * gh.bias[0, a] // 16
+            limit = ((1 << 30) - off_) // s
+            qs = []
+            for i in range(V):
+                q = ds[i] + lf_temporal(prev_lf[3 * i + a], s)
+                if abs(q) > limit:
+                    raise StreamError(rc.offset(), "10", "LF |q_%d| = %d above floor((2^30 - offset) / step) "
+                                      "after the temporal prediction (axis %s)" % (i, abs(q), "xyz"[a]))
+                qs.append(q)
+        elif earlier is not None:
             qs = undo_prediction(earlier, e, True, rc.offset())
         else:
             qs, q = [], 0
@@ -1392,9 +1415,13 @@ def decode_gopd(payload, poff, state, span):
     if state.segment_ended_early:
         raise StreamError(poff, "5", "a GOPD follows a GOP that ended its segment early "
                           "(only the stream's last GOP may)")
+    # Section 5 (version 3): the LF temporal modes never in a segment's first GOP.
+    if any(gh.temporal) and g == 0:
+        raise StreamError(poff + 4, "5", "LF temporal prediction flagged in the first GOP of a segment")
     if head.format_version >= 2 and state.earlier is None:
         state.earlier = earlier_neighbours(head.V, state.coded_triangles)
-    lf, hf = decode_gop_coefficients(head, gh, g, state.earlier if head.format_version >= 2 else None)
+    lf, hf = decode_gop_coefficients(head, gh, g, state.earlier if head.format_version >= 2 else None,
+                                     state.seg_lf[-1] if state.seg_lf else None)
     state.seg_lf.append(lf)
     for j, frames in hf.items():
         state.seg_hf.setdefault(j, []).extend(frames)

@@ -173,16 +173,16 @@ int main(void)
     g1 = (int32_t *)malloc((size_t)600 * a.V * 12);
     g2 = (int32_t *)malloc((size_t)600 * a.V * 12);
 
-    /* configuration: lossy only, one pass */
+    /* configuration: lossy only, no two-slope plan (two passes go through a lambda) */
     {
         ml_encoder *e;
         c = basis_config(a.T);
         c.write = mem_write; c.write_user = &m50;
         c.lossless = 1;
         CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
-        c.lossless = 0; c.analysis_only = 1;
+        c.lossless = 0; c.target = ML_TARGET_PLAN;
         CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
-        c.analysis_only = 0; c.mode = (ml_mode)2;
+        c.target = ML_TARGET_QUALITY; c.mode = (ml_mode)2;
         CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
     }
 
@@ -203,12 +203,12 @@ int main(void)
     CHECK(decode_buf(m90.data, m90.size, 0, 0, NULL, g1, a.T, &n, a.V) == ML_OK);
     CHECK(decode_buf(m90.data, m90.size, 17, 5, NULL, g2, a.T, &n, a.V) == ML_OK);
     CHECK(memcmp(g1, g2, (size_t)a.T * a.V * 12) == 0);
-    /* the lifting mode still writes version 2 */
+    /* the lifting mode writes version 3 too (its temporal LF prediction) */
     c = basis_config(a.T);
     c.mode = ML_MODE_LIFTING;
     CHECK(encode_anim(&a, c, &ml) == ML_OK);
     CHECK(decode_with(ml.data, ml.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
-    CHECK(info.format_version == 2 && info.mode == ML_MODE_LIFTING && n == a.T);
+    CHECK(info.format_version == 3 && info.mode == ML_MODE_LIFTING && n == a.T);
     fprintf(stderr, "basis q50 %zu bytes KG %.4f%%, q90 %zu bytes KG %.4f%%, lifting q50 %zu bytes\n", m50.size, kg50,
             m90.size, kg90, ml.size);
 

@@ -84,9 +84,9 @@ static void test_gop(void)
         for (b = 1, k = 1; b <= levels; b++)
             for (i = 0; i < lay.high_count[b]; i++, k++) { in.high[b][i] = coef[k]; out.high[b][i] = dec[k]; }
         ml_buffer_init(&buf, &a);
-        CHECK(ml_gop_encode(&buf, &h, &lay, &in, V, &adj, scratch) == ML_OK);
+        CHECK(ml_gop_encode(&buf, &h, &lay, &in, V, &adj, NULL, scratch) == ML_OK);
         CHECK(ml_gop_parse_header(buf.data, (uint32_t)buf.size, levels, &h, &off) == ML_OK);
-        st = ml_gop_decode(buf.data + off, (uint32_t)buf.size - off, &h, &lay, &out, V, &adj);
+        st = ml_gop_decode(buf.data + off, (uint32_t)buf.size - off, &h, &lay, &out, V, &adj, NULL);
         if (expect_fail) {
             CHECK_MSG(st == ML_ERR_CORRUPT, "trial %d: a value past the limit decoded (status %d)", trial, (int)st);
         } else {

@@ -50,6 +50,9 @@ static const vector_def vector_set[] = {
     /* format version 3: the basis mode */
     { "v17_v3_basis_two_segments", 5, 4, 300, ML_FILTER_4_2, 4, 8, 0, 60, "basis mode (BSEG): two segments of 150 frames, triangle list", 0, 1 },
     { "v18_v3_basis_valence_perm", 13, 8, 40, ML_FILTER_4_2, 4, 8, 0, 75, "basis mode (BSEG), one segment, valence-coded CONN with the permutation (prediction over holes and two components)", 1, 1 },
+    /* format version 3: the lifting mode's low band predicted from the previous GOP */
+    { "v19_v3_lf_temporal_lossless", 8, 7, 80, ML_FILTER_4_2, 3, 0, 1, 0, "version 3 lifting: LF axes predicted from the previous GOP (GOPD flags bits 1..3), lossless, one segment of ten GOPs", 0, 0 },
+    { "v20_v3_lf_temporal_lossy", 9, 8, 100, ML_FILTER_6_2, 4, 3, 0, 55, "version 3 lifting, lossy: LF temporal modes in three-GOP segments, partial last GOP, valence-coded CONN with the permutation", 1, 0 },
 };
 #define VECTOR_COUNT (sizeof(vector_set) / sizeof(vector_set[0]))
 

@@ -33,7 +33,8 @@ extern "C" {
 
 /* The newest bitstream format version this library reads and writes (every older
  * version still decodes). 2: spatial prediction of every subband; 3: the basis mode
- * (streams in the lifting mode are still written as version 2). */
+ * (both modes are written as version 3; a version 3 lifting stream may predict a
+ * GOP's low band from the previous GOP's). */
 #define ML_FORMAT_VERSION 3
 
 /* Returns ML_VERSION_NUMBER of the library actually linked. */

@@ -78,6 +78,8 @@ struct ml_decoder {
 
     ml_lift_inv transform;
     int transform_ready;
+    int32_t *prev_low;        /* the previous GOP's dequantized low band (3V; version 3) */
+    int have_prev_low;        /* ... of the current segment */
     uint32_t gop_size;
     uint32_t next_gop;        /* global index the next GOP chunk must carry */
     uint32_t seg_gop;         /* local index of the next GOP in its segment */
@@ -191,6 +193,7 @@ void ml_decoder_destroy(ml_decoder *d)
     if (d->transform_ready) ml_lift_inv_free(&d->transform);
     ml_free(&a, d->triangles);
     ml_free(&a, d->perm);
+    ml_free(&a, d->prev_low);
     ml_adjacency_free(&d->adj, &a);
     ml_free(&base, d);
 }
@@ -376,6 +379,8 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     }
     if (h.gop_index != d->next_gop) return ML_ERR_CORRUPT;
     last = (h.flags & ML_GOP_LAST_OF_SEGMENT) != 0;
+    /* the low band from the previous GOP: version 3, never in a segment's first GOP */
+    if ((h.flags & ML_GOP_LF_TEMPORAL_ALL) && d->info.format_version < 3) return ML_ERR_CORRUPT;
     if (h.frame_count < 1 || h.frame_count > G || (!last && h.frame_count != G)) return ML_ERR_CORRUPT;
     /* the work rule, before anything is allocated or decoded for the GOP */
     if ((uint64_t)h.frame_count * ((uint64_t)d->info.vertex_count + d->info.triangle_count)
@@ -394,6 +399,13 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     }
     g = d->seg_gop;
     if (K && g + 1 == K && !last) return ML_ERR_CORRUPT;
+    if ((h.flags & ML_GOP_LF_TEMPORAL_ALL) && (g == 0 || !d->have_prev_low)) return ML_ERR_CORRUPT;
+    if ((h.flags & ML_GOP_LF_TEMPORAL_ALL) || d->info.format_version >= 3) {
+        /* the copy the next GOP may predict from (allocated once, counted as usual) */
+        if (!d->prev_low &&
+            !(d->prev_low = (int32_t *)ml_alloc_array(&d->allocator, 3 * (size_t)d->info.vertex_count, sizeof(int32_t))))
+            return ML_ERR_OUT_OF_MEMORY;
+    }
     if ((uint64_t)d->frames_total + h.frame_count > d->config.max_frames) return ML_ERR_LIMIT;
     if (last) seg_len = g * G + h.frame_count;
     ml_gop_layout_of(N, g, seg_len, &lay);
@@ -406,8 +418,12 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
             if (!(fr.high[j][k] = ml_lift_inv_high_slot(&d->transform, j)))
                 return forget_slots(d, &mark, slot_failure(d));
     s = ml_gop_decode(p + data_offset, size - data_offset, &h, &lay, &fr, d->info.vertex_count,
-                      d->have_adj ? &d->adj : NULL);
+                      d->have_adj ? &d->adj : NULL, g > 0 && d->have_prev_low ? d->prev_low : NULL);
     if (s != ML_OK) return forget_slots(d, &mark, s);
+    if (d->prev_low) {
+        memcpy(d->prev_low, fr.low, 3 * (size_t)d->info.vertex_count * sizeof(int32_t));
+        d->have_prev_low = !last;
+    }
     if (last) ml_lift_inv_end(&d->transform, seg_len);
     d->frames_total += h.frame_count;
     d->next_gop++;

@@ -55,7 +55,9 @@ struct ml_encoder {
     uint32_t *sample_needed;  /* what the sampled rate simulation quantizes (rd_curve.h) */
     uint32_t n_sample_needed;
     int32_t *grid_frame;      /* one frame on the grid */
-    int32_t *scratch;
+    int32_t *scratch;         /* 5V */
+    int32_t *prev_low;        /* the previous GOP's low band as the decoder has it (3V) */
+    int have_prev_low;        /* ... in the current segment */
     ml_buffer chunk;
     ml_buffer app_chunks;     /* application chunks added before the stream started:
                                * type (4), size (u32), payload, one after another */
@@ -227,9 +229,10 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     ml_buffer_init(&e->app_chunks, &e->allocator);
     e->triangles = (uint32_t *)ml_alloc_array(&e->allocator, 3 * (size_t)triangle_count, sizeof(uint32_t));
     e->grid_frame = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
-    e->scratch = (int32_t *)ml_alloc_array(&e->allocator, W + vertex_count, sizeof(int32_t));
+    e->scratch = (int32_t *)ml_alloc_array(&e->allocator, W + 2 * (size_t)vertex_count, sizeof(int32_t));
+    e->prev_low = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
     e->ordered = (int32_t *)ml_alloc_array(&e->allocator, 2 * (size_t)vertex_count, sizeof(int32_t));
-    if (!e->triangles || !e->grid_frame || !e->scratch || !e->ordered ||
+    if (!e->triangles || !e->grid_frame || !e->scratch || !e->prev_low || !e->ordered ||
         !ml_lift_fwd_init(&e->transform, &e->allocator, ml_filter_get(config->filter), config->levels, W)) {
         ml_encoder_destroy(e);
         return ML_ERR_OUT_OF_MEMORY;
@@ -296,6 +299,7 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_free(&a, e->permuted);
     ml_free(&a, e->grid_frame);
     ml_free(&a, e->scratch);
+    ml_free(&a, e->prev_low);
     ml_adjacency_free(&e->adj, &a);
     ml_free(&a, e->sample_needed);
     ml_free(&a, e->ordered);
@@ -383,8 +387,9 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
         e->diagonal_grid = sqrt(dx * dx + dy * dy + dz * dz) / (double)e->grid.step;
     }
     memset(&info, 0, sizeof(info));
-    /* lifting streams keep version 2's bytes; the basis mode is version 3 */
-    info.format_version = e->config.mode == ML_MODE_BASIS ? 3 : 2;
+    /* version 3: the basis mode, and the lifting mode's low-band prediction from
+     * the previous GOP */
+    info.format_version = 3;
     info.mode = e->config.mode;
     info.vertex_count = e->vertex_count;
     info.triangle_count = e->triangle_count;
@@ -603,8 +608,13 @@ static void note_lambda(ml_encoder *e, double lambda)
 static ml_status encode_gop_payload(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *lay,
                                     const ml_gop_frames *fr)
 {
+    const int32_t *prev = e->have_prev_low ? e->prev_low : NULL;
     e->chunk.size = 0;
-    return ml_gop_encode(&e->chunk, h, lay, fr, e->vertex_count, &e->adj, e->scratch);
+    /* each low-band axis from the previous GOP's where that costs fewer bits at
+     * these steps (format version 3) */
+    h->flags &= ~ML_GOP_LF_TEMPORAL_ALL;
+    if (prev) h->flags |= ml_gop_lf_modes(h, fr->low, prev, e->vertex_count, &e->adj, e->cost_table, e->scratch);
+    return ml_gop_encode(&e->chunk, h, lay, fr, e->vertex_count, &e->adj, prev, e->scratch);
 }
 
 /* log2 of the lambda at which a total that rises with lambda (given on the analysis
@@ -891,7 +901,11 @@ static ml_status write_gop(ml_encoder *e, uint32_t g)
     if ((s = code_gop(e, &h, &lay, &fr, e->frames_coded, g)) != ML_OK) return s;
     if (e->use_synth && !e->chunk.failed &&
         (s = ml_error_synth_add(&e->synth, &h, &lay, &fr, e->chunk.data, (uint32_t)e->chunk.size, e->vertex_count,
-                                &e->adj, g, last ? e->seg_frames : 0)) != ML_OK) return s;
+                                &e->adj, e->have_prev_low ? e->prev_low : NULL, g, last ? e->seg_frames : 0)) != ML_OK)
+        return s;
+    /* what the decoder holds for the next GOP's low band; none past the segment */
+    if (e->chunk.size > 0 && !e->chunk.failed) ml_gop_lf_reconstruct(&h, fr.low, e->vertex_count, e->prev_low);
+    e->have_prev_low = !last && e->chunk.size > 0 && !e->chunk.failed;
     if (!e->chunk.failed && (s = write_fill_for(e, h.frame_count)) != ML_OK) return s;
     if ((s = write_chunk(e, "GOPD")) != ML_OK) return s;
     for (j = 1; j <= N; j++) release[j - 1] = lay.high_first[j] + lay.high_count[j];

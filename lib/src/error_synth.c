@@ -52,8 +52,8 @@ static void to_error(int32_t *slot, const int32_t *orig, size_t n)
 
 ml_status ml_error_synth_add(ml_error_synth *s, const ml_gop_header *h, const ml_gop_layout *lay,
                              const ml_gop_frames *orig, const uint8_t *payload, uint32_t size,
-                             uint32_t vertex_count, const ml_adjacency *adj, uint32_t local_gop,
-                             uint32_t seg_len)
+                             uint32_t vertex_count, const ml_adjacency *adj, const int32_t *prev_low,
+                             uint32_t local_gop, uint32_t seg_len)
 {
     ml_lift_inv *t = &s->transform;
     ml_gop_header parsed;
@@ -74,7 +74,7 @@ ml_status ml_error_synth_add(ml_error_synth *s, const ml_gop_header *h, const ml
     for (j = 1; j <= s->levels; j++)
         for (k = 0; k < lay->high_count[j]; k++)
             if (!(fr.high[j][k] = ml_lift_inv_high_slot(t, j))) return ML_ERR_OUT_OF_MEMORY;
-    if ((st = ml_gop_decode(payload + off, size - off, &parsed, lay, &fr, vertex_count, adj)) != ML_OK) return st;
+    if ((st = ml_gop_decode(payload + off, size - off, &parsed, lay, &fr, vertex_count, adj, prev_low)) != ML_OK) return st;
     to_error(fr.low, orig->low, n);
     for (j = 1; j <= s->levels; j++)
         for (k = 0; k < lay->high_count[j]; k++) to_error(fr.high[j][k], orig->high[j][k], n);

@@ -42,7 +42,7 @@ void ml_error_synth_free(ml_error_synth *s);
  * decoder's verdict on the payload (never expected). */
 ml_status ml_error_synth_add(ml_error_synth *s, const ml_gop_header *h, const ml_gop_layout *lay,
                              const ml_gop_frames *orig, const uint8_t *payload, uint32_t size,
-                             uint32_t vertex_count, const ml_adjacency *adj, uint32_t local_gop,
-                             uint32_t seg_len);
+                             uint32_t vertex_count, const ml_adjacency *adj, const int32_t *prev_low,
+                             uint32_t local_gop, uint32_t seg_len);
 
 #endif

@@ -41,9 +41,82 @@ static void prediction_residuals(const ml_adjacency *adj, const int32_t *q, uint
     for (v = 0; v < V; v++) res[v] = q[3 * (size_t)v] - ml_predict(adj, q, 3, v, chain);
 }
 
+/* The temporal prediction of a low-band value from P, the previous GOP's
+ * dequantized value of the same vertex and axis: floor((P + floor(s / 2)) / s), P
+ * rounded to the current step s (spec/format.md section 9). */
+static int64_t lf_temporal(int32_t P, uint32_t s)
+{
+    const int64_t n = (int64_t)P + (int64_t)(s / 2);
+    return n >= 0 ? n / (int64_t)s : -((-n + (int64_t)s - 1) / (int64_t)s);
+}
+
+/* q -= its temporal prediction, over one axis (stride 3). */
+static void lf_subtract_temporal(int32_t *q, const int32_t *prev, uint32_t V, uint32_t step)
+{
+    uint32_t v;
+    for (v = 0; v < V; v++) q[3 * (size_t)v] = (int32_t)((int64_t)q[3 * (size_t)v] - lf_temporal(prev[3 * (size_t)v], step));
+}
+
+static int all_below(const int32_t *x, size_t n, size_t stride, int64_t bound)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        const int64_t v = x[i * stride];
+        if (v >= bound || v <= -bound) return 0;
+    }
+    return 1;
+}
+
+uint32_t ml_gop_lf_modes(const ml_gop_header *h, const int32_t *low, const int32_t *prev_low,
+                         uint32_t vertex_count, const ml_adjacency *adj, const float *cost_table,
+                         int32_t *scratch)
+{
+    const size_t V = vertex_count;
+    int32_t *q = scratch, *spatial = scratch + 3 * V, *temporal = scratch + 4 * V;
+    uint32_t a, modes = 0;
+    ml_coef_model model;
+    if (!prev_low || !adj) return 0;
+    for (a = 0; a < 3; a++) {
+        const uint32_t step = h->step[0][a];
+        double cost_spatial, cost_temporal;
+        uint32_t v;
+        int ok = 1;
+        ml_quantize_array(low + a, q + a, V, 3, step, rounding_of(0, step));
+        prediction_residuals(adj, q + a, vertex_count, 1, spatial);
+        /* the difference can be twice a value's range: keep it where the format
+         * allows (|d| <= 2^30, residuals below the coder's limit), else stay spatial */
+        for (v = 0; v < vertex_count && ok; v++) {
+            const int64_t d = (int64_t)q[3 * (size_t)v + a] - lf_temporal(prev_low[3 * (size_t)v + a], step);
+            if (d > ML_COEF_MAX || d < -(int64_t)ML_COEF_MAX) ok = 0;
+            else q[3 * (size_t)v + a] = (int32_t)d;
+        }
+        if (!ok) continue;
+        prediction_residuals(adj, q + a, vertex_count, 1, temporal);
+        if (!all_below(temporal, V, 1, ML_COEF_MAX)) continue;
+        ml_coef_model_init(&model);
+        cost_spatial = ml_coef_cost(&model, cost_table, spatial, 1, vertex_count, 1, 0);
+        ml_coef_model_init(&model);
+        cost_temporal = ml_coef_cost(&model, cost_table, temporal, 1, vertex_count, 1, 0);
+        if (cost_temporal < cost_spatial) modes |= ML_GOP_LF_TEMPORAL(a);
+    }
+    return modes;
+}
+
+void ml_gop_lf_reconstruct(const ml_gop_header *h, const int32_t *low, uint32_t vertex_count, int32_t *out)
+{
+    const size_t V = vertex_count;
+    uint32_t a;
+    size_t v;
+    for (a = 0; a < 3; a++) {
+        const uint32_t step = h->step[0][a], off = ml_dequant_offset(step, h->bias[0][a]);
+        ml_quantize_array(low + a, out + a, V, 3, step, rounding_of(0, step));
+        for (v = 0; v < V; v++) out[3 * v + a] = ml_dequantize(out[3 * v + a], step, off);
+    }
+}
+
 ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_layout *lay,
                         const ml_gop_frames *frames, uint32_t vertex_count, const ml_adjacency *adj,
-                        int32_t *scratch)
+                        const int32_t *prev_low, int32_t *scratch)
 {
     int32_t *residual = scratch + 3 * (size_t)vertex_count;
     ml_coef_model model[ML_MAX_LEVELS + 1][3];
@@ -69,6 +142,7 @@ ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_lay
     for (a = 0; a < 3; a++) {
         const uint32_t step = h->step[0][a];
         ml_quantize_array(frames->low + a, scratch + a, V, 3, step, rounding_of(0, step));
+        if (h->flags & ML_GOP_LF_TEMPORAL(a)) lf_subtract_temporal(scratch + a, prev_low + a, vertex_count, step);
         prediction_residuals(adj, scratch + a, vertex_count, 1, residual);
         ml_coef_encode(&rc, &model[0][a], residual, 1, vertex_count);
     }
@@ -97,7 +171,9 @@ ml_status ml_gop_parse_header(const uint8_t *p, uint32_t size, uint32_t levels,
     h->flags = ml_read_u8(&r);
     if (ml_read_u8(&r) != 0) return ML_ERR_CORRUPT;
     h->frame_count = ml_read_u16(&r);
-    if (h->flags & ~ML_GOP_LAST_OF_SEGMENT) return ML_ERR_CORRUPT;
+    /* the low-band modes are checked by the decoder, which knows the version and
+     * the GOP's place in its segment */
+    if (h->flags & ~(ML_GOP_LAST_OF_SEGMENT | ML_GOP_LF_TEMPORAL_ALL)) return ML_ERR_CORRUPT;
     for (i = 0; i <= levels; i++) {
         b = band_at(levels, i);
         for (a = 0; a < 3; a++) {
@@ -218,10 +294,29 @@ static void dequantize3(int32_t *x, size_t V, const uint32_t step[3], const uint
 #undef DEQ_ONE
 }
 
+/* Adds the temporal prediction to the flagged low-band axes of x (their decoded
+ * differences) and checks each result against its axis' limit. */
+static int lf_add_temporal(int32_t *x, const int32_t *prev, uint32_t V, uint32_t flags, const uint32_t step[3],
+                           const uint32_t lim[3])
+{
+    uint32_t a, v;
+    for (a = 0; a < 3; a++) {
+        if (!(flags & ML_GOP_LF_TEMPORAL(a))) continue;
+        for (v = 0; v < V; v++) {
+            const size_t i = 3 * (size_t)v + a;
+            const int64_t q = (int64_t)x[i] + lf_temporal(prev[i], step[a]);
+            if (q > (int64_t)lim[a] || q < -(int64_t)lim[a]) return 0;
+            x[i] = (int32_t)q;
+        }
+    }
+    return 1;
+}
+
 ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header *h,
                         const ml_gop_layout *lay, const ml_gop_frames *frames,
-                        uint32_t vertex_count, const ml_adjacency *adj)
+                        uint32_t vertex_count, const ml_adjacency *adj, const int32_t *prev_low)
 {
+    const uint32_t temporal = h->flags & ML_GOP_LF_TEMPORAL_ALL;
     ml_coef_model model[ML_MAX_LEVELS + 1][3];
     ml_range_decoder rc;
     uint32_t i, b, a, k, v;
@@ -229,6 +324,7 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
     for (b = 0; b <= lay->levels; b++)
         for (a = 0; a < 3; a++) ml_coef_model_init(&model[b][a]);
     if (size < 1 || data[0] != 0) return ML_ERR_CORRUPT;   /* the encoder's initial cache byte */
+    if (temporal && (!prev_low || !adj)) return ML_ERR_CORRUPT;
     ml_rdec_init(&rc, data, size);
     if (adj) {
         /* Format version 2. Each coefficient frame's three arrays are decoded first
@@ -248,7 +344,16 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
                 int32_t *x = i == 0 ? frames->low : frames->high[b][k];
                 for (a = 0; a < 3; a++)
                     if (!ml_coef_decode(&rc, &model[b][a], x + a, 3, vertex_count)) return ML_ERR_CORRUPT;
-                if (!undo_prediction3(adj, x, vertex_count, i == 0, lim)) return ML_ERR_CORRUPT;
+                if (i == 0 && temporal) {
+                    /* the spatial prediction rebuilds the differences to the temporal
+                     * prediction (each within 2^30), then the values (within lim) */
+                    uint32_t lim_d[3];
+                    for (a = 0; a < 3; a++) lim_d[a] = (temporal & ML_GOP_LF_TEMPORAL(a)) ? ML_COEF_MAX : lim[a];
+                    if (!undo_prediction3(adj, x, vertex_count, 1, lim_d)) return ML_ERR_CORRUPT;
+                    if (!lf_add_temporal(x, prev_low, vertex_count, temporal, step, lim)) return ML_ERR_CORRUPT;
+                } else if (!undo_prediction3(adj, x, vertex_count, i == 0, lim)) {
+                    return ML_ERR_CORRUPT;
+                }
                 dequantize3(x, V, step, off);
             }
         }

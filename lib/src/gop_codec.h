@@ -19,6 +19,10 @@
 #include "mesh_adjacency.h"
 
 #define ML_GOP_LAST_OF_SEGMENT 1u
+/* Format version 3: bit 1 + a set when axis a of the low band is predicted from the
+ * previous GOP's low band of the same segment (never in a segment's first GOP). */
+#define ML_GOP_LF_TEMPORAL(a) (2u << (a))
+#define ML_GOP_LF_TEMPORAL_ALL 14u
 #define ML_MAX_GOP_HIGH (1u << (ML_MAX_LEVELS - 1))  /* high frames of level 1 per GOP */
 
 /* Which coefficients a GOP holds. Band b = 0 is the low band, b = j the high band
@@ -49,11 +53,25 @@ typedef struct ml_gop_frames {
 
 /* Appends the GOPD payload: header, then the coefficients of `frames` quantized
  * with the header's steps. Every array is coded as the residual of the spatial
- * prediction over `adj` (format version 2). scratch holds vertex_count*4 int32.
- * Returns ML_OK or ML_ERR_OUT_OF_MEMORY. */
+ * prediction over `adj` (format version 2); a low-band axis with its
+ * ML_GOP_LF_TEMPORAL flag set predicts from prev_low first (the previous GOP's
+ * dequantized low band, ml_gop_lf_reconstruct; needed only then). scratch holds
+ * vertex_count*4 int32. Returns ML_OK or ML_ERR_OUT_OF_MEMORY. */
 ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_layout *lay,
                         const ml_gop_frames *frames, uint32_t vertex_count, const ml_adjacency *adj,
-                        int32_t *scratch);
+                        const int32_t *prev_low, int32_t *scratch);
+
+/* The low-band prediction modes the encoder should flag (ML_GOP_LF_TEMPORAL bits):
+ * each axis whose residuals cost fewer bits (ml_coef_cost with a fresh model, the
+ * coder's own models) predicted from prev_low then spatially than spatially alone,
+ * at the header's low-band step. scratch holds vertex_count*5 int32. */
+uint32_t ml_gop_lf_modes(const ml_gop_header *h, const int32_t *low, const int32_t *prev_low,
+                         uint32_t vertex_count, const ml_adjacency *adj, const float *cost_table,
+                         int32_t *scratch);
+
+/* The dequantized low band a decoder holds after this GOP (the next GOP's prev_low):
+ * low quantized at the header's step and dequantized, into out (3V). */
+void ml_gop_lf_reconstruct(const ml_gop_header *h, const int32_t *low, uint32_t vertex_count, int32_t *out);
 
 /* Parses the header part of a GOPD payload; *data_offset receives where the coded
  * coefficients start. Returns ML_OK or ML_ERR_CORRUPT. */
@@ -62,10 +80,12 @@ ml_status ml_gop_parse_header(const uint8_t *p, uint32_t size, uint32_t levels,
 
 /* Decodes and dequantizes the coefficients into `frames` (the transform's slots).
  * adj: the spatial prediction of format version 2; NULL for version 1 (the low band
- * as differences along the vertex index, high bands as they are).
+ * as differences along the vertex index, high bands as they are). prev_low: the
+ * previous GOP's dequantized low band of the segment (3V), for the axes flagged
+ * ML_GOP_LF_TEMPORAL; NULL when there is none (then such a flag is corrupt).
  * Returns ML_OK or ML_ERR_CORRUPT. */
 ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header *h,
                         const ml_gop_layout *lay, const ml_gop_frames *frames,
-                        uint32_t vertex_count, const ml_adjacency *adj);
+                        uint32_t vertex_count, const ml_adjacency *adj, const int32_t *prev_low);
 
 #endif
