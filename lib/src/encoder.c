@@ -492,6 +492,7 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
             src->stride = 3;
             src->len = e->vertex_count;
             src->low_band = b == 0;
+            src->temporal_prev = b == 0 && e->have_prev_low ? e->prev_low + a : NULL;
             src->scratch = e->ordered;
             src->scratch2 = e->ordered + V;
             src->adj = &e->adj;

@@ -41,14 +41,7 @@ static void prediction_residuals(const ml_adjacency *adj, const int32_t *q, uint
     for (v = 0; v < V; v++) res[v] = q[3 * (size_t)v] - ml_predict(adj, q, 3, v, chain);
 }
 
-/* The temporal prediction of a low-band value from P, the previous GOP's
- * dequantized value of the same vertex and axis: floor((P + floor(s / 2)) / s), P
- * rounded to the current step s (spec/format.md section 9). */
-static int64_t lf_temporal(int32_t P, uint32_t s)
-{
-    const int64_t n = (int64_t)P + (int64_t)(s / 2);
-    return n >= 0 ? n / (int64_t)s : -((-n + (int64_t)s - 1) / (int64_t)s);
-}
+#define lf_temporal ml_lf_temporal
 
 /* q -= its temporal prediction, over one axis (stride 3). */
 static void lf_subtract_temporal(int32_t *q, const int32_t *prev, uint32_t V, uint32_t step)

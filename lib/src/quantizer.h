@@ -39,6 +39,15 @@ static inline int32_t ml_dequantize(int32_t q, uint32_t step, uint32_t offset)
     return (int32_t)(q < 0 ? -m : m);
 }
 
+/* The temporal prediction of a low-band value from P, the previous GOP's
+ * dequantized value of the same vertex and axis (format version 3): P rounded to
+ * the current step s, floor((P + floor(s / 2)) / s) (spec/format.md section 9). */
+static inline int64_t ml_lf_temporal(int32_t P, uint32_t s)
+{
+    const int64_t n = (int64_t)P + (int64_t)(s / 2);
+    return n >= 0 ? n / (int64_t)s : -((-n + (int64_t)s - 1) / (int64_t)s);
+}
+
 void ml_quantize_array(const int32_t *c, int32_t *q, size_t n, size_t stride,
                        uint32_t step, uint32_t rounding);
 

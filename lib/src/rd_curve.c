@@ -117,7 +117,7 @@ static uint32_t sample_every(uint32_t len)
 }
 
 static double array_cost(const ml_rd_source *src, ml_coef_model *model, const int32_t *x, uint32_t step,
-                         uint32_t rounding, int chain)
+                         uint32_t rounding, int chain, const int32_t *prev)
 {
     const uint32_t every = src->exact ? 1 : sample_every(src->len), span = ML_RD_BLOCK * every;
     /* an estimate: a reciprocal instead of the coder's exact division (a value
@@ -136,6 +136,19 @@ static double array_cost(const ml_rd_source *src, ml_coef_model *model, const in
         for (v = 0; v < src->len; v++) QUANTIZE(v);
     }
 #undef QUANTIZE
+    if (prev) {
+        /* the temporal prediction's differences (the values the sample reads) */
+        if (every > 1 && src->needed) {
+            uint32_t i;
+            for (i = 0; i < src->n_needed; i++) {
+                const uint32_t u = src->needed[i];
+                src->scratch[u] = (int32_t)((int64_t)src->scratch[u] - ml_lf_temporal(prev[(size_t)u * src->stride], step));
+            }
+        } else {
+            for (v = 0; v < src->len; v++)
+                src->scratch[v] = (int32_t)((int64_t)src->scratch[v] - ml_lf_temporal(prev[(size_t)v * src->stride], step));
+        }
+    }
     if (every == 1) {
         for (v = 0; v < src->len; v++) src->scratch2[v] = src->scratch[v] - ml_predict(src->adj, src->scratch, 1, v, chain);
         return ml_coef_cost(model, src->cost_table, src->scratch2, 1, src->len, 1, 0);
@@ -179,10 +192,19 @@ static double simulate_rate(const ml_rd_source *src, uint32_t step)
     uint32_t arr;
     double bits = 0.0;
     ml_coef_model_init(&model);
-    if (src->low_band) return array_cost(src, &model, src->arrays[0], step, step / 2, 1);
+    if (src->low_band) {
+        bits = array_cost(src, &model, src->arrays[0], step, step / 2, 1, NULL);
+        if (src->temporal_prev) {
+            double t;
+            ml_coef_model_init(&model);
+            t = array_cost(src, &model, src->arrays[0], step, step / 2, 1, src->temporal_prev);
+            if (t < bits) bits = t;
+        }
+        return bits;
+    }
     if ((uint64_t)src->top + high_rounding(step) < step) return 0.05 * src->n_arrays; /* all-zero flags */
     for (arr = 0; arr < src->n_arrays; arr++)
-        bits += array_cost(src, &model, src->arrays[arr], step, high_rounding(step), 0);
+        bits += array_cost(src, &model, src->arrays[arr], step, high_rounding(step), 0, NULL);
     return bits;
 }
 

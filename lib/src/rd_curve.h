@@ -47,6 +47,10 @@ typedef struct ml_rd_source {
                                    * sampled predictions read (ml_rd_sample_needed), in
                                    * increasing order; NULL: quantize every vertex */
     uint32_t n_needed;
+    const int32_t *temporal_prev; /* low band: the previous GOP's dequantized values
+                                   * (stride apart), or NULL; the rate is then the
+                                   * cheaper of the spatial and the temporal
+                                   * prediction (format version 3, chosen per axis) */
 } ml_rd_source;
 
 /* The vertices a block-sampled rate simulation of arrays of `len` values reads: the
