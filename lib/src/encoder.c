@@ -359,6 +359,13 @@ ml_status ml_encoder_add_chunk(ml_encoder *e, const char type[4], const void *da
 }
 
 /* Signature, HEAD and CONN, once the grid is known. */
+/* Not public, for bench/tool_gains only (it measures the spatial prediction's gain
+ * with the allocation re-run): nonzero empties the earlier-neighbour lists, so the
+ * rate model and the coder predict the low band from the previous vertex and the
+ * high bands by 0 (version 1's coding). Such a stream does not decode as version 2;
+ * the bench transcodes it. 0 (the default) leaves every stream unchanged. */
+int ml_encoder_internal_no_prediction = 0;
+
 static ml_status start_stream(ml_encoder *e, const float *first_frame)
 {
     ml_stream_info info;
@@ -414,6 +421,7 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
         return ML_ERR_OUT_OF_MEMORY;
     }
     ml_conn_coded_free(&conn, &e->allocator);
+    if (ml_encoder_internal_no_prediction) memset(e->adj.start, 0, ((size_t)e->vertex_count + 1) * sizeof(uint32_t));
     e->sample_needed = ml_rd_sample_needed(&e->adj, e->vertex_count, &e->allocator, &e->n_sample_needed);
     if (!e->sample_needed && e->n_sample_needed) return ML_ERR_OUT_OF_MEMORY;
     ml_header_pack_flags(&info, conn.head_flags, head);
