@@ -232,8 +232,9 @@ static void undo_residuals(const ml_adjacency *adj, int32_t *x, uint32_t V, int 
     for (v = 0; v < V; v++) x[v] += ml_predict(adj, x, 1, v, chain);
 }
 
-/* Parses a stream; coded_with: the adjacency its GOPs were coded with (the stream's
- * own, or none for the knob's streams). Fills q and the shipping residuals. */
+/* Parses a stream into every GOP's q and its shipping residuals (the prediction
+ * over the stream's adjacency). nopred: the stream was coded without prediction (the
+ * knob's), so its residuals are undone over the empty adjacency. */
 static void parse_stream(stream *st, const uint8_t *data, size_t size, int nopred)
 {
     ml_allocator al = ml_allocator_resolve(NULL);
@@ -454,9 +455,10 @@ static const int group_of[ML_COEF_CLASSES] = { 0, 0, 0, 1, 1, 2 };
 static uint32_t clip9(uint32_t m) { return m > 9 ? 9 : m; }
 
 /* Context magnitude of value i, from values a decoder has by then: earlier values
- * of the array, earlier neighbours (index < i), other arrays decoded before. Each
- * term clipped to 9 (the class tells no sums above 9 apart, so this changes nothing
- * but keeps the sum small). */
+ * of the array, earlier neighbours (index < i), other arrays decoded before. The
+ * terms of the sum are clipped to 9 (the class tells no sums above 9 apart, so that
+ * changes nothing); the neighbours' mean is taken of unclipped magnitudes (clipping
+ * before averaging would change it), each capped at 2^16 - 1, summed in 64 bits. */
 static uint32_t ctx_at(int mode, const int32_t *r, uint32_t i, const ml_adjacency *adj,
                        const int32_t *prevf, const int32_t *parent)
 {
@@ -464,9 +466,16 @@ static uint32_t ctx_at(int mode, const int32_t *r, uint32_t i, const ml_adjacenc
     if (mode & CTX_PREV2) c += (i > 0 ? clip9(mag(r[i - 1])) : 0) + (i > 1 ? clip9(mag(r[i - 2])) : 0);
     if (mode & CTX_NBR) {
         const uint32_t s = adj->start[i], e = adj->start[i + 1];
-        uint32_t k, sum = 0;
-        for (k = s; k < e; k++) sum += clip9(mag(r[adj->earlier[k]]));
-        if (e > s) c += (2 * sum + (e - s) / 2) / (e - s);
+        uint32_t k;
+        uint64_t sum = 0;
+        for (k = s; k < e; k++) {
+            const uint32_t m = mag(r[adj->earlier[k]]);
+            sum += m > 0xFFFF ? 0xFFFF : m;
+        }
+        if (e > s) {
+            const uint64_t mean2 = (2 * sum + (e - s) / 2) / (e - s);   /* twice the mean, rounded */
+            c += mean2 > 9 ? 9 : (uint32_t)mean2;
+        }
     }
     if ((mode & CTX_TIME) && prevf) c += clip9(mag(prevf[i]));
     if ((mode & CTX_PARENT) && parent) c += clip9(mag(parent[i]));
@@ -989,12 +998,12 @@ static double bpvf_of(const clip *c, double bytes) { return 8.0 * bytes / ((doub
  * position (row_at counts the current clip's rows). */
 #define MAX_ROWS 64
 #define MAX_CLIPS 16
-static struct { const char *tool, *config, *how; double delta[MAX_CLIPS]; } summary[MAX_ROWS];
+static struct { const char *tool, *config, *how; double delta[MAX_CLIPS], bpvf[MAX_CLIPS], kg[MAX_CLIPS]; } summary[MAX_ROWS];
 static int n_summary, row_at, n_clips;
 static const char *clip_name[MAX_CLIPS];
 static double clip_bpvf[MAX_CLIPS], clip_kg[MAX_CLIPS];
 
-static void note_row(const char *tool, const char *config, const char *how, double delta)
+static void note_row(const char *tool, const char *config, const char *how, double delta, double bpvf, double kg)
 {
     if (row_at >= MAX_ROWS || n_clips > MAX_CLIPS) return;
     if (row_at >= n_summary) {
@@ -1004,6 +1013,8 @@ static void note_row(const char *tool, const char *config, const char *how, doub
         n_summary = row_at + 1;
     }
     summary[row_at].delta[n_clips - 1] = delta;
+    summary[row_at].bpvf[n_clips - 1] = bpvf;
+    summary[row_at].kg[n_clips - 1] = kg;
     row_at++;
 }
 
@@ -1012,14 +1023,14 @@ static void row(const clip *c, const char *tool, const char *config, double byte
 {
     const double delta = 100.0 * (bytes / ship_bytes - 1.0);
     printf("| %s | %s | %.4f | %.4f | %+.2f%% | %s |\n", tool, config, bpvf_of(c, bytes), kg, delta, how);
-    note_row(tool, config, how, delta);
+    note_row(tool, config, how, delta, bpvf_of(c, bytes), kg);
 }
 
 static void print_summary(void)
 {
     int i, j;
     if (!n_clips) return;
-    printf("\n### Summary: bpvf change against the shipping encoder at the same KG\n\n| tool | configuration | how |");
+    printf("\n### Summary: bpvf (change against the shipping encoder), at the shipping stream's KG unless given\n\n| tool | configuration | how |");
     for (j = 0; j < n_clips; j++) printf(" %s |", clip_name[j]);
     printf("\n|---|---|---|");
     for (j = 0; j < n_clips; j++) printf("---|");
@@ -1032,7 +1043,12 @@ static void print_summary(void)
         for (j = 0; j < n_clips && zero; j++) zero = summary[i].delta[j] == 0.0 || strstr(summary[i].config, "reference");
         if (zero) continue;
         printf("| %s | %s | %s |", summary[i].tool, summary[i].config, summary[i].how);
-        for (j = 0; j < n_clips; j++) printf(" %+.2f%% |", summary[i].delta[j]);
+        /* bpvf and delta; the KG too where it is not the shipping stream's */
+        for (j = 0; j < n_clips; j++) {
+            printf(" %.4f (%+.2f%%", summary[i].bpvf[j], summary[i].delta[j]);
+            if (summary[i].kg[j] != clip_kg[j]) printf(", KG %.4f", summary[i].kg[j]);
+            printf(") |");
+        }
         printf("\n");
     }
 }
@@ -1174,7 +1190,7 @@ static void run_clip(const clip *c, double target, int repeat)
         const double delta = 100.0 * ((double)ctx_size[i] / sb - 1.0);
         printf("| contexts | %s | %.4f | %.4f | %+.2f%% | %s | %.2f | %.2fx |\n", ctxs[i].name, bpvf_of(c, (double)ctx_size[i]),
                kg, delta, how, 1e3 * ctx_time[i], ctx_time[i] / ctx_time[0]);
-        note_row("contexts", ctxs[i].name, how, delta);
+        note_row("contexts", ctxs[i].name, how, delta, bpvf_of(c, (double)ctx_size[i]), kg);
     }
     printf("\nDecode times: entropy decoding of every array of the stream by this file's generic context decoder "
            "(thread CPU time, best of %d, this process); the library's optimised ml_coef_decode takes %.2f ms on the shipping bytes. "
