@@ -914,9 +914,9 @@ static void gop_decode_times(const stream *st, int repeat, double *t_v2, double 
                     }
                 }
                 if (pass == 0) {
-                    if (ml_gop_decode(g->payload + g->hdr, g->size - g->hdr, &g->h, &g->lay, &fr, st->V, &st->adj) != ML_OK)
+                    if (ml_gop_decode(g->payload + g->hdr, g->size - g->hdr, &g->h, &g->lay, &fr, st->V, &st->adj, NULL) != ML_OK)
                         die("version 2 GOP decode failed");
-                } else if (ml_gop_decode(v1[k].data + g->hdr, (uint32_t)(v1[k].size - g->hdr), &g->h, &g->lay, &fr, st->V, NULL) != ML_OK)
+                } else if (ml_gop_decode(v1[k].data + g->hdr, (uint32_t)(v1[k].size - g->hdr), &g->h, &g->lay, &fr, st->V, NULL, NULL) != ML_OK)
                     die("version 1 GOP decode failed");
                 if (rep == 0) {
                     /* check: dequantized q in every slot */
