@@ -4,7 +4,10 @@
  * the point. MANIFEST lists each file with the status the reference decoder must
  * give, the byte offset it must name (ml_decoder_error_offset), the spec section
  * and the rule. tests/test_invalid.c checks them all.
- * Usage: mkinvalid [output folder] (default tests/vectors/invalid). Deterministic. */
+ * Usage, from the repository root: make && build/tools/mkinvalid [output folder]
+ * (default tests/vectors/invalid). Deterministic: a run into an empty folder must
+ * equal the committed set byte for byte (mkdir /tmp/inv && build/tools/mkinvalid
+ * /tmp/inv && diff -r /tmp/inv tests/vectors/invalid). */
 #include <stdio.h>
 #include "../tests/codec_util.h"
 #include "../tests/stream_craft.h"
@@ -45,6 +48,7 @@ static void make_base(base *b, uint32_t gx, uint32_t gy, uint32_t frames, uint32
     anim_make(&a, gx, gy, frames, 0.3);
     ml_encoder_config_default(&c);
     c.levels = levels; c.segment_gops = K; c.lossless = lossless; c.frame_count = head_frames;
+    c.triangle_list = 1;
     if (encode_anim(&a, c, &m) != ML_OK) { fprintf(stderr, "encode failed\n"); exit(1); }
     b->s.data = m.data; b->s.size = m.size; b->s.cap = m.cap;
     if (!sc_split(b->s.data, b->s.size, &b->c)) { fprintf(stderr, "split failed\n"); exit(1); }
