@@ -209,6 +209,123 @@ static void code_pred_overflow(ml_range_encoder *e, ml_coef_model *m, uint32_t V
     ml_coef_encode(e, &m[2], v, 1, V);
 }
 
+/* ---- the basis mode (section 14) */
+
+/* A basis-mode encode (format version 3, HEAD mode 1), taken apart. */
+static void make_basis_base(base *b, uint32_t gx, uint32_t gy, uint32_t frames, uint32_t head_frames)
+{
+    anim a;
+    ml_encoder_config c;
+    mem_out m = { 0, 0, 0 };
+    anim_make(&a, gx, gy, frames, 0.3);
+    ml_encoder_config_default(&c);
+    c.mode = ML_MODE_BASIS; c.frame_count = head_frames;
+    c.triangle_list = 1;   /* CONN method 0 with 0 triangles stays valid for any V */
+    if (encode_anim(&a, c, &m) != ML_OK) { fprintf(stderr, "basis encode failed\n"); exit(1); }
+    b->s.data = m.data; b->s.size = m.size; b->s.cap = m.cap;
+    if (!sc_split(b->s.data, b->s.size, &b->c)) { fprintf(stderr, "split failed\n"); exit(1); }
+    anim_free(&a);
+}
+
+/* A hand-made BSEG payload: the fixed fields, the vector table and the coded data
+ * (mean, basis, coefficients, each array range coded with a fresh model, in the
+ * order the decoder reads them), so that one rule at a time can be put at or past
+ * its edge while everything else stays consistent. Arrays start all zero. */
+#define HS_MAXK 8
+typedef struct hseg {
+    uint32_t gop, first, S, k, V;
+    uint32_t packed[HS_MAXK], step[HS_MAXK], bias[HS_MAXK];
+    int32_t *mean;    /* 3S temporal differences, axis blocks x, y, z */
+    int32_t *basis;   /* k x 3S differences, restarting at each axis block */
+    int32_t *coef;    /* k x V spatial prediction residuals */
+} hseg;
+
+static void hseg_init(hseg *h, uint32_t S, uint32_t k, uint32_t V)
+{
+    uint32_t j;
+    memset(h, 0, sizeof(*h));
+    h->S = S; h->k = k; h->V = V;
+    for (j = 0; j < HS_MAXK; j++) { h->packed[j] = 0; h->step[j] = 1; h->bias[j] = 0; }
+    h->mean = (int32_t *)calloc(3 * (size_t)S, sizeof(int32_t));
+    h->basis = (int32_t *)calloc((size_t)k * 3 * S + 1, sizeof(int32_t));
+    h->coef = (int32_t *)calloc((size_t)k * V + 1, sizeof(int32_t));
+    if (!h->mean || !h->basis || !h->coef || k > HS_MAXK) exit(1);
+}
+static void hseg_free(hseg *h) { free(h->mean); free(h->basis); free(h->coef); }
+
+static void hseg_payload(sc_buf *o, const hseg *h)
+{
+    const ml_allocator def = ml_allocator_resolve(NULL);
+    ml_buffer buf;
+    ml_range_encoder e;
+    ml_coef_model m;
+    uint32_t j, a;
+    o->size = 0;
+    sc_u32(o, h->gop); sc_u32(o, h->first); sc_u16(o, h->S); sc_u16(o, h->k);
+    for (j = 0; j < h->k; j++) { sc_u16(o, h->packed[j]); sc_varint(o, h->step[j]); sc_u8(o, h->bias[j]); }
+    ml_buffer_init(&buf, &def);
+    ml_renc_init(&e, &buf);
+    for (a = 0; a < 3; a++) { ml_coef_model_init(&m); ml_coef_encode(&e, &m, h->mean + (size_t)a * h->S, 1, h->S); }
+    for (j = 0; j < h->k; j++) { ml_coef_model_init(&m); ml_coef_encode(&e, &m, h->basis + (size_t)j * 3 * h->S, 1, 3 * h->S); }
+    for (j = 0; j < h->k; j++) { ml_coef_model_init(&m); ml_coef_encode(&e, &m, h->coef + (size_t)j * h->V, 1, h->V); }
+    ml_renc_flush(&e);
+    sc_put(o, buf.data, buf.size);
+    ml_buffer_free(&buf);
+}
+
+/* packed_j: b_j - 4 in bits 0..3, e_j in bits 4..8 */
+static uint32_t packed_of(uint32_t b, uint32_t e) { return (b - 4) | (e << 4); }
+
+/* A basis-mode stream around one hand-made BSEG payload p of S frames: base b's
+ * HEAD with vertex_count V and frame_count 0, its CONN (method 0, no triangles),
+ * a fill chunk of fill payload bytes when fill >= 0, the BSEG, and a TAIL that
+ * matches (S frames, 1 segment). Returns the BSEG chunk's offset. */
+static uint64_t hstream(sc_buf *o, const base *b, uint32_t V, const sc_buf *p, uint32_t S, long fill)
+{
+    const size_t head = find(b, "HEAD", 0), conn = find(b, "CONN", 0);
+    unsigned char h[ML_HEAD_SIZE], t[8];
+    uint64_t at;
+    memcpy(h, payload(b, head), ML_HEAD_SIZE);
+    ml_put_u32(h + 4, V);
+    ml_put_u32(h + 20, 0);
+    o->size = 0;
+    sc_signature(o);
+    sc_chunk(o, "HEAD", h, ML_HEAD_SIZE);
+    copy_chunks(o, b, conn, conn + 1);
+    if (fill >= 0) {
+        unsigned char *z = (unsigned char *)calloc((size_t)fill + 1, 1);
+        sc_chunk(o, ML_FILL_TYPE, z, (size_t)fill);
+        free(z);
+    }
+    at = o->size;
+    sc_chunk(o, "BSEG", p->data, p->size);
+    ml_put_u32(t, S); ml_put_u32(t + 4, 1);
+    sc_chunk(o, "TAIL", t, 8);
+    return at;
+}
+
+/* p with n bytes at i replaced by the m bytes of r. */
+static void splice(sc_buf *p, size_t i, size_t n, const void *r, size_t m)
+{
+    sc_buf q = { NULL, 0, 0 };
+    sc_put(&q, p->data, i);
+    sc_put(&q, r, m);
+    sc_put(&q, p->data + i + n, p->size - i - n);
+    p->size = 0;
+    sc_put(p, q.data, q.size);
+    sc_free(&q);
+}
+
+/* A hand-made segment's stream, emitted: status CORRUPT unless given. */
+static void emit_h(const char *name, const char *status, const char *rule, const base *b, uint32_t V,
+                   const hseg *h, long fill, sc_buf *o, sc_buf *p)
+{
+    uint64_t at;
+    hseg_payload(p, h);
+    at = hstream(o, b, V, p, h->S, fill);
+    emit(name, status, at, "14", rule, o);
+}
+
 int main(int argc, char **argv)
 {
     base A, L0, D;
@@ -506,6 +623,232 @@ int main(int argc, char **argv)
     emit("trunc_in_payload", "ML_ERR_TRUNCATED", at(&A, gop1), "13", "input ends inside a chunk's payload", &o);
     o.size = 0; sc_put(&o, A.s.data, at(&A, tail) + ML_CHUNK_OVERHEAD + 8 - 1);
     emit("trunc_in_crc", "ML_ERR_TRUNCATED", at(&A, tail), "13", "input ends inside TAIL's CRC", &o);
+
+    /* ---- section 14: the basis mode. BA: a real basis-mode encode (12 vertices,
+     * 260 frames, HEAD frame_count 0: segments of 256 and 4 frames) edited one rule
+     * at a time; then hand-made segments over the HEAD and CONN of a real encode
+     * with no triangles (H), where any vertex_count is consistent with CONN. */
+    {
+        base BA, H, A2;
+        size_t bh, bc, b0, b1, bt, tab0;
+        uint32_t k0, j;
+        hseg h;
+        make_basis_base(&BA, 4, 3, 260, 0);
+        bh = find(&BA, "HEAD", 0); bc = find(&BA, "CONN", 0);
+        b0 = find(&BA, "BSEG", 0); b1 = find(&BA, "BSEG", 1); bt = find(&BA, "TAIL", 0);
+        if (ml_get_u16(payload(&BA, b0) + 8) != 256 || ml_get_u16(payload(&BA, b1) + 8) != 4 || b0 != bc + 1) {
+            fprintf(stderr, "unexpected basis segments\n");
+            exit(1);
+        }
+        k0 = ml_get_u16(payload(&BA, b0) + 10);
+        if (k0 < 1) { fprintf(stderr, "the first segment has no vector\n"); exit(1); }
+        {
+            /* where BSEG 0's vector table ends: its coded data's first byte */
+            ml_reader r;
+            ml_reader_init(&r, payload(&BA, b0), BA.c.len[b0]);
+            r.pos = 12;
+            for (j = 0; j < k0; j++) { (void)ml_read_u16(&r); (void)ml_read_varint(&r); (void)ml_read_u8(&r); }
+            tab0 = r.pos;
+        }
+
+        /* HEAD in the basis mode (sections 3 and 14) */
+        set_byte(&o, &BA, bh, 27, 2);
+        emit("basis_head_mode_2", "ML_ERR_UNSUPPORTED", at(&BA, bh), "3", "mode 0 or 1 (a larger one is refused as unsupported)", &o);
+        set_byte(&o, &BA, bh, 0, 2);
+        emit("basis_head_version_2", "ML_ERR_CORRUPT", at(&BA, bh), "3", "mode byte 0 in versions 1 and 2 (a basis-mode HEAD marked version 2)", &o);
+        set_byte(&o, &BA, bh, 0, 1);
+        emit("basis_head_version_1", "ML_ERR_CORRUPT", at(&BA, bh), "3", "mode byte 0 in versions 1 and 2 (a basis-mode HEAD marked version 1)", &o);
+        set_byte(&o, &BA, bh, 24, 4);
+        emit("basis_head_filter_4", "ML_ERR_CORRUPT", at(&BA, bh), "3", "basis mode: filter still 0..3", &o);
+        set_byte(&o, &BA, bh, 25, 9);
+        emit("basis_head_levels_9", "ML_ERR_CORRUPT", at(&BA, bh), "3", "basis mode: levels still 0..8", &o);
+        set_byte(&o, &BA, bh, 26, 21);
+        emit("basis_head_grid_bits_21", "ML_ERR_CORRUPT", at(&BA, bh), "3", "basis mode: grid_bits still 4..20", &o);
+
+        /* chunk order and kind */
+        set_byte(&o, &BA, bh, 27, 0);
+        emit("bseg_in_lifting_mode", "ML_ERR_CORRUPT", at(&BA, b0), "3", "no BSEG in the lifting mode (version 3, mode 0)", &o);
+        {
+            unsigned char hv[ML_HEAD_SIZE];
+            memcpy(hv, payload(&BA, bh), ML_HEAD_SIZE);
+            hv[0] = 2; hv[1] = 0; hv[27] = 0;
+            replace(&o, &BA, bh, hv, ML_HEAD_SIZE);
+            emit("bseg_in_version_2", "ML_ERR_UNSUPPORTED", at(&BA, b0), "2", "BSEG is unknown before version 3: an unknown critical chunk", &o);
+        }
+        insert(&o, &BA, b0, "GOPD", payload(&A, gop0), A.c.len[gop0]);
+        emit("gopd_in_basis_mode", "ML_ERR_CORRUPT", at(&BA, b0), "3", "no GOPD in the basis mode", &o);
+        insert(&o, &BA, b1, "GOPD", payload(&A, gop1), A.c.len[gop1]);
+        emit("gopd_after_bseg", "ML_ERR_CORRUPT", at(&BA, b1), "3", "no GOPD in the basis mode (after a BSEG)", &o);
+        o.size = 0; sc_signature(&o); copy_chunks(&o, &BA, bh, bh + 1); copy_chunks(&o, &BA, b0, b0 + 1);
+        copy_chunks(&o, &BA, bc, bc + 1); copy_chunks(&o, &BA, b1, BA.c.count);
+        emit("bseg_before_conn", "ML_ERR_CORRUPT", at(&BA, bc), "2", "CONN before any BSEG", &o);
+        insert(&o, &BA, b1, "CONN", payload(&BA, bc), BA.c.len[bc]);
+        emit("conn_after_bseg", "ML_ERR_CORRUPT", at(&BA, b1), "2", "CONN before any BSEG (exactly one)", &o);
+        o.size = 0; sc_put(&o, BA.s.data, BA.s.size); copy_chunks(&o, &BA, b1, b1 + 1);
+        emit("bseg_after_tail", "ML_ERR_TRAILING_DATA", BA.s.size, "2", "no chunk may follow TAIL (a BSEG)", &o);
+        o.size = 0; sc_put(&o, BA.s.data, BA.s.size); o.data[at(&BA, b1) + 8 + 13] ^= 0x08;
+        emit("bseg_crc", "ML_ERR_BAD_CRC", at(&BA, b1), "2", "a BSEG payload byte flipped: CRC mismatch", &o);
+
+        /* the fixed fields (14.1) */
+        replace(&o, &BA, b0, payload(&BA, b0), 11);
+        emit("bseg_payload_11", "ML_ERR_CORRUPT", at(&BA, b0), "14", "the 12 fixed bytes are present", &o);
+        set_u32(&o, &BA, b0, 0, 1);
+        emit("bseg_gop_index_first_1", "ML_ERR_CORRUPT", at(&BA, b0), "14", "gop_index 0 for the first BSEG", &o);
+        set_u32(&o, &BA, b1, 0, 0);
+        emit("bseg_gop_index_repeated", "ML_ERR_CORRUPT", at(&BA, b1), "14", "gop_index +1 for each next BSEG", &o);
+        set_u32(&o, &BA, b1, 0, 2);
+        emit("bseg_gop_index_skipped", "ML_ERR_CORRUPT", at(&BA, b1), "14", "gop_index +1 for each next BSEG", &o);
+        set_u32(&o, &BA, b0, 4, 1);
+        emit("bseg_first_frame_first_1", "ML_ERR_CORRUPT", at(&BA, b0), "14", "first_frame 0 for the first BSEG", &o);
+        set_u32(&o, &BA, b1, 4, 255);
+        emit("bseg_first_frame_overlap", "ML_ERR_CORRUPT", at(&BA, b1), "14", "first_frame = the sum of the earlier S (one less)", &o);
+        set_u32(&o, &BA, b1, 4, 257);
+        emit("bseg_first_frame_gap", "ML_ERR_CORRUPT", at(&BA, b1), "14", "first_frame = the sum of the earlier S (one more)", &o);
+        {
+            unsigned char *q = (unsigned char *)malloc(BA.c.len[b0]);
+            memcpy(q, payload(&BA, b0), BA.c.len[b0]);
+            ml_put_u16(q + 8, 0);
+            replace(&o, &BA, b0, q, BA.c.len[b0]);
+            emit("bseg_frames_0", "ML_ERR_CORRUPT", at(&BA, b0), "14", "frame_count S 1..1024 (0)", &o);
+            memcpy(q, payload(&BA, b1), BA.c.len[b1]);
+            ml_put_u16(q + 10, 3 * 4 + 1);
+            replace(&o, &BA, b1, q, BA.c.len[b1]);
+            emit("bseg_vectors_over_3S_real", "ML_ERR_CORRUPT", at(&BA, b1), "14", "vector_count k <= 3S (S = 4, k = 13)", &o);
+            memcpy(q, payload(&BA, b0), BA.c.len[b0]);
+            q[13] |= 0x80;
+            replace(&o, &BA, b0, q, BA.c.len[b0]);
+            emit("bseg_packed_bit_15", "ML_ERR_CORRUPT", at(&BA, b0), "14", "packed bits 9..15 zero (bit 15)", &o);
+            memcpy(q, payload(&BA, b0), BA.c.len[b0]);
+            q[12] = (unsigned char)((q[12] & 0xF0) | 13);
+            replace(&o, &BA, b0, q, BA.c.len[b0]);
+            emit("bseg_precision_17_real", "ML_ERR_CORRUPT", at(&BA, b0), "14", "b_j 4..16 (vector 0 of a real segment made 17)", &o);
+            free(q);
+        }
+        set_byte(&o, &BA, b0, tab0, 1);
+        emit("bseg_first_coded_byte", "ML_ERR_CORRUPT", at(&BA, b0), "14", "the coded data's first byte is 0", &o);
+        p.size = 0; sc_put(&p, payload(&BA, b0), BA.c.len[b0]); sc_u8(&p, 0);
+        replace(&o, &BA, b0, p.data, p.size);
+        emit("bseg_coded_data_longer", "ML_ERR_CORRUPT", at(&BA, b0), "14", "the coded data is consumed exactly (a byte too many)", &o);
+        replace(&o, &BA, b0, payload(&BA, b0), BA.c.len[b0] - 1);
+        emit("bseg_coded_data_shorter", "ML_ERR_CORRUPT", at(&BA, b0), "14", "the coded data is consumed exactly (read past its end)", &o);
+        replace(&o, &BA, b0, payload(&BA, b0), tab0);
+        emit("bseg_no_coded_data", "ML_ERR_CORRUPT", at(&BA, b0), "14", "the coded data is present (its first byte 0)", &o);
+
+        /* TAIL in the basis mode (sections 6 and 14.4) */
+        set_u32(&o, &BA, bt, 0, 259);
+        emit("basis_tail_frame_count", "ML_ERR_CORRUPT", at(&BA, bt), "14", "TAIL frame_count = the sum of S", &o);
+        set_u32(&o, &BA, bt, 4, 3);
+        emit("basis_tail_gop_count", "ML_ERR_CORRUPT", at(&BA, bt), "14", "TAIL gop_count = the number of BSEG chunks", &o);
+        set_u32(&o, &BA, bh, 20, 261);
+        emit("basis_tail_head_frame_count", "ML_ERR_CORRUPT", at(&BA, bt), "6", "TAIL frame_count = HEAD's when that is not 0", &o);
+        drop(&o, &BA, b1);
+        emit("basis_bseg_missing", "ML_ERR_CORRUPT", at(&BA, b1), "14", "TAIL counts every BSEG (the second one left out)", &o);
+
+        /* truncation inside the second segment: the first one's 256 frames come first */
+        o.size = 0; sc_put(&o, BA.s.data, at(&BA, b1));
+        emit("basis_trunc_before_bseg", "ML_ERR_TRUNCATED", at(&BA, b1), "14", "input ends between BSEG chunks, before TAIL", &o);
+        o.size = 0; sc_put(&o, BA.s.data, at(&BA, b1) + 6);
+        emit("basis_trunc_in_bseg_header", "ML_ERR_TRUNCATED", at(&BA, b1), "14", "input ends inside a BSEG's length and type", &o);
+        o.size = 0; sc_put(&o, BA.s.data, at(&BA, b1) + 8 + BA.c.len[b1] / 2);
+        emit("basis_trunc_in_bseg", "ML_ERR_TRUNCATED", at(&BA, b1), "14", "input ends inside a BSEG's payload", &o);
+
+        /* hand-made segments over H (2 vertices, no triangles) */
+        make_basis_base(&H, 2, 1, 4, 0);
+        (void)A2;
+        hseg_init(&h, 1025, 0, 2);
+        emit_h("bseg_frames_1025", "ML_ERR_CORRUPT", "frame_count S 1..1024 (1025)", &H, 2, &h, -1, &o, &p);
+        hseg_free(&h);
+        hseg_init(&h, 1, 4, 2);
+        emit_h("bseg_vectors_over_3S", "ML_ERR_CORRUPT", "vector_count k 0..3S (S = 1, k = 4)", &H, 2, &h, -1, &o, &p);
+        hseg_free(&h);
+        hseg_init(&h, 1, 1, 2);
+        h.packed[0] = packed_of(17, 0);
+        emit_h("bseg_precision_17", "ML_ERR_CORRUPT", "b_j 4..16 (17)", &H, 2, &h, -1, &o, &p);
+        h.packed[0] = packed_of(4, 0) | 0x200;
+        emit_h("bseg_packed_bit_9", "ML_ERR_CORRUPT", "packed bits 9..15 zero (bit 9: an exponent of 32 in 6 bits)", &H, 2, &h, -1, &o, &p);
+        h.packed[0] = packed_of(4, 0);
+        h.step[0] = 0;
+        emit_h("bseg_step_0", "ML_ERR_CORRUPT", "step_j 1..2^24 (0)", &H, 2, &h, -1, &o, &p);
+        h.step[0] = (1u << 24) + 1;
+        emit_h("bseg_step_over_2_24", "ML_ERR_CORRUPT", "step_j 1..2^24 (2^24 + 1)", &H, 2, &h, -1, &o, &p);
+        h.step[0] = 1;
+        h.bias[0] = 16;
+        emit_h("bseg_bias_16", "ML_ERR_CORRUPT", "bias_j 0..15 (16)", &H, 2, &h, -1, &o, &p);
+        h.bias[0] = 0;
+        {
+            /* step 1 as a 6-byte varint; step 2^24 with the payload cut after it */
+            static const unsigned char six[6] = { 0x81, 0x80, 0x80, 0x80, 0x80, 0x00 };
+            uint64_t off;
+            hseg_payload(&p, &h);
+            splice(&p, 14, 1, six, 6);
+            off = hstream(&o, &H, 2, &p, 1, -1);
+            emit("bseg_step_varint_6_bytes", "ML_ERR_CORRUPT", off, "1", "a varint has at most 5 bytes (step_j)", &o);
+            h.step[0] = 1u << 24;
+            hseg_payload(&p, &h);
+            p.size = 12 + 2 + 4;   /* >= 12 + 4k + 1, but the bias and the coded data are missing */
+            off = hstream(&o, &H, 2, &p, 1, -1);
+            emit("bseg_table_entry_cut", "ML_ERR_CORRUPT", off, "14", "the vector table is complete (a 7-byte entry cut after its step)", &o);
+            h.step[0] = 1;
+        }
+        hseg_free(&h);
+        {
+            /* k = 3 (4-byte entries), the payload cut after the third entry's packed field */
+            uint64_t off;
+            hseg_init(&h, 1, 3, 2);
+            hseg_payload(&p, &h);
+            p.size = 12 + 2 * 4 + 2;
+            off = hstream(&o, &H, 2, &p, 1, -1);
+            emit("bseg_table_past_payload", "ML_ERR_CORRUPT", off, "14", "the k table entries fit the payload (the third one cut after packed_j)", &o);
+            hseg_free(&h);
+        }
+        hseg_init(&h, 1, 2, 2);
+        h.packed[0] = packed_of(4, 16);   /* E = 16 */
+        h.packed[1] = packed_of(16, 0);   /* 16 + 16 - 0 = 32 */
+        emit_h("bseg_scaled_bits_32", "ML_ERR_CORRUPT", "b_j + E - e_j <= 31 (32)", &H, 2, &h, -1, &o, &p);
+        hseg_free(&h);
+
+        /* coded values at and past their limits (14.2) */
+        hseg_init(&h, 2, 0, 2);
+        h.mean[0] = 1 << 24;
+        emit_h("bseg_mean_2_24", "ML_ERR_CORRUPT", "|mean[i]| <= 2^24 - 1 (a first difference of 2^24)", &H, 2, &h, -1, &o, &p);
+        h.mean[0] = 0; h.mean[2 * 2 - 2] = -(1 << 23); h.mean[2 * 2 - 1] = -(1 << 23);
+        emit_h("bseg_mean_sum_minus_2_24", "ML_ERR_CORRUPT", "|mean[i]| <= 2^24 - 1 (the sum -2^23 - 2^23, axis y)", &H, 2, &h, -1, &o, &p);
+        hseg_free(&h);
+        hseg_init(&h, 2, 1, 2);   /* b_0 = 4: |beta| <= 7 */
+        h.basis[0] = 8;
+        emit_h("bseg_basis_over_precision", "ML_ERR_CORRUPT", "|beta_j[i]| <= 2^(b_j - 1) - 1 (8 with b_j = 4)", &H, 2, &h, -1, &o, &p);
+        h.basis[0] = 0; h.basis[2] = 4; h.basis[3] = -12;   /* axis y: 4, then -8 */
+        emit_h("bseg_basis_sum_minus_8", "ML_ERR_CORRUPT", "|beta_j[i]| <= 2^(b_j - 1) - 1 (the running sum 4 - 12 = -8)", &H, 2, &h, -1, &o, &p);
+        hseg_free(&h);
+        hseg_init(&h, 1, 1, 2);
+        h.step[0] = 1u << 24;   /* limit floor(2^30 / 2^24) = 64 */
+        h.coef[0] = 65;
+        emit_h("bseg_coef_over_limit", "ML_ERR_CORRUPT", "|q_v| <= floor((2^30 - offset_j) / step_j) (65 > 64)", &H, 2, &h, -1, &o, &p);
+        h.bias[0] = 15;        /* offset 15 * 2^20: the limit falls to 63 */
+        h.coef[0] = 64;
+        emit_h("bseg_coef_over_limit_bias", "ML_ERR_CORRUPT", "|q_v| <= floor((2^30 - offset_j) / step_j) (64 > 63 with bias 15)", &H, 2, &h, -1, &o, &p);
+        h.bias[0] = 0;
+        h.coef[0] = 64; h.coef[1] = 1;   /* vertex 1 has no earlier neighbour: q_1 = 1 + q_0 */
+        emit_h("bseg_coef_chain_over_limit", "ML_ERR_CORRUPT", "vector 0 predicts from the previous vertex: q_1 = 1 + 64 > 64", &H, 2, &h, -1, &o, &p);
+        hseg_free(&h);
+
+        /* the work bound (14.4): S(V+T) alone fits, the k S V term breaks it */
+        {
+            const uint32_t V = 1024, S = 128;
+            uint64_t work, need, off;
+            hseg_init(&h, S, 4, V);
+            hseg_payload(&p, &h);
+            work = (uint64_t)S * V + 4ull * S * V;
+            need = (work + 8191) / 8192;   /* the smallest B that meets it */
+            if ((uint64_t)S * V > 8192ull * (p.size + 12) || need < p.size + 12 + 12 + 1)   /* room for a fill chunk's header */ { fprintf(stderr, "work bound setup: %zu bytes, need %llu\n", p.size, (unsigned long long)need); exit(1); }
+            off = hstream(&o, &H, V, &p, S, -1);
+            emit("bseg_work_bound", "ML_ERR_CORRUPT", off, "14", "S(V+T) + kSV <= 8192 B (the kSV term breaks it)", &o);
+            off = hstream(&o, &H, V, &p, S, (long)(need - (p.size + 12) - 12 - 1));
+            emit("bseg_work_bound_fill_short", "ML_ERR_CORRUPT", off, "14", "S(V+T) + kSV <= 8192 B (a fill chunk one byte short)", &o);
+            hseg_free(&h);
+        }
+        free(BA.s.data); free(H.s.data);
+    }
 
     fclose(manifest);
     fprintf(stderr, "mkinvalid: %d streams in %s\n", written, outdir);
