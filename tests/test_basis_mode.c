@@ -1,5 +1,6 @@
 /* The basis mode end to end (format version 3, spec/format.md section 14): round
- * trips with error bounds, segmentation, targets, invalid BSEG chunks, truncation,
+ * trips with error bounds, segmentation, targets, invalid BSEG chunks, the edges
+ * of section 14's rules from both sides (hand-coded segments), truncation,
  * resilient decoding and seeking. */
 #include <math.h>
 #include <stdio.h>
@@ -7,6 +8,9 @@
 #include "testutil.h"
 #include "codec_util.h"
 #include "bytes.h"
+#include "stream_craft.h"
+#include "coef_coder.h"
+#include "range_coder.h"
 
 static ml_encoder_config basis_config(uint32_t frames)
 {
@@ -156,6 +160,190 @@ static ml_status decode_edited(const mem_out *m, const anim *a, int what)
     return s;
 }
 
+/* ---- hand-coded segments: each rule of section 14 at its edge (valid) and one
+ * step past it (invalid; tests/vectors/invalid has these too, from tools/mkinvalid) */
+
+typedef struct hseg {
+    uint32_t S, k, V;
+    uint32_t packed[4], step[4], bias[4];
+    int32_t *mean, *basis, *coef;   /* 3S mean differences, k x 3S basis differences, k x V residuals */
+} hseg;
+
+static void hseg_init(hseg *h, uint32_t S, uint32_t k, uint32_t V)
+{
+    uint32_t j;
+    memset(h, 0, sizeof(*h));
+    h->S = S; h->k = k; h->V = V;
+    for (j = 0; j < 4; j++) h->step[j] = 1;
+    h->mean = (int32_t *)calloc(3 * (size_t)S, sizeof(int32_t));
+    h->basis = (int32_t *)calloc((size_t)k * 3 * S + 1, sizeof(int32_t));
+    h->coef = (int32_t *)calloc((size_t)k * V + 1, sizeof(int32_t));
+}
+static void hseg_free(hseg *h) { free(h->mean); free(h->basis); free(h->coef); }
+static uint32_t packed_of(uint32_t b, uint32_t e) { return (b - 4) | (e << 4); }
+
+/* A version-3 basis stream of V vertices and no triangles holding the one segment
+ * h (frame_count 0 in HEAD), with a fill chunk of `fill` bytes before it when
+ * fill >= 0; decoded whole into grid (S frames). Returns the status. */
+static ml_status hseg_decode(const hseg *h, long fill, int32_t *grid, uint32_t *frames)
+{
+    const ml_allocator def = ml_allocator_resolve(NULL);
+    ml_stream_info info;
+    sc_buf o = { NULL, 0, 0 }, p = { NULL, 0, 0 };
+    ml_buffer buf;
+    ml_range_encoder e;
+    ml_coef_model m;
+    unsigned char t[8];
+    uint32_t j, a;
+    ml_status s;
+    sc_u32(&p, 0); sc_u32(&p, 0); sc_u16(&p, h->S); sc_u16(&p, h->k);
+    for (j = 0; j < h->k; j++) { sc_u16(&p, h->packed[j]); sc_varint(&p, h->step[j]); sc_u8(&p, h->bias[j]); }
+    ml_buffer_init(&buf, &def);
+    ml_renc_init(&e, &buf);
+    for (a = 0; a < 3; a++) { ml_coef_model_init(&m); ml_coef_encode(&e, &m, h->mean + (size_t)a * h->S, 1, h->S); }
+    for (j = 0; j < h->k; j++) { ml_coef_model_init(&m); ml_coef_encode(&e, &m, h->basis + (size_t)j * 3 * h->S, 1, 3 * h->S); }
+    for (j = 0; j < h->k; j++) { ml_coef_model_init(&m); ml_coef_encode(&e, &m, h->coef + (size_t)j * h->V, 1, h->V); }
+    ml_renc_flush(&e);
+    sc_put(&p, buf.data, buf.size);
+    ml_buffer_free(&buf);
+    sc_head_info(&info, h->V, 0, 0, 0);
+    info.mode = ML_MODE_BASIS;
+    sc_signature(&o);
+    sc_head(&o, &info);
+    sc_conn(&o, NULL, 0);
+    if (fill >= 0) {
+        unsigned char *z = (unsigned char *)calloc((size_t)fill + 1, 1);
+        sc_chunk(&o, "fill", z, (size_t)fill);
+        free(z);
+    }
+    sc_chunk(&o, "BSEG", p.data, p.size);
+    ml_put_u32(t, h->S); ml_put_u32(t + 4, 1);
+    sc_chunk(&o, "TAIL", t, 8);
+    s = decode_buf(o.data, o.size, 0, 0, NULL, grid, h->S, frames, h->V);
+    sc_free(&o); sc_free(&p);
+    return s;
+}
+
+static void test_edges(void)
+{
+    int32_t *g = (int32_t *)malloc((size_t)1025 * 3 * 1024 * sizeof(int32_t));
+    uint32_t n;
+    hseg h;
+    const int32_t GMAX = (1 << 24) - 1;
+    SC_USE_ALL();
+
+    /* S: 1024 frames (k = 0: the mean alone) and 1025 */
+    hseg_init(&h, 1024, 0, 2);
+    h.mean[1023] = 5;   /* axis x, the last frame */
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && n == 1024 && g[1023 * 6] == 5 && g[1023 * 6 + 3] == 5 && g[1022 * 6] == 0);
+    hseg_free(&h);
+    hseg_init(&h, 1025, 0, 2);
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT && n == 0);
+    hseg_free(&h);
+
+    /* k: 3S and 3S + 1 */
+    hseg_init(&h, 1, 3, 2);
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && n == 1);
+    hseg_free(&h);
+    hseg_init(&h, 1, 4, 2);
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    hseg_free(&h);
+
+    /* b_j = 16 (|beta| up to 2^15 - 1) and e_j = 31: one vector, E = 31.
+     * acc = 65536 * 32767, r = floor((acc + 2^30) / 2^31) = 1 for vertex 0;
+     * vertex 1's residual -65536 undoes the previous-vertex prediction: q_1 = 0 */
+    hseg_init(&h, 1, 1, 2);
+    h.packed[0] = packed_of(16, 31);
+    h.basis[0] = 32767;
+    h.coef[0] = 65536; h.coef[1] = -65536;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && n == 1);
+    CHECK_MSG(g[0] == 1 && g[1] == 0 && g[2] == 0 && g[3] == 0, "E = 31: %d %d %d %d", g[0], g[1], g[2], g[3]);
+    h.basis[0] = 32768;   /* past 2^(b_j - 1) - 1 */
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    h.basis[0] = -32767;  /* the negative edge: r = floor((2^30 - 65536 * 32767) / 2^31) = -1 (a floor, not a truncation) */
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && g[0] == -1);
+    h.basis[0] = -32768;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    h.basis[0] = 0;
+    h.packed[0] = packed_of(16, 31) + 1;   /* b_j = 17 */
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    hseg_free(&h);
+
+    /* b_j + E - e_j: 31 allowed, 32 not */
+    hseg_init(&h, 1, 2, 2);
+    h.packed[0] = packed_of(4, 15);
+    h.packed[1] = packed_of(16, 0);
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK);
+    h.packed[0] = packed_of(4, 16);
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    hseg_free(&h);
+
+    /* step 2^24 and bias 15: |q| up to floor((2^30 - 15 * 2^20) / 2^24) = 63, whose
+     * coefficient 63 * 2^24 + 15 * 2^20 times beta 1 (E = 0) is clamped to 2^24 - 1 */
+    hseg_init(&h, 1, 1, 2);
+    h.step[0] = 1u << 24; h.bias[0] = 15;
+    h.basis[0] = 1; h.basis[1] = -1;
+    h.coef[0] = 63; h.coef[1] = -63;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK);
+    CHECK_MSG(g[0] == GMAX && g[1] == -GMAX && g[3] == 0, "clamped: %d %d %d", g[0], g[1], g[3]);
+    h.coef[0] = 64;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    h.coef[0] = 63; h.bias[0] = 16;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    h.bias[0] = 15; h.step[0] = (1u << 24) + 1;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    h.step[0] = 0;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    hseg_free(&h);
+
+    /* the mean: +-(2^24 - 1) decode to themselves, 2^24 is refused */
+    hseg_init(&h, 2, 0, 2);
+    h.mean[0] = GMAX; h.mean[1] = -GMAX;   /* axis x: 2^24 - 1, then 0 */
+    h.mean[2] = -GMAX;                      /* axis y: -(2^24 - 1) twice */
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && n == 2);
+    CHECK(g[0] == GMAX && g[1] == -GMAX && g[6] == 0 && g[7] == -GMAX && g[3] == GMAX);
+    h.mean[1] = 1;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    hseg_free(&h);
+
+    /* the basis restarts at each axis block: 7 at the end of x, 7 again at y's start
+     * (14 if the sum ran on, past b_j = 4's 7) */
+    hseg_init(&h, 2, 1, 2);
+    h.basis[1] = 7; h.basis[2] = 7; h.basis[3] = -14;
+    h.coef[0] = 1;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK);
+    CHECK_MSG(g[0] == 0 && g[6] == 7 && g[1] == 7 && g[7] == -7, "basis: %d %d %d %d", g[0], g[6], g[1], g[7]);
+    h.basis[2] = 8;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    hseg_free(&h);
+
+    /* the previous-vertex fallback is for vector 0 only: residuals 64, 1 at step 2^24
+     * (limit 64) are q = 64, 1 for vector 1 and q = 64, 65 for vector 0 */
+    hseg_init(&h, 1, 2, 2);
+    h.step[0] = h.step[1] = 1u << 24;
+    h.coef[2] = 64; h.coef[3] = 1;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK);
+    h.coef[0] = 64; h.coef[1] = 1;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    hseg_free(&h);
+
+    /* the work bound S(V+T) + kSV <= 8192 B: a fill chunk of exactly the missing bytes
+     * passes, one byte less fails */
+    {
+        long lo = 0, fill;
+        hseg_init(&h, 128, 4, 1024);
+        for (fill = 0; fill < 4096; fill++)
+            if (hseg_decode(&h, fill, g, &n) == ML_OK) break;
+        CHECK_MSG(fill > 0 && fill < 4096 && n == 128, "work bound: passes with fill %ld", fill);
+        lo = fill - 1;
+        CHECK(hseg_decode(&h, lo, g, &n) == ML_ERR_CORRUPT && n == 0);
+        CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+        hseg_free(&h);
+        fprintf(stderr, "edges: the work bound needs a fill of %ld bytes\n", fill);
+    }
+    free(g);
+}
+
 int main(void)
 {
     anim a;
@@ -217,6 +405,21 @@ int main(void)
         const ml_status s = decode_edited(&m50, &a, (int)i);
         const ml_status want = (i == 8 || i == 10) ? ML_ERR_UNSUPPORTED : ML_ERR_CORRUPT;
         CHECK_MSG(s == want, "edit %u: %s", i, ml_status_string(s));
+    }
+
+    test_edges();
+
+    /* the basis mode's HEAD fields filter, levels and segment_gops at their edges say
+     * nothing about the coding: the same frames */
+    {
+        unsigned char *c = (unsigned char *)malloc(m90.size);
+        memcpy(c, m90.data, m90.size);
+        c[16 + 24] = 3; c[16 + 25] = 8; ml_put_u32(c + 16 + 28, 0xFFFFFFFFu);
+        fix_crc(c + 8);
+        CHECK(decode_buf(m90.data, m90.size, 0, 0, NULL, g1, a.T, &n, a.V) == ML_OK);
+        CHECK(decode_buf(c, m90.size, 0, 0, NULL, g2, a.T, &n, a.V) == ML_OK && n == a.T);
+        CHECK(memcmp(g1, g2, (size_t)a.T * a.V * 12) == 0);
+        free(c);
     }
 
     /* segments: 600 frames known -> 3 x 200; unknown -> 256, 256, 88 */
