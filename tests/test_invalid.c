@@ -3,10 +3,11 @@
  * and the byte offset it names, fed whole, byte by byte and in random pieces, and
  * before failing delivers exactly the frames the stream cut at that offset gives
  * (so no frame is made from a chunk that fails).
- * Then truncation: every prefix (each byte length) of three real encodes decodes
- * under the sanitizers to ML_ERR_TRUNCATED after an exact prefix of the frames,
- * never fewer than the frames of the segments whose last GOP arrived, and never
- * fewer than a shorter prefix gave. Run from the repository root. */
+ * Then truncation: every prefix (each byte length) of four real encodes (three in
+ * the lifting mode, one in the basis mode) decodes under the sanitizers to
+ * ML_ERR_TRUNCATED after an exact prefix of the frames, never fewer than the
+ * frames of the segments whose last GOP (or whose BSEG) arrived, and never fewer
+ * than a shorter prefix gave. Run from the repository root. */
 #include <stdio.h>
 #include "testutil.h"
 #include "codec_util.h"
@@ -121,12 +122,13 @@ static void test_vectors(void)
         n++;
     }
     fclose(m);
-    CHECK_MSG(n >= 80, "only %u invalid vectors", n);
+    CHECK_MSG(n >= 140, "only %u invalid vectors", n);
     fprintf(stderr, "  %u invalid vectors\n", n);
 }
 
 /* Frames owed by a prefix of len bytes: those of every segment whose last GOPD
- * chunk lies wholly inside it. */
+ * chunk lies wholly inside it, and of every BSEG chunk wholly inside it (basis
+ * mode, section 14.4). */
 static uint32_t frames_owed(const sc_chunks *c, const unsigned char *s, size_t len)
 {
     uint32_t owed = 0, seg = 0;
@@ -137,6 +139,8 @@ static uint32_t frames_owed(const sc_chunks *c, const unsigned char *s, size_t l
             const unsigned char *p = s + c->at[k] + 8;
             seg += ml_get_u16(p + 6);
             if (p[4] & 1) { owed += seg; seg = 0; }
+        } else if (strcmp(c->type[k], "BSEG") == 0) {
+            owed += ml_get_u16(s + c->at[k] + 8 + 8);
         }
     }
     return owed;
@@ -144,13 +148,14 @@ static uint32_t frames_owed(const sc_chunks *c, const unsigned char *s, size_t l
 
 static void test_truncations(void)
 {
-    static const struct { uint32_t gx, gy, frames; ml_filter f; uint32_t levels, K; int lossless; } cfg[3] = {
-        { 5, 4, 37, ML_FILTER_4_2, 3, 0, 0 },   /* one segment, partial last GOP */
-        { 4, 4, 30, ML_FILTER_6_2, 2, 1, 1 },   /* a segment per GOP, lossless */
-        { 6, 3, 26, ML_FILTER_2_2, 4, 2, 0 },   /* segments of two GOPs */
+    static const struct { uint32_t gx, gy, frames; ml_filter f; uint32_t levels, K; int lossless; ml_mode mode; } cfg[4] = {
+        { 5, 4, 37, ML_FILTER_4_2, 3, 0, 0, ML_MODE_LIFTING },   /* one segment, partial last GOP */
+        { 4, 4, 30, ML_FILTER_6_2, 2, 1, 1, ML_MODE_LIFTING },   /* a segment per GOP, lossless */
+        { 6, 3, 26, ML_FILTER_2_2, 4, 2, 0, ML_MODE_LIFTING },   /* segments of two GOPs */
+        { 4, 3, 300, ML_FILTER_4_2, 0, 0, 0, ML_MODE_BASIS },    /* basis mode: two BSEG of 150 frames */
     };
     int i;
-    for (i = 0; i < 3; i++) {
+    for (i = 0; i < 4; i++) {
         anim a;
         ml_encoder_config c;
         mem_out m = { 0, 0, 0 };
@@ -162,6 +167,8 @@ static void test_truncations(void)
         anim_make(&a, cfg[i].gx, cfg[i].gy, cfg[i].frames, 0.25);
         ml_encoder_config_default(&c);
         c.filter = cfg[i].f; c.levels = cfg[i].levels; c.segment_gops = cfg[i].K; c.lossless = cfg[i].lossless;
+        c.mode = cfg[i].mode;
+        if (c.mode == ML_MODE_BASIS) c.frame_count = cfg[i].frames;   /* known: near-equal segments */
         CHECK(encode_anim(&a, c, &m) == ML_OK);
         CHECK(sc_split(m.data, m.size, ch));
         full = (float *)malloc((size_t)a.T * a.V * 3 * sizeof(float));

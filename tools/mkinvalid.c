@@ -629,7 +629,7 @@ int main(int argc, char **argv)
      * at a time; then hand-made segments over the HEAD and CONN of a real encode
      * with no triangles (H), where any vertex_count is consistent with CONN. */
     {
-        base BA, H, A2;
+        base BA, H;
         size_t bh, bc, b0, b1, bt, tab0;
         uint32_t k0, j;
         hseg h;
@@ -754,7 +754,6 @@ int main(int argc, char **argv)
 
         /* hand-made segments over H (2 vertices, no triangles) */
         make_basis_base(&H, 2, 1, 4, 0);
-        (void)A2;
         hseg_init(&h, 1025, 0, 2);
         emit_h("bseg_frames_1025", "ML_ERR_CORRUPT", "frame_count S 1..1024 (1025)", &H, 2, &h, -1, &o, &p);
         hseg_free(&h);
