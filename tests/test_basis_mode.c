@@ -163,9 +163,10 @@ static ml_status decode_edited(const mem_out *m, const anim *a, int what)
 /* ---- hand-coded segments: each rule of section 14 at its edge (valid) and one
  * step past it (invalid; tests/vectors/invalid has these too, from tools/mkinvalid) */
 
+#define HS_MAXK 64
 typedef struct hseg {
     uint32_t S, k, V;
-    uint32_t packed[4], step[4], bias[4];
+    uint32_t packed[HS_MAXK], step[HS_MAXK], bias[HS_MAXK];
     int32_t *mean, *basis, *coef;   /* 3S mean differences, k x 3S basis differences, k x V residuals */
 } hseg;
 
@@ -174,7 +175,8 @@ static void hseg_init(hseg *h, uint32_t S, uint32_t k, uint32_t V)
     uint32_t j;
     memset(h, 0, sizeof(*h));
     h->S = S; h->k = k; h->V = V;
-    for (j = 0; j < 4; j++) h->step[j] = 1;
+    if (k > HS_MAXK) abort();
+    for (j = 0; j < HS_MAXK; j++) h->step[j] = 1;
     h->mean = (int32_t *)calloc(3 * (size_t)S, sizeof(int32_t));
     h->basis = (int32_t *)calloc((size_t)k * 3 * S + 1, sizeof(int32_t));
     h->coef = (int32_t *)calloc((size_t)k * V + 1, sizeof(int32_t));
@@ -184,18 +186,17 @@ static uint32_t packed_of(uint32_t b, uint32_t e) { return (b - 4) | (e << 4); }
 
 /* A version-3 basis stream of V vertices and no triangles holding the one segment
  * h (frame_count 0 in HEAD), with a fill chunk of `fill` bytes before it when
- * fill >= 0; decoded whole into grid (S frames). Returns the status. */
-static ml_status hseg_decode(const hseg *h, long fill, int32_t *grid, uint32_t *frames)
+ * fill >= 0, into o. */
+static void hseg_stream(const hseg *h, long fill, sc_buf *o)
 {
     const ml_allocator def = ml_allocator_resolve(NULL);
     ml_stream_info info;
-    sc_buf o = { NULL, 0, 0 }, p = { NULL, 0, 0 };
+    sc_buf p = { NULL, 0, 0 };
     ml_buffer buf;
     ml_range_encoder e;
     ml_coef_model m;
     unsigned char t[8];
     uint32_t j, a;
-    ml_status s;
     sc_u32(&p, 0); sc_u32(&p, 0); sc_u16(&p, h->S); sc_u16(&p, h->k);
     for (j = 0; j < h->k; j++) { sc_u16(&p, h->packed[j]); sc_varint(&p, h->step[j]); sc_u8(&p, h->bias[j]); }
     ml_buffer_init(&buf, &def);
@@ -208,19 +209,57 @@ static ml_status hseg_decode(const hseg *h, long fill, int32_t *grid, uint32_t *
     ml_buffer_free(&buf);
     sc_head_info(&info, h->V, 0, 0, 0);
     info.mode = ML_MODE_BASIS;
-    sc_signature(&o);
-    sc_head(&o, &info);
-    sc_conn(&o, NULL, 0);
+    o->size = 0;
+    sc_signature(o);
+    sc_head(o, &info);
+    sc_conn(o, NULL, 0);
     if (fill >= 0) {
         unsigned char *z = (unsigned char *)calloc((size_t)fill + 1, 1);
-        sc_chunk(&o, "fill", z, (size_t)fill);
+        sc_chunk(o, "fill", z, (size_t)fill);
         free(z);
     }
-    sc_chunk(&o, "BSEG", p.data, p.size);
+    sc_chunk(o, "BSEG", p.data, p.size);
     ml_put_u32(t, h->S); ml_put_u32(t + 4, 1);
-    sc_chunk(&o, "TAIL", t, 8);
+    sc_chunk(o, "TAIL", t, 8);
+    sc_free(&p);
+}
+
+/* hseg_stream decoded whole into grid (S frames). Returns the status. */
+static ml_status hseg_decode(const hseg *h, long fill, int32_t *grid, uint32_t *frames)
+{
+    sc_buf o = { NULL, 0, 0 };
+    ml_status s;
+    hseg_stream(h, fill, &o);
     s = decode_buf(o.data, o.size, 0, 0, NULL, grid, h->S, frames, h->V);
-    sc_free(&o); sc_free(&p);
+    sc_free(&o);
+    return s;
+}
+
+/* hseg_stream (fill as there) decoded with the frames limit max_frames and the
+ * memory limit max_memory: the final status. */
+static ml_status hseg_decode_limits(const hseg *h, long fill, uint32_t max_frames, uint64_t max_memory)
+{
+    sc_buf o = { NULL, 0, 0 };
+    ml_decoder_config dc;
+    ml_decoder *d;
+    ml_status s;
+    size_t used, pos = 0;
+    int32_t *f = (int32_t *)malloc((size_t)h->V * 12);
+    hseg_stream(h, fill, &o);
+    ml_decoder_config_default(&dc);
+    dc.max_frames = max_frames;
+    dc.max_memory_bytes = max_memory;
+    if (ml_decoder_create(&dc, &d) != ML_OK) { free(f); sc_free(&o); return ML_ERR_OUT_OF_MEMORY; }
+    /* push takes no byte while a frame is pending: pull between pushes */
+    do {
+        s = ml_decoder_push(d, o.data + pos, o.size - pos, &used);
+        pos += used;
+        while (ml_decoder_pull_frame_grid(d, f, NULL) == ML_OK) {}
+    } while (s == ML_OK && pos < o.size);
+    if (s == ML_OK) s = ml_decoder_finish(d);
+    ml_decoder_destroy(d);
+    free(f);
+    sc_free(&o);
     return s;
 }
 
@@ -326,6 +365,30 @@ static void test_edges(void)
     h.coef[0] = 64; h.coef[1] = 1;
     CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
     hseg_free(&h);
+
+    /* limits (section 14.4): first_frame + S counts against the frames limit, and
+     * the basis and coefficients (about 4 k (n + V) bytes) against the memory limit */
+    hseg_init(&h, 256, 3, 64);
+    CHECK(hseg_decode_limits(&h, -1, 256, (uint64_t)1 << 30) == ML_OK);
+    CHECK(hseg_decode_limits(&h, -1, 255, (uint64_t)1 << 30) == ML_ERR_LIMIT);
+    hseg_free(&h);
+    {
+        /* the smallest memory limit (to 4 KiB) that holds a segment of 48 vectors
+         * over 4096 vertices (768 KiB of coefficients alone) passes, 4 KiB less is
+         * refused as a limit; a fill chunk meets the work bound */
+        uint64_t lo = 0, hi = (uint64_t)1 << 26;
+        hseg_init(&h, 16, 48, 4096);
+        CHECK(hseg_decode_limits(&h, 512, 0xFFFFFFFFu, hi) == ML_OK);
+        while (hi - lo > 4096) {
+            const uint64_t mid = lo + (hi - lo) / 2;
+            if (hseg_decode_limits(&h, 512, 0xFFFFFFFFu, mid) == ML_OK) hi = mid; else lo = mid;
+        }
+        CHECK_MSG(hi > (uint64_t)48 * 4096 * 4, "memory limit %llu holds 48 x 4096 coefficients", (unsigned long long)hi);
+        CHECK(hseg_decode_limits(&h, 512, 0xFFFFFFFFu, lo) == ML_ERR_LIMIT);
+        fprintf(stderr, "edges: a 16-frame segment of 48 vectors over 4096 vertices needs a memory limit of %llu bytes\n",
+                (unsigned long long)hi);
+        hseg_free(&h);
+    }
 
     /* the work bound S(V+T) + kSV <= 8192 B: a fill chunk of exactly the missing bytes
      * passes, one byte less fails */
