@@ -1,9 +1,10 @@
 /* Writes tests/vectors/invalid/: streams that every decoder must reject, one (or a
  * few) per rule of spec/format.md, made by breaking one thing in a real encode (or
- * by range coding a hand-made GOP), each with its CRCs recomputed unless the CRC is
- * the point. MANIFEST lists each file with the status the reference decoder must
- * give, the byte offset it must name (ml_decoder_error_offset), the spec section
- * and the rule. tests/test_invalid.c checks them all.
+ * by range coding a hand-made GOP or basis segment inside a real encode's HEAD and
+ * CONN), each with its CRCs recomputed unless the CRC is the point. MANIFEST
+ * lists each file with the status the reference decoder must give, the byte
+ * offset it must name (ml_decoder_error_offset), the spec section and the rule.
+ * tests/test_invalid.c checks them all.
  * Usage, from the repository root: make && build/tools/mkinvalid [output folder]
  * (default tests/vectors/invalid). Deterministic: a run into an empty folder must
  * equal the committed set byte for byte (mkdir /tmp/inv && build/tools/mkinvalid
