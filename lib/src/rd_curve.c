@@ -153,9 +153,11 @@ static double array_cost(const ml_rd_source *src, ml_coef_model *model, const in
         for (v = 0; v < src->len; v++) src->scratch2[v] = src->scratch[v] - ml_predict(src->adj, src->scratch, 1, v, chain);
         return ml_coef_cost(model, src->cost_table, src->scratch2, 1, src->len, 1, 0);
     }
-    for (v = 0; v < src->len; v++) {
-        if (v % span >= ML_RD_BLOCK) continue;
-        src->scratch2[n++] = src->scratch[v] - ml_predict(src->adj, src->scratch, 1, v, chain);
+    /* block by block: a `v % span` test per vertex was most of this function's time */
+    for (v = 0; v < src->len; v += span) {
+        const uint32_t end = src->len - v > ML_RD_BLOCK ? v + ML_RD_BLOCK : src->len;
+        uint32_t u;
+        for (u = v; u < end; u++) src->scratch2[n++] = src->scratch[u] - ml_predict(src->adj, src->scratch, 1, u, chain);
     }
     return ml_coef_cost(model, src->cost_table, src->scratch2, 1, n, 1, 0) * ((double)src->len / (double)n);
 }
