@@ -3,7 +3,9 @@
  * error); the Lagrangian search meets distortion and rate targets on its curves;
  * and the encoder's targets land where asked on a generated animation: --rate
  * within 2%, KG error and RMSE within 5%, streaming and two-pass; in the basis mode
- * too, whose two passes take one slope for every segment. */
+ * too, whose two passes take one slope for every segment. The encoder's error
+ * measurement reconstructs a GOP exactly as ml_gop_decode does from its chunk, and
+ * its quantizer's reciprocal division equals the exact one. */
 #include <math.h>
 #include <stdio.h>
 #include "testutil.h"
@@ -12,6 +14,12 @@
 #include "bit_allocation.h"
 #include "lifting.h"
 #include "memory.h"
+#include "error_synth.h"
+#include "gop_codec.h"
+#include "quantizer.h"
+#include "buffer.h"
+#include <stdlib.h>
+#include <string.h>
 
 /* The weight of a band is the energy one unit coefficient synthesises. Measured
  * here on the integer transform itself: an impulse of amplitude A in one
@@ -230,8 +238,105 @@ static void test_basis_two_pass(void)
     anim_free(&a);
 }
 
+static uint32_t lcg(uint32_t *s) { *s = *s * 1664525u + 1013904223u; return *s >> 8; }
+
+/* ml_quantize_array (a reciprocal and a correction) against ml_quantize (the
+ * division) at the extremes and at random, over steps from 2 to ML_STEP_MAX. */
+static void test_quantize_array(void)
+{
+    static const int32_t edge[] = { 0, 1, -1, 2147483647, -2147483647 - 1, 1073741823, -1073741824, 65535, -65536 };
+    int32_t c[512], q[512];
+    uint32_t seed = 7, t, i;
+    for (t = 0; t < 400; t++) {
+        const uint32_t step = t < 24 ? (1u << t) + (t & 1) : 2 + lcg(&seed) % (t % 2 ? 64u : ML_STEP_MAX - 1);
+        const uint32_t rounding = t % 3 == 0 ? step / 2 : t % 3 == 1 ? (uint32_t)(((uint64_t)step * 6) >> 4) : step - 1;
+        for (i = 0; i < 512; i++) {
+            const uint32_t r = lcg(&seed);
+            c[i] = i < 9 ? edge[i] : (r & 1) ? (int32_t)(lcg(&seed) * 2u * step / 0x1000000u + i % 3) - (int32_t)step
+                                              : (int32_t)(lcg(&seed) << 8 ^ r);
+        }
+        ml_quantize_array(c, q, 512, 1, step, rounding);
+        for (i = 0; i < 512; i++)
+            CHECK_MSG(q[i] == ml_quantize(c[i], step, rounding), "step %u rounding %u: %d -> %d, want %d", step,
+                      rounding, c[i], q[i], ml_quantize(c[i], step, rounding));
+    }
+}
+
+/* ml_error_synth_gop_error equals the coefficients minus what ml_gop_decode
+ * reconstructs from the chunk ml_gop_encode wrote, over GOPs of two levels with
+ * random steps and biases (each band and axis its own), spatial and temporal
+ * low-band prediction. */
+static void test_synth_reconstruction(void)
+{
+    enum { GX = 8, GY = 6, V = GX * GY, LEVELS = 2 };
+    uint32_t tri[6 * GX * GY], T = 0, x, y, trial, seed = 11;
+    ml_allocator al = ml_allocator_resolve(NULL);
+    ml_adjacency adj;
+    int32_t *mem = (int32_t *)malloc(3 * V * 16 * sizeof(int32_t)), *scratch = (int32_t *)malloc(5 * V * sizeof(int32_t));
+    int32_t prev[3 * V];
+    for (y = 0; y + 1 < GY; y++)
+        for (x = 0; x + 1 < GX; x++) {
+            const uint32_t v = y * GX + x;
+            tri[3 * T] = v; tri[3 * T + 1] = v + 1; tri[3 * T + 2] = v + GX; T++;
+            tri[3 * T] = v + 1; tri[3 * T + 1] = v + GX + 1; tri[3 * T + 2] = v + GX; T++;
+        }
+    CHECK(ml_adjacency_build(&adj, &al, V, tri, T));
+    for (trial = 0; trial < 40; trial++) {
+        ml_gop_layout lay;
+        ml_gop_header h, parsed;
+        ml_gop_frames in, dec, err;
+        ml_buffer buf;
+        uint32_t b, a, k, i, off, used = 0;
+        const int32_t span = trial % 2 ? (1 << 20) : 3000;
+        memset(&h, 0, sizeof h);
+        ml_gop_layout_of(LEVELS, 1, 0, &lay);
+        h.frame_count = 1u << LEVELS;
+        for (b = 0; b <= LEVELS; b++)
+            for (a = 0; a < 3; a++) {
+                h.step[b][a] = trial % 5 == 0 ? 1 : 1 + lcg(&seed) % (trial % 3 ? 40u : 5000u);
+                h.bias[b][a] = b == 0 ? 0 : lcg(&seed) % 16;
+            }
+        in.low = mem + 3 * V * used++;
+        dec.low = mem + 3 * V * used++;
+        err.low = mem + 3 * V * used++;
+        for (b = 1; b <= LEVELS; b++)
+            for (k = 0; k < lay.high_count[b]; k++) {
+                in.high[b][k] = mem + 3 * V * used++;
+                dec.high[b][k] = mem + 3 * V * used++;
+                err.high[b][k] = mem + 3 * V * used++;
+            }
+        CHECK(used <= 16);
+        for (i = 0; i < 3 * V; i++) {
+            in.low[i] = (int32_t)(lcg(&seed) % (2u * span)) - span;
+            prev[i] = in.low[i] + (int32_t)(lcg(&seed) % 64) - 32;
+        }
+        for (b = 1; b <= LEVELS; b++)
+            for (k = 0; k < lay.high_count[b]; k++)
+                for (i = 0; i < 3 * V; i++) in.high[b][k][i] = (int32_t)(lcg(&seed) % (2u * span / 8)) - span / 8;
+        ml_gop_lf_reconstruct(&h, prev, V, prev);
+        h.flags = trial % 4 == 3 ? ML_GOP_LF_TEMPORAL_ALL : trial % 4 == 2 ? ML_GOP_LF_TEMPORAL(1) : 0;
+        ml_buffer_init(&buf, &al);
+        CHECK(ml_gop_encode(&buf, &h, &lay, &in, V, &adj, prev, scratch) == ML_OK);
+        CHECK(ml_gop_parse_header(buf.data, (uint32_t)buf.size, LEVELS, &parsed, &off) == ML_OK);
+        CHECK(ml_gop_decode(buf.data + off, (uint32_t)buf.size - off, &parsed, &lay, &dec, V, &adj, prev) == ML_OK);
+        ml_buffer_free(&buf);
+        ml_error_synth_gop_error(&h, &lay, &in, V, &err);
+        for (i = 0; i < 3 * V; i++) CHECK_MSG(err.low[i] == in.low[i] - dec.low[i], "trial %u: low band %u", trial, i);
+        for (b = 1; b <= LEVELS; b++)
+            for (k = 0; k < lay.high_count[b]; k++)
+                for (i = 0; i < 3 * V; i++)
+                    CHECK_MSG(err.high[b][k][i] == in.high[b][k][i] - dec.high[b][k][i], "trial %u: band %u frame %u value %u",
+                              trial, b, k, i);
+    }
+    ml_adjacency_free(&adj, &al);
+    free(mem);
+    free(scratch);
+}
+
 int main(void)
 {
+    test_quantize_array();
+    test_synth_reconstruction();
     test_weights();
     test_search();
     test_targets();

@@ -909,8 +909,7 @@ static ml_status write_gop(ml_encoder *e, uint32_t g)
             fr.high[j][k] = ml_frame_ring_at(&e->transform.stage[j - 1].high, lay.high_first[j] + k);
     if ((s = code_gop(e, &h, &lay, &fr, e->frames_coded, g)) != ML_OK) return s;
     if (e->use_synth && !e->chunk.failed &&
-        (s = ml_error_synth_add(&e->synth, &h, &lay, &fr, e->chunk.data, (uint32_t)e->chunk.size, e->vertex_count,
-                                &e->adj, e->have_prev_low ? e->prev_low : NULL, g, last ? e->seg_frames : 0)) != ML_OK)
+        (s = ml_error_synth_add(&e->synth, &h, &lay, &fr, e->vertex_count, g, last ? e->seg_frames : 0)) != ML_OK)
         return s;
     /* what the decoder holds for the next GOP's low band; none past the segment */
     if (e->chunk.size > 0 && !e->chunk.failed) ml_gop_lf_reconstruct(&h, fr.low, e->vertex_count, e->prev_low);

@@ -1,6 +1,8 @@
 #include "error_synth.h"
 
 #include <string.h>
+#include "quantizer.h"
+#include "rd_curve.h"
 
 int ml_error_synth_init(ml_error_synth *s, const ml_allocator *a, ml_filter filter, uint32_t levels,
                         uint32_t vertex_count)
@@ -43,24 +45,42 @@ static int measure(ml_error_synth *s)
     }
 }
 
-/* slot = orig - slot over the 3V values of one coefficient frame */
-static void to_error(int32_t *slot, const int32_t *orig, size_t n)
+/* slot = c - reconstruction of c, over one axis (stride 3) of a coefficient frame:
+ * the decoder reconstructs exactly dequantize(quantize(c)) (the coefficient coder,
+ * the spatial and the temporal prediction are lossless), so this is the error
+ * without range-decoding the chunk. */
+static void axis_error(int32_t *slot, const int32_t *c, size_t V, uint32_t step, uint32_t rounding, uint32_t bias)
 {
-    size_t i;
-    for (i = 0; i < n; i++) slot[i] = (int32_t)((int64_t)orig[i] - slot[i]);
+    const uint32_t off = ml_dequant_offset(step, bias);
+    size_t v;
+    ml_quantize_array(c, slot, V, 3, step, rounding);
+    for (v = 0; v < V; v++) slot[3 * v] = (int32_t)((int64_t)c[3 * v] - ml_dequantize(slot[3 * v], step, off));
+}
+
+void ml_error_synth_gop_error(const ml_gop_header *h, const ml_gop_layout *lay, const ml_gop_frames *orig,
+                              uint32_t vertex_count, const ml_gop_frames *err)
+{
+    const size_t V = vertex_count;
+    uint32_t j, k, a;
+    /* the GOP coder's rounding: to nearest in the low band, the dead zone above */
+    for (a = 0; a < 3; a++) {
+        const uint32_t s0 = h->step[0][a];
+        axis_error(err->low + a, orig->low + a, V, s0, s0 / 2, h->bias[0][a]);
+        for (j = 1; j <= lay->levels; j++) {
+            const uint32_t sj = h->step[j][a], r = (uint32_t)(((uint64_t)sj * ML_HIGH_ROUNDING_16) >> 4);
+            for (k = 0; k < lay->high_count[j]; k++)
+                axis_error(err->high[j][k] + a, orig->high[j][k] + a, V, sj, r, h->bias[j][a]);
+        }
+    }
 }
 
 ml_status ml_error_synth_add(ml_error_synth *s, const ml_gop_header *h, const ml_gop_layout *lay,
-                             const ml_gop_frames *orig, const uint8_t *payload, uint32_t size,
-                             uint32_t vertex_count, const ml_adjacency *adj, const int32_t *prev_low,
-                             uint32_t local_gop, uint32_t seg_len)
+                             const ml_gop_frames *orig, uint32_t vertex_count, uint32_t local_gop,
+                             uint32_t seg_len)
 {
     ml_lift_inv *t = &s->transform;
-    ml_gop_header parsed;
     ml_gop_frames fr;
-    uint32_t off, j, k;
-    const size_t n = 3 * (size_t)vertex_count;
-    ml_status st;
+    uint32_t j, k;
     if (local_gop == 0 && s->seg_open) {
         /* the previous segment ended: all its frames are computable */
         if (!measure(s)) return ML_ERR_OUT_OF_MEMORY;
@@ -68,16 +88,11 @@ ml_status ml_error_synth_add(ml_error_synth *s, const ml_gop_header *h, const ml
         s->seg_taken = 0;
     }
     s->seg_open = 1;
-    if ((st = ml_gop_parse_header(payload, size, s->levels, &parsed, &off)) != ML_OK) return st;
-    (void)h;
     if (!ml_lift_inv_reserve(t, lay->high_count) || !(fr.low = ml_lift_inv_low_slot(t))) return ML_ERR_OUT_OF_MEMORY;
     for (j = 1; j <= s->levels; j++)
         for (k = 0; k < lay->high_count[j]; k++)
             if (!(fr.high[j][k] = ml_lift_inv_high_slot(t, j))) return ML_ERR_OUT_OF_MEMORY;
-    if ((st = ml_gop_decode(payload + off, size - off, &parsed, lay, &fr, vertex_count, adj, prev_low)) != ML_OK) return st;
-    to_error(fr.low, orig->low, n);
-    for (j = 1; j <= s->levels; j++)
-        for (k = 0; k < lay->high_count[j]; k++) to_error(fr.high[j][k], orig->high[j][k], n);
+    ml_error_synth_gop_error(h, lay, orig, vertex_count, &fr);
     if (seg_len) ml_lift_inv_end(t, seg_len);
     return measure(s) ? ML_OK : ML_ERR_OUT_OF_MEMORY;
 }

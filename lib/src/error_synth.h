@@ -1,6 +1,6 @@
 /* The encoder's measurement of its own reconstruction error: each coded GOP's
  * quantization error (the coefficients minus what the decoder will reconstruct
- * from the chunk, decoded here exactly as the decoder does) goes through the
+ * from the chunk: the dequantized quantized coefficients) goes through the
  * streaming inverse transform, and the squared error of every frame it yields is
  * added up. It lags the encoder by the transform's look-ahead; the streaming
  * quality targets use it to correct the allocation's distortion model (which
@@ -35,14 +35,21 @@ int ml_error_synth_init(ml_error_synth *s, const ml_allocator *a, ml_filter filt
                         uint32_t vertex_count);
 void ml_error_synth_free(ml_error_synth *s);
 
-/* Adds the GOP just coded: its header and layout, the encoder's coefficients
- * (orig; not modified), the chunk payload (header included) and the segment's length
- * when this GOP is its last (else 0). local_gop 0 starts a segment. Measures every
- * frame that becomes computable. Returns ML_OK, ML_ERR_OUT_OF_MEMORY, or the
- * decoder's verdict on the payload (never expected). */
+/* Adds the GOP just coded: its header (steps and biases as coded) and layout, the
+ * encoder's coefficients (orig; not modified) and the segment's length when this
+ * GOP is its last (else 0). local_gop 0 starts a segment. The reconstruction is the
+ * dequantized quantization of orig with the GOP coder's rounding (what the decoder
+ * recovers from the chunk exactly; tests/test_allocation.c checks it against
+ * ml_error_synth_gop_error below). Measures every frame that becomes computable. Returns ML_OK or
+ * ML_ERR_OUT_OF_MEMORY. */
 ml_status ml_error_synth_add(ml_error_synth *s, const ml_gop_header *h, const ml_gop_layout *lay,
-                             const ml_gop_frames *orig, const uint8_t *payload, uint32_t size,
-                             uint32_t vertex_count, const ml_adjacency *adj, const int32_t *prev_low,
-                             uint32_t local_gop, uint32_t seg_len);
+                             const ml_gop_frames *orig, uint32_t vertex_count, uint32_t local_gop,
+                             uint32_t seg_len);
+
+/* The quantization error orig - reconstruction of every coefficient of a GOP coded
+ * with h's steps and biases, into err (frames of 3V values): what ml_gop_decode
+ * would reconstruct from the GOP's chunk, subtracted from orig. */
+void ml_error_synth_gop_error(const ml_gop_header *h, const ml_gop_layout *lay, const ml_gop_frames *orig,
+                              uint32_t vertex_count, const ml_gop_frames *err);
 
 #endif
