@@ -1,7 +1,8 @@
 /* Entropy coder: adaptive bits and bypass bits round-trip for every probability
  * regime, the coded size approaches the source entropy, coefficient arrays of every
  * shape (all zero, sparse, heavy-tailed, the largest magnitude) round-trip exactly,
- * and corrupt input never decodes out of range. */
+ * and corrupt input never decodes out of range. The rate estimate's fast path for
+ * quantized contiguous arrays equals its general loop exactly, models included. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -165,8 +166,49 @@ static void test_extreme_runs(void)
     CHECK_MSG(failures == 0, "%d of 300 runs of unlikely bits at extreme probabilities failed to round-trip", failures);
 }
 
+/* ml_coef_cost takes a path of its own for contiguous quantized values (stride 1,
+ * step 1); the general loop (here through stride 2) must give the same bits and
+ * leave the same models, over sparse, dense, heavy-tailed arrays and the extremes. */
+static void test_cost_paths(void)
+{
+    enum { N = 3000 };
+    static int32_t v[N], w[2 * N];
+    float table[ML_COST_TABLE_SIZE];
+    uint32_t seed = 5, t, i, mismatches = 0;
+    ml_coef_cost_table_init(table);
+    for (t = 0; t < 120; t++) {
+        ml_coef_model m1, m2;
+        double c1, c2;
+        const uint32_t n = t % 7 == 0 ? 1 + t % 5 : N - t;
+        for (i = 0; i < n; i++) {
+            uint32_t r;
+            seed = seed * 1664525u + 1013904223u;
+            r = seed >> 8;
+            switch (t % 5) {
+            case 0: v[i] = 0; break;                                         /* all zero */
+            case 1: v[i] = r % 50 == 0 ? (int32_t)(r % 7) - 3 : 0; break;    /* sparse */
+            case 2: v[i] = (int32_t)(r % 9) - 4; break;                      /* dense */
+            case 3: v[i] = r % 4 ? 0 : (int32_t)((r >> 4) >> (r % 20)) * ((r & 1) ? -1 : 1); break; /* heavy tail */
+            default: v[i] = r % 3 == 0 ? ML_COEF_MAX - 1 : r % 3 == 1 ? -(ML_COEF_MAX - 1) : 0; break;
+            }
+            w[2 * i] = v[i];
+            w[2 * i + 1] = 12345;
+        }
+        ml_coef_model_init(&m1);
+        ml_coef_model_init(&m2);
+        /* a second array on the same models: the state carried over must agree too */
+        c1 = ml_coef_cost(&m1, table, v, 1, n, 1, 0);
+        c1 += ml_coef_cost(&m1, table, v, 1, n / 2, 1, 0);
+        c2 = ml_coef_cost(&m2, table, w, 2, n, 1, 0);
+        c2 += ml_coef_cost(&m2, table, w, 2, n / 2, 1, 0);
+        if (c1 != c2 || memcmp(&m1, &m2, sizeof m1) != 0) mismatches++;
+    }
+    CHECK_MSG(mismatches == 0, "%u of 120 arrays cost differently on the fast path", mismatches);
+}
+
 int main(void)
 {
+    test_cost_paths();
     test_extreme_runs();
     test_bits();
     test_arrays();

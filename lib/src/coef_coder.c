@@ -146,6 +146,59 @@ void ml_coef_cost_table_init(float t[ML_COST_TABLE_SIZE])
     }
 }
 
+/* ml_coef_cost of values already quantized and contiguous (every caller's case: the
+ * rate simulation, the LF mode choice, the basis coefficients): the decoder's form of
+ * the context (the last two magnitudes clipped to 9, class_of_sum), and runs of
+ * class 0 zeros in a loop of their own with the probability in a register (most of
+ * a high band). Adds the same decision costs in the same order as the general loop,
+ * so the sum is the same to the last bit. */
+static double cost_quantized(ml_coef_model *m, const float *table, const int32_t *v, uint32_t n)
+{
+    uint32_t i, a = 0, b = 0;
+    unsigned sctx = 0;
+    double bits;
+    for (i = 0; i < n && v[i] == 0; i++) continue;
+    bits = cost_bit(&m->all_zero, i < n, table);
+    if (i == n) return bits;
+    i = 0;
+    while (i < n) {
+        const int32_t x = v[i];
+        const unsigned cls = class_of_sum[a + b];
+        b = a;
+        if (x == 0) {
+            bits += cost_bit(&m->zero[cls], 0, table);
+            i++;
+            a = 0;
+            sctx = 0;
+            if (b == 0) {
+                /* a = b = 0: class 0 until the next nonzero value */
+                ml_prob p = m->zero[0];
+                for (; i < n && v[i] == 0; i++) bits += cost_bit(&p, 0, table);
+                m->zero[0] = p;
+            }
+            continue;
+        }
+        {
+            const uint32_t q = mag(x);
+            bits += cost_bit(&m->zero[cls], 1, table);
+            bits += cost_bit(&m->sign[sctx], x < 0, table);
+            bits += cost_bit(&m->gt1[cls], q > 1, table);
+            if (q > 1) {
+                uint32_t val = q - 1;
+                int L = 0, k;
+                ml_prob *pp = m->prefix[class_group[cls]];
+                while ((val >> (L + 1)) != 0) L++;
+                for (k = 0; k < L; k++) bits += cost_bit(&pp[k], 1, table);
+                bits += cost_bit(&pp[L], 0, table) + L;
+            }
+            a = q > 9 ? 9 : q;
+            sctx = x < 0 ? 2u : 1u;
+            i++;
+        }
+    }
+    return bits;
+}
+
 double ml_coef_cost(ml_coef_model *m, const float *table, const int32_t *vals, size_t stride,
                     uint32_t n, uint32_t step, uint32_t rounding)
 {
@@ -154,6 +207,7 @@ double ml_coef_cost(ml_coef_model *m, const float *table, const int32_t *vals, s
     int32_t prev = 0;
     double bits = 0.0;
     int any = 0;
+    if (stride == 1 && step == 1 && rounding == 0) return cost_quantized(m, table, vals, n);
     for (i = 0; i < n; i++) if ((uint64_t)mag(v(i)) + rounding >= step) { any = 1; break; }
     bits += cost_bit(&m->all_zero, any, table);
     if (!any) return bits;
