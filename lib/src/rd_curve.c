@@ -124,10 +124,12 @@ static double array_cost(const ml_rd_source *src, ml_coef_model *model, const in
      * landing in the neighbouring bin now and then does not change the cost) */
     const double inv = 1.0 / (double)step;
     uint32_t v, n = 0;
+    int32_t any = 0;
 #define QUANTIZE(v) do { \
         const int32_t c = x[(size_t)(v) * src->stride]; \
         const int32_t q = (int32_t)(((double)(c < 0 ? -(int64_t)c : c) + rounding) * inv); \
         src->scratch[v] = c < 0 ? -q : q; \
+        any |= q; \
     } while (0)
     if (every > 1 && src->needed) {
         uint32_t i;
@@ -136,6 +138,15 @@ static double array_cost(const ml_rd_source *src, ml_coef_model *model, const in
         for (v = 0; v < src->len; v++) QUANTIZE(v);
     }
 #undef QUANTIZE
+    if (!any && !prev) {
+        /* every value the priced residuals read is zero, so are the residuals: the
+         * coder's cost of that many zeros is its "all zero" flag (what the loops
+         * below would find, without the predictions; common in the sparse frames
+         * of high bands at coarse steps) */
+        if (every == 1) return ml_coef_cost(model, src->cost_table, src->scratch2, 1, 0, 1, 0);
+        for (v = 0; v < src->len; v += span) n += src->len - v > ML_RD_BLOCK ? ML_RD_BLOCK : src->len - v;
+        return ml_coef_cost(model, src->cost_table, src->scratch2, 1, 0, 1, 0) * ((double)src->len / (double)n);
+    }
     if (prev) {
         /* the temporal prediction's differences (the values the sample reads) */
         if (every > 1 && src->needed) {
