@@ -69,8 +69,10 @@ void ml_magnitudes_build(ml_magnitudes *m, uint32_t *mag, size_t n, uint32_t *va
     for (i = 0; i < n; i++) {
         if (u == 0 || value[u - 1] != mag[i]) { value[u] = mag[i]; count[u] = 0; u++; }
         count[u - 1]++;
-        sq += (double)mag[i] * (double)mag[i];
     }
+    /* summed by runs, in the order distortion() adds them: it then equals the
+     * distortion of a step that zeroes every value, to the bit */
+    for (i = 0; i < u; i++) sq += (double)value[i] * (double)value[i] * count[i];
     m->value = value;
     m->count = count;
     m->unique = u;
@@ -86,14 +88,22 @@ static double distortion(const ml_magnitudes *m, uint32_t step, uint32_t roundin
      * correction either way (exact: v + rounding < 2^33, well inside a double) */
     const double inv = 1.0 / (double)step;
     uint32_t i;
-    double d = 0.0;
+    uint64_t edge = 0;   /* values below it are in the bin of r */
+    double d = 0.0, r = 0.0;
+    /* a step that zeroes every value (the coarse end of most high bands) */
+    if (m->unique == 0 || (uint64_t)m->value[m->unique - 1] + rounding < step) return m->sum_sq;
+    /* the values ascend: the bin (and its reconstruction) is found again only when
+     * a value passes its upper edge, not for every value */
     for (i = 0; i < m->unique; i++) {
-        const uint64_t num = (uint64_t)m->value[i] + rounding;
-        uint64_t q = (uint64_t)((double)num * inv);
-        double r, e;
-        if (q * step > num) q--;
-        else if ((q + 1) * step <= num) q++;
-        r = q ? (double)q * step + offset : 0.0;
+        double e;
+        if (m->value[i] >= edge) {
+            const uint64_t num = (uint64_t)m->value[i] + rounding;
+            uint64_t q = (uint64_t)((double)num * inv);
+            if (q * step > num) q--;
+            else if ((q + 1) * step <= num) q++;
+            r = q ? (double)q * step + offset : 0.0;
+            edge = (q + 1) * step - rounding;   /* the smallest value of bin q + 1 */
+        }
         e = (double)m->value[i] - r;
         d += e * e * m->count[i];
     }
