@@ -333,8 +333,45 @@ static void test_synth_reconstruction(void)
     free(scratch);
 }
 
+/* ml_alloc_grid_add gives the totals of ml_alloc_at_lambda at every lambda, to the
+ * bit: over random curves, with runs of equal candidates (ties go to the first),
+ * and over more lambdas than one pass of it holds. */
+static void test_alloc_grid(void)
+{
+    enum { NC = 9, L = 1500 };
+    static ml_rd_curve c[NC];
+    static double lambdas[L], bits[L], wsse[L];
+    double w[NC];
+    uint32_t seed = 3, i, k, l, trial, bad = 0;
+    for (trial = 0; trial < 6; trial++) {
+        for (i = 0; i < NC; i++) {
+            double b = 1e5 * (1 + i), d = 1.0;
+            c[i].count = ML_RD_STEPS - (trial + i) % 7;
+            for (k = 0; k < c[i].count; k++) {
+                const uint32_t r = lcg(&seed);
+                /* mostly falling rate and rising error, with flat runs and bumps */
+                if (r % 5 != 0) { b *= 0.5 + (r % 1000) / 2000.0; d *= 1.0 + (r % 997) / 300.0; }
+                if (r % 11 == 0) b *= 1.2;
+                c[i].bits[k] = b;
+                c[i].sse[k] = d;
+            }
+            w[i] = 0.25 + (lcg(&seed) % 100) / 10.0;
+        }
+        for (l = 0; l < L; l++) { lambdas[l] = pow(2.0, -20.0 + 0.07 * l); bits[l] = wsse[l] = (double)l; }
+        ml_alloc_grid_add(c, w, NC, lambdas, L, bits, wsse);
+        for (l = 0; l < L; l++) {
+            uint32_t choice[NC];
+            ml_alloc_result r;
+            ml_alloc_at_lambda(c, w, NC, lambdas[l], choice, &r);
+            if (bits[l] != (double)l + r.bits || wsse[l] != (double)l + r.wsse) bad++;
+        }
+    }
+    CHECK_MSG(bad == 0, "%u grid totals differ from ml_alloc_at_lambda", bad);
+}
+
 int main(void)
 {
+    test_alloc_grid();
     test_quantize_array();
     test_synth_reconstruction();
     test_weights();

@@ -23,6 +23,54 @@ void ml_alloc_at_lambda(const ml_rd_curve *curves, const double *weights, uint32
     }
 }
 
+#define GRID_CHUNK 1024u   /* lambdas a pass holds (on the stack) */
+
+static void grid_chunk(const ml_rd_curve *curves, const double *weights, uint32_t n, const double *lambdas,
+                       uint32_t L, double *bits, double *wsse)
+{
+    double best_j[GRID_CHUNK], tot_bits[GRID_CHUNK], tot_wsse[GRID_CHUNK];
+    uint32_t best[GRID_CHUNK];
+    uint32_t i, k, l;
+    for (l = 0; l < L; l++) { tot_bits[l] = 0.0; tot_wsse[l] = 0.0; }
+    for (i = 0; i < n; i++) {
+        const ml_rd_curve *c = &curves[i];
+        const double w = weights[i];
+        /* the first candidate, then each later one where it is strictly better: the
+         * first minimum, as ml_alloc_at_lambda picks it */
+        {
+            const double s = w * c->sse[0], b = c->bits[0];
+            for (l = 0; l < L; l++) { best_j[l] = s + lambdas[l] * b; best[l] = 0; }
+        }
+        for (k = 1; k < c->count; k++) {
+            const double s = w * c->sse[k], b = c->bits[k];
+            for (l = 0; l < L; l++) {
+                const double j = s + lambdas[l] * b;
+                const int better = j < best_j[l];
+                best_j[l] = better ? j : best_j[l];
+                best[l] = better ? k : best[l];
+            }
+        }
+        /* totals summed over the subbands in order, as ml_alloc_at_lambda sums them */
+        for (l = 0; l < L; l++) {
+            tot_bits[l] += c->bits[best[l]];
+            tot_wsse[l] += w * c->sse[best[l]];
+        }
+    }
+    for (l = 0; l < L; l++) {
+        if (bits) bits[l] += tot_bits[l];
+        wsse[l] += tot_wsse[l];
+    }
+}
+
+void ml_alloc_grid_add(const ml_rd_curve *curves, const double *weights, uint32_t n, const double *lambdas,
+                       uint32_t L, double *bits, double *wsse)
+{
+    uint32_t l0;
+    for (l0 = 0; l0 < L; l0 += GRID_CHUNK)
+        grid_chunk(curves, weights, n, lambdas + l0, L - l0 < GRID_CHUNK ? L - l0 : GRID_CHUNK,
+                   bits ? bits + l0 : NULL, wsse + l0);
+}
+
 /* lambda spans squared grid units per bit, from far below one step of 1 to far
  * above the largest step. */
 #define LOG_LAMBDA_MIN (-30.0)

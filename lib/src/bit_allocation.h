@@ -20,6 +20,14 @@ typedef struct ml_alloc_result {
 void ml_alloc_at_lambda(const ml_rd_curve *curves, const double *weights, uint32_t n,
                         double lambda, uint32_t *choice, ml_alloc_result *r);
 
+/* ml_alloc_at_lambda at each of L lambdas, adding each
+ * allocation's totals to bits[l] and wsse[l] (bits may be NULL): the same choices
+ * and the same sums to the bit, computed a candidate at a time over all the lambdas
+ * (independent comparisons, which pipeline and vectorise, where one lambda at a
+ * time is a chain of dependent ones). */
+void ml_alloc_grid_add(const ml_rd_curve *curves, const double *weights, uint32_t n, const double *lambdas,
+                       uint32_t L, double *bits, double *wsse);
+
 /* The allocation with the largest total rate whose weighted distortion stays at or
  * below target_wsse (the coarsest if none does). */
 void ml_alloc_for_distortion(const ml_rd_curve *curves, const double *weights, uint32_t n,

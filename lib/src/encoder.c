@@ -729,12 +729,10 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
                       band_weight, per_frame))
         return ML_ERR_OUT_OF_MEMORY;
     if (e->config.analysis_only) {
+        double lambdas[ML_ANALYSIS_LAMBDAS];
         uint32_t l;
-        for (l = 0; l < ML_ANALYSIS_LAMBDAS; l++) {
-            ml_alloc_at_lambda(e->curve, wt, n, pow(2.0, ML_ANALYSIS_LOG2(l)), choice, &r);
-            e->analysis_bits[l] += r.bits;
-            e->analysis_wsse[l] += r.wsse;
-        }
+        for (l = 0; l < ML_ANALYSIS_LAMBDAS; l++) lambdas[l] = pow(2.0, ML_ANALYSIS_LOG2(l));
+        ml_alloc_grid_add(e->curve, wt, n, lambdas, ML_ANALYSIS_LAMBDAS, e->analysis_bits, e->analysis_wsse);
         /* chunk framing, GOP header, about 2 bytes a step, the coder's flush */
         e->analysis_overhead_bits += 8.0 * (ML_CHUNK_OVERHEAD + 8 + 2 * n + 5);
         e->analysis_deviation += e->gop_deviation[h->gop_index % ML_DEV_RING];
@@ -789,12 +787,11 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
     case ML_TARGET_RMSE: {
         const double allowed = gop_distortion_budget(e, h->gop_index, h->frame_count);
         const uint32_t slot = e->stream_gops % ML_DEV_RING;
+        double lambdas[ML_ANALYSIS_LAMBDAS];
         uint32_t l;
         e->stream_allowed += allowed;
-        for (l = 0; l < ML_ANALYSIS_LAMBDAS; l++) {
-            ml_alloc_at_lambda(e->curve, wt, n, pow(2.0, ML_ANALYSIS_LOG2(l)), choice, &r);
-            e->stream_wsse[l] += r.wsse;
-        }
+        for (l = 0; l < ML_ANALYSIS_LAMBDAS; l++) lambdas[l] = pow(2.0, ML_ANALYSIS_LOG2(l));
+        ml_alloc_grid_add(e->curve, wt, n, lambdas, ML_ANALYSIS_LAMBDAS, NULL, e->stream_wsse);
         if (e->stream_allowed <= 0.0) {
             for (b = 0; b < n; b++) choice[b] = 0;   /* finer than the grid allows: lossless */
             r.lambda = 0.0;
