@@ -18,6 +18,8 @@
 #include "gop_codec.h"
 #include "quantizer.h"
 #include "buffer.h"
+#include "rd_curve.h"
+#include "coef_coder.h"
 #include <stdlib.h>
 #include <string.h>
 
@@ -369,8 +371,70 @@ static void test_alloc_grid(void)
     CHECK_MSG(bad == 0, "%u grid totals differ from ml_alloc_at_lambda", bad);
 }
 
+/* A high band's curve built with the finest candidates modelled, then unmodelled,
+ * equals the curve built without the model (rates, errors and which are exact);
+ * and the model leaves the simulated candidates as they were. */
+static void test_fine_model(void)
+{
+    enum { GX = 40, GY = 30, V = GX * GY, NA = 4 };
+    static uint32_t tri[6 * GX * GY];
+    static int32_t coef[NA][3 * V], scratch[2 * V];
+    static uint32_t mags[NA * V], val[NA * V], cnt[NA * V];
+    const int32_t *arrays[NA];
+    ml_allocator al = ml_allocator_resolve(NULL);
+    ml_adjacency adj;
+    float table[ML_COST_TABLE_SIZE];
+    uint32_t T = 0, x, y, k, a, v, seed = 17, trial, bad = 0, modelled = 0;
+    for (y = 0; y + 1 < GY; y++)
+        for (x = 0; x + 1 < GX; x++) {
+            const uint32_t q = y * GX + x;
+            tri[3 * T] = q; tri[3 * T + 1] = q + 1; tri[3 * T + 2] = q + GX; T++;
+            tri[3 * T] = q + 1; tri[3 * T + 1] = q + GX + 1; tri[3 * T + 2] = q + GX; T++;
+        }
+    CHECK(ml_adjacency_build(&adj, &al, V, tri, T));
+    ml_coef_cost_table_init(table);
+    for (trial = 0; trial < 4; trial++) {
+        ml_rd_source src;
+        ml_magnitudes m;
+        static ml_rd_curve plain, model;
+        uint32_t top = 0;
+        for (a = 0; a < NA; a++) {
+            for (v = 0; v < 3 * V; v++) {
+                const uint32_t r = lcg(&seed);
+                coef[a][v] = (int32_t)((r >> 3) % (200u << (2 * trial))) >> (r % 8);
+                if (r & 1) coef[a][v] = -coef[a][v];
+            }
+            arrays[a] = coef[a];
+            for (v = 0; v < V; v++) {
+                const uint32_t mg = (uint32_t)(coef[a][3 * v] < 0 ? -coef[a][3 * v] : coef[a][3 * v]);
+                mags[a * V + v] = mg;
+                if (mg > top) top = mg;
+            }
+        }
+        ml_magnitudes_build(&m, mags, (size_t)NA * V, val, cnt);
+        memset(&src, 0, sizeof src);
+        src.arrays = arrays; src.stride = 3; src.n_arrays = NA; src.len = V;
+        src.scratch = scratch; src.scratch2 = scratch + V; src.adj = &adj; src.top = top;
+        src.sorted = &m; src.n_sorted = 1; src.cost_table = table;
+        ml_rd_curve_build(&plain, &src, &m, 8);
+        src.model_fine = 1;
+        ml_rd_curve_build(&model, &src, &m, 8);
+        if (model.model_below) modelled++;
+        for (k = model.model_below; k < model.count; k++)
+            if (model.bits[k] != plain.bits[k] || model.sse[k] != plain.sse[k]) bad++;
+        ml_rd_curve_unmodel(&model, &src);
+        CHECK(model.model_below == 0 && ml_rd_curve_model_guard(&model) == 0);
+        for (k = 0; k < model.count; k++)
+            if (model.bits[k] != plain.bits[k] || model.sse[k] != plain.sse[k] || model.exact[k] != plain.exact[k]) bad++;
+    }
+    CHECK_MSG(modelled == 4, "the model was used on %u of 4 curves", modelled);
+    CHECK_MSG(bad == 0, "%u candidates differ between modelled-then-unmodelled and plain curves", bad);
+    ml_adjacency_free(&adj, &al);
+}
+
 int main(void)
 {
+    test_fine_model();
     test_alloc_grid();
     test_quantize_array();
     test_synth_reconstruction();

@@ -480,7 +480,7 @@ static int ensure_magnitudes(ml_encoder *e, size_t n)
  * Rates are simulated at every 4th candidate here and exactly near the chosen
  * steps later (refine_choice), which keeps the encoder's cost down. */
 static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_frames *fr,
-                        uint32_t spacing, const double *band_weight, int per_frame)
+                        uint32_t spacing, const double *band_weight, int per_frame, int model_fine)
 {
     const uint32_t N = e->config.levels;
     const size_t V = e->vertex_count;
@@ -508,6 +508,7 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
              * every vertex; the others correct with the real coded size or only need
              * the slopes */
             src->exact = spacing == 1;
+            src->model_fine = model_fine;
             src->needed = e->sample_needed;
             src->n_needed = e->n_sample_needed;
             src->cost_table = e->cost_table;
@@ -557,6 +558,11 @@ static int refine_choice(ml_encoder *e, const uint32_t *choice, uint32_t n)
     uint32_t i, k, changed = 0;
     for (i = 0; i < n; i++) {
         uint32_t lo = choice[i] > 1 ? choice[i] - 1 : 0;
+        if (choice[i] < ml_rd_curve_model_guard(&e->curve[i])) {
+            /* near the modelled finest candidates: simulate them after all */
+            ml_rd_curve_unmodel(&e->curve[i], &e->source[i]);
+            changed = 1;
+        }
         for (k = lo; k <= choice[i] + 1 && k < e->curve[i].count; k++) {
             if (!e->curve[i].exact[k]) { ml_rd_curve_make_exact(&e->curve[i], &e->source[i], k); changed = 1; }
         }
@@ -693,14 +699,23 @@ static double stream_slope(ml_encoder *e, double allowed, uint32_t first_frame)
     return grid_solve(e->stream_wsse, want / beta);
 }
 
+/* The quality target's slope: that at which a coefficient of the low band gets the
+ * rule's step s; at high rate d(wD)/dR = -w ln2 s^2 / 6. */
+static double quality_lambda(const ml_encoder *e)
+{
+    const double step = pow(2.0, (100.0 - (double)e->config.quality) / 9.0);
+    return log(2.0) / 6.0 * step * step * e->weight[0];
+}
+
 /* Chooses the steps of every subband for the configured target and codes the GOP
  * into e->chunk. A rate target is met on the real coded size: the allocation runs on
  * estimated rates, then the estimate is rescaled by what coding actually took. */
 static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *lay,
                           const ml_gop_frames *fr, uint32_t first_frame, uint32_t g)
 {
-    double band_weight[ML_MAX_LEVELS + 1];
+    double band_weight[ML_MAX_LEVELS + 1], guard_lambda;
     int per_frame, plan_rate = 0;
+    uint32_t spacing;
     const uint32_t n = 3 * (e->config.levels + 1);
     uint32_t choice[3 * (ML_MAX_LEVELS + 1)], b, a;
     double wt[3 * (ML_MAX_LEVELS + 1)];
@@ -724,10 +739,22 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
         for (a = 0; a < 3; a++) wt[3 * b + a] = band_weight[b];
     /* the analysis and a fixed lambda (its second pass) see exact curves, so both
      * make the same choice at the same lambda */
-    if (!build_curves(e, lay, fr, (e->config.analysis_only || e->config.target == ML_TARGET_LAMBDA ||
-                                   e->config.target == ML_TARGET_PLAN) ? 1 : 8,
-                      band_weight, per_frame))
+    /* the slope this GOP is likely to take at the finest: the quality target's own,
+     * else the smallest an earlier GOP took (none before the first GOP) */
+    guard_lambda = e->config.target == ML_TARGET_QUALITY ? quality_lambda(e) : e->lambda_min;
+    spacing = (e->config.analysis_only || e->config.target == ML_TARGET_LAMBDA ||
+               e->config.target == ML_TARGET_PLAN) ? 1 : 8;
+    if (!build_curves(e, lay, fr, spacing, band_weight, per_frame, guard_lambda > 0.0 && guard_lambda < 1e300))
         return ML_ERR_OUT_OF_MEMORY;
+    if (spacing > 1 && guard_lambda > 0.0 && guard_lambda < 1e300) {
+        /* the high-rate model stands in for the finest candidates' simulation only
+         * where the allocation at a 16th of that slope (steps about 4 times finer)
+         * stays clear of them; the 721-lambda grids below use the curves as they
+         * are then, as they use interpolated rates */
+        ml_alloc_at_lambda(e->curve, wt, n, guard_lambda / 16.0, choice, &r);
+        for (b = 0; b < n; b++)
+            if (choice[b] < ml_rd_curve_model_guard(&e->curve[b])) ml_rd_curve_unmodel(&e->curve[b], &e->source[b]);
+    }
     if (e->config.analysis_only) {
         double lambdas[ML_ANALYSIS_LAMBDAS];
         uint32_t l;
@@ -852,12 +879,9 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
     }
     case ML_TARGET_QUALITY:
     default: {
-        /* the slope at which a coefficient of the low band gets the rule's step b:
-         * at high rate d(wD)/dR = -w ln2 s^2 / 6 */
-        double step = pow(2.0, (100.0 - (double)e->config.quality) / 9.0);
         int round;
         for (round = 0; round < 4; round++) {
-            ml_alloc_at_lambda(e->curve, wt, n, log(2.0) / 6.0 * step * step * e->weight[0], choice, &r);
+            ml_alloc_at_lambda(e->curve, wt, n, quality_lambda(e), choice, &r);
             if (!refine_choice(e, choice, n)) break;
         }
         break;

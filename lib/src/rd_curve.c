@@ -258,16 +258,41 @@ static double log_interp(double a, double b, double t)
     return exp(log(fa) + (log(fb) - log(fa)) * t);
 }
 
+/* nz[k] for k < kn: the coefficients of the multisets that quantize to nonzero at
+ * step[k] (the zero bin's upper edge step - rounding grows with k: one ascending
+ * pass over each multiset). */
+static void nonzero_counts(const ml_rd_curve *c, const ml_rd_source *src, uint32_t kn, double *nz)
+{
+    uint32_t i, j, k;
+    for (k = 0; k < kn; k++) nz[k] = 0.0;
+    for (i = 0; i < src->n_sorted; i++) {
+        const ml_magnitudes *m = &src->sorted[i];
+        double zeros = 0.0;
+        j = 0;
+        for (k = 0; k < kn; k++) {
+            const uint64_t edge = (uint64_t)c->step[k] - high_rounding(c->step[k]);
+            for (; j < m->unique && m->value[j] < edge; j++) zeros += m->count[j];
+            nz[k] += (double)m->total - zeros;
+        }
+    }
+}
+
 void ml_rd_curve_build(ml_rd_curve *c, const ml_rd_source *src, const ml_magnitudes *sorted,
                        uint32_t spacing)
 {
-    uint32_t k, prev = 0;
+    uint32_t k, prev, first = 0;
     (void)sorted;
     c->count = ml_rd_ladder(c->step);
     for (k = 0; k < c->count; k++) c->exact[k] = 0;
     if (spacing < 1) spacing = 1;
-    for (k = 0; k < c->count; k++) {
-        if (k % spacing != 0 && k + 1 != c->count) continue;
+    /* the finest candidates of a high band from the model (rd_curve.h) */
+    if (spacing > 1 && src->model_fine && !src->low_band && c->count > ML_RD_MODEL_BELOW + spacing)
+        first = ML_RD_MODEL_BELOW;
+    c->model_below = first;
+    c->spacing = spacing;
+    prev = first;
+    for (k = first; k < c->count; k++) {
+        if ((k - first) % spacing != 0 && k + 1 != c->count) continue;
         ml_rd_curve_make_exact(c, src, k);
         /* fill the candidates since the previous simulated one, log-linearly */
         if (k > prev + 1) {
@@ -280,6 +305,58 @@ void ml_rd_curve_build(ml_rd_curve *c, const ml_rd_source *src, const ml_magnitu
         }
         prev = k;
     }
+    if (first) {
+        /* the model's increments, each coefficient nonzero at step k needing
+         * log2(step[k + 1] / step[k]) bits more than at step k + 1, scaled to what
+         * the simulation found over the first simulated interval (which fits it to
+         * the band's statistics) */
+        const uint32_t k1 = first + spacing;
+        double nz[ML_RD_STEPS], inc[ML_RD_STEPS], model = 0.0, scale;
+        nonzero_counts(c, src, k1, nz);
+        for (k = 0; k < k1; k++) {
+            inc[k] = nz[k] * log2((double)c->step[k + 1] / (double)c->step[k]);
+            if (k >= first) model += inc[k];
+        }
+        scale = model > 0.0 ? (c->bits[first] - c->bits[k1]) / model : 1.0;
+        if (scale < 0.5) scale = 0.5;
+        if (scale > 2.0) scale = 2.0;
+        for (k = first; k-- > 0;) c->bits[k] = c->bits[k + 1] + scale * inc[k];
+        /* the distortion as without the model: exact every `spacing` candidates,
+         * log-linear in between */
+        prev = 0;
+        for (k = 0; k <= first; k++) {
+            if (k % spacing != 0) continue;
+            if (k < first) c->sse[k] = candidate_sse(src, c->step[k]);
+            if (k > prev + 1) {
+                uint32_t i;
+                for (i = prev + 1; i < k; i++)
+                    c->sse[i] = log_interp(c->sse[prev], c->sse[k], (double)(i - prev) / (double)(k - prev));
+            }
+            prev = k;
+        }
+    }
+}
+
+void ml_rd_curve_unmodel(ml_rd_curve *c, const ml_rd_source *src)
+{
+    const uint32_t first = c->model_below;
+    uint32_t k, prev = 0;
+    if (!first) return;
+    for (k = 0; k <= first; k++) {
+        if (k % c->spacing != 0) continue;
+        if (k < first) ml_rd_curve_make_exact(c, src, k);
+        if (k > prev + 1) {
+            uint32_t i;
+            for (i = prev + 1; i < k; i++) {
+                const double t = (double)(i - prev) / (double)(k - prev);
+                if (c->exact[i]) continue;
+                c->bits[i] = log_interp(c->bits[prev], c->bits[k], t);
+                c->sse[i] = log_interp(c->sse[prev], c->sse[k], t);
+            }
+        }
+        prev = k;
+    }
+    c->model_below = 0;
 }
 
 uint32_t ml_rd_best_bias(const ml_magnitudes *m, uint32_t step)

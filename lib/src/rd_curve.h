@@ -26,6 +26,9 @@ typedef struct ml_rd_curve {
     double bits[ML_RD_STEPS];
     double sse[ML_RD_STEPS];
     uint8_t exact[ML_RD_STEPS];   /* bits[k] simulated (1) or interpolated (0) */
+    uint32_t model_below;         /* bits[k] for k below it from the high-rate model
+                                   * (0: none; see ml_rd_curve_build) */
+    uint32_t spacing;             /* of the simulated candidates */
 } ml_rd_curve;
 
 /* The subband a curve describes, kept so rates can be simulated later on demand. */
@@ -47,6 +50,8 @@ typedef struct ml_rd_source {
                                    * sampled predictions read (ml_rd_sample_needed), in
                                    * increasing order; NULL: quantize every vertex */
     uint32_t n_needed;
+    int model_fine;               /* high band: the finest candidates' rates may come
+                                   * from the high-rate model (ml_rd_curve_build) */
     const int32_t *temporal_prev; /* low band: the previous GOP's dequantized values
                                    * (stride apart), or NULL; the rate is then the
                                    * cheaper of the spatial and the temporal
@@ -86,6 +91,23 @@ void ml_magnitudes_build(ml_magnitudes *m, uint32_t *mag, size_t n, uint32_t *va
  * of the quantized values along the vertex index. */
 void ml_rd_curve_build(ml_rd_curve *c, const ml_rd_source *src, const ml_magnitudes *sorted,
                        uint32_t spacing);
+
+/* With src->model_fine (a high band, spacing > 1), the rates of the candidates
+ * below ML_RD_MODEL_BELOW are not simulated but follow the high-rate model (each
+ * coefficient nonzero at step k costs log2(step[k+1] / step[k]) bits more than at
+ * step k + 1), scaled to the simulation over the first simulated interval: the
+ * finest steps cost the most to simulate (long codes on every value) and lie far
+ * below where lossy targets choose. Where a choice may come near them, the caller
+ * restores the simulation: */
+#define ML_RD_MODEL_BELOW 16u   /* candidate index (step 16) */
+/* Simulates the modelled candidates as ml_rd_curve_build does without the model
+ * (every `spacing`-th, log-linear in between); nothing if none are modelled. */
+void ml_rd_curve_unmodel(ml_rd_curve *c, const ml_rd_source *src);
+/* Candidates below this may be chosen on modelled rates (0 if none are modelled). */
+static inline uint32_t ml_rd_curve_model_guard(const ml_rd_curve *c)
+{
+    return c->model_below ? c->model_below + c->spacing : 0;
+}
 
 /* The reconstruction bias (0..15, in 1/16 of the step) that minimises the squared
  * error of a high band quantized with `step`: the mean position of its values
