@@ -748,10 +748,10 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
         return ML_ERR_OUT_OF_MEMORY;
     if (spacing > 1 && guard_lambda > 0.0 && guard_lambda < 1e300) {
         /* the high-rate model stands in for the finest candidates' simulation only
-         * where the allocation at a 16th of that slope (steps about 4 times finer)
-         * stays clear of them; the 721-lambda grids below use the curves as they
-         * are then, as they use interpolated rates */
-        ml_alloc_at_lambda(e->curve, wt, n, guard_lambda / 16.0, choice, &r);
+         * where the allocation at a quarter of that slope (steps about twice as
+         * fine) stays clear of them; the 721-lambda grids below use the curves as
+         * they are then, as they use interpolated rates */
+        ml_alloc_at_lambda(e->curve, wt, n, guard_lambda / 4.0, choice, &r);
         for (b = 0; b < n; b++)
             if (choice[b] < ml_rd_curve_model_guard(&e->curve[b])) ml_rd_curve_unmodel(&e->curve[b], &e->source[b]);
     }

@@ -103,10 +103,12 @@ void ml_rd_curve_build(ml_rd_curve *c, const ml_rd_source *src, const ml_magnitu
 /* Simulates the modelled candidates as ml_rd_curve_build does without the model
  * (every `spacing`-th, log-linear in between); nothing if none are modelled. */
 void ml_rd_curve_unmodel(ml_rd_curve *c, const ml_rd_source *src);
-/* Candidates below this may be chosen on modelled rates (0 if none are modelled). */
+/* A choice below this has modelled rates next to it (0 if none are modelled; the
+ * candidates from model_below up are simulated or interpolated between simulated
+ * ones as without the model). */
 static inline uint32_t ml_rd_curve_model_guard(const ml_rd_curve *c)
 {
-    return c->model_below ? c->model_below + c->spacing : 0;
+    return c->model_below ? c->model_below + 1 : 0;
 }
 
 /* The reconstruction bias (0..15, in 1/16 of the step) that minimises the squared
