@@ -146,6 +146,18 @@ void ml_coef_cost_table_init(float t[ML_COST_TABLE_SIZE])
     }
 }
 
+/* cost_bit with the probability's update selected by a mask, not a branch: the
+ * decisions of a dense array are unpredictable, a mispredicted branch costs more
+ * than computing both updates (about 10% of the rate simulation's cost loop). */
+static double cost_bit_sel(ml_prob *p, int bit, const float *table)
+{
+    const unsigned P = *p, mask = 0u - (unsigned)(bit != 0);
+    const unsigned up = P + (((1u << ML_PROB_BITS) - P) >> ML_PROB_SHIFT), down = P - (P >> ML_PROB_SHIFT);
+    const double c = table[(P >> 6) * 2 + (mask & 1u)];
+    *p = (ml_prob)((down & mask) | (up & ~mask));
+    return c;
+}
+
 /* ml_coef_cost of values already quantized and contiguous (every caller's case: the
  * rate simulation, the LF mode choice, the basis coefficients): the decoder's form of
  * the context (the last two magnitudes clipped to 9, class_of_sum), and runs of
@@ -158,7 +170,7 @@ static double cost_quantized(ml_coef_model *m, const float *table, const int32_t
     unsigned sctx = 0;
     double bits;
     for (i = 0; i < n && v[i] == 0; i++) continue;
-    bits = cost_bit(&m->all_zero, i < n, table);
+    bits = cost_bit_sel(&m->all_zero, i < n, table);
     if (i == n) return bits;
     i = 0;
     while (i < n) {
@@ -166,30 +178,30 @@ static double cost_quantized(ml_coef_model *m, const float *table, const int32_t
         const unsigned cls = class_of_sum[a + b];
         b = a;
         if (x == 0) {
-            bits += cost_bit(&m->zero[cls], 0, table);
+            bits += cost_bit_sel(&m->zero[cls], 0, table);
             i++;
             a = 0;
             sctx = 0;
             if (b == 0) {
                 /* a = b = 0: class 0 until the next nonzero value */
                 ml_prob p = m->zero[0];
-                for (; i < n && v[i] == 0; i++) bits += cost_bit(&p, 0, table);
+                for (; i < n && v[i] == 0; i++) bits += cost_bit_sel(&p, 0, table);
                 m->zero[0] = p;
             }
             continue;
         }
         {
             const uint32_t q = mag(x);
-            bits += cost_bit(&m->zero[cls], 1, table);
-            bits += cost_bit(&m->sign[sctx], x < 0, table);
-            bits += cost_bit(&m->gt1[cls], q > 1, table);
+            bits += cost_bit_sel(&m->zero[cls], 1, table);
+            bits += cost_bit_sel(&m->sign[sctx], x < 0, table);
+            bits += cost_bit_sel(&m->gt1[cls], q > 1, table);
             if (q > 1) {
                 uint32_t val = q - 1;
                 int L = 0, k;
                 ml_prob *pp = m->prefix[class_group[cls]];
                 while ((val >> (L + 1)) != 0) L++;
-                for (k = 0; k < L; k++) bits += cost_bit(&pp[k], 1, table);
-                bits += cost_bit(&pp[L], 0, table) + L;
+                for (k = 0; k < L; k++) bits += cost_bit_sel(&pp[k], 1, table);
+                bits += cost_bit_sel(&pp[L], 0, table) + L;
             }
             a = q > 9 ? 9 : q;
             sctx = x < 0 ? 2u : 1u;
