@@ -477,8 +477,9 @@ static int ensure_magnitudes(ml_encoder *e, size_t n)
 }
 
 /* Rate-distortion curves of the GOP's 3(N+1) subbands; curve 3b+a is band b, axis a.
- * Rates are simulated at every 4th candidate here and exactly near the chosen
- * steps later (refine_choice), which keeps the encoder's cost down. */
+ * Rates are simulated at every `spacing`-th candidate here (the finest ones of a
+ * high band possibly modelled instead, model_fine: rd_curve.h) and exactly near the
+ * chosen steps later (refine_choice), which keeps the encoder's cost down. */
 static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_frames *fr,
                         uint32_t spacing, const double *band_weight, int per_frame, int model_fine)
 {
@@ -737,11 +738,11 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
                                            e->frame_weight, e->weight_scratch);
     for (b = 0; b <= e->config.levels; b++)
         for (a = 0; a < 3; a++) wt[3 * b + a] = band_weight[b];
-    /* the analysis and a fixed lambda (its second pass) see exact curves, so both
-     * make the same choice at the same lambda */
     /* the slope this GOP is likely to take at the finest: the quality target's own,
      * else the smallest an earlier GOP took (none before the first GOP) */
     guard_lambda = e->config.target == ML_TARGET_QUALITY ? quality_lambda(e) : e->lambda_min;
+    /* the analysis and a fixed lambda (its second pass) see exact curves, so both
+     * make the same choice at the same lambda */
     spacing = (e->config.analysis_only || e->config.target == ML_TARGET_LAMBDA ||
                e->config.target == ML_TARGET_PLAN) ? 1 : 8;
     if (!build_curves(e, lay, fr, spacing, band_weight, per_frame, guard_lambda > 0.0 && guard_lambda < 1e300))
