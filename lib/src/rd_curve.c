@@ -285,8 +285,12 @@ void ml_rd_curve_build(ml_rd_curve *c, const ml_rd_source *src, const ml_magnitu
     c->count = ml_rd_ladder(c->step);
     for (k = 0; k < c->count; k++) c->exact[k] = 0;
     if (spacing < 1) spacing = 1;
-    /* the finest candidates of a high band from the model (rd_curve.h) */
-    if (spacing > 1 && src->model_fine && !src->low_band && c->count > ML_RD_MODEL_BELOW + spacing)
+    /* the finest candidates of a high band from the model (rd_curve.h); with a
+     * spacing that divides the model's bound, so that the candidates simulated from
+     * it up are those simulated without the model (ml_rd_curve_unmodel restores
+     * the curve exactly) */
+    if (spacing > 1 && ML_RD_MODEL_BELOW % spacing == 0 && src->model_fine && !src->low_band &&
+        c->count > ML_RD_MODEL_BELOW + spacing)
         first = ML_RD_MODEL_BELOW;
     c->model_below = first;
     c->spacing = spacing;
