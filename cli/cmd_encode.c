@@ -395,6 +395,12 @@ static int analysis_pass(const encode_args *a, ml_encoder_config *config, char *
         return -1;
     vertices = seq_reader_vertex_count(reader);
     triangles = seq_reader_triangles(reader, &triangle_count);
+    if (config->mode == ML_MODE_BASIS && seq_reader_frame_count(reader) >= 1 &&
+        seq_reader_frame_count(reader) <= ML_BASIS_SEGMENT_FRAMES) {
+        /* one basis segment: its one-pass slope is the one slope two passes find */
+        seq_reader_close(reader);
+        return 0;
+    }
     c.analysis_only = 1;
     c.write = NULL;
     c.frame_count = seq_reader_frame_count(reader);

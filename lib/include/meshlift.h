@@ -146,6 +146,10 @@ typedef enum ml_mode {
                              * allocations */
 } ml_mode;
 
+/* The basis mode's longest segment in frames (a clip of up to this many frames is
+ * one segment, so one pass already meets a target with one slope). */
+#define ML_BASIS_SEGMENT_FRAMES 256
+
 /* Receives encoded bytes. Return 0 on success, nonzero to abort encoding (the
  * encoder call then returns ML_ERR_WRITE). */
 typedef int (*ml_write_fn)(void *user, const void *data, size_t size);

@@ -123,23 +123,36 @@ done:
 typedef struct bcand { uint32_t step, bias; double R, D; } bcand;
 
 typedef struct bvec {
-    double energy;          /* sum over the vertices of the open-loop coefficient squared */
+    double energy;          /* sum over the vertices of the open-loop coefficient squared
+                             * (the eigenvalue until the table is built) */
     uint32_t ncand;
     bcand c[MAXC];          /* quantizer steps, increasing */
     double Rb[NB], Db[NB];  /* basis precision b = 4 + index: bits and modelled error */
+    double fit[NB];         /* ... and the share of the vector's energy its fixed point keeps */
+    double rb_min;          /* the fewest bits any precision takes */
 } bvec;
 
+/* The vectors' coefficient tables are built lazily, as a prefix in eigenvalue
+ * order: a vector whose energy is below lambda times the bits of its cheapest
+ * basis and header can never be kept at lambda (keeping it costs more than the
+ * error it removes), so at the slopes a lossy target asks for the small
+ * eigenvalues (most of them: cow keeps 43 of 612 at KG 1%, 245 at 0.03%) need no
+ * projection and no table. */
 struct ml_bseg_enc {
     ml_allocator a;
     const int32_t *frames;
     const ml_adjacency *adj;
     const float *cost_table;
     uint32_t V, S, n, K;     /* K candidate vectors */
+    uint32_t built;          /* tables of vectors 0 .. built-1 are complete */
+    int failed;              /* a lazy build ran out of memory */
     int32_t *mean;
     double mean_bits;
     double *vec;             /* K x n unit eigenvectors */
     bvec *tab;
     double rest;             /* energy outside the candidates */
+    int32_t *q, *res, *beta; /* scratch: V, max(V, n), n */
+    double *d;               /* scratch: n */
 };
 
 void ml_bseg_enc_free(ml_bseg_enc *s)
@@ -150,6 +163,10 @@ void ml_bseg_enc_free(ml_bseg_enc *s)
     ml_free(&a, s->mean);
     ml_free(&a, s->vec);
     ml_free(&a, s->tab);
+    ml_free(&a, s->q);
+    ml_free(&a, s->res);
+    ml_free(&a, s->beta);
+    ml_free(&a, s->d);
     ml_free(&a, s);
 }
 
@@ -174,24 +191,40 @@ static uint32_t varint_size(uint32_t v)
     return s;
 }
 
-static void build_table(ml_bseg_enc *s, uint32_t j, const float *c, int32_t *q, int32_t *res, int32_t *beta)
+/* Vector j's basis in fixed point at every precision: its bits and how much of the
+ * vector's direction it keeps (no coefficient is needed). */
+static void basis_costs(ml_bseg_enc *s, uint32_t j)
 {
-    const uint32_t V = s->V, n = s->n;
+    const uint32_t n = s->n;
     const double *u = s->vec + (size_t)j * n;
     bvec *tb = s->tab + j;
-    uint32_t v, i, b, prev = 0;
+    uint32_t i, b;
+    tb->rb_min = 1e300;
+    for (b = 0; b < NB; b++) {
+        const int ex = ml_basis_quantize_vector(u, n, ML_BASIS_BITS_MIN + b, s->beta);
+        const double sc = ldexp(1.0, -ex);
+        double dot = 0.0, nn = 0.0;
+        for (i = 0; i < n; i++) { dot += u[i] * s->beta[i] * sc; nn += (s->beta[i] * sc) * (s->beta[i] * sc); }
+        block_diffs(s->beta, n, s->S, s->res);
+        tb->Rb[b] = fresh_cost(s->cost_table, s->res, n);
+        tb->fit[b] = nn > 0.0 ? dot * dot / nn : -1.0;
+        if (tb->Rb[b] < tb->rb_min) tb->rb_min = tb->Rb[b];
+    }
+}
+
+/* Vector j's table from its open-loop coefficients c (V values). */
+static void coef_table(ml_bseg_enc *s, uint32_t j, const float *c)
+{
+    const uint32_t V = s->V;
+    bvec *tb = s->tab + j;
+    int32_t *q = s->q, *res = s->res;
+    uint32_t v, b, prev = 0;
     int di;
     double e = 0.0;
     for (v = 0; v < V; v++) e += (double)c[v] * c[v];
     tb->energy = e;
     for (b = 0; b < NB; b++) {
-        const int ex = ml_basis_quantize_vector(u, n, ML_BASIS_BITS_MIN + b, beta);
-        const double sc = ldexp(1.0, -ex);
-        double dot = 0.0, nn = 0.0;
-        for (i = 0; i < n; i++) { dot += u[i] * beta[i] * sc; nn += (beta[i] * sc) * (beta[i] * sc); }
-        block_diffs(beta, n, s->S, res);
-        tb->Rb[b] = fresh_cost(s->cost_table, res, n);
-        tb->Db[b] = nn > 0.0 ? e * (1.0 - dot * dot / nn) : e;
+        tb->Db[b] = tb->fit[b] >= 0.0 ? e * (1.0 - tb->fit[b]) : e;
         if (tb->Db[b] < 0.0) tb->Db[b] = 0.0;
     }
     tb->ncand = 0;
@@ -226,15 +259,60 @@ static void build_table(ml_bseg_enc *s, uint32_t j, const float *c, int32_t *q, 
     }
 }
 
+/* Can vector j be kept at lambda? Never when its energy is at most lambda times the
+ * bits of its cheapest basis and smallest header (choose() drops it then, whatever
+ * its coefficients cost); the eigenvalue stands in for the energy with a margin for
+ * the open-loop coefficients' float rounding. */
+static int may_keep(const ml_bseg_enc *s, uint32_t j, double lambda)
+{
+    const bvec *tb = s->tab + j;
+    return tb->energy * 1.01 + 1.0 > lambda * (tb->rb_min + 8.0 * 4);
+}
+
+/* Builds the tables of vectors built .. J-1: their open-loop coefficients (the
+ * projections of the centred trajectories), then each table. */
+static int build_prefix(ml_bseg_enc *s, uint32_t J)
+{
+    const uint32_t V = s->V, S = s->S, n = s->n, J0 = s->built;
+    float *coef;
+    uint32_t v, i, j;
+    if (J <= J0) return 1;
+    if (s->failed) return 0;
+    coef = (float *)ml_alloc_array(&s->a, (size_t)(J - J0) * V, sizeof(float));
+    if (!coef) { s->failed = 1; return 0; }
+    for (v = 0; v < V; v++) {
+        for (i = 0; i < n; i++) {
+            const uint32_t ax = i / S, t = i % S;
+            s->d[i] = (double)s->frames[((size_t)t * V + v) * 3 + ax] - s->mean[i];
+        }
+        for (j = J0; j < J; j++) {
+            const double *u = s->vec + (size_t)j * n;
+            double c = 0.0;
+            for (i = 0; i < n; i++) c += s->d[i] * u[i];
+            coef[(size_t)(j - J0) * V + v] = (float)c;
+        }
+    }
+    for (j = J0; j < J; j++) coef_table(s, j, coef + (size_t)(j - J0) * V);
+    ml_free(&s->a, coef);
+    s->built = J;
+    return 1;
+}
+
+/* The tables every vector that may be kept at lambda needs. */
+static int build_for(ml_bseg_enc *s, double lambda)
+{
+    uint32_t j, J = s->built;
+    for (j = s->built; j < s->K; j++) if (may_keep(s, j, lambda)) J = j + 1;
+    return build_prefix(s, J);
+}
+
 ml_status ml_bseg_analyse(const ml_allocator *a, const int32_t *frames, uint32_t V, uint32_t S,
                           const ml_adjacency *adj, const float *cost_table, ml_bseg_enc **out)
 {
     const uint32_t n = 3 * S;
     ml_bseg_enc *s;
-    double *C = NULL, *val = NULL, *d = NULL, total = 0.0, kept = 0.0;
-    float *coef = NULL;
-    int32_t *q = NULL, *res = NULL, *beta = NULL;
-    uint32_t i, j, v, K;
+    double *C = NULL, *val = NULL, total = 0.0, kept = 0.0;
+    uint32_t i, j, K;
     ml_status st = ML_ERR_OUT_OF_MEMORY;
     *out = NULL;
     if (S < 1 || S > ML_BSEG_MAX_FRAMES || V < 1) return ML_ERR_INVALID_ARGUMENT;
@@ -249,15 +327,15 @@ ml_status ml_bseg_analyse(const ml_allocator *a, const int32_t *frames, uint32_t
     C = (double *)ml_alloc_array(a, (size_t)n * n, sizeof(double));
     val = (double *)ml_alloc_array(a, n, sizeof(double));
     s->vec = (double *)ml_alloc_array(a, (size_t)n * n, sizeof(double));
-    res = (int32_t *)ml_alloc_array(a, (V > n ? V : n), sizeof(int32_t));
-    q = (int32_t *)ml_alloc_array(a, V, sizeof(int32_t));
-    beta = (int32_t *)ml_alloc_array(a, n, sizeof(int32_t));
-    d = (double *)ml_alloc_array(a, n, sizeof(double));
-    if (!s->mean || !C || !val || !s->vec || !res || !q || !beta || !d) goto fail;
+    s->res = (int32_t *)ml_alloc_array(a, (V > n ? V : n), sizeof(int32_t));
+    s->q = (int32_t *)ml_alloc_array(a, V, sizeof(int32_t));
+    s->beta = (int32_t *)ml_alloc_array(a, n, sizeof(int32_t));
+    s->d = (double *)ml_alloc_array(a, n, sizeof(double));
+    if (!s->mean || !C || !val || !s->vec || !s->res || !s->q || !s->beta || !s->d) goto fail;
     ml_basis_mean(frames, V, S, s->mean);
     for (i = 0; i < 3; i++) {
-        block_diffs(s->mean + i * S, S, S, res);
-        s->mean_bits += fresh_cost(cost_table, res, S);
+        block_diffs(s->mean + i * S, S, S, s->res);
+        s->mean_bits += fresh_cost(cost_table, s->res, S);
     }
     if (!ml_basis_covariance(a, frames, V, S, s->mean, 1, C)) goto fail;
     for (i = 0; i < n; i++) total += C[(size_t)i * n + i];
@@ -268,43 +346,33 @@ ml_status ml_bseg_analyse(const ml_allocator *a, const int32_t *frames, uint32_t
     for (K = 0; K < n && val[K] > 1.0; K++) {}
     s->K = K;
     s->tab = (bvec *)ml_alloc_zeroed(a, K + 1, sizeof(bvec));
-    coef = (float *)ml_alloc_array(a, (size_t)K * V + 1, sizeof(float));
-    if (!s->tab || !coef) goto fail;
-    /* open-loop coefficients: projections of the centred trajectories */
-    for (v = 0; v < V; v++) {
-        for (i = 0; i < n; i++) {
-            const uint32_t ax = i / S, t = i % S;
-            d[i] = (double)frames[((size_t)t * V + v) * 3 + ax] - s->mean[i];
-        }
-        for (j = 0; j < K; j++) {
-            const double *u = s->vec + (size_t)j * n;
-            double c = 0.0;
-            for (i = 0; i < n; i++) c += d[i] * u[i];
-            coef[(size_t)j * V + v] = (float)c;
-        }
-    }
+    if (!s->tab) goto fail;
     for (j = 0; j < K; j++) {
-        build_table(s, j, coef + (size_t)j * V, q, res, beta);
-        kept += s->tab[j].energy;
+        /* the energy of vector j's coefficients is its eigenvalue (u' C u); the
+         * table, when built, sums it from the coefficients themselves */
+        s->tab[j].energy = val[j];
+        basis_costs(s, j);
+        kept += val[j];
     }
     s->rest = total > kept ? total - kept : 0.0;
-    ml_free(a, C); ml_free(a, val); ml_free(a, coef); ml_free(a, res); ml_free(a, q); ml_free(a, beta);
-    ml_free(a, d);
+    ml_free(a, C); ml_free(a, val);
     *out = s;
     return ML_OK;
 fail:
-    ml_free(a, C); ml_free(a, val); ml_free(a, coef); ml_free(a, res); ml_free(a, q); ml_free(a, beta);
-    ml_free(a, d);
+    ml_free(a, C); ml_free(a, val);
     ml_bseg_enc_free(s);
     return st;
 }
 
-/* One vector at lambda: -1 dropped, else its step candidate; *bsel its precision. */
-static int choose(const bvec *tb, double lambda, int *bsel, double *D, double *R)
+/* One vector at lambda: -1 dropped, else its step candidate; *bsel its precision.
+ * A vector whose table is not built cannot be kept at lambda (build_for). */
+static int choose(const ml_bseg_enc *s, uint32_t j, double lambda, int *bsel, double *D, double *R)
 {
+    const bvec *tb = s->tab + j;
     uint32_t k;
     int b, bestc = -1, bestb = 0;
     double jc = 1e300, jb = 1e300, hdr;
+    if (j >= s->built) { *bsel = 0; *D = tb->energy; *R = 0.0; return -1; }
     for (k = 0; k < tb->ncand; k++) {
         const double J = tb->c[k].D + lambda * tb->c[k].R;
         if (J < jc) { jc = J; bestc = (int)k; }
@@ -322,20 +390,22 @@ static int choose(const bvec *tb, double lambda, int *bsel, double *D, double *R
     return bestc;
 }
 
-void ml_bseg_model(const ml_bseg_enc *s, double lambda, double *distortion, double *bits, uint32_t *kept)
+int ml_bseg_model(ml_bseg_enc *s, double lambda, double *distortion, double *bits, uint32_t *kept)
 {
     double D = s->rest, R = 8.0 * (ML_BSEG_FIXED + 5) + s->mean_bits;
     uint32_t j, k = 0;
+    int ok = build_for(s, lambda);
     for (j = 0; j < s->K; j++) {
         double dj, rj;
         int b;
-        if (choose(&s->tab[j], lambda, &b, &dj, &rj) >= 0) k++;
+        if (choose(s, j, lambda, &b, &dj, &rj) >= 0) k++;
         D += dj;
         R += rj;
     }
     *distortion = D;
     *bits = R;
     if (kept) *kept = k;
+    return ok;
 }
 
 ml_status ml_bseg_encode(ml_bseg_enc *s, double lambda, uint32_t gop_index, uint32_t first_frame, ml_buffer *out)
@@ -358,9 +428,10 @@ ml_status ml_bseg_encode(ml_bseg_enc *s, double lambda, uint32_t gop_index, uint
     beta = (int32_t *)ml_alloc_array(a, (size_t)s->K * n + 1, sizeof(int32_t));
     res = (int32_t *)ml_alloc_array(a, (V > n ? V : n), sizeof(int32_t));
     if (!sel || !bits || !exps || !quant || !beta || !res) goto done;
+    if (!build_for(s, lambda)) goto done;
     for (j = 0; j < s->K; j++) {
         double dj, rj;
-        int b, c = choose(&s->tab[j], lambda, &b, &dj, &rj);
+        int b, c = choose(s, j, lambda, &b, &dj, &rj);
         if (c < 0) continue;
         sel[k] = (uint32_t)c;
         bits[k] = (uint8_t)(ML_BASIS_BITS_MIN + b);

@@ -7,9 +7,9 @@
  *   array of 3S temporal differences restarting at each axis block), coefficients
  *   (per vector one array of V spatial prediction residuals), a fresh model each.
  *
- * Encoder: ml_bseg_analyse (mean, covariance, eigenvectors, open-loop coefficients
- * and every vector's rate-distortion tables), then ml_bseg_model / ml_bseg_encode at
- * a Lagrange multiplier. Decoder: ml_bseg_parse_fixed, then ml_bseg_decode. */
+ * Encoder: ml_bseg_analyse (mean, covariance, eigenvectors, each vector's basis
+ * costs), then ml_bseg_model / ml_bseg_encode at a Lagrange multiplier (the
+ * vectors' open-loop coefficients and rate-distortion tables as they are needed). Decoder: ml_bseg_parse_fixed, then ml_bseg_decode. */
 #ifndef ML_BASIS_SEGMENT_H
 #define ML_BASIS_SEGMENT_H
 
@@ -21,7 +21,7 @@
 #include "memory.h"
 
 #define ML_BSEG_MAX_FRAMES 1024   /* S in a stream */
-#define ML_BSEG_ENC_FRAMES 256    /* the encoder's longest segment */
+#define ML_BSEG_ENC_FRAMES ML_BASIS_SEGMENT_FRAMES    /* the encoder's longest segment */
 #define ML_BSEG_FIXED 12          /* bytes before the vector table */
 #define ML_BSEG_ENTRY_MIN 4       /* smallest vector table entry */
 
@@ -55,8 +55,12 @@ ml_status ml_bseg_analyse(const ml_allocator *a, const int32_t *frames, uint32_t
 void ml_bseg_enc_free(ml_bseg_enc *s);
 
 /* The model at lambda: squared grid error of the segment (sum over every
- * coordinate of every frame) and bits of the chunk; *kept the vectors kept. */
-void ml_bseg_model(const ml_bseg_enc *s, double lambda, double *distortion, double *bits, uint32_t *kept);
+ * coordinate of every frame) and bits of the chunk; *kept the vectors kept. The
+ * tables of the vectors that may be kept at lambda are built on the first call
+ * that needs them (the analysis builds none: at the slopes lossy targets ask for,
+ * most vectors never are). Returns 0 if that ran out of memory (the model then
+ * counts the unbuilt vectors as dropped, and ml_bseg_encode fails). */
+int ml_bseg_model(ml_bseg_enc *s, double lambda, double *distortion, double *bits, uint32_t *kept);
 
 /* Appends the BSEG payload coded at lambda. Returns ML_OK or ML_ERR_OUT_OF_MEMORY. */
 ml_status ml_bseg_encode(ml_bseg_enc *s, double lambda, uint32_t gop_index, uint32_t first_frame, ml_buffer *out);

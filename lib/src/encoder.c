@@ -958,7 +958,7 @@ static uint32_t bseg_length(const ml_encoder *e, uint32_t index)
 /* The lambda of a basis segment for the configured target. Quality and lambda
  * targets use the lifting mode's slope; distortion and rate targets solve the
  * segment's modelled totals for its share by bisection on log2 lambda. */
-static double bseg_lambda(ml_encoder *e, const ml_bseg_enc *an, uint32_t S, uint32_t first)
+static double bseg_lambda(ml_encoder *e, ml_bseg_enc *an, uint32_t S, uint32_t first, int *ok)
 {
     const double coords = 3.0 * (double)e->vertex_count * S;
     double want, lo = -20.0, hi = 70.0, D, R;
@@ -992,14 +992,22 @@ static double bseg_lambda(ml_encoder *e, const ml_bseg_enc *an, uint32_t S, uint
         return log(2.0) / 6.0 * step * step * e->weight[0];
     }
     }
-    /* distortion rises and rate falls with lambda */
-    ml_bseg_model(an, pow(2.0, lo), &D, &R, NULL);
-    if (by_rate ? R <= want : D >= want) return pow(2.0, lo);
-    ml_bseg_model(an, pow(2.0, hi), &D, &R, NULL);
+    /* distortion rises and rate falls with lambda. No model at the smallest lambda
+     * first: it would build every vector's table (ml_bseg_model), and when even
+     * that lambda misses the target the bisection ends there all the same. */
+    *ok &= ml_bseg_model(an, pow(2.0, hi), &D, &R, NULL);
     if (by_rate ? R >= want : D <= want) return pow(2.0, hi);
+    /* down from the largest lambda a factor 2 at a time to the first that meets
+     * the target, then bisect inside that octave: the model never looks at a
+     * lambda below half the answer, so vectors no lossy target keeps get no table */
+    while (hi - lo > 1.0) {
+        *ok &= ml_bseg_model(an, pow(2.0, hi - 1.0), &D, &R, NULL);
+        if (by_rate ? R > want : D < want) { lo = hi - 1.0; break; }
+        hi -= 1.0;
+    }
     for (it = 0; it < 48; it++) {
         const double mid = 0.5 * (lo + hi);
-        ml_bseg_model(an, pow(2.0, mid), &D, &R, NULL);
+        *ok &= ml_bseg_model(an, pow(2.0, mid), &D, &R, NULL);
         if (by_rate ? R > want : D < want) lo = mid;
         else hi = mid;
     }
@@ -1018,15 +1026,31 @@ static ml_status write_bseg(ml_encoder *e)
     if ((s = ml_bseg_analyse(&e->allocator, e->bseg_frames, e->vertex_count, S, &e->adj, e->cost_table, &an)) != ML_OK)
         return s;
     if (e->config.analysis_only) {
-        /* the first of two passes: the segment's modelled totals at every grid lambda */
-        uint32_t l;
-        for (l = 0; l < ML_ANALYSIS_LAMBDAS; l++) {
-            double D, R;
-            ml_bseg_model(an, pow(2.0, ML_ANALYSIS_LOG2(l)), &D, &R, NULL);
+        /* the first of two passes: the segment's modelled totals at every grid
+         * lambda, from the largest down. Past the lambda where this segment's
+         * error is below 1% of what the target allows it (or its bits 64x its
+         * rate share) the totals are held: its error no longer counts in a
+         * sequence's total there, and the smaller lambdas would build the tables
+         * of vectors no lossy target keeps. */
+        const double coords = 3.0 * (double)e->vertex_count * S;
+        double stop_d = -1.0, stop_r = 1e300, D = 0.0, R = 0.0;
+        int l, ok = 1, held = 0;
+        if (e->config.target == ML_TARGET_KG_ERROR)
+            stop_d = 1e-2 * (e->config.target_value / 100.0) * (e->config.target_value / 100.0) * e->bseg_deviation;
+        else if (e->config.target == ML_TARGET_RMSE)
+            stop_d = 1e-2 * (e->config.target_value * e->diagonal_grid) * (e->config.target_value * e->diagonal_grid) * coords;
+        else if (e->config.target == ML_TARGET_RATE && e->config.target_value > 0.0)
+            stop_r = 64.0 * gop_bit_budget(e, first, S);
+        for (l = ML_ANALYSIS_LAMBDAS - 1; l >= 0; l--) {
+            if (!held) {
+                ok &= ml_bseg_model(an, pow(2.0, ML_ANALYSIS_LOG2(l)), &D, &R, NULL);
+                held = D < stop_d || R > stop_r;
+            }
             e->analysis_wsse[l] += D;
             e->analysis_bits[l] += R;
         }
         ml_bseg_enc_free(an);
+        if (!ok) return ML_ERR_OUT_OF_MEMORY;
         e->analysis_overhead_bits += 8.0 * ML_CHUNK_OVERHEAD;
         e->analysis_deviation += e->bseg_deviation;
         e->gops_total++;
@@ -1035,7 +1059,11 @@ static ml_status write_bseg(ml_encoder *e)
         e->bseg_deviation = 0.0;
         return ML_OK;
     }
-    lambda = bseg_lambda(e, an, S, first);
+    {
+        int ok = 1;
+        lambda = bseg_lambda(e, an, S, first, &ok);
+        if (!ok) { ml_bseg_enc_free(an); return ML_ERR_OUT_OF_MEMORY; }
+    }
     e->chunk.size = 0;
     s = ml_bseg_encode(an, lambda, e->gops_total, first, &e->chunk);
     ml_bseg_enc_free(an);
