@@ -407,6 +407,33 @@ static void test_edges(void)
     free(g);
 }
 
+/* A mesh above the covariance's vertex budget (16384): the covariance comes from
+ * every second vertex, scaled to the whole mesh; the KG target still holds on the
+ * decoded frames. */
+static void test_large_mesh(void)
+{
+    anim a;
+    ml_encoder_config c;
+    mem_out m = { 0, 0, 0 };
+    ml_stream_info info;
+    float *dec;
+    uint32_t n, first;
+    double kg, mx;
+    anim_make(&a, 131, 129, 12, 0.2);   /* 16899 vertices */
+    dec = (float *)malloc((size_t)a.T * a.V * 12);
+    c = basis_config(a.T);
+    c.target = ML_TARGET_KG_ERROR;
+    c.target_value = 0.5;
+    CHECK(encode_anim(&a, c, &m) == ML_OK);
+    CHECK(decode_buf(m.data, m.size, 0, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
+    CHECK(decode_with(m.data, m.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
+    kg = kg_error(&a, dec, a.T, info.grid_step, &mx);
+    CHECK_MSG(kg > 0.4 && kg < 0.52, "large mesh: KG %.4f%% for a target of 0.5%%", kg);
+    free(m.data);
+    free(dec);
+    anim_free(&a);
+}
+
 int main(void)
 {
     anim a;
@@ -418,6 +445,7 @@ int main(void)
     double kg50, kg90, mx;
     mem_out m50 = { 0, 0, 0 }, m90 = { 0, 0, 0 }, ml = { 0, 0, 0 };
     (void)decode_buf;
+    test_large_mesh();
 
     anim_make(&a, 24, 20, 120, 0.15);
     dec = (float *)malloc((size_t)a.T * a.V * 12);

@@ -118,6 +118,7 @@ done:
 /* ------------------------------------------------------------------ encoder */
 
 #define NB (ML_BASIS_BITS_MAX - ML_BASIS_BITS_MIN + 1)
+#define ML_BSEG_COV_VERTICES 16384u   /* vertices the covariance sums at most */
 #define MAXC 96
 
 typedef struct bcand { uint32_t step, bias; double R, D; } bcand;
@@ -337,9 +338,21 @@ ml_status ml_bseg_analyse(const ml_allocator *a, const int32_t *frames, uint32_t
         block_diffs(s->mean + i * S, S, S, s->res);
         s->mean_bits += fresh_cost(cost_table, s->res, S);
     }
-    if (!ml_basis_covariance(a, frames, V, S, s->mean, 1, C)) goto fail;
-    for (i = 0; i < n; i++) total += C[(size_t)i * n + i];
-    if ((st = ml_basis_eigen(a, C, n, n, s->vec, val)) != ML_OK) goto fail;
+    {
+        /* Large meshes: the covariance from every m-th vertex, at most
+         * ML_BSEG_COV_VERTICES of them (its cost is V n^2: 34 s for 100k vertices
+         * and 256 frames; every 4th vertex captured 98.3-99.6% as much energy in
+         * bench/basis_bench), scaled to the whole mesh so eigenvalues stay energies */
+        const uint32_t m = (V + ML_BSEG_COV_VERTICES - 1) / ML_BSEG_COV_VERTICES;
+        const uint32_t summed = ml_basis_covariance(a, frames, V, S, s->mean, m, C);
+        double scale;
+        if (!summed) goto fail;
+        scale = (double)V / (double)summed;
+        for (i = 0; i < n; i++) total += C[(size_t)i * n + i];
+        total *= scale;
+        if ((st = ml_basis_eigen(a, C, n, n, s->vec, val)) != ML_OK) goto fail;
+        for (i = 0; i < n; i++) val[i] *= scale;
+    }
     st = ML_ERR_OUT_OF_MEMORY;
     /* candidates: the vectors holding at least one squared grid step of energy over
      * the whole segment (one below that never pays for its header) */
