@@ -395,8 +395,15 @@ int main(int argc, char **argv)
     emit("head_version_4", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
     set_byte(&o, &A, head, 3, 0x80);
     emit("head_flags", "ML_ERR_CORRUPT", at(&A, head), "3", "flags 0 (an undefined flag bit set)", &o);
-    set_byte(&o, &A, head, 27, 1);
-    emit("head_reserved", "ML_ERR_CORRUPT", at(&A, head), "3", "reserved byte 0", &o);
+    {
+        /* byte 27 is the mode from version 3 on: reserved (0) in a version 2 HEAD */
+        sc_buf pl = { NULL, 0, 0 };
+        sc_put(&pl, payload(&A, head), A.c.len[head]);
+        pl.data[0] = 2; pl.data[1] = 0; pl.data[27] = 1;
+        replace(&o, &A, head, pl.data, pl.size);
+        sc_free(&pl);
+    }
+    emit("head_reserved", "ML_ERR_CORRUPT", at(&A, head), "3", "reserved byte 27 is 0 before version 3", &o);
     set_u32(&o, &A, head, 4, 0);
     emit("head_vertex_count_0", "ML_ERR_CORRUPT", at(&A, head), "3", "vertex_count >= 1", &o);
     set_u32(&o, &A, head, 12, 0);
@@ -504,8 +511,31 @@ int main(int argc, char **argv)
     emit("gop_index_repeated", "ML_ERR_CORRUPT", at(&A, gop1), "5", "gop_index +1 for each next GOPD", &o);
     set_u32(&o, &A, gop1, 0, 2);
     emit("gop_index_skipped", "ML_ERR_CORRUPT", at(&A, gop1), "5", "gop_index +1 for each next GOPD", &o);
-    set_byte(&o, &A, gop0, 4, 2);
-    emit("gop_flags_reserved_bit", "ML_ERR_CORRUPT", at(&A, gop0), "5", "flags bits 1..7 zero", &o);
+    set_byte(&o, &A, gop0, 4, payload(&A, gop0)[4] | 0x10);
+    emit("gop_flags_reserved_bit", "ML_ERR_CORRUPT", at(&A, gop0), "5", "flags bits 4..7 zero", &o);
+    set_byte(&o, &A, gop0, 4, payload(&A, gop0)[4] | 2);
+    emit("gop_lf_temporal_first_gop", "ML_ERR_CORRUPT", at(&A, gop0), "5",
+         "no LF temporal flag in a segment's first GOP (nothing to predict from)", &o);
+    {
+        /* version 2 knows no LF temporal flag: HEAD says 2, the second GOP sets one */
+        sc_buf h2 = { NULL, 0, 0 };
+        set_u32(&h2, &A, head, 0, (payload(&A, head)[2] | (uint32_t)payload(&A, head)[3] << 8) << 16 | 2);
+        o.size = 0;
+        sc_put(&o, h2.data, at(&A, gop1));
+        {
+            unsigned char *g = A.s.data + at(&A, gop1);
+            sc_buf pl = { NULL, 0, 0 };
+            sc_put(&pl, g + 8, A.c.len[gop1]);
+            pl.data[4] = (unsigned char)(pl.data[4] | 2);
+            sc_chunk(&o, "GOPD", pl.data, pl.size);
+            sc_free(&pl);
+        }
+        sc_put(&o, h2.data + at(&A, gop1) + ML_CHUNK_OVERHEAD + A.c.len[gop1],
+               h2.size - at(&A, gop1) - ML_CHUNK_OVERHEAD - A.c.len[gop1]);
+        emit("gop_lf_temporal_version2", "ML_ERR_CORRUPT", at(&A, gop1), "5",
+             "LF temporal flags (GOPD flags bits 1..3) only from version 3", &o);
+        sc_free(&h2);
+    }
     set_byte(&o, &A, gop0, 5, 1);
     emit("gop_reserved", "ML_ERR_CORRUPT", at(&A, gop0), "5", "reserved byte 0", &o);
     set_byte(&o, &A, gop0, 6, 0);
