@@ -37,19 +37,20 @@ RAW=$(wc -c <"$T/wave.pc2" | tr -d ' ')
 VERTICES=$(((RAW - 32) / (12 * FRAMES)))
 echo "meshlift demo: $FRAMES frames of a $VERTICES-vertex wave torus ($RAW bytes as float32 .pc2)"
 echo
-printf '%-12s %10s %8s %14s\n' setting bytes bpvf "KG error (%)"
+printf '%-12s %10s %8s %14s  %s\n' setting bytes bpvf "KG error (%)" "mode (--mode auto keeps the one with fewer bits at equal error)"
 
 for setting in "quality 30" "quality 60" "quality 90" lossless; do
     name=$(echo "$setting" | tr ' ' '_')
     # $setting is deliberately split into a flag and its value.
     # shellcheck disable=SC2086
-    "$ML" encode "$T/wave.pc2" --topology "$T/wave.obj" --$setting -o "$T/$name.mlf" >/dev/null ||
+    "$ML" encode "$T/wave.pc2" --topology "$T/wave.obj" --$setting -o "$T/$name.mlf" >"$T/$name.enc" ||
         fail "encode ($setting) failed"
+    mode=$("$ML" info "$T/$name.mlf" | sed -n 's/^mode: //p')
     "$ML" decode "$T/$name.mlf" -o "$T/$name.pc2" >/dev/null || fail "decode ($setting) failed"
     "$ML" compare "$T/wave.pc2" "$T/$name.pc2" >"$T/$name.txt" || fail "compare ($setting) failed"
     kg=$(sed -n 's/^KG error: *\([^ ]*\).*/\1/p' "$T/$name.txt")
     [ -n "$kg" ] || fail "no KG error in the compare output ($setting)"
     bytes=$(wc -c <"$T/$name.mlf" | tr -d ' ')
     bpvf=$(awk -v b="$bytes" -v v="$VERTICES" -v t="$FRAMES" 'BEGIN { printf "%.3f", 8 * b / (v * t) }')
-    printf '%-12s %10s %8s %14s\n' "$setting" "$bytes" "$bpvf" "$kg"
+    printf '%-12s %10s %8s %14s  %s\n' "$setting" "$bytes" "$bpvf" "$kg" "$mode"
 done
