@@ -856,15 +856,16 @@ def parse_tail(payload, off, state):
         raise StreamError(off - 8, "6", "TAIL payload must be 8 bytes (is %d)" % len(payload))
     frame_count = u32(payload, 0)
     gop_count = u32(payload, 4)
+    seg = "BSEG" if state.head.mode == 1 else "GOPD"   # section 14.4: the basis mode counts BSEG chunks
     if frame_count != state.total_frames:
-        raise StreamError(off, "6", "TAIL frame_count %d != sum of GOPD frame counts %d"
-                          % (frame_count, state.total_frames))
+        raise StreamError(off, "6", "TAIL frame_count %d != sum of %s frame counts %d"
+                          % (frame_count, seg, state.total_frames))
     if state.head.frame_count != 0 and frame_count != state.head.frame_count:
         raise StreamError(off, "6", "TAIL frame_count %d != HEAD frame_count %d"
                           % (frame_count, state.head.frame_count))
     if gop_count != state.gop_count:
-        raise StreamError(off + 4, "6", "TAIL gop_count %d != number of GOPD chunks %d"
-                          % (gop_count, state.gop_count))
+        raise StreamError(off + 4, "6", "TAIL gop_count %d != number of %s chunks %d"
+                          % (gop_count, seg, state.gop_count))
     if state.head.mode == 0 and state.gop_count > 0 and not state.last_gop_was_last_of_segment:
         raise StreamError(off, "6", "the last GOPD does not have the last-of-segment flag set")
 
