@@ -371,6 +371,10 @@ ml_status ml_encoder_add_chunk(ml_encoder *e, const char type[4], const void *da
  * high bands by 0 (version 1's coding). Such a stream does not decode as version 2;
  * the bench transcodes it. 0 (the default) leaves every stream unchanged. */
 int ml_encoder_internal_no_prediction = 0;
+/* Not public, for bench/tool_gains only (the temporal LF mode's gain with the
+ * allocation re-run): nonzero prices and codes every low band spatially only, as
+ * format version 2 did (no ML_GOP_LF_TEMPORAL flag). 0 leaves every stream unchanged. */
+int ml_encoder_internal_no_lf_temporal = 0;
 
 static ml_status start_stream(ml_encoder *e, const float *first_frame)
 {
@@ -500,7 +504,7 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
             src->stride = 3;
             src->len = e->vertex_count;
             src->low_band = b == 0;
-            src->temporal_prev = b == 0 && e->have_prev_low ? e->prev_low + a : NULL;
+            src->temporal_prev = b == 0 && e->have_prev_low && !ml_encoder_internal_no_lf_temporal ? e->prev_low + a : NULL;
             src->scratch = e->ordered;
             src->scratch2 = e->ordered + V;
             src->adj = &e->adj;
@@ -622,7 +626,7 @@ static ml_status encode_gop_payload(ml_encoder *e, ml_gop_header *h, const ml_go
     /* each low-band axis from the previous GOP's where that costs fewer bits at
      * these steps (format version 3) */
     h->flags &= ~ML_GOP_LF_TEMPORAL_ALL;
-    if (prev) h->flags |= ml_gop_lf_modes(h, fr->low, prev, e->vertex_count, &e->adj, e->cost_table, e->scratch);
+    if (prev && !ml_encoder_internal_no_lf_temporal) h->flags |= ml_gop_lf_modes(h, fr->low, prev, e->vertex_count, &e->adj, e->cost_table, e->scratch);
     return ml_gop_encode(&e->chunk, h, lay, fr, e->vertex_count, &e->adj, prev, e->scratch);
 }
 
