@@ -8,25 +8,29 @@
  * Method. The shipping lifting-mode encoder (public API, quality target) is run at
  * the quality that makes the real KG error of the decoded stream K: a secant search
  * on quality, whose slope is the encoder's lambda (log KG is nearly linear in it).
- * The stream is then parsed with the library's internals: every GOP's quantized
- * coefficients q (the range-coded residuals decoded and the spatial prediction
- * undone). Each variant codes the same q (so the same steps and the same KG) in
- * another way; its bpvf is the shipping stream's bytes with every GOPD payload
- * replaced by the variant's:
+ * The stream (format version 3) is then parsed with the library's internals: every
+ * GOP's quantized coefficients q (the range-coded residuals decoded, the spatial
+ * prediction undone, and on the LF axes whose GOPD flag says so the temporal
+ * prediction from the previous GOP's dequantized LF of the segment added back).
+ * Re-coding q the shipping way (the LF temporal modes chosen again by the
+ * encoder's rule, which must give the stream's flags) must give the stream's
+ * payloads byte for byte; both are checked. Each variant codes the same q (so the
+ * same steps and the same KG) in another way; its bpvf is the shipping stream's
+ * bytes with every GOPD payload replaced by the variant's:
  *   coded       the variant's payload range-coded for real (ml_coef_encode or this
  *               file's context coder, which decodes back; the decode is checked);
+ *               variants that are in the format are decoded back with the
+ *               library's ml_gop_decode and compared with q;
  *   exact size  a static code whose length follows from the counts (Huffman code
  *               lengths, 12-bit static frequencies as rANS uses), tables counted;
- *   deflate     zlib's raw deflate of the residual bytes, one stream per GOP;
- *   simulated   ml_coef_cost (the encoder's rate model, the adaptive models priced
- *               per decision); the delta is taken against the shipping arrays
- *               priced the same way, so it measures the variant, not the model.
+ *   deflate     zlib's raw deflate of the residual bytes, one stream per GOP.
  * Keeping the steps is an approximation: a coder that costs more would move the
- * optimal steps. One configuration checks how much: the encoder with the spatial
- * prediction off (ml_encoder_internal_no_prediction, an internal knob; the rate
- * model and the coder both change) searched to the same KG with the allocation
- * re-run; its stream is transcoded to version 2 coding (same q) to be decoded and
- * measured, and its size is its own. */
+ * optimal steps. Two configurations check how much, each an encoder with an
+ * internal knob searched to the same KG with the allocation re-run: the spatial
+ * prediction off (ml_encoder_internal_no_prediction; its stream is transcoded to
+ * the shipping coding, same q, to be decoded and measured) and the LF temporal
+ * mode off (ml_encoder_internal_no_lf_temporal; a valid version 3 stream with no
+ * temporal flag, decoded as it is). Their sizes are their own streams'. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -51,6 +55,10 @@
 #include "range_coder.h"
 
 extern int ml_encoder_internal_no_prediction;
+extern int ml_encoder_internal_no_lf_temporal;
+
+/* the internal encoder knobs a search can turn on */
+enum { KNOB_NONE, KNOB_NO_PREDICTION, KNOB_NO_LF_TEMPORAL };
 
 static void die(const char *what)
 {
@@ -130,8 +138,8 @@ static int sink_write(void *user, const void *data, size_t size)
     return 0;
 }
 
-/* The default lifting-mode encoder at a quality (nopred: the internal knob). */
-static void encode(const clip *c, double quality, int nopred, sink *out)
+/* The default lifting-mode encoder at a quality, with an internal knob or none. */
+static void encode(const clip *c, double quality, int knob, sink *out)
 {
     ml_encoder_config ec;
     ml_encoder *e;
@@ -142,13 +150,15 @@ static void encode(const clip *c, double quality, int nopred, sink *out)
     ec.write = sink_write;
     ec.write_user = out;
     out->size = 0;
-    ml_encoder_internal_no_prediction = nopred;
+    ml_encoder_internal_no_prediction = knob == KNOB_NO_PREDICTION;
+    ml_encoder_internal_no_lf_temporal = knob == KNOB_NO_LF_TEMPORAL;
     if (ml_encoder_create(&ec, c->V, c->tri, c->ntri, &e) != ML_OK) die("encoder create failed");
     for (t = 0; t < c->F; t++)
         if (ml_encoder_push_frame(e, c->seq + (size_t)t * c->V * 3) != ML_OK) die("encode failed");
     if (ml_encoder_finish(e) != ML_OK) die("encoder finish failed");
     ml_encoder_destroy(e);
     ml_encoder_internal_no_prediction = 0;
+    ml_encoder_internal_no_lf_temporal = 0;
 }
 
 /* Decodes with the library's decoder and returns the KG error in percent. */
@@ -200,7 +210,13 @@ typedef struct gop {
     uint8_t band[MAX_ARR], axis[MAX_ARR];
     uint16_t frame[MAX_ARR];
     int32_t *q;               /* narr x V quantized values */
-    int32_t *r;               /* narr x V shipping residuals (prediction over the mesh) */
+    int32_t *r;               /* narr x V shipping residuals (what the shipping coder codes) */
+    uint32_t stream_flags;    /* the stream's ML_GOP_LF_TEMPORAL bits */
+    uint32_t ship_flags;      /* the shipping coder's choice for these q (= stream_flags, checked,
+                               * except for the knob's streams) */
+    int32_t *P;               /* the dequantized low band a decoder holds after this GOP (3V,
+                               * xyz interleaved, as ml_gop_decode takes prev_low) */
+    int32_t prev;             /* the segment's previous GOP (whose P predicts this LF), or -1 */
     int32_t *prevf[MAX_ARR];  /* residuals of the band's previous frame in the GOP, same axis, or NULL */
     int32_t *parent[MAX_ARR]; /* residuals of HF_{j+1} frame k/2, same axis, or NULL */
 } gop;
@@ -215,7 +231,11 @@ typedef struct stream {
     gop *g;
     uint32_t ngop;
     size_t payload_total;     /* bytes of all GOPD payloads */
+    const float *table;       /* ml_coef_cost's table (the LF mode choice) */
+    int32_t *slots;           /* one GOP's coefficient frames, for ml_gop_decode checks */
 } stream;
+
+static const int32_t *prev_low(const stream *st, const gop *g) { return g->prev >= 0 ? st->g[g->prev].P : NULL; }
 
 static uint32_t band_at(uint32_t levels, uint32_t i) { return i == 0 ? 0 : levels + 1 - i; }
 
@@ -232,10 +252,113 @@ static void undo_residuals(const ml_adjacency *adj, int32_t *x, uint32_t V, int 
     for (v = 0; v < V; v++) x[v] += ml_predict(adj, x, 1, v, chain);
 }
 
-/* Parses a stream into every GOP's q and its shipping residuals (the prediction
- * over the stream's adjacency). nopred: the stream was coded without prediction (the
- * knob's), so its residuals are undone over the empty adjacency. */
-static void parse_stream(stream *st, const uint8_t *data, size_t size, int nopred)
+/* ---- how a variant codes a GOP ----
+ *
+ * An LF axis is coded as the residual of a spatial rule applied to either q or, in
+ * the temporal mode, d = q - T(P) (T: format version 3's ml_lf_temporal, P the
+ * previous GOP's dequantized LF of the segment). A variant lists candidate (rule,
+ * temporal) pairs; with more than one, each GOP and axis takes the one whose
+ * residuals ml_coef_cost prices lowest with a fresh model (the first on a tie), as
+ * the encoder's ml_gop_lf_modes chooses between its two. The shipping coder is
+ * { (spatial, no), (spatial, yes) }: the bench's choice must give the stream's
+ * flags, and its re-coding the stream's bytes (both checked). */
+
+enum { HF_SPATIAL, HF_RAW };
+enum {
+    LF_ADJ,        /* mean of earlier neighbours, else the previous vertex (versions 2, 3) */
+    LF_INDEX,      /* the previous vertex: differences along the index (version 1, the paper) */
+    LF_RAW,        /* no prediction */
+    LF_ADJ_NOCHAIN /* mean of earlier neighbours, else 0 */
+};
+
+typedef struct lf_cand { int rule, temporal; } lf_cand;
+
+typedef struct variant {
+    int hf;
+    int ncand;
+    lf_cand cand[4];
+} variant;
+
+static const variant V_SHIP = { HF_SPATIAL, 2, { { LF_ADJ, 0 }, { LF_ADJ, 1 } } };
+
+static double price(ml_coef_model *m, const float *table, const int32_t *v, uint32_t n)
+{
+    ml_coef_model_init(m);
+    return ml_coef_cost(m, table, v, 1, n, 1, 0);
+}
+
+static int all_below(const int32_t *x, uint32_t n, int64_t bound)
+{
+    uint32_t i;
+    for (i = 0; i < n; i++)
+        if (x[i] >= bound || x[i] <= -bound) return 0;
+    return 1;
+}
+
+/* Residuals of LF axis a of g under candidate c into res (x: scratch, V). Returns 0
+ * when c does not apply: temporal with no previous GOP, or values outside what the
+ * format codes (|d| <= 2^30, residuals < 2^30: the encoder's own limits). */
+static int lf_residuals(const stream *st, const gop *g, uint32_t a, const lf_cand *c, int32_t *x, int32_t *res)
+{
+    const uint32_t V = st->V;
+    const int32_t *q = g->q + (size_t)a * V, *P = prev_low(st, g);
+    uint32_t v;
+    if (c->temporal) {
+        const uint32_t step = g->h.step[0][a];
+        if (!P) return 0;
+        for (v = 0; v < V; v++) {
+            const int64_t d = (int64_t)q[v] - ml_lf_temporal(P[3 * (size_t)v + a], step);
+            if (d > ML_COEF_MAX || d < -(int64_t)ML_COEF_MAX) return 0;
+            x[v] = (int32_t)d;
+        }
+    } else memcpy(x, q, V * sizeof(int32_t));
+    switch (c->rule) {
+    case LF_ADJ: residuals(&st->adj, x, V, 1, res); break;
+    case LF_INDEX: residuals(&st->none, x, V, 1, res); break;
+    case LF_ADJ_NOCHAIN: residuals(&st->adj, x, V, 0, res); break;
+    default: memcpy(res, x, V * sizeof(int32_t));
+    }
+    return !c->temporal || all_below(res, V, ML_COEF_MAX);
+}
+
+/* The variant's LF axis a of g: residuals into out, the chosen candidate returned.
+ * When no candidate applies (a temporal-only variant in a segment's first GOP), the
+ * first candidate's rule without the temporal mode. scratch: 2V. */
+static lf_cand choose_lf(const stream *st, const gop *g, uint32_t a, const variant *var, int32_t *scratch, int32_t *out)
+{
+    int32_t *x = scratch, *res = scratch + st->V;
+    ml_coef_model m;
+    lf_cand best = { var->cand[0].rule, -1 };
+    double best_cost = 0;
+    int k;
+    for (k = 0; k < var->ncand; k++) {
+        double cost;
+        if (!lf_residuals(st, g, a, &var->cand[k], x, res)) continue;
+        if (var->ncand == 1) {
+            memcpy(out, res, st->V * sizeof(int32_t));
+            return var->cand[k];
+        }
+        cost = price(&m, st->table, res, st->V);
+        if (best.temporal < 0 || cost < best_cost) {
+            best = var->cand[k];
+            best_cost = cost;
+            memcpy(out, res, st->V * sizeof(int32_t));
+        }
+    }
+    if (best.temporal < 0) {
+        best.temporal = 0;
+        if (!lf_residuals(st, g, a, &best, x, out)) die("no LF coding applies");
+    }
+    return best;
+}
+
+/* Parses a stream into every GOP's q and its shipping residuals (the shipping
+ * coder's: spatial prediction over the stream's adjacency, the LF temporal mode
+ * where the shipping choice takes it). knob: the encoder knob the stream was
+ * written with. KNOB_NONE: the bench's choice of the LF modes must be the stream's
+ * (checked); KNOB_NO_PREDICTION: coded without the spatial prediction, so its
+ * residuals are undone over the empty adjacency. */
+static void parse_stream(stream *st, const uint8_t *data, size_t size, int knob, const float *table)
 {
     ml_allocator al = ml_allocator_resolve(NULL);
     uint32_t head_flags = 0, G = 0, K = 0, seg_gop = 0, cap = 64;
@@ -244,6 +367,7 @@ static void parse_stream(stream *st, const uint8_t *data, size_t size, int nopre
     memset(st, 0, sizeof(*st));
     st->data = data;
     st->size = size;
+    st->table = table;
     st->g = (gop *)xmalloc(cap * sizeof(gop));
     for (pos = ML_SIGNATURE_SIZE; pos + 12 <= size;) {
         const uint32_t len = ml_get_u32(data + pos);
@@ -286,6 +410,11 @@ static void parse_stream(stream *st, const uint8_t *data, size_t size, int nopre
             g->payload = p;
             g->size = len;
             g->hdr = off;
+            /* the decoder's prev_low: set by a GOP that is not its segment's last,
+             * used by the next one (local index > 0) */
+            g->prev = g->seg_gop > 0 ? (int32_t)st->ngop - 1 : -1;
+            g->stream_flags = g->h.flags & ML_GOP_LF_TEMPORAL_ALL;
+            if (g->stream_flags && (g->prev < 0 || st->info.format_version < 3)) die("LF temporal flag where none may be");
             for (j = 0; j <= st->levels; j++) {
                 b = band_at(st->levels, j);
                 for (k = 0; k < (j == 0 ? 1 : g->lay.high_count[b]); k++)
@@ -300,16 +429,44 @@ static void parse_stream(stream *st, const uint8_t *data, size_t size, int nopre
             g->narr = n;
             g->q = (int32_t *)xmalloc(sizeof(int32_t) * n * V);
             g->r = (int32_t *)xmalloc(sizeof(int32_t) * n * V);
+            g->P = (int32_t *)xmalloc(sizeof(int32_t) * 3 * V);
             for (b = 0; b <= st->levels; b++)
                 for (a = 0; a < 3; a++) ml_coef_model_init(&model[b][a]);
             ml_rdec_init(&r, p + off, len - off);
             for (i = 0; i < n; i++) {
                 int32_t *x = g->q + (size_t)i * V;
                 if (!ml_coef_decode(&r, &model[g->band[i]][g->axis[i]], x, 1, st->V)) die("bad coefficients");
-                undo_residuals(nopred ? &st->none : &st->adj, x, st->V, g->band[i] == 0);
-                residuals(&st->adj, x, st->V, g->band[i] == 0, g->r + (size_t)i * V);
+                undo_residuals(knob == KNOB_NO_PREDICTION ? &st->none : &st->adj, x, st->V, g->band[i] == 0);
+                if (g->band[i] == 0 && (g->stream_flags & ML_GOP_LF_TEMPORAL(g->axis[i]))) {
+                    /* x holds d = q - T(P): add the temporal prediction back */
+                    const int32_t *P = st->g[g->prev].P;
+                    const uint32_t step = g->h.step[0][g->axis[i]];
+                    uint32_t v;
+                    for (v = 0; v < st->V; v++) {
+                        const int64_t qv = (int64_t)x[v] + ml_lf_temporal(P[3 * (size_t)v + g->axis[i]], step);
+                        if (qv > ML_COEF_MAX || qv < -(int64_t)ML_COEF_MAX) die("LF value out of range");
+                        x[v] = (int32_t)qv;
+                    }
+                }
+                if (g->band[i] != 0) residuals(&st->adj, x, st->V, 0, g->r + (size_t)i * V);
             }
             if (r.overrun || r.pos != len - off) die("GOPD payload not consumed exactly");
+            /* what the decoder keeps for the next GOP: the LF dequantized */
+            for (a = 0; a < 3; a++) {
+                const uint32_t step = g->h.step[0][a], doff = ml_dequant_offset(step, g->h.bias[0][a]);
+                uint32_t v;
+                for (v = 0; v < st->V; v++) g->P[3 * (size_t)v + a] = ml_dequantize(g->q[(size_t)a * V + v], step, doff);
+            }
+            /* the shipping LF coding of these q: the encoder's choice, made again */
+            {
+                int32_t *scratch = (int32_t *)xmalloc(2 * V * sizeof(int32_t));
+                g->ship_flags = 0;
+                for (a = 0; a < 3; a++)
+                    if (choose_lf(st, g, a, &V_SHIP, scratch, g->r + (size_t)a * V).temporal)
+                        g->ship_flags |= ML_GOP_LF_TEMPORAL(a);
+                free(scratch);
+            }
+            if (knob == KNOB_NONE && g->ship_flags != g->stream_flags) die("the bench's LF mode choice differs from the encoder's");
             /* the neighbours in time and scale of each high-band array */
             for (i = 0; i < n; i++) {
                 uint32_t i2;
@@ -329,14 +486,16 @@ static void parse_stream(stream *st, const uint8_t *data, size_t size, int nopre
         pos += 12 + (size_t)len;
     }
     if (!st->ngop) die("no GOPs");
+    st->slots = (int32_t *)xmalloc(sizeof(int32_t) * MAX_ARR * (size_t)st->V);
 }
 
 static void free_stream(stream *st)
 {
     ml_allocator al = ml_allocator_resolve(NULL);
     uint32_t k;
-    for (k = 0; k < st->ngop; k++) { free(st->g[k].q); free(st->g[k].r); }
+    for (k = 0; k < st->ngop; k++) { free(st->g[k].q); free(st->g[k].r); free(st->g[k].P); }
     free(st->g);
+    free(st->slots);
     ml_adjacency_free(&st->adj, &al);
     free(st->none.start);
     free(st->none.earlier);
@@ -344,61 +503,110 @@ static void free_stream(stream *st)
 
 /* ---- variants coded with the format's coder ---- */
 
-enum { HF_SPATIAL, HF_RAW };
-enum { LF_SPATIAL, LF_RAW, LF_INDEX, LF_SPATIAL_NOCHAIN };
-
-/* The array the variant codes for array i of g (into out). */
-static void variant_array(const stream *st, const gop *g, uint32_t i, int hf, int lf, int32_t *out)
+/* Points every coefficient frame of g at its own slot of st->slots, in coding
+ * order (as the arrays are). */
+static void frame_slots(const stream *st, const gop *g, ml_gop_frames *fr)
 {
-    const size_t V = st->V;
-    const int32_t *q = g->q + i * V;
-    uint32_t v;
-    if (g->band[i] != 0) {
-        if (hf == HF_RAW) memcpy(out, q, V * sizeof(int32_t));
-        else memcpy(out, g->r + i * V, V * sizeof(int32_t));
-        return;
-    }
-    switch (lf) {
-    case LF_RAW: memcpy(out, q, V * sizeof(int32_t)); break;
-    case LF_INDEX: residuals(&st->none, q, st->V, 1, out); break;   /* q[v] - q[v-1] */
-    case LF_SPATIAL_NOCHAIN: residuals(&st->adj, q, st->V, 0, out); break;
-    default:
-        for (v = 0; v < st->V; v++) out[v] = g->r[i * V + v];
+    uint32_t i, f = 0;
+    memset(fr, 0, sizeof(*fr));
+    for (i = 0; i < g->narr; i += 3, f++) {
+        if (g->band[i] == 0) fr->low = st->slots + 3 * (size_t)st->V * f;
+        else fr->high[g->band[i]][g->frame[i]] = st->slots + 3 * (size_t)st->V * f;
     }
 }
 
-/* A GOP's payload: its header bytes, then the variant's arrays range-coded as the
- * format codes them. */
-static void code_payload(const stream *st, const gop *g, int hf, int lf, int32_t *tmp, ml_buffer *out)
+/* Decodes a GOPD payload (header included) for g with the library's
+ * ml_gop_parse_header and ml_gop_decode (adj NULL: version 1) and checks that it
+ * gives g's q dequantized. */
+static void check_decodes(const stream *st, const gop *g, const uint8_t *payload, uint32_t size, const ml_adjacency *adj)
 {
+    ml_gop_header h;
+    ml_gop_frames fr;
+    uint32_t off, i, v;
+    if (ml_gop_parse_header(payload, size, st->levels, &h, &off) != ML_OK) die("variant GOPD header");
+    frame_slots(st, g, &fr);
+    if (ml_gop_decode(payload + off, size - off, &h, &g->lay, &fr, st->V, adj, prev_low(st, g)) != ML_OK)
+        die("a variant in the format does not decode");
+    for (i = 0; i < g->narr; i++) {
+        const uint32_t b = g->band[i], a = g->axis[i];
+        const uint32_t doff = ml_dequant_offset(g->h.step[b][a], g->h.bias[b][a]);
+        const int32_t *x = st->slots + 3 * (size_t)st->V * (i / 3) + a;
+        for (v = 0; v < st->V; v++)
+            if (x[3 * (size_t)v] != ml_dequantize(g->q[(size_t)i * st->V + v], g->h.step[b][a], doff))
+                die("a variant in the format decodes to other values");
+    }
+}
+
+typedef struct coded {
+    size_t bytes;        /* the whole stream with the variant's payloads */
+    size_t lf_bytes;     /* the LF arrays alone, range-coded per GOP on their own */
+    uint32_t temporal;   /* LF axes coded in the temporal mode */
+    uint32_t with_prev;  /* LF axes that have a previous GOP */
+} coded;
+
+/* A GOP's payload: its header bytes (the temporal flags set as the variant
+ * chose), then the variant's arrays range-coded as the format codes them. lf_out
+ * (if not NULL) receives the three LF arrays range-coded alone; scratch: 5V. */
+static uint32_t code_payload(const stream *st, const gop *g, const variant *var, int32_t *scratch, ml_buffer *out,
+                             ml_buffer *lf_out)
+{
+    const size_t V = st->V;
+    int32_t *lf = scratch + 2 * V;   /* the three LF residual arrays */
     ml_coef_model model[ML_MAX_LEVELS + 1][3];
     ml_range_encoder rc;
-    uint32_t b, a, i;
+    uint32_t b, a, i, flags = 0;
     out->size = 0;
     ml_buffer_append(out, g->payload, g->hdr);
+    for (a = 0; a < 3; a++)
+        if (choose_lf(st, g, a, var, scratch, lf + a * V).temporal) flags |= ML_GOP_LF_TEMPORAL(a);
+    if (g->hdr < 5) die("short GOPD header");
+    /* payload byte 4 is the flags byte (u32 gop index first) */
+    out->data[4] = (uint8_t)((g->h.flags & ~ML_GOP_LF_TEMPORAL_ALL) | flags);
     for (b = 0; b <= st->levels; b++)
         for (a = 0; a < 3; a++) ml_coef_model_init(&model[b][a]);
     ml_renc_init(&rc, out);
     for (i = 0; i < g->narr; i++) {
-        variant_array(st, g, i, hf, lf, tmp);
-        ml_coef_encode(&rc, &model[g->band[i]][g->axis[i]], tmp, 1, st->V);
+        const int32_t *x;
+        if (g->band[i] == 0) x = lf + (size_t)g->axis[i] * V;
+        else x = var->hf == HF_RAW ? g->q + i * V : g->r + i * V;
+        ml_coef_encode(&rc, &model[g->band[i]][g->axis[i]], x, 1, st->V);
     }
     ml_renc_flush(&rc);
     if (out->failed) die("out of memory");
-}
-
-static size_t variant_bytes(const stream *st, int hf, int lf, int32_t *tmp, ml_buffer *buf)
-{
-    size_t total = st->size - st->payload_total;
-    uint32_t k;
-    for (k = 0; k < st->ngop; k++) {
-        code_payload(st, &st->g[k], hf, lf, tmp, buf);
-        total += buf->size;
+    if (lf_out) {
+        lf_out->size = 0;
+        for (a = 0; a < 3; a++) ml_coef_model_init(&model[0][a]);
+        ml_renc_init(&rc, lf_out);
+        for (a = 0; a < 3; a++) ml_coef_encode(&rc, &model[0][a], lf + a * V, 1, st->V);
+        ml_renc_flush(&rc);
+        if (lf_out->failed) die("out of memory");
     }
-    return total;
+    return flags;
 }
 
-/* The knob's stream (coded with no prediction) re-coded with version 2's prediction,
+/* Every GOP coded with the variant. verify: the variant is in the format (version
+ * 3): each payload is decoded back with ml_gop_decode and checked. */
+static coded variant_bytes(const stream *st, const variant *var, int verify, int32_t *scratch, ml_buffer *buf,
+                           ml_buffer *lfbuf)
+{
+    coded c;
+    uint32_t k, a;
+    c.bytes = st->size - st->payload_total;
+    c.lf_bytes = 0;
+    c.temporal = c.with_prev = 0;
+    for (k = 0; k < st->ngop; k++) {
+        const gop *g = &st->g[k];
+        const uint32_t flags = code_payload(st, g, var, scratch, buf, lfbuf);
+        c.bytes += buf->size;
+        c.lf_bytes += lfbuf->size;
+        for (a = 0; a < 3; a++) c.temporal += (flags & ML_GOP_LF_TEMPORAL(a)) != 0;
+        if (g->prev >= 0) c.with_prev += 3;
+        if (verify) check_decodes(st, g, buf->data, (uint32_t)buf->size, &st->adj);
+    }
+    return c;
+}
+
+/* The knob's stream (coded with no spatial prediction) re-coded the shipping way,
  * chunk for chunk: the same q, so the library's decoder reconstructs what the knob's
  * encoder meant. */
 static void transcode(const stream *st, sink *out, int32_t *tmp)
@@ -416,7 +624,7 @@ static void transcode(const stream *st, sink *out, int32_t *tmp)
         if (!memcmp(type, "GOPD", 4)) {
             uint8_t w[8];
             uLong crc;
-            code_payload(st, &st->g[k++], HF_SPATIAL, LF_SPATIAL, tmp, &buf);
+            code_payload(st, &st->g[k++], &V_SHIP, tmp, &buf, NULL);
             ml_put_u32(w, (uint32_t)buf.size);
             memcpy(w + 4, "GOPD", 4);
             sink_write(out, w, 8);
@@ -601,64 +809,6 @@ static double ctx_decode_time(const stream *st, int mode, const ml_buffer *bufs,
     for (k = 0; k < st->ngop; k++)
         if (memcmp(dec[k], st->g[k].r, sizeof(int32_t) * st->g[k].narr * st->V) != 0) die("context decode mismatch");
     return t0;
-}
-
-/* ---- LF modes, simulated with the encoder's rate model ---- */
-
-typedef struct lf_sim {
-    double ship, index, spatial_nochain, temporal, temporal_spatial, best, best_sig;
-    uint32_t chosen[4];   /* best: how often each of spatial, index, temporal, temporal+spatial */
-} lf_sim;
-
-static double price(ml_coef_model *m, const float *table, const int32_t *v, uint32_t n)
-{
-    ml_coef_model_init(m);
-    return ml_coef_cost(m, table, v, 1, n, 1, 0);
-}
-
-static void simulate_lf(const stream *st, const float *table, lf_sim *s)
-{
-    const size_t V = st->V;
-    int32_t *res = (int32_t *)xmalloc(V * sizeof(int32_t)), *d = (int32_t *)xmalloc(V * sizeof(int32_t));
-    ml_coef_model m;
-    uint32_t k, a, v;
-    memset(s, 0, sizeof(*s));
-    for (k = 0; k < st->ngop; k++) {
-        const gop *g = &st->g[k];
-        for (a = 0; a < 3; a++) {
-            /* the LF arrays are the first three of a GOP, axis a at index a */
-            const int32_t *q = g->q + (size_t)a * V;
-            double c[4];
-            int nmode = 2, best = 0, i;
-            c[0] = price(&m, table, g->r + (size_t)a * V, st->V);
-            residuals(&st->none, q, st->V, 1, res);
-            c[1] = price(&m, table, res, st->V);
-            s->index += c[1];
-            residuals(&st->adj, q, st->V, 0, res);
-            s->spatial_nochain += price(&m, table, res, st->V);
-            if (g->seg_gop > 0) {
-                /* the previous GOP's LF frame, as the decoder has it (bias 0 in the low
-                 * band: q * step), brought to this GOP's step */
-                const gop *p = &st->g[k - 1];
-                const int32_t *qp = p->q + (size_t)a * V;
-                const double ratio = (double)p->h.step[0][a] / (double)g->h.step[0][a];
-                for (v = 0; v < st->V; v++) d[v] = q[v] - (int32_t)floor((double)qp[v] * ratio + 0.5);
-                c[2] = price(&m, table, d, st->V);
-                residuals(&st->adj, d, st->V, 1, res);
-                c[3] = price(&m, table, res, st->V);
-                nmode = 4;
-            } else c[2] = c[3] = c[0];   /* a segment's first GOP: nothing to predict from */
-            s->ship += c[0];
-            s->temporal += c[2];
-            s->temporal_spatial += c[3];
-            for (i = 1; i < nmode; i++) if (c[i] < c[best]) best = i;
-            s->best += c[best];
-            s->best_sig += 2.0;   /* the choice among four modes: 2 bits per GOP and axis */
-            s->chosen[best]++;
-        }
-    }
-    free(res);
-    free(d);
 }
 
 /* ---- static coders and deflate ---- */
@@ -881,63 +1031,52 @@ static void static_coders(const stream *st, int repeat, static_sizes *out)
 
 /* ---- GOP decode with and without the prediction (the library's ml_gop_decode) ---- */
 
-/* Times ml_gop_decode over every GOP: version 2 (the shipping payloads, adj) and
- * version 1 (payloads re-coded as version 1 codes them: high bands raw, the low band
- * as differences along the index; adj NULL), best of repeat; both checked. */
-static void gop_decode_times(const stream *st, int repeat, double *t_v2, double *t_v1)
+static const variant V_V1 = { HF_RAW, 1, { { LF_INDEX, 0 } } };
+
+/* Times ml_gop_decode over every GOP: version 3 (the shipping payloads, adj, the
+ * previous GOP's LF for the temporal axes) and version 1 (payloads re-coded as
+ * version 1 codes them: high bands raw, the low band as differences along the
+ * index, no temporal mode; adj NULL), best of repeat; both checked. */
+static void gop_decode_times(const stream *st, int repeat, double *t_v3, double *t_v1)
 {
     ml_allocator al = ml_allocator_resolve(NULL);
     ml_buffer *v1 = (ml_buffer *)xmalloc(st->ngop * sizeof(ml_buffer));
-    int32_t *slots = (int32_t *)xmalloc(sizeof(int32_t) * MAX_ARR / 3 * 3 * st->V);
-    int32_t *tmp = (int32_t *)xmalloc(sizeof(int32_t) * st->V);
+    ml_gop_header *h1 = (ml_gop_header *)xmalloc(st->ngop * sizeof(ml_gop_header));
+    int32_t *tmp = (int32_t *)xmalloc(sizeof(int32_t) * 5 * st->V);
     int pass, rep;
     uint32_t k;
     for (k = 0; k < st->ngop; k++) {
         ml_buffer_init(&v1[k], &al);
-        code_payload(st, &st->g[k], HF_RAW, LF_INDEX, tmp, &v1[k]);
+        code_payload(st, &st->g[k], &V_V1, tmp, &v1[k], NULL);
+        h1[k] = st->g[k].h;
+        h1[k].flags &= ~ML_GOP_LF_TEMPORAL_ALL;
+        check_decodes(st, &st->g[k], st->g[k].payload, st->g[k].size, &st->adj);
+        check_decodes(st, &st->g[k], v1[k].data, (uint32_t)v1[k].size, NULL);
     }
     /* the two passes alternate, so drift of the shared machine hits both alike */
-    *t_v2 = *t_v1 = 1e30;
+    *t_v3 = *t_v1 = 1e30;
     for (rep = 0; rep < repeat; rep++) {
         for (pass = 0; pass < 2; pass++) {
             double t0 = now();
             for (k = 0; k < st->ngop; k++) {
                 const gop *g = &st->g[k];
                 ml_gop_frames fr;
-                memset(&fr, 0, sizeof(fr));
-                /* every frame its own slot, in coding order (as the arrays are) */
-                {
-                    uint32_t i, f = 0;
-                    for (i = 0; i < g->narr; i += 3, f++) {
-                        if (g->band[i] == 0) fr.low = slots + 3 * (size_t)st->V * f;
-                        else fr.high[g->band[i]][g->frame[i]] = slots + 3 * (size_t)st->V * f;
-                    }
-                }
+                frame_slots(st, g, &fr);
                 if (pass == 0) {
-                    if (ml_gop_decode(g->payload + g->hdr, g->size - g->hdr, &g->h, &g->lay, &fr, st->V, &st->adj, NULL) != ML_OK)
-                        die("version 2 GOP decode failed");
-                } else if (ml_gop_decode(v1[k].data + g->hdr, (uint32_t)(v1[k].size - g->hdr), &g->h, &g->lay, &fr, st->V, NULL, NULL) != ML_OK)
+                    if (ml_gop_decode(g->payload + g->hdr, g->size - g->hdr, &g->h, &g->lay, &fr, st->V, &st->adj,
+                                      prev_low(st, g)) != ML_OK)
+                        die("version 3 GOP decode failed");
+                } else if (ml_gop_decode(v1[k].data + g->hdr, (uint32_t)(v1[k].size - g->hdr), &h1[k], &g->lay, &fr, st->V,
+                                         NULL, NULL) != ML_OK)
                     die("version 1 GOP decode failed");
-                if (rep == 0) {
-                    /* check: dequantized q in every slot */
-                    uint32_t i, v;
-                    for (i = 0; i < g->narr; i++) {
-                        const uint32_t b2 = g->band[i], a = g->axis[i];
-                        const uint32_t off = ml_dequant_offset(g->h.step[b2][a], g->h.bias[b2][a]);
-                        const int32_t *x = slots + 3 * (size_t)st->V * (i / 3) + a;
-                        for (v = 0; v < st->V; v++)
-                            if (x[3 * (size_t)v] != ml_dequantize(g->q[(size_t)i * st->V + v], g->h.step[b2][a], off))
-                                die("GOP decode mismatch");
-                    }
-                }
             }
             t0 = now() - t0;
-            if (pass == 0 && t0 < *t_v2) *t_v2 = t0;
+            if (pass == 0 && t0 < *t_v3) *t_v3 = t0;
             if (pass == 1 && t0 < *t_v1) *t_v1 = t0;
         }
     }
     for (k = 0; k < st->ngop; k++) ml_buffer_free(&v1[k]);
-    free(v1); free(slots); free(tmp);
+    free(v1); free(h1); free(tmp);
 }
 
 /* ---- the search for the KG target ---- */
@@ -945,10 +1084,11 @@ static void gop_decode_times(const stream *st, int repeat, double *t_v2, double 
 typedef struct point { double quality, kg; size_t bytes; } point;
 
 /* Quality whose stream's real KG is within 0.1% of target (secant on log KG,
- * bisection safeguard; the best of at most 14 encodes). nopred: the knob. The
- * stream measured is left in out (for nopred: the transcoded stream is decoded,
- * the knob's own stream stays in out). */
-static point search(const clip *c, double target, int nopred, sink *out, int32_t *tmp)
+ * bisection safeguard; the best of at most 14 encodes), with an internal knob or
+ * none. The stream measured is left in out (KNOB_NO_PREDICTION: the transcoded
+ * stream is decoded, the knob's own stream stays in out; KNOB_NO_LF_TEMPORAL
+ * writes a valid version 3 stream, decoded as it is). */
+static point search(const clip *c, double target, int knob, sink *out, int32_t *tmp, const float *table)
 {
     point lo = { 0, 0, 0 }, hi = { 0, 0, 0 }, best = { -1, 1e30, 0 }, p = { 0, 0, 0 };
     double qa = 50.0;
@@ -956,11 +1096,11 @@ static point search(const clip *c, double target, int nopred, sink *out, int32_t
     sink tc = { NULL, 0, 0 };
     for (it = 0; it < 14; it++) {
         p.quality = qa;
-        encode(c, qa, nopred, out);
+        encode(c, qa, knob, out);
         p.bytes = out->size;
-        if (nopred) {
+        if (knob == KNOB_NO_PREDICTION) {
             stream st;
-            parse_stream(&st, out->data, out->size, 1);
+            parse_stream(&st, out->data, out->size, KNOB_NO_PREDICTION, table);
             transcode(&st, &tc, tmp);
             p.kg = stream_kg(c, tc.data, tc.size);
             free_stream(&st);
@@ -985,7 +1125,7 @@ static point search(const clip *c, double target, int nopred, sink *out, int32_t
             if (qa < 0) qa = 0;
         }
     }
-    if (best.quality != p.quality) encode(c, best.quality, nopred, out);
+    if (best.quality != p.quality) encode(c, best.quality, knob, out);
     free(tc.data);
     return best;
 }
@@ -998,18 +1138,20 @@ static double bpvf_of(const clip *c, double bytes) { return 8.0 * bytes / ((doub
  * position (row_at counts the current clip's rows). */
 #define MAX_ROWS 64
 #define MAX_CLIPS 16
-static struct { const char *tool, *config, *how; double delta[MAX_CLIPS], bpvf[MAX_CLIPS], kg[MAX_CLIPS]; } summary[MAX_ROWS];
+static struct { const char *tool, *config, *how; int shipping; double delta[MAX_CLIPS], bpvf[MAX_CLIPS], kg[MAX_CLIPS]; } summary[MAX_ROWS];
 static int n_summary, row_at, n_clips;
 static const char *clip_name[MAX_CLIPS];
 static double clip_bpvf[MAX_CLIPS], clip_kg[MAX_CLIPS];
 
-static void note_row(const char *tool, const char *config, const char *how, double delta, double bpvf, double kg)
+static void note_row(const char *tool, const char *config, const char *how, double delta, double bpvf, double kg,
+                     int shipping)
 {
     if (row_at >= MAX_ROWS || n_clips > MAX_CLIPS) return;
     if (row_at >= n_summary) {
         summary[row_at].tool = tool;
         summary[row_at].config = config;
         summary[row_at].how = how;
+        summary[row_at].shipping = shipping;
         n_summary = row_at + 1;
     }
     summary[row_at].delta[n_clips - 1] = delta;
@@ -1019,56 +1161,57 @@ static void note_row(const char *tool, const char *config, const char *how, doub
 }
 
 static void row(const clip *c, const char *tool, const char *config, double bytes, double kg, double ship_bytes,
-                const char *how)
+                const char *how, int shipping)
 {
     const double delta = 100.0 * (bytes / ship_bytes - 1.0);
     printf("| %s | %s | %.4f | %.4f | %+.2f%% | %s |\n", tool, config, bpvf_of(c, bytes), kg, delta, how);
-    note_row(tool, config, how, delta, bpvf_of(c, bytes), kg);
+    note_row(tool, config, how, delta, bpvf_of(c, bytes), kg, shipping);
 }
 
 static void print_summary(void)
 {
     int i, j;
     if (!n_clips) return;
-    printf("\n### Summary: bpvf (change against the shipping encoder), at the shipping stream's KG unless given\n\n| tool | configuration | how |");
+    printf("\n### Summary: bpvf (change against the shipping encoder), KG reached\n\n| tool | configuration | how |");
     for (j = 0; j < n_clips; j++) printf(" %s |", clip_name[j]);
     printf("\n|---|---|---|");
     for (j = 0; j < n_clips; j++) printf("---|");
-    printf("\n| shipping | bpvf (KG %%) | measured |");
-    for (j = 0; j < n_clips; j++) printf(" %.4f (%.4f) |", clip_bpvf[j], clip_kg[j]);
+    printf("\n| shipping | format version 3, every tool on | measured (real encode, decode) |");
+    for (j = 0; j < n_clips; j++) printf(" %.4f (KG %.4f%%) |", clip_bpvf[j], clip_kg[j]);
     printf("\n");
     for (i = 0; i < n_summary; i++) {
         /* leave out the shipping rows of each table (0 by construction) */
-        int zero = !strncmp(summary[i].how, "measured", 8) || strstr(summary[i].config, "reference") != NULL;
-        for (j = 0; j < n_clips && zero; j++) zero = summary[i].delta[j] == 0.0 || strstr(summary[i].config, "reference");
+        int zero = summary[i].shipping;
+        for (j = 0; j < n_clips && zero; j++) zero = summary[i].delta[j] == 0.0;
         if (zero) continue;
         printf("| %s | %s | %s |", summary[i].tool, summary[i].config, summary[i].how);
-        /* bpvf and delta; the KG too where it is not the shipping stream's */
-        for (j = 0; j < n_clips; j++) {
-            printf(" %.4f (%+.2f%%", summary[i].bpvf[j], summary[i].delta[j]);
-            if (summary[i].kg[j] != clip_kg[j]) printf(", KG %.4f", summary[i].kg[j]);
-            printf(") |");
-        }
+        for (j = 0; j < n_clips; j++) printf(" %.4f (%+.2f%%, KG %.4f%%) |", summary[i].bpvf[j], summary[i].delta[j], summary[i].kg[j]);
         printf("\n");
     }
 }
 
+/* A row of a variant coded with the format's coder: its config, the variant, and
+ * whether it is in the format (then decoded back with ml_gop_decode). */
+typedef struct vrow { const char *tool, *config; variant var; int in_format; } vrow;
+
+static const char *const HOW_IN = "coded, same steps (in the format, decoded back)";
+static const char *const HOW_OUT = "coded, same steps (not in the format)";
+
 static void run_clip(const clip *c, double target, int repeat)
 {
-    sink ship = { NULL, 0, 0 }, knob = { NULL, 0, 0 };
+    sink ship = { NULL, 0, 0 }, knob = { NULL, 0, 0 }, knob_lf = { NULL, 0, 0 };
     stream st;
-    point p, pk;
-    int32_t *tmp = (int32_t *)xmalloc(sizeof(int32_t) * c->V);
+    point p, pk, pl;
+    int32_t *tmp = (int32_t *)xmalloc(sizeof(int32_t) * 5 * (size_t)c->V);
     ml_allocator al = ml_allocator_resolve(NULL);
-    ml_buffer buf, *bufs;
+    ml_buffer buf, lfbuf, *bufs;
     static float table[ML_COST_TABLE_SIZE];
-    double sb, kg, t_v2, t_v1, sim_ship_all = 0, sim_total;
-    size_t b_hf, b_lf, b_both, b_v1;
-    lf_sim lf;
+    double sb, kg, t_v3, t_v1, sim_ship_all = 0;
     static_sizes ss;
-    uint32_t k, i;
+    uint32_t k, i, ship_temporal = 0, with_prev = 0;
     int rep;
     int32_t **dec;
+    coded cs;
     const double t_start = now();
     static const struct { int mode; const char *name; } ctxs[] = {
         { CTX_PREV2, "shipping: class of \\|r[i-1]\\|+\\|r[i-2]\\|" },
@@ -1081,27 +1224,73 @@ static void run_clip(const clip *c, double target, int repeat)
         { CTX_PREV2 | CTX_TIME | CTX_PARENT, "shipping + previous time index + parent" },
     };
     const int nctx = (int)(sizeof(ctxs) / sizeof(ctxs[0]));
+    /* Spatial prediction off: the LF temporal mode stays a tool of its own, so where
+     * the spatial rule is removed the LF axis still chooses, by the same cost,
+     * between its values and their difference to the previous GOP's LF, each coded
+     * with what is left (no prediction, or the index differences). */
+    static const vrow spatial_rows[] = {
+        { "spatial prediction", "off in the high bands (raw q); LF as shipping", { HF_RAW, 2, { { LF_ADJ, 0 }, { LF_ADJ, 1 } } }, 0 },
+        { "spatial prediction", "off in the low band: raw q or raw difference to the previous GOP's LF, the cheaper per GOP and axis",
+          { HF_SPATIAL, 2, { { LF_RAW, 0 }, { LF_RAW, 1 } } }, 0 },
+        { "spatial prediction", "off in both (HF raw q; LF as the row above)", { HF_RAW, 2, { { LF_RAW, 0 }, { LF_RAW, 1 } } }, 0 },
+        { "spatial prediction", "off: HF raw, LF index differences of q or of the difference to the previous GOP's LF, the cheaper (the knob's coding)",
+          { HF_RAW, 2, { { LF_INDEX, 0 }, { LF_INDEX, 1 } } }, 0 },
+    };
+    static const vrow lf_rows[] = {
+        { "LF", "without the temporal mode: spatial only (format version 2's LF coding)", { HF_SPATIAL, 1, { { LF_ADJ, 0 } } }, 1 },
+        { "LF", "temporal only: every GOP but a segment's first, all axes, previous GOP then spatial", { HF_SPATIAL, 1, { { LF_ADJ, 1 } } }, 1 },
+        { "LF", "paper: differences along the vertex index (no temporal mode; version 1's LF coding, HF as shipping)",
+          { HF_SPATIAL, 1, { { LF_INDEX, 0 } } }, 0 },
+        { "LF", "paper's index differences of q or of the difference to the previous GOP's LF, the cheaper per GOP and axis",
+          { HF_SPATIAL, 2, { { LF_INDEX, 0 }, { LF_INDEX, 1 } } }, 0 },
+        { "LF", "previous GOP's LF only, the difference coded raw (every GOP but a segment's first)", { HF_SPATIAL, 1, { { LF_RAW, 1 } } }, 0 },
+        { "LF", "shipping without the previous-vertex fallback (no earlier neighbour: predicted 0)",
+          { HF_SPATIAL, 2, { { LF_ADJ_NOCHAIN, 0 }, { LF_ADJ_NOCHAIN, 1 } } }, 0 },
+        { "LF", "best per GOP and axis of spatial, index differences, previous GOP raw, previous GOP then spatial (+1 byte per GOP for the choices)",
+          { HF_SPATIAL, 4, { { LF_ADJ, 0 }, { LF_INDEX, 0 }, { LF_RAW, 1 }, { LF_ADJ, 1 } } }, 0 },
+    };
+    const int nsp = (int)(sizeof(spatial_rows) / sizeof(spatial_rows[0]));
+    const int nlf = (int)(sizeof(lf_rows) / sizeof(lf_rows[0]));
+    coded sp_c[4], lf_c[8], v1_c;
     size_t ctx_size[8];
     double ctx_time[8], lib_time = 0;
 
     ml_coef_cost_table_init(table);
     ml_buffer_init(&buf, &al);
-    p = search(c, target, 0, &ship, tmp);
-    parse_stream(&st, ship.data, ship.size, 0);
+    ml_buffer_init(&lfbuf, &al);
+    p = search(c, target, KNOB_NONE, &ship, tmp, table);
+    parse_stream(&st, ship.data, ship.size, KNOB_NONE, table);
     sb = (double)ship.size;
     kg = p.kg;
 
-    /* the shipping payloads re-coded must be the stream's own bytes */
+    /* the shipping payloads re-coded must be the stream's own bytes (the temporal
+     * flags chosen again included) */
     for (k = 0; k < st.ngop; k++) {
-        code_payload(&st, &st.g[k], HF_SPATIAL, LF_SPATIAL, tmp, &buf);
+        code_payload(&st, &st.g[k], &V_SHIP, tmp, &buf, NULL);
         if (buf.size != st.g[k].size || memcmp(buf.data, st.g[k].payload, buf.size) != 0) die("re-coding differs from the stream");
     }
-    b_hf = variant_bytes(&st, HF_RAW, LF_SPATIAL, tmp, &buf);
-    b_lf = variant_bytes(&st, HF_SPATIAL, LF_RAW, tmp, &buf);
-    b_both = variant_bytes(&st, HF_RAW, LF_RAW, tmp, &buf);
-    b_v1 = variant_bytes(&st, HF_RAW, LF_INDEX, tmp, &buf);
-    pk = search(c, target, 1, &knob, tmp);
-    gop_decode_times(&st, repeat, &t_v2, &t_v1);
+    cs = variant_bytes(&st, &V_SHIP, 1, tmp, &buf, &lfbuf);
+    if (cs.bytes != ship.size) die("shipping variant size differs");
+    for (i = 0; i < (uint32_t)nsp; i++) sp_c[i] = variant_bytes(&st, &spatial_rows[i].var, spatial_rows[i].in_format, tmp, &buf, &lfbuf);
+    for (i = 0; i < (uint32_t)nlf; i++) lf_c[i] = variant_bytes(&st, &lf_rows[i].var, lf_rows[i].in_format, tmp, &buf, &lfbuf);
+    /* the best-of-four's choice is not in the format: a byte per GOP signals it */
+    lf_c[nlf - 1].bytes += st.ngop;
+    v1_c = variant_bytes(&st, &V_V1, 0, tmp, &buf, &lfbuf);
+    for (k = 0; k < st.ngop; k++) {
+        for (i = 0; i < 3; i++) ship_temporal += (st.g[k].stream_flags & ML_GOP_LF_TEMPORAL(i)) != 0;
+        if (st.g[k].prev >= 0) with_prev += 3;
+    }
+    pk = search(c, target, KNOB_NO_PREDICTION, &knob, tmp, table);
+    pl = search(c, target, KNOB_NO_LF_TEMPORAL, &knob_lf, tmp, table);
+    {
+        /* the knob's stream must carry no temporal flag */
+        stream sl;
+        parse_stream(&sl, knob_lf.data, knob_lf.size, KNOB_NO_LF_TEMPORAL, table);
+        for (k = 0; k < sl.ngop; k++)
+            if (sl.g[k].stream_flags) die("the no-temporal knob's stream has a temporal flag");
+        free_stream(&sl);
+    }
+    gop_decode_times(&st, repeat, &t_v3, &t_v1);
 
     /* contexts: coded, decoded back and timed */
     bufs = (ml_buffer *)xmalloc(nctx * st.ngop * sizeof(ml_buffer));
@@ -1128,7 +1317,6 @@ static void run_clip(const clip *c, double target, int repeat)
         if (t < lib_time) lib_time = t;
     }
 
-    simulate_lf(&st, table, &lf);
     for (k = 0; k < st.ngop; k++) {
         ml_coef_model m;
         for (i = 0; i < st.g[k].narr; i++) sim_ship_all += price(&m, table, st.g[k].r + (size_t)i * st.V, st.V);
@@ -1143,45 +1331,48 @@ static void run_clip(const clip *c, double target, int repeat)
     }
     row_at = 0;
     printf("\n### %s: %u vertices, %u frames, %u GOPs\n\n", c->name, c->V, c->F, st.ngop);
-    printf("Shipping encoder (filter [4,2], 4 levels, segment 8 GOPs, rd allocation) at quality %.4f: "
-           "%zu bytes, KG %.4f%% (target %.2f%%).\n\n", p.quality, ship.size, kg, target);
+    printf("Shipping encoder (format version %u, filter [4,2], 4 levels, segment 8 GOPs, rd allocation) at quality %.4f: "
+           "%zu bytes, KG %.4f%% (target %.2f%%). The LF temporal mode is on in %u of the %u GOP axes that have a "
+           "previous GOP in their segment.\n\n", st.info.format_version, p.quality, ship.size, kg, target, ship_temporal,
+           with_prev);
     printf("| tool | configuration | bpvf | KG %% | vs shipping | how |\n|---|---|---|---|---|---|\n");
-    row(c, "all", "shipping", sb, kg, sb, "measured (real encode, decode)");
-    row(c, "spatial prediction", "off in the high bands (raw q)", (double)b_hf, kg, sb, "coded, same steps");
-    row(c, "spatial prediction", "off in the low band (raw q)", (double)b_lf, kg, sb, "coded, same steps");
-    row(c, "spatial prediction", "off in both (raw q)", (double)b_both, kg, sb, "coded, same steps");
-    row(c, "spatial prediction", "off: HF raw, LF index differences (format version 1's coding)", (double)b_v1, kg, sb,
-        "coded, same steps");
-    row(c, "spatial prediction", "off: HF raw, LF index differences, allocation re-run", (double)pk.bytes, pk.kg, sb,
-        "measured (real encode, internal knob; decoded after transcoding)");
-    printf("\n");
-    printf("| LF mode | configuration | bpvf | KG %% | vs shipping | how |\n|---|---|---|---|---|---|\n");
-    row(c, "LF", "shipping: spatial prediction (mean of earlier neighbours, else previous vertex)", sb, kg, sb, "measured");
-    row(c, "LF", "paper: differences along the vertex index", (double)variant_bytes(&st, HF_SPATIAL, LF_INDEX, tmp, &buf),
-        kg, sb, "coded, same steps (in the format as version 1)");
-    row(c, "LF", "spatial only (no previous-vertex fallback: predicted 0)",
-        (double)variant_bytes(&st, HF_SPATIAL, LF_SPATIAL_NOCHAIN, tmp, &buf), kg, sb, "coded, same steps");
-    /* simulated rows: the real stream's bits with the simulated LF cost swapped */
+    row(c, "all", "shipping", sb, kg, sb, "measured (real encode, decode)", 1);
+    for (i = 0; i < (uint32_t)nsp; i++)
+        row(c, spatial_rows[i].tool, spatial_rows[i].config, (double)sp_c[i].bytes, kg, sb, spatial_rows[i].in_format ? HOW_IN : HOW_OUT, 0);
+    row(c, "spatial prediction", "off: the knob's coding (row above), allocation re-run", (double)pk.bytes, pk.kg, sb,
+        "measured (real encode, internal knob no_prediction; decoded after transcoding)", 0);
+    row(c, "spatial prediction", "off and no temporal LF: HF raw, LF index differences (format version 1's coding)",
+        (double)v1_c.bytes, kg, sb, "coded, same steps (in the format as version 1, decoded back)", 0);
+    printf("\nLF temporal axes chosen where the spatial rule is off (of %u): raw %u, index differences %u.\n\n", with_prev,
+           sp_c[1].temporal, sp_c[3].temporal);
+    printf("| LF mode | configuration | bpvf | KG %% | vs shipping | LF alone | how |\n|---|---|---|---|---|---|---|\n");
+    /* LF alone: the three LF arrays range-coded on their own per GOP, against the
+     * shipping LF coded the same way (the high bands are the same in every row) */
+#define LFROW(cfg, bytes, lfb, kgv, how) do { \
+        const double d_ = 100.0 * ((double)(bytes) / sb - 1.0); \
+        printf("| LF | %s | %.4f | %.4f | %+.2f%% | %s | %s |\n", cfg, bpvf_of(c, (double)(bytes)), kgv, d_, lfb, how); \
+        note_row("LF", cfg, how, d_, bpvf_of(c, (double)(bytes)), kgv, 0); } while (0)
     {
-        const double base = 8.0 * sb;
-#define SIMROW(cfg, bits) do { sim_total = (base - lf.ship + (bits)) / 8.0; \
-        row(c, "LF", cfg, sim_total, kg, sb, "simulated (ml_coef_cost), same steps"); } while (0)
-        SIMROW("shipping, as the rate model prices it (reference of the simulated rows)", lf.ship);
-        SIMROW("paper: differences along the vertex index", lf.index);
-        SIMROW("previous GOP's LF frame within the segment (rescaled to the step), residual coded", lf.temporal);
-        SIMROW("previous GOP's LF frame, then spatial prediction of the difference", lf.temporal_spatial);
-        SIMROW("best per GOP and axis of the four above, + 2 bits per choice", lf.best + lf.best_sig);
-#undef SIMROW
-        printf("\nSimulated rows replace the LF arrays' real bits by their ml_coef_cost prices (shipping LF: "
-               "%.0f bits priced; the deltas compare priced with priced). A segment's first GOP has no previous "
-               "LF frame and keeps the spatial prediction in the temporal rows. Best-mode choices (spatial, index, "
-               "temporal, temporal+spatial): %u, %u, %u, %u. The LF bits alone, against the shipping LF priced: "
-               "index differences %+.1f%%, previous GOP %+.1f%%, previous GOP then spatial %+.1f%%, best %+.1f%%; "
-               "the LF band is %.1f%% of the stream's bits.\n\n", lf.ship, lf.chosen[0], lf.chosen[1], lf.chosen[2],
-               lf.chosen[3], 100.0 * (lf.index / lf.ship - 1.0), 100.0 * (lf.temporal / lf.ship - 1.0),
-               100.0 * (lf.temporal_spatial / lf.ship - 1.0), 100.0 * ((lf.best + lf.best_sig) / lf.ship - 1.0),
-               100.0 * lf.ship / (8.0 * sb));
+        char t[64];
+        snprintf(t, sizeof t, "%+.2f%%", 0.0);
+        printf("| LF | shipping: best per GOP and axis of spatial and previous GOP then spatial (format version 3) | %.4f | %.4f | +0.00%% | %s | measured |\n",
+               bpvf_of(c, sb), kg, t);
+        note_row("LF", "shipping", "measured", 0.0, bpvf_of(c, sb), kg, 1);
+        for (i = 0; i < (uint32_t)nlf; i++) {
+            snprintf(t, sizeof t, "%+.2f%%", 100.0 * ((double)lf_c[i].lf_bytes / (double)cs.lf_bytes - 1.0));
+            LFROW(lf_rows[i].config, lf_c[i].bytes, t, kg, lf_rows[i].in_format ? HOW_IN : HOW_OUT);
+            if (i == 0)
+                LFROW("without the temporal mode, allocation re-run", pl.bytes, "", pl.kg,
+                      "measured (real encode, internal knob no_lf_temporal; library decode)");
+        }
     }
+#undef LFROW
+    printf("\nThe shipping LF arrays, range-coded alone, take %zu bytes: %.1f%% of the stream. Temporal axes (of %u "
+           "with a previous GOP): shipping %u; temporal only %u; index differences or previous GOP %u; "
+           "without the fallback %u; best of four (previous GOP raw or then spatial) %u. The row \"temporal only\" keeps "
+           "a segment's first GOP spatial (nothing to predict from).\n\n",
+           cs.lf_bytes, 100.0 * (double)cs.lf_bytes / sb, with_prev, cs.temporal, lf_c[1].temporal, lf_c[3].temporal,
+           lf_c[5].temporal, lf_c[6].temporal);
     printf("| contexts | configuration | bpvf | KG %% | vs shipping | how | entropy decode (ms) | vs shipping rule |\n"
            "|---|---|---|---|---|---|---|---|\n");
     for (i = 0; i < (uint32_t)nctx; i++) {
@@ -1190,24 +1381,24 @@ static void run_clip(const clip *c, double target, int repeat)
         const double delta = 100.0 * ((double)ctx_size[i] / sb - 1.0);
         printf("| contexts | %s | %.4f | %.4f | %+.2f%% | %s | %.2f | %.2fx |\n", ctxs[i].name, bpvf_of(c, (double)ctx_size[i]),
                kg, delta, how, 1e3 * ctx_time[i], ctx_time[i] / ctx_time[0]);
-        note_row("contexts", ctxs[i].name, how, delta, bpvf_of(c, (double)ctx_size[i]), kg);
+        note_row("contexts", ctxs[i].name, how, delta, bpvf_of(c, (double)ctx_size[i]), kg, i == 0);
     }
     printf("\nDecode times: entropy decoding of every array of the stream by this file's generic context decoder "
            "(thread CPU time, best of %d, this process); the library's optimised ml_coef_decode takes %.2f ms on the shipping bytes. "
            "Whole-GOP decoding (ml_gop_decode: entropy decoding, prediction, dequantization) takes %.2f ms for "
-           "version 2 (spatial prediction) and %.2f ms for the version 1 coding of the same values (no prediction, "
-           "more bits to decode): version 2 takes %.2fx the time.\n\n",
-           repeat, 1e3 * lib_time, 1e3 * t_v2, 1e3 * t_v1, t_v2 / t_v1);
+           "version 3 (spatial prediction, temporal LF where flagged) and %.2f ms for the version 1 coding of the same values "
+           "(no prediction, more bits to decode): version 3 takes %.2fx the time.\n\n",
+           repeat, 1e3 * lib_time, 1e3 * t_v3, 1e3 * t_v1, t_v3 / t_v1);
     printf("| coder | configuration | bpvf | KG %% | vs shipping | how |\n|---|---|---|---|---|---|\n");
-    row(c, "coder", "adaptive binary range coder (shipping)", sb, kg, sb, "measured");
+    row(c, "coder", "adaptive binary range coder (shipping)", sb, kg, sb, "measured", 1);
     row(c, "coder", "static per array: 12-bit frequencies (rANS), table in the stream", (double)ss.freq_array, kg, sb,
-        "exact size from counts, same steps");
+        "exact size from counts, same steps", 0);
     row(c, "coder", "static per band and axis of a GOP: 12-bit frequencies (rANS), table in the stream", (double)ss.freq_band,
-        kg, sb, "exact size from counts, same steps");
+        kg, sb, "exact size from counts, same steps", 0);
     row(c, "coder", "static per array: Huffman, code lengths in the stream", (double)ss.huff_array, kg, sb,
-        "exact size from counts, same steps");
+        "exact size from counts, same steps", 0);
     row(c, "coder", "raw deflate (zlib level 9) of the residuals as zigzag varints, per GOP", (double)ss.deflate, kg, sb,
-        "measured (compressed, inflated back)");
+        "measured (compressed, inflated back)", 0);
     printf("\nEntropy decoding of all arrays: range decoder %.2f ms, inflate + varint parse %.2f ms (%.2fx), thread CPU time, best of %d.\n"
            "All coefficient arrays priced by the rate model (ml_coef_cost): %.0f bits; coded: %.0f bits (%.3f%%).\n",
            1e3 * ss.rc_s, 1e3 * ss.deflate_s, ss.deflate_s / ss.rc_s, repeat, sim_ship_all,
@@ -1218,8 +1409,9 @@ static void run_clip(const clip *c, double target, int repeat)
     for (k = 0; k < st.ngop; k++) free(dec[k]);
     free(bufs); free(dec);
     ml_buffer_free(&buf);
+    ml_buffer_free(&lfbuf);
     free_stream(&st);
-    free(ship.data); free(knob.data); free(tmp);
+    free(ship.data); free(knob.data); free(knob_lf.data); free(tmp);
 }
 
 int main(int argc, char **argv)
