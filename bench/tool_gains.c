@@ -606,6 +606,18 @@ static coded variant_bytes(const stream *st, const variant *var, int verify, int
     return c;
 }
 
+/* Whether coding st's q with the variant gives the stream's own payloads, byte
+ * for byte (the variant is how the stream was coded). */
+static int same_payloads(const stream *st, const variant *var, int32_t *scratch, ml_buffer *buf)
+{
+    uint32_t k;
+    for (k = 0; k < st->ngop; k++) {
+        code_payload(st, &st->g[k], var, scratch, buf, NULL);
+        if (buf->size != st->g[k].size || memcmp(buf->data, st->g[k].payload, buf->size) != 0) return 0;
+    }
+    return 1;
+}
+
 /* The knob's stream (coded with no spatial prediction) re-coded the shipping way,
  * chunk for chunk: the same q, so the library's decoder reconstructs what the knob's
  * encoder meant. */
@@ -1251,7 +1263,7 @@ static void run_clip(const clip *c, double target, int repeat)
     };
     const int nsp = (int)(sizeof(spatial_rows) / sizeof(spatial_rows[0]));
     const int nlf = (int)(sizeof(lf_rows) / sizeof(lf_rows[0]));
-    coded sp_c[4], lf_c[8], v1_c;
+    coded sp_c[4], lf_c[8], v1_c, knob_lf_c;
     size_t ctx_size[8];
     double ctx_time[8], lib_time = 0;
 
@@ -1265,10 +1277,7 @@ static void run_clip(const clip *c, double target, int repeat)
 
     /* the shipping payloads re-coded must be the stream's own bytes (the temporal
      * flags chosen again included) */
-    for (k = 0; k < st.ngop; k++) {
-        code_payload(&st, &st.g[k], &V_SHIP, tmp, &buf, NULL);
-        if (buf.size != st.g[k].size || memcmp(buf.data, st.g[k].payload, buf.size) != 0) die("re-coding differs from the stream");
-    }
+    if (!same_payloads(&st, &V_SHIP, tmp, &buf)) die("re-coding differs from the stream");
     cs = variant_bytes(&st, &V_SHIP, 1, tmp, &buf, &lfbuf);
     if (cs.bytes != ship.size) die("shipping variant size differs");
     for (i = 0; i < (uint32_t)nsp; i++) sp_c[i] = variant_bytes(&st, &spatial_rows[i].var, spatial_rows[i].in_format, tmp, &buf, &lfbuf);
@@ -1283,12 +1292,18 @@ static void run_clip(const clip *c, double target, int repeat)
     pk = search(c, target, KNOB_NO_PREDICTION, &knob, tmp, table);
     pl = search(c, target, KNOB_NO_LF_TEMPORAL, &knob_lf, tmp, table);
     {
-        /* the knob's stream must carry no temporal flag */
-        stream sl;
-        parse_stream(&sl, knob_lf.data, knob_lf.size, KNOB_NO_LF_TEMPORAL, table);
-        for (k = 0; k < sl.ngop; k++)
-            if (sl.g[k].stream_flags) die("the no-temporal knob's stream has a temporal flag");
-        free_stream(&sl);
+        /* Each knob's stream is coded as the same-steps row it stands beside says
+         * (checked byte for byte): no_prediction as HF raw, LF index differences of
+         * q or of the temporal difference; no_lf_temporal as spatial only, no
+         * temporal flag. The latter's LF alone is measured as the other rows'. */
+        stream sk;
+        parse_stream(&sk, knob.data, knob.size, KNOB_NO_PREDICTION, table);
+        if (!same_payloads(&sk, &spatial_rows[3].var, tmp, &buf)) die("the no_prediction knob's stream is not the coding it is said to be");
+        free_stream(&sk);
+        parse_stream(&sk, knob_lf.data, knob_lf.size, KNOB_NO_LF_TEMPORAL, table);
+        if (!same_payloads(&sk, &lf_rows[0].var, tmp, &buf)) die("the no_lf_temporal knob's stream is not version 2's LF coding");
+        knob_lf_c = variant_bytes(&sk, &lf_rows[0].var, 1, tmp, &buf, &lfbuf);
+        free_stream(&sk);
     }
     gop_decode_times(&st, repeat, &t_v3, &t_v1);
 
@@ -1361,9 +1376,11 @@ static void run_clip(const clip *c, double target, int repeat)
         for (i = 0; i < (uint32_t)nlf; i++) {
             snprintf(t, sizeof t, "%+.2f%%", 100.0 * ((double)lf_c[i].lf_bytes / (double)cs.lf_bytes - 1.0));
             LFROW(lf_rows[i].config, lf_c[i].bytes, t, kg, lf_rows[i].in_format ? HOW_IN : HOW_OUT);
-            if (i == 0)
-                LFROW("without the temporal mode, allocation re-run", pl.bytes, "", pl.kg,
+            if (i == 0) {
+                snprintf(t, sizeof t, "%+.2f%%", 100.0 * ((double)knob_lf_c.lf_bytes / (double)cs.lf_bytes - 1.0));
+                LFROW("without the temporal mode, allocation re-run", pl.bytes, t, pl.kg,
                       "measured (real encode, internal knob no_lf_temporal; library decode)");
+            }
         }
     }
 #undef LFROW
