@@ -27,9 +27,9 @@
  * Keeping the steps is an approximation: a coder that costs more would move the
  * optimal steps. Two configurations check how much, each an encoder with an
  * internal knob searched to the same KG with the allocation re-run: the spatial
- * prediction off (ml_encoder_internal_no_prediction; its stream is transcoded to
+ * prediction off (ML_ENCODER_NO_SPATIAL_PREDICTION; its stream is transcoded to
  * the shipping coding, same q, to be decoded and measured) and the LF temporal
- * mode off (ml_encoder_internal_no_lf_temporal; a valid version 3 stream with no
+ * mode off (ML_ENCODER_NO_LF_TEMPORAL; a valid version 3 stream with no
  * temporal flag, decoded as it is). Their sizes are their own streams'. */
 #include <math.h>
 #include <stdio.h>
@@ -54,8 +54,7 @@
 #include "quantizer.h"
 #include "range_coder.h"
 
-extern int ml_encoder_internal_no_prediction;
-extern int ml_encoder_internal_no_lf_temporal;
+#include "encoder_internal.h"
 
 /* the internal encoder knobs a search can turn on */
 enum { KNOB_NONE, KNOB_NO_PREDICTION, KNOB_NO_LF_TEMPORAL };
@@ -150,15 +149,14 @@ static void encode(const clip *c, double quality, int knob, sink *out)
     ec.write = sink_write;
     ec.write_user = out;
     out->size = 0;
-    ml_encoder_internal_no_prediction = knob == KNOB_NO_PREDICTION;
-    ml_encoder_internal_no_lf_temporal = knob == KNOB_NO_LF_TEMPORAL;
     if (ml_encoder_create(&ec, c->V, c->tri, c->ntri, &e) != ML_OK) die("encoder create failed");
+    if (ml_encoder_internal_disable(e, knob == KNOB_NO_PREDICTION ? ML_ENCODER_NO_SPATIAL_PREDICTION
+                                       : knob == KNOB_NO_LF_TEMPORAL ? ML_ENCODER_NO_LF_TEMPORAL : 0u) != ML_OK)
+        die("internal switch refused");
     for (t = 0; t < c->F; t++)
         if (ml_encoder_push_frame(e, c->seq + (size_t)t * c->V * 3) != ML_OK) die("encode failed");
     if (ml_encoder_finish(e) != ML_OK) die("encoder finish failed");
     ml_encoder_destroy(e);
-    ml_encoder_internal_no_prediction = 0;
-    ml_encoder_internal_no_lf_temporal = 0;
 }
 
 /* Decodes with the library's decoder and returns the KG error in percent. */

@@ -27,6 +27,7 @@
 #include "coef_coder.h"
 #include "error_synth.h"
 #include "basis_segment.h"
+#include "encoder_internal.h"
 
 struct ml_encoder {
     ml_allocator allocator;
@@ -58,6 +59,7 @@ struct ml_encoder {
     int32_t *scratch;         /* 5V */
     int32_t *prev_low;        /* the previous GOP's low band as the decoder has it (3V) */
     int have_prev_low;        /* ... in the current segment */
+    unsigned disabled_tools;  /* encoder_internal.h (benchmarks only; 0 by default) */
     ml_buffer chunk;
     ml_buffer app_chunks;     /* application chunks added before the stream started:
                                * type (4), size (u32), payload, one after another */
@@ -365,16 +367,13 @@ ml_status ml_encoder_add_chunk(ml_encoder *e, const char type[4], const void *da
 }
 
 /* Signature, HEAD and CONN, once the grid is known. */
-/* Not public, for bench/tool_gains only (it measures the spatial prediction's gain
- * with the allocation re-run): nonzero empties the earlier-neighbour lists, so the
- * rate model and the coder predict the low band from the previous vertex and the
- * high bands by 0 (version 1's coding). Such a stream does not decode as version 2;
- * the bench transcodes it. 0 (the default) leaves every stream unchanged. */
-int ml_encoder_internal_no_prediction = 0;
-/* Not public, for bench/tool_gains only (the temporal LF mode's gain with the
- * allocation re-run): nonzero prices and codes every low band spatially only, as
- * format version 2 did (no ML_GOP_LF_TEMPORAL flag). 0 leaves every stream unchanged. */
-int ml_encoder_internal_no_lf_temporal = 0;
+ml_status ml_encoder_internal_disable(ml_encoder *e, unsigned tools)
+{
+    if (!e || (tools & ~(ML_ENCODER_NO_SPATIAL_PREDICTION | ML_ENCODER_NO_LF_TEMPORAL))) return ML_ERR_INVALID_ARGUMENT;
+    if (e->started || e->error) return ML_ERR_STATE;
+    e->disabled_tools = tools;
+    return ML_OK;
+}
 
 static ml_status start_stream(ml_encoder *e, const float *first_frame)
 {
@@ -432,7 +431,7 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
         return ML_ERR_OUT_OF_MEMORY;
     }
     ml_conn_coded_free(&conn, &e->allocator);
-    if (ml_encoder_internal_no_prediction) memset(e->adj.start, 0, ((size_t)e->vertex_count + 1) * sizeof(uint32_t));
+    if (e->disabled_tools & ML_ENCODER_NO_SPATIAL_PREDICTION) memset(e->adj.start, 0, ((size_t)e->vertex_count + 1) * sizeof(uint32_t));
     e->sample_needed = ml_rd_sample_needed(&e->adj, e->vertex_count, &e->allocator, &e->n_sample_needed);
     if (!e->sample_needed && e->n_sample_needed) return ML_ERR_OUT_OF_MEMORY;
     ml_header_pack_flags(&info, conn.head_flags, head);
@@ -504,7 +503,7 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
             src->stride = 3;
             src->len = e->vertex_count;
             src->low_band = b == 0;
-            src->temporal_prev = b == 0 && e->have_prev_low && !ml_encoder_internal_no_lf_temporal ? e->prev_low + a : NULL;
+            src->temporal_prev = b == 0 && e->have_prev_low && !(e->disabled_tools & ML_ENCODER_NO_LF_TEMPORAL) ? e->prev_low + a : NULL;
             src->scratch = e->ordered;
             src->scratch2 = e->ordered + V;
             src->adj = &e->adj;
@@ -626,7 +625,7 @@ static ml_status encode_gop_payload(ml_encoder *e, ml_gop_header *h, const ml_go
     /* each low-band axis from the previous GOP's where that costs fewer bits at
      * these steps (format version 3) */
     h->flags &= ~ML_GOP_LF_TEMPORAL_ALL;
-    if (prev && !ml_encoder_internal_no_lf_temporal) h->flags |= ml_gop_lf_modes(h, fr->low, prev, e->vertex_count, &e->adj, e->cost_table, e->scratch);
+    if (prev && !(e->disabled_tools & ML_ENCODER_NO_LF_TEMPORAL)) h->flags |= ml_gop_lf_modes(h, fr->low, prev, e->vertex_count, &e->adj, e->cost_table, e->scratch);
     return ml_gop_encode(&e->chunk, h, lay, fr, e->vertex_count, &e->adj, prev, e->scratch);
 }
 
