@@ -254,7 +254,14 @@ int main(int argc, char **argv)
             cand[i].vertices = V;
             cand[i].kg_error = pts[i].mr.kg_error_percent;
         }
-        pick = mode_choose(cand, 2);
+        {
+            mode_target t;
+            t.kind = ec.target == ML_TARGET_RATE ? MODE_TARGET_RATE : ec.target == ML_TARGET_KG_ERROR ? MODE_TARGET_KG
+                                                                                                   : MODE_TARGET_NONE;
+            t.value = ec.target_value;
+            for (i = 0; i < 2; i++) cand[i].rmse_over_diag = pts[i].mr.rmse_over_diag;
+            pick = mode_choose(cand, 2, &t);
+        }
         pt = &pts[pick];
         kept = pick ? " kept=basis" : " kept=lifting";
         codec = "meshlift-auto";

@@ -553,11 +553,17 @@ static void print_summary(const encode_args *a, const ml_encoder_config *config,
     fprintf(to_stdout ? stderr : stdout, "%s: %lu frames, %lu vertices, %llu bytes, %.4f bpvf\n",
             to_stdout ? "<stdout>" : a->output, (unsigned long)frames, (unsigned long)vertices,
             (unsigned long long)bytes, bpvf);
-    if (a->rate && config->target_value > 0.0 && bpvf < 0.98 * config->target_value)
+    if (a->rate && config->target_value > 0.0 && bpvf < 0.98 * config->target_value) {
         /* the rate controller falls short only where no step can get finer */
-        fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: every step is as fine as "
-                "the grid allows (lossless on the grid); a finer grid (--bits) can use more bits\n",
-                config->target_value);
+        if (config->mode == ML_MODE_BASIS)
+            fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: the basis mode codes "
+                    "no finer (every useful vector kept at its finest step); --mode lifting can spend "
+                    "more, up to lossless\n", config->target_value);
+        else
+            fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: every step is as fine as "
+                    "the grid allows (lossless on the grid); a finer grid (--bits) can use more bits\n",
+                    config->target_value);
+    }
 }
 
 /* Encodes once with config into a new staged temporary of `path` (force: may
@@ -675,7 +681,13 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
         snprintf(err, sizeof err, "%s", cand_err[0][0] ? cand_err[0] : cand_err[1]);
         goto done;
     }
-    pick = mode_choose(cand, 2);
+    {
+        mode_target t;
+        t.kind = a->rate ? MODE_TARGET_RATE : a->kg_error ? MODE_TARGET_KG : a->rmse ? MODE_TARGET_RMSE
+                                                                        : MODE_TARGET_NONE;
+        t.value = config->target_value;
+        pick = mode_choose(cand, 2, &t);
+    }
     if (!cand[1 - pick].usable && cand_err[1 - pick][0])
         fprintf(stderr, "meshlift encode: note: --mode auto: the %s mode was not tried: %s\n",
                 cand[1 - pick].mode_name, cand_err[1 - pick]);

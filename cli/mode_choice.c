@@ -50,6 +50,7 @@ int mode_candidate_measure(mode_candidate *cand, seq_reader *input, char *err, s
     }
     metrics_get(&m, &r);
     cand->kg_error = r.kg_error_percent;
+    cand->rmse_over_diag = r.rmse_over_diag;
     result = 0;
 done:
     mlf_source_close(src);
@@ -66,12 +67,30 @@ double mode_score(const mode_candidate *cand)
     return mode_bpvf(cand->bytes, cand->vertices, cand->frames) + 3.0 * log2(e);
 }
 
-int mode_choose(const mode_candidate *cand, int n)
+/* How far a candidate is from meeting the target, as a ratio (<= 1: it meets it). */
+static double target_ratio(const mode_candidate *c, const mode_target *t)
 {
-    int i, pick = -1;
+    switch (t ? t->kind : MODE_TARGET_NONE) {
+    case MODE_TARGET_RATE: return mode_bpvf(c->bytes, c->vertices, c->frames) / (1.02 * t->value);
+    case MODE_TARGET_KG: return c->kg_error / (1.05 * t->value);
+    case MODE_TARGET_RMSE: return c->rmse_over_diag / (1.05 * t->value);
+    default: return 0.0;
+    }
+}
+
+int mode_choose(const mode_candidate *cand, int n, const mode_target *target)
+{
+    int i, pick = -1, any_meets = 0;
+    for (i = 0; i < n; i++)
+        if (cand[i].usable && target_ratio(&cand[i], target) <= 1.0) any_meets = 1;
     for (i = 0; i < n; i++) {
         if (!cand[i].usable) continue;
-        if (pick < 0 || mode_score(&cand[i]) < mode_score(&cand[pick])) pick = i;
+        if (any_meets) {
+            if (target_ratio(&cand[i], target) > 1.0) continue;
+            if (pick < 0 || mode_score(&cand[i]) < mode_score(&cand[pick])) pick = i;
+        } else if (pick < 0 || target_ratio(&cand[i], target) < target_ratio(&cand[pick], target)) {
+            pick = i;
+        }
     }
     return pick;
 }

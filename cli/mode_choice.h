@@ -6,8 +6,9 @@
  * work at, each halving of the error costs about one bit per coordinate (6 dB per
  * bit), so a stream of R bpvf at KG error e stands for R + 3 log2(e / e0) bpvf at
  * any common error e0. Targets bring the candidates' errors (--kg-error, --rmse)
- * or rates (--rate) close together, where this correction is small; with
- * --quality it weighs the modes' different trade-offs. */
+ * or rates (--rate) close together, where this correction is small, and a stream
+ * that misses its target is kept only when both do; with --quality the score
+ * weighs the modes' different trade-offs. */
 #ifndef MODE_CHOICE_H
 #define MODE_CHOICE_H
 
@@ -23,7 +24,15 @@ typedef struct mode_candidate {
     uint64_t bytes;
     uint32_t frames, vertices;
     double kg_error;        /* percent, on its own decoded frames */
+    double rmse_over_diag;  /* ... and the RMSE over the first frame's box diagonal */
 } mode_candidate;
+
+/* The target both candidates were encoded for, which a kept stream must meet. */
+typedef enum mode_target_kind { MODE_TARGET_NONE, MODE_TARGET_RATE, MODE_TARGET_KG, MODE_TARGET_RMSE } mode_target_kind;
+typedef struct mode_target {
+    mode_target_kind kind;
+    double value;           /* bpvf, KG percent, RMSE / diagonal */
+} mode_target;
 
 double mode_bpvf(uint64_t bytes, uint32_t vertices, uint32_t frames);
 
@@ -34,9 +43,12 @@ int mode_candidate_measure(mode_candidate *cand, seq_reader *input, char *err, s
 /* The rate at equal error that ranks the candidates (lower is better). */
 double mode_score(const mode_candidate *cand);
 
-/* The index of the usable candidate with the lowest score; on a tie the earlier
- * one (the caller lists the lowest-latency mode first). At least one must be usable. */
-int mode_choose(const mode_candidate *cand, int n);
+/* The index of the usable candidate with the lowest score among those that meet
+ * the target (the rate within 2%, KG error or RMSE within 5%: the encoder's
+ * tolerances); when none does, the one closest to it. On a tie the earlier one (the
+ * caller lists the lowest-latency mode first). At least one must be usable;
+ * target may be NULL (no target: the score alone). */
+int mode_choose(const mode_candidate *cand, int n, const mode_target *target);
 
 /* One line: the mode kept and what each candidate measured. */
 void mode_choice_print(FILE *out, const mode_candidate *cand, int n, int pick);

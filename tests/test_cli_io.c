@@ -8,6 +8,7 @@
 #include "frame_folder.h"
 #include "meshlift.h"
 #include "metrics.h"
+#include "mode_choice.h"
 #include "obj.h"
 #include "pc2.h"
 #include "seq_reader.h"
@@ -812,8 +813,49 @@ static void test_parsers(void)
     CHECK(!cli_has_extension("pc2", ".pc2"));
 }
 
+/* --mode auto's choice: the score (rate at equal error), the target first. */
+static void test_mode_choice(void)
+{
+    mode_candidate c[2];
+    mode_target t;
+    memset(c, 0, sizeof c);
+    c[0].mode_name = "lifting"; c[1].mode_name = "basis";
+    c[0].usable = c[1].usable = 1;
+    c[0].vertices = c[1].vertices = 1000; c[0].frames = c[1].frames = 100;
+    /* 4 bpvf at KG 0.3% against 2 bpvf at KG 0.3%: the cheaper */
+    c[0].bytes = 50000; c[0].kg_error = 0.3;
+    c[1].bytes = 25000; c[1].kg_error = 0.3;
+    CHECK(mode_choose(c, 2, NULL) == 1);
+    /* 2 bpvf at 0.6% stands for 5 bpvf at 0.3%: worse than 4 bpvf at 0.3% */
+    c[1].kg_error = 0.6;
+    CHECK(fabs(mode_score(&c[1]) - (2.0 + 3.0 * log2(0.6))) < 1e-12);
+    CHECK(mode_choose(c, 2, NULL) == 0);
+    /* a KG target of 0.5%: the basis stream misses it (0.6 > 1.05 x 0.5) */
+    t.kind = MODE_TARGET_KG; t.value = 0.5;
+    c[1].kg_error = 0.3; c[1].bytes = 25000;
+    c[0].kg_error = 0.52;   /* within 5% */
+    CHECK(mode_choose(c, 2, &t) == 1);
+    c[1].kg_error = 0.6;
+    CHECK(mode_choose(c, 2, &t) == 0);
+    /* both miss: the closer */
+    c[0].kg_error = 0.7;
+    CHECK(mode_choose(c, 2, &t) == 1);
+    /* a rate target of 2 bpvf: the 4 bpvf stream is over, even at a far lower error */
+    t.kind = MODE_TARGET_RATE; t.value = 2.0;
+    c[0].bytes = 50000; c[0].kg_error = 0.001;
+    c[1].bytes = 25000; c[1].kg_error = 0.3;
+    CHECK(mode_choose(c, 2, &t) == 1);
+    /* an unusable candidate is never chosen; a tie goes to the first */
+    c[1].usable = 0;
+    CHECK(mode_choose(c, 2, &t) == 0);
+    c[1].usable = 1;
+    c[1] = c[0];
+    CHECK(mode_choose(c, 2, NULL) == 0);
+}
+
 int main(void)
 {
+    test_mode_choice();
     strcpy(tmpdir, "/tmp/meshlift_cli_io_XXXXXX");
     if (!mkdtemp(tmpdir)) {
         perror("mkdtemp");

@@ -961,11 +961,22 @@ static uint32_t bseg_length(const ml_encoder *e, uint32_t index)
 /* The lambda of a basis segment for the configured target. Quality and lambda
  * targets use the lifting mode's slope; distortion and rate targets solve the
  * segment's modelled totals for its share by bisection on log2 lambda. */
+static double bseg_solve(ml_bseg_enc *an, double want, int by_rate, int *ok);
+
+/* The payload bits a basis segment may take under a rate target. */
+static double bseg_rate_budget(const ml_encoder *e, uint32_t S, uint32_t first)
+{
+    const double nominal = gop_bit_budget(e, first, S);
+    double want = nominal + e->rate_carry;
+    if (want < 0.5 * nominal) want = 0.5 * nominal;
+    return want - 8.0 * ML_CHUNK_OVERHEAD;
+}
+
 static double bseg_lambda(ml_encoder *e, ml_bseg_enc *an, uint32_t S, uint32_t first, int *ok)
 {
     const double coords = 3.0 * (double)e->vertex_count * S;
-    double want, lo = -20.0, hi = 70.0, D, R;
-    int by_rate, it;
+    double want;
+    int by_rate;
     switch (e->config.target) {
     case ML_TARGET_LAMBDA:
         return e->config.target_value;
@@ -981,20 +992,25 @@ static double bseg_lambda(ml_encoder *e, ml_bseg_enc *an, uint32_t S, uint32_t f
         by_rate = 0;
         break;
     }
-    case ML_TARGET_RATE: {
-        const double nominal = gop_bit_budget(e, first, S);
-        want = nominal + e->rate_carry;
-        if (want < 0.5 * nominal) want = 0.5 * nominal;
-        want -= 8.0 * ML_CHUNK_OVERHEAD;
+    case ML_TARGET_RATE:
+        want = bseg_rate_budget(e, S, first);
         by_rate = 1;
         break;
-    }
     case ML_TARGET_QUALITY:
     default: {
         const double step = pow(2.0, (100.0 - (double)e->config.quality) / 9.0);
         return log(2.0) / 6.0 * step * step * e->weight[0];
     }
     }
+    return bseg_solve(an, want, by_rate, ok);
+}
+
+/* The lambda whose modelled distortion (by_rate: bits) meets `want`, by bisection
+ * on log2 lambda. */
+static double bseg_solve(ml_bseg_enc *an, double want, int by_rate, int *ok)
+{
+    double lo = -20.0, hi = 70.0, D, R;
+    int it;
     /* distortion rises and rate falls with lambda. No model at the smallest lambda
      * first: it would build every vector's table (ml_bseg_model), and when even
      * that lambda misses the target the bisection ends there all the same. */
@@ -1016,6 +1032,42 @@ static double bseg_lambda(ml_encoder *e, ml_bseg_enc *an, uint32_t S, uint32_t f
     }
     /* the side that meets the target */
     return pow(2.0, by_rate ? hi : lo);
+}
+
+/* A rate target on the real coded size: the model's rates drift from the coder's
+ * at the finest steps (cow at 16 bpvf: +10%), so, as the lifting mode does per GOP,
+ * the segment is coded again at the lambda of a corrected aim while it misses its
+ * budget by more than 0.5% (at most 5 more codings); the coding closest to the
+ * budget is kept in e->chunk. */
+static ml_status bseg_meet_rate(ml_encoder *e, ml_bseg_enc *an, uint32_t S, uint32_t first, double *lambda)
+{
+    const double budget = bseg_rate_budget(e, S, first);
+    double aim = budget, got = 8.0 * (double)e->chunk.size, best_miss = fabs(got - budget), last = *lambda;
+    ml_buffer trial;
+    ml_status s = ML_OK;
+    int it, ok = 1;
+    ml_buffer_init(&trial, &e->allocator);
+    for (it = 0; it < 5 && best_miss > 0.005 * budget && got > 0.0; it++) {
+        double l;
+        /* the aim that would have given the budget, had the model erred as it did */
+        aim *= budget / got;
+        l = bseg_solve(an, aim, 1, &ok);
+        if (!ok) { s = ML_ERR_OUT_OF_MEMORY; break; }
+        if (l == last) break;   /* the model cannot move: the finest or coarsest */
+        last = l;
+        trial.size = 0;
+        if ((s = ml_bseg_encode(an, l, e->gops_total, first, &trial)) != ML_OK) break;
+        got = 8.0 * (double)trial.size;
+        if (fabs(got - budget) < best_miss) {
+            ml_buffer swap = e->chunk;
+            best_miss = fabs(got - budget);
+            e->chunk = trial;
+            trial = swap;
+            *lambda = l;
+        }
+    }
+    ml_buffer_free(&trial);
+    return s;
 }
 
 /* Codes the buffered basis segment as one BSEG chunk (after a `fill` when the
@@ -1069,6 +1121,7 @@ static ml_status write_bseg(ml_encoder *e)
     }
     e->chunk.size = 0;
     s = ml_bseg_encode(an, lambda, e->gops_total, first, &e->chunk);
+    if (s == ML_OK && e->config.target == ML_TARGET_RATE) s = bseg_meet_rate(e, an, S, first, &lambda);
     ml_bseg_enc_free(an);
     if (s != ML_OK) return s;
     if (e->config.target == ML_TARGET_RATE) {
