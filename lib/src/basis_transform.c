@@ -138,7 +138,65 @@ uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, 
     return reconstruct_range(b, coef, stride, V, 0, V, t0, t1, out);
 }
 
-/* ---- the fast path ---- */
+/* ---- the fast path ----
+ *
+ * The segment is the matrix product X (V x 3S) = C (V x k) B' (k x 3S) plus the
+ * mean, so the work is k multiply-adds per value and the arithmetic, not the
+ * memory, bounds it once the operands stay in cache. The plan therefore lays the
+ * operands out once per segment in the arithmetic's type:
+ *   coefficients vertex-blocked, cl[(blk * k + j) * VB + u] = c_j(blk * VB + u),
+ *     the last block padded with zero coefficients (no scalar tail: the padded
+ *     vertices are computed and not stored);
+ *   the basis frame by frame, each value twice,
+ *     bl[((t * k + j) * 3 + a) * 2 + {0, 1}] = B'_j[a * S + t];
+ * and the kernel keeps a block of VB vertices x 3 axes x 2 frames of sums in
+ * registers while it runs over j: per j it loads VB coefficients and 6 basis
+ * values for 6 VB multiply-adds. The inner loop over u has a constant trip
+ * count and is unrolled, so gcc and clang -O2 turn it into SSE2 vectors of 2
+ * (wider with -march). The basis value for vertex u is read as pair[u & 1]:
+ * the vector (c_u, c_u+1) then meets the pair as a plain load instead of a
+ * broadcast, which on SSE2 is a shuffle and a register more per value; with 12
+ * sums, 2 coefficient vectors and 1 temporary the kernel fits the 16 xmm
+ * registers without spilling. */
+
+#define VB 4        /* vertices per block */
+#define CACHE_T 64  /* frames per pass over the blocks: their basis stays in L2 */
+
+static size_t plan_blocks(uint32_t V) { return ((size_t)V + VB - 1) / VB; }
+
+/* Lays coefficients and basis out in the type of p->path (8-byte slots). */
+static void plan_layout(ml_basis_plan *p)
+{
+    const ml_basis *b = p->basis;
+    const uint32_t k = b->count, S = b->frames, V = p->V;
+    const size_t nb = plan_blocks(V);
+    size_t blk;
+    uint32_t j, u, t, a;
+    void *cl = p->scratch;
+    void *bl = (uint64_t *)p->scratch + nb * k * VB;
+    size_t o;
+    for (blk = 0; blk < nb; blk++)
+        for (j = 0; j < k; j++) {
+            const int32_t *c = p->coef + (size_t)j * p->stride + blk * VB;
+            const size_t o = (blk * k + j) * VB;
+            for (u = 0; u < VB; u++) {
+                const int32_t x = blk * VB + u < V ? c[u] : 0;
+                if (p->path == ML_BASIS_PATH_32) ((uint32_t *)cl)[o + u] = (uint32_t)x;
+                else if (p->path == ML_BASIS_PATH_DOUBLE) ((double *)cl)[o + u] = (double)x;
+                else ((uint64_t *)cl)[o + u] = (uint64_t)(int64_t)x;
+            }
+        }
+    for (t = 0; t < S; t++)
+        for (j = 0; j < k; j++)
+            for (a = 0; a < 3; a++) {
+                const int32_t x = b->scaled[(size_t)j * b->n + a * S + t];
+                o = (((size_t)t * k + j) * 3 + a) * 2;
+                if (p->path == ML_BASIS_PATH_32) ((uint32_t *)bl)[o] = ((uint32_t *)bl)[o + 1] = (uint32_t)x;
+                else if (p->path == ML_BASIS_PATH_DOUBLE) ((double *)bl)[o] = ((double *)bl)[o + 1] = (double)x;
+                else ((uint64_t *)bl)[o] = ((uint64_t *)bl)[o + 1] = (uint64_t)(int64_t)x;
+            }
+    p->layout_path = p->path;
+}
 
 int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
                        size_t stride, uint32_t V)
@@ -149,8 +207,8 @@ int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *
     uint32_t j, v;
     memset(p, 0, sizeof *p);
     p->basis = b; p->coef = coef; p->stride = stride; p->V = V;
-    /* block of coefficients, then the basis transposed: (t * k + j) * 3 + a */
-    p->scratch = ml_alloc_array(a, (size_t)k * ML_BASIS_BLOCK + (size_t)b->frames * k * 3, 8);
+    /* 8-byte slots whatever the path, so a caller may switch to a slower path */
+    p->scratch = ml_alloc_array(a, plan_blocks(V) * k * VB + (size_t)b->frames * k * 6 + 1, 8);
     if (!p->scratch) return ML_ERR_OUT_OF_MEMORY;
     for (j = 0; j < k; j++) {
         const int32_t *c = coef + (size_t)j * stride;
@@ -166,6 +224,7 @@ int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *
     p->bound = bound;
     p->path = bound < ((uint64_t)1 << 31) ? ML_BASIS_PATH_32
             : bound < ((uint64_t)1 << 53) ? ML_BASIS_PATH_DOUBLE : ML_BASIS_PATH_64;
+    plan_layout(p);
     return ML_OK;
 }
 
@@ -175,48 +234,43 @@ void ml_basis_plan_free(ml_basis_plan *p, const ml_allocator *a)
     p->scratch = NULL;
 }
 
-#define BLK ML_BASIS_BLOCK
-
-static uint64_t recon_blocks_64(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
-{
-    const ml_basis *b = p->basis;
-    const uint32_t S = b->frames, k = b->count, n = b->n, V = p->V, E = b->shift;
-    uint64_t *cb = p->scratch, *bt = cb + (size_t)k * BLK, clamped = 0;
-    uint32_t v0, t, j, u, a;
-    for (t = t0; t < t1; t++)
-        for (j = 0; j < k; j++)
-            for (a = 0; a < 3; a++)
-                bt[((size_t)(t - t0) * k + j) * 3 + a] = (uint64_t)(int64_t)b->scaled[(size_t)j * n + a * S + t];
-    for (v0 = 0; v0 + BLK <= V; v0 += BLK) {
-        for (j = 0; j < k; j++)
-            for (u = 0; u < BLK; u++) cb[(size_t)j * BLK + u] = (uint64_t)(int64_t)p->coef[(size_t)j * p->stride + v0 + u];
-        for (t = t0; t < t1; t++) {
-            uint64_t acc0[BLK], acc1[BLK], acc2[BLK];
-            const uint64_t *bj = bt + (size_t)(t - t0) * k * 3;
-            const int32_t m0 = b->mean[t], m1 = b->mean[S + t], m2 = b->mean[2 * S + t];
-            int32_t *o = out + ((size_t)(t - t0) * V + v0) * 3;
-            for (u = 0; u < BLK; u++) acc0[u] = acc1[u] = acc2[u] = 0;
-            for (j = 0; j < k; j++, bj += 3) {
-                const uint64_t *c = cb + (size_t)j * BLK, b0 = bj[0], b1 = bj[1], b2 = bj[2];
-                for (u = 0; u < BLK; u++) { acc0[u] += c[u] * b0; acc1[u] += c[u] * b1; acc2[u] += c[u] * b2; }
-            }
-            for (u = 0; u < BLK; u++) {
-                o[3 * u] = to_grid(m0, shift_acc(acc0[u], E), &clamped);
-                o[3 * u + 1] = to_grid(m1, shift_acc(acc1[u], E), &clamped);
-                o[3 * u + 2] = to_grid(m2, shift_acc(acc2[u], E), &clamped);
-            }
-        }
+/* The kernel: s[f][a][u] = sum_j c[j][u] * b_f[j][a] for two frames (b1 may be b0
+ * when only one is wanted), in the wrapping (unsigned) or exact (double) sums of
+ * type T. Written as plain loops of constant trip count for the vectorisers; the
+ * unroll pragma (gcc and clang; _Pragma because it sits in a macro) lets -O2
+ * keep the sums in registers, where it would otherwise leave the u loop rolled
+ * and the sums in memory. */
+#define DEFINE_KERNEL(name, T)                                                           \
+    static void name(const T *c, const T *b0, const T *b1, uint32_t k, T s[2][3][VB])   \
+    {                                                                                    \
+        T s00[VB], s01[VB], s02[VB], s10[VB], s11[VB], s12[VB];                          \
+        uint32_t j, u;                                                                   \
+        for (u = 0; u < VB; u++) s00[u] = s01[u] = s02[u] = s10[u] = s11[u] = s12[u] = 0; \
+        for (j = 0; j < k; j++, c += VB, b0 += 6, b1 += 6) {                             \
+            _Pragma("GCC unroll 8")                                                      \
+            for (u = 0; u < VB; u++) {                                                   \
+                const T cu = c[u];                                                       \
+                s00[u] += cu * b0[u & 1]; s01[u] += cu * b0[2 + (u & 1)]; s02[u] += cu * b0[4 + (u & 1)]; \
+                s10[u] += cu * b1[u & 1]; s11[u] += cu * b1[2 + (u & 1)]; s12[u] += cu * b1[4 + (u & 1)]; \
+            }                                                                            \
+        }                                                                                \
+        for (u = 0; u < VB; u++) {                                                       \
+            s[0][0][u] = s00[u]; s[0][1][u] = s01[u]; s[0][2][u] = s02[u];               \
+            s[1][0][u] = s10[u]; s[1][1][u] = s11[u]; s[1][2][u] = s12[u];               \
+        }                                                                                \
     }
-    return clamped + reconstruct_range(b, p->coef, p->stride, V, v0, V, t0, t1, out);
-}
 
-/* |s| < 2^53: floor(s / 2^E) without >> on a negative value. */
-static inline int64_t shift_small(int64_t s, uint32_t E)
+DEFINE_KERNEL(kernel_64, uint64_t)
+DEFINE_KERNEL(kernel_double, double)
+DEFINE_KERNEL(kernel_32, uint32_t)
+
+/* floor(A / 2^E), A the signed value of a (|A| < 2^31). */
+static inline int64_t shift32(uint32_t a, uint32_t E)
 {
-    return ((s + ((int64_t)1 << 62)) >> E) - (((int64_t)1 << 62) >> E);
+    return (int64_t)((a ^ 0x80000000u) >> E) - (int64_t)(0x80000000u >> E);
 }
 
-/* mean + r, |r| < 2^53, clamped to the grid. */
+/* mean + r, |r| <= 2^32, clamped to the grid. */
 static inline int32_t to_grid_small(int32_t mean, int64_t r, uint64_t *clamped)
 {
     const int64_t x = mean + r;
@@ -225,92 +279,83 @@ static inline int32_t to_grid_small(int32_t mean, int64_t r, uint64_t *clamped)
     return (int32_t)x;
 }
 
-static uint64_t recon_blocks_double(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
+/* The double sums to the grid: acc is an integer below 2^53 - 2^(E-1) in
+ * magnitude (the plan's bound), so acc + bias and the scaling by 2^-E are exact,
+ * and floor(y) is floor(A / 2^E). y is limited to +-2^26 first, which changes no
+ * clamped result (|mean| < 2^24) and keeps the conversion to int32 in range. */
+static inline int32_t grid_from_double(int32_t mean, double acc, double bias, double scale, uint64_t *clamped)
+{
+    double y = (acc + bias) * scale;
+    int32_t r;
+    if (y > 67108864.0) y = 67108864.0;
+    if (y < -67108864.0) y = -67108864.0;
+    r = (int32_t)y;                 /* toward zero ... */
+    if ((double)r > y) r--;         /* ... then down: floor */
+    return to_grid_small(mean, r, clamped);
+}
+
+uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
 {
     const ml_basis *b = p->basis;
-    const uint32_t S = b->frames, k = b->count, n = b->n, V = p->V, E = b->shift;
-    const int64_t bias = ((int64_t)1 << E) >> 1;
-    double *cb = p->scratch, *bt = cb + (size_t)k * BLK;
+    const uint32_t S = b->frames, k = b->count, V = p->V, E = b->shift;
+    const size_t nb = plan_blocks(V);
+    const uint64_t bias64 = ((uint64_t)1 << E) >> 1;
+    const double biasd = (double)bias64, scale = 1.0 / (double)((uint64_t)1 << E);
     uint64_t clamped = 0;
-    uint32_t v0, t, j, u, a;
-    for (t = t0; t < t1; t++)
-        for (j = 0; j < k; j++)
-            for (a = 0; a < 3; a++)
-                bt[((size_t)(t - t0) * k + j) * 3 + a] = (double)b->scaled[(size_t)j * n + a * S + t];
-    for (v0 = 0; v0 + BLK <= V; v0 += BLK) {
-        for (j = 0; j < k; j++)
-            for (u = 0; u < BLK; u++) cb[(size_t)j * BLK + u] = (double)p->coef[(size_t)j * p->stride + v0 + u];
-        for (t = t0; t < t1; t++) {
-            double acc0[BLK], acc1[BLK], acc2[BLK];
-            const double *bj = bt + (size_t)(t - t0) * k * 3;
-            const int32_t m0 = b->mean[t], m1 = b->mean[S + t], m2 = b->mean[2 * S + t];
-            int32_t *o = out + ((size_t)(t - t0) * V + v0) * 3;
-            for (u = 0; u < BLK; u++) acc0[u] = acc1[u] = acc2[u] = 0.0;
-            for (j = 0; j < k; j++, bj += 3) {
-                const double *c = cb + (size_t)j * BLK, b0 = bj[0], b1 = bj[1], b2 = bj[2];
-                for (u = 0; u < BLK; u++) { acc0[u] += c[u] * b0; acc1[u] += c[u] * b1; acc2[u] += c[u] * b2; }
-            }
-            /* every product and partial sum is an integer below 2^53: exact */
-            for (u = 0; u < BLK; u++) {
-                o[3 * u] = to_grid_small(m0, shift_small((int64_t)acc0[u] + bias, E), &clamped);
-                o[3 * u + 1] = to_grid_small(m1, shift_small((int64_t)acc1[u] + bias, E), &clamped);
-                o[3 * u + 2] = to_grid_small(m2, shift_small((int64_t)acc2[u] + bias, E), &clamped);
-            }
-        }
-    }
-    return clamped + reconstruct_range(b, p->coef, p->stride, V, v0, V, t0, t1, out);
-}
-
-/* floor(A / 2^E), A the signed value of a (|A| < 2^31). */
-static inline int64_t shift32(uint32_t a, uint32_t E)
-{
-    return (int64_t)((a ^ 0x80000000u) >> E) - (int64_t)(0x80000000u >> E);
-}
-
-static uint64_t recon_blocks_32(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
-{
-    const ml_basis *b = p->basis;
-    const uint32_t S = b->frames, k = b->count, n = b->n, V = p->V, E = b->shift;
-    const uint32_t bias = (uint32_t)(((uint64_t)1 << E) >> 1);
-    uint32_t *cb = p->scratch, *bt = cb + (size_t)k * BLK;
-    uint64_t clamped = 0;
-    uint32_t v0, t, j, u, a;
-    for (t = t0; t < t1; t++)
-        for (j = 0; j < k; j++)
-            for (a = 0; a < 3; a++)
-                bt[((size_t)(t - t0) * k + j) * 3 + a] = (uint32_t)b->scaled[(size_t)j * n + a * S + t];
-    for (v0 = 0; v0 + BLK <= V; v0 += BLK) {
-        for (j = 0; j < k; j++)
-            for (u = 0; u < BLK; u++) cb[(size_t)j * BLK + u] = (uint32_t)p->coef[(size_t)j * p->stride + v0 + u];
-        for (t = t0; t < t1; t++) {
-            uint32_t acc0[BLK], acc1[BLK], acc2[BLK];
-            const uint32_t *bj = bt + (size_t)(t - t0) * k * 3;
-            const int32_t m0 = b->mean[t], m1 = b->mean[S + t], m2 = b->mean[2 * S + t];
-            int32_t *o = out + ((size_t)(t - t0) * V + v0) * 3;
-            for (u = 0; u < BLK; u++) acc0[u] = acc1[u] = acc2[u] = bias;
-            for (j = 0; j < k; j++, bj += 3) {
-                const uint32_t *c = cb + (size_t)j * BLK, b0 = bj[0], b1 = bj[1], b2 = bj[2];
-                for (u = 0; u < BLK; u++) { acc0[u] += c[u] * b0; acc1[u] += c[u] * b1; acc2[u] += c[u] * b2; }
-            }
-            /* |acc + bias| < 2^31 (the plan's bound): the wrapped sum is exact */
-            for (u = 0; u < BLK; u++) {
-                o[3 * u] = to_grid_small(m0, shift32(acc0[u], E), &clamped);
-                o[3 * u + 1] = to_grid_small(m1, shift32(acc1[u], E), &clamped);
-                o[3 * u + 2] = to_grid_small(m2, shift32(acc2[u], E), &clamped);
-            }
-        }
-    }
-    return clamped + reconstruct_range(b, p->coef, p->stride, V, v0, V, t0, t1, out);
-}
-
-uint64_t ml_basis_reconstruct(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
-{
+    uint32_t tc, t, f, a, u;
+    size_t blk;
     if (t0 >= t1) return 0;
-    switch (p->path) {
-    case ML_BASIS_PATH_32: return recon_blocks_32(p, t0, t1, out);
-    case ML_BASIS_PATH_DOUBLE: return recon_blocks_double(p, t0, t1, out);
-    default: return recon_blocks_64(p, t0, t1, out);
+    if (p->layout_path != p->path) plan_layout(p);
+    for (tc = t0; tc < t1; tc += CACHE_T) {
+        const uint32_t tce = t1 - tc < CACHE_T ? t1 : tc + CACHE_T;
+        for (blk = 0; blk < nb; blk++) {
+            const uint32_t v0 = (uint32_t)(blk * VB), nu = V - v0 < VB ? V - v0 : VB;
+            for (t = tc; t < tce; t += 2) {
+                const uint32_t nf = t + 1 < tce ? 2 : 1, t2 = t + nf - 1;
+                const size_t cb = blk * k * VB, b0 = (size_t)t * k * 6, b1 = (size_t)t2 * k * 6;
+                const size_t boff = nb * k * VB;
+                if (p->path == ML_BASIS_PATH_DOUBLE) {
+                    const double *cl = p->scratch, *bl = cl + boff;
+                    double s[2][3][VB];
+                    kernel_double(cl + cb, bl + b0, bl + b1, k, s);
+                    for (f = 0; f < nf; f++) {
+                        int32_t *o = out + ((size_t)(t + f - t0) * V + v0) * 3;
+                        for (a = 0; a < 3; a++) {
+                            const int32_t m = b->mean[a * S + t + f];
+                            for (u = 0; u < nu; u++)
+                                o[3 * u + a] = grid_from_double(m, s[f][a][u], biasd, scale, &clamped);
+                        }
+                    }
+                } else if (p->path == ML_BASIS_PATH_32) {
+                    const uint32_t *cl = p->scratch, *bl = (const uint32_t *)((const uint64_t *)p->scratch + boff);
+                    uint32_t s[2][3][VB];
+                    kernel_32(cl + cb, bl + b0, bl + b1, k, s);
+                    /* |acc + bias| < 2^31 (the plan's bound): the wrapped sum is exact */
+                    for (f = 0; f < nf; f++) {
+                        int32_t *o = out + ((size_t)(t + f - t0) * V + v0) * 3;
+                        for (a = 0; a < 3; a++) {
+                            const int32_t m = b->mean[a * S + t + f];
+                            for (u = 0; u < nu; u++)
+                                o[3 * u + a] = to_grid_small(m, shift32(s[f][a][u] + (uint32_t)bias64, E), &clamped);
+                        }
+                    }
+                } else {
+                    const uint64_t *cl = p->scratch, *bl = cl + boff;
+                    uint64_t s[2][3][VB];
+                    kernel_64(cl + cb, bl + b0, bl + b1, k, s);
+                    for (f = 0; f < nf; f++) {
+                        int32_t *o = out + ((size_t)(t + f - t0) * V + v0) * 3;
+                        for (a = 0; a < 3; a++) {
+                            const int32_t m = b->mean[a * S + t + f];
+                            for (u = 0; u < nu; u++)
+                                o[3 * u + a] = to_grid(m, shift_acc(s[f][a][u], E), &clamped);
+                        }
+                    }
+                }
+            }
+        }
     }
+    return clamped;
 }
 
 /* ---- encoder: coefficients ---- */

@@ -100,10 +100,13 @@ uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, 
  *   ML_BASIS_PATH_32:     bound < 2^31: 32-bit wrapping sums, exact;
  *   ML_BASIS_PATH_DOUBLE: bound < 2^53: sums in double, every one exact;
  *   ML_BASIS_PATH_64:     otherwise, 64-bit wrapping sums (always the formula);
- * then reconstructs blocks of vertices from coefficients converted once per
- * block. Output and clamp count equal the reference's for every input. */
+ * lays the coefficients (vertex-blocked) and the basis out once in that path's
+ * type, then reconstructs any frame range from them in register blocks of
+ * vertices x axes x frames. Output and clamp count equal the reference's for every
+ * input. Reconstructing several frames per call (ML_BASIS_BATCH) is what lets a
+ * block of coefficients serve several frames from L1. */
 enum { ML_BASIS_PATH_64 = 0, ML_BASIS_PATH_DOUBLE = 1, ML_BASIS_PATH_32 = 2 };
-#define ML_BASIS_BLOCK 64
+#define ML_BASIS_BATCH 8   /* frames a decoder reconstructs per call */
 
 typedef struct ml_basis_plan {
     const ml_basis *basis;
@@ -111,15 +114,19 @@ typedef struct ml_basis_plan {
     size_t stride;
     uint32_t V;
     int path;             /* the fastest exact path; a caller may set a slower one */
+    int layout_path;      /* the path scratch is laid out for */
     uint64_t bound;       /* saturated at 2^63 */
-    void *scratch;        /* k x ML_BASIS_BLOCK converted coefficients (8 bytes each) */
+    void *scratch;        /* blocked coefficients, then the basis: 8-byte slots,
+                           * 8 (ceil(V / 4) * 4 k + 6 S k) bytes */
 } ml_basis_plan;
 
-/* One pass over the k x V coefficients. Returns ML_OK or ML_ERR_OUT_OF_MEMORY. */
+/* One pass over the k x V coefficients, one over the basis. Returns ML_OK or
+ * ML_ERR_OUT_OF_MEMORY. coef must stay valid while the plan is used. */
 int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
                        size_t stride, uint32_t V);
 void ml_basis_plan_free(ml_basis_plan *p, const ml_allocator *a);
-/* As ml_basis_reconstruct_reference, by the plan's path. */
-uint64_t ml_basis_reconstruct(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out);
+/* As ml_basis_reconstruct_reference, by the plan's path (when the caller changed
+ * p->path, the operands are laid out again first). */
+uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out);
 
 #endif

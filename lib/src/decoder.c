@@ -104,15 +104,17 @@ struct ml_decoder {
     uint64_t resync_work;     /* bytes scanned or fed again, bounded by the input's size */
 
     /* basis mode (HEAD mode 1, spec section 14): the current BSEG's basis and
-     * coefficients; its frames are reconstructed one at a time as they are pulled */
+     * coefficients; its frames are reconstructed ML_BASIS_BATCH at a time as they
+     * are pulled (a block of coefficients then serves several frames) */
     int basis_mode;
     int have_basis;
     ml_basis basis;
     int32_t *bcoef;           /* k x V dequantized coefficients */
     ml_basis_plan plan;
     uint32_t bseg_frames;     /* S of the current BSEG */
-    int32_t *bframe;          /* one reconstructed frame (3V) */
-    uint32_t bframe_t;        /* which frame of the segment bframe holds (S: none) */
+    int32_t *bframe;          /* ML_BASIS_BATCH reconstructed frames (3V each) */
+    uint32_t bframe_t;        /* the segment's frame in bframe[0] (S: none) */
+    uint32_t bframe_n;        /* frames bframe holds */
     uint64_t clamped;         /* reconstructed values clamped (only hostile streams) */
 };
 
@@ -219,10 +221,12 @@ static uint32_t frames_pending(const ml_decoder *d)
 static ml_status produce(ml_decoder *d)
 {
     if (d->basis_mode) {
-        /* the next frame of a basis segment, straight from its basis and coefficients */
-        if (frames_pending(d) > 0 && d->bframe_t != d->seg_pulled) {
-            d->clamped += ml_basis_reconstruct(&d->plan, d->seg_pulled, d->seg_pulled + 1, d->bframe);
+        /* the next frames of a basis segment, straight from its basis and coefficients */
+        if (frames_pending(d) > 0 && (d->seg_pulled < d->bframe_t || d->seg_pulled - d->bframe_t >= d->bframe_n)) {
+            const uint32_t n = frames_pending(d) < ML_BASIS_BATCH ? frames_pending(d) : ML_BASIS_BATCH;
+            d->clamped += ml_basis_reconstruct(&d->plan, d->seg_pulled, d->seg_pulled + n, d->bframe);
             d->bframe_t = d->seg_pulled;
+            d->bframe_n = n;
         }
         return ML_OK;
     }
@@ -268,7 +272,8 @@ static ml_status on_head(ml_decoder *d, const uint8_t *p, uint32_t size)
     d->transform_ready = 1;
     if (d->info.mode == ML_MODE_BASIS) {
         d->basis_mode = 1;
-        if (!(d->bframe = (int32_t *)ml_alloc_array(&d->allocator, width, sizeof(int32_t)))) return ML_ERR_OUT_OF_MEMORY;
+        if (!(d->bframe = (int32_t *)ml_alloc_array(&d->allocator, width * ML_BASIS_BATCH, sizeof(int32_t))))
+            return ML_ERR_OUT_OF_MEMORY;
     }
     d->have_header = 1;
     return ML_OK;
@@ -472,6 +477,7 @@ static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
     d->have_basis = 1;
     d->bseg_frames = f.frames;
     d->bframe_t = f.frames;
+    d->bframe_n = 0;
     d->seg_first_frame = d->frames_total;
     d->seg_pulled = 0;
     d->frames_total += f.frames;
@@ -792,7 +798,8 @@ static ml_status next_frame(ml_decoder *d, const int32_t **frame, uint32_t *inde
     }
     if (d->finished && frames_pending(d) == 0) conclude(d);
     if (frames_pending(d) > 0) {
-        *frame = d->basis_mode ? d->bframe : ml_frame_ring_at(&d->transform.out, d->seg_pulled);
+        *frame = d->basis_mode ? d->bframe + (size_t)(d->seg_pulled - d->bframe_t) * 3 * d->info.vertex_count
+                               : ml_frame_ring_at(&d->transform.out, d->seg_pulled);
         if (index) *index = d->seg_first_frame + d->seg_pulled;
         return ML_OK;
     }
