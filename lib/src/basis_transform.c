@@ -159,7 +159,20 @@ uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, 
  * sums, 2 coefficient vectors and 1 temporary the kernel fits the 16 xmm
  * registers without spilling. */
 
-#define VB 4        /* vertices per block */
+/* ML_BASIS_PLAIN (a build flag) keeps to the plain-C kernels, as a compiler
+ * without gcc's vector extensions would: for testing that path. */
+#if defined(__GNUC__) && !defined(ML_BASIS_PLAIN)
+#define ML_BASIS_VECTORS 1
+#endif
+
+#if defined(ML_BASIS_VECTORS) && defined(__AVX__)
+#define VB 8        /* vertices per block: 2 vectors of 4 doubles */
+#define DREP 1      /* basis values once: a broadcast from memory is a plain load */
+#else
+#define VB 4        /* vertices per block: 2 vectors of 2 doubles */
+#define DREP 2      /* basis values twice (the pair trick above) */
+#endif
+#define QB 4        /* vertices per call of the plain-C kernel */
 #define CACHE_T 64  /* frames per pass over the blocks: their basis stays in L2 */
 
 static size_t plan_blocks(uint32_t V) { return ((size_t)V + VB - 1) / VB; }
@@ -174,6 +187,7 @@ static void plan_layout(ml_basis_plan *p)
     uint32_t j, u, t, a;
     void *cl = p->scratch;
     void *bl = (uint64_t *)p->scratch + nb * k * VB;
+    const uint32_t r = p->path == ML_BASIS_PATH_DOUBLE ? DREP : 2;
     size_t o;
     for (blk = 0; blk < nb; blk++)
         for (j = 0; j < k; j++) {
@@ -190,10 +204,10 @@ static void plan_layout(ml_basis_plan *p)
         for (j = 0; j < k; j++)
             for (a = 0; a < 3; a++) {
                 const int32_t x = b->scaled[(size_t)j * b->n + a * S + t];
-                o = (((size_t)t * k + j) * 3 + a) * 2;
-                if (p->path == ML_BASIS_PATH_32) ((uint32_t *)bl)[o] = ((uint32_t *)bl)[o + 1] = (uint32_t)x;
-                else if (p->path == ML_BASIS_PATH_DOUBLE) ((double *)bl)[o] = ((double *)bl)[o + 1] = (double)x;
-                else ((uint64_t *)bl)[o] = ((uint64_t *)bl)[o + 1] = (uint64_t)(int64_t)x;
+                o = (((size_t)t * k + j) * 3 + a) * r;
+                if (p->path == ML_BASIS_PATH_32) ((uint32_t *)bl)[o] = ((uint32_t *)bl)[o + r - 1] = (uint32_t)x;
+                else if (p->path == ML_BASIS_PATH_DOUBLE) ((double *)bl)[o] = ((double *)bl)[o + r - 1] = (double)x;
+                else ((uint64_t *)bl)[o] = ((uint64_t *)bl)[o + r - 1] = (uint64_t)(int64_t)x;
             }
     p->layout_path = p->path;
 }
@@ -234,35 +248,79 @@ void ml_basis_plan_free(ml_basis_plan *p, const ml_allocator *a)
     p->scratch = NULL;
 }
 
-/* The kernel: s[f][a][u] = sum_j c[j][u] * b_f[j][a] for two frames (b1 may be b0
- * when only one is wanted), in the wrapping (unsigned) or exact (double) sums of
- * type T. Written as plain loops of constant trip count for the vectorisers; the
- * unroll pragma (gcc and clang; _Pragma because it sits in a macro) lets -O2
- * keep the sums in registers, where it would otherwise leave the u loop rolled
- * and the sums in memory. */
+/* The plain-C kernel: s[f][a][o + u] = sum_j c[j * VB + u] * b_f[j][a], u < QB, for
+ * two frames (b1 may be b0 when only one is wanted), in the wrapping (unsigned) or
+ * exact (double) sums of type T, the basis in pairs. Written as plain loops of
+ * constant trip count for the vectorisers; the unroll pragma (gcc and clang;
+ * _Pragma because it sits in a macro) lets -O2 keep the sums in registers, where
+ * it would otherwise leave the u loop rolled and the sums in memory. */
 #define DEFINE_KERNEL(name, T)                                                           \
-    static void name(const T *c, const T *b0, const T *b1, uint32_t k, T s[2][3][VB])   \
+    static void name(const T *c, const T *b0, const T *b1, uint32_t k, T s[2][3][VB], uint32_t o) \
     {                                                                                    \
-        T s00[VB], s01[VB], s02[VB], s10[VB], s11[VB], s12[VB];                          \
+        T s00[QB], s01[QB], s02[QB], s10[QB], s11[QB], s12[QB];                          \
         uint32_t j, u;                                                                   \
-        for (u = 0; u < VB; u++) s00[u] = s01[u] = s02[u] = s10[u] = s11[u] = s12[u] = 0; \
+        for (u = 0; u < QB; u++) s00[u] = s01[u] = s02[u] = s10[u] = s11[u] = s12[u] = 0; \
         for (j = 0; j < k; j++, c += VB, b0 += 6, b1 += 6) {                             \
             _Pragma("GCC unroll 8")                                                      \
-            for (u = 0; u < VB; u++) {                                                   \
+            for (u = 0; u < QB; u++) {                                                   \
                 const T cu = c[u];                                                       \
                 s00[u] += cu * b0[u & 1]; s01[u] += cu * b0[2 + (u & 1)]; s02[u] += cu * b0[4 + (u & 1)]; \
                 s10[u] += cu * b1[u & 1]; s11[u] += cu * b1[2 + (u & 1)]; s12[u] += cu * b1[4 + (u & 1)]; \
             }                                                                            \
         }                                                                                \
-        for (u = 0; u < VB; u++) {                                                       \
-            s[0][0][u] = s00[u]; s[0][1][u] = s01[u]; s[0][2][u] = s02[u];               \
-            s[1][0][u] = s10[u]; s[1][1][u] = s11[u]; s[1][2][u] = s12[u];               \
+        for (u = 0; u < QB; u++) {                                                       \
+            s[0][0][o + u] = s00[u]; s[0][1][o + u] = s01[u]; s[0][2][o + u] = s02[u];   \
+            s[1][0][o + u] = s10[u]; s[1][1][o + u] = s11[u]; s[1][2][o + u] = s12[u];   \
         }                                                                                \
     }
 
 DEFINE_KERNEL(kernel_64, uint64_t)
-DEFINE_KERNEL(kernel_double, double)
 DEFINE_KERNEL(kernel_32, uint32_t)
+#if !defined(ML_BASIS_VECTORS)
+DEFINE_KERNEL(kernel_double_plain, double)
+#endif
+
+#if defined(ML_BASIS_VECTORS)
+/* The double kernel in gcc's and clang's generic vectors (no instruction set named:
+ * they become SSE2 pairs by default, AVX with -march): the same sums as the plain
+ * kernel over all VB vertices, but with the twelve sums as named vector variables,
+ * which both compilers keep in registers (the plain loops vectorise well only under
+ * gcc -O2 without AVX; clang spills them, gcc -march=native shuffles). */
+#define VW (VB / 2)
+typedef double ml_vd __attribute__((vector_size(VW * sizeof(double))));
+static inline ml_vd vload(const double *p) { ml_vd v; memcpy(&v, p, sizeof v); return v; }
+#if DREP == 1
+typedef double ml_bv;
+#define BV(p, a) ((p)[a])
+#else
+typedef ml_vd ml_bv;
+#define BV(p, a) vload((p) + 2 * (a))
+#endif
+static void kernel_double(const double *c, const double *b0, const double *b1, uint32_t k, double s[2][3][VB])
+{
+    const ml_vd z = { 0 };
+    ml_vd p0 = z, p1 = z, p2 = z, p3 = z, p4 = z, p5 = z, q0 = z, q1 = z, q2 = z, q3 = z, q4 = z, q5 = z;
+    uint32_t j;
+    for (j = 0; j < k; j++, c += VB, b0 += 3 * DREP, b1 += 3 * DREP) {
+        const ml_vd c0 = vload(c), c1 = vload(c + VW);
+        const ml_bv x0 = BV(b0, 0), x1 = BV(b0, 1), x2 = BV(b0, 2), y0 = BV(b1, 0), y1 = BV(b1, 1), y2 = BV(b1, 2);
+        p0 += c0 * x0; p1 += c0 * x1; p2 += c0 * x2; p3 += c0 * y0; p4 += c0 * y1; p5 += c0 * y2;
+        q0 += c1 * x0; q1 += c1 * x1; q2 += c1 * x2; q3 += c1 * y0; q4 += c1 * y1; q5 += c1 * y2;
+    }
+    memcpy(s[0][0], &p0, sizeof p0); memcpy(s[0][0] + VW, &q0, sizeof q0);
+    memcpy(s[0][1], &p1, sizeof p1); memcpy(s[0][1] + VW, &q1, sizeof q1);
+    memcpy(s[0][2], &p2, sizeof p2); memcpy(s[0][2] + VW, &q2, sizeof q2);
+    memcpy(s[1][0], &p3, sizeof p3); memcpy(s[1][0] + VW, &q3, sizeof q3);
+    memcpy(s[1][1], &p4, sizeof p4); memcpy(s[1][1] + VW, &q4, sizeof q4);
+    memcpy(s[1][2], &p5, sizeof p5); memcpy(s[1][2] + VW, &q5, sizeof q5);
+}
+#else
+static void kernel_double(const double *c, const double *b0, const double *b1, uint32_t k, double s[2][3][VB])
+{
+    uint32_t h;
+    for (h = 0; h < VB; h += QB) kernel_double_plain(c + h, b0, b1, k, s, h);
+}
+#endif
 
 /* floor(A / 2^E), A the signed value of a (|A| < 2^31). */
 static inline int64_t shift32(uint32_t a, uint32_t E)
@@ -279,19 +337,38 @@ static inline int32_t to_grid_small(int32_t mean, int64_t r, uint64_t *clamped)
     return (int32_t)x;
 }
 
-/* The double sums to the grid: acc is an integer below 2^53 - 2^(E-1) in
- * magnitude (the plan's bound), so acc + bias and the scaling by 2^-E are exact,
- * and floor(y) is floor(A / 2^E). y is limited to +-2^26 first, which changes no
- * clamped result (|mean| < 2^24) and keeps the conversion to int32 in range. */
-static inline int32_t grid_from_double(int32_t mean, double acc, double bias, double scale, uint64_t *clamped)
+/* The double sums of one frame's block to the grid: acc is an integer below
+ * 2^53 - 2^(E-1) in magnitude (the plan's bound), so acc + bias and the scaling
+ * by 2^-E are exact, and floor(y) is floor(A / 2^E). y is limited to +-2^26
+ * first, which changes no clamped result (|mean| < 2^24) and keeps the
+ * conversion to int32 in range. Branch-free over the whole block so that it
+ * vectorises; the padded vertices (zero coefficients: acc = 0, x = mean) are
+ * computed, never clamped, and not stored. */
+static void finish_double(double s[3][VB], const int32_t m[3], double bias, double scale, uint32_t nu,
+                          int32_t *o, uint64_t *clamped)
 {
-    double y = (acc + bias) * scale;
-    int32_t r;
-    if (y > 67108864.0) y = 67108864.0;
-    if (y < -67108864.0) y = -67108864.0;
-    r = (int32_t)y;                 /* toward zero ... */
-    if ((double)r > y) r--;         /* ... then down: floor */
-    return to_grid_small(mean, r, clamped);
+    const double lim = 67108864.0;
+    int32_t x[3][VB];
+    uint32_t a, u, n = 0;
+    for (a = 0; a < 3; a++)
+        for (u = 0; u < VB; u++) {
+            double y = (s[a][u] + bias) * scale;
+            int32_t r, v;
+            y = y < lim ? y : lim;
+            y = y > -lim ? y : -lim;
+            r = (int32_t)y;                 /* toward zero ... */
+            r -= (double)r > y;             /* ... then down: floor */
+            v = m[a] + r;
+            n += (uint32_t)(v > ML_BASIS_GRID_MAX) + (uint32_t)(v < -ML_BASIS_GRID_MAX);
+            v = v < ML_BASIS_GRID_MAX ? v : ML_BASIS_GRID_MAX;
+            x[a][u] = v > -ML_BASIS_GRID_MAX ? v : -ML_BASIS_GRID_MAX;
+        }
+    for (u = 0; u < nu; u++) {
+        o[3 * u] = x[0][u];
+        o[3 * u + 1] = x[1][u];
+        o[3 * u + 2] = x[2][u];
+    }
+    *clamped += n;
 }
 
 uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
@@ -312,24 +389,24 @@ uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_
             const uint32_t v0 = (uint32_t)(blk * VB), nu = V - v0 < VB ? V - v0 : VB;
             for (t = tc; t < tce; t += 2) {
                 const uint32_t nf = t + 1 < tce ? 2 : 1, t2 = t + nf - 1;
-                const size_t cb = blk * k * VB, b0 = (size_t)t * k * 6, b1 = (size_t)t2 * k * 6;
+                const size_t cb = blk * k * VB;
+                const size_t r = p->path == ML_BASIS_PATH_DOUBLE ? DREP : 2;
+                const size_t b0 = (size_t)t * k * 3 * r, b1 = (size_t)t2 * k * 3 * r;
+                uint32_t h;
                 const size_t boff = nb * k * VB;
                 if (p->path == ML_BASIS_PATH_DOUBLE) {
                     const double *cl = p->scratch, *bl = cl + boff;
                     double s[2][3][VB];
                     kernel_double(cl + cb, bl + b0, bl + b1, k, s);
                     for (f = 0; f < nf; f++) {
-                        int32_t *o = out + ((size_t)(t + f - t0) * V + v0) * 3;
-                        for (a = 0; a < 3; a++) {
-                            const int32_t m = b->mean[a * S + t + f];
-                            for (u = 0; u < nu; u++)
-                                o[3 * u + a] = grid_from_double(m, s[f][a][u], biasd, scale, &clamped);
-                        }
+                        int32_t m[3];
+                        for (a = 0; a < 3; a++) m[a] = b->mean[a * S + t + f];
+                        finish_double(s[f], m, biasd, scale, nu, out + ((size_t)(t + f - t0) * V + v0) * 3, &clamped);
                     }
                 } else if (p->path == ML_BASIS_PATH_32) {
                     const uint32_t *cl = p->scratch, *bl = (const uint32_t *)((const uint64_t *)p->scratch + boff);
                     uint32_t s[2][3][VB];
-                    kernel_32(cl + cb, bl + b0, bl + b1, k, s);
+                    for (h = 0; h < VB; h += QB) kernel_32(cl + cb + h, bl + b0, bl + b1, k, s, h);
                     /* |acc + bias| < 2^31 (the plan's bound): the wrapped sum is exact */
                     for (f = 0; f < nf; f++) {
                         int32_t *o = out + ((size_t)(t + f - t0) * V + v0) * 3;
@@ -342,7 +419,7 @@ uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_
                 } else {
                     const uint64_t *cl = p->scratch, *bl = cl + boff;
                     uint64_t s[2][3][VB];
-                    kernel_64(cl + cb, bl + b0, bl + b1, k, s);
+                    for (h = 0; h < VB; h += QB) kernel_64(cl + cb + h, bl + b0, bl + b1, k, s, h);
                     for (f = 0; f < nf; f++) {
                         int32_t *o = out + ((size_t)(t + f - t0) * V + v0) * 3;
                         for (a = 0; a < 3; a++) {
