@@ -289,27 +289,40 @@ static int make_basis(ml_basis *b, uint32_t S, uint32_t k, int extreme, uint64_t
     return r;
 }
 
-/* Every path the bound allows (and the 64-bit one always) against the reference. */
+/* Every path the bound allows (and the 64-bit one always) against the reference:
+ * the whole range in one call, then in pieces of 1, 2, 3 and ML_BASIS_BATCH frames
+ * (the decoder's batches; the last piece shorter when the range is not a
+ * multiple), the paths visited downwards and then back up to the best, so each
+ * switch lays the operands out again. */
 static void check_paths(const char *name, const ml_basis *b, const int32_t *coef, size_t stride, uint32_t V,
                         uint32_t t0, uint32_t t1)
 {
+    static const uint32_t pieces[] = { 0, 1, 2, 3, ML_BASIS_BATCH };
     const ml_allocator a = alloc_default();
     const size_t nout = (size_t)(t1 - t0) * V * 3 + 1;
     int32_t *ref = malloc(nout * sizeof(int32_t)), *got = malloc(nout * sizeof(int32_t));
     ml_basis_plan p;
     uint64_t cref, cgot;
-    int path, best;
+    int path, best, pass;
+    uint32_t pc, t;
     cref = ml_basis_reconstruct_reference(b, coef, stride, V, t0, t1, ref);
     CHECK(ml_basis_plan_init(&p, &a, b, coef, stride, V) == ML_OK);
     best = p.path;
-    for (path = ML_BASIS_PATH_64; path <= best; path++) {
-        p.path = path;
-        memset(got, 0x55, nout * sizeof(int32_t));
-        cgot = ml_basis_reconstruct(&p, t0, t1, got);
-        CHECK_MSG(cgot == cref && memcmp(ref, got, (nout - 1) * sizeof(int32_t)) == 0,
-                  "%s: path %d differs from the reference (clamped %llu / %llu)", name, path,
-                  (unsigned long long)cgot, (unsigned long long)cref);
-    }
+    for (pass = 0; pass < 2; pass++)
+        for (path = pass ? ML_BASIS_PATH_64 : best; pass ? path <= best : path >= ML_BASIS_PATH_64; path += pass ? 1 : -1)
+            for (pc = 0; pc < sizeof pieces / sizeof pieces[0]; pc++) {
+                const uint32_t step = pieces[pc] ? pieces[pc] : t1 - t0;
+                p.path = path;
+                memset(got, 0x55, nout * sizeof(int32_t));
+                for (t = t0, cgot = 0; t < t1; t += step) {
+                    const uint32_t te = t1 - t < step ? t1 : t + step;
+                    cgot += ml_basis_reconstruct(&p, t, te, got + (size_t)(t - t0) * V * 3);
+                }
+                CHECK_MSG(cgot == cref && memcmp(ref, got, (nout - 1) * sizeof(int32_t)) == 0,
+                          "%s: path %d in pieces of %u differs from the reference (clamped %llu / %llu)", name, path,
+                          step, (unsigned long long)cgot, (unsigned long long)cref);
+                CHECK_MSG(got[nout - 1] == 0x55555555, "%s: path %d wrote past frame %u", name, path, t1 - 1);
+            }
     ml_basis_plan_free(&p, &a);
     free(ref); free(got);
 }
@@ -329,6 +342,12 @@ static void test_reconstruction(void)
         { 3, 9, 65, 1, 1u << 30 },
         { 40, 64, 300, 0, 1u << 14 },
         { 256, 32, 70, 0, 1u << 16 },
+        /* V not a multiple of the block (4 or 8 vertices), S not one of the batch */
+        { 13, 11, 7, 0, 1u << 12 },
+        { 9, 27, 9, 0, 1u << 20 },
+        { 17, 5, 13, 0, 1u << 30 },
+        { 14, 40, 15, 1, 0 },
+        { 21, 2, 3, 0, 1000 },
     };
     uint32_t c, i;
     for (c = 0; c < sizeof cs / sizeof cs[0]; c++) {
@@ -369,6 +388,36 @@ static void test_reconstruction(void)
             CHECK(p.path == (cm == 131071 ? ML_BASIS_PATH_32 : ML_BASIS_PATH_DOUBLE));
             ml_basis_plan_free(&p, &a);
             check_paths("edge", &b, coef, 65, 65, 0, 1);
+        }
+        ml_basis_free(&b, &a);
+    }
+    {   /* the double path's edge: E = 15 (vector 1), B'_0 = 2^14 * 2^15 = 2^29, so with
+         * |c_0| = 2^24 - 1 the sums reach 2^53 - 2^29 (+ the bias 2^14): still the
+         * double path, and exact; |c_0| = 2^24 puts the bound at 2^53: the 64-bit
+         * path. Means of both signs at the grid's ends, results clamped and not. */
+        ml_basis b;
+        const uint32_t S = 3, V = 11;
+        int32_t mean[9], beta[18], coef[2 * 11];
+        uint8_t bits[2] = { 16, 4 }, ex[2] = { 0, 15 };
+        ml_basis_plan p;
+        int32_t cm;
+        for (i = 0; i < 3 * S; i++) {
+            mean[i] = (i & 1) ? ML_BASIS_GRID_MAX : -ML_BASIS_GRID_MAX + (int32_t)i;
+            beta[i] = (i % 3 == 0) ? 16384 : (i % 3 == 1) ? -16384 : 1;
+            beta[3 * S + i] = (int32_t)(i % 15) - 7;
+        }
+        CHECK(ml_basis_init(&b, &a, S, 2, mean, beta, bits, ex) == ML_OK);
+        CHECK(b.shift == 15 && b.scaled_max[0] == (1u << 29));
+        for (cm = (1 << 24) - 1; cm <= (1 << 24); cm++) {
+            for (i = 0; i < V; i++) {
+                coef[i] = (i % 3 == 0) ? cm : (i % 3 == 1) ? -cm : (int32_t)i - 5;   /* some stay on the grid */
+                coef[V + i] = (int32_t)(i * 7) - 30;
+            }
+            CHECK(ml_basis_plan_init(&p, &a, &b, coef, V, V) == ML_OK);
+            CHECK_MSG(p.path == (cm < (1 << 24) ? ML_BASIS_PATH_DOUBLE : ML_BASIS_PATH_64),
+                      "c %d: path %d, bound %llu", cm, p.path, (unsigned long long)p.bound);
+            ml_basis_plan_free(&p, &a);
+            check_paths("double edge", &b, coef, V, V, 0, S);
         }
         ml_basis_free(&b, &a);
     }
