@@ -294,6 +294,8 @@ static int make_basis(ml_basis *b, uint32_t S, uint32_t k, int extreme, uint64_t
  * (the decoder's batches; the last piece shorter when the range is not a
  * multiple), the paths visited downwards and then back up to the best, so each
  * switch lays the operands out again. */
+static uint32_t double_shifted, double_compared;   /* double-path runs by epilogue */
+
 static void check_paths(const char *name, const ml_basis *b, const int32_t *coef, size_t stride, uint32_t V,
                         uint32_t t0, uint32_t t1)
 {
@@ -313,6 +315,7 @@ static void check_paths(const char *name, const ml_basis *b, const int32_t *coef
             for (pc = 0; pc < sizeof pieces / sizeof pieces[0]; pc++) {
                 const uint32_t step = pieces[pc] ? pieces[pc] : t1 - t0;
                 p.path = path;
+                if (path == ML_BASIS_PATH_DOUBLE) { if (p.exact_shift) double_shifted++; else double_compared++; }
                 memset(got, 0x55, nout * sizeof(int32_t));
                 for (t = t0, cgot = 0; t < t1; t += step) {
                     const uint32_t te = t1 - t < step ? t1 : t + step;
@@ -391,16 +394,20 @@ static void test_reconstruction(void)
         }
         ml_basis_free(&b, &a);
     }
-    {   /* the double path's edge: E = 15 (vector 1), B'_0 = 2^14 * 2^15 = 2^29, so with
-         * |c_0| = 2^24 - 1 the sums reach 2^53 - 2^29 (+ the bias 2^14): still the
-         * double path, and exact; |c_0| = 2^24 puts the bound at 2^53: the 64-bit
-         * path. Means of both signs at the grid's ends, results clamped and not. */
+    {   /* the double path's edges: E = 15 (vector 1), B'_0 = 2^14 * 2^15 = 2^29, the
+         * bound |c_0| 2^29 + 280 + 2^14 (vector 1's term, the bias). |c_0| = 2^16 - 1:
+         * below 2^(30+E) = 2^45, the lifted truncation; 2^16: the sums reach 2^45,
+         * the comparisons; 2^24 - 1: sums up to 2^53 - 2^29, still the double path,
+         * exact; 2^24: the bound reaches 2^53, the 64-bit path. Means of both signs
+         * at the grid's ends, results clamped and not. */
+        static const int32_t cms[] = { (1 << 16) - 1, 1 << 16, (1 << 24) - 1, 1 << 24 };
         ml_basis b;
         const uint32_t S = 3, V = 11;
         int32_t mean[9], beta[18], coef[2 * 11];
         uint8_t bits[2] = { 16, 4 }, ex[2] = { 0, 15 };
         ml_basis_plan p;
         int32_t cm;
+        uint32_t e;
         for (i = 0; i < 3 * S; i++) {
             mean[i] = (i & 1) ? ML_BASIS_GRID_MAX : -ML_BASIS_GRID_MAX + (int32_t)i;
             beta[i] = (i % 3 == 0) ? 16384 : (i % 3 == 1) ? -16384 : 1;
@@ -408,19 +415,24 @@ static void test_reconstruction(void)
         }
         CHECK(ml_basis_init(&b, &a, S, 2, mean, beta, bits, ex) == ML_OK);
         CHECK(b.shift == 15 && b.scaled_max[0] == (1u << 29));
-        for (cm = (1 << 24) - 1; cm <= (1 << 24); cm++) {
+        for (e = 0; e < 4; e++) {
+            cm = cms[e];
             for (i = 0; i < V; i++) {
                 coef[i] = (i % 3 == 0) ? cm : (i % 3 == 1) ? -cm : (int32_t)i - 5;   /* some stay on the grid */
                 coef[V + i] = (int32_t)(i * 7) - 30;
             }
             CHECK(ml_basis_plan_init(&p, &a, &b, coef, V, V) == ML_OK);
-            CHECK_MSG(p.path == (cm < (1 << 24) ? ML_BASIS_PATH_DOUBLE : ML_BASIS_PATH_64),
-                      "c %d: path %d, bound %llu", cm, p.path, (unsigned long long)p.bound);
+            CHECK_MSG(p.path == (e < 3 ? ML_BASIS_PATH_DOUBLE : ML_BASIS_PATH_64) && p.exact_shift == (e == 0),
+                      "c %d: path %d, exact_shift %d, bound %llu", cm, p.path, p.exact_shift, (unsigned long long)p.bound);
             ml_basis_plan_free(&p, &a);
             check_paths("double edge", &b, coef, V, V, 0, S);
         }
         ml_basis_free(&b, &a);
     }
+    /* both ends of the double path's result were checked: the lifted truncation
+     * (ordinary bounds) and the comparisons (bounds near 2^53) */
+    CHECK_MSG(double_shifted > 0 && double_compared > 0, "double path epilogues: shifted %u, compared %u",
+              double_shifted, double_compared);
 }
 
 /* A trajectory that is exactly c * B'_j / 2^E comes back exactly, and the

@@ -165,9 +165,12 @@ uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, 
 #define ML_BASIS_VECTORS 1
 #endif
 
-#if defined(ML_BASIS_VECTORS) && defined(__AVX__)
-#define VB 8        /* vertices per block: 2 vectors of 4 doubles */
+#if defined(ML_BASIS_VECTORS) && defined(__AVX512F__)
+#define VB 16       /* vertices per block: 2 vectors of 8 doubles */
 #define DREP 1      /* basis values once: a broadcast from memory is a plain load */
+#elif defined(ML_BASIS_VECTORS) && defined(__AVX__)
+#define VB 8        /* vertices per block: 2 vectors of 4 doubles */
+#define DREP 1
 #else
 #define VB 4        /* vertices per block: 2 vectors of 2 doubles */
 #define DREP 2      /* basis values twice (the pair trick above) */
@@ -236,6 +239,10 @@ int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *
         bound = bound + term > cap ? cap : bound + term;
     }
     p->bound = bound;
+    {   /* finish_double_shifted's condition; 30 + E <= 61 */
+        const uint64_t lift = (uint64_t)1 << (30 + b->shift);
+        p->exact_shift = bound < lift && bound + lift < ((uint64_t)1 << 53);
+    }
     p->path = bound < ((uint64_t)1 << 31) ? ML_BASIS_PATH_32
             : bound < ((uint64_t)1 << 53) ? ML_BASIS_PATH_DOUBLE : ML_BASIS_PATH_64;
     plan_layout(p);
@@ -283,7 +290,7 @@ DEFINE_KERNEL(kernel_double_plain, double)
 #if defined(ML_BASIS_VECTORS)
 /* The double kernel in gcc's and clang's generic vectors (no instruction set named:
  * they become SSE2 pairs by default, AVX with -march): the same sums as the plain
- * kernel over all VB vertices, but with the twelve sums as named vector variables,
+ * kernel over all VB vertices (zmm vectors under AVX-512), but with the twelve sums as named vector variables,
  * which both compilers keep in registers (the plain loops vectorise well only under
  * gcc -O2 without AVX; clang spills them, gcc -march=native shuffles). */
 #define VW (VB / 2)
@@ -295,6 +302,13 @@ typedef double ml_bv;
 #else
 typedef ml_vd ml_bv;
 #define BV(p, a) vload((p) + 2 * (a))
+#endif
+/* gcc in ISO C mode never fuses a * b + c; clang does within an expression. Every
+ * product and sum here is an integer below 2^53, exact, so the fused and the
+ * separate forms give the same bits, and the fused one halves the work where
+ * the target has FMA (with -march). */
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("fp-contract=fast")))
 #endif
 static void kernel_double(const double *c, const double *b0, const double *b1, uint32_t k, double s[2][3][VB])
 {
@@ -347,21 +361,57 @@ static inline int32_t to_grid_small(int32_t mean, int64_t r, uint64_t *clamped)
 static void finish_double(double s[3][VB], const int32_t m[3], double bias, double scale, uint32_t nu,
                           int32_t *o, uint64_t *clamped)
 {
+    /* two passes: the floor in double (every value an integer below 2^27, exact),
+     * then the clamp and its count in int32; a count summed in double would be a
+     * floating-point reduction, which the vectorisers must leave in order */
     const double lim = 67108864.0;
     int32_t x[3][VB];
     uint32_t a, u, n = 0;
-    for (a = 0; a < 3; a++)
+    for (a = 0; a < 3; a++) {
+        const double md = m[a];
         for (u = 0; u < VB; u++) {
-            double y = (s[a][u] + bias) * scale;
-            int32_t r, v;
+            double y = (s[a][u] + bias) * scale, r;
             y = y < lim ? y : lim;
             y = y > -lim ? y : -lim;
-            r = (int32_t)y;                 /* toward zero ... */
-            r -= (double)r > y;             /* ... then down: floor */
-            v = m[a] + r;
+            r = (double)(int32_t)y;         /* toward zero ... */
+            r = r > y ? r - 1.0 : r;        /* ... then down: floor */
+            x[a][u] = (int32_t)(md + r);    /* |.| < 2^27 */
+        }
+    }
+    for (a = 0; a < 3; a++)
+        for (u = 0; u < VB; u++) {
+            const int32_t v = x[a][u];
             n += (uint32_t)(v > ML_BASIS_GRID_MAX) + (uint32_t)(v < -ML_BASIS_GRID_MAX);
-            v = v < ML_BASIS_GRID_MAX ? v : ML_BASIS_GRID_MAX;
-            x[a][u] = v > -ML_BASIS_GRID_MAX ? v : -ML_BASIS_GRID_MAX;
+            x[a][u] = v > ML_BASIS_GRID_MAX ? ML_BASIS_GRID_MAX : v < -ML_BASIS_GRID_MAX ? -ML_BASIS_GRID_MAX : v;
+        }
+    for (u = 0; u < nu; u++) {
+        o[3 * u] = x[0][u];
+        o[3 * u + 1] = x[1][u];
+        o[3 * u + 2] = x[2][u];
+    }
+    *clamped += n;
+}
+
+/* finish_double when the plan's bound allows (p->exact_shift): bound < 2^(30+E)
+ * and bound + 2^(30+E) < 2^53. Then A + 2^(30+E) (A = acc + bias) is a positive
+ * integer below 2^53 and below 2^(31+E), exact in double, its scaling by 2^-E is
+ * exact and below 2^31, so truncating it to int32 is floor(A / 2^E) + 2^30: no
+ * comparison in double at all (gcc leaves those as branches, -ftrapping-math),
+ * and the clamp works on |mean + r| < 2^31 in int32. */
+static void finish_double_shifted(double s[3][VB], const int32_t m[3], double off, double scale, uint32_t nu,
+                                  int32_t *o, uint64_t *clamped)
+{
+    int32_t x[3][VB];
+    uint32_t a, u, n = 0;
+    for (a = 0; a < 3; a++) {
+        const int32_t mo = m[a] - (1 << 30);
+        for (u = 0; u < VB; u++) x[a][u] = mo + (int32_t)((s[a][u] + off) * scale);
+    }
+    for (a = 0; a < 3; a++)
+        for (u = 0; u < VB; u++) {
+            const int32_t v = x[a][u];
+            n += (uint32_t)(v > ML_BASIS_GRID_MAX) + (uint32_t)(v < -ML_BASIS_GRID_MAX);
+            x[a][u] = v > ML_BASIS_GRID_MAX ? ML_BASIS_GRID_MAX : v < -ML_BASIS_GRID_MAX ? -ML_BASIS_GRID_MAX : v;
         }
     for (u = 0; u < nu; u++) {
         o[3 * u] = x[0][u];
@@ -378,6 +428,7 @@ uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_
     const size_t nb = plan_blocks(V);
     const uint64_t bias64 = ((uint64_t)1 << E) >> 1;
     const double biasd = (double)bias64, scale = 1.0 / (double)((uint64_t)1 << E);
+    const double off = (double)(bias64 + ((uint64_t)1 << (30 + E)));   /* < 2^62: exact */
     uint64_t clamped = 0;
     uint32_t tc, t, f, a, u;
     size_t blk;
@@ -401,7 +452,10 @@ uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_
                     for (f = 0; f < nf; f++) {
                         int32_t m[3];
                         for (a = 0; a < 3; a++) m[a] = b->mean[a * S + t + f];
-                        finish_double(s[f], m, biasd, scale, nu, out + ((size_t)(t + f - t0) * V + v0) * 3, &clamped);
+                        if (p->exact_shift)
+                            finish_double_shifted(s[f], m, off, scale, nu, out + ((size_t)(t + f - t0) * V + v0) * 3, &clamped);
+                        else
+                            finish_double(s[f], m, biasd, scale, nu, out + ((size_t)(t + f - t0) * V + v0) * 3, &clamped);
                     }
                 } else if (p->path == ML_BASIS_PATH_32) {
                     const uint32_t *cl = p->scratch, *bl = (const uint32_t *)((const uint64_t *)p->scratch + boff);

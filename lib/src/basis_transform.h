@@ -116,6 +116,8 @@ typedef struct ml_basis_plan {
     int path;             /* the fastest exact path; a caller may set a slower one */
     int layout_path;      /* the path scratch is laid out for */
     uint64_t bound;       /* saturated at 2^63 */
+    int exact_shift;      /* the double path may shift by a lifted truncation:
+                           * bound < 2^(30+E), bound + 2^(30+E) < 2^53 */
     void *scratch;        /* blocked coefficients, then the basis: 8-byte slots,
                            * 8 (ceil(V / 4) * 4 k + 6 S k) bytes */
 } ml_basis_plan;
