@@ -289,12 +289,14 @@ static int make_basis(ml_basis *b, uint32_t S, uint32_t k, int extreme, uint64_t
     return r;
 }
 
-/* Every path the bound allows (and the 64-bit one always) against the reference:
- * the whole range in one call, then in pieces of 1, 2, 3 and ML_BASIS_BATCH frames
- * (the decoder's batches; the last piece shorter when the range is not a
+/* Every path the bound allows (and the 64-bit one always) against the reference,
+ * the double path with each kernel this processor runs (isa, down to the build's
+ * own): the whole range in one call, then in pieces of 1, 2, 3 and ML_BASIS_BATCH
+ * frames (the decoder's batches; the last piece shorter when the range is not a
  * multiple), the paths visited downwards and then back up to the best, so each
  * switch lays the operands out again. */
 static uint32_t double_shifted, double_compared;   /* double-path runs by epilogue */
+static int isa_seen[3];                            /* double-path kernels run */
 
 static void check_paths(const char *name, const ml_basis *b, const int32_t *coef, size_t stride, uint32_t V,
                         uint32_t t0, uint32_t t1)
@@ -305,25 +307,33 @@ static void check_paths(const char *name, const ml_basis *b, const int32_t *coef
     int32_t *ref = malloc(nout * sizeof(int32_t)), *got = malloc(nout * sizeof(int32_t));
     ml_basis_plan p;
     uint64_t cref, cgot;
-    int path, best, pass;
+    int path, best, pass, isa, best_isa;
     uint32_t pc, t;
     cref = ml_basis_reconstruct_reference(b, coef, stride, V, t0, t1, ref);
     CHECK(ml_basis_plan_init(&p, &a, b, coef, stride, V) == ML_OK);
     best = p.path;
+    best_isa = p.isa;
+    CHECK(best_isa >= 0 && best_isa <= 2);
     for (pass = 0; pass < 2; pass++)
         for (path = pass ? ML_BASIS_PATH_64 : best; pass ? path <= best : path >= ML_BASIS_PATH_64; path += pass ? 1 : -1)
-            for (pc = 0; pc < sizeof pieces / sizeof pieces[0]; pc++) {
-                const uint32_t step = pieces[pc] ? pieces[pc] : t1 - t0;
+            for (pc = 0; pc < 5 * 3; pc++) {
+                const uint32_t step = pieces[pc % 5] ? pieces[pc % 5] : t1 - t0;
+                isa = best_isa - (int)(pc / 5);
+                if (isa < 0 || (isa != best_isa && path != ML_BASIS_PATH_DOUBLE)) continue;
                 p.path = path;
-                if (path == ML_BASIS_PATH_DOUBLE) { if (p.exact_shift) double_shifted++; else double_compared++; }
+                p.isa = isa;
+                if (path == ML_BASIS_PATH_DOUBLE) {
+                    if (p.exact_shift) double_shifted++; else double_compared++;
+                    isa_seen[isa] = 1;
+                }
                 memset(got, 0x55, nout * sizeof(int32_t));
                 for (t = t0, cgot = 0; t < t1; t += step) {
                     const uint32_t te = t1 - t < step ? t1 : t + step;
                     cgot += ml_basis_reconstruct(&p, t, te, got + (size_t)(t - t0) * V * 3);
                 }
                 CHECK_MSG(cgot == cref && memcmp(ref, got, (nout - 1) * sizeof(int32_t)) == 0,
-                          "%s: path %d in pieces of %u differs from the reference (clamped %llu / %llu)", name, path,
-                          step, (unsigned long long)cgot, (unsigned long long)cref);
+                          "%s: path %d isa %d in pieces of %u differs from the reference (clamped %llu / %llu)", name,
+                          path, isa, step, (unsigned long long)cgot, (unsigned long long)cref);
                 CHECK_MSG(got[nout - 1] == 0x55555555, "%s: path %d wrote past frame %u", name, path, t1 - 1);
             }
     ml_basis_plan_free(&p, &a);
@@ -433,6 +443,9 @@ static void test_reconstruction(void)
      * (ordinary bounds) and the comparisons (bounds near 2^53) */
     CHECK_MSG(double_shifted > 0 && double_compared > 0, "double path epilogues: shifted %u, compared %u",
               double_shifted, double_compared);
+    CHECK(isa_seen[0]);   /* the build's own kernel, whatever the processor */
+    printf("test_basis: double-path kernels run: build's own%s%s\n", isa_seen[1] ? ", AVX2 + FMA" : "",
+           isa_seen[2] ? ", AVX-512" : "");
 }
 
 /* A trajectory that is exactly c * B'_j / 2^E comes back exactly, and the

@@ -144,25 +144,31 @@ uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, 
  * mean, so the work is k multiply-adds per value and the arithmetic, not the
  * memory, bounds it once the operands stay in cache. The plan therefore lays the
  * operands out once per segment in the arithmetic's type:
- *   coefficients vertex-blocked, cl[(blk * k + j) * VB + u] = c_j(blk * VB + u),
+ *   coefficients vertex-blocked, cl[(blk * k + j) * vb + u] = c_j(blk * vb + u),
  *     the last block padded with zero coefficients (no scalar tail: the padded
  *     vertices are computed and not stored);
- *   the basis frame by frame, each value twice,
- *     bl[((t * k + j) * 3 + a) * 2 + {0, 1}] = B'_j[a * S + t];
- * and the kernel keeps a block of VB vertices x 3 axes x 2 frames of sums in
- * registers while it runs over j: per j it loads VB coefficients and 6 basis
- * values for 6 VB multiply-adds. The inner loop over u has a constant trip
- * count and is unrolled, so gcc and clang -O2 turn it into SSE2 vectors of 2
- * (wider with -march). The basis value for vertex u is read as pair[u & 1]:
- * the vector (c_u, c_u+1) then meets the pair as a plain load instead of a
- * broadcast, which on SSE2 is a shuffle and a register more per value; with 12
- * sums, 2 coefficient vectors and 1 temporary the kernel fits the 16 xmm
- * registers without spilling. */
+ *   the basis frame by frame, each value rep times (1 or 2),
+ *     bl[((t * k + j) * 3 + a) * rep + {0 .. rep-1}] = B'_j[a * S + t];
+ * and the kernel keeps a block of vb vertices x 3 axes x 2 frames of sums in
+ * registers while it runs over j: per j it loads vb coefficients and 6 basis
+ * values for 6 vb multiply-adds. vb is 4 for SSE2 (two vectors of 2 doubles;
+ * 12 sums, 2 coefficient vectors and a temporary fill the 16 xmm registers),
+ * 8 for AVX, 16 for AVX-512. On SSE2 a basis value is stored twice and read
+ * as a pair: the vector (c_u, c_u+1) then meets it as a plain load instead of a
+ * broadcast, which there is a shuffle and a register more per value; with AVX
+ * a broadcast from memory is a plain load, and values are stored once. */
 
 /* ML_BASIS_PLAIN (a build flag) keeps to the plain-C kernels, as a compiler
  * without gcc's vector extensions would: for testing that path. */
 #if defined(__GNUC__) && !defined(ML_BASIS_PLAIN)
 #define ML_BASIS_VECTORS 1
+#endif
+/* On x86 the double path also has kernels built for AVX2 + FMA and AVX-512
+ * (gcc's and clang's target attribute), taken when the processor runs them
+ * (__builtin_cpu_supports): a default build (SSE2) then gets the wide kernels
+ * too. Their sums are the same exact integers, so the output is the same. */
+#if defined(ML_BASIS_VECTORS) && (defined(__x86_64__) || defined(__i386__)) && !defined(ML_BASIS_NO_DISPATCH)
+#define ML_BASIS_DISPATCH 1
 #endif
 
 #if defined(ML_BASIS_VECTORS) && defined(__AVX512F__)
@@ -178,26 +184,40 @@ uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, 
 #define QB 4        /* vertices per call of the plain-C kernel */
 #define CACHE_T 64  /* frames per pass over the blocks: their basis stays in L2 */
 
-static size_t plan_blocks(uint32_t V) { return ((size_t)V + VB - 1) / VB; }
+#define VB_MAX 16
 
-/* Lays coefficients and basis out in the type of p->path (8-byte slots). */
+/* The block and the basis repetition of the layout for path and isa: the double
+ * path's dispatched kernels (isa 1: AVX2 + FMA, 2: AVX-512) take blocks of 8 and
+ * 16 vertices and single basis values; everything else the build's VB and DREP
+ * (the integer paths' plain kernels pairs). */
+static uint32_t layout_vb(int path, int isa)
+{
+    return path != ML_BASIS_PATH_DOUBLE || isa == 0 ? VB : isa == 1 ? 8 : 16;
+}
+static uint32_t layout_rep(int path, int isa)
+{
+    return path != ML_BASIS_PATH_DOUBLE ? 2 : isa == 0 ? DREP : 1;
+}
+static size_t plan_blocks(uint32_t V, uint32_t vb) { return ((size_t)V + vb - 1) / vb; }
+
+/* Lays coefficients and basis out for p->path and p->isa (8-byte slots). */
 static void plan_layout(ml_basis_plan *p)
 {
     const ml_basis *b = p->basis;
     const uint32_t k = b->count, S = b->frames, V = p->V;
-    const size_t nb = plan_blocks(V);
+    const uint32_t vb = layout_vb(p->path, p->isa), r = layout_rep(p->path, p->isa);
+    const size_t nb = plan_blocks(V, vb);
     size_t blk;
     uint32_t j, u, t, a;
     void *cl = p->scratch;
-    void *bl = (uint64_t *)p->scratch + nb * k * VB;
-    const uint32_t r = p->path == ML_BASIS_PATH_DOUBLE ? DREP : 2;
+    void *bl = (uint64_t *)p->scratch + nb * k * vb;
     size_t o;
     for (blk = 0; blk < nb; blk++)
         for (j = 0; j < k; j++) {
-            const int32_t *c = p->coef + (size_t)j * p->stride + blk * VB;
-            const size_t o = (blk * k + j) * VB;
-            for (u = 0; u < VB; u++) {
-                const int32_t x = blk * VB + u < V ? c[u] : 0;
+            const int32_t *c = p->coef + (size_t)j * p->stride + blk * vb;
+            const size_t o = (blk * k + j) * vb;
+            for (u = 0; u < vb; u++) {
+                const int32_t x = blk * vb + u < V ? c[u] : 0;
                 if (p->path == ML_BASIS_PATH_32) ((uint32_t *)cl)[o + u] = (uint32_t)x;
                 else if (p->path == ML_BASIS_PATH_DOUBLE) ((double *)cl)[o + u] = (double)x;
                 else ((uint64_t *)cl)[o + u] = (uint64_t)(int64_t)x;
@@ -213,6 +233,17 @@ static void plan_layout(ml_basis_plan *p)
                 else ((uint64_t *)bl)[o] = ((uint64_t *)bl)[o + r - 1] = (uint64_t)(int64_t)x;
             }
     p->layout_path = p->path;
+    p->layout_isa = p->isa;
+}
+
+/* The fastest dispatched double kernel this processor runs (0: the build's own). */
+static int cpu_isa(void)
+{
+#if defined(ML_BASIS_DISPATCH)
+    if (__builtin_cpu_supports("avx512f")) return 2;
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return 1;
+#endif
+    return 0;
 }
 
 int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
@@ -225,7 +256,7 @@ int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *
     memset(p, 0, sizeof *p);
     p->basis = b; p->coef = coef; p->stride = stride; p->V = V;
     /* 8-byte slots whatever the path, so a caller may switch to a slower path */
-    p->scratch = ml_alloc_array(a, plan_blocks(V) * k * VB + (size_t)b->frames * k * 6 + 1, 8);
+    p->scratch = ml_alloc_array(a, plan_blocks(V, VB_MAX) * VB_MAX * k + (size_t)b->frames * k * 6 + 1, 8);
     if (!p->scratch) return ML_ERR_OUT_OF_MEMORY;
     for (j = 0; j < k; j++) {
         const int32_t *c = coef + (size_t)j * stride;
@@ -245,6 +276,7 @@ int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *
     }
     p->path = bound < ((uint64_t)1 << 31) ? ML_BASIS_PATH_32
             : bound < ((uint64_t)1 << 53) ? ML_BASIS_PATH_DOUBLE : ML_BASIS_PATH_64;
+    p->isa = cpu_isa();
     plan_layout(p);
     return ML_OK;
 }
@@ -287,49 +319,60 @@ DEFINE_KERNEL(kernel_32, uint32_t)
 DEFINE_KERNEL(kernel_double_plain, double)
 #endif
 
+/* gcc in ISO C mode never fuses a * b + c; clang does within an expression. Every
+ * product and sum of the double path is an integer below 2^53, exact, so the fused
+ * and the separate forms give the same bits, and the fused one halves the work
+ * where the target has FMA. */
+#if defined(__GNUC__) && !defined(__clang__)
+#define ML_FUSE __attribute__((optimize("fp-contract=fast")))
+#else
+#define ML_FUSE
+#endif
+
 #if defined(ML_BASIS_VECTORS)
 /* The double kernel in gcc's and clang's generic vectors (no instruction set named:
- * they become SSE2 pairs by default, AVX with -march): the same sums as the plain
- * kernel over all VB vertices (zmm vectors under AVX-512), but with the twelve sums as named vector variables,
- * which both compilers keep in registers (the plain loops vectorise well only under
- * gcc -O2 without AVX; clang spills them, gcc -march=native shuffles). */
-#define VW (VB / 2)
-typedef double ml_vd __attribute__((vector_size(VW * sizeof(double))));
-static inline ml_vd vload(const double *p) { ml_vd v; memcpy(&v, p, sizeof v); return v; }
-#if DREP == 1
-typedef double ml_bv;
-#define BV(p, a) ((p)[a])
-#else
-typedef ml_vd ml_bv;
-#define BV(p, a) vload((p) + 2 * (a))
-#endif
-/* gcc in ISO C mode never fuses a * b + c; clang does within an expression. Every
- * product and sum here is an integer below 2^53, exact, so the fused and the
- * separate forms give the same bits, and the fused one halves the work where
- * the target has FMA (with -march). */
-#if defined(__GNUC__) && !defined(__clang__)
-__attribute__((optimize("fp-contract=fast")))
-#endif
-static void kernel_double(const double *c, const double *b0, const double *b1, uint32_t k, double s[2][3][VB])
-{
-    const ml_vd z = { 0 };
-    ml_vd p0 = z, p1 = z, p2 = z, p3 = z, p4 = z, p5 = z, q0 = z, q1 = z, q2 = z, q3 = z, q4 = z, q5 = z;
-    uint32_t j;
-    for (j = 0; j < k; j++, c += VB, b0 += 3 * DREP, b1 += 3 * DREP) {
-        const ml_vd c0 = vload(c), c1 = vload(c + VW);
-        const ml_bv x0 = BV(b0, 0), x1 = BV(b0, 1), x2 = BV(b0, 2), y0 = BV(b1, 0), y1 = BV(b1, 1), y2 = BV(b1, 2);
-        p0 += c0 * x0; p1 += c0 * x1; p2 += c0 * x2; p3 += c0 * y0; p4 += c0 * y1; p5 += c0 * y2;
-        q0 += c1 * x0; q1 += c1 * x1; q2 += c1 * x2; q3 += c1 * y0; q4 += c1 * y1; q5 += c1 * y2;
+ * SSE2 pairs by default, AVX with -march or a target attribute): the same sums as
+ * the plain kernel over all VBN vertices, two vectors of VWN, but with the twelve
+ * sums as named vector variables, which both compilers keep in registers (the
+ * plain loops vectorise well only under gcc -O2 without AVX; clang spills them,
+ * gcc -march=native shuffles). BT and LD: the basis value as a vector (LD
+ * loads a pair, R = 2) or as a scalar the product broadcasts (R = 1). */
+#define DEFINE_DOUBLE_KERNEL(NAME, VBN, VWN, BT, LD, R, ATTR)                                      \
+    typedef double NAME##_vd __attribute__((vector_size(VWN * sizeof(double))));                  \
+    ATTR static void NAME##_kernel(const double *c, const double *b0, const double *b1, uint32_t k, \
+                                   double s[2][3][VBN])                                          \
+    {                                                                                          \
+        const NAME##_vd z = { 0 };                                                             \
+        NAME##_vd p0 = z, p1 = z, p2 = z, p3 = z, p4 = z, p5 = z;                              \
+        NAME##_vd q0 = z, q1 = z, q2 = z, q3 = z, q4 = z, q5 = z;                              \
+        uint32_t j;                                                                            \
+        for (j = 0; j < k; j++, c += VBN, b0 += 3 * R, b1 += 3 * R) {                          \
+            NAME##_vd c0, c1;                                                                  \
+            const BT x0 = LD(b0), x1 = LD(b0 + R), x2 = LD(b0 + 2 * R);                        \
+            const BT y0 = LD(b1), y1 = LD(b1 + R), y2 = LD(b1 + 2 * R);                        \
+            memcpy(&c0, c, sizeof c0);                                                         \
+            memcpy(&c1, c + VWN, sizeof c1);                                                   \
+            p0 += c0 * x0; p1 += c0 * x1; p2 += c0 * x2; p3 += c0 * y0; p4 += c0 * y1; p5 += c0 * y2; \
+            q0 += c1 * x0; q1 += c1 * x1; q2 += c1 * x2; q3 += c1 * y0; q4 += c1 * y1; q5 += c1 * y2; \
+        }                                                                                      \
+        memcpy(s[0][0], &p0, sizeof p0); memcpy(s[0][0] + VWN, &q0, sizeof q0);                \
+        memcpy(s[0][1], &p1, sizeof p1); memcpy(s[0][1] + VWN, &q1, sizeof q1);                \
+        memcpy(s[0][2], &p2, sizeof p2); memcpy(s[0][2] + VWN, &q2, sizeof q2);                \
+        memcpy(s[1][0], &p3, sizeof p3); memcpy(s[1][0] + VWN, &q3, sizeof q3);                \
+        memcpy(s[1][1], &p4, sizeof p4); memcpy(s[1][1] + VWN, &q4, sizeof q4);                \
+        memcpy(s[1][2], &p5, sizeof p5); memcpy(s[1][2] + VWN, &q5, sizeof q5);                \
     }
-    memcpy(s[0][0], &p0, sizeof p0); memcpy(s[0][0] + VW, &q0, sizeof q0);
-    memcpy(s[0][1], &p1, sizeof p1); memcpy(s[0][1] + VW, &q1, sizeof q1);
-    memcpy(s[0][2], &p2, sizeof p2); memcpy(s[0][2] + VW, &q2, sizeof q2);
-    memcpy(s[1][0], &p3, sizeof p3); memcpy(s[1][0] + VW, &q3, sizeof q3);
-    memcpy(s[1][1], &p4, sizeof p4); memcpy(s[1][1] + VW, &q4, sizeof q4);
-    memcpy(s[1][2], &p5, sizeof p5); memcpy(s[1][2] + VW, &q5, sizeof q5);
-}
+
+#define LD_SCALAR(p) (*(p))
+#if DREP == 1
+DEFINE_DOUBLE_KERNEL(base, VB, VB / 2, double, LD_SCALAR, 1, ML_FUSE)
 #else
-static void kernel_double(const double *c, const double *b0, const double *b1, uint32_t k, double s[2][3][VB])
+typedef double ml_v2d __attribute__((vector_size(2 * sizeof(double))));
+static inline ml_v2d ld_pair(const double *p) { ml_v2d v; memcpy(&v, p, sizeof v); return v; }
+DEFINE_DOUBLE_KERNEL(base, VB, 2, ml_v2d, ld_pair, 2, ML_FUSE)
+#endif
+#else
+static void base_kernel(const double *c, const double *b0, const double *b1, uint32_t k, double s[2][3][VB])
 {
     uint32_t h;
     for (h = 0; h < VB; h += QB) kernel_double_plain(c + h, b0, b1, k, s, h);
@@ -351,89 +394,120 @@ static inline int32_t to_grid_small(int32_t mean, int64_t r, uint64_t *clamped)
     return (int32_t)x;
 }
 
-/* The double sums of one frame's block to the grid: acc is an integer below
- * 2^53 - 2^(E-1) in magnitude (the plan's bound), so acc + bias and the scaling
- * by 2^-E are exact, and floor(y) is floor(A / 2^E). y is limited to +-2^26
- * first, which changes no clamped result (|mean| < 2^24) and keeps the
- * conversion to int32 in range. Branch-free over the whole block so that it
- * vectorises; the padded vertices (zero coefficients: acc = 0, x = mean) are
- * computed, never clamped, and not stored. */
-static void finish_double(double s[3][VB], const int32_t m[3], double bias, double scale, uint32_t nu,
-                          int32_t *o, uint64_t *clamped)
+/* The double sums of one frame's block to the grid, value by value (the plans
+ * with a bound too large for the shifted form below: hostile streams): acc is an
+ * integer below 2^53 - 2^(E-1) in magnitude (the plan's bound), so acc + bias and
+ * the scaling by 2^-E are exact, and floor(y) is floor(A / 2^E). y is limited to
+ * +-2^26 first, which changes no clamped result (|mean| < 2^24) and keeps the
+ * conversion to int32 in range. s[a * vb + u]. */
+static void finish_double(const double *s, uint32_t vb, const int32_t m[3], double bias, double scale,
+                          uint32_t nu, int32_t *o, uint64_t *clamped)
 {
-    /* two passes: the floor in double (every value an integer below 2^27, exact),
-     * then the clamp and its count in int32; a count summed in double would be a
-     * floating-point reduction, which the vectorisers must leave in order */
     const double lim = 67108864.0;
-    int32_t x[3][VB];
-    uint32_t a, u, n = 0;
-    for (a = 0; a < 3; a++) {
-        const double md = m[a];
-        for (u = 0; u < VB; u++) {
-            double y = (s[a][u] + bias) * scale, r;
+    uint32_t a, u;
+    for (u = 0; u < nu; u++)
+        for (a = 0; a < 3; a++) {
+            double y = (s[a * vb + u] + bias) * scale;
+            int32_t r;
             y = y < lim ? y : lim;
             y = y > -lim ? y : -lim;
-            r = (double)(int32_t)y;         /* toward zero ... */
-            r = r > y ? r - 1.0 : r;        /* ... then down: floor */
-            x[a][u] = (int32_t)(md + r);    /* |.| < 2^27 */
+            r = (int32_t)y;                 /* toward zero ... */
+            if ((double)r > y) r--;         /* ... then down: floor */
+            o[3 * u + a] = to_grid_small(m[a], r, clamped);
         }
-    }
-    for (a = 0; a < 3; a++)
-        for (u = 0; u < VB; u++) {
-            const int32_t v = x[a][u];
-            n += (uint32_t)(v > ML_BASIS_GRID_MAX) + (uint32_t)(v < -ML_BASIS_GRID_MAX);
-            x[a][u] = v > ML_BASIS_GRID_MAX ? ML_BASIS_GRID_MAX : v < -ML_BASIS_GRID_MAX ? -ML_BASIS_GRID_MAX : v;
-        }
-    for (u = 0; u < nu; u++) {
-        o[3 * u] = x[0][u];
-        o[3 * u + 1] = x[1][u];
-        o[3 * u + 2] = x[2][u];
-    }
-    *clamped += n;
 }
 
-/* finish_double when the plan's bound allows (p->exact_shift): bound < 2^(30+E)
- * and bound + 2^(30+E) < 2^53. Then A + 2^(30+E) (A = acc + bias) is a positive
- * integer below 2^53 and below 2^(31+E), exact in double, its scaling by 2^-E is
- * exact and below 2^31, so truncating it to int32 is floor(A / 2^E) + 2^30: no
- * comparison in double at all (gcc leaves those as branches, -ftrapping-math),
- * and the clamp works on |mean + r| < 2^31 in int32. */
-static void finish_double_shifted(double s[3][VB], const int32_t m[3], double off, double scale, uint32_t nu,
-                                  int32_t *o, uint64_t *clamped)
-{
-    int32_t x[3][VB];
-    uint32_t a, u, n = 0;
-    for (a = 0; a < 3; a++) {
-        const int32_t mo = m[a] - (1 << 30);
-        for (u = 0; u < VB; u++) x[a][u] = mo + (int32_t)((s[a][u] + off) * scale);
+/* The double path over frames [t0, t1) with the kernel NAME##_kernel on blocks of
+ * VBN vertices; the epilogue, when the plan's bound allows (p->exact_shift:
+ * bound < 2^(30+E) and bound + 2^(30+E) < 2^53): A + 2^(30+E) (A = acc + bias) is
+ * then a positive integer below 2^53 and below 2^(31+E), exact in double, its
+ * scaling by 2^-E is exact and below 2^31, so truncating it to int32 is
+ * floor(A / 2^E) + 2^30: no comparison in double at all (gcc leaves those as
+ * branches, -ftrapping-math), and the clamp and its count work on
+ * |mean + r| < 2^31 in int32, vectorised over the block. The padded vertices
+ * (zero coefficients: x = mean) are computed, never clamped, and not stored. */
+#define DEFINE_DOUBLE_LOOP(NAME, VBN, ATTR)                                                        \
+    ATTR static uint64_t NAME##_recon(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out) \
+    {                                                                                          \
+        const ml_basis *b = p->basis;                                                          \
+        const uint32_t S = b->frames, k = b->count, V = p->V, E = b->shift;                    \
+        const uint32_t r = layout_rep(ML_BASIS_PATH_DOUBLE, p->isa);                           \
+        const size_t nb = plan_blocks(V, VBN);                                                 \
+        const uint64_t bias64 = ((uint64_t)1 << E) >> 1;                                       \
+        const double biasd = (double)bias64, scale = 1.0 / (double)((uint64_t)1 << E);         \
+        const double off = (double)(bias64 + ((uint64_t)1 << (30 + E)));   /* < 2^62: exact */ \
+        const double *cl = p->scratch, *bl = cl + nb * k * VBN;                                \
+        uint64_t clamped = 0;                                                                  \
+        uint32_t tc, t, f, a, u;                                                               \
+        size_t blk;                                                                            \
+        for (tc = t0; tc < t1; tc += CACHE_T) {                                                \
+            const uint32_t tce = t1 - tc < CACHE_T ? t1 : tc + CACHE_T;                        \
+            for (blk = 0; blk < nb; blk++) {                                                   \
+                const uint32_t v0 = (uint32_t)(blk * VBN), nu = V - v0 < VBN ? V - v0 : VBN;    \
+                for (t = tc; t < tce; t += 2) {                                                \
+                    const uint32_t nf = t + 1 < tce ? 2 : 1, t2 = t + nf - 1;                  \
+                    double s[2][3][VBN];                                                       \
+                    NAME##_kernel(cl + blk * k * VBN, bl + (size_t)t * k * 3 * r, bl + (size_t)t2 * k * 3 * r, k, s); \
+                    for (f = 0; f < nf; f++) {                                                 \
+                        int32_t m[3], x[3][VBN], *o = out + ((size_t)(t + f - t0) * V + v0) * 3; \
+                        uint32_t n = 0;                                                        \
+                        for (a = 0; a < 3; a++) m[a] = b->mean[a * S + t + f];                 \
+                        if (!p->exact_shift) {                                                 \
+                            finish_double(&s[f][0][0], VBN, m, biasd, scale, nu, o, &clamped); \
+                            continue;                                                          \
+                        }                                                                      \
+                        for (a = 0; a < 3; a++) {                                              \
+                            const int32_t mo = m[a] - (1 << 30);                               \
+                            for (u = 0; u < VBN; u++) x[a][u] = mo + (int32_t)((s[f][a][u] + off) * scale); \
+                        }                                                                      \
+                        for (a = 0; a < 3; a++)                                                \
+                            for (u = 0; u < VBN; u++) {                                        \
+                                const int32_t v = x[a][u];                                     \
+                                n += (uint32_t)(v > ML_BASIS_GRID_MAX) + (uint32_t)(v < -ML_BASIS_GRID_MAX); \
+                                x[a][u] = v > ML_BASIS_GRID_MAX ? ML_BASIS_GRID_MAX                \
+                                        : v < -ML_BASIS_GRID_MAX ? -ML_BASIS_GRID_MAX : v;        \
+                            }                                                                  \
+                        for (u = 0; u < nu; u++) {                                             \
+                            o[3 * u] = x[0][u];                                                \
+                            o[3 * u + 1] = x[1][u];                                            \
+                            o[3 * u + 2] = x[2][u];                                            \
+                        }                                                                      \
+                        clamped += n;                                                          \
+                    }                                                                          \
+                }                                                                              \
+            }                                                                                  \
+        }                                                                                      \
+        return clamped;                                                                        \
     }
-    for (a = 0; a < 3; a++)
-        for (u = 0; u < VB; u++) {
-            const int32_t v = x[a][u];
-            n += (uint32_t)(v > ML_BASIS_GRID_MAX) + (uint32_t)(v < -ML_BASIS_GRID_MAX);
-            x[a][u] = v > ML_BASIS_GRID_MAX ? ML_BASIS_GRID_MAX : v < -ML_BASIS_GRID_MAX ? -ML_BASIS_GRID_MAX : v;
-        }
-    for (u = 0; u < nu; u++) {
-        o[3 * u] = x[0][u];
-        o[3 * u + 1] = x[1][u];
-        o[3 * u + 2] = x[2][u];
-    }
-    *clamped += n;
-}
+
+DEFINE_DOUBLE_LOOP(base, VB, )
+#if defined(ML_BASIS_DISPATCH)
+#define ML_AVX2 __attribute__((target("avx2,fma"))) ML_FUSE
+#define ML_AVX512 __attribute__((target("avx512f"))) ML_FUSE
+DEFINE_DOUBLE_KERNEL(avx2, 8, 4, double, LD_SCALAR, 1, ML_AVX2)
+DEFINE_DOUBLE_LOOP(avx2, 8, ML_AVX2)
+DEFINE_DOUBLE_KERNEL(avx512, 16, 8, double, LD_SCALAR, 1, ML_AVX512)
+DEFINE_DOUBLE_LOOP(avx512, 16, ML_AVX512)
+#endif
 
 uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
 {
     const ml_basis *b = p->basis;
     const uint32_t S = b->frames, k = b->count, V = p->V, E = b->shift;
-    const size_t nb = plan_blocks(V);
+    const size_t nb = plan_blocks(V, VB);
     const uint64_t bias64 = ((uint64_t)1 << E) >> 1;
-    const double biasd = (double)bias64, scale = 1.0 / (double)((uint64_t)1 << E);
-    const double off = (double)(bias64 + ((uint64_t)1 << (30 + E)));   /* < 2^62: exact */
     uint64_t clamped = 0;
     uint32_t tc, t, f, a, u;
     size_t blk;
     if (t0 >= t1) return 0;
-    if (p->layout_path != p->path) plan_layout(p);
+    if (p->layout_path != p->path || p->layout_isa != p->isa) plan_layout(p);
+    if (p->path == ML_BASIS_PATH_DOUBLE) {
+#if defined(ML_BASIS_DISPATCH)
+        if (p->isa == 2) return avx512_recon(p, t0, t1, out);
+        if (p->isa == 1) return avx2_recon(p, t0, t1, out);
+#endif
+        return base_recon(p, t0, t1, out);
+    }
     for (tc = t0; tc < t1; tc += CACHE_T) {
         const uint32_t tce = t1 - tc < CACHE_T ? t1 : tc + CACHE_T;
         for (blk = 0; blk < nb; blk++) {
@@ -441,23 +515,10 @@ uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_
             for (t = tc; t < tce; t += 2) {
                 const uint32_t nf = t + 1 < tce ? 2 : 1, t2 = t + nf - 1;
                 const size_t cb = blk * k * VB;
-                const size_t r = p->path == ML_BASIS_PATH_DOUBLE ? DREP : 2;
-                const size_t b0 = (size_t)t * k * 3 * r, b1 = (size_t)t2 * k * 3 * r;
+                const size_t b0 = (size_t)t * k * 6, b1 = (size_t)t2 * k * 6;   /* pairs */
                 uint32_t h;
                 const size_t boff = nb * k * VB;
-                if (p->path == ML_BASIS_PATH_DOUBLE) {
-                    const double *cl = p->scratch, *bl = cl + boff;
-                    double s[2][3][VB];
-                    kernel_double(cl + cb, bl + b0, bl + b1, k, s);
-                    for (f = 0; f < nf; f++) {
-                        int32_t m[3];
-                        for (a = 0; a < 3; a++) m[a] = b->mean[a * S + t + f];
-                        if (p->exact_shift)
-                            finish_double_shifted(s[f], m, off, scale, nu, out + ((size_t)(t + f - t0) * V + v0) * 3, &clamped);
-                        else
-                            finish_double(s[f], m, biasd, scale, nu, out + ((size_t)(t + f - t0) * V + v0) * 3, &clamped);
-                    }
-                } else if (p->path == ML_BASIS_PATH_32) {
+                if (p->path == ML_BASIS_PATH_32) {
                     const uint32_t *cl = p->scratch, *bl = (const uint32_t *)((const uint64_t *)p->scratch + boff);
                     uint32_t s[2][3][VB];
                     for (h = 0; h < VB; h += QB) kernel_32(cl + cb + h, bl + b0, bl + b1, k, s, h);

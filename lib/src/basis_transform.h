@@ -114,12 +114,16 @@ typedef struct ml_basis_plan {
     size_t stride;
     uint32_t V;
     int path;             /* the fastest exact path; a caller may set a slower one */
-    int layout_path;      /* the path scratch is laid out for */
+    int isa;              /* the double path's kernel: 0 the build's own, 1 AVX2 + FMA,
+                           * 2 AVX-512 (x86, chosen by the processor); a caller may
+                           * lower it, as path */
+    int layout_path;      /* the path and isa scratch is laid out for */
+    int layout_isa;
     uint64_t bound;       /* saturated at 2^63 */
     int exact_shift;      /* the double path may shift by a lifted truncation:
                            * bound < 2^(30+E), bound + 2^(30+E) < 2^53 */
     void *scratch;        /* blocked coefficients, then the basis: 8-byte slots,
-                           * 8 (ceil(V / 4) * 4 k + 6 S k) bytes */
+                           * 8 (ceil(V / 16) * 16 k + 6 S k) bytes */
 } ml_basis_plan;
 
 /* One pass over the k x V coefficients, one over the basis. Returns ML_OK or
