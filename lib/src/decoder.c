@@ -238,6 +238,14 @@ static ml_status produce(ml_decoder *d)
     return ML_OK;
 }
 
+/* The next frame of a basis segment (one pending) from its batch, reconstructed
+ * first if the batch does not hold it (a segment decoded since the last produce). */
+static const int32_t *basis_frame(ml_decoder *d)
+{
+    produce(d);
+    return d->bframe + (size_t)(d->seg_pulled - d->bframe_t) * 3 * d->info.vertex_count;
+}
+
 /* The first frame not delivered from the current segment. */
 static uint32_t frames_delivered(const ml_decoder *d) { return d->seg_first_frame + d->seg_pulled; }
 
@@ -798,8 +806,7 @@ static ml_status next_frame(ml_decoder *d, const int32_t **frame, uint32_t *inde
     }
     if (d->finished && frames_pending(d) == 0) conclude(d);
     if (frames_pending(d) > 0) {
-        *frame = d->basis_mode ? d->bframe + (size_t)(d->seg_pulled - d->bframe_t) * 3 * d->info.vertex_count
-                               : ml_frame_ring_at(&d->transform.out, d->seg_pulled);
+        *frame = d->basis_mode ? basis_frame(d) : ml_frame_ring_at(&d->transform.out, d->seg_pulled);
         if (index) *index = d->seg_first_frame + d->seg_pulled;
         return ML_OK;
     }
