@@ -444,6 +444,26 @@ static void test_reconstruction(void)
     CHECK_MSG(double_shifted > 0 && double_compared > 0, "double path epilogues: shifted %u, compared %u",
               double_shifted, double_compared);
     CHECK(isa_seen[0]);   /* the build's own kernel, whatever the processor */
+    {   /* an isa the build has no kernel for is the build's own, with its layout */
+        ml_basis b;
+        int32_t coef[2 * 9];
+        CHECK(make_basis(&b, 5, 2, 0, &s) == ML_OK);
+        for (i = 0; i < 2 * 9; i++) coef[i] = (int32_t)(test_rng_next(&s) % 200001) - 100000;
+        {
+            ml_basis_plan p;
+            int32_t ref[5 * 9 * 3], got[5 * 9 * 3];
+            int isa;
+            CHECK(ml_basis_plan_init(&p, &a, &b, coef, 9, 9) == ML_OK);
+            p.path = ML_BASIS_PATH_DOUBLE;
+            for (isa = -1; isa <= 3; isa += 4) {
+                p.isa = isa;
+                CHECK(ml_basis_reconstruct(&p, 0, 5, got) == ml_basis_reconstruct_reference(&b, coef, 9, 9, 0, 5, ref));
+                CHECK_MSG(memcmp(ref, got, sizeof ref) == 0, "isa %d differs from the reference", isa);
+            }
+            ml_basis_plan_free(&p, &a);
+        }
+        ml_basis_free(&b, &a);
+    }
     printf("test_basis: double-path kernels run: build's own%s%s\n", isa_seen[1] ? ", AVX2 + FMA" : "",
            isa_seen[2] ? ", AVX-512" : "");
 }

@@ -186,16 +186,30 @@ uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, 
 
 #define VB_MAX 16
 
+/* The kernel ml_basis_reconstruct runs for isa: without dispatch, always the
+ * build's own, whatever a caller set. */
+static int run_isa(int isa)
+{
+#if defined(ML_BASIS_DISPATCH)
+    return isa == 1 || isa == 2 ? isa : 0;
+#else
+    (void)isa;
+    return 0;
+#endif
+}
+
 /* The block and the basis repetition of the layout for path and isa: the double
  * path's dispatched kernels (isa 1: AVX2 + FMA, 2: AVX-512) take blocks of 8 and
  * 16 vertices and single basis values; everything else the build's VB and DREP
  * (the integer paths' plain kernels pairs). */
 static uint32_t layout_vb(int path, int isa)
 {
+    isa = run_isa(isa);
     return path != ML_BASIS_PATH_DOUBLE || isa == 0 ? VB : isa == 1 ? 8 : 16;
 }
 static uint32_t layout_rep(int path, int isa)
 {
+    isa = run_isa(isa);
     return path != ML_BASIS_PATH_DOUBLE ? 2 : isa == 0 ? DREP : 1;
 }
 static size_t plan_blocks(uint32_t V, uint32_t vb) { return ((size_t)V + vb - 1) / vb; }
@@ -503,8 +517,8 @@ uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_
     if (p->layout_path != p->path || p->layout_isa != p->isa) plan_layout(p);
     if (p->path == ML_BASIS_PATH_DOUBLE) {
 #if defined(ML_BASIS_DISPATCH)
-        if (p->isa == 2) return avx512_recon(p, t0, t1, out);
-        if (p->isa == 1) return avx2_recon(p, t0, t1, out);
+        if (run_isa(p->isa) == 2) return avx512_recon(p, t0, t1, out);
+        if (run_isa(p->isa) == 1) return avx2_recon(p, t0, t1, out);
 #endif
         return base_recon(p, t0, t1, out);
     }
