@@ -138,7 +138,127 @@ uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, 
     return reconstruct_range(b, coef, stride, V, 0, V, t0, t1, out);
 }
 
-/* ---- the fast path ---- */
+/* ---- the fast path ----
+ *
+ * The segment is the matrix product X (V x 3S) = C (V x k) B' (k x 3S) plus the
+ * mean, so the work is k multiply-adds per value and the arithmetic, not the
+ * memory, bounds it once the operands stay in cache. The plan therefore lays the
+ * operands out once per segment in the arithmetic's type:
+ *   coefficients vertex-blocked, cl[(blk * k + j) * vb + u] = c_j(blk * vb + u),
+ *     the last block padded with zero coefficients (no scalar tail: the padded
+ *     vertices are computed and not stored);
+ *   the basis frame by frame, each value rep times (1 or 2),
+ *     bl[((t * k + j) * 3 + a) * rep + {0 .. rep-1}] = B'_j[a * S + t];
+ * and the kernel keeps a block of vb vertices x 3 axes x 2 frames of sums in
+ * registers while it runs over j: per j it loads vb coefficients and 6 basis
+ * values for 6 vb multiply-adds. vb is 4 for SSE2 (two vectors of 2 doubles;
+ * 12 sums, 2 coefficient vectors and a temporary fill the 16 xmm registers),
+ * 8 for AVX, 16 for AVX-512. On SSE2 a basis value is stored twice and read
+ * as a pair: the vector (c_u, c_u+1) then meets it as a plain load instead of a
+ * broadcast, which there is a shuffle and a register more per value; with AVX
+ * a broadcast from memory is a plain load, and values are stored once. */
+
+/* ML_BASIS_PLAIN (a build flag) keeps to the plain-C kernels, as a compiler
+ * without gcc's vector extensions would: for testing that path. */
+#if defined(__GNUC__) && !defined(ML_BASIS_PLAIN)
+#define ML_BASIS_VECTORS 1
+#endif
+/* On x86 the double path also has kernels built for AVX2 + FMA and AVX-512
+ * (gcc's and clang's target attribute), taken when the processor runs them
+ * (__builtin_cpu_supports): a default build (SSE2) then gets the wide kernels
+ * too. Their sums are the same exact integers, so the output is the same. */
+#if defined(ML_BASIS_VECTORS) && (defined(__x86_64__) || defined(__i386__)) && !defined(ML_BASIS_NO_DISPATCH)
+#define ML_BASIS_DISPATCH 1
+#endif
+
+#if defined(ML_BASIS_VECTORS) && defined(__AVX512F__)
+#define VB 16       /* vertices per block: 2 vectors of 8 doubles */
+#define DREP 1      /* basis values once: a broadcast from memory is a plain load */
+#elif defined(ML_BASIS_VECTORS) && defined(__AVX__)
+#define VB 8        /* vertices per block: 2 vectors of 4 doubles */
+#define DREP 1
+#else
+#define VB 4        /* vertices per block: 2 vectors of 2 doubles */
+#define DREP 2      /* basis values twice (the pair trick above) */
+#endif
+#define QB 4        /* vertices per call of the plain-C kernel */
+#define CACHE_T 64  /* frames per pass over the blocks: their basis stays in L2 */
+
+#define VB_MAX 16
+
+/* The kernel ml_basis_reconstruct runs for isa: without dispatch, always the
+ * build's own, whatever a caller set. */
+static int run_isa(int isa)
+{
+#if defined(ML_BASIS_DISPATCH)
+    return isa == 1 || isa == 2 ? isa : 0;
+#else
+    (void)isa;
+    return 0;
+#endif
+}
+
+/* The block and the basis repetition of the layout for path and isa: the double
+ * path's dispatched kernels (isa 1: AVX2 + FMA, 2: AVX-512) take blocks of 8 and
+ * 16 vertices and single basis values; everything else the build's VB and DREP
+ * (the integer paths' plain kernels pairs). */
+static uint32_t layout_vb(int path, int isa)
+{
+    isa = run_isa(isa);
+    return path != ML_BASIS_PATH_DOUBLE || isa == 0 ? VB : isa == 1 ? 8 : 16;
+}
+static uint32_t layout_rep(int path, int isa)
+{
+    isa = run_isa(isa);
+    return path != ML_BASIS_PATH_DOUBLE ? 2 : isa == 0 ? DREP : 1;
+}
+static size_t plan_blocks(uint32_t V, uint32_t vb) { return ((size_t)V + vb - 1) / vb; }
+
+/* Lays coefficients and basis out for p->path and p->isa (8-byte slots). */
+static void plan_layout(ml_basis_plan *p)
+{
+    const ml_basis *b = p->basis;
+    const uint32_t k = b->count, S = b->frames, V = p->V;
+    const uint32_t vb = layout_vb(p->path, p->isa), r = layout_rep(p->path, p->isa);
+    const size_t nb = plan_blocks(V, vb);
+    size_t blk;
+    uint32_t j, u, t, a;
+    void *cl = p->scratch;
+    void *bl = (uint64_t *)p->scratch + nb * k * vb;
+    size_t o;
+    for (blk = 0; blk < nb; blk++)
+        for (j = 0; j < k; j++) {
+            const int32_t *c = p->coef + (size_t)j * p->stride + blk * vb;
+            const size_t o = (blk * k + j) * vb;
+            for (u = 0; u < vb; u++) {
+                const int32_t x = blk * vb + u < V ? c[u] : 0;
+                if (p->path == ML_BASIS_PATH_32) ((uint32_t *)cl)[o + u] = (uint32_t)x;
+                else if (p->path == ML_BASIS_PATH_DOUBLE) ((double *)cl)[o + u] = (double)x;
+                else ((uint64_t *)cl)[o + u] = (uint64_t)(int64_t)x;
+            }
+        }
+    for (t = 0; t < S; t++)
+        for (j = 0; j < k; j++)
+            for (a = 0; a < 3; a++) {
+                const int32_t x = b->scaled[(size_t)j * b->n + a * S + t];
+                o = (((size_t)t * k + j) * 3 + a) * r;
+                if (p->path == ML_BASIS_PATH_32) ((uint32_t *)bl)[o] = ((uint32_t *)bl)[o + r - 1] = (uint32_t)x;
+                else if (p->path == ML_BASIS_PATH_DOUBLE) ((double *)bl)[o] = ((double *)bl)[o + r - 1] = (double)x;
+                else ((uint64_t *)bl)[o] = ((uint64_t *)bl)[o + r - 1] = (uint64_t)(int64_t)x;
+            }
+    p->layout_path = p->path;
+    p->layout_isa = p->isa;
+}
+
+/* The fastest dispatched double kernel this processor runs (0: the build's own). */
+static int cpu_isa(void)
+{
+#if defined(ML_BASIS_DISPATCH)
+    if (__builtin_cpu_supports("avx512f")) return 2;
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return 1;
+#endif
+    return 0;
+}
 
 int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
                        size_t stride, uint32_t V)
@@ -149,8 +269,8 @@ int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *
     uint32_t j, v;
     memset(p, 0, sizeof *p);
     p->basis = b; p->coef = coef; p->stride = stride; p->V = V;
-    /* block of coefficients, then the basis transposed: (t * k + j) * 3 + a */
-    p->scratch = ml_alloc_array(a, (size_t)k * ML_BASIS_BLOCK + (size_t)b->frames * k * 3, 8);
+    /* 8-byte slots whatever the path, so a caller may switch to a slower path */
+    p->scratch = ml_alloc_array(a, plan_blocks(V, VB_MAX) * VB_MAX * k + (size_t)b->frames * k * 6 + 1, 8);
     if (!p->scratch) return ML_ERR_OUT_OF_MEMORY;
     for (j = 0; j < k; j++) {
         const int32_t *c = coef + (size_t)j * stride;
@@ -164,8 +284,14 @@ int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *
         bound = bound + term > cap ? cap : bound + term;
     }
     p->bound = bound;
+    {   /* finish_double_shifted's condition; 30 + E <= 61 */
+        const uint64_t lift = (uint64_t)1 << (30 + b->shift);
+        p->exact_shift = bound < lift && bound + lift < ((uint64_t)1 << 53);
+    }
     p->path = bound < ((uint64_t)1 << 31) ? ML_BASIS_PATH_32
             : bound < ((uint64_t)1 << 53) ? ML_BASIS_PATH_DOUBLE : ML_BASIS_PATH_64;
+    p->isa = cpu_isa();
+    plan_layout(p);
     return ML_OK;
 }
 
@@ -175,48 +301,105 @@ void ml_basis_plan_free(ml_basis_plan *p, const ml_allocator *a)
     p->scratch = NULL;
 }
 
-#define BLK ML_BASIS_BLOCK
-
-static uint64_t recon_blocks_64(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
-{
-    const ml_basis *b = p->basis;
-    const uint32_t S = b->frames, k = b->count, n = b->n, V = p->V, E = b->shift;
-    uint64_t *cb = p->scratch, *bt = cb + (size_t)k * BLK, clamped = 0;
-    uint32_t v0, t, j, u, a;
-    for (t = t0; t < t1; t++)
-        for (j = 0; j < k; j++)
-            for (a = 0; a < 3; a++)
-                bt[((size_t)(t - t0) * k + j) * 3 + a] = (uint64_t)(int64_t)b->scaled[(size_t)j * n + a * S + t];
-    for (v0 = 0; v0 + BLK <= V; v0 += BLK) {
-        for (j = 0; j < k; j++)
-            for (u = 0; u < BLK; u++) cb[(size_t)j * BLK + u] = (uint64_t)(int64_t)p->coef[(size_t)j * p->stride + v0 + u];
-        for (t = t0; t < t1; t++) {
-            uint64_t acc0[BLK], acc1[BLK], acc2[BLK];
-            const uint64_t *bj = bt + (size_t)(t - t0) * k * 3;
-            const int32_t m0 = b->mean[t], m1 = b->mean[S + t], m2 = b->mean[2 * S + t];
-            int32_t *o = out + ((size_t)(t - t0) * V + v0) * 3;
-            for (u = 0; u < BLK; u++) acc0[u] = acc1[u] = acc2[u] = 0;
-            for (j = 0; j < k; j++, bj += 3) {
-                const uint64_t *c = cb + (size_t)j * BLK, b0 = bj[0], b1 = bj[1], b2 = bj[2];
-                for (u = 0; u < BLK; u++) { acc0[u] += c[u] * b0; acc1[u] += c[u] * b1; acc2[u] += c[u] * b2; }
-            }
-            for (u = 0; u < BLK; u++) {
-                o[3 * u] = to_grid(m0, shift_acc(acc0[u], E), &clamped);
-                o[3 * u + 1] = to_grid(m1, shift_acc(acc1[u], E), &clamped);
-                o[3 * u + 2] = to_grid(m2, shift_acc(acc2[u], E), &clamped);
-            }
-        }
+/* The plain-C kernel: s[f][a][o + u] = sum_j c[j * VB + u] * b_f[j][a], u < QB, for
+ * two frames (b1 may be b0 when only one is wanted), in the wrapping (unsigned) or
+ * exact (double) sums of type T, the basis in pairs. Written as plain loops of
+ * constant trip count for the vectorisers; the unroll pragma (gcc and clang;
+ * _Pragma because it sits in a macro) lets -O2 keep the sums in registers, where
+ * it would otherwise leave the u loop rolled and the sums in memory. */
+#define DEFINE_KERNEL(name, T)                                                           \
+    static void name(const T *c, const T *b0, const T *b1, uint32_t k, T s[2][3][VB], uint32_t o) \
+    {                                                                                    \
+        T s00[QB], s01[QB], s02[QB], s10[QB], s11[QB], s12[QB];                          \
+        uint32_t j, u;                                                                   \
+        for (u = 0; u < QB; u++) s00[u] = s01[u] = s02[u] = s10[u] = s11[u] = s12[u] = 0; \
+        for (j = 0; j < k; j++, c += VB, b0 += 6, b1 += 6) {                             \
+            _Pragma("GCC unroll 8")                                                      \
+            for (u = 0; u < QB; u++) {                                                   \
+                const T cu = c[u];                                                       \
+                s00[u] += cu * b0[u & 1]; s01[u] += cu * b0[2 + (u & 1)]; s02[u] += cu * b0[4 + (u & 1)]; \
+                s10[u] += cu * b1[u & 1]; s11[u] += cu * b1[2 + (u & 1)]; s12[u] += cu * b1[4 + (u & 1)]; \
+            }                                                                            \
+        }                                                                                \
+        for (u = 0; u < QB; u++) {                                                       \
+            s[0][0][o + u] = s00[u]; s[0][1][o + u] = s01[u]; s[0][2][o + u] = s02[u];   \
+            s[1][0][o + u] = s10[u]; s[1][1][o + u] = s11[u]; s[1][2][o + u] = s12[u];   \
+        }                                                                                \
     }
-    return clamped + reconstruct_range(b, p->coef, p->stride, V, v0, V, t0, t1, out);
-}
 
-/* |s| < 2^53: floor(s / 2^E) without >> on a negative value. */
-static inline int64_t shift_small(int64_t s, uint32_t E)
+DEFINE_KERNEL(kernel_64, uint64_t)
+DEFINE_KERNEL(kernel_32, uint32_t)
+#if !defined(ML_BASIS_VECTORS)
+DEFINE_KERNEL(kernel_double_plain, double)
+#endif
+
+/* gcc in ISO C mode never fuses a * b + c; clang does within an expression. Every
+ * product and sum of the double path is an integer below 2^53, exact, so the fused
+ * and the separate forms give the same bits, and the fused one halves the work
+ * where the target has FMA. */
+#if defined(__GNUC__) && !defined(__clang__)
+#define ML_FUSE __attribute__((optimize("fp-contract=fast")))
+#else
+#define ML_FUSE
+#endif
+
+#if defined(ML_BASIS_VECTORS)
+/* The double kernel in gcc's and clang's generic vectors (no instruction set named:
+ * SSE2 pairs by default, AVX with -march or a target attribute): the same sums as
+ * the plain kernel over all VBN vertices, two vectors of VWN, but with the twelve
+ * sums as named vector variables, which both compilers keep in registers (the
+ * plain loops vectorise well only under gcc -O2 without AVX; clang spills them,
+ * gcc -march=native shuffles). BT and LD: the basis value as a vector (LD
+ * loads a pair, R = 2) or as a scalar the product broadcasts (R = 1). */
+#define DEFINE_DOUBLE_KERNEL(NAME, VBN, VWN, BT, LD, R, ATTR)                                      \
+    typedef double NAME##_vd __attribute__((vector_size(VWN * sizeof(double))));                  \
+    ATTR static void NAME##_kernel(const double *c, const double *b0, const double *b1, uint32_t k, \
+                                   double s[2][3][VBN])                                          \
+    {                                                                                          \
+        const NAME##_vd z = { 0 };                                                             \
+        NAME##_vd p0 = z, p1 = z, p2 = z, p3 = z, p4 = z, p5 = z;                              \
+        NAME##_vd q0 = z, q1 = z, q2 = z, q3 = z, q4 = z, q5 = z;                              \
+        uint32_t j;                                                                            \
+        for (j = 0; j < k; j++, c += VBN, b0 += 3 * R, b1 += 3 * R) {                          \
+            NAME##_vd c0, c1;                                                                  \
+            const BT x0 = LD(b0), x1 = LD(b0 + R), x2 = LD(b0 + 2 * R);                        \
+            const BT y0 = LD(b1), y1 = LD(b1 + R), y2 = LD(b1 + 2 * R);                        \
+            memcpy(&c0, c, sizeof c0);                                                         \
+            memcpy(&c1, c + VWN, sizeof c1);                                                   \
+            p0 += c0 * x0; p1 += c0 * x1; p2 += c0 * x2; p3 += c0 * y0; p4 += c0 * y1; p5 += c0 * y2; \
+            q0 += c1 * x0; q1 += c1 * x1; q2 += c1 * x2; q3 += c1 * y0; q4 += c1 * y1; q5 += c1 * y2; \
+        }                                                                                      \
+        memcpy(s[0][0], &p0, sizeof p0); memcpy(s[0][0] + VWN, &q0, sizeof q0);                \
+        memcpy(s[0][1], &p1, sizeof p1); memcpy(s[0][1] + VWN, &q1, sizeof q1);                \
+        memcpy(s[0][2], &p2, sizeof p2); memcpy(s[0][2] + VWN, &q2, sizeof q2);                \
+        memcpy(s[1][0], &p3, sizeof p3); memcpy(s[1][0] + VWN, &q3, sizeof q3);                \
+        memcpy(s[1][1], &p4, sizeof p4); memcpy(s[1][1] + VWN, &q4, sizeof q4);                \
+        memcpy(s[1][2], &p5, sizeof p5); memcpy(s[1][2] + VWN, &q5, sizeof q5);                \
+    }
+
+#define LD_SCALAR(p) (*(p))
+#if DREP == 1
+DEFINE_DOUBLE_KERNEL(base, VB, VB / 2, double, LD_SCALAR, 1, ML_FUSE)
+#else
+typedef double ml_v2d __attribute__((vector_size(2 * sizeof(double))));
+static inline ml_v2d ld_pair(const double *p) { ml_v2d v; memcpy(&v, p, sizeof v); return v; }
+DEFINE_DOUBLE_KERNEL(base, VB, 2, ml_v2d, ld_pair, 2, ML_FUSE)
+#endif
+#else
+static void base_kernel(const double *c, const double *b0, const double *b1, uint32_t k, double s[2][3][VB])
 {
-    return ((s + ((int64_t)1 << 62)) >> E) - (((int64_t)1 << 62) >> E);
+    uint32_t h;
+    for (h = 0; h < VB; h += QB) kernel_double_plain(c + h, b0, b1, k, s, h);
+}
+#endif
+
+/* floor(A / 2^E), A the signed value of a (|A| < 2^31). */
+static inline int64_t shift32(uint32_t a, uint32_t E)
+{
+    return (int64_t)((a ^ 0x80000000u) >> E) - (int64_t)(0x80000000u >> E);
 }
 
-/* mean + r, |r| < 2^53, clamped to the grid. */
+/* mean + r, |r| <= 2^32, clamped to the grid. */
 static inline int32_t to_grid_small(int32_t mean, int64_t r, uint64_t *clamped)
 {
     const int64_t x = mean + r;
@@ -225,92 +408,160 @@ static inline int32_t to_grid_small(int32_t mean, int64_t r, uint64_t *clamped)
     return (int32_t)x;
 }
 
-static uint64_t recon_blocks_double(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
+/* The double sums of one frame's block to the grid, value by value (the plans
+ * with a bound too large for the shifted form below: hostile streams): acc is an
+ * integer below 2^53 - 2^(E-1) in magnitude (the plan's bound), so acc + bias and
+ * the scaling by 2^-E are exact, and floor(y) is floor(A / 2^E). y is limited to
+ * +-2^26 first, which changes no clamped result (|mean| < 2^24) and keeps the
+ * conversion to int32 in range. s[a * vb + u]. */
+static void finish_double(const double *s, uint32_t vb, const int32_t m[3], double bias, double scale,
+                          uint32_t nu, int32_t *o, uint64_t *clamped)
+{
+    const double lim = 67108864.0;
+    uint32_t a, u;
+    for (u = 0; u < nu; u++)
+        for (a = 0; a < 3; a++) {
+            double y = (s[a * vb + u] + bias) * scale;
+            int32_t r;
+            y = y < lim ? y : lim;
+            y = y > -lim ? y : -lim;
+            r = (int32_t)y;                 /* toward zero ... */
+            if ((double)r > y) r--;         /* ... then down: floor */
+            o[3 * u + a] = to_grid_small(m[a], r, clamped);
+        }
+}
+
+/* The double path over frames [t0, t1) with the kernel NAME##_kernel on blocks of
+ * VBN vertices; the epilogue, when the plan's bound allows (p->exact_shift:
+ * bound < 2^(30+E) and bound + 2^(30+E) < 2^53): A + 2^(30+E) (A = acc + bias) is
+ * then a positive integer below 2^53 and below 2^(31+E), exact in double, its
+ * scaling by 2^-E is exact and below 2^31, so truncating it to int32 is
+ * floor(A / 2^E) + 2^30: no comparison in double at all (gcc leaves those as
+ * branches, -ftrapping-math), and the clamp and its count work on
+ * |mean + r| < 2^31 in int32, vectorised over the block. The padded vertices
+ * (zero coefficients: x = mean) are computed, never clamped, and not stored. */
+#define DEFINE_DOUBLE_LOOP(NAME, VBN, ATTR)                                                        \
+    ATTR static uint64_t NAME##_recon(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out) \
+    {                                                                                          \
+        const ml_basis *b = p->basis;                                                          \
+        const uint32_t S = b->frames, k = b->count, V = p->V, E = b->shift;                    \
+        const uint32_t r = layout_rep(ML_BASIS_PATH_DOUBLE, p->isa);                           \
+        const size_t nb = plan_blocks(V, VBN);                                                 \
+        const uint64_t bias64 = ((uint64_t)1 << E) >> 1;                                       \
+        const double biasd = (double)bias64, scale = 1.0 / (double)((uint64_t)1 << E);         \
+        const double off = (double)(bias64 + ((uint64_t)1 << (30 + E)));   /* < 2^62: exact */ \
+        const double *cl = p->scratch, *bl = cl + nb * k * VBN;                                \
+        uint64_t clamped = 0;                                                                  \
+        uint32_t tc, t, f, a, u;                                                               \
+        size_t blk;                                                                            \
+        for (tc = t0; tc < t1; tc += CACHE_T) {                                                \
+            const uint32_t tce = t1 - tc < CACHE_T ? t1 : tc + CACHE_T;                        \
+            for (blk = 0; blk < nb; blk++) {                                                   \
+                const uint32_t v0 = (uint32_t)(blk * VBN), nu = V - v0 < VBN ? V - v0 : VBN;    \
+                for (t = tc; t < tce; t += 2) {                                                \
+                    const uint32_t nf = t + 1 < tce ? 2 : 1, t2 = t + nf - 1;                  \
+                    double s[2][3][VBN];                                                       \
+                    NAME##_kernel(cl + blk * k * VBN, bl + (size_t)t * k * 3 * r, bl + (size_t)t2 * k * 3 * r, k, s); \
+                    for (f = 0; f < nf; f++) {                                                 \
+                        int32_t m[3], x[3][VBN], *o = out + ((size_t)(t + f - t0) * V + v0) * 3; \
+                        uint32_t n = 0;                                                        \
+                        for (a = 0; a < 3; a++) m[a] = b->mean[a * S + t + f];                 \
+                        if (!p->exact_shift) {                                                 \
+                            finish_double(&s[f][0][0], VBN, m, biasd, scale, nu, o, &clamped); \
+                            continue;                                                          \
+                        }                                                                      \
+                        for (a = 0; a < 3; a++) {                                              \
+                            const int32_t mo = m[a] - (1 << 30);                               \
+                            for (u = 0; u < VBN; u++) x[a][u] = mo + (int32_t)((s[f][a][u] + off) * scale); \
+                        }                                                                      \
+                        for (a = 0; a < 3; a++)                                                \
+                            for (u = 0; u < VBN; u++) {                                        \
+                                const int32_t v = x[a][u];                                     \
+                                n += (uint32_t)(v > ML_BASIS_GRID_MAX) + (uint32_t)(v < -ML_BASIS_GRID_MAX); \
+                                x[a][u] = v > ML_BASIS_GRID_MAX ? ML_BASIS_GRID_MAX                \
+                                        : v < -ML_BASIS_GRID_MAX ? -ML_BASIS_GRID_MAX : v;        \
+                            }                                                                  \
+                        for (u = 0; u < nu; u++) {                                             \
+                            o[3 * u] = x[0][u];                                                \
+                            o[3 * u + 1] = x[1][u];                                            \
+                            o[3 * u + 2] = x[2][u];                                            \
+                        }                                                                      \
+                        clamped += n;                                                          \
+                    }                                                                          \
+                }                                                                              \
+            }                                                                                  \
+        }                                                                                      \
+        return clamped;                                                                        \
+    }
+
+DEFINE_DOUBLE_LOOP(base, VB, )
+#if defined(ML_BASIS_DISPATCH)
+#define ML_AVX2 __attribute__((target("avx2,fma"))) ML_FUSE
+#define ML_AVX512 __attribute__((target("avx512f"))) ML_FUSE
+DEFINE_DOUBLE_KERNEL(avx2, 8, 4, double, LD_SCALAR, 1, ML_AVX2)
+DEFINE_DOUBLE_LOOP(avx2, 8, ML_AVX2)
+DEFINE_DOUBLE_KERNEL(avx512, 16, 8, double, LD_SCALAR, 1, ML_AVX512)
+DEFINE_DOUBLE_LOOP(avx512, 16, ML_AVX512)
+#endif
+
+uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
 {
     const ml_basis *b = p->basis;
-    const uint32_t S = b->frames, k = b->count, n = b->n, V = p->V, E = b->shift;
-    const int64_t bias = ((int64_t)1 << E) >> 1;
-    double *cb = p->scratch, *bt = cb + (size_t)k * BLK;
+    const uint32_t S = b->frames, k = b->count, V = p->V, E = b->shift;
+    const size_t nb = plan_blocks(V, VB);
+    const uint64_t bias64 = ((uint64_t)1 << E) >> 1;
     uint64_t clamped = 0;
-    uint32_t v0, t, j, u, a;
-    for (t = t0; t < t1; t++)
-        for (j = 0; j < k; j++)
-            for (a = 0; a < 3; a++)
-                bt[((size_t)(t - t0) * k + j) * 3 + a] = (double)b->scaled[(size_t)j * n + a * S + t];
-    for (v0 = 0; v0 + BLK <= V; v0 += BLK) {
-        for (j = 0; j < k; j++)
-            for (u = 0; u < BLK; u++) cb[(size_t)j * BLK + u] = (double)p->coef[(size_t)j * p->stride + v0 + u];
-        for (t = t0; t < t1; t++) {
-            double acc0[BLK], acc1[BLK], acc2[BLK];
-            const double *bj = bt + (size_t)(t - t0) * k * 3;
-            const int32_t m0 = b->mean[t], m1 = b->mean[S + t], m2 = b->mean[2 * S + t];
-            int32_t *o = out + ((size_t)(t - t0) * V + v0) * 3;
-            for (u = 0; u < BLK; u++) acc0[u] = acc1[u] = acc2[u] = 0.0;
-            for (j = 0; j < k; j++, bj += 3) {
-                const double *c = cb + (size_t)j * BLK, b0 = bj[0], b1 = bj[1], b2 = bj[2];
-                for (u = 0; u < BLK; u++) { acc0[u] += c[u] * b0; acc1[u] += c[u] * b1; acc2[u] += c[u] * b2; }
-            }
-            /* every product and partial sum is an integer below 2^53: exact */
-            for (u = 0; u < BLK; u++) {
-                o[3 * u] = to_grid_small(m0, shift_small((int64_t)acc0[u] + bias, E), &clamped);
-                o[3 * u + 1] = to_grid_small(m1, shift_small((int64_t)acc1[u] + bias, E), &clamped);
-                o[3 * u + 2] = to_grid_small(m2, shift_small((int64_t)acc2[u] + bias, E), &clamped);
-            }
-        }
-    }
-    return clamped + reconstruct_range(b, p->coef, p->stride, V, v0, V, t0, t1, out);
-}
-
-/* floor(A / 2^E), A the signed value of a (|A| < 2^31). */
-static inline int64_t shift32(uint32_t a, uint32_t E)
-{
-    return (int64_t)((a ^ 0x80000000u) >> E) - (int64_t)(0x80000000u >> E);
-}
-
-static uint64_t recon_blocks_32(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
-{
-    const ml_basis *b = p->basis;
-    const uint32_t S = b->frames, k = b->count, n = b->n, V = p->V, E = b->shift;
-    const uint32_t bias = (uint32_t)(((uint64_t)1 << E) >> 1);
-    uint32_t *cb = p->scratch, *bt = cb + (size_t)k * BLK;
-    uint64_t clamped = 0;
-    uint32_t v0, t, j, u, a;
-    for (t = t0; t < t1; t++)
-        for (j = 0; j < k; j++)
-            for (a = 0; a < 3; a++)
-                bt[((size_t)(t - t0) * k + j) * 3 + a] = (uint32_t)b->scaled[(size_t)j * n + a * S + t];
-    for (v0 = 0; v0 + BLK <= V; v0 += BLK) {
-        for (j = 0; j < k; j++)
-            for (u = 0; u < BLK; u++) cb[(size_t)j * BLK + u] = (uint32_t)p->coef[(size_t)j * p->stride + v0 + u];
-        for (t = t0; t < t1; t++) {
-            uint32_t acc0[BLK], acc1[BLK], acc2[BLK];
-            const uint32_t *bj = bt + (size_t)(t - t0) * k * 3;
-            const int32_t m0 = b->mean[t], m1 = b->mean[S + t], m2 = b->mean[2 * S + t];
-            int32_t *o = out + ((size_t)(t - t0) * V + v0) * 3;
-            for (u = 0; u < BLK; u++) acc0[u] = acc1[u] = acc2[u] = bias;
-            for (j = 0; j < k; j++, bj += 3) {
-                const uint32_t *c = cb + (size_t)j * BLK, b0 = bj[0], b1 = bj[1], b2 = bj[2];
-                for (u = 0; u < BLK; u++) { acc0[u] += c[u] * b0; acc1[u] += c[u] * b1; acc2[u] += c[u] * b2; }
-            }
-            /* |acc + bias| < 2^31 (the plan's bound): the wrapped sum is exact */
-            for (u = 0; u < BLK; u++) {
-                o[3 * u] = to_grid_small(m0, shift32(acc0[u], E), &clamped);
-                o[3 * u + 1] = to_grid_small(m1, shift32(acc1[u], E), &clamped);
-                o[3 * u + 2] = to_grid_small(m2, shift32(acc2[u], E), &clamped);
-            }
-        }
-    }
-    return clamped + reconstruct_range(b, p->coef, p->stride, V, v0, V, t0, t1, out);
-}
-
-uint64_t ml_basis_reconstruct(const ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
-{
+    uint32_t tc, t, f, a, u;
+    size_t blk;
     if (t0 >= t1) return 0;
-    switch (p->path) {
-    case ML_BASIS_PATH_32: return recon_blocks_32(p, t0, t1, out);
-    case ML_BASIS_PATH_DOUBLE: return recon_blocks_double(p, t0, t1, out);
-    default: return recon_blocks_64(p, t0, t1, out);
+    if (p->layout_path != p->path || p->layout_isa != p->isa) plan_layout(p);
+    if (p->path == ML_BASIS_PATH_DOUBLE) {
+#if defined(ML_BASIS_DISPATCH)
+        if (run_isa(p->isa) == 2) return avx512_recon(p, t0, t1, out);
+        if (run_isa(p->isa) == 1) return avx2_recon(p, t0, t1, out);
+#endif
+        return base_recon(p, t0, t1, out);
     }
+    for (tc = t0; tc < t1; tc += CACHE_T) {
+        const uint32_t tce = t1 - tc < CACHE_T ? t1 : tc + CACHE_T;
+        for (blk = 0; blk < nb; blk++) {
+            const uint32_t v0 = (uint32_t)(blk * VB), nu = V - v0 < VB ? V - v0 : VB;
+            for (t = tc; t < tce; t += 2) {
+                const uint32_t nf = t + 1 < tce ? 2 : 1, t2 = t + nf - 1;
+                const size_t cb = blk * k * VB;
+                const size_t b0 = (size_t)t * k * 6, b1 = (size_t)t2 * k * 6;   /* pairs */
+                uint32_t h;
+                const size_t boff = nb * k * VB;
+                if (p->path == ML_BASIS_PATH_32) {
+                    const uint32_t *cl = p->scratch, *bl = (const uint32_t *)((const uint64_t *)p->scratch + boff);
+                    uint32_t s[2][3][VB];
+                    for (h = 0; h < VB; h += QB) kernel_32(cl + cb + h, bl + b0, bl + b1, k, s, h);
+                    /* |acc + bias| < 2^31 (the plan's bound): the wrapped sum is exact */
+                    for (f = 0; f < nf; f++) {
+                        int32_t *o = out + ((size_t)(t + f - t0) * V + v0) * 3;
+                        for (a = 0; a < 3; a++) {
+                            const int32_t m = b->mean[a * S + t + f];
+                            for (u = 0; u < nu; u++)
+                                o[3 * u + a] = to_grid_small(m, shift32(s[f][a][u] + (uint32_t)bias64, E), &clamped);
+                        }
+                    }
+                } else {
+                    const uint64_t *cl = p->scratch, *bl = cl + boff;
+                    uint64_t s[2][3][VB];
+                    for (h = 0; h < VB; h += QB) kernel_64(cl + cb + h, bl + b0, bl + b1, k, s, h);
+                    for (f = 0; f < nf; f++) {
+                        int32_t *o = out + ((size_t)(t + f - t0) * V + v0) * 3;
+                        for (a = 0; a < 3; a++) {
+                            const int32_t m = b->mean[a * S + t + f];
+                            for (u = 0; u < nu; u++)
+                                o[3 * u + a] = to_grid(m, shift_acc(s[f][a][u], E), &clamped);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    return clamped;
 }
 
 /* ---- encoder: coefficients ---- */
