@@ -105,6 +105,14 @@ check-exact:
 	  $$v -std=c99 -Ilib/include -Ilib/src -Itests tests/test_vectors.c $(LIB_SRC) $(LDLIBS) -o build/exact/test_vectors || exit 1; \
 	  build/exact/test_vectors || exit 1; \
 	done
+	@# the basis reconstruction's other kernels: plain C, and no processor dispatch
+	@for d in ML_BASIS_PLAIN ML_BASIS_NO_DISPATCH; do \
+	  echo "exact: gcc -O2 -D$$d"; \
+	  gcc -O2 -D$$d -std=c99 -Ilib/include -Ilib/src -Itests tests/test_vectors.c $(LIB_SRC) $(LDLIBS) -o build/exact/test_vectors_$$d || exit 1; \
+	  build/exact/test_vectors_$$d || exit 1; \
+	  gcc -O2 -D$$d -std=c99 -Ilib/include -Ilib/src -Itests tests/test_basis.c $(LIB_SRC) $(LDLIBS) -o build/exact/test_basis_$$d || exit 1; \
+	  build/exact/test_basis_$$d > /dev/null || exit 1; \
+	done
 
 check: setup
 	$(MAKE) check-warnings
