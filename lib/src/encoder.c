@@ -27,6 +27,7 @@
 #include "coef_coder.h"
 #include "error_synth.h"
 #include "basis_segment.h"
+#include "encoder_internal.h"
 
 struct ml_encoder {
     ml_allocator allocator;
@@ -58,6 +59,7 @@ struct ml_encoder {
     int32_t *scratch;         /* 5V */
     int32_t *prev_low;        /* the previous GOP's low band as the decoder has it (3V) */
     int have_prev_low;        /* ... in the current segment */
+    unsigned disabled_tools;  /* encoder_internal.h (benchmarks only; 0 by default) */
     ml_buffer chunk;
     ml_buffer app_chunks;     /* application chunks added before the stream started:
                                * type (4), size (u32), payload, one after another */
@@ -365,12 +367,13 @@ ml_status ml_encoder_add_chunk(ml_encoder *e, const char type[4], const void *da
 }
 
 /* Signature, HEAD and CONN, once the grid is known. */
-/* Not public, for bench/tool_gains only (it measures the spatial prediction's gain
- * with the allocation re-run): nonzero empties the earlier-neighbour lists, so the
- * rate model and the coder predict the low band from the previous vertex and the
- * high bands by 0 (version 1's coding). Such a stream does not decode as version 2;
- * the bench transcodes it. 0 (the default) leaves every stream unchanged. */
-int ml_encoder_internal_no_prediction = 0;
+ml_status ml_encoder_internal_disable(ml_encoder *e, unsigned tools)
+{
+    if (!e || (tools & ~(ML_ENCODER_NO_SPATIAL_PREDICTION | ML_ENCODER_NO_LF_TEMPORAL))) return ML_ERR_INVALID_ARGUMENT;
+    if (e->started || e->error) return ML_ERR_STATE;
+    e->disabled_tools = tools;
+    return ML_OK;
+}
 
 static ml_status start_stream(ml_encoder *e, const float *first_frame)
 {
@@ -428,7 +431,7 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
         return ML_ERR_OUT_OF_MEMORY;
     }
     ml_conn_coded_free(&conn, &e->allocator);
-    if (ml_encoder_internal_no_prediction) memset(e->adj.start, 0, ((size_t)e->vertex_count + 1) * sizeof(uint32_t));
+    if (e->disabled_tools & ML_ENCODER_NO_SPATIAL_PREDICTION) memset(e->adj.start, 0, ((size_t)e->vertex_count + 1) * sizeof(uint32_t));
     e->sample_needed = ml_rd_sample_needed(&e->adj, e->vertex_count, &e->allocator, &e->n_sample_needed);
     if (!e->sample_needed && e->n_sample_needed) return ML_ERR_OUT_OF_MEMORY;
     ml_header_pack_flags(&info, conn.head_flags, head);
@@ -501,7 +504,7 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
             src->stride = 3;
             src->len = e->vertex_count;
             src->low_band = b == 0;
-            src->temporal_prev = b == 0 && e->have_prev_low ? e->prev_low + a : NULL;
+            src->temporal_prev = b == 0 && e->have_prev_low && !(e->disabled_tools & ML_ENCODER_NO_LF_TEMPORAL) ? e->prev_low + a : NULL;
             src->scratch = e->ordered;
             src->scratch2 = e->ordered + V;
             src->adj = &e->adj;
@@ -629,7 +632,7 @@ static ml_status encode_gop_payload(ml_encoder *e, ml_gop_header *h, const ml_go
     /* each low-band axis from the previous GOP's where that costs fewer bits at
      * these steps (format version 3) */
     h->flags &= ~ML_GOP_LF_TEMPORAL_ALL;
-    if (prev) h->flags |= ml_gop_lf_modes(h, fr->low, prev, e->vertex_count, &e->adj, e->cost_table, e->scratch);
+    if (prev && !(e->disabled_tools & ML_ENCODER_NO_LF_TEMPORAL)) h->flags |= ml_gop_lf_modes(h, fr->low, prev, e->vertex_count, &e->adj, e->cost_table, e->scratch);
     return ml_gop_encode(&e->chunk, h, lay, fr, e->vertex_count, &e->adj, prev, e->scratch);
 }
 
@@ -979,11 +982,22 @@ static uint32_t bseg_length(const ml_encoder *e, uint32_t index)
 /* The lambda of a basis segment for the configured target. Quality and lambda
  * targets use the lifting mode's slope; distortion and rate targets solve the
  * segment's modelled totals for its share by bisection on log2 lambda. */
-static double bseg_lambda(ml_encoder *e, const ml_bseg_enc *an, uint32_t S, uint32_t first)
+static double bseg_solve(ml_bseg_enc *an, double want, int by_rate, int *ok);
+
+/* The payload bits a basis segment may take under a rate target. */
+static double bseg_rate_budget(const ml_encoder *e, uint32_t S, uint32_t first)
+{
+    const double nominal = gop_bit_budget(e, first, S);
+    double want = nominal + e->rate_carry;
+    if (want < 0.5 * nominal) want = 0.5 * nominal;
+    return want - 8.0 * ML_CHUNK_OVERHEAD;
+}
+
+static double bseg_lambda(ml_encoder *e, ml_bseg_enc *an, uint32_t S, uint32_t first, int *ok)
 {
     const double coords = 3.0 * (double)e->vertex_count * S;
-    double want, lo = -20.0, hi = 70.0, D, R;
-    int by_rate, it;
+    double want;
+    int by_rate;
     switch (e->config.target) {
     case ML_TARGET_LAMBDA:
         return e->config.target_value;
@@ -999,33 +1013,82 @@ static double bseg_lambda(ml_encoder *e, const ml_bseg_enc *an, uint32_t S, uint
         by_rate = 0;
         break;
     }
-    case ML_TARGET_RATE: {
-        const double nominal = gop_bit_budget(e, first, S);
-        want = nominal + e->rate_carry;
-        if (want < 0.5 * nominal) want = 0.5 * nominal;
-        want -= 8.0 * ML_CHUNK_OVERHEAD;
+    case ML_TARGET_RATE:
+        want = bseg_rate_budget(e, S, first);
         by_rate = 1;
         break;
-    }
     case ML_TARGET_QUALITY:
     default: {
         const double step = pow(2.0, (100.0 - (double)e->config.quality) / 9.0);
         return log(2.0) / 6.0 * step * step * e->weight[0];
     }
     }
-    /* distortion rises and rate falls with lambda */
-    ml_bseg_model(an, pow(2.0, lo), &D, &R, NULL);
-    if (by_rate ? R <= want : D >= want) return pow(2.0, lo);
-    ml_bseg_model(an, pow(2.0, hi), &D, &R, NULL);
+    return bseg_solve(an, want, by_rate, ok);
+}
+
+/* The lambda whose modelled distortion (by_rate: bits) meets `want`, by bisection
+ * on log2 lambda. */
+static double bseg_solve(ml_bseg_enc *an, double want, int by_rate, int *ok)
+{
+    double lo = -20.0, hi = 70.0, D, R;
+    int it;
+    /* distortion rises and rate falls with lambda. No model at the smallest lambda
+     * first: it would build every vector's table (ml_bseg_model), and when even
+     * that lambda misses the target the bisection ends there all the same. */
+    *ok &= ml_bseg_model(an, pow(2.0, hi), &D, &R, NULL);
     if (by_rate ? R >= want : D <= want) return pow(2.0, hi);
+    /* down from the largest lambda a factor 2 at a time to the first that meets
+     * the target, then bisect inside that octave: the model never looks at a
+     * lambda below half the answer, so vectors no lossy target keeps get no table */
+    while (hi - lo > 1.0) {
+        *ok &= ml_bseg_model(an, pow(2.0, hi - 1.0), &D, &R, NULL);
+        if (by_rate ? R > want : D < want) { lo = hi - 1.0; break; }
+        hi -= 1.0;
+    }
     for (it = 0; it < 48; it++) {
         const double mid = 0.5 * (lo + hi);
-        ml_bseg_model(an, pow(2.0, mid), &D, &R, NULL);
+        *ok &= ml_bseg_model(an, pow(2.0, mid), &D, &R, NULL);
         if (by_rate ? R > want : D < want) lo = mid;
         else hi = mid;
     }
     /* the side that meets the target */
     return pow(2.0, by_rate ? hi : lo);
+}
+
+/* A rate target on the real coded size: the model's rates drift from the coder's
+ * at the finest steps (cow at 16 bpvf: +10%), so, as the lifting mode does per GOP,
+ * the segment is coded again at the lambda of a corrected aim while it misses its
+ * budget by more than 0.5% (at most 5 more codings); the coding closest to the
+ * budget is kept in e->chunk. */
+static ml_status bseg_meet_rate(ml_encoder *e, ml_bseg_enc *an, uint32_t S, uint32_t first, double *lambda)
+{
+    const double budget = bseg_rate_budget(e, S, first);
+    double aim = budget, got = 8.0 * (double)e->chunk.size, best_miss = fabs(got - budget), last = *lambda;
+    ml_buffer trial;
+    ml_status s = ML_OK;
+    int it, ok = 1;
+    ml_buffer_init(&trial, &e->allocator);
+    for (it = 0; it < 5 && best_miss > 0.005 * budget && got > 0.0; it++) {
+        double l;
+        /* the aim that would have given the budget, had the model erred as it did */
+        aim *= budget / got;
+        l = bseg_solve(an, aim, 1, &ok);
+        if (!ok) { s = ML_ERR_OUT_OF_MEMORY; break; }
+        if (l == last) break;   /* the model cannot move: the finest or coarsest */
+        last = l;
+        trial.size = 0;
+        if ((s = ml_bseg_encode(an, l, e->gops_total, first, &trial)) != ML_OK) break;
+        got = 8.0 * (double)trial.size;
+        if (fabs(got - budget) < best_miss) {
+            ml_buffer swap = e->chunk;
+            best_miss = fabs(got - budget);
+            e->chunk = trial;
+            trial = swap;
+            *lambda = l;
+        }
+    }
+    ml_buffer_free(&trial);
+    return s;
 }
 
 /* Codes the buffered basis segment as one BSEG chunk (after a `fill` when the
@@ -1039,15 +1102,31 @@ static ml_status write_bseg(ml_encoder *e)
     if ((s = ml_bseg_analyse(&e->allocator, e->bseg_frames, e->vertex_count, S, &e->adj, e->cost_table, &an)) != ML_OK)
         return s;
     if (e->config.analysis_only) {
-        /* the first of two passes: the segment's modelled totals at every grid lambda */
-        uint32_t l;
-        for (l = 0; l < ML_ANALYSIS_LAMBDAS; l++) {
-            double D, R;
-            ml_bseg_model(an, pow(2.0, ML_ANALYSIS_LOG2(l)), &D, &R, NULL);
+        /* the first of two passes: the segment's modelled totals at every grid
+         * lambda, from the largest down. Past the lambda where this segment's
+         * error is below 1% of what the target allows it (or its bits 64x its
+         * rate share) the totals are held: its error no longer counts in a
+         * sequence's total there, and the smaller lambdas would build the tables
+         * of vectors no lossy target keeps. */
+        const double coords = 3.0 * (double)e->vertex_count * S;
+        double stop_d = -1.0, stop_r = 1e300, D = 0.0, R = 0.0;
+        int l, ok = 1, held = 0;
+        if (e->config.target == ML_TARGET_KG_ERROR)
+            stop_d = 1e-2 * (e->config.target_value / 100.0) * (e->config.target_value / 100.0) * e->bseg_deviation;
+        else if (e->config.target == ML_TARGET_RMSE)
+            stop_d = 1e-2 * (e->config.target_value * e->diagonal_grid) * (e->config.target_value * e->diagonal_grid) * coords;
+        else if (e->config.target == ML_TARGET_RATE && e->config.target_value > 0.0)
+            stop_r = 64.0 * gop_bit_budget(e, first, S);
+        for (l = ML_ANALYSIS_LAMBDAS - 1; l >= 0; l--) {
+            if (!held) {
+                ok &= ml_bseg_model(an, pow(2.0, ML_ANALYSIS_LOG2(l)), &D, &R, NULL);
+                held = D < stop_d || R > stop_r;
+            }
             e->analysis_wsse[l] += D;
             e->analysis_bits[l] += R;
         }
         ml_bseg_enc_free(an);
+        if (!ok) return ML_ERR_OUT_OF_MEMORY;
         e->analysis_overhead_bits += 8.0 * ML_CHUNK_OVERHEAD;
         e->analysis_deviation += e->bseg_deviation;
         e->gops_total++;
@@ -1056,9 +1135,14 @@ static ml_status write_bseg(ml_encoder *e)
         e->bseg_deviation = 0.0;
         return ML_OK;
     }
-    lambda = bseg_lambda(e, an, S, first);
+    {
+        int ok = 1;
+        lambda = bseg_lambda(e, an, S, first, &ok);
+        if (!ok) { ml_bseg_enc_free(an); return ML_ERR_OUT_OF_MEMORY; }
+    }
     e->chunk.size = 0;
     s = ml_bseg_encode(an, lambda, e->gops_total, first, &e->chunk);
+    if (s == ML_OK && e->config.target == ML_TARGET_RATE) s = bseg_meet_rate(e, an, S, first, &lambda);
     ml_bseg_enc_free(an);
     if (s != ML_OK) return s;
     if (e->config.target == ML_TARGET_RATE) {
