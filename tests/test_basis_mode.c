@@ -443,7 +443,7 @@ int main(void)
     int32_t *g1, *g2;
     uint32_t n, first, lost, i;
     double kg50, kg90, mx;
-    mem_out m50 = { 0, 0, 0 }, m90 = { 0, 0, 0 }, ml = { 0, 0, 0 };
+    mem_out m50 = { 0, 0, 0 }, m90 = { 0, 0, 0 }, ml = { 0, 0, 0 }, mr = { 0, 0, 0 };
     (void)decode_buf;
     test_large_mesh();
 
@@ -472,7 +472,7 @@ int main(void)
     CHECK(encode_anim(&a, c, &m90) == ML_OK);
     CHECK(decode_buf(m50.data, m50.size, 0, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
     CHECK(decode_with(m50.data, m50.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
-    CHECK(info.format_version == 3 && info.mode == ML_MODE_BASIS);
+    CHECK(info.format_version == ML_FORMAT_VERSION && info.mode == ML_MODE_BASIS);
     kg50 = kg_error(&a, dec, a.T, info.grid_step, &mx);
     CHECK_MSG(kg50 > 0.0 && kg50 < 1.0, "KG %g%% at quality 50", kg50);
     CHECK(decode_buf(m90.data, m90.size, 1, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
@@ -482,18 +482,23 @@ int main(void)
     CHECK(decode_buf(m90.data, m90.size, 0, 0, NULL, g1, a.T, &n, a.V) == ML_OK);
     CHECK(decode_buf(m90.data, m90.size, 17, 5, NULL, g2, a.T, &n, a.V) == ML_OK);
     CHECK(memcmp(g1, g2, (size_t)a.T * a.V * 12) == 0);
-    /* the lifting mode writes version 3 too (its temporal LF prediction) */
+    /* the lifting mode writes the same version */
     c = basis_config(a.T);
     c.mode = ML_MODE_LIFTING;
     CHECK(encode_anim(&a, c, &ml) == ML_OK);
     CHECK(decode_with(ml.data, ml.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
-    CHECK(info.format_version == 3 && info.mode == ML_MODE_LIFTING && n == a.T);
+    CHECK(info.format_version == ML_FORMAT_VERSION && info.mode == ML_MODE_LIFTING && n == a.T);
     fprintf(stderr, "basis q50 %zu bytes KG %.4f%%, q90 %zu bytes KG %.4f%%, lifting q50 %zu bytes\n", m50.size, kg50,
             m90.size, kg90, ml.size);
 
     /* invalid chunks */
+    /* (edit 10 makes the stream version 2, whose permutation part is another: it is
+     * made on a stream without one, so that BSEG is what the decoder refuses) */
+    c = basis_config(a.T);
+    c.reorder = 1;
+    CHECK(encode_anim(&a, c, &mr) == ML_OK);
     for (i = 0; i <= 11; i++) {
-        const ml_status s = decode_edited(&m50, &a, (int)i);
+        const ml_status s = decode_edited(i == 10 ? &mr : &m50, &a, (int)i);
         const ml_status want = (i == 8 || i == 10) ? ML_ERR_UNSUPPORTED : ML_ERR_CORRUPT;
         CHECK_MSG(s == want, "edit %u: %s", i, ml_status_string(s));
     }
@@ -585,7 +590,7 @@ int main(void)
         free(mk.data); free(mu.data);
         anim_free(&b);
     }
-    free(m50.data); free(m90.data); free(ml.data);
+    free(m50.data); free(m90.data); free(ml.data); free(mr.data);
     free(dec); free(g1); free(g2);
     anim_free(&a);
     TEST_MAIN_END("test_basis_mode");

@@ -146,7 +146,7 @@ static void test_streams(void)
         c.frame_count = a.T;
         CHECK(encode_anim(&a, c, &m) == ML_OK);
         CHECK(sc_split(m.data, m.size, &ch));
-        CHECK(ml_get_u16(m.data + ch.at[0] + 8) == 3);   /* HEAD format_version */
+        CHECK(ml_get_u16(m.data + ch.at[0] + 8) == ML_FORMAT_VERSION);   /* HEAD format_version */
         for (i = 0; i < ch.count; i++) {
             if (strcmp(ch.type[i], "GOPD") != 0) continue;
             if (!first_gop) first_gop = i;

@@ -35,7 +35,7 @@ extern "C" {
  * version still decodes). 2: spatial prediction of every subband; 3: the basis mode
  * (both modes are written as version 3; a version 3 lifting stream may predict a
  * GOP's low band from the previous GOP's). */
-#define ML_FORMAT_VERSION 3
+#define ML_FORMAT_VERSION 4
 
 /* Returns ML_VERSION_NUMBER of the library actually linked. */
 unsigned ml_version(void);

@@ -8,6 +8,18 @@
 #define EGP 24
 #define NONE 0xFFFFFFFFu
 
+/* Version 4's recent-vertex cache: the vertices of the last output triangles that
+ * still have unused triangles, most recent first, at most PM_CACHE. The near list
+ * looks at the corners of the last PM_REC triangles (real meshes often list
+ * triangles along several rows of vertex indices at once: a triangle's vertex is
+ * then one or two above a vertex of a recent triangle). */
+#define PM_CACHE_BITS 6
+#define PM_CACHE (1u << PM_CACHE_BITS)
+#define PM_REC 4
+/* The encoder (informative) prefers a near-list position to a cache position of
+ * PM_PREFER_NEAR or more: the cache's far positions cost more. */
+#define PM_PREFER_NEAR 8
+
 /* ------------------------------------------------------------------ Fenwick tree
  * over n positions holding 0 or 1 (all 1 at first): counts below a position and
  * the position of the k-th 1, both O(log n). */
@@ -62,6 +74,14 @@ typedef struct pm_model {
     ml_abit next_new;              /* first corner = the last new vertex + 1 */
     ml_abit tz, ts, tm[EGP];       /* first corner difference */
     ml_abit ci[6][EGP];            /* rank among the first corner's unused triangles */
+    /* version 4: the recent-vertex cache (after the neighbour path fails) */
+    ml_abit chit[4];               /* a vertex in the candidate list (ctx: previous path) */
+    ml_abit cpre[PM_CACHE_BITS + 1];               /* its position: Exp-Golomb prefix */
+    ml_abit csuf[PM_CACHE_BITS + 1][PM_CACHE];     /* ... suffix, by length and node */
+    ml_abit nhit[4];               /* else a vertex in the near list (ctx: previous path) */
+    ml_abit npre[PM_CACHE_BITS + 1], nsuf[PM_CACHE_BITS + 1][PM_CACHE];  /* its position */
+    ml_abit cslot[4][6][EGP];      /* rank among the anchor's unused triangles (ctx: kind) */
+    ml_abit cr0[4][4], cr2[4][4];  /* which corner comes first (0: the anchor; ctx: kind, seen) */
 } pm_model;
 
 static void pm_init(pm_model *m) { ml_abit_init((ml_abit *)(void *)m, sizeof(*m) / sizeof(ml_abit)); }
@@ -236,7 +256,10 @@ typedef struct pm_tri {
     uint32_t *skc;         /* 3T: 3k + c, triangle k from its corner c */
     uint32_t *slot_of;     /* 3T: slot of 3k + c */
     uint8_t *used, *seen;
+    uint32_t *mark;        /* V: version 4's near list, stamped per triangle */
     fen G;                 /* unused slots */
+    uint32_t cache[PM_CACHE], fill;  /* version 4: recent vertices with unused slots */
+    uint32_t rec[3 * PM_REC], nrec;  /* version 4: the corners of the last triangles */
 } pm_tri;
 
 typedef struct slot_key { uint32_t next, kc; } slot_key;
@@ -251,7 +274,7 @@ static int cmp_slot(const void *x, const void *y)
 static void tri_free(pm_tri *t, const ml_allocator *a)
 {
     ml_free(a, t->E); ml_free(a, t->start); ml_free(a, t->snext); ml_free(a, t->skc);
-    ml_free(a, t->slot_of); ml_free(a, t->used); ml_free(a, t->seen); ml_free(a, t->G.t);
+    ml_free(a, t->slot_of); ml_free(a, t->used); ml_free(a, t->seen); ml_free(a, t->mark); ml_free(a, t->G.t);
 }
 
 /* Every corner of every triangle is a slot; slots are grouped by their vertex and
@@ -271,8 +294,9 @@ static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtr
     t->slot_of = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
     t->used = (uint8_t *)ml_alloc_zeroed(a, T, 1);
     t->seen = (uint8_t *)ml_alloc_zeroed(a, V, 1);
+    t->mark = (uint32_t *)ml_alloc_zeroed(a, V, sizeof(uint32_t));
     keys = (slot_key *)ml_alloc_array(a, H, sizeof(slot_key));
-    if (!t->E || !t->start || !t->snext || !t->skc || !t->slot_of || !t->used || !t->seen || !keys ||
+    if (!t->E || !t->start || !t->snext || !t->skc || !t->slot_of || !t->used || !t->seen || !t->mark || !keys ||
         !fen_init(&t->G, H, a)) {
         ml_free(a, keys);
         return ML_ERR_OUT_OF_MEMORY;
@@ -310,19 +334,184 @@ static uint32_t find_slot(const pm_tri *t, uint32_t y, uint32_t x)
     return lo < t->start[y + 1] && t->snext[lo] == x ? lo : NONE;
 }
 
+/* The unused slots of vertex a: the first one's rank among all unused slots, and
+ * their count. */
+static uint32_t unused_slots(const pm_tri *t, uint32_t a, uint32_t *cnt)
+{
+    uint32_t base = fen_prefix(&t->G, t->start[a]);
+    *cnt = fen_prefix(&t->G, t->start[a + 1]) - base;
+    return base;
+}
+
+/* Rank of the slot of vertex a in triangle ki (encoder) among a's unused slots,
+ * coded with contexts ctx by the count; returns the slot's 3k + c. NONE: invalid. */
+static uint32_t code_slot(ml_bitio *io, ml_abit (*ctx)[EGP], pm_tri *t, uint32_t a, uint32_t ki, int enc)
+{
+    uint32_t cnt, base = unused_slots(t, a, &cnt), jj = 0, c;
+    if (cnt == 0) return NONE;
+    if (enc) {
+        for (c = 0; c < 3 && t->E[3 * ki + c] != a; c++) {}
+        if (c == 3) return NONE;
+        jj = fen_prefix(&t->G, t->slot_of[3 * ki + c]) - base;
+    }
+    jj = ml_bio_eg(io, ctx[cnt < 6 ? cnt - 1 : 5], EGP, jj, cnt - 1);
+    if (io->bad) return NONE;
+    return t->skc[fen_select(&t->G, base + jj)];
+}
+
+/* Which corner of triangle k (entered at corner c) comes first: 0 (c), 1 or 2
+ * after it; r0, r2 the two contexts. */
+static uint32_t code_rotation(ml_bitio *io, ml_abit *r0, ml_abit *r2, const pm_tri *t, uint32_t kc,
+                              const uint32_t *first)
+{
+    uint32_t rot = 0, k = kc / 3, c = kc % 3;
+    if (first)
+        while (rot < 3 && t->E[3 * k + (c + rot) % 3] != *first) rot++;
+    if (rot == 3) return NONE;
+    if (!ml_bio_abit(io, r0, rot != 0)) return 3 * k + c;
+    rot = ml_bio_abit(io, r2, rot == 2) ? 2 : 1;
+    return 3 * k + (c + rot) % 3;
+}
+
+/* Position of vertex v in the cache, or NONE. */
+static uint32_t cache_find(const pm_tri *t, uint32_t v)
+{
+    uint32_t j;
+    for (j = 0; j < t->fill; j++)
+        if (t->cache[j] == v) return j;
+    return NONE;
+}
+
+/* After output triangle o: its vertices move to the front of the cache, the first
+ * corner foremost; a vertex without unused slots leaves it. */
+static void cache_update(pm_tri *t, const uint32_t o[3])
+{
+    int j;
+    for (j = 2; j >= 0; j--) {
+        uint32_t p = cache_find(t, o[j]), cnt;
+        if (p != NONE) {
+            memmove(t->cache + p, t->cache + p + 1, (t->fill - p - 1) * sizeof(uint32_t));
+            t->fill--;
+        }
+        unused_slots(t, o[j], &cnt);
+        if (cnt == 0) continue;
+        if (t->fill == PM_CACHE) t->fill--;
+        memmove(t->cache + 1, t->cache, t->fill * sizeof(uint32_t));
+        t->cache[0] = o[j];
+        t->fill++;
+    }
+}
+
+/* v in [0, max], max < PM_CACHE: Exp-Golomb of order 0 whose prefix stops at the
+ * longest length max allows and whose suffix bits are adaptive (ctx: length and the
+ * bits before). A decoded value above max sets bad. */
+static uint32_t code_pos(ml_bitio *io, ml_abit *pre, ml_abit (*suf)[PM_CACHE], uint32_t v, uint32_t max, int enc)
+{
+    uint32_t k = 0, kmax = 0, kv = 0, node = 1, i;
+    while (((max + 1) >> (kmax + 1)) != 0) kmax++;
+    if (enc)
+        while (((v + 1) >> (kv + 1)) != 0) kv++;
+    while (k < kmax && ml_bio_abit(io, &pre[k], k < kv)) k++;
+    for (i = k; i > 0; i--) node = 2 * node + (uint32_t)ml_bio_abit(io, &suf[k][node], (int)(((v + 1) >> (i - 1)) & 1));
+    if (node - 1 > max) io->bad = 1;
+    return node - 1;
+}
+
+/* The triangle among anchor vertex u's unused ones and its rotation (contexts by
+ * the anchor's kind rctx and which of the other corners were seen). */
+static uint32_t code_anchored(ml_bitio *io, pm_model *m, pm_tri *t, uint32_t u, int rctx, const uint32_t *first,
+                              uint32_t ki)
+{
+    uint32_t kc = code_slot(io, m->cslot[rctx], t, u, ki, first != NULL), k, cc;
+    int sctx;
+    if (kc == NONE) { io->bad = 1; return NONE; }
+    k = kc / 3; cc = kc % 3;
+    sctx = t->seen[t->E[3 * k + (cc + 1) % 3]] + 2 * t->seen[t->E[3 * k + (cc + 2) % 3]];
+    kc = code_rotation(io, &m->cr0[rctx][sctx], &m->cr2[rctx][sctx], t, kc, first);
+    if (kc == NONE) io->bad = 1;
+    return kc;
+}
+
+/* The near list: the vertices w = r + d for the corners r of the last PM_REC
+ * triangles (most recent first, corners in order) and d = +1, -1, +2, -2 in turn,
+ * each once, inside 0 .. V-1 and with unused slots; at most PM_CACHE of them. The
+ * mark array (stamped with tick) keeps them unique. Returns the count. */
+static const int PM_NEAR_D[4] = { 1, -1, 2, -2 };
+static uint32_t near_list(pm_tri *t, uint32_t *list, uint32_t tick)
+{
+    uint32_t j, n = 0, cnt;
+    int d;
+    for (j = 0; j < t->nrec && n < PM_CACHE; j++)
+        for (d = 0; d < 4 && n < PM_CACHE; d++) {
+            int64_t w = (int64_t)t->rec[j] + PM_NEAR_D[d];
+            if (w < 0 || w >= (int64_t)t->V || t->mark[w] == tick) continue;
+            t->mark[w] = tick;
+            unused_slots(t, (uint32_t)w, &cnt);
+            if (cnt) list[n++] = (uint32_t)w;
+        }
+    return n;
+}
+
+/* Encoder: the foremost position in list (n entries) holding a corner of
+ * triangle ki, or NONE. */
+static uint32_t list_find(const pm_tri *t, const uint32_t *list, uint32_t n, uint32_t ki)
+{
+    uint32_t j;
+    for (j = 0; j < n; j++)
+        if (t->E[3 * ki] == list[j] || t->E[3 * ki + 1] == list[j] || t->E[3 * ki + 2] == list[j]) return j;
+    return NONE;
+}
+
+/* Version 4, after the neighbour path: output triangle ki (encoder) has a vertex in
+ * the candidate list L (next_new when not seen yet, then the cache), or else in the
+ * near list. Coded: a flag, the foremost position, then the triangle among that
+ * vertex's unused ones and its rotation. Returns 3k + c, NONE when both flags say
+ * no, or sets bad. */
+static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t *first, uint32_t ki,
+                            int prev_path, uint32_t next_new, uint32_t tick, int *path)
+{
+    const uint32_t nn = next_new < t->V && !t->seen[next_new];
+    uint32_t L[PM_CACHE + 1], N[PM_CACHE];
+    uint32_t n = 0, nnear, pos = NONE, jn = NONE, j;
+    if (nn) L[n++] = next_new;
+    for (j = 0; j < t->fill; j++) L[n++] = t->cache[j];
+    nnear = near_list(t, N, tick);
+    if (first) {
+        pos = list_find(t, L, n, ki);
+        jn = list_find(t, N, nnear, ki);
+        if (pos != NONE && pos >= PM_PREFER_NEAR && jn != NONE) pos = NONE;
+    }
+    if (n > 0 && ml_bio_abit(io, &m->chit[prev_path], pos != NONE)) {
+        pos = code_pos(io, m->cpre, m->csuf, pos, n - 1, first != NULL);
+        if (io->bad) return NONE;
+        *path = 1;
+        return code_anchored(io, m, t, L[pos], nn && pos == 0 ? 0 : pos == nn ? 1 : 2, first, ki);
+    }
+    if (nnear == 0 || !ml_bio_abit(io, &m->nhit[prev_path], jn != NONE)) return NONE;
+    jn = code_pos(io, m->npre, m->nsuf, jn, nnear - 1, first != NULL);
+    if (io->bad) return NONE;
+    *path = 3;
+    return code_anchored(io, m, t, N[jn], 3, first, ki);
+}
+
 /* The original triangle list: each triangle is the unused neighbour of the
- * previous one across its edge e (corners e, e+1), with a rotation, or else given
- * by its first corner and its rank among that vertex's unused slots. In the
- * encoder, orig is the list and kinv[t] the decoded index of original triangle t;
- * out receives the list either way. */
+ * previous one across its edge e (corners e, e+1), with a rotation; or (version 4)
+ * has a vertex in the candidate or the near list; or else is given by its first corner and
+ * its rank among that vertex's unused slots. In the encoder, orig is the list and
+ * kinv[t] the decoded index of original triangle t; out receives the list either way. */
 static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t *orig, const uint32_t *kinv,
-                                uint32_t *out)
+                                uint32_t *out, uint32_t version)
 {
     const uint32_t T = t->T, V = t->V;
     uint32_t i, pc[3] = { 0, 0, 0 }, pe = 3, prev_a = 0, next_new = 0;
+    int path = 2;    /* how the previous triangle was found: 0 neighbour, 1 candidate list, 2 else, 3 near list */
+    t->fill = 0;
+    t->nrec = 0;
     for (i = 0; i < T; i++) {
         uint32_t kc = NONE, e = 3, k, c, j, o[3];
         uint32_t ki = orig ? kinv[i] : 0;
+        int prev_path = path;
+        path = 2;
         if (i > 0) {
             uint32_t s[3], avail = 0, match = NONE;
             for (j = 0; j < 3; j++) {
@@ -335,28 +524,24 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
                 }
             }
             if (avail && ml_bio_abit(io, &m->adj[pe], match != NONE)) {
-                uint32_t rot;
                 if (ml_bio_abit(io, &m->e2[pe], match == 2)) e = 2;
                 else e = (uint32_t)ml_bio_abit(io, &m->e1[pe], match == 1);
                 if (io->bad || s[e] == NONE) return ML_ERR_CORRUPT;
-                k = t->skc[s[e]] / 3;
-                c = t->skc[s[e]] % 3;
-                /* corners (y, x, z) from c; rot: which comes first in the original */
-                rot = 0;
-                if (orig) {
-                    while (rot < 3 && t->E[3 * k + (c + rot) % 3] != orig[3 * i]) rot++;
-                    if (rot == 3) return ML_ERR_UNSUPPORTED;
-                }
-                if (ml_bio_abit(io, &m->r0[e], rot != 0)) rot = ml_bio_abit(io, &m->r2[e], rot == 2) ? 2 : 1;
-                else rot = 0;
-                kc = 3 * k + (c + rot) % 3;
+                /* corners (y, x, z) from the slot; which comes first in the original */
+                kc = code_rotation(io, &m->r0[e], &m->r2[e], t, t->skc[s[e]], orig ? orig + 3 * i : NULL);
+                if (kc == NONE) return ML_ERR_UNSUPPORTED;
+                path = 0;
             }
         }
+        if (kc == NONE && version >= 4) {
+            kc = code_cached(io, m, t, orig ? orig + 3 * i : NULL, ki, prev_path, next_new, i + 1, &path);
+            if (io->bad) return orig ? ML_ERR_UNSUPPORTED : ML_ERR_CORRUPT;
+        }
         if (kc == NONE) {
-            uint32_t a = orig ? orig[3 * i] : 0, base, cnt, jj = 0;
+            uint32_t a = orig ? orig[3 * i] : 0;
             int nn = 0;
             e = 3;
-            if (next_new < V) nn = ml_bio_abit(io, &m->next_new, a == next_new);
+            if (next_new < V && version < 4) nn = ml_bio_abit(io, &m->next_new, a == next_new);
             if (nn) {
                 a = next_new;
             } else {
@@ -365,17 +550,8 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
                 a = (uint32_t)((int64_t)prev_a + d);
             }
             if (io->bad) return ML_ERR_CORRUPT;
-            base = fen_prefix(&t->G, t->start[a]);
-            cnt = fen_prefix(&t->G, t->start[a + 1]) - base;
-            if (cnt == 0) return ML_ERR_CORRUPT;
-            if (orig) {
-                for (c = 0; c < 3 && t->E[3 * ki + c] != a; c++) {}
-                if (c == 3) return ML_ERR_UNSUPPORTED;
-                jj = fen_prefix(&t->G, t->slot_of[3 * ki + c]) - base;
-            }
-            jj = ml_bio_eg(io, m->ci[cnt < 6 ? cnt - 1 : 5], EGP, jj, cnt - 1);
-            if (io->bad) return ML_ERR_CORRUPT;
-            kc = t->skc[fen_select(&t->G, base + jj)];
+            kc = code_slot(io, m->ci, t, a, ki, orig != NULL);
+            if (kc == NONE) return orig ? ML_ERR_UNSUPPORTED : ML_ERR_CORRUPT;
         }
         k = kc / 3;
         c = kc % 3;
@@ -388,6 +564,12 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
             out[3 * i + j] = o[j];
             if (!t->seen[o[j]]) { t->seen[o[j]] = 1; next_new = o[j] + 1; }
             pc[j] = o[j];
+        }
+        if (version >= 4) {
+            cache_update(t, o);
+            memmove(t->rec + 3, t->rec, (3 * PM_REC - 3) * sizeof(uint32_t));
+            for (j = 0; j < 3; j++) t->rec[j] = o[j];
+            if (t->nrec < 3 * PM_REC) t->nrec += 3;
         }
         pe = e;
         prev_a = o[0];
@@ -442,7 +624,7 @@ ml_status ml_perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint
     if ((st = code_vertices(&io, &m, &v, best, P, Q, 1)) != ML_OK) goto done;
     for (k = 0; k < T; k++) kinv[tri_he[k] / 3] = k;
     if ((st = tri_init(&t, V, T, dtri, perm, a)) != ML_OK) goto done;
-    st = code_triangles(&io, &m, &t, tri, kinv, out);
+    st = code_triangles(&io, &m, &t, tri, kinv, out, ML_FORMAT_VERSION);
 done:
     vert_free(&v, a);
     tri_free(&t, a);
@@ -451,7 +633,7 @@ done:
 }
 
 ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint32_t *dtri,
-                         uint32_t *perm, uint32_t *tri, const ml_allocator *a)
+                         uint32_t *perm, uint32_t *tri, uint32_t version, const ml_allocator *a)
 {
     pm_vert v;
     pm_tri t;
@@ -468,7 +650,7 @@ ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint
     if (!Q) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
     if ((st = code_vertices(&io, &m, &v, 0, perm, Q, 0)) != ML_OK) goto done;
     if ((st = tri_init(&t, V, T, dtri, perm, a)) != ML_OK) goto done;
-    st = code_triangles(&io, &m, &t, NULL, NULL, tri);
+    st = code_triangles(&io, &m, &t, NULL, NULL, tri, version);
 done:
     vert_free(&v, a);
     tri_free(&t, a);

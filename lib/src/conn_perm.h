@@ -25,9 +25,10 @@ ml_status ml_perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint
                          const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he,
                          const ml_allocator *a);
 
-/* Fills perm (V) and tri (3T, the original list). Returns ML_OK, ML_ERR_CORRUPT or
- * ML_ERR_OUT_OF_MEMORY. */
+/* Fills perm (V) and tri (3T, the original list) from a part of format version
+ * `version` (versions 1 to 3 lack the recent-vertex cache). Returns ML_OK,
+ * ML_ERR_CORRUPT or ML_ERR_OUT_OF_MEMORY. The encoder writes the current version. */
 ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint32_t *dtri,
-                         uint32_t *perm, uint32_t *tri, const ml_allocator *a);
+                         uint32_t *perm, uint32_t *tri, uint32_t version, const ml_allocator *a);
 
 #endif

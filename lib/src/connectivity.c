@@ -169,7 +169,7 @@ static ml_status valence_encode(const uint32_t *tri, uint32_t T, uint32_t V, int
         ml_renc_flush(&e);
         if (perm_part.failed) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
         if (!part_start(&d, perm_part.data, perm_part.size)) { st = ML_ERR_UNSUPPORTED; goto done; }
-        st = ml_perm_decode(&d, V, T, res->tri, perm2, check, a);
+        st = ml_perm_decode(&d, V, T, res->tri, perm2, check, ML_FORMAT_VERSION, a);
         if (st == ML_OK && (!part_end(&d) || memcmp(perm, perm2, (size_t)V * sizeof(uint32_t)) != 0 ||
                             (T && memcmp(check, tri, 3 * (size_t)T * sizeof(uint32_t)) != 0)))
             st = ML_ERR_UNSUPPORTED;
@@ -215,7 +215,7 @@ ml_status ml_conn_encode_mesh(const uint32_t *tri, uint32_t triangle_count, uint
 }
 
 static ml_status valence_decode(const uint8_t *payload, uint32_t size, uint32_t V, uint32_t T,
-                                uint32_t head_flags, uint32_t *tri, ml_conn_decoded *res,
+                                uint32_t head_flags, uint32_t version, uint32_t *tri, ml_conn_decoded *res,
                                 const ml_allocator *a)
 {
     ml_reader r;
@@ -244,7 +244,7 @@ static ml_status valence_decode(const uint8_t *payload, uint32_t size, uint32_t 
     if (st == ML_OK && !part_end(&d)) st = ML_ERR_CORRUPT;
     if (st != ML_OK) return st;
     if (!part_start(&d, rest, rest_size)) return ML_ERR_CORRUPT;
-    st = ml_perm_decode(&d, V, T, res->coded_tri, res->perm, tri, a);
+    st = ml_perm_decode(&d, V, T, res->coded_tri, res->perm, tri, version, a);
     if (st == ML_OK && !part_end(&d)) st = ML_ERR_CORRUPT;
     res->perm_bytes = (uint32_t)rest_size;
     return st;
@@ -253,6 +253,14 @@ static ml_status valence_decode(const uint8_t *payload, uint32_t size, uint32_t 
 ml_status ml_conn_decode_full(const uint8_t *payload, uint32_t size, uint32_t vertex_count,
                               uint32_t triangle_count, uint32_t head_flags, uint32_t *tri,
                               ml_conn_decoded *res, const ml_allocator *a)
+{
+    return ml_conn_decode_version(payload, size, vertex_count, triangle_count, head_flags, ML_FORMAT_VERSION,
+                                  tri, res, a);
+}
+
+ml_status ml_conn_decode_version(const uint8_t *payload, uint32_t size, uint32_t vertex_count,
+                                 uint32_t triangle_count, uint32_t head_flags, uint32_t version, uint32_t *tri,
+                                 ml_conn_decoded *res, const ml_allocator *a)
 {
     ml_status st;
     memset(res, 0, sizeof(*res));
@@ -263,7 +271,7 @@ ml_status ml_conn_decode_full(const uint8_t *payload, uint32_t size, uint32_t ve
         return list_decode(payload, size, vertex_count, triangle_count, tri, a);
     }
     if (payload[0] != ML_CONN_VALENCE) return ML_ERR_UNSUPPORTED;
-    st = valence_decode(payload, size, vertex_count, triangle_count, head_flags, tri, res, a);
+    st = valence_decode(payload, size, vertex_count, triangle_count, head_flags, version, tri, res, a);
     if (st != ML_OK) ml_conn_decoded_free(res, a);
     return st;
 }

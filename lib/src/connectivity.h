@@ -60,6 +60,11 @@ typedef struct ml_conn_decoded {
 ml_status ml_conn_decode_full(const uint8_t *payload, uint32_t size, uint32_t vertex_count,
                               uint32_t triangle_count, uint32_t head_flags, uint32_t *tri,
                               ml_conn_decoded *res, const ml_allocator *a);
+/* The same for a stream of format version `version` (the permutation part's
+ * triangle model changed in version 4); ml_conn_decode_full is the current version. */
+ml_status ml_conn_decode_version(const uint8_t *payload, uint32_t size, uint32_t vertex_count,
+                                 uint32_t triangle_count, uint32_t head_flags, uint32_t version, uint32_t *tri,
+                                 ml_conn_decoded *res, const ml_allocator *a);
 void ml_conn_decoded_free(ml_conn_decoded *res, const ml_allocator *a);
 
 /* Method 0 alone: appends a triangle-list CONN payload. */

@@ -299,8 +299,8 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
     if (!d->triangles) return ML_ERR_OUT_OF_MEMORY;
     /* method 1 (valence coding) exists from format version 2 */
     if (size > 0 && p[0] != 0 && d->info.format_version < 2) return ML_ERR_UNSUPPORTED;
-    s = ml_conn_decode_full(p, size, d->info.vertex_count, d->info.triangle_count, d->head_flags, d->triangles,
-                            &cd, &d->allocator);
+    s = ml_conn_decode_version(p, size, d->info.vertex_count, d->info.triangle_count, d->head_flags,
+                               d->info.format_version, d->triangles, &cd, &d->allocator);
     if (s != ML_OK) return s;
     if (d->info.format_version >= 2) {
         /* the geometry's vertex order is the coded one */

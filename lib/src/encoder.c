@@ -399,7 +399,7 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     memset(&info, 0, sizeof(info));
     /* version 3: the basis mode, and the lifting mode's low-band prediction from
      * the previous GOP */
-    info.format_version = 3;
+    info.format_version = ML_FORMAT_VERSION;
     info.mode = e->config.mode;
     info.vertex_count = e->vertex_count;
     info.triangle_count = e->triangle_count;
