@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Educational decoder for the meshlift bitstream, format versions 1 to 3.
+"""Educational decoder for the meshlift bitstream, format versions 1 to 4.
 
 Written from spec/format.md alone (plus the conformance vectors in spec/vectors/),
 section by section, to check that the written specification is complete.  Each
@@ -38,6 +38,8 @@ what this decoder assumes (all 10 vectors pass with these choices):
   - 12: the binary64 product is exact only for |g| < 2^29, not for every
     |g| < 2^31; separate multiply and add (no FMA) are used.
   - 13: on an error, the frames of every complete segment are delivered.
+  - 4.4 (version 4's candidate and near lists, added from the section's text):
+    both lists are built afresh for every triangle by scanning, O(cache + valence).
   - 14 (version 3, the basis mode; added from the section's text): the
     reconstruction sums in Python's unbounded integers and reduces modulo 2^64
     once, which the text allows (the order of the terms does not matter).
@@ -232,10 +234,10 @@ def parse_head(payload, off, limits):
         raise StreamError(off, "3", "HEAD payload too short for format_version")
     h = Head()
     h.format_version = u16(payload, 0)
-    if h.format_version > 3:
-        raise Unsupported(off, "3", "format_version %d is newer than 3" % h.format_version)
+    if h.format_version > 4:
+        raise Unsupported(off, "3", "format_version %d is newer than 4" % h.format_version)
     if h.format_version < 1:
-        raise StreamError(off, "3", "format_version must be 1, 2 or 3 (is %d)" % h.format_version)
+        raise StreamError(off, "3", "format_version must be 1 to 4 (is %d)" % h.format_version)
     if len(payload) != 48:
         raise StreamError(off - 8, "3", "HEAD payload must be 48 bytes (is %d)" % len(payload))
     h.flags = u16(payload, 2)
@@ -661,12 +663,17 @@ def decode_valence_part(part, V, T):
     return out, counts["R"]
 
 
-def decode_permutation_part(part, V, T, D):
+def decode_permutation_part(part, V, T, D, version):
     """Section 4.4.  Returns (perm, output triangle list)."""
     st = dict(vmodel=CState(), isn=cstates(4), idx=[cstates(24) for _ in range(8)],
               vz=CState(), vs=CState(), vm=cstates(24), adj=cstates(4), e2=cstates(4),
               e1=cstates(4), r0=cstates(3), r2=cstates(3), newv=CState(), tz=CState(),
-              ts=CState(), tm=cstates(24), ci=[cstates(24) for _ in range(6)])
+              ts=CState(), tm=cstates(24), ci=[cstates(24) for _ in range(6)],
+              # version 4: the candidate and near lists
+              chit=cstates(4), cpre=cstates(7), csuf=[cstates(64) for _ in range(7)],
+              nhit=cstates(4), npre=cstates(7), nsuf=[cstates(64) for _ in range(7)],
+              cslot=[[cstates(24) for _ in range(6)] for _ in range(4)],
+              cr0=[cstates(4) for _ in range(4)], cr2=[cstates(4) for _ in range(4)])
     perm = [None] * V
     if part.cbit(st["vmodel"]) == 0:
         nbr = [set() for _ in range(V)]
@@ -720,12 +727,32 @@ def decode_permutation_part(part, V, T, D):
                 return kc
         return None
 
+    def has_unused(v):
+        return any(unused[kc // 3] for (nxt, kc) in slots.get(v, []))
+
+    def position(pre, suf, mx):
+        # Exp-Golomb: prefix cut at floor(log2(mx + 1)) ones, adaptive suffix
+        kmax = (mx + 1).bit_length() - 1
+        k = 0
+        while k < kmax and part.cbit(pre[k]) == 1:
+            k += 1
+        n = 1
+        for _ in range(k):
+            n = 2 * n + part.cbit(suf[k][n])
+        if n - 1 > mx:
+            part.invalid("list position %d above its maximum %d" % (n - 1, mx))
+        return n - 1
+
     out = []
     seen = [False] * V
     prev_e, prev_a, next_new = 3, 0, 0
+    path = 2            # 0 neighbour, 1 candidate list, 2 first corner, 3 near list
+    cache = []          # version 4: recent vertices with unused triangles, the latest first
+    recent = []         # version 4: the corners of the last 4 output triangles, the latest first
     for i in range(T):
         chosen = None
         e = 3
+        prev_path, path = path, 2
         if i > 0:
             q = out[i - 1]
             s = []
@@ -739,9 +766,41 @@ def decode_permutation_part(part, V, T, D):
                 k, c = s[e] // 3, s[e] % 3
                 rot = 0 if part.cbit(st["r0"][e]) == 0 else (2 if part.cbit(st["r2"][e]) == 1 else 1)
                 chosen = (k, (c + rot) % 3)
+                path = 0
+        if chosen is None and version >= 4:
+            nn = next_new < V and not seen[next_new]
+            L = ([next_new] if nn else []) + cache
+            N, considered = [], set()
+            for r in recent:
+                for d in (1, -1, 2, -2):
+                    w = r + d
+                    if 0 <= w < V and w not in considered:
+                        considered.add(w)
+                        if has_unused(w):
+                            N.append(w)
+            u = None
+            if L and part.cbit(st["chit"][prev_path]) == 1:
+                j = position(st["cpre"], st["csuf"], len(L) - 1)
+                u, path = L[j], 1
+                kind = 0 if nn and j == 0 else (1 if j == (1 if nn else 0) else 2)
+            elif N and part.cbit(st["nhit"][prev_path]) == 1:
+                j = position(st["npre"], st["nsuf"], len(N) - 1)
+                u, path, kind = N[j], 3, 3
+            if u is not None:
+                U = [kc for (nxt, kc) in slots.get(u, []) if unused[kc // 3]]
+                if not U:
+                    part.invalid("vertex %d has no unused triangle" % u)
+                kc = U[part.eg(st["cslot"][kind][min(len(U), 6) - 1], len(U) - 1)]
+                k, c = kc // 3, kc % 3
+                sctx = int(seen[E[k][(c + 1) % 3]]) + 2 * int(seen[E[k][(c + 2) % 3]])
+                if part.cbit(st["cr0"][kind][sctx]) == 0:
+                    rot = 0
+                else:
+                    rot = 2 if part.cbit(st["cr2"][kind][sctx]) == 1 else 1
+                chosen = (k, (c + rot) % 3)
         if chosen is None:
             e = 3
-            if next_new < V and part.cbit(st["newv"]) == 1:
+            if version <= 3 and next_new < V and part.cbit(st["newv"]) == 1:
                 a = next_new
             else:
                 a = prev_a + part.signed(st["tz"], st["ts"], st["tm"], -prev_a, V - 1 - prev_a)
@@ -759,6 +818,14 @@ def decode_permutation_part(part, V, T, D):
                 seen[v] = True
                 next_new = v + 1
         prev_e, prev_a = e, tri[0]
+        if version >= 4:
+            for v in (tri[2], tri[1], tri[0]):
+                if v in cache:
+                    cache.remove(v)
+                if has_unused(v):
+                    cache.insert(0, v)
+                    del cache[64:]
+            recent = list(tri) + recent[:9]
     return perm, out
 
 
@@ -779,7 +846,7 @@ def parse_conn_valence(payload, off, head):
             raise StreamError(rest_off, "4.2", "HEAD flag bit 0 is set but a permutation part follows")
         return coded, coded, None
     part = ConnPart(rest, rest_off, "permutation")
-    perm, output = decode_permutation_part(part, V, T, coded)
+    perm, output = decode_permutation_part(part, V, T, coded, head.format_version)
     part.finish()
     return coded, output, perm
 

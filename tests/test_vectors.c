@@ -59,7 +59,7 @@ int main(void)
         a.V = V; a.T = v->frames; a.ntri = ntri; a.tri = tri; a.xyz = f;
         CHECK(encode_anim(&a, vector_config(v), &m) == ML_OK);
         /* only vectors of the version the encoder writes for them can be reproduced
-         * (every stream is now written as version 3) */
+         * (every stream is now written in the current version) */
         if (v->lossless && mlf_size > 22 && m.size > 22 && (mlf[16] | mlf[17] << 8) == (m.data[16] | m.data[17] << 8))
             CHECK_MSG(m.size == mlf_size && memcmp(m.data, mlf, mlf_size) == 0,
                       "vector %s: the encoder no longer produces these bytes (format change?)", v->name);

@@ -24,7 +24,9 @@ typedef struct vector_def {
                  * triangles shuffled and rotated, valence-coded (method 1) with the
                  * permutation back to that order; 2: the same mesh, reordered;
                  * 3: the grid closed into a torus (a handle: MERGE) with holes,
-                 * shuffled, with the permutation */
+                 * shuffled, with the permutation; 4: the mesh of 1 with its
+                 * triangles shuffled only within blocks of 48 (version 4's
+                 * candidate and near lists find most of them) */
     int basis;  /* 1: the basis mode (format version 3) */
 } vector_def;
 
@@ -53,6 +55,10 @@ static const vector_def vector_set[] = {
     /* format version 3: the lifting mode's low band predicted from the previous GOP */
     { "v19_v3_lf_temporal_lossless", 8, 7, 80, ML_FILTER_4_2, 3, 0, 1, 0, "version 3 lifting: LF axes predicted from the previous GOP (GOPD flags bits 1..3), lossless, one segment of ten GOPs", 0, 0 },
     { "v20_v3_lf_temporal_lossy", 9, 8, 100, ML_FILTER_6_2, 4, 3, 0, 55, "version 3 lifting, lossy: LF temporal modes in three-GOP segments, partial last GOP, valence-coded CONN with the permutation", 1, 0 },
+    /* format version 4: the permutation part's candidate and near lists */
+    { "v21_v4_perm_local_order", 22, 15, 12, ML_FILTER_4_2, 2, 0, 1, 0, "version 4 permutation: triangles shuffled within blocks of 48 (every path of 4.4, a full cache)", 4, 0 },
+    { "v22_v4_perm_torus", 10, 9, 18, ML_FILTER_6_2, 2, 1, 1, 0, "version 4 permutation of the shuffled torus with holes (merge, dummy vertices)", 3, 0 },
+    { "v23_v4_perm_lossy", 13, 8, 24, ML_FILTER_4_2, 3, 2, 0, 70, "version 4 permutation of the shuffled grid with holes, two components and an unused vertex, lossy", 1, 0 },
 };
 #define VECTOR_COUNT (sizeof(vector_set) / sizeof(vector_set[0]))
 
@@ -87,6 +93,7 @@ static uint32_t *vector_triangles(const vector_def *v, uint32_t *ntri)
         uint32_t *s = (uint32_t *)malloc(((size_t)n + 1) * sizeof(uint32_t)), m = *ntri;
         for (k = 0; k < m; k++) {
             uint32_t to = m % 5 ? (k * 5 + 3) % m : m - 1 - k, r = k % 3, c;
+            if (v->conn == 4) to = k / 48 * 48 + (k / 48 * 48 + 48 <= m ? k * 29 % 48 : k % 48);
             for (c = 0; c < 3; c++) s[3 * to + c] = t[3 * k + (c + r) % 3];
         }
         free(t);
