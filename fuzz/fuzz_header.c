@@ -72,7 +72,8 @@ FUZZ_ENTRY(header)
                 ml_gop_header h;
                 uint32_t off = 0, b, ax;
                 if (ml_gop_parse_header(r.payload.data, r.length, levels, &h, &off) == ML_OK) {
-                    FUZZ_CHECK(off <= r.length && (h.flags & ~ML_GOP_LAST_OF_SEGMENT) == 0);
+                    /* (bits 1..3: the LF temporal modes, version 3) */
+                    FUZZ_CHECK(off <= r.length && (h.flags & ~(ML_GOP_LAST_OF_SEGMENT | ML_GOP_LF_TEMPORAL_ALL)) == 0);
                     for (b = 0; b <= levels; b++)
                         for (ax = 0; ax < 3; ax++)
                             FUZZ_CHECK(h.step[b][ax] >= 1 && h.step[b][ax] <= ML_STEP_MAX && h.bias[b][ax] <= 15);

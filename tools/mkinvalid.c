@@ -12,7 +12,10 @@
 #include <stdio.h>
 #include "../tests/codec_util.h"
 #include "../tests/stream_craft.h"
+#include "bytes.h"
 #include "coef_coder.h"
+#include "conn_perm.h"
+#include "connectivity.h"
 #include "gop_codec.h"
 #include "memory.h"
 #include "range_coder.h"
@@ -327,6 +330,82 @@ static void emit_h(const char *name, const char *status, const char *rule, const
     emit(name, status, at, "14", rule, o);
 }
 
+/* Section 4.4 (version 4): a list position one past the list's end. The base is a
+ * real encode of a grid whose triangles are shuffled within blocks of 24 (so the
+ * permutation part uses its candidate and near lists); its permutation part is
+ * coded again up to the broken position (ml_perm_encode_broken) behind the same
+ * connectivity part. */
+static void perm_list_vectors(sc_buf *o)
+{
+    static const struct { int what; const char *name, *rule; } cases[] = {
+        { ML_PERM_BREAK_CANDIDATE, "conn_perm_candidate_past_end", "a candidate-list position below the list's length" },
+        { ML_PERM_BREAK_NEAR, "conn_perm_near_past_end", "a near-list position below the list's length" },
+    };
+    ml_allocator al = ml_allocator_resolve(NULL);
+    anim a;
+    ml_encoder_config c;
+    mem_out m = { 0, 0, 0 };
+    base B;
+    ml_conn_decoded cd;
+    ml_reader r;
+    uint32_t *shuffled, *out, *tri_he, k, j, t, conn_size;
+    size_t conn, i;
+    anim_make(&a, 9, 8, 4, 0.3);
+    shuffled = (uint32_t *)malloc(3 * (size_t)a.ntri * sizeof(uint32_t));
+    out = (uint32_t *)malloc(3 * (size_t)a.ntri * sizeof(uint32_t));
+    tri_he = (uint32_t *)malloc((size_t)a.ntri * sizeof(uint32_t));
+    for (k = 0; k < a.ntri; k++) {
+        uint32_t to = k / 24 * 24 + 24 <= a.ntri ? k / 24 * 24 + k * 7 % 24 : k;
+        for (j = 0; j < 3; j++) shuffled[3 * to + j] = a.tri[3 * k + (j + k) % 3];
+    }
+    memcpy(a.tri, shuffled, 3 * (size_t)a.ntri * sizeof(uint32_t));
+    ml_encoder_config_default(&c);
+    c.levels = 1; c.segment_gops = 0; c.lossless = 1; c.frame_count = a.T;
+    if (encode_anim(&a, c, &m) != ML_OK) { fprintf(stderr, "encode failed\n"); exit(1); }
+    B.s.data = m.data; B.s.size = m.size; B.s.cap = m.cap;
+    if (!sc_split(B.s.data, B.s.size, &B.c)) { fprintf(stderr, "split failed\n"); exit(1); }
+    conn = find(&B, "CONN", 0);
+    if (payload(&B, conn)[0] != ML_CONN_VALENCE ||
+        ml_conn_decode_full(payload(&B, conn), (uint32_t)B.c.len[conn], a.V, a.ntri, 0, out, &cd, &al) != ML_OK ||
+        !cd.perm) {
+        fprintf(stderr, "mkinvalid: the permutation base is not valence coded\n");
+        exit(1);
+    }
+    /* tri_he: which input triangle (from which corner) each coded triangle is */
+    for (k = 0; k < a.ntri; k++) {
+        tri_he[k] = 0xFFFFFFFFu;
+        for (t = 0; t < a.ntri && tri_he[k] == 0xFFFFFFFFu; t++)
+            for (j = 0; j < 3; j++)
+                if (a.tri[3 * t + j] == cd.perm[cd.coded_tri[3 * k]] &&
+                    a.tri[3 * t + (j + 1) % 3] == cd.perm[cd.coded_tri[3 * k + 1]] &&
+                    a.tri[3 * t + (j + 2) % 3] == cd.perm[cd.coded_tri[3 * k + 2]]) tri_he[k] = 3 * t + j;
+    }
+    ml_reader_init(&r, payload(&B, conn), B.c.len[conn]);
+    ml_read_u8(&r);
+    conn_size = ml_read_varint(&r);
+    for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+        ml_buffer part;
+        ml_range_encoder e;
+        sc_buf pl = { NULL, 0, 0 };
+        ml_buffer_init(&part, &al);
+        ml_renc_init(&e, &part);
+        if (ml_perm_encode_broken(&e, a.V, a.ntri, cd.coded_tri, cd.perm, a.tri, tri_he, cases[i].what, &al) != ML_OK) {
+            fprintf(stderr, "mkinvalid: %s: no such position in the base\n", cases[i].name);
+            exit(1);
+        }
+        ml_renc_flush(&e);
+        sc_put(&pl, payload(&B, conn), r.pos + conn_size);
+        sc_put(&pl, part.data, part.size);
+        replace(o, &B, conn, pl.data, pl.size);
+        emit(cases[i].name, "ML_ERR_CORRUPT", at(&B, conn), "4.4", cases[i].rule, o);
+        sc_free(&pl);
+        ml_buffer_free(&part);
+    }
+    ml_conn_decoded_free(&cd, &al);
+    free(shuffled); free(out); free(tri_he); free(m.data);
+    anim_free(&a);
+}
+
 int main(int argc, char **argv)
 {
     base A, L0, D;
@@ -390,9 +469,9 @@ int main(int argc, char **argv)
 
     /* ---- section 3: HEAD fields */
     set_byte(&o, &A, head, 0, 0);
-    emit("head_version_0", "ML_ERR_CORRUPT", at(&A, head), "3", "format_version 1, 2 or 3", &o);
-    set_byte(&o, &A, head, 0, 4);
-    emit("head_version_4", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
+    emit("head_version_0", "ML_ERR_CORRUPT", at(&A, head), "3", "format_version 1 to 4", &o);
+    set_byte(&o, &A, head, 0, 5);
+    emit("head_version_5", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
     set_byte(&o, &A, head, 3, 0x80);
     emit("head_flags", "ML_ERR_CORRUPT", at(&A, head), "3", "flags 0 (an undefined flag bit set)", &o);
     {
@@ -503,6 +582,8 @@ int main(int argc, char **argv)
         replace(&o, &A, conn, p.data, p.size);
         emit("conn_varint_over_2_32", "ML_ERR_CORRUPT", at(&A, conn), "1", "a varint's value is below 2^32", &o);
     }
+
+    perm_list_vectors(&o);
 
     /* ---- section 5: GOPD */
     set_u32(&o, &A, gop0, 0, 1);

@@ -260,6 +260,7 @@ typedef struct pm_tri {
     fen G;                 /* unused slots */
     uint32_t cache[PM_CACHE], fill;  /* version 4: recent vertices with unused slots */
     uint32_t rec[3 * PM_REC], nrec;  /* version 4: the corners of the last triangles */
+    int broken;            /* encoder only: ML_PERM_BREAK_*, -1 once done, else 0 */
 } pm_tri;
 
 typedef struct slot_key { uint32_t next, kc; } slot_key;
@@ -462,6 +463,17 @@ static uint32_t list_find(const pm_tri *t, const uint32_t *list, uint32_t n, uin
     return NONE;
 }
 
+/* tools/mkinvalid: codes position n in a list of n entries (one past its end, when
+ * that has a code: n + 1 not a power of two) and stops the encoder (bad set). */
+static int break_here(ml_bitio *io, ml_abit *pre, ml_abit (*suf)[PM_CACHE], pm_tri *t, uint32_t n)
+{
+    if (((n + 1) & n) == 0) return 0;
+    code_pos(io, pre, suf, n, n, 1);
+    t->broken = -1;
+    io->bad = 1;
+    return 1;
+}
+
 /* Version 4, after the neighbour path: output triangle ki (encoder) has a vertex in
  * the candidate list L (next_new when not seen yet, then the cache), or else in the
  * near list. Coded: a flag, the foremost position, then the triangle among that
@@ -482,12 +494,14 @@ static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t
         if (pos != NONE && pos >= PM_PREFER_NEAR && jn != NONE) pos = NONE;
     }
     if (n > 0 && ml_bio_abit(io, &m->chit[prev_path], pos != NONE)) {
+        if (first && t->broken == ML_PERM_BREAK_CANDIDATE && break_here(io, m->cpre, m->csuf, t, n)) return NONE;
         pos = code_pos(io, m->cpre, m->csuf, pos, n - 1, first != NULL);
         if (io->bad) return NONE;
         *path = 1;
         return code_anchored(io, m, t, L[pos], nn && pos == 0 ? 0 : pos == nn ? 1 : 2, first, ki);
     }
     if (nnear == 0 || !ml_bio_abit(io, &m->nhit[prev_path], jn != NONE)) return NONE;
+    if (first && t->broken == ML_PERM_BREAK_NEAR && break_here(io, m->npre, m->nsuf, t, nnear)) return NONE;
     jn = code_pos(io, m->npre, m->nsuf, jn, nnear - 1, first != NULL);
     if (io->bad) return NONE;
     *path = 3;
@@ -579,9 +593,9 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
 
 /* ------------------------------------------------------------------ entry points */
 
-ml_status ml_perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
-                         const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he,
-                         const ml_allocator *a)
+static ml_status perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
+                             const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he, int broken,
+                             const ml_allocator *a)
 {
     pm_vert v;
     pm_tri t;
@@ -624,12 +638,28 @@ ml_status ml_perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint
     if ((st = code_vertices(&io, &m, &v, best, P, Q, 1)) != ML_OK) goto done;
     for (k = 0; k < T; k++) kinv[tri_he[k] / 3] = k;
     if ((st = tri_init(&t, V, T, dtri, perm, a)) != ML_OK) goto done;
+    t.broken = broken;
     st = code_triangles(&io, &m, &t, tri, kinv, out, ML_FORMAT_VERSION);
+    if (broken) st = t.broken == -1 ? ML_OK : ML_ERR_UNSUPPORTED;
 done:
     vert_free(&v, a);
     tri_free(&t, a);
     ml_free(a, P); ml_free(a, Q); ml_free(a, kinv); ml_free(a, out);
     return st;
+}
+
+ml_status ml_perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
+                         const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he,
+                         const ml_allocator *a)
+{
+    return perm_encode(e, V, T, dtri, perm, tri, tri_he, 0, a);
+}
+
+ml_status ml_perm_encode_broken(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
+                                const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he, int what,
+                                const ml_allocator *a)
+{
+    return perm_encode(e, V, T, dtri, perm, tri, tri_he, what, a);
 }
 
 ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint32_t *dtri,

@@ -25,6 +25,16 @@ ml_status ml_perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint
                          const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he,
                          const ml_allocator *a);
 
+/* For tools/mkinvalid: the same, but the first version 4 candidate-list
+ * (ML_PERM_BREAK_CANDIDATE) or near-list (ML_PERM_BREAK_NEAR) position that can be
+ * is coded one past the list's end, and the part ends there (the caller flushes).
+ * ML_ERR_UNSUPPORTED when no such position came. */
+#define ML_PERM_BREAK_CANDIDATE 1
+#define ML_PERM_BREAK_NEAR 2
+ml_status ml_perm_encode_broken(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
+                                const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he, int what,
+                                const ml_allocator *a);
+
 /* Fills perm (V) and tri (3T, the original list) from a part of format version
  * `version` (versions 1 to 3 lack the recent-vertex cache). Returns ML_OK,
  * ML_ERR_CORRUPT or ML_ERR_OUT_OF_MEMORY. The encoder writes the current version. */
