@@ -257,6 +257,7 @@ typedef struct pm_tri {
     uint32_t *slot_of;     /* 3T: slot of 3k + c */
     uint8_t *used, *seen;
     uint32_t *mark;        /* V: version 4's near list, stamped per triangle */
+    uint32_t *left;        /* V: unused slots per vertex (version 4's lists) */
     fen G;                 /* unused slots */
     uint32_t cache[PM_CACHE], fill;  /* version 4: recent vertices with unused slots */
     uint32_t rec[3 * PM_REC], nrec;  /* version 4: the corners of the last triangles */
@@ -275,7 +276,7 @@ static int cmp_slot(const void *x, const void *y)
 static void tri_free(pm_tri *t, const ml_allocator *a)
 {
     ml_free(a, t->E); ml_free(a, t->start); ml_free(a, t->snext); ml_free(a, t->skc);
-    ml_free(a, t->slot_of); ml_free(a, t->used); ml_free(a, t->seen); ml_free(a, t->mark); ml_free(a, t->G.t);
+    ml_free(a, t->slot_of); ml_free(a, t->used); ml_free(a, t->seen); ml_free(a, t->mark); ml_free(a, t->left); ml_free(a, t->G.t);
 }
 
 /* Every corner of every triangle is a slot; slots are grouped by their vertex and
@@ -296,8 +297,9 @@ static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtr
     t->used = (uint8_t *)ml_alloc_zeroed(a, T, 1);
     t->seen = (uint8_t *)ml_alloc_zeroed(a, V, 1);
     t->mark = (uint32_t *)ml_alloc_zeroed(a, V, sizeof(uint32_t));
+    t->left = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
     keys = (slot_key *)ml_alloc_array(a, H, sizeof(slot_key));
-    if (!t->E || !t->start || !t->snext || !t->skc || !t->slot_of || !t->used || !t->seen || !t->mark || !keys ||
+    if (!t->E || !t->start || !t->snext || !t->skc || !t->slot_of || !t->used || !t->seen || !t->mark || !t->left || !keys ||
         !fen_init(&t->G, H, a)) {
         ml_free(a, keys);
         return ML_ERR_OUT_OF_MEMORY;
@@ -312,6 +314,7 @@ static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtr
     }
     for (v = V; v > 0; v--) t->start[v] = t->start[v - 1];
     t->start[0] = 0;
+    for (v = 0; v < V; v++) t->left[v] = t->start[v + 1] - t->start[v];
     for (v = 0; v < V; v++)
         if (t->start[v + 1] - t->start[v] > 1)
             qsort(keys + t->start[v], t->start[v + 1] - t->start[v], sizeof(slot_key), cmp_slot);
@@ -389,13 +392,12 @@ static void cache_update(pm_tri *t, const uint32_t o[3])
 {
     int j;
     for (j = 2; j >= 0; j--) {
-        uint32_t p = cache_find(t, o[j]), cnt;
+        uint32_t p = cache_find(t, o[j]);
         if (p != NONE) {
             memmove(t->cache + p, t->cache + p + 1, (t->fill - p - 1) * sizeof(uint32_t));
             t->fill--;
         }
-        unused_slots(t, o[j], &cnt);
-        if (cnt == 0) continue;
+        if (t->left[o[j]] == 0) continue;
         if (t->fill == PM_CACHE) t->fill--;
         memmove(t->cache + 1, t->cache, t->fill * sizeof(uint32_t));
         t->cache[0] = o[j];
@@ -440,15 +442,14 @@ static uint32_t code_anchored(ml_bitio *io, pm_model *m, pm_tri *t, uint32_t u, 
 static const int PM_NEAR_D[4] = { 1, -1, 2, -2 };
 static uint32_t near_list(pm_tri *t, uint32_t *list, uint32_t tick)
 {
-    uint32_t j, n = 0, cnt;
+    uint32_t j, n = 0;
     int d;
     for (j = 0; j < t->nrec && n < PM_CACHE; j++)
         for (d = 0; d < 4 && n < PM_CACHE; d++) {
             int64_t w = (int64_t)t->rec[j] + PM_NEAR_D[d];
             if (w < 0 || w >= (int64_t)t->V || t->mark[w] == tick) continue;
             t->mark[w] = tick;
-            unused_slots(t, (uint32_t)w, &cnt);
-            if (cnt) list[n++] = (uint32_t)w;
+            if (t->left[w]) list[n++] = (uint32_t)w;
         }
     return n;
 }
@@ -484,11 +485,12 @@ static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t
 {
     const uint32_t nn = next_new < t->V && !t->seen[next_new];
     uint32_t L[PM_CACHE + 1], N[PM_CACHE];
-    uint32_t n = 0, nnear, pos = NONE, jn = NONE, j;
+    uint32_t n = 0, nnear = 0, pos = NONE, jn = NONE, j;
     if (nn) L[n++] = next_new;
     for (j = 0; j < t->fill; j++) L[n++] = t->cache[j];
-    nnear = near_list(t, N, tick);
+    /* (the decoder builds the near list only when it needs it) */
     if (first) {
+        nnear = near_list(t, N, tick);
         pos = list_find(t, L, n, ki);
         jn = list_find(t, N, nnear, ki);
         if (pos != NONE && pos >= PM_PREFER_NEAR && jn != NONE) pos = NONE;
@@ -500,6 +502,7 @@ static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t
         *path = 1;
         return code_anchored(io, m, t, L[pos], nn && pos == 0 ? 0 : pos == nn ? 1 : 2, first, ki);
     }
+    if (!first) nnear = near_list(t, N, tick);
     if (nnear == 0 || !ml_bio_abit(io, &m->nhit[prev_path], jn != NONE)) return NONE;
     if (first && t->broken == ML_PERM_BREAK_NEAR && break_here(io, m->npre, m->nsuf, t, nnear)) return NONE;
     jn = code_pos(io, m->npre, m->nsuf, jn, nnear - 1, first != NULL);
@@ -575,6 +578,7 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
         t->used[k] = 1;
         for (j = 0; j < 3; j++) {
             fen_clear(&t->G, t->slot_of[3 * k + j]);
+            t->left[o[j]]--;
             out[3 * i + j] = o[j];
             if (!t->seen[o[j]]) { t->seen[o[j]] = 1; next_new = o[j] + 1; }
             pc[j] = o[j];
