@@ -405,7 +405,7 @@ static void cache_update(pm_tri *t, const uint32_t o[3])
     }
 }
 
-/* v in [0, max], max < PM_CACHE: Exp-Golomb of order 0 whose prefix stops at the
+/* v in [0, max], max <= PM_CACHE: Exp-Golomb of order 0 whose prefix stops at the
  * longest length max allows and whose suffix bits are adaptive (ctx: length and the
  * bits before). A decoded value above max sets bad. */
 static uint32_t code_pos(ml_bitio *io, ml_abit *pre, ml_abit (*suf)[PM_CACHE], uint32_t v, uint32_t max, int enc)
@@ -437,8 +437,9 @@ static uint32_t code_anchored(ml_bitio *io, pm_model *m, pm_tri *t, uint32_t u, 
 
 /* The near list: the vertices w = r + d for the corners r of the last PM_REC
  * triangles (most recent first, corners in order) and d = +1, -1, +2, -2 in turn,
- * each once, inside 0 .. V-1 and with unused slots; at most PM_CACHE of them. The
- * mark array (stamped with tick) keeps them unique. Returns the count. */
+ * each once, inside 0 .. V-1 and with unused slots: at most 12 PM_REC = 48 (the
+ * PM_CACHE bound only guards the array). The mark array (stamped with tick) keeps
+ * them unique. Returns the count. */
 static const int PM_NEAR_D[4] = { 1, -1, 2, -2 };
 static uint32_t near_list(pm_tri *t, uint32_t *list, uint32_t tick)
 {
