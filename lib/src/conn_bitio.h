@@ -48,12 +48,19 @@ static inline void ml_abit_init(ml_abit *a, size_t count)
     for (i = 0; i < count; i++) { a[i].p = 16384; a[i].n = 0; }
 }
 
+/* 1 + floor(log2(n + 1)), at most 7, for n = 0..63: the shift of a bit's update
+ * by a table rather than a loop of up to six steps per decision. */
+static const unsigned char ml_abit_shift[64] = {
+    1, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5, 6,
+    6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 7
+};
+
 static inline int ml_bio_abit(ml_bitio *b, ml_abit *s, int bit)
 {
     ml_prob t = (ml_prob)s->p;
-    int shift = 1;
+    int shift;
     bit = ml_bio_bit(b, &t, bit);
-    while (shift < 7 && ((uint32_t)s->n + 1) >> shift) shift++;
+    shift = ml_abit_shift[s->n & 63];
     if (bit) s->p = (uint16_t)(s->p - (s->p >> shift));
     else s->p = (uint16_t)(s->p + ((32768u - s->p) >> shift));
     if (s->p < ML_ABIT_MIN) s->p = ML_ABIT_MIN;
