@@ -220,6 +220,17 @@ static void test_meshes(void)
     }
     roundtrip("12 octahedra", &m, 1, 0);
     tm_free(&m);
+    /* a vertex of valence 300 (the permutation coder counts its unused triangles
+     * with a rank structure, those of the other vertices by a scan), in the input
+     * order and shuffled */
+    tm_init(&m);
+    tm_vertex(&m, 0, 0, 0);
+    for (i = 0; i < 300; i++) tm_vertex(&m, cos(0.0209439510 * i), sin(0.0209439510 * i), 0.01 * i);
+    for (i = 0; i < 300; i++) tm_tri(&m, 0, 1 + (uint32_t)i, 1 + (uint32_t)(i + 1) % 300);
+    roundtrip("fan of 300", &m, 1, 0);
+    tm_shuffle(&m, 13, 0);
+    roundtrip("fan of 300, shuffled", &m, 1, 20);
+    tm_free(&m);
     tm_init(&m);
     tm_vertex(&m, 0, 0, 0); tm_vertex(&m, 1, 0, 0); tm_vertex(&m, 0, 1, 0);
     tm_tri(&m, 0, 1, 2);

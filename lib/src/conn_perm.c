@@ -254,7 +254,7 @@ typedef struct pm_tri {
     uint32_t *skc;         /* 3T: 3k + c, triangle k from its corner c */
     uint32_t *slot_of;     /* 3T: slot of 3k + c */
     uint8_t *used, *seen;
-    fen G;                 /* unused slots */
+    fen G;                 /* unused slots (of the vertices with many, long_vertex) */
 } pm_tri;
 
 typedef struct slot_key { uint32_t next, kc; } slot_key;
@@ -346,6 +346,34 @@ static uint32_t find_slot(const pm_tri *t, uint32_t y, uint32_t x)
     return lo < t->start[y + 1] && t->snext[lo] == x ? lo : NONE;
 }
 
+/* The unused slots of a vertex (those of triangles not yet coded) are counted and
+ * picked by a scan of its few slots: the same counts as a rank structure over all
+ * slots, which cost 16 scattered updates for each of a triangle's 3 slots. Only a
+ * vertex with more than PM_SCAN_SLOTS slots (a hostile stream's fan of millions)
+ * keeps its slots in the Fenwick tree G; the other positions of G are never
+ * updated, which leaves the counts within such a vertex's range exact. */
+#define PM_SCAN_SLOTS 64
+
+static int long_vertex(const pm_tri *t, uint32_t v) { return t->start[v + 1] - t->start[v] > PM_SCAN_SLOTS; }
+
+/* unused slots of vertex a in [start[a], upto) */
+static uint32_t unused_before(const pm_tri *t, uint32_t a, uint32_t upto)
+{
+    uint32_t s, n = 0;
+    if (long_vertex(t, a)) return fen_prefix(&t->G, upto) - fen_prefix(&t->G, t->start[a]);
+    for (s = t->start[a]; s < upto; s++) n += !t->used[t->skc[s] / 3];
+    return n;
+}
+
+/* the slot of the j-th unused slot of vertex a (j below their count) */
+static uint32_t unused_slot(const pm_tri *t, uint32_t a, uint32_t j)
+{
+    uint32_t s;
+    if (long_vertex(t, a)) return fen_select(&t->G, fen_prefix(&t->G, t->start[a]) + j);
+    for (s = t->start[a];; s++)
+        if (!t->used[t->skc[s] / 3] && j-- == 0) return s;
+}
+
 /* The original triangle list: each triangle is the unused neighbour of the
  * previous one across its edge e (corners e, e+1), with a rotation, or else given
  * by its first corner and its rank among that vertex's unused slots. In the
@@ -389,7 +417,7 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
             }
         }
         if (kc == NONE) {
-            uint32_t a = orig ? orig[3 * i] : 0, base, cnt, jj = 0;
+            uint32_t a = orig ? orig[3 * i] : 0, cnt, jj = 0;
             int nn = 0;
             e = 3;
             if (next_new < V) nn = ml_bio_abit(io, &m->next_new, a == next_new);
@@ -401,17 +429,16 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
                 a = (uint32_t)((int64_t)prev_a + d);
             }
             if (io->bad) return ML_ERR_CORRUPT;
-            base = fen_prefix(&t->G, t->start[a]);
-            cnt = fen_prefix(&t->G, t->start[a + 1]) - base;
+            cnt = unused_before(t, a, t->start[a + 1]);
             if (cnt == 0) return ML_ERR_CORRUPT;
             if (orig) {
                 for (c = 0; c < 3 && t->E[3 * ki + c] != a; c++) {}
                 if (c == 3) return ML_ERR_UNSUPPORTED;
-                jj = fen_prefix(&t->G, t->slot_of[3 * ki + c]) - base;
+                jj = unused_before(t, a, t->slot_of[3 * ki + c]);
             }
             jj = ml_bio_eg(io, m->ci[cnt < 6 ? cnt - 1 : 5], EGP, jj, cnt - 1);
             if (io->bad) return ML_ERR_CORRUPT;
-            kc = t->skc[fen_select(&t->G, base + jj)];
+            kc = t->skc[unused_slot(t, a, jj)];
         }
         k = kc / 3;
         c = kc % 3;
@@ -420,7 +447,7 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
             return ML_ERR_UNSUPPORTED;
         t->used[k] = 1;
         for (j = 0; j < 3; j++) {
-            fen_clear(&t->G, t->slot_of[3 * k + j]);
+            if (long_vertex(t, t->E[3 * k + j])) fen_clear(&t->G, t->slot_of[3 * k + j]);
             out[3 * i + j] = o[j];
             if (!t->seen[o[j]]) { t->seen[o[j]] = 1; next_new = o[j] + 1; }
             pc[j] = o[j];
