@@ -73,7 +73,7 @@ int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t str
     if (!ml_rdec_bit(&r, &m->all_zero)) {
         *d = r;
         for (; o != end; o += stride) v[o] = 0;
-        return 1;
+        return 2;
     }
     while (o != end) {
         unsigned cls = class_of_sum[a + b];

@@ -34,7 +34,8 @@ void ml_coef_model_init(ml_coef_model *m);
 void ml_coef_encode(ml_range_encoder *e, ml_coef_model *m, const int32_t *v, size_t stride, uint32_t n);
 
 /* Decodes n values into v[i*stride]. Returns 0 if a value exceeds ML_COEF_MAX
- * (a corrupt stream), 1 otherwise. */
+ * (a corrupt stream), else 2 when the array was coded as all zero (its first
+ * decision), 1 otherwise. */
 int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t stride, uint32_t n);
 
 /* Rate estimation for the bit allocation: the bits ml_coef_encode would spend on an

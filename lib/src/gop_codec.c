@@ -335,8 +335,17 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
             }
             for (k = 0; k < count; k++) {
                 int32_t *x = i == 0 ? frames->low : frames->high[b][k];
-                for (a = 0; a < 3; a++)
-                    if (!ml_coef_decode(&rc, &model[b][a], x + a, 3, vertex_count)) return ML_ERR_CORRUPT;
+                int zero = 1;
+                for (a = 0; a < 3; a++) {
+                    const int r = ml_coef_decode(&rc, &model[b][a], x + a, 3, vertex_count);
+                    if (!r) return ML_ERR_CORRUPT;
+                    zero &= r == 2;
+                }
+                /* three arrays coded all zero (a sixth of samba's frames at KG 0.3%):
+                 * the prediction of zeros is zero, so are the values and their
+                 * dequantization; no pass over the frame is needed (the low band's
+                 * temporal prediction is not zero, so it takes the full path) */
+                if (zero && !(i == 0 && temporal)) continue;
                 if (i == 0 && temporal) {
                     /* the spatial prediction rebuilds the differences to the temporal
                      * prediction (each within 2^30), then the values (within lim) */
