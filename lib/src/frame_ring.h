@@ -1,7 +1,9 @@
 /* A window of frames (each `width` int32 values) addressed by absolute index.
  * The lifting stages and the GOP assembly keep only the frames the transform still
  * needs; old ones are dropped, so memory follows the transform's window, never the
- * stream length. Capacity grows by doubling up to max_frames. */
+ * stream length. Capacity grows by doubling up to max_frames; each frame is a block
+ * of its own, so growing copies no frame (a copy into new memory was 7% of a short
+ * stream's decode) and the old frames are reused. */
 #ifndef ML_FRAME_RING_H
 #define ML_FRAME_RING_H
 
@@ -10,7 +12,8 @@
 #include "memory.h"
 
 typedef struct ml_frame_ring {
-    int32_t *data;
+    int32_t **slot;      /* capacity frames, each its own block: growing moves
+                          * pointers, never frames */
     size_t width;        /* int32 values per frame */
     uint32_t capacity;   /* frames allocated (a power of two) */
     uint32_t max_frames; /* growth limit */
@@ -26,13 +29,14 @@ void ml_frame_ring_reset(ml_frame_ring *r, uint32_t start);
 /* Appends frame index r->end and returns its storage (uninitialised), or NULL when
  * memory runs out or max_frames would be exceeded. */
 int32_t *ml_frame_ring_append(ml_frame_ring *r);
-/* Makes room for `extra` appends without reallocation, so pointers returned by those
- * appends stay valid together. Returns 0 on failure or beyond max_frames. */
+/* Makes room for `extra` appends without allocation, so they cannot fail for
+ * memory. (A frame's storage never moves while it is held, even when the ring
+ * grows.) Returns 0 on failure or beyond max_frames. */
 int ml_frame_ring_reserve(ml_frame_ring *r, uint32_t extra);
 /* Frame `index`, which must lie in [begin, end). */
 static inline int32_t *ml_frame_ring_at(const ml_frame_ring *r, uint32_t index)
 {
-    return r->data + (size_t)(index & (r->capacity - 1)) * r->width;
+    return r->slot[index & (r->capacity - 1)];
 }
 static inline int ml_frame_ring_has(const ml_frame_ring *r, uint32_t index)
 {
