@@ -193,15 +193,6 @@ static int dequantize_axis(int32_t *x, size_t V, uint32_t step, uint32_t bias)
     return 1;
 }
 
-/* Row k: the first k of the four slots used (a table, so no branch on k). */
-static const uint64_t slot_masks[5][4] = {
-    { 0, 0, 0, 0 },
-    { ~(uint64_t)0, 0, 0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, 0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0 },
-};
-
 /* Format version 2, one coefficient frame: x holds the decoded prediction residuals
  * of the three axes (xyz interleaved). Turns them into quantized values in place,
  * vertex by vertex (every earlier neighbour is already reconstructed), the three
@@ -212,15 +203,18 @@ static const uint64_t slot_masks[5][4] = {
  * Most vertices (those with one to five earlier neighbours, at most four besides
  * v - 1) take a path without a loop or a branch on the neighbour count: four list
  * entries are read from the list's start (the lists are padded, so this stays in
- * the array) and those past the neighbours other than v - 1 masked off, and the
- * value of v - 1 (a neighbour of nearly every vertex in traversal order; it is the
- * last of the sorted list) is taken from a register rather than reloaded from the
- * store just made, which shortens the chain from one vertex to the next. The sums
- * are computed modulo 2^64 (unsigned, so masking is defined); every value is below
- * 2^30 in magnitude, so the true sum times R(n) lies in (-2^62, 2^62) and the
- * result equals ml_floor16 of it exactly. */
+ * the array) and each slot past the neighbours other than v - 1 reads a zero triple
+ * instead (one pointer selected per slot, not the twelve values masked off: 1.09x
+ * samba's decode), and the value of v - 1 (a neighbour of nearly every vertex
+ * in traversal order; it is the last of the sorted list) is taken from a register
+ * rather than reloaded from the store just made, which shortens the chain from one
+ * vertex to the next. Every value is below 2^30 in magnitude, so the sums are exact
+ * in 64 bits and the true sum times R(n) lies in (-2^62, 2^62): the product modulo
+ * 2^64 (unsigned, so its wrap is defined) plus the offsets gives ml_floor16 of it
+ * exactly. */
 static int undo_prediction3(const ml_adjacency *adj, int32_t *x, uint32_t V, int chain, const uint32_t lim[3])
 {
+    static const int32_t zero3[3] = { 0, 0, 0 };   /* the slots past the neighbours read this */
     const uint32_t *start = adj->start, *nb = adj->earlier;
     const uint64_t l0 = lim[0], l1 = lim[1], l2 = lim[2];
     const uint64_t round = 32768u + ((uint64_t)1 << 62);
@@ -234,19 +228,18 @@ static int undo_prediction3(const ml_adjacency *adj, int32_t *x, uint32_t V, int
         const uint32_t others = n - prev;
         if (n - 1 < 5 && others <= 4) {
             const uint64_t R = ml_predict_reciprocal[n];
-            const uint64_t pm = prev ? ~(uint64_t)0 : 0;
+            const int64_t pm = -(int64_t)prev;
             const uint32_t *l = nb + s;
-            const int32_t *n0 = x + 3 * (size_t)l[0], *n1 = x + 3 * (size_t)l[1];
-            const int32_t *n2 = x + 3 * (size_t)l[2], *n3 = x + 3 * (size_t)l[3];
-            const uint64_t *mk = slot_masks[others];
-            const uint64_t m0 = mk[0], m1 = mk[1], m2 = mk[2], m3 = mk[3];
-#define OTHERS(a) (((uint64_t)(int64_t)n0[a] & m0) + ((uint64_t)(int64_t)n1[a] & m1) + \
-                   ((uint64_t)(int64_t)n2[a] & m2) + ((uint64_t)(int64_t)n3[a] & m3))
-            const uint64_t s0 = OTHERS(0), s1 = OTHERS(1), s2 = OTHERS(2);
+            const int32_t *n0 = others > 0 ? x + 3 * (size_t)l[0] : zero3;
+            const int32_t *n1 = others > 1 ? x + 3 * (size_t)l[1] : zero3;
+            const int32_t *n2 = others > 2 ? x + 3 * (size_t)l[2] : zero3;
+            const int32_t *n3 = others > 3 ? x + 3 * (size_t)l[3] : zero3;
+#define OTHERS(a) ((int64_t)n0[a] + n1[a] + n2[a] + n3[a])
+            const int64_t s0 = OTHERS(0), s1 = OTHERS(1), s2 = OTHERS(2);
 #undef OTHERS
-            q0 = xv[0] + ((int64_t)((((s0 + ((uint64_t)q0 & pm)) * R) + round) >> 16) - big);
-            q1 = xv[1] + ((int64_t)((((s1 + ((uint64_t)q1 & pm)) * R) + round) >> 16) - big);
-            q2 = xv[2] + ((int64_t)((((s2 + ((uint64_t)q2 & pm)) * R) + round) >> 16) - big);
+            q0 = xv[0] + ((int64_t)(((uint64_t)(s0 + (q0 & pm)) * R + round) >> 16) - big);
+            q1 = xv[1] + ((int64_t)(((uint64_t)(s1 + (q1 & pm)) * R + round) >> 16) - big);
+            q2 = xv[2] + ((int64_t)(((uint64_t)(s2 + (q2 & pm)) * R + round) >> 16) - big);
         } else {
             q0 = (int64_t)xv[0] + ml_predict(adj, x + 0, 3, v, chain);
             q1 = (int64_t)xv[1] + ml_predict(adj, x + 1, 3, v, chain);
