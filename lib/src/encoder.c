@@ -491,10 +491,8 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
     size_t need = 3 * V, off = 0;
     uint32_t b, a, k;
     size_t v;
-    /* every subband's multisets stay alive for the refinement: room for all (twice
-     * near segment ends: per subband and per frame) */
+    /* every subband's multisets stay alive for the refinement: room for all */
     for (b = 1; b <= N; b++) need += 3 * (size_t)lay->high_count[b] * V;
-    if (per_frame) need *= 2;
     if (!ensure_magnitudes(e, need)) return 0;
     for (b = 0; b <= N; b++) {
         for (a = 0; a < 3; a++) {
@@ -528,25 +526,29 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
                     e->mag_sorted[off + n++] = mg;
                 }
             }
-            ml_magnitudes_build(&e->sorted[i], e->mag_sorted + off, n, e->mag_value + off, e->mag_count + off);
-            src->sorted = &e->sorted[i];
-            src->n_sorted = 1;
-            src->sorted_scale = NULL;
             if (per_frame) {
                 /* each coefficient frame's error counts with its own weight, relative
-                 * to the band's (which the allocation multiplies by) */
+                 * to the band's (which the allocation multiplies by); the subband's
+                 * own multiset is then not needed (ml_rd_best_bias_of sums over the
+                 * frames' to the same result), but for the low band's one frame */
                 for (k = 0; k < src->n_arrays; k++) {
-                    const int32_t *f = e->arrays[i][k];
-                    uint32_t *mk = e->mag_sorted + off + n + (size_t)k * V;
-                    for (v = 0; v < V; v++) mk[v] = magnitude(f[3 * v]);
-                    ml_magnitudes_build(&e->frame_sorted[i][k], mk, V, e->mag_value + off + n + (size_t)k * V,
-                                        e->mag_count + off + n + (size_t)k * V);
+                    if (src->n_arrays == 1) {
+                        ml_magnitudes_build(&e->sorted[i], e->mag_sorted + off, n, e->mag_value + off, e->mag_count + off);
+                        e->frame_sorted[i][0] = e->sorted[i];
+                    } else {
+                        ml_magnitudes_build(&e->frame_sorted[i][k], e->mag_sorted + off + (size_t)k * V, V,
+                                            e->mag_value + off + (size_t)k * V, e->mag_count + off + (size_t)k * V);
+                    }
                     e->frame_scale[i][k] = band_weight[b] > 0 ? e->frame_weight[b][k] / band_weight[b] : 1.0;
                 }
                 src->sorted = e->frame_sorted[i];
                 src->n_sorted = src->n_arrays;
                 src->sorted_scale = e->frame_scale[i];
-                off += n;
+            } else {
+                ml_magnitudes_build(&e->sorted[i], e->mag_sorted + off, n, e->mag_value + off, e->mag_count + off);
+                src->sorted = &e->sorted[i];
+                src->n_sorted = 1;
+                src->sorted_scale = NULL;
             }
             off += n;
             ml_rd_curve_build(&e->curve[i], src, &e->sorted[i], spacing);
@@ -614,7 +616,7 @@ static void apply_choice(ml_encoder *e, const uint32_t *choice, ml_gop_header *h
         for (a = 0; a < 3; a++) {
             const ml_rd_curve *c = &e->curve[3 * b + a];
             h->step[b][a] = c->step[choice[3 * b + a]];
-            h->bias[b][a] = b == 0 ? 0 : ml_rd_best_bias(&e->sorted[3 * b + a], h->step[b][a]);
+            h->bias[b][a] = b == 0 ? 0 : ml_rd_best_bias_of(e->source[3 * b + a].sorted, e->source[3 * b + a].n_sorted, h->step[b][a]);
         }
 }
 

@@ -363,19 +363,29 @@ void ml_rd_curve_unmodel(ml_rd_curve *c, const ml_rd_source *src)
     c->model_below = 0;
 }
 
-uint32_t ml_rd_best_bias(const ml_magnitudes *m, uint32_t step)
+uint32_t ml_rd_best_bias_of(const ml_magnitudes *set, uint32_t count, uint32_t step)
 {
     const uint32_t rounding = high_rounding(step);
     double sum = 0.0, n = 0.0, b;
-    uint32_t i;
+    uint32_t i, j;
     if (step <= 1) return 0;
-    for (i = 0; i < m->unique; i++) {
-        uint32_t q = (uint32_t)(((uint64_t)m->value[i] + rounding) / step);
-        if (!q) continue;
-        sum += ((double)m->value[i] - (double)q * step) * m->count[i];
-        n += m->count[i];
+    /* integers below 2^53 each and summed: the same totals in any order, so over
+     * several multisets as over their union */
+    for (j = 0; j < count; j++) {
+        const ml_magnitudes *m = &set[j];
+        for (i = 0; i < m->unique; i++) {
+            uint32_t q = (uint32_t)(((uint64_t)m->value[i] + rounding) / step);
+            if (!q) continue;
+            sum += ((double)m->value[i] - (double)q * step) * m->count[i];
+            n += m->count[i];
+        }
     }
     if (n == 0.0) return ML_HIGH_BIAS_16;
     b = floor(16.0 * sum / (n * step) + 0.5);
     return b < 0.0 ? 0u : (b > 15.0 ? 15u : (uint32_t)b);
+}
+
+uint32_t ml_rd_best_bias(const ml_magnitudes *m, uint32_t step)
+{
+    return ml_rd_best_bias_of(m, 1, step);
 }

@@ -115,6 +115,9 @@ static inline uint32_t ml_rd_curve_model_guard(const ml_rd_curve *c)
  * error of a high band quantized with `step`: the mean position of its values
  * inside their non-zero bins. */
 uint32_t ml_rd_best_bias(const ml_magnitudes *m, uint32_t step);
+/* The same over the union of `count` multisets (the same result as over one multiset
+ * of all their values). */
+uint32_t ml_rd_best_bias_of(const ml_magnitudes *set, uint32_t count, uint32_t step);
 
 /* Encoder quantizer settings the curves assume (shared with the GOP coder). */
 #define ML_HIGH_ROUNDING_16 6
