@@ -56,11 +56,16 @@ int ml_grid_quantize(const ml_grid *g, const float *xyz, size_t count, int32_t *
     int a;
     for (i = 0; i < count; i++) {
         for (a = 0; a < 3; a++) {
-            double v = ((double)xyz[3 * i + a] - (double)g->origin[a]) * inv;
-            double r;
+            const double v = ((double)xyz[3 * i + a] - (double)g->origin[a]) * inv;
+            double w;
+            int64_t r;
             if (!(v > -(double)ML_GRID_LIMIT && v < (double)ML_GRID_LIMIT)) return 0; /* NaN too */
-            r = floor(v + 0.5);
-            if (r <= -(double)ML_GRID_LIMIT || r >= (double)ML_GRID_LIMIT) return 0;
+            /* floor(v + 0.5) without a call to floor (a library call without SSE4.1):
+             * truncation toward zero, one down where that rounded a negative value up */
+            w = v + 0.5;
+            r = (int64_t)w;
+            r -= (double)r > w;
+            if (r <= -(int64_t)ML_GRID_LIMIT || r >= (int64_t)ML_GRID_LIMIT) return 0;
             out[3 * i + a] = (int32_t)r;
         }
     }

@@ -6,9 +6,10 @@
  * division, which costs several times more per value. */
 static inline uint32_t div_by(uint64_t num, uint32_t step, double inv)
 {
-    uint64_t q = (uint64_t)((double)num * inv);
-    if (q * step > num) q--;
-    else if ((q + 1) * step <= num) q++;
+    /* through int64_t: one conversion instruction each way (num < 2^33) */
+    uint64_t q = (uint64_t)(int64_t)((double)(int64_t)num * inv);
+    q -= q * step > num;
+    q += (q + 1) * step <= num;
     return (uint32_t)q;
 }
 
