@@ -29,7 +29,7 @@ static void grid_chunk(const ml_rd_curve *curves, const double *weights, uint32_
                        uint32_t L, double *bits, double *wsse)
 {
     double best_j[GRID_CHUNK], tot_bits[GRID_CHUNK], tot_wsse[GRID_CHUNK];
-    uint32_t best[GRID_CHUNK];
+    uint32_t best[GRID_CHUNK], keep[ML_RD_STEPS], nkeep, i_k;
     uint32_t i, k, l;
     for (l = 0; l < L; l++) { tot_bits[l] = 0.0; tot_wsse[l] = 0.0; }
     for (i = 0; i < n; i++) {
@@ -41,8 +41,22 @@ static void grid_chunk(const ml_rd_curve *curves, const double *weights, uint32_
             const double s = w * c->sse[0], b = c->bits[0];
             for (l = 0; l < L; l++) { best_j[l] = s + lambdas[l] * b; best[l] = 0; }
         }
+        /* a candidate with an earlier one at most as large in both distortion and
+         * rate is never strictly better at any lambda >= 0 (the products and sums
+         * round monotonically, so this holds in floating point too): skipped, with
+         * the same choices (the coarse end of most high bands, where every value
+         * is zero, is one candidate repeated) */
+        nkeep = 0;
         for (k = 1; k < c->count; k++) {
-            const double s = w * c->sse[k], b = c->bits[k];
+            uint32_t j;
+            int dominated = c->sse[0] <= c->sse[k] && c->bits[0] <= c->bits[k];
+            for (j = 0; j < nkeep && !dominated; j++)
+                dominated = c->sse[keep[j]] <= c->sse[k] && c->bits[keep[j]] <= c->bits[k];
+            if (!dominated) keep[nkeep++] = k;
+        }
+        for (i_k = 0; i_k < nkeep; i_k++) {
+            const double s = w * c->sse[keep[i_k]], b = c->bits[keep[i_k]];
+            k = keep[i_k];
             for (l = 0; l < L; l++) {
                 const double j = s + lambdas[l] * b;
                 const int better = j < best_j[l];
