@@ -11,7 +11,7 @@ void ml_renc_init(ml_range_encoder *e, ml_buffer *out)
 
 /* Moves the top byte of low out, resolving a pending carry into the bytes held back
  * (one cached byte followed by cache_size-1 bytes of 0xFF). */
-static void shift_low(ml_range_encoder *e)
+void ml_renc_shift_low(ml_range_encoder *e)
 {
     if ((uint32_t)e->low < 0xFF000000u || (e->low >> 32) != 0) {
         uint8_t carry = (uint8_t)(e->low >> 32);
@@ -40,7 +40,7 @@ void ml_renc_bit(ml_range_encoder *e, ml_prob *p, int bit)
     /* a loop: with 15-bit probabilities one unlikely bit can take range below 2^16 */
     while (e->range < (1u << 24)) {
         e->range <<= 8;
-        shift_low(e);
+        ml_renc_shift_low(e);
     }
 }
 
@@ -51,7 +51,7 @@ void ml_renc_bypass(ml_range_encoder *e, uint32_t value, int nbits)
         if ((value >> nbits) & 1) e->low += e->range;
         if (e->range < (1u << 24)) {
             e->range <<= 8;
-            shift_low(e);
+            ml_renc_shift_low(e);
         }
     }
 }
@@ -59,7 +59,7 @@ void ml_renc_bypass(ml_range_encoder *e, uint32_t value, int nbits)
 void ml_renc_flush(ml_range_encoder *e)
 {
     int i;
-    for (i = 0; i < 5; i++) shift_low(e);
+    for (i = 0; i < 5; i++) ml_renc_shift_low(e);
 }
 
 void ml_rdec_init(ml_range_decoder *d, const uint8_t *data, size_t size)

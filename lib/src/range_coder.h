@@ -28,6 +28,9 @@ void ml_renc_bit(ml_range_encoder *e, ml_prob *p, int bit);
 void ml_renc_bypass(ml_range_encoder *e, uint32_t value, int nbits);
 /* Writes the final bytes; the output then decodes exactly. */
 void ml_renc_flush(ml_range_encoder *e);
+/* Moves the top byte of low out (for a caller that renormalises itself: while
+ * range < 2^24, range <<= 8 and this; what ml_renc_bit does after a bit). */
+void ml_renc_shift_low(ml_range_encoder *e);
 
 typedef struct ml_range_decoder {
     uint32_t range;
