@@ -233,7 +233,9 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     e->grid_frame = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
     e->scratch = (int32_t *)ml_alloc_array(&e->allocator, W + 2 * (size_t)vertex_count, sizeof(int32_t));
     e->prev_low = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
-    e->ordered = (int32_t *)ml_alloc_array(&e->allocator, 2 * (size_t)vertex_count, sizeof(int32_t));
+    /* zeroed: the sampled rate simulation's predictions read (and mask off) values of
+     * vertices it does not quantize */
+    e->ordered = (int32_t *)ml_alloc_zeroed(&e->allocator, 2 * (size_t)vertex_count, sizeof(int32_t));
     if (!e->triangles || !e->grid_frame || !e->scratch || !e->prev_low || !e->ordered ||
         !ml_lift_fwd_init(&e->transform, &e->allocator, ml_filter_get(config->filter), config->levels, W)) {
         ml_encoder_destroy(e);

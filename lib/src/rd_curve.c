@@ -94,6 +94,27 @@ static double distortion(const ml_magnitudes *m, uint32_t step, uint32_t roundin
     if (m->unique == 0 || (uint64_t)m->value[m->unique - 1] + rounding < step) return m->sum_sq;
     /* the values ascend: the bin (and its reconstruction) is found again only when
      * a value passes its upper edge, not for every value */
+    if ((double)m->total * 4.0 * (double)step * (double)step < 9007199254740992.0) {
+        /* every error is below 2 steps, so every term e^2 * count and every partial
+         * sum is an integer below 2^53: exact in a double, and the same summed in
+         * 64-bit integers (no floating-point latency chain) */
+        uint64_t acc = 0;
+        int64_t ri = 0;
+        for (i = 0; i < m->unique; i++) {
+            int64_t ei;
+            if (m->value[i] >= edge) {
+                const uint64_t num = (uint64_t)m->value[i] + rounding;
+                uint64_t q = (uint64_t)(int64_t)((double)(int64_t)num * inv);
+                q -= q * step > num;
+                q += (q + 1) * step <= num;
+                ri = q ? (int64_t)(q * step + offset) : 0;
+                edge = (q + 1) * step - rounding;
+            }
+            ei = (int64_t)m->value[i] - ri;
+            acc += (uint64_t)(ei * ei) * m->count[i];
+        }
+        return (double)acc;
+    }
     for (i = 0; i < m->unique; i++) {
         double e;
         if (m->value[i] >= edge) {
@@ -124,6 +145,35 @@ static uint32_t sample_every(uint32_t len)
 {
     uint32_t every = len / ML_RD_SAMPLE_FROM + 1;
     return every > 8 ? 8 : every;
+}
+
+/* Row n: the first n of four list entries used. */
+static const uint64_t slot_mask[5][4] = {
+    { 0, 0, 0, 0 },
+    { ~(uint64_t)0, 0, 0, 0 },
+    { ~(uint64_t)0, ~(uint64_t)0, 0, 0 },
+    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, 0 },
+    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0 },
+};
+
+/* ml_predict(adj, x, 1, v, chain), for one to four earlier neighbours without a loop
+ * or a branch on their count: four entries read from the list's start (the lists
+ * are padded, so this stays in the array; the entries past the list name other
+ * vertices, whose values are masked off) and the sum taken modulo 2^64 (exact:
+ * the true sum of at most four int32 values times R(n) <= 2^16 is far inside
+ * (-2^62, 2^62), where the shift equals ml_floor16). */
+static inline int32_t predict_one(const ml_adjacency *adj, const int32_t *x, uint32_t v, int chain)
+{
+    const uint32_t s = adj->start[v], n = adj->start[v + 1] - s;
+    if (n - 1u < 4u) {
+        const uint32_t *l = adj->earlier + s;
+        const uint64_t *mk = slot_mask[n];
+        const uint64_t sum = ((uint64_t)(int64_t)x[l[0]] & mk[0]) + ((uint64_t)(int64_t)x[l[1]] & mk[1]) +
+                             ((uint64_t)(int64_t)x[l[2]] & mk[2]) + ((uint64_t)(int64_t)x[l[3]] & mk[3]);
+        return (int32_t)((int64_t)((sum * ml_predict_reciprocal[n] + (32768u + ((uint64_t)1 << 62))) >> 16) -
+                         ((int64_t)1 << 46));
+    }
+    return ml_predict(adj, x, 1, v, chain);
 }
 
 static double array_cost(const ml_rd_source *src, ml_coef_model *model, const int32_t *x, uint32_t step,
@@ -171,14 +221,14 @@ static double array_cost(const ml_rd_source *src, ml_coef_model *model, const in
         }
     }
     if (every == 1) {
-        for (v = 0; v < src->len; v++) src->scratch2[v] = src->scratch[v] - ml_predict(src->adj, src->scratch, 1, v, chain);
+        for (v = 0; v < src->len; v++) src->scratch2[v] = src->scratch[v] - predict_one(src->adj, src->scratch, v, chain);
         return ml_coef_cost(model, src->cost_table, src->scratch2, 1, src->len, 1, 0);
     }
     /* block by block: a `v % span` test per vertex was most of this function's time */
     for (v = 0; v < src->len; v += span) {
         const uint32_t end = src->len - v > ML_RD_BLOCK ? v + ML_RD_BLOCK : src->len;
         uint32_t u;
-        for (u = v; u < end; u++) src->scratch2[n++] = src->scratch[u] - ml_predict(src->adj, src->scratch, 1, u, chain);
+        for (u = v; u < end; u++) src->scratch2[n++] = src->scratch[u] - predict_one(src->adj, src->scratch, u, chain);
     }
     return ml_coef_cost(model, src->cost_table, src->scratch2, 1, n, 1, 0) * ((double)src->len / (double)n);
 }
