@@ -371,6 +371,75 @@ static void test_alloc_grid(void)
     CHECK_MSG(bad == 0, "%u grid totals differ from ml_alloc_at_lambda", bad);
 }
 
+/* The sampled rate simulation on the compact layout (ml_rd_sample: values gathered
+ * once, predictions from compact positions) gives the rates of the path that
+ * gathers through the needed list, for high and low bands (with a temporal
+ * prediction too), at every candidate. */
+static void test_sample_layout(void)
+{
+    enum { GX = 75, GY = 40, V = GX * GY, NA = 3 };
+    static uint32_t tri[6 * GX * GY];
+    static int32_t coef[NA][3 * V], prev[3 * V], scratch[2 * V], compact[NA + 1][V];
+    static uint32_t mags[NA * V], val[NA * V], cnt[NA * V];
+    const int32_t *arrays[NA], *compact_at[NA];
+    ml_allocator al = ml_allocator_resolve(NULL);
+    ml_adjacency adj;
+    ml_rd_sample sm;
+    float table[ML_COST_TABLE_SIZE];
+    uint32_t T = 0, x, y, k, a, v, seed = 29, trial, bad = 0;
+    int oom;
+    for (y = 0; y + 1 < GY; y++)
+        for (x = 0; x + 1 < GX; x++) {
+            const uint32_t q = y * GX + x;
+            tri[3 * T] = q; tri[3 * T + 1] = q + 1; tri[3 * T + 2] = q + GX; T++;
+            tri[3 * T] = q + 1; tri[3 * T + 1] = q + GX + 1; tri[3 * T + 2] = q + GX; T++;
+        }
+    /* a few long-range triangles, for vertices with more than four earlier neighbours */
+    for (v = 0; v + 2 * GX + 7 < V; v += 97) { tri[3 * T] = v; tri[3 * T + 1] = v + GX + 3; tri[3 * T + 2] = v + 2 * GX + 7; T++; }
+    CHECK(ml_adjacency_build(&adj, &al, V, tri, T));
+    CHECK(ml_rd_sample_build(&sm, &adj, V, &al, &oom) && !oom);
+    ml_coef_cost_table_init(table);
+    for (trial = 0; trial < 6; trial++) {
+        const int low = trial % 2;
+        ml_rd_source src;
+        ml_magnitudes m;
+        static ml_rd_curve gather, comp;
+        uint32_t top = 0, na = low ? 1 : NA;
+        for (a = 0; a < na; a++) {
+            for (v = 0; v < 3 * V; v++) {
+                const uint32_t r = lcg(&seed);
+                coef[a][v] = (int32_t)((r >> 3) % (300u << (3 * trial))) >> (r % 8);
+                if (r & 1) coef[a][v] = -coef[a][v];
+                prev[v] = coef[a][v] + (int32_t)(r % 64) - 32;
+            }
+            arrays[a] = coef[a];
+            for (v = 0; v < V; v++) {
+                const uint32_t mg = (uint32_t)(coef[a][3 * v] < 0 ? -coef[a][3 * v] : coef[a][3 * v]);
+                mags[a * V + v] = mg;
+                if (mg > top) top = mg;
+            }
+            for (k = 0; k < sm.n_needed; k++) compact[a][k] = coef[a][3 * (size_t)sm.needed[k]];
+            compact_at[a] = compact[a];
+        }
+        for (k = 0; k < sm.n_needed; k++) compact[NA][k] = prev[3 * (size_t)sm.needed[k]];
+        ml_magnitudes_build(&m, mags, (size_t)na * V, val, cnt);
+        memset(&src, 0, sizeof src);
+        src.arrays = arrays; src.stride = 3; src.n_arrays = na; src.len = V; src.low_band = low;
+        src.scratch = scratch; src.scratch2 = scratch + V; src.adj = &adj; src.top = top;
+        src.sorted = &m; src.n_sorted = 1; src.cost_table = table;
+        src.needed = sm.needed; src.n_needed = sm.n_needed;
+        src.temporal_prev = low && trial > 2 ? prev : NULL;
+        ml_rd_curve_build(&gather, &src, &m, 1 + trial % 3);
+        src.sample = &sm; src.compact = compact_at; src.compact_prev = compact[NA];
+        ml_rd_curve_build(&comp, &src, &m, 1 + trial % 3);
+        for (k = 0; k < comp.count; k++)
+            if (comp.bits[k] != gather.bits[k] || comp.sse[k] != gather.sse[k]) bad++;
+    }
+    CHECK_MSG(bad == 0, "%u candidates cost differently on the compact sampled layout", bad);
+    ml_rd_sample_free(&sm, &al);
+    ml_adjacency_free(&adj, &al);
+}
+
 /* A high band's curve built with the finest candidates modelled, then unmodelled,
  * equals the curve built without the model (rates, errors and which are exact);
  * and the model leaves the simulated candidates as they were. */
@@ -434,6 +503,7 @@ static void test_fine_model(void)
 
 int main(void)
 {
+    test_sample_layout();
     test_fine_model();
     test_alloc_grid();
     test_quantize_array();

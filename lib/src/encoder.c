@@ -53,8 +53,12 @@ struct ml_encoder {
     uint32_t gops_total;
 
     ml_adjacency adj;         /* earlier neighbours in coded vertex order (spatial prediction) */
-    uint32_t *sample_needed;  /* what the sampled rate simulation quantizes (rd_curve.h) */
-    uint32_t n_sample_needed;
+    ml_rd_sample sample;      /* what the sampled rate simulation reads (rd_curve.h) */
+    int sampled;              /* ... if it samples arrays of vertex_count values */
+    int32_t *compact;         /* every subband array's values at sample.needed, and the
+                               * previous low band's (3 more arrays) */
+    size_t compact_capacity;
+    const int32_t *compact_at[3 * (ML_MAX_LEVELS + 1)][ML_MAX_GOP_HIGH];
     int32_t *grid_frame;      /* one frame on the grid */
     int32_t *scratch;         /* 5V */
     int32_t *prev_low;        /* the previous GOP's low band as the decoder has it (3V) */
@@ -305,7 +309,8 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_free(&a, e->scratch);
     ml_free(&a, e->prev_low);
     ml_adjacency_free(&e->adj, &a);
-    ml_free(&a, e->sample_needed);
+    ml_rd_sample_free(&e->sample, &a);
+    ml_free(&a, e->compact);
     ml_free(&a, e->ordered);
     ml_free(&a, e->weight_scratch);
     ml_free(&a, e->mag_sorted);
@@ -434,8 +439,11 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     }
     ml_conn_coded_free(&conn, &e->allocator);
     if (e->disabled_tools & ML_ENCODER_NO_SPATIAL_PREDICTION) memset(e->adj.start, 0, ((size_t)e->vertex_count + 1) * sizeof(uint32_t));
-    e->sample_needed = ml_rd_sample_needed(&e->adj, e->vertex_count, &e->allocator, &e->n_sample_needed);
-    if (!e->sample_needed && e->n_sample_needed) return ML_ERR_OUT_OF_MEMORY;
+    {
+        int oom;
+        e->sampled = ml_rd_sample_build(&e->sample, &e->adj, e->vertex_count, &e->allocator, &oom);
+        if (oom) return ML_ERR_OUT_OF_MEMORY;
+    }
     ml_header_pack_flags(&info, conn.head_flags, head);
     if (!e->config.analysis_only) {
         if (e->config.write(e->config.write_user, ml_signature, ML_SIGNATURE_SIZE) != 0) return ML_ERR_WRITE;
@@ -491,11 +499,22 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
     const uint32_t N = e->config.levels;
     const size_t V = e->vertex_count;
     size_t need = 3 * V, off = 0;
+    int32_t *compact = NULL;
     uint32_t b, a, k;
     size_t v;
     /* every subband's multisets stay alive for the refinement: room for all */
     for (b = 1; b <= N; b++) need += 3 * (size_t)lay->high_count[b] * V;
     if (!ensure_magnitudes(e, need)) return 0;
+    if (spacing > 1 && e->sampled) {
+        const size_t nc = (need / V + 3) * (size_t)e->sample.n_needed;
+        if (nc > e->compact_capacity) {
+            ml_free(&e->allocator, e->compact);
+            e->compact = (int32_t *)ml_alloc_array(&e->allocator, nc, sizeof(int32_t));
+            e->compact_capacity = e->compact ? nc : 0;
+            if (!e->compact) return 0;
+        }
+        compact = e->compact;
+    }
     for (b = 0; b <= N; b++) {
         for (a = 0; a < 3; a++) {
             const uint32_t i = 3 * b + a;
@@ -513,8 +532,30 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
              * the slopes */
             src->exact = spacing == 1;
             src->model_fine = model_fine;
-            src->needed = e->sample_needed;
-            src->n_needed = e->n_sample_needed;
+            src->needed = e->sampled ? e->sample.needed : NULL;
+            src->n_needed = e->sampled ? e->sample.n_needed : 0;
+            src->sample = NULL;
+            src->compact = NULL;
+            src->compact_prev = NULL;
+            if (compact) {
+                /* the sampled simulation's values, gathered once for all candidates */
+                const uint32_t *nd = e->sample.needed, nn = e->sample.n_needed;
+                uint32_t na = b == 0 ? 1 : lay->high_count[b], i2;
+                for (k = 0; k < na; k++) {
+                    const int32_t *f = (b == 0 ? fr->low : fr->high[b][k]) + a;
+                    int32_t *c = compact;
+                    for (i2 = 0; i2 < nn; i2++) c[i2] = f[3 * (size_t)nd[i2]];
+                    e->compact_at[i][k] = c;
+                    compact += nn;
+                }
+                if (src->temporal_prev) {
+                    for (i2 = 0; i2 < nn; i2++) compact[i2] = src->temporal_prev[3 * (size_t)nd[i2]];
+                    src->compact_prev = compact;
+                    compact += nn;
+                }
+                src->sample = &e->sample;
+                src->compact = e->compact_at[i];
+            }
             src->cost_table = e->cost_table;
             src->arrays = e->arrays[i];
             src->n_arrays = b == 0 ? 1 : lay->high_count[b];

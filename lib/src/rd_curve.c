@@ -176,15 +176,81 @@ static inline int32_t predict_one(const ml_adjacency *adj, const int32_t *x, uin
     return ml_predict(adj, x, 1, v, chain);
 }
 
-static double array_cost(const ml_rd_source *src, ml_coef_model *model, const int32_t *x, uint32_t step,
+/* The sampled simulation on the compact layout (ml_rd_sample): the needed values
+ * quantized contiguously, the priced ones predicted from compact positions. The same
+ * quantized values, residuals and sum as the gathering path of array_cost. */
+#define CQ_BLOCK 16u
+static int32_t quantize_block(const int32_t *restrict xc, int32_t *restrict qc, double rd, double inv)
+{
+    int32_t acc = 0;
+    uint32_t j;
+    for (j = 0; j < CQ_BLOCK; j++) {
+        const int32_t c = xc[j];
+        const int32_t q = (int32_t)((fabs((double)c) + rd) * inv);
+        qc[j] = c < 0 ? -q : q;
+        acc |= q;
+    }
+    return acc;
+}
+
+static double array_cost_compact(const ml_rd_source *src, ml_coef_model *model, const int32_t *xc, uint32_t step,
+                                 uint32_t rounding, int chain, const int32_t *prevc)
+{
+    const ml_rd_sample *sm = src->sample;
+    const uint32_t nn = sm->n_needed, np = sm->n_priced;
+    const uint32_t *self = sm->self, *start = sm->start, *nb = sm->nb;
+    const double inv = 1.0 / (double)step, rd = (double)rounding;
+    int32_t *qc = src->scratch, *res = src->scratch2;
+    uint32_t i, p;
+    int32_t any = 0;
+    /* blocks of a fixed length, so the loop vectorises (|(double)c| is the double of
+     * |c| exactly, for every int32) */
+    for (i = 0; i + CQ_BLOCK <= nn; i += CQ_BLOCK) any |= quantize_block(xc + i, qc + i, rd, inv);
+    for (; i < nn; i++) {
+        const int32_t c = xc[i];
+        const int32_t q = (int32_t)((fabs((double)c) + rd) * inv);
+        qc[i] = c < 0 ? -q : q;
+        any |= q;
+    }
+    if (!any && !prevc)
+        return ml_coef_cost(model, src->cost_table, res, 1, 0, 1, 0) * ((double)src->len / (double)np);
+    if (prevc)
+        for (i = 0; i < nn; i++) qc[i] = (int32_t)((int64_t)qc[i] - ml_lf_temporal(prevc[i], step));
+    for (p = 0; p < np; p++) {
+        const uint32_t s0 = start[p], n = start[p + 1] - s0;
+        int32_t pred;
+        if (n - 1u < 4u) {
+            const uint32_t *l = nb + s0;
+            const uint64_t *mk = slot_mask[n];
+            const uint64_t sum = ((uint64_t)(int64_t)qc[l[0]] & mk[0]) + ((uint64_t)(int64_t)qc[l[1]] & mk[1]) +
+                                 ((uint64_t)(int64_t)qc[l[2]] & mk[2]) + ((uint64_t)(int64_t)qc[l[3]] & mk[3]);
+            pred = (int32_t)((int64_t)((sum * ml_predict_reciprocal[n] + (32768u + ((uint64_t)1 << 62))) >> 16) -
+                             ((int64_t)1 << 46));
+        } else if (n == 0) {
+            pred = chain && sm->chain[p] != UINT32_MAX ? qc[sm->chain[p]] : 0;
+        } else {
+            int64_t sum = 0;
+            uint32_t k;
+            for (k = s0; k < s0 + n; k++) sum += qc[nb[k]];
+            pred = (int32_t)ml_floor16(sum * (int64_t)ml_reciprocal16(n) + 32768);
+        }
+        res[p] = qc[self[p]] - pred;
+    }
+    return ml_coef_cost(model, src->cost_table, res, 1, np, 1, 0) * ((double)src->len / (double)np);
+}
+
+static double array_cost(const ml_rd_source *src, ml_coef_model *model, uint32_t arr, uint32_t step,
                          uint32_t rounding, int chain, const int32_t *prev)
 {
+    const int32_t *x = src->arrays[arr];
     const uint32_t every = src->exact ? 1 : sample_every(src->len), span = ML_RD_BLOCK * every;
     /* an estimate: a reciprocal instead of the coder's exact division (a value
      * landing in the neighbouring bin now and then does not change the cost) */
     const double inv = 1.0 / (double)step;
     uint32_t v, n = 0;
     int32_t any = 0;
+    if (every > 1 && src->sample && src->compact)
+        return array_cost_compact(src, model, src->compact[arr], step, rounding, chain, prev ? src->compact_prev : NULL);
 #define QUANTIZE(v) do { \
         const int32_t c = x[(size_t)(v) * src->stride]; \
         const int32_t q = (int32_t)(((double)(c < 0 ? -(int64_t)c : c) + rounding) * inv); \
@@ -259,6 +325,60 @@ uint32_t *ml_rd_sample_needed(const ml_adjacency *adj, uint32_t len, const ml_al
     return list;
 }
 
+void ml_rd_sample_free(ml_rd_sample *s, const ml_allocator *a)
+{
+    ml_free(a, s->needed);
+    ml_free(a, s->self);
+    ml_free(a, s->start);
+    ml_free(a, s->nb);
+    ml_free(a, s->chain);
+    memset(s, 0, sizeof(*s));
+}
+
+int ml_rd_sample_build(ml_rd_sample *s, const ml_adjacency *adj, uint32_t len, const ml_allocator *a, int *oom)
+{
+    const uint32_t every = sample_every(len), span = ML_RD_BLOCK * every;
+    uint32_t *pos = NULL, v, p = 0, edges = 0;
+    memset(s, 0, sizeof(*s));
+    *oom = 0;
+    s->needed = ml_rd_sample_needed(adj, len, a, &s->n_needed);
+    if (!s->needed) { *oom = s->n_needed != 0; s->n_needed = 0; return 0; }
+    for (v = 0; v < len; v += span) {
+        const uint32_t end = len - v > ML_RD_BLOCK ? v + ML_RD_BLOCK : len, u0 = v;
+        uint32_t u;
+        for (u = u0; u < end; u++) { p++; edges += adj->start[u + 1] - adj->start[u]; }
+    }
+    s->n_priced = p;
+    pos = (uint32_t *)ml_alloc_array(a, len, sizeof(uint32_t));
+    s->self = (uint32_t *)ml_alloc_array(a, p ? p : 1, sizeof(uint32_t));
+    s->chain = (uint32_t *)ml_alloc_array(a, p ? p : 1, sizeof(uint32_t));
+    s->start = (uint32_t *)ml_alloc_array(a, (size_t)p + 1, sizeof(uint32_t));
+    s->nb = (uint32_t *)ml_alloc_zeroed(a, (size_t)edges + ML_ADJ_PAD, sizeof(uint32_t));
+    if (!pos || !s->self || !s->chain || !s->start || !s->nb) {
+        ml_free(a, pos);
+        ml_rd_sample_free(s, a);
+        *oom = 1;
+        return 0;
+    }
+    for (v = 0; v < s->n_needed; v++) pos[s->needed[v]] = v;
+    p = 0;
+    edges = 0;
+    for (v = 0; v < len; v += span) {
+        const uint32_t end = len - v > ML_RD_BLOCK ? v + ML_RD_BLOCK : len;
+        uint32_t u, k;
+        for (u = v; u < end; u++) {
+            s->self[p] = pos[u];
+            s->chain[p] = u > 0 ? pos[u - 1] : UINT32_MAX;
+            s->start[p] = edges;
+            for (k = adj->start[u]; k < adj->start[u + 1]; k++) s->nb[edges++] = pos[adj->earlier[k]];
+            p++;
+        }
+    }
+    s->start[p] = edges;
+    ml_free(a, pos);
+    return 1;
+}
+
 static double simulate_rate(const ml_rd_source *src, uint32_t step)
 {
     ml_coef_model model;
@@ -266,18 +386,18 @@ static double simulate_rate(const ml_rd_source *src, uint32_t step)
     double bits = 0.0;
     ml_coef_model_init(&model);
     if (src->low_band) {
-        bits = array_cost(src, &model, src->arrays[0], step, step / 2, 1, NULL);
+        bits = array_cost(src, &model, 0, step, step / 2, 1, NULL);
         if (src->temporal_prev) {
             double t;
             ml_coef_model_init(&model);
-            t = array_cost(src, &model, src->arrays[0], step, step / 2, 1, src->temporal_prev);
+            t = array_cost(src, &model, 0, step, step / 2, 1, src->temporal_prev);
             if (t < bits) bits = t;
         }
         return bits;
     }
     if ((uint64_t)src->top + high_rounding(step) < step) return 0.05 * src->n_arrays; /* all-zero flags */
     for (arr = 0; arr < src->n_arrays; arr++)
-        bits += array_cost(src, &model, src->arrays[arr], step, high_rounding(step), 0, NULL);
+        bits += array_cost(src, &model, arr, step, high_rounding(step), 0, NULL);
     return bits;
 }
 

@@ -31,6 +31,22 @@ typedef struct ml_rd_curve {
     uint32_t spacing;             /* of the simulated candidates */
 } ml_rd_curve;
 
+/* A block-sampled rate simulation's layout, in compact indices (positions in the
+ * list of needed vertices, ml_rd_sample_needed): the priced vertices (the sampled
+ * blocks, increasing), each one's own position, its earlier neighbours' positions
+ * (nb[start[p] .. start[p+1]), followed by ML_ADJ_PAD zeros) and that of v - 1 (the
+ * low band's fallback; UINT32_MAX for vertex 0). */
+typedef struct ml_rd_sample {
+    uint32_t n_needed, n_priced;
+    uint32_t *needed;
+    uint32_t *self, *start, *nb, *chain;
+} ml_rd_sample;
+
+/* Builds the layout for arrays of `len` values; returns 0 when they are not sampled
+ * or out of memory (*oom set). Free with ml_rd_sample_free. */
+int ml_rd_sample_build(ml_rd_sample *s, const ml_adjacency *adj, uint32_t len, const ml_allocator *a, int *oom);
+void ml_rd_sample_free(ml_rd_sample *s, const ml_allocator *a);
+
 /* The subband a curve describes, kept so rates can be simulated later on demand. */
 typedef struct ml_rd_source {
     const int32_t *const *arrays; /* coding order: n_arrays arrays of len values each, */
@@ -52,6 +68,11 @@ typedef struct ml_rd_source {
     uint32_t n_needed;
     int model_fine;               /* high band: the finest candidates' rates may come
                                    * from the high-rate model (ml_rd_curve_build) */
+    const ml_rd_sample *sample;   /* with block sampling: the layout, and each array's */
+    const int32_t *const *compact; /* values at the needed vertices, contiguous (and
+                                   * compact_prev: temporal_prev's); NULL: gathered
+                                   * through `needed` each time */
+    const int32_t *compact_prev;
     const int32_t *temporal_prev; /* low band: the previous GOP's dequantized values
                                    * (stride apart), or NULL; the rate is then the
                                    * cheaper of the spatial and the temporal
