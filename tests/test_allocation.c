@@ -286,8 +286,8 @@ static void test_synth_reconstruction(void)
     for (trial = 0; trial < 40; trial++) {
         ml_gop_layout lay;
         ml_gop_header h, parsed;
-        ml_gop_frames in, dec, err;
-        ml_buffer buf;
+        ml_gop_frames in, dec, err, quant;
+        ml_buffer buf, kept;
         uint32_t b, a, k, i, off, used = 0;
         const int32_t span = trial % 2 ? (1 << 20) : 3000;
         memset(&h, 0, sizeof h);
@@ -307,6 +307,9 @@ static void test_synth_reconstruction(void)
                 dec.high[b][k] = mem + 3 * V * used++;
                 err.high[b][k] = mem + 3 * V * used++;
             }
+        quant.low = mem + 3 * V * used++;
+        for (b = 1; b <= LEVELS; b++)
+            for (k = 0; k < lay.high_count[b]; k++) quant.high[b][k] = mem + 3 * V * used++;
         CHECK(used <= 16);
         for (i = 0; i < 3 * V; i++) {
             in.low[i] = (int32_t)(lcg(&seed) % (2u * span)) - span;
@@ -321,7 +324,20 @@ static void test_synth_reconstruction(void)
         CHECK(ml_gop_encode(&buf, &h, &lay, &in, V, &adj, prev, scratch) == ML_OK);
         CHECK(ml_gop_parse_header(buf.data, (uint32_t)buf.size, LEVELS, &parsed, &off) == ML_OK);
         CHECK(ml_gop_decode(buf.data + off, (uint32_t)buf.size - off, &parsed, &lay, &dec, V, &adj, prev) == ML_OK);
+        /* the coder keeping its quantized values writes the same bytes, and the
+         * error from them is the same */
+        ml_buffer_init(&kept, &al);
+        CHECK(ml_gop_encode_keep(&kept, &h, &lay, &in, V, &adj, prev, scratch, &quant) == ML_OK);
+        CHECK(kept.size == buf.size && memcmp(kept.data, buf.data, buf.size) == 0);
+        ml_buffer_free(&kept);
         ml_buffer_free(&buf);
+        ml_error_synth_gop_error_quantized(&h, &lay, &in, &quant, V, &err);
+        for (i = 0; i < 3 * V; i++) CHECK_MSG(err.low[i] == in.low[i] - dec.low[i], "trial %u: low band %u (kept)", trial, i);
+        for (b = 1; b <= LEVELS; b++)
+            for (k = 0; k < lay.high_count[b]; k++)
+                for (i = 0; i < 3 * V; i++)
+                    CHECK_MSG(err.high[b][k][i] == in.high[b][k][i] - dec.high[b][k][i], "trial %u: band %u frame %u value %u (kept)",
+                              trial, b, k, i);
         ml_error_synth_gop_error(&h, &lay, &in, V, &err);
         for (i = 0; i < 3 * V; i++) CHECK_MSG(err.low[i] == in.low[i] - dec.low[i], "trial %u: low band %u", trial, i);
         for (b = 1; b <= LEVELS; b++)

@@ -113,6 +113,8 @@ struct ml_encoder {
     double gop_allow[ML_DEV_RING];  /* ... and the part of the target it may take */
     uint32_t gop_end[ML_DEV_RING];  /* ... and the stream frame after its last */
     ml_error_synth synth;     /* the real error of what was coded, a little behind */
+    int32_t *quant_buf;       /* the GOP's quantized coefficients as last coded, for it */
+    ml_gop_frames quant;      /* ... as frames (quant.low NULL: not kept) */
     int use_synth;
 
     /* basis mode (spec/format.md section 14): each segment is buffered on the grid,
@@ -310,6 +312,7 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_free(&a, e->prev_low);
     ml_adjacency_free(&e->adj, &a);
     ml_rd_sample_free(&e->sample, &a);
+    ml_free(&a, e->quant_buf);
     ml_free(&a, e->compact);
     ml_free(&a, e->ordered);
     ml_free(&a, e->weight_scratch);
@@ -678,7 +681,8 @@ static ml_status encode_gop_payload(ml_encoder *e, ml_gop_header *h, const ml_go
      * these steps (format version 3) */
     h->flags &= ~ML_GOP_LF_TEMPORAL_ALL;
     if (prev && !(e->disabled_tools & ML_ENCODER_NO_LF_TEMPORAL)) h->flags |= ml_gop_lf_modes(h, fr->low, prev, e->vertex_count, &e->adj, e->cost_table, e->scratch);
-    return ml_gop_encode(&e->chunk, h, lay, fr, e->vertex_count, &e->adj, prev, e->scratch);
+    return ml_gop_encode_keep(&e->chunk, h, lay, fr, e->vertex_count, &e->adj, prev, e->scratch,
+                              e->quant.low ? &e->quant : NULL);
 }
 
 /* log2 of the lambda at which a total that rises with lambda (given on the analysis
@@ -977,9 +981,23 @@ static ml_status write_gop(ml_encoder *e, uint32_t g)
     for (j = 1; j <= N; j++)
         for (k = 0; k < lay.high_count[j]; k++)
             fr.high[j][k] = ml_frame_ring_at(&e->transform.stage[j - 1].high, lay.high_first[j] + k);
+    e->quant.low = NULL;
+    if (e->use_synth) {
+        /* the coder leaves its quantized values for the error measurement */
+        const size_t W = 3 * (size_t)e->vertex_count;
+        size_t at = 1;
+        if (!e->quant_buf) {
+            e->quant_buf = (int32_t *)ml_alloc_array(&e->allocator, (size_t)e->gop_size * W, sizeof(int32_t));
+            if (!e->quant_buf) return fail(e, ML_ERR_OUT_OF_MEMORY);
+        }
+        e->quant.low = e->quant_buf;
+        for (j = 1; j <= N; j++)
+            for (k = 0; k < lay.high_count[j]; k++) e->quant.high[j][k] = e->quant_buf + W * at++;
+    }
     if ((s = code_gop(e, &h, &lay, &fr, e->frames_coded, g)) != ML_OK) return s;
     if (e->use_synth && !e->chunk.failed &&
-        (s = ml_error_synth_add(&e->synth, &h, &lay, &fr, e->vertex_count, g, last ? e->seg_frames : 0)) != ML_OK)
+        (s = ml_error_synth_add_quantized(&e->synth, &h, &lay, &fr, &e->quant, e->vertex_count, g,
+                                          last ? e->seg_frames : 0)) != ML_OK)
         return s;
     /* what the decoder holds for the next GOP's low band; none past the segment */
     if (e->chunk.size > 0 && !e->chunk.failed) ml_gop_lf_reconstruct(&h, fr.low, e->vertex_count, e->prev_low);

@@ -57,6 +57,29 @@ static void axis_error(int32_t *slot, const int32_t *c, size_t V, uint32_t step,
     for (v = 0; v < V; v++) slot[3 * v] = (int32_t)((int64_t)c[3 * v] - ml_dequantize(slot[3 * v], step, off));
 }
 
+/* slot = c - dequantize(q), q the quantized c (the GOP coder's own). */
+static void axis_error_q(int32_t *slot, const int32_t *c, const int32_t *q, size_t V, uint32_t step, uint32_t bias)
+{
+    const uint32_t off = ml_dequant_offset(step, bias);
+    size_t v;
+    for (v = 0; v < V; v++) slot[3 * v] = (int32_t)((int64_t)c[3 * v] - ml_dequantize(q[3 * v], step, off));
+}
+
+void ml_error_synth_gop_error_quantized(const ml_gop_header *h, const ml_gop_layout *lay, const ml_gop_frames *orig,
+                                        const ml_gop_frames *quantized, uint32_t vertex_count,
+                                        const ml_gop_frames *err)
+{
+    const size_t V = vertex_count;
+    uint32_t j, k, a;
+    for (a = 0; a < 3; a++) {
+        axis_error_q(err->low + a, orig->low + a, quantized->low + a, V, h->step[0][a], h->bias[0][a]);
+        for (j = 1; j <= lay->levels; j++)
+            for (k = 0; k < lay->high_count[j]; k++)
+                axis_error_q(err->high[j][k] + a, orig->high[j][k] + a, quantized->high[j][k] + a, V, h->step[j][a],
+                             h->bias[j][a]);
+    }
+}
+
 void ml_error_synth_gop_error(const ml_gop_header *h, const ml_gop_layout *lay, const ml_gop_frames *orig,
                               uint32_t vertex_count, const ml_gop_frames *err)
 {
@@ -78,6 +101,13 @@ ml_status ml_error_synth_add(ml_error_synth *s, const ml_gop_header *h, const ml
                              const ml_gop_frames *orig, uint32_t vertex_count, uint32_t local_gop,
                              uint32_t seg_len)
 {
+    return ml_error_synth_add_quantized(s, h, lay, orig, NULL, vertex_count, local_gop, seg_len);
+}
+
+ml_status ml_error_synth_add_quantized(ml_error_synth *s, const ml_gop_header *h, const ml_gop_layout *lay,
+                                       const ml_gop_frames *orig, const ml_gop_frames *quantized,
+                                       uint32_t vertex_count, uint32_t local_gop, uint32_t seg_len)
+{
     ml_lift_inv *t = &s->transform;
     ml_gop_frames fr;
     uint32_t j, k;
@@ -92,7 +122,8 @@ ml_status ml_error_synth_add(ml_error_synth *s, const ml_gop_header *h, const ml
     for (j = 1; j <= s->levels; j++)
         for (k = 0; k < lay->high_count[j]; k++)
             if (!(fr.high[j][k] = ml_lift_inv_high_slot(t, j))) return ML_ERR_OUT_OF_MEMORY;
-    ml_error_synth_gop_error(h, lay, orig, vertex_count, &fr);
+    if (quantized) ml_error_synth_gop_error_quantized(h, lay, orig, quantized, vertex_count, &fr);
+    else ml_error_synth_gop_error(h, lay, orig, vertex_count, &fr);
     if (seg_len) ml_lift_inv_end(t, seg_len);
     return measure(s) ? ML_OK : ML_ERR_OUT_OF_MEMORY;
 }

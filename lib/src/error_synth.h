@@ -45,11 +45,19 @@ void ml_error_synth_free(ml_error_synth *s);
 ml_status ml_error_synth_add(ml_error_synth *s, const ml_gop_header *h, const ml_gop_layout *lay,
                              const ml_gop_frames *orig, uint32_t vertex_count, uint32_t local_gop,
                              uint32_t seg_len);
+/* The same with orig's quantized values already at hand (ml_gop_encode_keep). */
+ml_status ml_error_synth_add_quantized(ml_error_synth *s, const ml_gop_header *h, const ml_gop_layout *lay,
+                                       const ml_gop_frames *orig, const ml_gop_frames *quantized,
+                                       uint32_t vertex_count, uint32_t local_gop, uint32_t seg_len);
 
 /* The quantization error orig - reconstruction of every coefficient of a GOP coded
  * with h's steps and biases, into err (frames of 3V values): what ml_gop_decode
  * would reconstruct from the GOP's chunk, subtracted from orig. */
 void ml_error_synth_gop_error(const ml_gop_header *h, const ml_gop_layout *lay, const ml_gop_frames *orig,
                               uint32_t vertex_count, const ml_gop_frames *err);
+/* The same from orig's quantized values (ml_gop_encode_keep): the same errors. */
+void ml_error_synth_gop_error_quantized(const ml_gop_header *h, const ml_gop_layout *lay, const ml_gop_frames *orig,
+                                        const ml_gop_frames *quantized, uint32_t vertex_count,
+                                        const ml_gop_frames *err);
 
 #endif

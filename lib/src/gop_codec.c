@@ -111,6 +111,13 @@ ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_lay
                         const ml_gop_frames *frames, uint32_t vertex_count, const ml_adjacency *adj,
                         const int32_t *prev_low, int32_t *scratch)
 {
+    return ml_gop_encode_keep(out, h, lay, frames, vertex_count, adj, prev_low, scratch, NULL);
+}
+
+ml_status ml_gop_encode_keep(ml_buffer *out, const ml_gop_header *h, const ml_gop_layout *lay,
+                             const ml_gop_frames *frames, uint32_t vertex_count, const ml_adjacency *adj,
+                             const int32_t *prev_low, int32_t *scratch, const ml_gop_frames *quantized)
+{
     int32_t *residual = scratch + 3 * (size_t)vertex_count;
     ml_coef_model model[ML_MAX_LEVELS + 1][3];
     ml_range_encoder rc;
@@ -135,6 +142,10 @@ ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_lay
     for (a = 0; a < 3; a++) {
         const uint32_t step = h->step[0][a];
         ml_quantize_array(frames->low + a, scratch + a, V, 3, step, rounding_of(0, step));
+        if (quantized) {
+            size_t v;
+            for (v = 0; v < V; v++) quantized->low[3 * v + a] = scratch[3 * v + a];
+        }
         if (h->flags & ML_GOP_LF_TEMPORAL(a)) lf_subtract_temporal(scratch + a, prev_low + a, vertex_count, step);
         prediction_residuals(adj, scratch + a, vertex_count, 1, residual);
         ml_coef_encode(&rc, &model[0][a], residual, 1, vertex_count);
@@ -144,8 +155,9 @@ ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_lay
         for (k = 0; k < lay->high_count[b]; k++) {
             for (a = 0; a < 3; a++) {
                 const uint32_t step = h->step[b][a];
-                ml_quantize_array(frames->high[b][k] + a, scratch + a, V, 3, step, rounding_of(b, step));
-                prediction_residuals(adj, scratch + a, vertex_count, 0, residual);
+                int32_t *q = quantized ? quantized->high[b][k] + a : scratch + a;
+                ml_quantize_array(frames->high[b][k] + a, q, V, 3, step, rounding_of(b, step));
+                prediction_residuals(adj, q, vertex_count, 0, residual);
                 ml_coef_encode(&rc, &model[b][a], residual, 1, vertex_count);
             }
         }

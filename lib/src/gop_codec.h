@@ -60,6 +60,12 @@ typedef struct ml_gop_frames {
 ml_status ml_gop_encode(ml_buffer *out, const ml_gop_header *h, const ml_gop_layout *lay,
                         const ml_gop_frames *frames, uint32_t vertex_count, const ml_adjacency *adj,
                         const int32_t *prev_low, int32_t *scratch);
+/* ml_gop_encode that also leaves every array's quantized values (before any
+ * prediction) in `quantized` (frames laid out as `frames`), for the encoder's error
+ * measurement; quantized NULL: ml_gop_encode. */
+ml_status ml_gop_encode_keep(ml_buffer *out, const ml_gop_header *h, const ml_gop_layout *lay,
+                             const ml_gop_frames *frames, uint32_t vertex_count, const ml_adjacency *adj,
+                             const int32_t *prev_low, int32_t *scratch, const ml_gop_frames *quantized);
 
 /* The low-band prediction modes the encoder should flag (ML_GOP_LF_TEMPORAL bits):
  * each axis whose residuals cost fewer bits (ml_coef_cost with a fresh model, the
