@@ -1,6 +1,9 @@
 #include "bit_allocation.h"
 
 #include <math.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 void ml_alloc_at_lambda(const ml_rd_curve *curves, const double *weights, uint32_t n,
                         double lambda, uint32_t *choice, ml_alloc_result *r)
@@ -29,7 +32,8 @@ static void grid_chunk(const ml_rd_curve *curves, const double *weights, uint32_
                        uint32_t L, double *bits, double *wsse)
 {
     double best_j[GRID_CHUNK], tot_bits[GRID_CHUNK], tot_wsse[GRID_CHUNK];
-    uint32_t best[GRID_CHUNK], keep[ML_RD_STEPS], nkeep, i_k;
+    double best[GRID_CHUNK];   /* candidate indices (exact in a double) */
+    uint32_t keep[ML_RD_STEPS], nkeep, i_k;
     uint32_t i, k, l;
     for (l = 0; l < L; l++) { tot_bits[l] = 0.0; tot_wsse[l] = 0.0; }
     for (i = 0; i < n; i++) {
@@ -57,17 +61,30 @@ static void grid_chunk(const ml_rd_curve *curves, const double *weights, uint32_
         for (i_k = 0; i_k < nkeep; i_k++) {
             const double s = w * c->sse[keep[i_k]], b = c->bits[keep[i_k]];
             k = keep[i_k];
-            for (l = 0; l < L; l++) {
+            l = 0;
+#if defined(__SSE2__)
+            {
+                /* two lambdas at a time: the same products, sums and comparisons */
+                const __m128d vs = _mm_set1_pd(s), vb = _mm_set1_pd(b), vk = _mm_set1_pd((double)k);
+                for (; l + 2 <= L; l += 2) {
+                    const __m128d j = _mm_add_pd(vs, _mm_mul_pd(_mm_loadu_pd(lambdas + l), vb));
+                    const __m128d cur = _mm_loadu_pd(best_j + l), m = _mm_cmplt_pd(j, cur);
+                    _mm_storeu_pd(best_j + l, _mm_or_pd(_mm_and_pd(m, j), _mm_andnot_pd(m, cur)));
+                    _mm_storeu_pd(best + l, _mm_or_pd(_mm_and_pd(m, vk), _mm_andnot_pd(m, _mm_loadu_pd(best + l))));
+                }
+            }
+#endif
+            for (; l < L; l++) {
                 const double j = s + lambdas[l] * b;
                 const int better = j < best_j[l];
                 best_j[l] = better ? j : best_j[l];
-                best[l] = better ? k : best[l];
+                best[l] = better ? (double)k : best[l];
             }
         }
         /* totals summed over the subbands in order, as ml_alloc_at_lambda sums them */
         for (l = 0; l < L; l++) {
-            tot_bits[l] += c->bits[best[l]];
-            tot_wsse[l] += w * c->sse[best[l]];
+            tot_bits[l] += c->bits[(uint32_t)best[l]];
+            tot_wsse[l] += w * c->sse[(uint32_t)best[l]];
         }
     }
     for (l = 0; l < L; l++) {
