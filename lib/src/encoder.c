@@ -1259,8 +1259,17 @@ static double frame_deviation(const int32_t *q, uint32_t V)
     double mean[3] = { 0.0, 0.0, 0.0 }, dev = 0.0;
     uint32_t v;
     int a;
-    for (v = 0; v < V; v++)
-        for (a = 0; a < 3; a++) mean[a] += q[3 * v + a];
+    if (V < (1u << 28)) {
+        /* grid values below 2^24: every partial sum is an integer below 2^53, so the
+         * double sums are exact, the same as these */
+        int64_t sum[3] = { 0, 0, 0 };
+        for (v = 0; v < V; v++)
+            for (a = 0; a < 3; a++) sum[a] += q[3 * v + a];
+        for (a = 0; a < 3; a++) mean[a] = (double)sum[a];
+    } else {
+        for (v = 0; v < V; v++)
+            for (a = 0; a < 3; a++) mean[a] += q[3 * v + a];
+    }
     for (a = 0; a < 3; a++) mean[a] /= (double)V;
     for (v = 0; v < V; v++)
         for (a = 0; a < 3; a++) {

@@ -536,6 +536,7 @@ void ml_rd_curve_unmodel(ml_rd_curve *c, const ml_rd_source *src)
 uint32_t ml_rd_best_bias_of(const ml_magnitudes *set, uint32_t count, uint32_t step)
 {
     const uint32_t rounding = high_rounding(step);
+    const double inv = 1.0 / (double)step;
     double sum = 0.0, n = 0.0, b;
     uint32_t i, j;
     if (step <= 1) return 0;
@@ -544,7 +545,11 @@ uint32_t ml_rd_best_bias_of(const ml_magnitudes *set, uint32_t count, uint32_t s
     for (j = 0; j < count; j++) {
         const ml_magnitudes *m = &set[j];
         for (i = 0; i < m->unique; i++) {
-            uint32_t q = (uint32_t)(((uint64_t)m->value[i] + rounding) / step);
+            /* (value + rounding) / step by the reciprocal, corrected either way */
+            const uint64_t num = (uint64_t)m->value[i] + rounding;
+            uint64_t q = (uint64_t)(int64_t)((double)(int64_t)num * inv);
+            q -= q * step > num;
+            q += (q + 1) * step <= num;
             if (!q) continue;
             sum += ((double)m->value[i] - (double)q * step) * m->count[i];
             n += m->count[i];
