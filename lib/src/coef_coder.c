@@ -22,6 +22,10 @@ static const int class_group[ML_COEF_CLASSES] = { 0, 0, 0, 1, 1, 2 };
 
 static int sign_ctx(int32_t prev) { return prev == 0 ? 0 : (prev > 0 ? 1 : 2); }
 
+/* ctx_class(a + b) for a, b clipped to 9, for the encoder (class_of_sum below is
+ * the decoder's copy). */
+static const unsigned char enc_class_of_sum[19] = { 0, 1, 2, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5 };
+
 /* ml_renc_bit on the caller's copy of the encoder (kept in registers between the
  * rare byte outputs): the same arithmetic. */
 static inline void renc_bit(ml_range_encoder *e, ml_prob *p, int bit)
@@ -53,7 +57,7 @@ void ml_coef_encode(ml_range_encoder *e, ml_coef_model *m, const int32_t *v, siz
     for (i = 0; i < n; i++) {
         const int32_t x = v[(size_t)i * stride];
         const uint32_t am = mag(x);
-        const int cls = ctx_class(a + b);
+        const unsigned cls = enc_class_of_sum[a + b];
         renc_bit(&r, &m->zero[cls], x != 0);
         if (x != 0) {
             renc_bit(&r, &m->sign[sign_ctx(prev)], x < 0);
@@ -79,7 +83,7 @@ void ml_coef_encode(ml_range_encoder *e, ml_coef_model *m, const int32_t *v, siz
             continue;
         }
         b = a;
-        a = am > 0xFFFF ? 0xFFFF : am;
+        a = am > 9 ? 9 : am;
         prev = x;
     }
     *e = r;
