@@ -92,6 +92,8 @@ static double distortion(const ml_magnitudes *m, uint32_t step, uint32_t roundin
     double d = 0.0, r = 0.0;
     /* a step that zeroes every value (the coarse end of most high bands) */
     if (m->unique == 0 || (uint64_t)m->value[m->unique - 1] + rounding < step) return m->sum_sq;
+    /* step 1 without rounding or offset reconstructs every value: every term is 0 */
+    if (step == 1 && rounding == 0 && offset == 0) return 0.0;
     /* the values ascend: the bin (and its reconstruction) is found again only when
      * a value passes its upper edge, not for every value */
     if ((double)m->total * 4.0 * (double)step * (double)step < 9007199254740992.0) {
