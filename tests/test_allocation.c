@@ -250,7 +250,7 @@ static void test_quantize_array(void)
     int32_t c[512], q[512];
     uint32_t seed = 7, t, i;
     for (t = 0; t < 400; t++) {
-        const uint32_t step = t < 24 ? (1u << t) + (t & 1) : 2 + lcg(&seed) % (t % 2 ? 64u : ML_STEP_MAX - 1);
+        const uint32_t step = t < 24 ? (1u << t) + (t & 1) + (t == 0) : 2 + lcg(&seed) % (t % 2 ? 64u : ML_STEP_MAX - 1);
         const uint32_t rounding = t % 3 == 0 ? step / 2 : t % 3 == 1 ? (uint32_t)(((uint64_t)step * 6) >> 4) : step - 1;
         for (i = 0; i < 512; i++) {
             const uint32_t r = lcg(&seed);
