@@ -286,8 +286,8 @@ static void test_synth_reconstruction(void)
     for (trial = 0; trial < 40; trial++) {
         ml_gop_layout lay;
         ml_gop_header h, parsed;
-        ml_gop_frames in, dec, err;
-        ml_buffer buf;
+        ml_gop_frames in, dec, err, quant;
+        ml_buffer buf, kept;
         uint32_t b, a, k, i, off, used = 0;
         const int32_t span = trial % 2 ? (1 << 20) : 3000;
         memset(&h, 0, sizeof h);
@@ -307,6 +307,9 @@ static void test_synth_reconstruction(void)
                 dec.high[b][k] = mem + 3 * V * used++;
                 err.high[b][k] = mem + 3 * V * used++;
             }
+        quant.low = mem + 3 * V * used++;
+        for (b = 1; b <= LEVELS; b++)
+            for (k = 0; k < lay.high_count[b]; k++) quant.high[b][k] = mem + 3 * V * used++;
         CHECK(used <= 16);
         for (i = 0; i < 3 * V; i++) {
             in.low[i] = (int32_t)(lcg(&seed) % (2u * span)) - span;
@@ -321,7 +324,20 @@ static void test_synth_reconstruction(void)
         CHECK(ml_gop_encode(&buf, &h, &lay, &in, V, &adj, prev, scratch) == ML_OK);
         CHECK(ml_gop_parse_header(buf.data, (uint32_t)buf.size, LEVELS, &parsed, &off) == ML_OK);
         CHECK(ml_gop_decode(buf.data + off, (uint32_t)buf.size - off, &parsed, &lay, &dec, V, &adj, prev) == ML_OK);
+        /* the coder keeping its quantized values writes the same bytes, and the
+         * error from them is the same */
+        ml_buffer_init(&kept, &al);
+        CHECK(ml_gop_encode_keep(&kept, &h, &lay, &in, V, &adj, prev, scratch, &quant) == ML_OK);
+        CHECK(kept.size == buf.size && memcmp(kept.data, buf.data, buf.size) == 0);
+        ml_buffer_free(&kept);
         ml_buffer_free(&buf);
+        ml_error_synth_gop_error_quantized(&h, &lay, &in, &quant, V, &err);
+        for (i = 0; i < 3 * V; i++) CHECK_MSG(err.low[i] == in.low[i] - dec.low[i], "trial %u: low band %u (kept)", trial, i);
+        for (b = 1; b <= LEVELS; b++)
+            for (k = 0; k < lay.high_count[b]; k++)
+                for (i = 0; i < 3 * V; i++)
+                    CHECK_MSG(err.high[b][k][i] == in.high[b][k][i] - dec.high[b][k][i], "trial %u: band %u frame %u value %u (kept)",
+                              trial, b, k, i);
         ml_error_synth_gop_error(&h, &lay, &in, V, &err);
         for (i = 0; i < 3 * V; i++) CHECK_MSG(err.low[i] == in.low[i] - dec.low[i], "trial %u: low band %u", trial, i);
         for (b = 1; b <= LEVELS; b++)
@@ -369,6 +385,75 @@ static void test_alloc_grid(void)
         }
     }
     CHECK_MSG(bad == 0, "%u grid totals differ from ml_alloc_at_lambda", bad);
+}
+
+/* The sampled rate simulation on the compact layout (ml_rd_sample: values gathered
+ * once, predictions from compact positions) gives the rates of the path that
+ * gathers through the needed list, for high and low bands (with a temporal
+ * prediction too), at every candidate. */
+static void test_sample_layout(void)
+{
+    enum { GX = 75, GY = 40, V = GX * GY, NA = 3 };
+    static uint32_t tri[6 * GX * GY];
+    static int32_t coef[NA][3 * V], prev[3 * V], scratch[2 * V], compact[NA + 1][V];
+    static uint32_t mags[NA * V], val[NA * V], cnt[NA * V];
+    const int32_t *arrays[NA], *compact_at[NA];
+    ml_allocator al = ml_allocator_resolve(NULL);
+    ml_adjacency adj;
+    ml_rd_sample sm;
+    float table[ML_COST_TABLE_SIZE];
+    uint32_t T = 0, x, y, k, a, v, seed = 29, trial, bad = 0;
+    int oom;
+    for (y = 0; y + 1 < GY; y++)
+        for (x = 0; x + 1 < GX; x++) {
+            const uint32_t q = y * GX + x;
+            tri[3 * T] = q; tri[3 * T + 1] = q + 1; tri[3 * T + 2] = q + GX; T++;
+            tri[3 * T] = q + 1; tri[3 * T + 1] = q + GX + 1; tri[3 * T + 2] = q + GX; T++;
+        }
+    /* a few long-range triangles, for vertices with more than four earlier neighbours */
+    for (v = 0; v + 2 * GX + 7 < V; v += 97) { tri[3 * T] = v; tri[3 * T + 1] = v + GX + 3; tri[3 * T + 2] = v + 2 * GX + 7; T++; }
+    CHECK(ml_adjacency_build(&adj, &al, V, tri, T));
+    CHECK(ml_rd_sample_build(&sm, &adj, V, &al, &oom) && !oom);
+    ml_coef_cost_table_init(table);
+    for (trial = 0; trial < 6; trial++) {
+        const int low = trial % 2;
+        ml_rd_source src;
+        ml_magnitudes m;
+        static ml_rd_curve gather, comp;
+        uint32_t top = 0, na = low ? 1 : NA;
+        for (a = 0; a < na; a++) {
+            for (v = 0; v < 3 * V; v++) {
+                const uint32_t r = lcg(&seed);
+                coef[a][v] = (int32_t)((r >> 3) % (300u << (3 * trial))) >> (r % 8);
+                if (r & 1) coef[a][v] = -coef[a][v];
+                prev[v] = coef[a][v] + (int32_t)(r % 64) - 32;
+            }
+            arrays[a] = coef[a];
+            for (v = 0; v < V; v++) {
+                const uint32_t mg = (uint32_t)(coef[a][3 * v] < 0 ? -coef[a][3 * v] : coef[a][3 * v]);
+                mags[a * V + v] = mg;
+                if (mg > top) top = mg;
+            }
+            for (k = 0; k < sm.n_needed; k++) compact[a][k] = coef[a][3 * (size_t)sm.needed[k]];
+            compact_at[a] = compact[a];
+        }
+        for (k = 0; k < sm.n_needed; k++) compact[NA][k] = prev[3 * (size_t)sm.needed[k]];
+        ml_magnitudes_build(&m, mags, (size_t)na * V, val, cnt);
+        memset(&src, 0, sizeof src);
+        src.arrays = arrays; src.stride = 3; src.n_arrays = na; src.len = V; src.low_band = low;
+        src.scratch = scratch; src.scratch2 = scratch + V; src.adj = &adj; src.top = top;
+        src.sorted = &m; src.n_sorted = 1; src.cost_table = table;
+        src.needed = sm.needed; src.n_needed = sm.n_needed;
+        src.temporal_prev = low && trial > 2 ? prev : NULL;
+        ml_rd_curve_build(&gather, &src, &m, 1 + trial % 3);
+        src.sample = &sm; src.compact = compact_at; src.compact_prev = compact[NA];
+        ml_rd_curve_build(&comp, &src, &m, 1 + trial % 3);
+        for (k = 0; k < comp.count; k++)
+            if (comp.bits[k] != gather.bits[k] || comp.sse[k] != gather.sse[k]) bad++;
+    }
+    CHECK_MSG(bad == 0, "%u candidates cost differently on the compact sampled layout", bad);
+    ml_rd_sample_free(&sm, &al);
+    ml_adjacency_free(&adj, &al);
 }
 
 /* A high band's curve built with the finest candidates modelled, then unmodelled,
@@ -434,6 +519,7 @@ static void test_fine_model(void)
 
 int main(void)
 {
+    test_sample_layout();
     test_fine_model();
     test_alloc_grid();
     test_quantize_array();

@@ -53,8 +53,12 @@ struct ml_encoder {
     uint32_t gops_total;
 
     ml_adjacency adj;         /* earlier neighbours in coded vertex order (spatial prediction) */
-    uint32_t *sample_needed;  /* what the sampled rate simulation quantizes (rd_curve.h) */
-    uint32_t n_sample_needed;
+    ml_rd_sample sample;      /* what the sampled rate simulation reads (rd_curve.h) */
+    int sampled;              /* ... if it samples arrays of vertex_count values */
+    int32_t *compact;         /* every subband array's values at sample.needed, and the
+                               * previous low band's (3 more arrays) */
+    size_t compact_capacity;
+    const int32_t *compact_at[3 * (ML_MAX_LEVELS + 1)][ML_MAX_GOP_HIGH];
     int32_t *grid_frame;      /* one frame on the grid */
     int32_t *scratch;         /* 5V */
     int32_t *prev_low;        /* the previous GOP's low band as the decoder has it (3V) */
@@ -109,6 +113,8 @@ struct ml_encoder {
     double gop_allow[ML_DEV_RING];  /* ... and the part of the target it may take */
     uint32_t gop_end[ML_DEV_RING];  /* ... and the stream frame after its last */
     ml_error_synth synth;     /* the real error of what was coded, a little behind */
+    int32_t *quant_buf;       /* the GOP's quantized coefficients as last coded, for it */
+    ml_gop_frames quant;      /* ... as frames (quant.low NULL: not kept) */
     int use_synth;
 
     /* basis mode (spec/format.md section 14): each segment is buffered on the grid,
@@ -233,7 +239,9 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     e->grid_frame = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
     e->scratch = (int32_t *)ml_alloc_array(&e->allocator, W + 2 * (size_t)vertex_count, sizeof(int32_t));
     e->prev_low = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
-    e->ordered = (int32_t *)ml_alloc_array(&e->allocator, 2 * (size_t)vertex_count, sizeof(int32_t));
+    /* zeroed: the sampled rate simulation's predictions read (and mask off) values of
+     * vertices it does not quantize */
+    e->ordered = (int32_t *)ml_alloc_zeroed(&e->allocator, 2 * (size_t)vertex_count, sizeof(int32_t));
     if (!e->triangles || !e->grid_frame || !e->scratch || !e->prev_low || !e->ordered ||
         !ml_lift_fwd_init(&e->transform, &e->allocator, ml_filter_get(config->filter), config->levels, W)) {
         ml_encoder_destroy(e);
@@ -303,7 +311,9 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_free(&a, e->scratch);
     ml_free(&a, e->prev_low);
     ml_adjacency_free(&e->adj, &a);
-    ml_free(&a, e->sample_needed);
+    ml_rd_sample_free(&e->sample, &a);
+    ml_free(&a, e->quant_buf);
+    ml_free(&a, e->compact);
     ml_free(&a, e->ordered);
     ml_free(&a, e->weight_scratch);
     ml_free(&a, e->mag_sorted);
@@ -432,8 +442,11 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     }
     ml_conn_coded_free(&conn, &e->allocator);
     if (e->disabled_tools & ML_ENCODER_NO_SPATIAL_PREDICTION) memset(e->adj.start, 0, ((size_t)e->vertex_count + 1) * sizeof(uint32_t));
-    e->sample_needed = ml_rd_sample_needed(&e->adj, e->vertex_count, &e->allocator, &e->n_sample_needed);
-    if (!e->sample_needed && e->n_sample_needed) return ML_ERR_OUT_OF_MEMORY;
+    {
+        int oom;
+        e->sampled = ml_rd_sample_build(&e->sample, &e->adj, e->vertex_count, &e->allocator, &oom);
+        if (oom) return ML_ERR_OUT_OF_MEMORY;
+    }
     ml_header_pack_flags(&info, conn.head_flags, head);
     if (!e->config.analysis_only) {
         if (e->config.write(e->config.write_user, ml_signature, ML_SIGNATURE_SIZE) != 0) return ML_ERR_WRITE;
@@ -489,13 +502,22 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
     const uint32_t N = e->config.levels;
     const size_t V = e->vertex_count;
     size_t need = 3 * V, off = 0;
+    int32_t *compact = NULL;
     uint32_t b, a, k;
     size_t v;
-    /* every subband's multisets stay alive for the refinement: room for all (twice
-     * near segment ends: per subband and per frame) */
+    /* every subband's multisets stay alive for the refinement: room for all */
     for (b = 1; b <= N; b++) need += 3 * (size_t)lay->high_count[b] * V;
-    if (per_frame) need *= 2;
     if (!ensure_magnitudes(e, need)) return 0;
+    if (spacing > 1 && e->sampled) {
+        const size_t nc = (need / V + 3) * (size_t)e->sample.n_needed;
+        if (nc > e->compact_capacity) {
+            ml_free(&e->allocator, e->compact);
+            e->compact = (int32_t *)ml_alloc_array(&e->allocator, nc, sizeof(int32_t));
+            e->compact_capacity = e->compact ? nc : 0;
+            if (!e->compact) return 0;
+        }
+        compact = e->compact;
+    }
     for (b = 0; b <= N; b++) {
         for (a = 0; a < 3; a++) {
             const uint32_t i = 3 * b + a;
@@ -513,8 +535,30 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
              * the slopes */
             src->exact = spacing == 1;
             src->model_fine = model_fine;
-            src->needed = e->sample_needed;
-            src->n_needed = e->n_sample_needed;
+            src->needed = e->sampled ? e->sample.needed : NULL;
+            src->n_needed = e->sampled ? e->sample.n_needed : 0;
+            src->sample = NULL;
+            src->compact = NULL;
+            src->compact_prev = NULL;
+            if (compact) {
+                /* the sampled simulation's values, gathered once for all candidates */
+                const uint32_t *nd = e->sample.needed, nn = e->sample.n_needed;
+                uint32_t na = b == 0 ? 1 : lay->high_count[b], i2;
+                for (k = 0; k < na; k++) {
+                    const int32_t *f = (b == 0 ? fr->low : fr->high[b][k]) + a;
+                    int32_t *c = compact;
+                    for (i2 = 0; i2 < nn; i2++) c[i2] = f[3 * (size_t)nd[i2]];
+                    e->compact_at[i][k] = c;
+                    compact += nn;
+                }
+                if (src->temporal_prev) {
+                    for (i2 = 0; i2 < nn; i2++) compact[i2] = src->temporal_prev[3 * (size_t)nd[i2]];
+                    src->compact_prev = compact;
+                    compact += nn;
+                }
+                src->sample = &e->sample;
+                src->compact = e->compact_at[i];
+            }
             src->cost_table = e->cost_table;
             src->arrays = e->arrays[i];
             src->n_arrays = b == 0 ? 1 : lay->high_count[b];
@@ -528,25 +572,29 @@ static int build_curves(ml_encoder *e, const ml_gop_layout *lay, const ml_gop_fr
                     e->mag_sorted[off + n++] = mg;
                 }
             }
-            ml_magnitudes_build(&e->sorted[i], e->mag_sorted + off, n, e->mag_value + off, e->mag_count + off);
-            src->sorted = &e->sorted[i];
-            src->n_sorted = 1;
-            src->sorted_scale = NULL;
             if (per_frame) {
                 /* each coefficient frame's error counts with its own weight, relative
-                 * to the band's (which the allocation multiplies by) */
+                 * to the band's (which the allocation multiplies by); the subband's
+                 * own multiset is then not needed (ml_rd_best_bias_of sums over the
+                 * frames' to the same result), but for the low band's one frame */
                 for (k = 0; k < src->n_arrays; k++) {
-                    const int32_t *f = e->arrays[i][k];
-                    uint32_t *mk = e->mag_sorted + off + n + (size_t)k * V;
-                    for (v = 0; v < V; v++) mk[v] = magnitude(f[3 * v]);
-                    ml_magnitudes_build(&e->frame_sorted[i][k], mk, V, e->mag_value + off + n + (size_t)k * V,
-                                        e->mag_count + off + n + (size_t)k * V);
+                    if (src->n_arrays == 1) {
+                        ml_magnitudes_build(&e->sorted[i], e->mag_sorted + off, n, e->mag_value + off, e->mag_count + off);
+                        e->frame_sorted[i][0] = e->sorted[i];
+                    } else {
+                        ml_magnitudes_build(&e->frame_sorted[i][k], e->mag_sorted + off + (size_t)k * V, V,
+                                            e->mag_value + off + (size_t)k * V, e->mag_count + off + (size_t)k * V);
+                    }
                     e->frame_scale[i][k] = band_weight[b] > 0 ? e->frame_weight[b][k] / band_weight[b] : 1.0;
                 }
                 src->sorted = e->frame_sorted[i];
                 src->n_sorted = src->n_arrays;
                 src->sorted_scale = e->frame_scale[i];
-                off += n;
+            } else {
+                ml_magnitudes_build(&e->sorted[i], e->mag_sorted + off, n, e->mag_value + off, e->mag_count + off);
+                src->sorted = &e->sorted[i];
+                src->n_sorted = 1;
+                src->sorted_scale = NULL;
             }
             off += n;
             ml_rd_curve_build(&e->curve[i], src, &e->sorted[i], spacing);
@@ -614,7 +662,7 @@ static void apply_choice(ml_encoder *e, const uint32_t *choice, ml_gop_header *h
         for (a = 0; a < 3; a++) {
             const ml_rd_curve *c = &e->curve[3 * b + a];
             h->step[b][a] = c->step[choice[3 * b + a]];
-            h->bias[b][a] = b == 0 ? 0 : ml_rd_best_bias(&e->sorted[3 * b + a], h->step[b][a]);
+            h->bias[b][a] = b == 0 ? 0 : ml_rd_best_bias_of(e->source[3 * b + a].sorted, e->source[3 * b + a].n_sorted, h->step[b][a]);
         }
 }
 
@@ -633,7 +681,8 @@ static ml_status encode_gop_payload(ml_encoder *e, ml_gop_header *h, const ml_go
      * these steps (format version 3) */
     h->flags &= ~ML_GOP_LF_TEMPORAL_ALL;
     if (prev && !(e->disabled_tools & ML_ENCODER_NO_LF_TEMPORAL)) h->flags |= ml_gop_lf_modes(h, fr->low, prev, e->vertex_count, &e->adj, e->cost_table, e->scratch);
-    return ml_gop_encode(&e->chunk, h, lay, fr, e->vertex_count, &e->adj, prev, e->scratch);
+    return ml_gop_encode_keep(&e->chunk, h, lay, fr, e->vertex_count, &e->adj, prev, e->scratch,
+                              e->quant.low ? &e->quant : NULL);
 }
 
 /* log2 of the lambda at which a total that rises with lambda (given on the analysis
@@ -932,9 +981,23 @@ static ml_status write_gop(ml_encoder *e, uint32_t g)
     for (j = 1; j <= N; j++)
         for (k = 0; k < lay.high_count[j]; k++)
             fr.high[j][k] = ml_frame_ring_at(&e->transform.stage[j - 1].high, lay.high_first[j] + k);
+    e->quant.low = NULL;
+    if (e->use_synth) {
+        /* the coder leaves its quantized values for the error measurement */
+        const size_t W = 3 * (size_t)e->vertex_count;
+        size_t at = 1;
+        if (!e->quant_buf) {
+            e->quant_buf = (int32_t *)ml_alloc_array(&e->allocator, (size_t)e->gop_size * W, sizeof(int32_t));
+            if (!e->quant_buf) return fail(e, ML_ERR_OUT_OF_MEMORY);
+        }
+        e->quant.low = e->quant_buf;
+        for (j = 1; j <= N; j++)
+            for (k = 0; k < lay.high_count[j]; k++) e->quant.high[j][k] = e->quant_buf + W * at++;
+    }
     if ((s = code_gop(e, &h, &lay, &fr, e->frames_coded, g)) != ML_OK) return s;
     if (e->use_synth && !e->chunk.failed &&
-        (s = ml_error_synth_add(&e->synth, &h, &lay, &fr, e->vertex_count, g, last ? e->seg_frames : 0)) != ML_OK)
+        (s = ml_error_synth_add_quantized(&e->synth, &h, &lay, &fr, &e->quant, e->vertex_count, g,
+                                          last ? e->seg_frames : 0)) != ML_OK)
         return s;
     /* what the decoder holds for the next GOP's low band; none past the segment */
     if (e->chunk.size > 0 && !e->chunk.failed) ml_gop_lf_reconstruct(&h, fr.low, e->vertex_count, e->prev_low);
@@ -1196,8 +1259,17 @@ static double frame_deviation(const int32_t *q, uint32_t V)
     double mean[3] = { 0.0, 0.0, 0.0 }, dev = 0.0;
     uint32_t v;
     int a;
-    for (v = 0; v < V; v++)
-        for (a = 0; a < 3; a++) mean[a] += q[3 * v + a];
+    if (V < (1u << 28)) {
+        /* grid values below 2^24: every partial sum is an integer below 2^53, so the
+         * double sums are exact, the same as these */
+        int64_t sum[3] = { 0, 0, 0 };
+        for (v = 0; v < V; v++)
+            for (a = 0; a < 3; a++) sum[a] += q[3 * v + a];
+        for (a = 0; a < 3; a++) mean[a] = (double)sum[a];
+    } else {
+        for (v = 0; v < V; v++)
+            for (a = 0; a < 3; a++) mean[a] += q[3 * v + a];
+    }
     for (a = 0; a < 3; a++) mean[a] /= (double)V;
     for (v = 0; v < V; v++)
         for (a = 0; a < 3; a++) {
