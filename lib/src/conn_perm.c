@@ -125,6 +125,24 @@ static int cmp_u32(const void *x, const void *y)
     return a < b ? -1 : a > b;
 }
 
+/* Short lists (twice a usual valence) sort by insertion: qsort's call per list and
+ * its comparator calls per element were 2% of a stream's decode (the encoder
+ * shares this). Long ones (a hostile stream may give one vertex millions of
+ * neighbours) still go to qsort. Either order is the same: the values are sorted,
+ * then repeats dropped. */
+#define PM_SHORT_SORT 24
+
+static void sort_u32(uint32_t *a, uint32_t n)
+{
+    uint32_t i, j;
+    if (n > PM_SHORT_SORT) { qsort(a, n, sizeof(uint32_t), cmp_u32); return; }
+    for (i = 1; i < n; i++) {
+        const uint32_t x = a[i];
+        for (j = i; j > 0 && a[j - 1] > x; j--) a[j] = a[j - 1];
+        a[j] = x;
+    }
+}
+
 /* The neighbours of every vertex of the decoded triangles, sorted, without repeats. */
 static ml_status vert_init(pm_vert *v, uint32_t V, uint32_t T, const uint32_t *dtri, const ml_allocator *a)
 {
@@ -151,7 +169,7 @@ static ml_status vert_init(pm_vert *v, uint32_t V, uint32_t T, const uint32_t *d
         uint32_t w = 0, start = 0;
         for (i = 0; i < V; i++) {
             uint32_t end = v->as[i + 1], j, first = w;
-            qsort(v->adj + start, end - start, sizeof(uint32_t), cmp_u32);
+            sort_u32(v->adj + start, end - start);
             for (j = start; j < end; j++)
                 if (j == start || v->adj[j] != v->adj[j - 1]) v->adj[w++] = v->adj[j];
             v->as[i] = first;
@@ -273,6 +291,24 @@ static int cmp_slot(const void *x, const void *y)
     return a->kc < b->kc ? -1 : a->kc > b->kc;
 }
 
+/* As sort_u32: insertion for a vertex's few slots (the keys are distinct, 3k + c
+ * is, so the order is the one qsort gives). */
+static int slot_less(const slot_key *a, const slot_key *b)
+{
+    return a->next != b->next ? a->next < b->next : a->kc < b->kc;
+}
+
+static void sort_slots(slot_key *a, uint32_t n)
+{
+    uint32_t i, j;
+    if (n > PM_SHORT_SORT) { qsort(a, n, sizeof(slot_key), cmp_slot); return; }
+    for (i = 1; i < n; i++) {
+        const slot_key x = a[i];
+        for (j = i; j > 0 && slot_less(&x, &a[j - 1]); j--) a[j] = a[j - 1];
+        a[j] = x;
+    }
+}
+
 static void tri_free(pm_tri *t, const ml_allocator *a)
 {
     ml_free(a, t->E); ml_free(a, t->start); ml_free(a, t->snext); ml_free(a, t->skc);
@@ -317,7 +353,7 @@ static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtr
     for (v = 0; v < V; v++) t->left[v] = t->start[v + 1] - t->start[v];
     for (v = 0; v < V; v++)
         if (t->start[v + 1] - t->start[v] > 1)
-            qsort(keys + t->start[v], t->start[v + 1] - t->start[v], sizeof(slot_key), cmp_slot);
+            sort_slots(keys + t->start[v], t->start[v + 1] - t->start[v]);
     for (i = 0; i < H; i++) {
         t->snext[i] = keys[i].next;
         t->skc[i] = keys[i].kc;
