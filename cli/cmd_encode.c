@@ -559,6 +559,12 @@ static void print_summary(const encode_args *a, const ml_encoder_config *config,
             fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: the basis mode codes "
                     "no finer (every useful vector kept at its finest step); --mode lifting can spend "
                     "more, up to lossless\n", config->target_value);
+        else if (a->two_pass)
+            /* one slope for the whole sequence, chosen on the analysis pass's rate model:
+             * the coded size can fall short of it (a generated wave at 0.5 bpvf: -5.6%) */
+            fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: the two-pass rate model "
+                    "expected more bits than were coded (or every step is as fine as the grid allows); "
+                    "--one-pass measures the coded size as it goes\n", config->target_value);
         else
             fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: every step is as fine as "
                     "the grid allows (lossless on the grid); a finer grid (--bits) can use more bits\n",

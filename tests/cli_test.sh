@@ -546,6 +546,8 @@ fi
 # a rate above what lossless coding takes: lossless, and a note that says so
 expect_rc 0 "encode --rate above the lossless rate" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/over.mlf" --rate 100
 if grep -F "note: below the 100 bpvf asked for" "$T/err" >/dev/null; then ok "a rate above lossless is noted"; else bad "a rate above lossless is noted" "$(errtext)"; fi
+expect_rc 0 "encode --two-pass --rate above the lossless rate" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/over2.mlf" --rate 100 --two-pass --mode lifting
+if grep -F "note: below the 100 bpvf asked for: the two-pass rate model" "$T/err" >/dev/null; then ok "a two-pass rate shortfall is noted"; else bad "a two-pass rate shortfall is noted" "$(errtext)"; fi
 "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/lossless.mlf" --lossless >/dev/null 2>&1
 check "a rate above lossless codes losslessly" sh -c "'$ML' decode '$T/over.mlf' -o '$T/over.pc2' >/dev/null 2>&1 && '$ML' decode '$T/lossless.mlf' -o '$T/lossless.pc2' >/dev/null 2>&1 && cmp '$T/over.pc2' '$T/lossless.pc2'"
 
