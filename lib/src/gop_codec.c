@@ -34,21 +34,8 @@ static uint32_t rounding_of(uint32_t band, uint32_t step)
     return band == 0 ? step / 2 : (uint32_t)(((uint64_t)step * ML_HIGH_ROUNDING_16) >> 4);
 }
 
-/* Row n: the first n of four list entries used. */
-static const uint64_t residual_masks[5][4] = {
-    { 0, 0, 0, 0 },
-    { ~(uint64_t)0, 0, 0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, 0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0 },
-};
-
-/* Residuals of the spatial prediction of q (stride 3) into res (contiguous). A vertex
- * with one to four earlier neighbours is predicted from four masked list entries
- * (the lists are padded; entries past the list name other vertices, masked off),
- * without a loop or a branch on the count: ml_predict's value (the sum modulo 2^64
- * of at most four values times R(n) <= 2^16 lies far inside (-2^62, 2^62), where
- * the shift is ml_floor16). */
+/* Residuals of the spatial prediction of q (stride 3) into res (contiguous); a vertex
+ * with one to four earlier neighbours without a loop (ml_predict4). */
 static void prediction_residuals(const ml_adjacency *adj, const int32_t *q, uint32_t V, int chain, int32_t *res)
 {
     const uint32_t *start = adj->start, *nb = adj->earlier;
@@ -56,15 +43,7 @@ static void prediction_residuals(const ml_adjacency *adj, const int32_t *q, uint
     for (v = 0; v < V; v++) {
         const uint32_t s = start[v], n = start[v + 1] - s;
         if (n - 1u < 4u) {
-            const uint32_t *l = nb + s;
-            const uint64_t *mk = residual_masks[n];
-            const uint64_t sum = ((uint64_t)(int64_t)q[3 * (size_t)l[0]] & mk[0]) +
-                                 ((uint64_t)(int64_t)q[3 * (size_t)l[1]] & mk[1]) +
-                                 ((uint64_t)(int64_t)q[3 * (size_t)l[2]] & mk[2]) +
-                                 ((uint64_t)(int64_t)q[3 * (size_t)l[3]] & mk[3]);
-            res[v] = q[3 * (size_t)v] -
-                     (int32_t)((int64_t)((sum * ml_predict_reciprocal[n] + (32768u + ((uint64_t)1 << 62))) >> 16) -
-                               ((int64_t)1 << 46));
+            res[v] = q[3 * (size_t)v] - ml_predict4(nb + s, n, q, 3);
         } else {
             res[v] = q[3 * (size_t)v] - ml_predict(adj, q, 3, v, chain);
         }

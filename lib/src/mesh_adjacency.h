@@ -54,4 +54,23 @@ static inline int32_t ml_predict(const ml_adjacency *adj, const int32_t *x, size
     return (int32_t)ml_floor16(sum * (int64_t)ml_reciprocal16(e - s) + 32768);
 }
 
+/* Row n: the first n of four list entries used (ml_predict4). */
+extern const uint64_t ml_predict_masks[5][4];
+
+/* ml_predict(adj, x, stride, v, chain) for a vertex with n = 1..4 earlier neighbours
+ * listed at l, without a loop or a branch on n: four entries are read from the
+ * list's start (the lists are padded, so this stays in the array; entries past the
+ * list name other vertices, whose values are masked off) and the sum is taken
+ * modulo 2^64 (unsigned, so masking is defined). The true sum of at most four int32
+ * values times R(n) <= 2^16 lies far inside (-2^62, 2^62), so the shift below equals
+ * ml_floor16 of it and the result is ml_predict's. */
+static inline int32_t ml_predict4(const uint32_t *l, uint32_t n, const int32_t *x, size_t stride)
+{
+    const uint64_t *mk = ml_predict_masks[n];
+    const uint64_t sum = ((uint64_t)(int64_t)x[l[0] * stride] & mk[0]) + ((uint64_t)(int64_t)x[l[1] * stride] & mk[1]) +
+                         ((uint64_t)(int64_t)x[l[2] * stride] & mk[2]) + ((uint64_t)(int64_t)x[l[3] * stride] & mk[3]);
+    return (int32_t)((int64_t)((sum * ml_predict_reciprocal[n] + (32768u + ((uint64_t)1 << 62))) >> 16) -
+                     ((int64_t)1 << 46));
+}
+
 #endif

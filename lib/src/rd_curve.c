@@ -149,32 +149,12 @@ static uint32_t sample_every(uint32_t len)
     return every > 8 ? 8 : every;
 }
 
-/* Row n: the first n of four list entries used. */
-static const uint64_t slot_mask[5][4] = {
-    { 0, 0, 0, 0 },
-    { ~(uint64_t)0, 0, 0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, 0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, 0 },
-    { ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0, ~(uint64_t)0 },
-};
-
-/* ml_predict(adj, x, 1, v, chain), for one to four earlier neighbours without a loop
- * or a branch on their count: four entries read from the list's start (the lists
- * are padded, so this stays in the array; the entries past the list name other
- * vertices, whose values are masked off) and the sum taken modulo 2^64 (exact:
- * the true sum of at most four int32 values times R(n) <= 2^16 is far inside
- * (-2^62, 2^62), where the shift equals ml_floor16). */
+/* ml_predict(adj, x, 1, v, chain); one to four earlier neighbours without a loop
+ * (ml_predict4). */
 static inline int32_t predict_one(const ml_adjacency *adj, const int32_t *x, uint32_t v, int chain)
 {
     const uint32_t s = adj->start[v], n = adj->start[v + 1] - s;
-    if (n - 1u < 4u) {
-        const uint32_t *l = adj->earlier + s;
-        const uint64_t *mk = slot_mask[n];
-        const uint64_t sum = ((uint64_t)(int64_t)x[l[0]] & mk[0]) + ((uint64_t)(int64_t)x[l[1]] & mk[1]) +
-                             ((uint64_t)(int64_t)x[l[2]] & mk[2]) + ((uint64_t)(int64_t)x[l[3]] & mk[3]);
-        return (int32_t)((int64_t)((sum * ml_predict_reciprocal[n] + (32768u + ((uint64_t)1 << 62))) >> 16) -
-                         ((int64_t)1 << 46));
-    }
+    if (n - 1u < 4u) return ml_predict4(adj->earlier + s, n, x, 1);
     return ml_predict(adj, x, 1, v, chain);
 }
 
@@ -222,12 +202,7 @@ static double array_cost_compact(const ml_rd_source *src, ml_coef_model *model, 
         const uint32_t s0 = start[p], n = start[p + 1] - s0;
         int32_t pred;
         if (n - 1u < 4u) {
-            const uint32_t *l = nb + s0;
-            const uint64_t *mk = slot_mask[n];
-            const uint64_t sum = ((uint64_t)(int64_t)qc[l[0]] & mk[0]) + ((uint64_t)(int64_t)qc[l[1]] & mk[1]) +
-                                 ((uint64_t)(int64_t)qc[l[2]] & mk[2]) + ((uint64_t)(int64_t)qc[l[3]] & mk[3]);
-            pred = (int32_t)((int64_t)((sum * ml_predict_reciprocal[n] + (32768u + ((uint64_t)1 << 62))) >> 16) -
-                             ((int64_t)1 << 46));
+            pred = ml_predict4(nb + s0, n, qc, 1);
         } else if (n == 0) {
             pred = chain && sm->chain[p] != UINT32_MAX ? qc[sm->chain[p]] : 0;
         } else {
