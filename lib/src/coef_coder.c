@@ -22,28 +22,9 @@ static const int class_group[ML_COEF_CLASSES] = { 0, 0, 0, 1, 1, 2 };
 
 static int sign_ctx(int32_t prev) { return prev == 0 ? 0 : (prev > 0 ? 1 : 2); }
 
-/* ctx_class(a + b) for a, b clipped to 9, for the encoder (class_of_sum below is
- * the decoder's copy). */
-static const unsigned char enc_class_of_sum[19] = { 0, 1, 2, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5 };
-
-/* ml_renc_bit on the caller's copy of the encoder (kept in registers between the
- * rare byte outputs): the same arithmetic. */
-static inline void renc_bit(ml_range_encoder *e, ml_prob *p, int bit)
-{
-    const uint32_t bound = (e->range >> ML_PROB_BITS) * *p;
-    if (!bit) {
-        e->range = bound;
-        *p = (ml_prob)(*p + (((1u << ML_PROB_BITS) - *p) >> ML_PROB_SHIFT));
-    } else {
-        e->low += bound;
-        e->range -= bound;
-        *p = (ml_prob)(*p - (*p >> ML_PROB_SHIFT));
-    }
-    while (e->range < (1u << 24)) {
-        e->range <<= 8;
-        ml_renc_shift_low(e);
-    }
-}
+/* ctx_class(a + b) for a, b clipped to 9 (the class only tells sums below 9 apart); the
+ * encoder, the decoder and the cost share it. */
+static const unsigned char class_of_sum[19] = { 0, 1, 2, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5 };
 
 void ml_coef_encode(ml_range_encoder *e, ml_coef_model *m, const int32_t *v, size_t stride, uint32_t n)
 {
@@ -52,24 +33,24 @@ void ml_coef_encode(ml_range_encoder *e, ml_coef_model *m, const int32_t *v, siz
     int32_t prev = 0;
     int any = 0;
     for (i = 0; i < n; i++) if (v[(size_t)i * stride]) { any = 1; break; }
-    renc_bit(&r, &m->all_zero, any);
+    ml_renc_bit_inline(&r, &m->all_zero, any);
     if (!any) { *e = r; return; }
     for (i = 0; i < n; i++) {
         const int32_t x = v[(size_t)i * stride];
         const uint32_t am = mag(x);
-        const unsigned cls = enc_class_of_sum[a + b];
-        renc_bit(&r, &m->zero[cls], x != 0);
+        const unsigned cls = class_of_sum[a + b];
+        ml_renc_bit_inline(&r, &m->zero[cls], x != 0);
         if (x != 0) {
-            renc_bit(&r, &m->sign[sign_ctx(prev)], x < 0);
-            renc_bit(&r, &m->gt1[cls], am > 1);
+            ml_renc_bit_inline(&r, &m->sign[sign_ctx(prev)], x < 0);
+            ml_renc_bit_inline(&r, &m->gt1[cls], am > 1);
             if (am > 1) {
                 /* Exp-Golomb order 0 of am - 2: L ones, a zero, then L bits */
                 uint32_t val = am - 1; /* = (am - 2) + 1 >= 1 */
                 int L = 0, k;
                 ml_prob *pp = m->prefix[class_group[cls]];
                 while ((val >> (L + 1)) != 0) L++;
-                for (k = 0; k < L; k++) renc_bit(&r, &pp[k], 1);
-                renc_bit(&r, &pp[L], 0);
+                for (k = 0; k < L; k++) ml_renc_bit_inline(&r, &pp[k], 1);
+                ml_renc_bit_inline(&r, &pp[L], 0);
                 ml_renc_bypass(&r, val & ((1u << L) - 1u), L);
             }
         } else if (a == 0) {
@@ -77,7 +58,7 @@ void ml_coef_encode(ml_range_encoder *e, ml_coef_model *m, const int32_t *v, siz
             ml_prob p = m->zero[0];
             b = 0;
             prev = 0;
-            for (i++; i < n && v[(size_t)i * stride] == 0; i++) renc_bit(&r, &p, 0);
+            for (i++; i < n && v[(size_t)i * stride] == 0; i++) ml_renc_bit_inline(&r, &p, 0);
             m->zero[0] = p;
             i--;
             continue;
@@ -88,9 +69,6 @@ void ml_coef_encode(ml_range_encoder *e, ml_coef_model *m, const int32_t *v, siz
     }
     *e = r;
 }
-
-/* ctx_class(a + b) for a, b clipped to 9 (the class only tells sums below 9 apart). */
-static const unsigned char class_of_sum[19] = { 0, 1, 2, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5 };
 
 int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t stride, uint32_t n)
 {

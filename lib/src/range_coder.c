@@ -26,23 +26,7 @@ void ml_renc_shift_low(ml_range_encoder *e)
     e->low = (e->low & 0x00FFFFFFu) << 8;
 }
 
-void ml_renc_bit(ml_range_encoder *e, ml_prob *p, int bit)
-{
-    uint32_t bound = (e->range >> ML_PROB_BITS) * *p;
-    if (!bit) {
-        e->range = bound;
-        *p = (ml_prob)(*p + (((1u << ML_PROB_BITS) - *p) >> ML_PROB_SHIFT));
-    } else {
-        e->low += bound;
-        e->range -= bound;
-        *p = (ml_prob)(*p - (*p >> ML_PROB_SHIFT));
-    }
-    /* a loop: with 15-bit probabilities one unlikely bit can take range below 2^16 */
-    while (e->range < (1u << 24)) {
-        e->range <<= 8;
-        ml_renc_shift_low(e);
-    }
-}
+void ml_renc_bit(ml_range_encoder *e, ml_prob *p, int bit) { ml_renc_bit_inline(e, p, bit); }
 
 void ml_renc_bypass(ml_range_encoder *e, uint32_t value, int nbits)
 {

@@ -32,6 +32,26 @@ void ml_renc_flush(ml_range_encoder *e);
  * range < 2^24, range <<= 8 and this; what ml_renc_bit does after a bit). */
 void ml_renc_shift_low(ml_range_encoder *e);
 
+/* ml_renc_bit's arithmetic, inline for a caller coding on its own copy of the
+ * encoder (kept in registers between the rare byte outputs). */
+static inline void ml_renc_bit_inline(ml_range_encoder *e, ml_prob *p, int bit)
+{
+    const uint32_t bound = (e->range >> ML_PROB_BITS) * *p;
+    if (!bit) {
+        e->range = bound;
+        *p = (ml_prob)(*p + (((1u << ML_PROB_BITS) - *p) >> ML_PROB_SHIFT));
+    } else {
+        e->low += bound;
+        e->range -= bound;
+        *p = (ml_prob)(*p - (*p >> ML_PROB_SHIFT));
+    }
+    /* a loop: with 15-bit probabilities one unlikely bit can take range below 2^16 */
+    while (e->range < (1u << 24)) {
+        e->range <<= 8;
+        ml_renc_shift_low(e);
+    }
+}
+
 typedef struct ml_range_decoder {
     uint32_t range;
     uint32_t code;
