@@ -264,6 +264,19 @@ static void test_quantize_array(void)
     }
 }
 
+/* The triangles of a gx x gy vertex grid, two per cell; returns their count. */
+static uint32_t grid_triangles(uint32_t *tri, uint32_t gx, uint32_t gy)
+{
+    uint32_t T = 0, x, y;
+    for (y = 0; y + 1 < gy; y++)
+        for (x = 0; x + 1 < gx; x++) {
+            const uint32_t v = y * gx + x;
+            tri[3 * T] = v; tri[3 * T + 1] = v + 1; tri[3 * T + 2] = v + gx; T++;
+            tri[3 * T] = v + 1; tri[3 * T + 1] = v + gx + 1; tri[3 * T + 2] = v + gx; T++;
+        }
+    return T;
+}
+
 /* ml_error_synth_gop_error equals the coefficients minus what ml_gop_decode
  * reconstructs from the chunk ml_gop_encode wrote, over GOPs of two levels with
  * random steps and biases (each band and axis its own), spatial and temporal
@@ -271,17 +284,12 @@ static void test_quantize_array(void)
 static void test_synth_reconstruction(void)
 {
     enum { GX = 8, GY = 6, V = GX * GY, LEVELS = 2 };
-    uint32_t tri[6 * GX * GY], T = 0, x, y, trial, seed = 11;
+    uint32_t tri[6 * GX * GY], T = 0, trial, seed = 11;
     ml_allocator al = ml_allocator_resolve(NULL);
     ml_adjacency adj;
     int32_t *mem = (int32_t *)malloc(3 * V * 16 * sizeof(int32_t)), *scratch = (int32_t *)malloc(5 * V * sizeof(int32_t));
     int32_t prev[3 * V];
-    for (y = 0; y + 1 < GY; y++)
-        for (x = 0; x + 1 < GX; x++) {
-            const uint32_t v = y * GX + x;
-            tri[3 * T] = v; tri[3 * T + 1] = v + 1; tri[3 * T + 2] = v + GX; T++;
-            tri[3 * T] = v + 1; tri[3 * T + 1] = v + GX + 1; tri[3 * T + 2] = v + GX; T++;
-        }
+    T = grid_triangles(tri, GX, GY);
     CHECK(ml_adjacency_build(&adj, &al, V, tri, T));
     for (trial = 0; trial < 40; trial++) {
         ml_gop_layout lay;
@@ -402,14 +410,9 @@ static void test_sample_layout(void)
     ml_adjacency adj;
     ml_rd_sample sm;
     float table[ML_COST_TABLE_SIZE];
-    uint32_t T = 0, x, y, k, a, v, seed = 29, trial, bad = 0;
+    uint32_t T = 0, k, a, v, seed = 29, trial, bad = 0;
     int oom;
-    for (y = 0; y + 1 < GY; y++)
-        for (x = 0; x + 1 < GX; x++) {
-            const uint32_t q = y * GX + x;
-            tri[3 * T] = q; tri[3 * T + 1] = q + 1; tri[3 * T + 2] = q + GX; T++;
-            tri[3 * T] = q + 1; tri[3 * T + 1] = q + GX + 1; tri[3 * T + 2] = q + GX; T++;
-        }
+    T = grid_triangles(tri, GX, GY);
     /* a few long-range triangles, for vertices with more than four earlier neighbours */
     for (v = 0; v + 2 * GX + 7 < V; v += 97) { tri[3 * T] = v; tri[3 * T + 1] = v + GX + 3; tri[3 * T + 2] = v + 2 * GX + 7; T++; }
     CHECK(ml_adjacency_build(&adj, &al, V, tri, T));
@@ -469,13 +472,8 @@ static void test_fine_model(void)
     ml_allocator al = ml_allocator_resolve(NULL);
     ml_adjacency adj;
     float table[ML_COST_TABLE_SIZE];
-    uint32_t T = 0, x, y, k, a, v, seed = 17, trial, bad = 0, modelled = 0;
-    for (y = 0; y + 1 < GY; y++)
-        for (x = 0; x + 1 < GX; x++) {
-            const uint32_t q = y * GX + x;
-            tri[3 * T] = q; tri[3 * T + 1] = q + 1; tri[3 * T + 2] = q + GX; T++;
-            tri[3 * T] = q + 1; tri[3 * T + 1] = q + GX + 1; tri[3 * T + 2] = q + GX; T++;
-        }
+    uint32_t T = 0, k, a, v, seed = 17, trial, bad = 0, modelled = 0;
+    T = grid_triangles(tri, GX, GY);
     CHECK(ml_adjacency_build(&adj, &al, V, tri, T));
     ml_coef_cost_table_init(table);
     for (trial = 0; trial < 4; trial++) {
