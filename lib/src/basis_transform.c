@@ -362,12 +362,15 @@ DEFINE_KERNEL(kernel_double_plain, double)
         uint32_t j;                                                                            \
         for (j = 0; j < k; j++, c += VBN, b0 += 3 * R, b1 += 3 * R) {                          \
             NAME##_vd c0, c1;                                                                  \
-            const BT x0 = LD(b0), x1 = LD(b0 + R), x2 = LD(b0 + 2 * R);                        \
-            const BT y0 = LD(b1), y1 = LD(b1 + R), y2 = LD(b1 + 2 * R);                        \
+            BT w;                                                                              \
             memcpy(&c0, c, sizeof c0);                                                         \
             memcpy(&c1, c + VWN, sizeof c1);                                                   \
-            p0 += c0 * x0; p1 += c0 * x1; p2 += c0 * x2; p3 += c0 * y0; p4 += c0 * y1; p5 += c0 * y2; \
-            q0 += c1 * x0; q1 += c1 * x1; q2 += c1 * x2; q3 += c1 * y0; q4 += c1 * y1; q5 += c1 * y2; \
+            w = LD(b0);         p0 += c0 * w; q0 += c1 * w;                                    \
+            w = LD(b0 + R);     p1 += c0 * w; q1 += c1 * w;                                    \
+            w = LD(b0 + 2 * R); p2 += c0 * w; q2 += c1 * w;                                    \
+            w = LD(b1);         p3 += c0 * w; q3 += c1 * w;                                    \
+            w = LD(b1 + R);     p4 += c0 * w; q4 += c1 * w;                                    \
+            w = LD(b1 + 2 * R); p5 += c0 * w; q5 += c1 * w;                                    \
         }                                                                                      \
         memcpy(s[0][0], &p0, sizeof p0); memcpy(s[0][0] + VWN, &q0, sizeof q0);                \
         memcpy(s[0][1], &p1, sizeof p1); memcpy(s[0][1] + VWN, &q1, sizeof q1);                \
