@@ -504,12 +504,13 @@ int ml_lift_inv_init(ml_lift_inv *t, const ml_allocator *a, const ml_filter_info
     t->filter = f;
     t->levels = levels;
     t->width = width;
+    ml_frame_pool_init(&t->pool, a, width);
     for (j = 0; j < levels; j++) {
-        ml_frame_ring_init(&t->stage[j].low_in, a, width, max_frames);
-        ml_frame_ring_init(&t->stage[j].high_in, a, width, max_frames);
-        ml_frame_ring_init(&t->stage[j].even, a, width, max_frames);
+        ml_frame_ring_init_pooled(&t->stage[j].low_in, &t->pool, max_frames);
+        ml_frame_ring_init_pooled(&t->stage[j].high_in, &t->pool, max_frames);
+        ml_frame_ring_init_pooled(&t->stage[j].even, &t->pool, max_frames);
     }
-    ml_frame_ring_init(&t->out, a, width, max_frames);
+    ml_frame_ring_init_pooled(&t->out, &t->pool, max_frames);
     return 1;
 }
 
@@ -522,6 +523,7 @@ void ml_lift_inv_free(ml_lift_inv *t)
         ml_frame_ring_free(&t->stage[j].even);
     }
     ml_frame_ring_free(&t->out);
+    ml_frame_pool_free(&t->pool);
 }
 
 void ml_lift_inv_reset(ml_lift_inv *t)
@@ -681,7 +683,7 @@ int ml_lift_inv_run(ml_lift_inv *t, uint32_t out_cap)
 
 size_t ml_lift_inv_bytes(const ml_lift_inv *t)
 {
-    size_t b = ml_frame_ring_bytes(&t->out);
+    size_t b = ml_frame_ring_bytes(&t->out) + ml_frame_pool_bytes(&t->pool);
     uint32_t j;
     for (j = 0; j < t->levels; j++)
         b += ml_frame_ring_bytes(&t->stage[j].low_in) + ml_frame_ring_bytes(&t->stage[j].high_in)

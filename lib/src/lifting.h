@@ -116,6 +116,8 @@ typedef struct ml_lift_inv {
     size_t width;
     ml_lift_inv_stage stage[ML_MAX_LEVELS];
     ml_frame_ring out;        /* reconstructed frames of the segment, in order */
+    ml_frame_pool pool;       /* every ring's frames (the rings point here: the
+                               * struct must not be moved once initialised) */
     int failed;
 } ml_lift_inv;
 
