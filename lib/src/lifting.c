@@ -322,12 +322,13 @@ int ml_lift_fwd_init(ml_lift_fwd *t, const ml_allocator *a, const ml_filter_info
     t->filter = f;
     t->levels = levels;
     t->width = width;
+    ml_frame_pool_init(&t->pool, a, width);
     for (j = 0; j < levels; j++) {
-        ml_frame_ring_init(&t->stage[j].even, a, width, lim);
-        ml_frame_ring_init(&t->stage[j].odd, a, width, lim);
-        ml_frame_ring_init(&t->stage[j].high, a, width, lim);
+        ml_frame_ring_init_pooled(&t->stage[j].even, &t->pool, lim);
+        ml_frame_ring_init_pooled(&t->stage[j].odd, &t->pool, lim);
+        ml_frame_ring_init_pooled(&t->stage[j].high, &t->pool, lim);
     }
-    ml_frame_ring_init(&t->low, a, width, lim);
+    ml_frame_ring_init_pooled(&t->low, &t->pool, lim);
     return 1;
 }
 
@@ -340,6 +341,7 @@ void ml_lift_fwd_free(ml_lift_fwd *t)
         ml_frame_ring_free(&t->stage[j].high);
     }
     ml_frame_ring_free(&t->low);
+    ml_frame_pool_free(&t->pool);
 }
 
 void ml_lift_fwd_reset(ml_lift_fwd *t)
@@ -485,7 +487,7 @@ void ml_lift_fwd_release(ml_lift_fwd *t, const uint32_t *high_below, uint32_t lo
 
 size_t ml_lift_fwd_bytes(const ml_lift_fwd *t)
 {
-    size_t b = ml_frame_ring_bytes(&t->low);
+    size_t b = ml_frame_ring_bytes(&t->low) + ml_frame_pool_bytes(&t->pool);
     uint32_t j;
     for (j = 0; j < t->levels; j++)
         b += ml_frame_ring_bytes(&t->stage[j].even) + ml_frame_ring_bytes(&t->stage[j].odd)

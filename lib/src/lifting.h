@@ -77,6 +77,8 @@ typedef struct ml_lift_fwd {
     size_t width;
     ml_lift_fwd_stage stage[ML_MAX_LEVELS];
     ml_frame_ring low;        /* low band of the last level (the input itself if levels == 0) */
+    ml_frame_pool pool;       /* every ring's frames (the rings point here: the
+                               * struct must not be moved once initialised) */
     uint32_t low_consumed;
     int failed;               /* out of memory */
 } ml_lift_fwd;
