@@ -113,6 +113,12 @@ check-exact:
 	  gcc -O2 -D$$d -std=c99 -Ilib/include -Ilib/src -Itests tests/test_basis.c $(LIB_SRC) $(LDLIBS) -o build/exact/test_basis_$$d || exit 1; \
 	  build/exact/test_basis_$$d > /dev/null || exit 1; \
 	done
+	@# the decoder's undo of the spatial prediction without SSE2
+	@echo "exact: gcc -O2 -DML_PLAN_PLAIN"
+	@gcc -O2 -DML_PLAN_PLAIN -std=c99 -Ilib/include -Ilib/src -Itests tests/test_vectors.c $(LIB_SRC) $(LDLIBS) -o build/exact/test_vectors_plan_plain
+	@build/exact/test_vectors_plan_plain
+	@gcc -O2 -DML_PLAN_PLAIN -std=c99 -Ilib/include -Ilib/src -Itests tests/test_predict_plan.c $(LIB_SRC) $(LDLIBS) -o build/exact/test_predict_plan_plain
+	@build/exact/test_predict_plan_plain
 
 check: setup
 	$(MAKE) check-warnings

@@ -17,6 +17,7 @@
 #include "basis_segment.h"
 #include "lifting.h"
 #include "mesh_adjacency.h"
+#include "predict_plan.h"
 #include "memory.h"
 
 /* Counts what the decoder holds through its allocator, against max_memory_bytes.
@@ -74,6 +75,8 @@ struct ml_decoder {
     uint32_t *perm;           /* coded vertex -> input vertex, when CONN has a permutation */
     ml_conn_info conn;
     ml_adjacency adj;         /* format 2: earlier neighbours for the spatial prediction */
+    ml_predict_plan pplan;    /* ... and the lifting mode's faster undo of it (adj.plan,
+                               * built at the first GOPD) */
     int have_adj;
 
     ml_lift_inv transform;
@@ -196,6 +199,7 @@ void ml_decoder_destroy(ml_decoder *d)
     ml_free(&a, d->triangles);
     ml_free(&a, d->perm);
     ml_free(&a, d->prev_low);
+    ml_predict_plan_free(&d->pplan, &a);
     ml_adjacency_free(&d->adj, &a);
     ml_free(&base, d);
 }
@@ -420,6 +424,12 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
             return ML_ERR_OUT_OF_MEMORY;
     }
     if ((uint64_t)d->frames_total + h.frame_count > d->config.max_frames) return ML_ERR_LIMIT;
+    if (d->have_adj && !d->adj.plan) {
+        /* the lifting mode's undo of the prediction, laid out at the first GOP that
+         * passed the work rule (a basis stream never needs it) */
+        if (!ml_predict_plan_build(&d->pplan, &d->adj, &d->allocator)) return ML_ERR_OUT_OF_MEMORY;
+        d->adj.plan = &d->pplan;
+    }
     if (last) seg_len = g * G + h.frame_count;
     ml_gop_layout_of(N, g, seg_len, &lay);
     mark_slots(d, &mark);

@@ -1,4 +1,5 @@
 #include "gop_codec.h"
+#include "predict_plan.h"
 
 #include "bytes.h"
 #include "coef_coder.h"
@@ -276,6 +277,15 @@ static int undo_prediction3(const ml_adjacency *adj, int32_t *x, uint32_t V, int
     return 1;
 }
 
+/* The plan's undo where the decoder made one and the limits allow it (the same
+ * values: predict_plan.h), else undo_prediction3. */
+static int undo3(const ml_adjacency *adj, int32_t *x, uint32_t V, int chain, const uint32_t lim[3])
+{
+    if (adj->plan && adj->plan->vertex_count == V && ml_predict_plan_applies(lim))
+        return ml_predict_plan_undo3(adj->plan, adj, x, chain, lim);
+    return undo_prediction3(adj, x, V, chain, lim);
+}
+
 /* Dequantizes a coefficient frame in place (xyz interleaved, every |q| within its
  * axis' ml_dequant_limit): x = 0 for q = 0, else sign(q) * (|q| * step + offset),
  * in 32-bit unsigned arithmetic (exact: the magnitudes stay below 2^30). Blocks of
@@ -365,9 +375,9 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
                      * prediction (each within 2^30), then the values (within lim) */
                     uint32_t lim_d[3];
                     for (a = 0; a < 3; a++) lim_d[a] = (temporal & ML_GOP_LF_TEMPORAL(a)) ? ML_COEF_MAX : lim[a];
-                    if (!undo_prediction3(adj, x, vertex_count, 1, lim_d)) return ML_ERR_CORRUPT;
+                    if (!undo3(adj, x, vertex_count, 1, lim_d)) return ML_ERR_CORRUPT;
                     if (!lf_add_temporal(x, prev_low, vertex_count, temporal, step, lim)) return ML_ERR_CORRUPT;
-                } else if (!undo_prediction3(adj, x, vertex_count, i == 0, lim)) {
+                } else if (!undo3(adj, x, vertex_count, i == 0, lim)) {
                     return ML_ERR_CORRUPT;
                 }
                 dequantize3(x, V, step, off);

@@ -13,6 +13,9 @@ typedef struct ml_adjacency {
     uint32_t *earlier;    /* neighbours u < v of vertex v: earlier[start[v] .. start[v+1]),
                            * each list sorted; followed by ML_ADJ_PAD zeros, so up to
                            * ML_ADJ_PAD entries from any list's start can be read */
+    struct ml_predict_plan *plan;  /* the decoder's faster undo of the prediction
+                                    * (predict_plan.h), owned by the decoder; NULL
+                                    * after ml_adjacency_build */
 } ml_adjacency;
 
 #define ML_ADJ_PAD 4
