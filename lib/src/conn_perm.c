@@ -275,8 +275,10 @@ typedef struct pm_tri {
     uint32_t *slot_of;     /* 3T: slot of 3k + c */
     uint8_t *used, *seen;
     uint32_t *mark;        /* V: version 4's near list, stamped per triangle */
-    uint32_t *left;        /* V: unused slots per vertex (version 4's lists) */
-    fen G;                 /* unused slots */
+    uint32_t *left;        /* V: unused slots per vertex */
+    uint8_t *incache;      /* V: 1 while the vertex is in cache[] */
+    fen G;                 /* unused slots; kept for the slots of vertices with more
+                            * than PM_SCAN_SLOTS only (the others are scanned) */
     uint32_t cache[PM_CACHE], fill;  /* version 4: recent vertices with unused slots */
     uint32_t rec[3 * PM_REC], nrec;  /* version 4: the corners of the last triangles */
     int broken;            /* encoder only: ML_PERM_BREAK_*, -1 once done, else 0 */
@@ -313,6 +315,7 @@ static void tri_free(pm_tri *t, const ml_allocator *a)
 {
     ml_free(a, t->E); ml_free(a, t->start); ml_free(a, t->snext); ml_free(a, t->skc);
     ml_free(a, t->slot_of); ml_free(a, t->used); ml_free(a, t->seen); ml_free(a, t->mark); ml_free(a, t->left); ml_free(a, t->G.t);
+    ml_free(a, t->incache);
 }
 
 /* Every corner of every triangle is a slot; slots are grouped by their vertex and
@@ -334,8 +337,9 @@ static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtr
     t->seen = (uint8_t *)ml_alloc_zeroed(a, V, 1);
     t->mark = (uint32_t *)ml_alloc_zeroed(a, V, sizeof(uint32_t));
     t->left = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
+    t->incache = (uint8_t *)ml_alloc_zeroed(a, V, 1);
     keys = (slot_key *)ml_alloc_array(a, H, sizeof(slot_key));
-    if (!t->E || !t->start || !t->snext || !t->skc || !t->slot_of || !t->used || !t->seen || !t->mark || !t->left || !keys ||
+    if (!t->E || !t->start || !t->snext || !t->skc || !t->slot_of || !t->used || !t->seen || !t->mark || !t->left || !t->incache || !keys ||
         !fen_init(&t->G, H, a)) {
         ml_free(a, keys);
         return ML_ERR_OUT_OF_MEMORY;
@@ -374,29 +378,36 @@ static uint32_t find_slot(const pm_tri *t, uint32_t y, uint32_t x)
     return lo < t->start[y + 1] && t->snext[lo] == x ? lo : NONE;
 }
 
-/* The unused slots of vertex a: the first one's rank among all unused slots, and
- * their count. */
-static uint32_t unused_slots(const pm_tri *t, uint32_t a, uint32_t *cnt)
-{
-    uint32_t base = fen_prefix(&t->G, t->start[a]);
-    *cnt = fen_prefix(&t->G, t->start[a + 1]) - base;
-    return base;
-}
+/* Vertices with at most this many slots (nearly all) find their unused slots by a
+ * scan of their own; the Fenwick tree, which bounds the work on a hostile vertex
+ * with millions of slots, is kept for the others only. */
+#define PM_SCAN_SLOTS 32
+
+static int big_vertex(const pm_tri *t, uint32_t a) { return t->start[a + 1] - t->start[a] > PM_SCAN_SLOTS; }
+static int slot_unused(const pm_tri *t, uint32_t s) { return !t->used[t->skc[s] / 3]; }
 
 /* Rank of the slot of vertex a in triangle ki (encoder) among a's unused slots,
  * coded with contexts ctx by the count; returns the slot's 3k + c. NONE: invalid. */
 static uint32_t code_slot(ml_bitio *io, ml_abit (*ctx)[EGP], pm_tri *t, uint32_t a, uint32_t ki, int enc)
 {
-    uint32_t cnt, base = unused_slots(t, a, &cnt), jj = 0, c;
+    const uint32_t s0 = t->start[a], big = big_vertex(t, a);
+    /* with the tree: a's first unused slot's rank among all the tree's ones (those of
+     * smaller vertices are never cleared, which shifts every rank of a alike) */
+    const uint32_t base = big ? fen_prefix(&t->G, s0) : 0, cnt = t->left[a];
+    uint32_t jj = 0, c, s;
     if (cnt == 0) return NONE;
     if (enc) {
         for (c = 0; c < 3 && t->E[3 * ki + c] != a; c++) {}
         if (c == 3) return NONE;
-        jj = fen_prefix(&t->G, t->slot_of[3 * ki + c]) - base;
+        if (big) jj = fen_prefix(&t->G, t->slot_of[3 * ki + c]) - base;
+        else
+            for (s = s0; s < t->slot_of[3 * ki + c]; s++) jj += slot_unused(t, s);
     }
     jj = ml_bio_eg(io, ctx[cnt < 6 ? cnt - 1 : 5], EGP, jj, cnt - 1);
     if (io->bad) return NONE;
-    return t->skc[fen_select(&t->G, base + jj)];
+    if (big) return t->skc[fen_select(&t->G, base + jj)];
+    for (s = s0;; s++)   /* jj < cnt: a's unused slot jj exists */
+        if (slot_unused(t, s) && jj-- == 0) return t->skc[s];
 }
 
 /* Which corner of triangle k (entered at corner c) comes first: 0 (c), 1 or 2
@@ -417,6 +428,7 @@ static uint32_t code_rotation(ml_bitio *io, ml_abit *r0, ml_abit *r2, const pm_t
 static uint32_t cache_find(const pm_tri *t, uint32_t v)
 {
     uint32_t j;
+    if (!t->incache[v]) return NONE;
     for (j = 0; j < t->fill; j++)
         if (t->cache[j] == v) return j;
     return NONE;
@@ -432,11 +444,13 @@ static void cache_update(pm_tri *t, const uint32_t o[3])
         if (p != NONE) {
             memmove(t->cache + p, t->cache + p + 1, (t->fill - p - 1) * sizeof(uint32_t));
             t->fill--;
+            t->incache[o[j]] = 0;
         }
         if (t->left[o[j]] == 0) continue;
-        if (t->fill == PM_CACHE) t->fill--;
+        if (t->fill == PM_CACHE) t->incache[t->cache[--t->fill]] = 0;
         memmove(t->cache + 1, t->cache, t->fill * sizeof(uint32_t));
         t->cache[0] = o[j];
+        t->incache[o[j]] = 1;
         t->fill++;
     }
 }
@@ -614,7 +628,7 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
             return ML_ERR_UNSUPPORTED;
         t->used[k] = 1;
         for (j = 0; j < 3; j++) {
-            fen_clear(&t->G, t->slot_of[3 * k + j]);
+            if (big_vertex(t, t->E[3 * k + j])) fen_clear(&t->G, t->slot_of[3 * k + j]);
             t->left[o[j]]--;
             out[3 * i + j] = o[j];
             if (!t->seen[o[j]]) { t->seen[o[j]] = 1; next_new = o[j] + 1; }
