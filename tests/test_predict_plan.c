@@ -4,7 +4,8 @@
  * every kind of vertex (no earlier neighbour, with and without v - 1, up to five
  * neighbours, hubs of hundreds), both fallbacks (chain or not), residuals small and
  * large, limits that pass and limits that fail at the first, a middle or the last
- * vertex. The build with -DML_PLAN_PLAIN (make check-exact) runs the plain loop. */
+ * vertex; and the one-array form (basis coefficients) with limits up to 2^30. The
+ * build with -DML_PLAN_PLAIN (make check-exact) runs the plain loop. */
 #include <stdlib.h>
 #include <string.h>
 #include "testutil.h"
@@ -22,6 +23,18 @@ static int reference(const ml_adjacency *adj, int32_t *x, uint32_t V, int chain,
             if (q > (int64_t)lim[a] || q < -(int64_t)lim[a]) return 0;
             x[3 * (size_t)v + a] = (int32_t)q;
         }
+    return 1;
+}
+
+/* The definition on one array (stride 1). */
+static int reference1(const ml_adjacency *adj, int32_t *x, uint32_t V, int chain, uint32_t lim)
+{
+    uint32_t v;
+    for (v = 0; v < V; v++) {
+        const int64_t q = (int64_t)x[v] + ml_predict(adj, x, 1, v, chain);
+        if (q > (int64_t)lim || q < -(int64_t)lim) return 0;
+        x[v] = (int32_t)q;
+    }
     return 1;
 }
 
@@ -93,6 +106,23 @@ int main(void)
             r1 = ml_predict_plan_undo3(&plan, &adj, x1, chain, lim);
             CHECK_MSG(r0 == r1, "round %u trial %u: verdict %d, plan %d (V %u)", round, trial, r0, r1, V);
             if (r0 && r1) CHECK(memcmp(x0, x1, 3 * (size_t)V * sizeof(int32_t)) == 0);
+        }
+        /* one array, limits up to 2^30 - 1 (a basis segment's coefficients) */
+        for (trial = 0; trial < 4; trial++) {
+            const int chain = trial & 1;
+            const uint32_t lim = trial < 2 ? (1u << 30) - 1 : 1 + (uint32_t)(test_rng_next(&rng) % 3000);
+            int r0, r1;
+            for (i = 0; i < V; i++) {
+                const uint64_t r = test_rng_next(&rng);
+                e[i] = (int32_t)(r % 2001) - 1000;
+                if ((r >> 32) % 50 == 0) e[i] = (int32_t)((r >> 8) % (1u << 29)) - (1 << 28);
+            }
+            memcpy(x0, e, (size_t)V * sizeof(int32_t));
+            memcpy(x1, e, (size_t)V * sizeof(int32_t));
+            r0 = reference1(&adj, x0, V, chain, lim);
+            r1 = ml_predict_plan_undo1(&plan, &adj, x1, chain, lim);
+            CHECK_MSG(r0 == r1, "round %u array trial %u: verdict %d, plan %d", round, trial, r0, r1);
+            if (r0 && r1) CHECK(memcmp(x0, x1, (size_t)V * sizeof(int32_t)) == 0);
         }
         ml_predict_plan_free(&plan, &a);
         ml_adjacency_free(&adj, &a);

@@ -7,6 +7,7 @@
 #include "basis_pca.h"
 #include "bytes.h"
 #include "coef_coder.h"
+#include "predict_plan.h"
 #include "quantizer.h"
 #include "range_coder.h"
 #include "rd_curve.h"
@@ -99,10 +100,14 @@ ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size,
         const uint32_t lim = ml_dequant_limit(step[j], offset[j]);
         ml_coef_model_init(&model);
         if (!ml_coef_decode(&rc, &model, x, 1, V)) goto done;
-        for (v = 0; v < V; v++) {
-            const int64_t q = (int64_t)x[v] + ml_predict(adj, x, 1, v, j == 0);
-            if (q > (int64_t)lim || q < -(int64_t)lim) goto done;
-            x[v] = (int32_t)q;
+        if (adj->plan && adj->plan->vertex_count == V) {
+            if (!ml_predict_plan_undo1(adj->plan, adj, x, j == 0, lim)) goto done;
+        } else {
+            for (v = 0; v < V; v++) {
+                const int64_t q = (int64_t)x[v] + ml_predict(adj, x, 1, v, j == 0);
+                if (q > (int64_t)lim || q < -(int64_t)lim) goto done;
+                x[v] = (int32_t)q;
+            }
         }
         for (v = 0; v < V; v++) x[v] = ml_dequantize(x[v], step[j], offset[j]);
     }

@@ -75,8 +75,8 @@ struct ml_decoder {
     uint32_t *perm;           /* coded vertex -> input vertex, when CONN has a permutation */
     ml_conn_info conn;
     ml_adjacency adj;         /* format 2: earlier neighbours for the spatial prediction */
-    ml_predict_plan pplan;    /* ... and the lifting mode's faster undo of it (adj.plan,
-                               * built at the first GOPD) */
+    ml_predict_plan pplan;    /* ... and the faster undo of it (adj.plan, built at the
+                               * first segment chunk) */
     int have_adj;
 
     ml_lift_inv transform;
@@ -352,6 +352,17 @@ static ml_status forget_slots(ml_decoder *d, const gop_mark *m, ml_status s)
     return s;
 }
 
+/* The layout of the spatial prediction's undo (predict_plan.h), made at the first
+ * segment chunk that passed the work rule, not with CONN: a stream of no frames,
+ * or one refused by that rule, never needs its memory. 0: out of memory. */
+static int predict_plan(ml_decoder *d)
+{
+    if (!d->have_adj || d->adj.plan) return 1;
+    if (!ml_predict_plan_build(&d->pplan, &d->adj, &d->allocator)) return 0;
+    d->adj.plan = &d->pplan;
+    return 1;
+}
+
 static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
     const uint32_t N = d->info.levels, G = d->gop_size, K = d->info.segment_gops;
@@ -424,12 +435,7 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
             return ML_ERR_OUT_OF_MEMORY;
     }
     if ((uint64_t)d->frames_total + h.frame_count > d->config.max_frames) return ML_ERR_LIMIT;
-    if (d->have_adj && !d->adj.plan) {
-        /* the lifting mode's undo of the prediction, laid out at the first GOP that
-         * passed the work rule (a basis stream never needs it) */
-        if (!ml_predict_plan_build(&d->pplan, &d->adj, &d->allocator)) return ML_ERR_OUT_OF_MEMORY;
-        d->adj.plan = &d->pplan;
-    }
+    if (!predict_plan(d)) return ML_ERR_OUT_OF_MEMORY;
     if (last) seg_len = g * G + h.frame_count;
     ml_gop_layout_of(N, g, seg_len, &lay);
     mark_slots(d, &mark);
@@ -497,6 +503,7 @@ static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
      * one is pending */
     if (frames_pending(d) != 0) return ML_ERR_STATE;
     drop_basis(d);
+    if (!predict_plan(d)) return ML_ERR_OUT_OF_MEMORY;
     if ((s = ml_bseg_decode(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &coef)) != ML_OK)
         return s;
     d->basis = basis;

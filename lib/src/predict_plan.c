@@ -249,3 +249,31 @@ int ml_predict_plan_undo3(const ml_predict_plan *p, const ml_adjacency *adj, int
     }
     return 1;
 }
+
+/* The plain loop on one array: the slots hold 4u, the values are x[u]; every
+ * stored value is within lim < 2^30, so the 64-bit sums are exact. */
+int ml_predict_plan_undo1(const ml_predict_plan *p, const ml_adjacency *adj, int32_t *x, int chain, uint32_t lim)
+{
+    const uint32_t V = p->vertex_count;
+    plan_kinds kd;
+    int64_t q, w;
+    uint32_t v;
+    if (V == 0) return 1;
+    kinds_init(&kd, chain);
+    if (beyond(x[0], lim)) return 0;   /* vertex 0: no earlier neighbour */
+    q = w = x[0];
+    for (v = 1; v < V; v++) {
+        const uint32_t kind = p->kind[v];
+        const uint32_t *o = p->slot + 4 * (size_t)v;
+        if (kind == ML_PLAN_GENERAL) {
+            q = (int64_t)x[v] + ml_predict(adj, x, 1, v, chain);
+        } else {
+            const int64_t s = (int64_t)x[o[0] / 4] + x[o[1] / 4] + x[o[2] / 4] + x[o[3] / 4] -
+                              (int64_t)kd.u[kind] * w + (q & (int64_t)kd.pm[kind]);
+            q = (int64_t)x[v] + ml_floor16(s * (int64_t)kd.R[kind] + 32768);
+        }
+        if (beyond(q, lim)) return 0;
+        x[v] = (int32_t)q;
+    }
+    return 1;
+}

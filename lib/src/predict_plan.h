@@ -44,4 +44,8 @@ int ml_predict_plan_applies(const uint32_t lim[3]);
 int ml_predict_plan_undo3(const ml_predict_plan *p, const ml_adjacency *adj, int32_t *x, int chain,
                           const uint32_t lim[3]);
 
+/* The same for one array of V values (stride 1: a basis segment's coefficients of
+ * one vector), any limit up to 2^30; x is rebuilt in place (p->y is not used). */
+int ml_predict_plan_undo1(const ml_predict_plan *p, const ml_adjacency *adj, int32_t *x, int chain, uint32_t lim);
+
 #endif
