@@ -227,7 +227,7 @@ int main(int argc, char **argv)
             ml_basis_coefficients(&al, &b, grid0, V, k, qz, q);
             for (j = 0; j < k; j++)
                 for (v = 0; v < V; v++) q[(size_t)j * V + v] = ml_dequantize(q[(size_t)j * V + v], 4, qz[j].offset);
-            ml_basis_plan_init(&p, &al, &b, q, V, V);
+            ml_basis_plan_init_all_paths(&p, &al, &b, q, V, V);
             chosen = p.path;
             for (path = -1; path <= 2; path++) {
                 double ts[7];

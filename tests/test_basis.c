@@ -310,7 +310,7 @@ static void check_paths(const char *name, const ml_basis *b, const int32_t *coef
     int path, best, pass, isa, best_isa;
     uint32_t pc, t;
     cref = ml_basis_reconstruct_reference(b, coef, stride, V, t0, t1, ref);
-    CHECK(ml_basis_plan_init(&p, &a, b, coef, stride, V) == ML_OK);
+    CHECK(ml_basis_plan_init_all_paths(&p, &a, b, coef, stride, V) == ML_OK);
     best = p.path;
     best_isa = p.isa;
     CHECK(best_isa >= 0 && best_isa <= 2);

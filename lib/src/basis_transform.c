@@ -143,10 +143,14 @@ uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, 
  * The segment is the matrix product X (V x 3S) = C (V x k) B' (k x 3S) plus the
  * mean, so the work is k multiply-adds per value and the arithmetic, not the
  * memory, bounds it once the operands stay in cache. The plan therefore lays the
- * operands out once per segment in the arithmetic's type:
+ * operands out in the arithmetic's type:
  *   coefficients vertex-blocked, cl[(blk * k + j) * vb + u] = c_j(blk * vb + u),
  *     the last block padded with zero coefficients (no scalar tail: the padded
- *     vertices are computed and not stored);
+ *     vertices are computed and not stored): for the integer paths all blocks
+ *     once per segment; for the double path one block at a time, converted when
+ *     the loop comes to it (once per CACHE_T frames: a small part of the work,
+ *     k vb conversions for 2 CACHE_T k vb multiply-adds, and no copy of all the
+ *     coefficients, 8 k V bytes, to hold);
  *   the basis frame by frame, each value rep times (1 or 2),
  *     bl[((t * k + j) * 3 + a) * rep + {0 .. rep-1}] = B'_j[a * S + t];
  * and the kernel keeps a block of vb vertices x 3 axes x 2 frames of sums in
@@ -223,10 +227,10 @@ static void plan_layout(ml_basis_plan *p)
     const size_t nb = plan_blocks(V, vb);
     size_t blk;
     uint32_t j, u, t, a;
-    void *cl = p->scratch;
-    void *bl = (uint64_t *)p->scratch + nb * k * vb;
+    void *cl = p->coef_slots;
+    void *bl = p->basis_slots;
     size_t o;
-    for (blk = 0; blk < nb; blk++)
+    for (blk = 0; blk < nb && cl && p->path != ML_BASIS_PATH_DOUBLE; blk++)
         for (j = 0; j < k; j++) {
             const int32_t *c = p->coef + (size_t)j * p->stride + blk * vb;
             const size_t o = (blk * k + j) * vb;
@@ -260,18 +264,16 @@ static int cpu_isa(void)
     return 0;
 }
 
-int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
-                       size_t stride, uint32_t V)
+static int plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
+                     size_t stride, uint32_t V, int all_paths)
 {
     const uint32_t k = b->count;
     const uint64_t cap = SIGN64;
     uint64_t bound = ((uint64_t)1 << b->shift) >> 1;
     uint32_t j, v;
+    size_t basis_n, block_n, coef_n;
     memset(p, 0, sizeof *p);
     p->basis = b; p->coef = coef; p->stride = stride; p->V = V;
-    /* 8-byte slots whatever the path, so a caller may switch to a slower path */
-    p->scratch = ml_alloc_array(a, plan_blocks(V, VB_MAX) * VB_MAX * k + (size_t)b->frames * k * 6 + 1, 8);
-    if (!p->scratch) return ML_ERR_OUT_OF_MEMORY;
     for (j = 0; j < k; j++) {
         const int32_t *c = coef + (size_t)j * stride;
         uint32_t mx = 0;
@@ -291,14 +293,57 @@ int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *
     p->path = bound < ((uint64_t)1 << 31) ? ML_BASIS_PATH_32
             : bound < ((uint64_t)1 << 53) ? ML_BASIS_PATH_DOUBLE : ML_BASIS_PATH_64;
     p->isa = cpu_isa();
+    /* 8-byte slots whatever the path; all the blocked coefficients only where an
+     * integer path may run */
+    basis_n = (size_t)b->frames * k * 6;
+    block_n = (size_t)k * VB_MAX;
+    coef_n = all_paths || p->path != ML_BASIS_PATH_DOUBLE ? plan_blocks(V, VB_MAX) * VB_MAX * k : 0;
+    p->scratch = ml_alloc_array(a, basis_n + block_n + coef_n + 1, 8);
+    if (!p->scratch) return ML_ERR_OUT_OF_MEMORY;
+    p->basis_slots = (uint64_t *)p->scratch;
+    p->cblock = (double *)(void *)(p->basis_slots + basis_n);
+    p->coef_slots = coef_n ? p->basis_slots + basis_n + block_n : NULL;
     plan_layout(p);
     return ML_OK;
 }
+
+int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
+                       size_t stride, uint32_t V)
+{
+    return plan_init(p, a, b, coef, stride, V, 0);
+}
+
+int ml_basis_plan_init_all_paths(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
+                                 size_t stride, uint32_t V)
+{
+    return plan_init(p, a, b, coef, stride, V, 1);
+}
+
+/* The double path's block blk of VBN vertices, converted into p->cblock in the
+ * blocked layout, zero beyond V (a loop of constant trip count, which the
+ * vectorisers turn into a few conversions per row). */
+#define DEFINE_DOUBLE_BLOCK(NAME, VBN, ATTR)                                                       \
+    ATTR static void NAME##_block(const ml_basis_plan *p, size_t blk)                              \
+    {                                                                                          \
+        const uint32_t k = p->basis->count, v0 = (uint32_t)(blk * VBN);                        \
+        const uint32_t nu = p->V - v0 < VBN ? p->V - v0 : VBN;                                 \
+        double *d = p->cblock;                                                                 \
+        uint32_t j, u;                                                                         \
+        for (j = 0; j < k; j++, d += VBN) {                                                    \
+            const int32_t *c = p->coef + (size_t)j * p->stride + v0;                           \
+            if (nu == VBN)                                                                     \
+                for (u = 0; u < VBN; u++) d[u] = (double)c[u];                                 \
+            else                                                                               \
+                for (u = 0; u < VBN; u++) d[u] = u < nu ? (double)c[u] : 0.0;                  \
+        }                                                                                      \
+    }
 
 void ml_basis_plan_free(ml_basis_plan *p, const ml_allocator *a)
 {
     ml_free(a, p->scratch);
     p->scratch = NULL;
+    p->basis_slots = p->coef_slots = NULL;
+    p->cblock = NULL;
 }
 
 /* The plain-C kernel: s[f][a][o + u] = sum_j c[j * VB + u] * b_f[j][a], u < QB, for
@@ -453,7 +498,7 @@ static void finish_double(const double *s, uint32_t vb, const int32_t m[3], doub
         const uint64_t bias64 = ((uint64_t)1 << E) >> 1;                                       \
         const double biasd = (double)bias64, scale = 1.0 / (double)((uint64_t)1 << E);         \
         const double off = (double)(bias64 + ((uint64_t)1 << (30 + E)));   /* < 2^62: exact */ \
-        const double *cl = p->scratch, *bl = cl + nb * k * VBN;                                \
+        const double *bl = (const double *)(const void *)p->basis_slots;                       \
         uint64_t clamped = 0;                                                                  \
         uint32_t tc, t, f, a, u;                                                               \
         size_t blk;                                                                            \
@@ -461,10 +506,11 @@ static void finish_double(const double *s, uint32_t vb, const int32_t m[3], doub
             const uint32_t tce = t1 - tc < CACHE_T ? t1 : tc + CACHE_T;                        \
             for (blk = 0; blk < nb; blk++) {                                                   \
                 const uint32_t v0 = (uint32_t)(blk * VBN), nu = V - v0 < VBN ? V - v0 : VBN;    \
+                NAME##_block(p, blk);                                                          \
                 for (t = tc; t < tce; t += 2) {                                                \
                     const uint32_t nf = t + 1 < tce ? 2 : 1, t2 = t + nf - 1;                  \
                     double s[2][3][VBN];                                                       \
-                    NAME##_kernel(cl + blk * k * VBN, bl + (size_t)t * k * 3 * r, bl + (size_t)t2 * k * 3 * r, k, s); \
+                    NAME##_kernel(p->cblock, bl + (size_t)t * k * 3 * r, bl + (size_t)t2 * k * 3 * r, k, s); \
                     for (f = 0; f < nf; f++) {                                                 \
                         int32_t m[3], x[3][VBN], *o = out + ((size_t)(t + f - t0) * V + v0) * 3; \
                         uint32_t n = 0;                                                        \
@@ -497,13 +543,16 @@ static void finish_double(const double *s, uint32_t vb, const int32_t m[3], doub
         return clamped;                                                                        \
     }
 
+DEFINE_DOUBLE_BLOCK(base, VB, )
 DEFINE_DOUBLE_LOOP(base, VB, )
 #if defined(ML_BASIS_DISPATCH)
 #define ML_AVX2 __attribute__((target("avx2,fma"))) ML_FUSE
 #define ML_AVX512 __attribute__((target("avx512f"))) ML_FUSE
 DEFINE_DOUBLE_KERNEL(avx2, 8, 4, double, LD_SCALAR, 1, ML_AVX2)
+DEFINE_DOUBLE_BLOCK(avx2, 8, ML_AVX2)
 DEFINE_DOUBLE_LOOP(avx2, 8, ML_AVX2)
 DEFINE_DOUBLE_KERNEL(avx512, 16, 8, double, LD_SCALAR, 1, ML_AVX512)
+DEFINE_DOUBLE_BLOCK(avx512, 16, ML_AVX512)
 DEFINE_DOUBLE_LOOP(avx512, 16, ML_AVX512)
 #endif
 
@@ -525,6 +574,8 @@ uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_
 #endif
         return base_recon(p, t0, t1, out);
     }
+    /* an integer path set by the caller on a plan without room for it */
+    if (!p->coef_slots) return reconstruct_range(b, p->coef, p->stride, V, 0, V, t0, t1, out);
     for (tc = t0; tc < t1; tc += CACHE_T) {
         const uint32_t tce = t1 - tc < CACHE_T ? t1 : tc + CACHE_T;
         for (blk = 0; blk < nb; blk++) {
@@ -534,9 +585,9 @@ uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_
                 const size_t cb = blk * k * VB;
                 const size_t b0 = (size_t)t * k * 6, b1 = (size_t)t2 * k * 6;   /* pairs */
                 uint32_t h;
-                const size_t boff = nb * k * VB;
                 if (p->path == ML_BASIS_PATH_32) {
-                    const uint32_t *cl = p->scratch, *bl = (const uint32_t *)((const uint64_t *)p->scratch + boff);
+                    const uint32_t *cl = (const uint32_t *)(const void *)p->coef_slots;
+                    const uint32_t *bl = (const uint32_t *)(const void *)p->basis_slots;
                     uint32_t s[2][3][VB];
                     for (h = 0; h < VB; h += QB) kernel_32(cl + cb + h, bl + b0, bl + b1, k, s, h);
                     /* |acc + bias| < 2^31 (the plan's bound): the wrapped sum is exact */
@@ -549,7 +600,7 @@ uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_
                         }
                     }
                 } else {
-                    const uint64_t *cl = p->scratch, *bl = cl + boff;
+                    const uint64_t *cl = p->coef_slots, *bl = p->basis_slots;
                     uint64_t s[2][3][VB];
                     for (h = 0; h < VB; h += QB) kernel_64(cl + cb + h, bl + b0, bl + b1, k, s, h);
                     for (f = 0; f < nf; f++) {

@@ -122,14 +122,24 @@ typedef struct ml_basis_plan {
     uint64_t bound;       /* saturated at 2^63 */
     int exact_shift;      /* the double path may shift by a lifted truncation:
                            * bound < 2^(30+E), bound + 2^(30+E) < 2^53 */
-    void *scratch;        /* blocked coefficients, then the basis: 8-byte slots,
-                           * 8 (ceil(V / 16) * 16 k + 6 S k) bytes */
+    void *scratch;        /* the basis (6 S k 8-byte slots), one block of coefficients
+                           * for the double path (16 k doubles), then, for the
+                           * integer paths, all of them blocked (16 ceil(V / 16) k
+                           * 8-byte slots) */
+    uint64_t *basis_slots;
+    double *cblock;       /* the double path's block being computed */
+    uint64_t *coef_slots; /* NULL when only the double path may run */
 } ml_basis_plan;
 
 /* One pass over the k x V coefficients, one over the basis. Returns ML_OK or
  * ML_ERR_OUT_OF_MEMORY. coef must stay valid while the plan is used. */
 int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
                        size_t stride, uint32_t V);
+/* As ml_basis_plan_init, with room for a caller to choose any path (tests and
+ * benchmarks): a plan from ml_basis_plan_init whose path was set to an integer one
+ * it has no room for reconstructs by the reference's loop. */
+int ml_basis_plan_init_all_paths(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
+                                 size_t stride, uint32_t V);
 void ml_basis_plan_free(ml_basis_plan *p, const ml_allocator *a);
 /* As ml_basis_reconstruct_reference, by the plan's path (when the caller changed
  * p->path, the operands are laid out again first). */
