@@ -8,6 +8,60 @@
 #include "grid.h"
 #include "quantizer.h"
 
+/* The format's grid position, by floor (ml_grid_quantize takes other routes: a
+ * truncation and a correction, two values at a time with SSE2). */
+static int grid_reference(const ml_grid *g, float x, int a, int32_t *out)
+{
+    const double v = ((double)x - (double)g->origin[a]) * (1.0 / (double)g->step);
+    double r;
+    if (!(v > -(double)ML_GRID_LIMIT && v < (double)ML_GRID_LIMIT)) return 0;
+    r = floor(v + 0.5);
+    if (r <= -(double)ML_GRID_LIMIT || r >= (double)ML_GRID_LIMIT) return 0;
+    *out = (int32_t)r;
+    return 1;
+}
+
+/* Many points (the blocks and the tail after them): the reference's positions, half
+ * steps and the grid's edges included, and a refusal wherever one value fails. */
+static void test_grid_paths(void)
+{
+    enum { P = 1001 };
+    static float xyz[3 * P];
+    static int32_t got[3 * P], want[3 * P];
+    const float mn[3] = { -3.0f, 0.5f, -0.001f }, mx[3] = { 2.0f, 4.0f, 0.002f };
+    uint64_t rng = 11;
+    ml_grid g;
+    size_t i;
+    int bad = 0, passed = 0, t;
+    CHECK(ml_grid_from_bounds(&g, 16, mn, mx));
+    for (t = 0; t < 40; t++) {
+        int ok = 1;
+        for (i = 0; i < 3 * P; i++) {
+            const int a = (int)(i % 3);
+            const uint64_t r = test_rng_next(&rng);
+            const double k = (double)(int64_t)(r % 80001) - 40000.0;
+            switch ((r >> 20) % 3) {
+            case 0: xyz[i] = (float)(g.origin[a] + (k + 0.5) * g.step); break;   /* half steps */
+            case 1: xyz[i] = (float)(g.origin[a] + k * g.step); break;
+            default: xyz[i] = (float)(g.origin[a] + ((double)(r >> 32) / 4294967296.0 - 0.5) * 1e4 * g.step); break;
+            }
+        }
+        if (t % 4 == 1) xyz[(size_t)(test_rng_next(&rng) % (3 * P))] = (float)NAN;
+        if (t % 4 == 2) xyz[(size_t)(test_rng_next(&rng) % (3 * P))] = 1e9f;
+        if (t % 4 == 3) {
+            /* at the grid's edge (within the float's rounding, coarser there than a step) */
+            const size_t at = (size_t)(test_rng_next(&rng) % (3 * P));
+            xyz[at] = (float)(g.origin[at % 3] + ((double)ML_GRID_LIMIT - 1.0 + 0.25 * (double)(t % 8)) * g.step);
+        }
+        for (i = 0; i < 3 * P && ok; i++) ok = grid_reference(&g, xyz[i], (int)(i % 3), &want[i]);
+        passed += ok;
+        if (ml_grid_quantize(&g, xyz, P, got) != ok) bad++;
+        else if (ok) for (i = 0; i < 3 * P; i++) if (got[i] != want[i]) { bad++; break; }
+    }
+    CHECK_MSG(bad == 0, "%d of 40 point sets quantized unlike the format's rounding", bad);
+    CHECK(passed >= 10 && passed < 40);   /* both outcomes were tried */
+}
+
 int main(void)
 {
     uint64_t rng = 5;
@@ -59,5 +113,6 @@ int main(void)
         mn[0] = mx[0] = mn[1] = mx[1] = mn[2] = mx[2] = 3.0f;  /* a single point */
         CHECK(ml_grid_from_bounds(&g, 16, mn, mx) && g.step > 0.0f);
     }
+    test_grid_paths();
     TEST_MAIN_END("test_quantizer");
 }

@@ -2,6 +2,9 @@
 
 #include <math.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 /* The spec defines the float conversion as a separate multiply and add; clang would
  * otherwise fuse them (gcc does not contract in ISO C mode). */
@@ -49,26 +52,74 @@ int ml_grid_from_bounds(ml_grid *g, uint32_t bits, const float mn[3], const floa
     return 1;
 }
 
+/* One value, as the format defines it: round((x - origin) / step) by the reciprocal,
+ * 0 when it is not finite or leaves the grid. */
+static int quantize_value(float x, float origin, double inv, int32_t *out)
+{
+    const double v = ((double)x - (double)origin) * inv;
+    double w;
+    int64_t r;
+    if (!(v > -(double)ML_GRID_LIMIT && v < (double)ML_GRID_LIMIT)) return 0; /* NaN too */
+    /* floor(v + 0.5) without a call to floor (a library call without SSE4.1):
+     * truncation toward zero, one down where that rounded a negative value up */
+    w = v + 0.5;
+    r = (int64_t)w;
+    r -= (double)r > w;
+    if (r <= -(int64_t)ML_GRID_LIMIT || r >= (int64_t)ML_GRID_LIMIT) return 0;
+    *out = (int32_t)r;
+    return 1;
+}
+
+#if defined(__SSE2__)
+/* quantize_value on two values at a time, 3 * count of them from xyz (origin o0 o1
+ * o2 repeating); returns how many it did (a multiple of 6, so the scalar loop
+ * goes on at an x), or 0 at the first pair that fails (the scalar loop then finds
+ * it again and stops there). The same IEEE operations: the subtraction, product and
+ * sum in double, truncation to int32 (|v + 0.5| < 2^24 + 1 once in range) and the
+ * correction by the comparison. */
+static size_t quantize_sse2(const float o[3], double inv, const float *xyz, size_t n, int32_t *out)
+{
+    const __m128d oa = _mm_set_pd((double)o[1], (double)o[0]), ob = _mm_set_pd((double)o[0], (double)o[2]);
+    const __m128d oc = _mm_set_pd((double)o[2], (double)o[1]), vinv = _mm_set1_pd(inv), half = _mm_set1_pd(0.5);
+    const __m128d lim = _mm_set1_pd((double)ML_GRID_LIMIT), nlim = _mm_set1_pd(-(double)ML_GRID_LIMIT);
+    size_t i;
+    for (i = 0; i + 6 <= n; i += 6) {
+        const __m128d org[3] = { oa, ob, oc };
+        __m128i r[3];
+        int k, bad = 0;
+        for (k = 0; k < 3; k++) {
+            const __m128d x = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64((const __m128i *)(xyz + i + 2 * k))));
+            const __m128d v = _mm_mul_pd(_mm_sub_pd(x, org[k]), vinv), w = _mm_add_pd(v, half);
+            const __m128i t = _mm_cvttpd_epi32(w);
+            /* all ones in each 64-bit half where truncation rounded up: -1 in its int32 */
+            const __m128i up = _mm_castpd_si128(_mm_cmpgt_pd(_mm_cvtepi32_pd(t), w));
+            bad |= _mm_movemask_pd(_mm_and_pd(_mm_cmpgt_pd(v, nlim), _mm_cmplt_pd(v, lim))) != 3;
+            r[k] = _mm_add_epi32(t, _mm_shuffle_epi32(up, _MM_SHUFFLE(3, 3, 2, 0)));
+        }
+        if (bad) return 0;
+        for (k = 0; k < 3; k++) {
+            /* |r| < ML_GRID_LIMIT: r + (L - 1) in [0, 2L - 2], an unsigned test */
+            const __m128i off = _mm_add_epi32(r[k], _mm_set1_epi32(ML_GRID_LIMIT - 1));
+            const __m128i over = _mm_cmpgt_epi32(off, _mm_set1_epi32(2 * ML_GRID_LIMIT - 2));
+            if ((_mm_movemask_epi8(over) & 0xFF) != 0 ||
+                (_mm_movemask_epi8(_mm_cmplt_epi32(off, _mm_setzero_si128())) & 0xFF) != 0) return 0;
+        }
+        for (k = 0; k < 3; k++) _mm_storel_epi64((__m128i *)(out + i + 2 * k), r[k]);
+    }
+    return i;
+}
+#endif
+
 int ml_grid_quantize(const ml_grid *g, const float *xyz, size_t count, int32_t *out)
 {
     const double inv = 1.0 / (double)g->step;
-    size_t i;
-    int a;
-    for (i = 0; i < count; i++) {
-        for (a = 0; a < 3; a++) {
-            const double v = ((double)xyz[3 * i + a] - (double)g->origin[a]) * inv;
-            double w;
-            int64_t r;
-            if (!(v > -(double)ML_GRID_LIMIT && v < (double)ML_GRID_LIMIT)) return 0; /* NaN too */
-            /* floor(v + 0.5) without a call to floor (a library call without SSE4.1):
-             * truncation toward zero, one down where that rounded a negative value up */
-            w = v + 0.5;
-            r = (int64_t)w;
-            r -= (double)r > w;
-            if (r <= -(int64_t)ML_GRID_LIMIT || r >= (int64_t)ML_GRID_LIMIT) return 0;
-            out[3 * i + a] = (int32_t)r;
-        }
-    }
+    const size_t n = 3 * count;
+    size_t i = 0;
+#if defined(__SSE2__)
+    i = quantize_sse2(g->origin, inv, xyz, n, out);
+#endif
+    for (; i < n; i++)
+        if (!quantize_value(xyz[i], g->origin[i % 3], inv, out + i)) return 0;
     return 1;
 }
 
