@@ -4,7 +4,8 @@
  * every kind of vertex (no earlier neighbour, with and without v - 1, up to five
  * neighbours, hubs of hundreds), both fallbacks (chain or not), residuals small and
  * large, limits that pass and limits that fail at the first, a middle or the last
- * vertex; and the one-array form (basis coefficients) with limits up to 2^30. The
+ * vertex; the encoder's residuals of known values; and the one-array form (basis
+ * coefficients) with limits up to 2^30. The
  * build with -DML_PLAN_PLAIN (make check-exact) runs the plain loop. */
 #include <stdlib.h>
 #include <string.h>
@@ -106,6 +107,24 @@ int main(void)
             r1 = ml_predict_plan_undo3(&plan, &adj, x1, chain, lim);
             CHECK_MSG(r0 == r1, "round %u trial %u: verdict %d, plan %d (V %u)", round, trial, r0, r1, V);
             if (r0 && r1) CHECK(memcmp(x0, x1, 3 * (size_t)V * sizeof(int32_t)) == 0);
+        }
+        /* the encoder's residuals of known values: small, and some near 2^30 (the
+         * vector loop's bound fails and the plain loop takes the frame) */
+        for (trial = 0; trial < 4; trial++) {
+            const int chain = trial & 1;
+            uint32_t v, ax;
+            int same = 1;
+            for (i = 0; i < 3 * V; i++) {
+                const uint64_t r = test_rng_next(&rng);
+                x0[i] = (int32_t)(r % 4001) - 2000;
+                if (trial >= 2 && (r >> 32) % 1000 == 0) x0[i] = (int32_t)((r >> 8) % (1u << 30)) - (1 << 29) * 2 + 1;
+            }
+            CHECK(ml_predict_plan_residuals3(&plan, &adj, x0, chain));
+            for (v = 0; v < V; v++)
+                for (ax = 0; ax < 3; ax++)
+                    same &= plan.y[4 * (size_t)v + ax] ==
+                            (int32_t)((int64_t)x0[3 * (size_t)v + ax] - ml_predict(&adj, x0 + ax, 3, v, chain));
+            CHECK_MSG(same, "round %u residual trial %u (V %u)", round, trial, V);
         }
         /* one array, limits up to 2^30 - 1 (a basis segment's coefficients) */
         for (trial = 0; trial < 4; trial++) {

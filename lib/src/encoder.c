@@ -18,6 +18,7 @@
 #include "header.h"
 #include "lifting.h"
 #include "mesh_adjacency.h"
+#include "predict_plan.h"
 #include "memory.h"
 #include "quantizer.h"
 #include "bytes.h"
@@ -53,6 +54,7 @@ struct ml_encoder {
     uint32_t gops_total;
 
     ml_adjacency adj;         /* earlier neighbours in coded vertex order (spatial prediction) */
+    ml_predict_plan pplan;    /* ... laid out per vertex for the residuals (adj.plan) */
     ml_rd_sample sample;      /* what the sampled rate simulation reads (rd_curve.h) */
     int sampled;              /* ... if it samples arrays of vertex_count values */
     int32_t *compact;         /* every subband array's values at sample.needed, and the
@@ -310,6 +312,7 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_free(&a, e->grid_frame);
     ml_free(&a, e->scratch);
     ml_free(&a, e->prev_low);
+    ml_predict_plan_free(&e->pplan, &a);
     ml_adjacency_free(&e->adj, &a);
     ml_rd_sample_free(&e->sample, &a);
     ml_free(&a, e->quant_buf);
@@ -442,6 +445,9 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     }
     ml_conn_coded_free(&conn, &e->allocator);
     if (e->disabled_tools & ML_ENCODER_NO_SPATIAL_PREDICTION) memset(e->adj.start, 0, ((size_t)e->vertex_count + 1) * sizeof(uint32_t));
+    /* the residuals of a coefficient frame, three axes at once (predict_plan.h) */
+    if (!ml_predict_plan_build(&e->pplan, &e->adj, &e->allocator)) return ML_ERR_OUT_OF_MEMORY;
+    e->adj.plan = &e->pplan;
     {
         int oom;
         e->sampled = ml_rd_sample_build(&e->sample, &e->adj, e->vertex_count, &e->allocator, &oom);

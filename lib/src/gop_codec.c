@@ -163,11 +163,19 @@ ml_status ml_gop_encode_keep(ml_buffer *out, const ml_gop_header *h, const ml_go
     for (i = 1; i <= lay->levels; i++) {
         b = band_at(lay->levels, i);
         for (k = 0; k < lay->high_count[b]; k++) {
+            int32_t *q = quantized ? quantized->high[b][k] : scratch;
             for (a = 0; a < 3; a++) {
                 const uint32_t step = h->step[b][a];
-                int32_t *q = quantized ? quantized->high[b][k] + a : scratch + a;
-                ml_quantize_array(frames->high[b][k] + a, q, V, 3, step, rounding_of(b, step));
-                prediction_residuals(adj, q, vertex_count, 0, residual);
+                ml_quantize_array(frames->high[b][k] + a, q + a, V, 3, step, rounding_of(b, step));
+            }
+            if (adj->plan && adj->plan->vertex_count == vertex_count) {
+                /* the three axes' residuals at once (predict_plan.h: the same values) */
+                ml_predict_plan_residuals3(adj->plan, adj, q, 0);
+                for (a = 0; a < 3; a++) ml_coef_encode(&rc, &model[b][a], adj->plan->y + a, 4, vertex_count);
+                continue;
+            }
+            for (a = 0; a < 3; a++) {
+                prediction_residuals(adj, q + a, vertex_count, 0, residual);
                 ml_coef_encode(&rc, &model[b][a], residual, 1, vertex_count);
             }
         }

@@ -57,7 +57,7 @@ int ml_predict_plan_build(ml_predict_plan *p, const ml_adjacency *adj, const ml_
             continue;
         }
         p->kind[v] = (uint8_t)(2 * n + prev);
-        for (k = 0; k < n - prev; k++) p->slot[4 * (size_t)v + k] = 4 * adj->earlier[s + k];
+        for (k = 0; k < n - prev; k++) p->slot[4 * (size_t)v + k] = adj->earlier[s + k];
     }
     return 1;
 }
@@ -137,7 +137,7 @@ static int undo_plain(const ml_predict_plan *p, const ml_adjacency *adj, int32_t
             continue;
         }
         for (a = 0; a < 3; a++) {
-            const int64_t s = (int64_t)y[o[0] + a] + y[o[1] + a] + y[o[2] + a] + y[o[3] + a] -
+            const int64_t s = (int64_t)y[4 * o[0] + a] + y[4 * o[1] + a] + y[4 * o[2] + a] + y[4 * o[3] + a] -
                               (int64_t)kd->u[kind] * w[a] + (q[a] & (int64_t)kd->pm[kind]);
             q[a] = (int64_t)x[3 * (size_t)v + a] + ml_floor16(s * (int64_t)kd->R[kind] + 32768);
             if (beyond(q[a], lim[a])) return 1;   /* so every stored value is within its limit */
@@ -186,10 +186,10 @@ static int undo_sse2(const ml_predict_plan *p, const ml_adjacency *adj, int32_t 
             q = _mm_loadu_si128((const __m128i *)(const void *)(y + 4 * (size_t)v));
             continue;
         }
-        s = _mm_add_epi32(_mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(y + o[0])),
-                                        _mm_loadu_si128((const __m128i *)(const void *)(y + o[1]))),
-                          _mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(y + o[2])),
-                                        _mm_loadu_si128((const __m128i *)(const void *)(y + o[3]))));
+        s = _mm_add_epi32(_mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(y + 4 * (size_t)o[0])),
+                                        _mm_loadu_si128((const __m128i *)(const void *)(y + 4 * (size_t)o[1]))),
+                          _mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(y + 4 * (size_t)o[2])),
+                                        _mm_loadu_si128((const __m128i *)(const void *)(y + 4 * (size_t)o[3]))));
         /* what does not wait for v - 1 first: the chain from one vertex to the
          * next is then the mask, an add, the products and their recombination */
         s = _mm_xor_si128(_mm_sub_epi32(s, uw[kd->u[kind]]), sign);
@@ -215,7 +215,7 @@ static int undo_sse2(const ml_predict_plan *p, const ml_adjacency *adj, int32_t 
             _mm_storeu_si128((__m128i *)(void *)qv, q);
             memcpy(w, y, sizeof w);
             for (a = 0; a < 3; a++) {
-                const int64_t sum = (int64_t)y[o[0] + a] + y[o[1] + a] + y[o[2] + a] + y[o[3] + a] -
+                const int64_t sum = (int64_t)y[4 * o[0] + a] + y[4 * o[1] + a] + y[4 * o[2] + a] + y[4 * o[3] + a] -
                                     (int64_t)kd->u[kind] * w[a] + ((int64_t)qv[a] & (int64_t)kd->pm[kind]);
                 const int64_t r = (int64_t)x[3 * (size_t)v + a] + ml_floor16(sum * (int64_t)kd->R[kind] + 32768);
                 bad |= beyond(r, lim[a]);
@@ -250,7 +250,7 @@ int ml_predict_plan_undo3(const ml_predict_plan *p, const ml_adjacency *adj, int
     return 1;
 }
 
-/* The plain loop on one array: the slots hold 4u, the values are x[u]; every
+/* The plain loop on one array: the values of the slots' vertices are x[u]; every
  * stored value is within lim < 2^30, so the 64-bit sums are exact. */
 int ml_predict_plan_undo1(const ml_predict_plan *p, const ml_adjacency *adj, int32_t *x, int chain, uint32_t lim)
 {
@@ -268,12 +268,112 @@ int ml_predict_plan_undo1(const ml_predict_plan *p, const ml_adjacency *adj, int
         if (kind == ML_PLAN_GENERAL) {
             q = (int64_t)x[v] + ml_predict(adj, x, 1, v, chain);
         } else {
-            const int64_t s = (int64_t)x[o[0] / 4] + x[o[1] / 4] + x[o[2] / 4] + x[o[3] / 4] -
+            const int64_t s = (int64_t)x[o[0]] + x[o[1]] + x[o[2]] + x[o[3]] -
                               (int64_t)kd.u[kind] * w + (q & (int64_t)kd.pm[kind]);
             q = (int64_t)x[v] + ml_floor16(s * (int64_t)kd.R[kind] + 32768);
         }
         if (beyond(q, lim)) return 0;
         x[v] = (int32_t)q;
     }
+    return 1;
+}
+
+/* The encoder's side: every q is known, so no value waits for another. Plain: per
+ * axis in 64 bits, exact for any |q| < 2^30. */
+static void residuals_plain(const ml_predict_plan *p, const ml_adjacency *adj, const int32_t *q, int chain,
+                            const plan_kinds *kd, uint32_t from)
+{
+    const uint32_t V = p->vertex_count;
+    int32_t *y = p->y;
+    uint32_t v, a;
+    for (v = from; v < V; v++) {
+        const uint32_t kind = p->kind[v];
+        const uint32_t *o = p->slot + 4 * (size_t)v;
+        for (a = 0; a < 3; a++) {
+            int64_t pred;
+            if (v == 0) {
+                pred = 0;   /* no earlier neighbour, nor a previous vertex */
+            } else if (kind == ML_PLAN_GENERAL) {
+                pred = ml_predict(adj, q + a, 3, v, chain);
+            } else {
+                const int64_t s = (int64_t)q[3 * (size_t)o[0] + a] + q[3 * (size_t)o[1] + a] + q[3 * (size_t)o[2] + a] +
+                                  q[3 * (size_t)o[3] + a] - (int64_t)kd->u[kind] * q[a] +
+                                  ((int64_t)q[3 * (size_t)(v - 1) + a] & (int64_t)kd->pm[kind]);
+                pred = ml_floor16(s * (int64_t)kd->R[kind] + 32768);
+            }
+            y[4 * (size_t)v + a] = (int32_t)((int64_t)q[3 * (size_t)v + a] - pred);
+        }
+        y[4 * (size_t)v + 3] = 0;
+    }
+}
+
+#if defined(ML_PLAN_SSE2)
+/* As undo_sse2's arithmetic, with v - 1's values loaded rather than carried. Each
+ * vertex's own q is checked below 2^28 as it is met (its neighbours were, being
+ * earlier); returns 0 when one is not, and the caller takes the plain loop. The
+ * 16-byte loads at 3u read one value past vertex u, inside q for every u < V - 1:
+ * the last vertex is left to the plain loop. */
+static int residuals_sse2(const ml_predict_plan *p, const ml_adjacency *adj, const int32_t *q, int chain,
+                          const plan_kinds *kd)
+{
+    const uint32_t V = p->vertex_count;
+    int32_t *y = p->y;
+    __m128i uw[5], pm[12], R[12], corr[12], w;
+    const __m128i sign = _mm_slli_epi32(_mm_set1_epi32(1), 31), round = _mm_set_epi32(0, 32768, 0, 32768);
+    const __m128i lo = _mm_set_epi32(0, -1, 0, -1), lanes3 = _mm_set_epi32(0, -1, -1, -1);
+    const __m128i big = _mm_set1_epi32((1 << 28) - 1), nbig = _mm_set1_epi32(-((1 << 28) - 1));
+    __m128i badv = _mm_setzero_si128();
+    uint32_t v, i;
+    if (V < 2) return 0;   /* (the plain loop's) */
+    w = _mm_loadu_si128((const __m128i *)(const void *)q);
+    badv = _mm_or_si128(_mm_cmpgt_epi32(w, big), _mm_cmpgt_epi32(nbig, w));
+    _mm_storeu_si128((__m128i *)(void *)y, w);   /* vertex 0: predicted 0 */
+    y[3] = 0;
+    uw[0] = _mm_setzero_si128();
+    for (i = 1; i < 5; i++) uw[i] = _mm_add_epi32(uw[i - 1], w);
+    for (i = 0; i < 12; i++) {
+        pm[i] = _mm_set1_epi32(kd->pm[i]);
+        R[i] = _mm_set_epi32(0, (int32_t)kd->R[i], 0, (int32_t)kd->R[i]);
+        corr[i] = _mm_slli_epi32(_mm_set1_epi32((int32_t)kd->R[i]), 15);
+    }
+    for (v = 1; v + 1 < V; v++) {
+        const uint32_t kind = p->kind[v];
+        const uint32_t *o = p->slot + 4 * (size_t)v;
+        const __m128i qv = _mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)v));
+        __m128i s, U, e, f, pred;
+        badv = _mm_or_si128(badv, _mm_or_si128(_mm_cmpgt_epi32(qv, big), _mm_cmpgt_epi32(nbig, qv)));
+        if (kind == ML_PLAN_GENERAL) {
+            uint32_t a;
+            for (a = 0; a < 3; a++)
+                y[4 * (size_t)v + a] = (int32_t)((int64_t)q[3 * (size_t)v + a] - ml_predict(adj, q + a, 3, v, chain));
+            continue;
+        }
+        s = _mm_add_epi32(_mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)o[0])),
+                                        _mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)o[1]))),
+                          _mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)o[2])),
+                                        _mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)o[3]))));
+        s = _mm_add_epi32(_mm_sub_epi32(s, uw[kd->u[kind]]),
+                          _mm_and_si128(_mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)(v - 1))), pm[kind]));
+        U = _mm_xor_si128(s, sign);
+        e = _mm_srli_epi64(_mm_add_epi64(_mm_mul_epu32(U, R[kind]), round), 16);
+        f = _mm_srli_epi64(_mm_add_epi64(_mm_mul_epu32(_mm_srli_epi64(U, 32), R[kind]), round), 16);
+        pred = _mm_sub_epi32(_mm_or_si128(_mm_and_si128(e, lo), _mm_slli_epi64(f, 32)), corr[kind]);
+        _mm_storeu_si128((__m128i *)(void *)(y + 4 * (size_t)v), _mm_sub_epi32(qv, pred));
+    }
+    return _mm_movemask_epi8(_mm_and_si128(badv, lanes3)) == 0;
+}
+#endif
+
+int ml_predict_plan_residuals3(const ml_predict_plan *p, const ml_adjacency *adj, const int32_t *q, int chain)
+{
+    plan_kinds kd;
+    kinds_init(&kd, chain);
+#if defined(ML_PLAN_SSE2)
+    if (residuals_sse2(p, adj, q, chain, &kd)) {
+        residuals_plain(p, adj, q, chain, &kd, p->vertex_count - 1);   /* the last vertex */
+        return 1;
+    }
+#endif
+    residuals_plain(p, adj, q, chain, &kd, 0);
     return 1;
 }

@@ -15,8 +15,8 @@
 
 typedef struct ml_predict_plan {
     uint32_t vertex_count;
-    uint32_t *slot;       /* 4 per vertex: 4u for the earlier neighbours u other
-                           * than v - 1, then 0 (vertex 0's entry, compensated) */
+    uint32_t *slot;       /* 4 per vertex: the earlier neighbours u other than v - 1,
+                           * then 0 (vertex 0, compensated) */
     uint8_t *kind;        /* per vertex: 2n + (v - 1 is a neighbour), or
                            * ML_PLAN_GENERAL (more than 5 earlier neighbours, or
                            * 5 without v - 1) */
@@ -43,6 +43,11 @@ int ml_predict_plan_applies(const uint32_t lim[3]);
  * ml_predict_plan_applies. Uses p->y: one frame at a time per plan. */
 int ml_predict_plan_undo3(const ml_predict_plan *p, const ml_adjacency *adj, int32_t *x, int chain,
                           const uint32_t lim[3]);
+
+/* The encoder's side: the residuals e_v = q_v - pred(v) of a frame of quantized
+ * values q (xyz interleaved, every |q| < 2^30), the previous-vertex fallback when
+ * chain is set, into p->y (4 per vertex, lane 3 unused). Returns 1. */
+int ml_predict_plan_residuals3(const ml_predict_plan *p, const ml_adjacency *adj, const int32_t *q, int chain);
 
 /* The same for one array of V values (stride 1: a basis segment's coefficients of
  * one vector), any limit up to 2^30; x is rebuilt in place (p->y is not used). */
