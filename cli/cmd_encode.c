@@ -166,8 +166,9 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
     if (a->mode) {
         if (strcmp(a->mode, "lifting") == 0) config->mode = ML_MODE_LIFTING;
         else if (strcmp(a->mode, "basis") == 0) config->mode = ML_MODE_BASIS;
+        else if (strcmp(a->mode, "mixed") == 0) config->mode = ML_MODE_MIXED;
         else if (strcmp(a->mode, "auto") != 0)
-            return cli_usage_error(command_name, "--mode must be auto, lifting or basis, not '%s'", a->mode);
+            return cli_usage_error(command_name, "--mode must be auto, lifting, basis or mixed, not '%s'", a->mode);
         else if (strcmp(a->input, "-") == 0)
             return cli_usage_error(command_name, "--mode auto encodes the input once in each mode, "
                                    "which standard input cannot do; name a mode");
@@ -177,9 +178,10 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
         else if (a->allocation && strcmp(a->allocation, "rd") != 0)
             return cli_usage_error(command_name, "--allocation rule is for --mode lifting");
     }
-    if (config->mode == ML_MODE_BASIS) {
+    if (config->mode == ML_MODE_BASIS || config->mode == ML_MODE_MIXED) {
         if (a->lossless)
-            return cli_usage_error(command_name, "--lossless is for --mode lifting: the basis mode is lossy");
+            return cli_usage_error(command_name, "--lossless is for --mode lifting: the %s mode is lossy",
+                                   config->mode == ML_MODE_BASIS ? "basis" : "mixed");
         if (a->allocation && strcmp(a->allocation, "rd") != 0)
             return cli_usage_error(command_name, "--allocation rule is for --mode lifting");
     }

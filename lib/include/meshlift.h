@@ -34,8 +34,10 @@ extern "C" {
 /* The newest bitstream format version this library reads and writes (every older
  * version still decodes). 2: spatial prediction of every subband; 3: the basis mode
  * (both modes are written as version 3; a version 3 lifting stream may predict a
- * GOP's low band from the previous GOP's). */
-#define ML_FORMAT_VERSION 4
+ * GOP's low band from the previous GOP's); 4: CONN's permutation model (the lifting
+ * and basis modes are written as version 4); 5: the mixed mode (written as
+ * version 5). */
+#define ML_FORMAT_VERSION 5
 
 /* Returns ML_VERSION_NUMBER of the library actually linked. */
 unsigned ml_version(void);
@@ -134,7 +136,7 @@ typedef enum ml_allocation {
 typedef enum ml_mode {
     ML_MODE_LIFTING = 0,    /* the integer lifting wavelet: frames leave the encoder a few
                              * GOPs after they arrive (format version 2) */
-    ML_MODE_BASIS = 1       /* a basis learned from each segment's own vertex trajectories
+    ML_MODE_BASIS = 1,      /* a basis learned from each segment's own vertex trajectories
                              * (format version 3): better compression of coordinated
                              * motion; latency one segment (up to 256 frames, the whole
                              * clip when shorter, near-equal parts when frame_count is
@@ -143,6 +145,15 @@ typedef enum ml_mode {
                              * share once it is complete; two passes: analysis_only, then
                              * ML_TARGET_LAMBDA from ml_encoder_analysis_lambda, one
                              * slope for every segment); no plan, lossless or fixed
+                             * allocations */
+    ML_MODE_MIXED = 2       /* each segment (segment_gops GOPs, at least 1, of 2^levels frames;
+                             * at most 1024 frames) coded both ways at one Lagrange
+                             * multiplier and written the way with the lower
+                             * distortion + lambda * rate, measured exactly (format
+                             * version 5). Latency one segment, as the basis mode.
+                             * Lossy only; targets quality and lambda (the meshlift
+                             * tool meets error and rate targets by a search over
+                             * quality); no analysis, plan, lossless or fixed
                              * allocations */
 } ml_mode;
 

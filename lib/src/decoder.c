@@ -108,7 +108,8 @@ struct ml_decoder {
     /* basis mode (HEAD mode 1, spec section 14): the current BSEG's basis and
      * coefficients; its frames are reconstructed ML_BASIS_BATCH at a time as they
      * are pulled (a block of coefficients then serves several frames) */
-    int basis_mode;
+    int basis_mode;           /* the current segment is a BSEG (always in mode 1) */
+    int mixed;                /* HEAD mode 2 (spec section 14.6): either kind per segment */
     int have_basis;
     ml_basis basis;
     int32_t *bcoef;           /* k x V dequantized coefficients */
@@ -281,8 +282,9 @@ static ml_status on_head(ml_decoder *d, const uint8_t *p, uint32_t size)
                           width, 64u + (8u << d->info.levels)))
         return ML_ERR_CORRUPT;
     d->transform_ready = 1;
-    if (d->info.mode == ML_MODE_BASIS) {
-        d->basis_mode = 1;
+    d->mixed = d->info.mode == ML_MODE_MIXED;
+    if (d->info.mode == ML_MODE_BASIS || d->mixed) {
+        d->basis_mode = d->info.mode == ML_MODE_BASIS;
         if (!(d->bframe = (int32_t *)ml_alloc_array(&d->allocator, width * ML_BASIS_BATCH, sizeof(int32_t))))
             return ML_ERR_OUT_OF_MEMORY;
     }
@@ -348,6 +350,54 @@ static ml_status forget_slots(ml_decoder *d, const gop_mark *m, ml_status s)
     return s;
 }
 
+/* Mixed mode: a lifting segment has GOPs in and its last one has not come. */
+static int lifting_open(const ml_decoder *d)
+{
+    return !d->basis_mode && d->seg_gop > 0 && !d->seg_closed;
+}
+
+/* Mixed mode, after a seek or a damage: forgets the segment under way (an open
+ * lifting one is abandoned) so that decoding starts afresh at a segment start
+ * whose first stream frame is `first`. */
+static void mixed_restart(ml_decoder *d, uint32_t gop_index, uint32_t first)
+{
+    drop_basis(d);
+    ml_lift_inv_reset(&d->transform);
+    d->seeking = 0;
+    d->next_gop = gop_index;
+    d->frames_total = first;
+    d->seg_first_frame = first;
+    d->seg_pulled = d->seg_gop = d->seg_len = 0;
+    d->seg_closed = d->seg_closed_early = 0;
+    d->have_prev_low = 0;
+}
+
+/* Mixed mode (spec section 14.6), a GOPD met while seeking or after a damage:
+ * *skip when decoding does not resume at it. It resumes at the next GOP expected
+ * (nothing lost) or at a later segment start. */
+static ml_status mixed_gop_resume(ml_decoder *d, const ml_gop_header *h, int *skip)
+{
+    const int start = (h->flags & ML_GOP_SEGMENT_START) != 0;
+    const uint32_t from = frames_delivered(d);
+    *skip = 1;
+    if ((uint64_t)h->first_frame + h->frame_count > d->config.max_frames) return ML_ERR_CORRUPT;
+    if (d->seeking) {
+        if (!start) return ML_OK;
+        d->damaged = 0;
+    } else if (!start && h->gop_index == d->next_gop && h->first_frame == d->frames_total) {
+        report_damage(d, from, 0, d->reader.chunk_offset);
+        *skip = 0;
+        return ML_OK;
+    } else {
+        if (!start || h->gop_index < d->next_gop || h->first_frame < from) return ML_OK;
+        report_damage(d, from, h->first_frame - from, d->reader.chunk_offset);
+    }
+    mixed_restart(d, h->gop_index, h->first_frame);
+    d->basis_mode = 0;
+    *skip = 0;
+    return ML_OK;
+}
+
 static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
     const uint32_t N = d->info.levels, G = d->gop_size, K = d->info.segment_gops;
@@ -358,9 +408,18 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     uint32_t data_offset, j, k, g, seg_len = 0;
     int last;
     ml_status s;
-    if (!d->have_conn || d->basis_mode) return ML_ERR_CORRUPT;
-    if ((s = ml_gop_parse_header(p, size, N, &h, &data_offset)) != ML_OK) return s;
-    if (d->seeking) {
+    if (!d->have_conn || d->info.mode == ML_MODE_BASIS) return ML_ERR_CORRUPT;
+    if ((s = ml_gop_parse_header_mode(p, size, N, d->mixed, &h, &data_offset)) != ML_OK) return s;
+    if (d->mixed) {
+        /* a lifting segment among basis segments: its place is in the chunk */
+        if (d->seeking || d->damaged) {
+            int skip;
+            if ((s = mixed_gop_resume(d, &h, &skip)) != ML_OK || skip) return s;
+        }
+        if (h.gop_index != d->next_gop || h.first_frame != d->frames_total) return ML_ERR_CORRUPT;
+        /* the first GOP of a lifting segment, and only that one, says so */
+        if (((h.flags & ML_GOP_SEGMENT_START) != 0) == lifting_open(d)) return ML_ERR_CORRUPT;
+    } else if (d->seeking) {
         /* after a seek: decoding starts at the first segment start found */
         const uint64_t first = (uint64_t)h.gop_index * G;
         if (K ? h.gop_index % K != 0 : h.gop_index != 0) return ML_OK;
@@ -402,12 +461,15 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     if (d->seg_closed_early) return ML_ERR_CORRUPT;  /* only the stream's last GOP ends a segment early */
     if (d->seg_closed) {
         /* a new segment: the previous one's frames have all been pulled, since push
-         * takes no byte while the transform can still produce a frame */
-        if (d->transform.out.end != d->seg_len || d->seg_pulled != d->seg_len) return ML_ERR_STATE;
-        d->seg_first_frame += d->seg_len;
+         * takes no byte while the transform (or a basis segment) can still produce
+         * a frame */
+        if (d->basis_mode ? frames_pending(d) != 0
+                          : d->transform.out.end != d->seg_len || d->seg_pulled != d->seg_len) return ML_ERR_STATE;
+        d->seg_first_frame = d->frames_total;
         d->seg_pulled = 0;
         d->seg_gop = 0;
         d->seg_closed = 0;
+        d->basis_mode = 0;
         ml_lift_inv_reset(&d->transform);
     }
     g = d->seg_gop;
@@ -458,9 +520,19 @@ static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
     int32_t *coef;
     ml_status s;
     if (d->info.format_version < 3) return ML_ERR_UNSUPPORTED;   /* unknown to versions 1 and 2 */
-    if (!d->have_conn || !d->basis_mode) return ML_ERR_CORRUPT;
+    if (!d->have_conn || !(d->info.mode == ML_MODE_BASIS || d->mixed)) return ML_ERR_CORRUPT;
     if ((s = ml_bseg_parse_fixed(p, size, &f)) != ML_OK) return s;
-    if (d->seeking || d->damaged) {
+    if (d->mixed && (d->seeking || d->damaged)) {
+        /* a segment start: resume at the first one found (seek), or at the first
+         * one not before what is expected (resilient, spec section 14.6) */
+        const uint32_t from = frames_delivered(d);
+        if (!d->seeking) {
+            if (f.gop_index < d->next_gop || f.first_frame < from) return ML_OK;
+            report_damage(d, from, f.first_frame - from, d->reader.chunk_offset);
+        }
+        d->damaged = 0;
+        mixed_restart(d, f.gop_index, f.first_frame);
+    } else if (d->seeking || d->damaged) {
         /* every BSEG starts a segment: resume at the first one found (seek), or at
          * the first one not before what is expected (resilient) */
         const uint32_t from = frames_delivered(d);
@@ -478,6 +550,9 @@ static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
         drop_basis(d);
     }
     if (f.gop_index != d->next_gop || f.first_frame != d->frames_total) return ML_ERR_CORRUPT;
+    /* mixed mode: a basis segment never interrupts a lifting one, nor follows the
+     * stream's last (short) one */
+    if (d->mixed && (lifting_open(d) || d->seg_closed_early)) return ML_ERR_CORRUPT;
     /* the work rule, before anything is allocated or decoded for the segment */
     if ((uint64_t)f.frames * (V + T) + (uint64_t)f.count * f.frames * V
         > ((uint64_t)size + ML_CHUNK_OVERHEAD + d->lead_bytes) * ML_WORK_PER_BYTE)
@@ -489,6 +564,11 @@ static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
     drop_basis(d);
     if ((s = ml_bseg_decode(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &coef)) != ML_OK)
         return s;
+    if (d->mixed) {
+        /* the lifting segment before it ended with all its frames pulled */
+        d->basis_mode = 1;
+        d->seg_gop = 0;
+    }
     d->basis = basis;
     d->bcoef = coef;
     if (ml_basis_plan_init(&d->plan, &d->allocator, &d->basis, d->bcoef, d->info.vertex_count,

@@ -28,6 +28,7 @@
 #include "error_synth.h"
 #include "basis_segment.h"
 #include "encoder_internal.h"
+#include "segment_error.h"
 
 struct ml_encoder {
     ml_allocator allocator;
@@ -123,6 +124,10 @@ struct ml_encoder {
     uint32_t bseg_cap;
     uint32_t bseg_fill;       /* frames buffered */
     double bseg_deviation;    /* their deviations (the KG target's denominator) */
+    /* mixed mode: the segment is buffered as for the basis mode (segment_gops GOPs),
+     * then coded both ways; the lifting way's chunks are captured here first */
+    ml_buffer capture;
+    uint32_t mixed_segments;  /* segments written */
 
     ml_rd_plan plan;          /* ML_TARGET_PLAN */
     double plan_used;         /* bits or weighted error spent so far */
@@ -177,7 +182,14 @@ static int config_valid(const ml_encoder_config *c)
     if ((c->reorder != 0 && c->reorder != 1) || (c->triangle_list != 0 && c->triangle_list != 1)) return 0;
     /* the GOP index of a segment's last GOP must fit the format's u32 */
     if (c->segment_gops > ML_MAX_SEGMENT_GOPS) return 0;
-    if ((int)c->mode < 0 || (int)c->mode > ML_MODE_BASIS) return 0;
+    if ((int)c->mode < 0 || (int)c->mode > ML_MODE_MIXED) return 0;
+    /* the mixed mode: lossy, one lambda (quality or lambda targets), segments of K
+     * GOPs that a BSEG can hold too */
+    if (c->mode == ML_MODE_MIXED &&
+        (c->lossless || c->allocation != ML_ALLOCATION_RD || c->analysis_only ||
+         (c->target != ML_TARGET_QUALITY && c->target != ML_TARGET_LAMBDA) || c->segment_gops == 0 ||
+         (uint64_t)c->segment_gops << c->levels > ML_BSEG_MAX_FRAMES))
+        return 0;
     /* the basis mode: lossy, the Lagrangian allocation; two passes through an
      * analysis and ML_TARGET_LAMBDA (no plan: one slope meets a target closely, the
      * segments' totals are smooth in lambda) */
@@ -235,6 +247,7 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     W = 3 * (size_t)vertex_count;
     ml_buffer_init(&e->chunk, &e->allocator);
     ml_buffer_init(&e->app_chunks, &e->allocator);
+    ml_buffer_init(&e->capture, &e->allocator);
     e->triangles = (uint32_t *)ml_alloc_array(&e->allocator, 3 * (size_t)triangle_count, sizeof(uint32_t));
     e->grid_frame = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
     e->scratch = (int32_t *)ml_alloc_array(&e->allocator, W + 2 * (size_t)vertex_count, sizeof(int32_t));
@@ -278,10 +291,13 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
         }
         e->use_synth = 1;
     }
-    if (config->mode == ML_MODE_BASIS) {
-        /* the longest segment: 256 frames, or the near-equal parts of a known length */
+    if (config->mode == ML_MODE_BASIS || config->mode == ML_MODE_MIXED) {
+        /* the longest segment: 256 frames, or the near-equal parts of a known length;
+         * the mixed mode's are the lifting segments' K GOPs */
         uint32_t cap = ML_BSEG_ENC_FRAMES;
-        if (config->frame_count) {
+        if (config->mode == ML_MODE_MIXED) {
+            cap = config->segment_gops << config->levels;
+        } else if (config->frame_count) {
             const uint32_t parts = (config->frame_count + ML_BSEG_ENC_FRAMES - 1) / ML_BSEG_ENC_FRAMES;
             cap = (config->frame_count + parts - 1) / parts;
         }
@@ -304,6 +320,7 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_error_synth_free(&e->synth);
     ml_buffer_free(&e->chunk);
     ml_buffer_free(&e->app_chunks);
+    ml_buffer_free(&e->capture);
     ml_free(&a, e->triangles);
     ml_free(&a, e->vertex_order);
     ml_free(&a, e->permuted);
@@ -379,7 +396,8 @@ ml_status ml_encoder_add_chunk(ml_encoder *e, const char type[4], const void *da
 /* Signature, HEAD and CONN, once the grid is known. */
 ml_status ml_encoder_internal_disable(ml_encoder *e, unsigned tools)
 {
-    if (!e || (tools & ~(ML_ENCODER_NO_SPATIAL_PREDICTION | ML_ENCODER_NO_LF_TEMPORAL))) return ML_ERR_INVALID_ARGUMENT;
+    if (!e || (tools & ~(ML_ENCODER_NO_SPATIAL_PREDICTION | ML_ENCODER_NO_LF_TEMPORAL | ML_ENCODER_MIXED_ALTERNATE)))
+        return ML_ERR_INVALID_ARGUMENT;
     if (e->started || e->error) return ML_ERR_STATE;
     e->disabled_tools = tools;
     return ML_OK;
@@ -409,7 +427,7 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     memset(&info, 0, sizeof(info));
     /* version 3: the basis mode, and the lifting mode's low-band prediction from
      * the previous GOP */
-    info.format_version = ML_FORMAT_VERSION;
+    info.format_version = e->config.mode == ML_MODE_MIXED ? ML_FORMAT_VERSION : ML_FORMAT_VERSION_SINGLE_MODE;
     info.mode = e->config.mode;
     info.vertex_count = e->vertex_count;
     info.triangle_count = e->triangle_count;
@@ -977,6 +995,12 @@ static ml_status write_gop(ml_encoder *e, uint32_t g)
     h.gop_index = e->gops_total;
     h.flags = last ? ML_GOP_LAST_OF_SEGMENT : 0;
     h.frame_count = last ? e->seg_frames - g * e->gop_size : e->gop_size;
+    if (e->config.mode == ML_MODE_MIXED) {
+        /* the GOP's place, which its index no longer gives (spec section 14.6) */
+        h.mixed = 1;
+        h.first_frame = e->frames_coded;
+        if (g == 0) h.flags |= ML_GOP_SEGMENT_START;
+    }
     fr.low = ml_frame_ring_at(&e->transform.low, g);
     for (j = 1; j <= N; j++)
         for (k = 0; k < lay.high_count[j]; k++)
@@ -1154,6 +1178,31 @@ static ml_status bseg_meet_rate(ml_encoder *e, ml_bseg_enc *an, uint32_t S, uint
     return s;
 }
 
+/* The bytes (framing included) of the `fill` chunk the work bound of
+ * spec/format.md section 14.4 asks for before a BSEG of S frames whose payload is
+ * `payload`; 0 when none. *pad: the fill's payload length. */
+static uint64_t bseg_fill_bytes(const ml_encoder *e, const ml_buffer *payload, uint32_t S, uint64_t *pad)
+{
+    const uint64_t k = ml_get_u16(payload->data + 10);
+    const uint64_t work = (uint64_t)S * ((uint64_t)e->vertex_count + e->triangle_count) +
+                          k * S * (uint64_t)e->vertex_count;
+    const uint64_t need = (work + ML_WORK_PER_BYTE - 1) / ML_WORK_PER_BYTE;
+    const uint64_t have = (uint64_t)payload->size + ML_CHUNK_OVERHEAD;
+    *pad = 0;
+    if (need <= have) return 0;
+    *pad = need - have > ML_CHUNK_OVERHEAD ? need - have - ML_CHUNK_OVERHEAD : 0;
+    return *pad + ML_CHUNK_OVERHEAD;
+}
+
+/* Writes the `fill` a BSEG with this payload needs, if any. */
+static ml_status write_bseg_fill(ml_encoder *e, const ml_buffer *payload, uint32_t S)
+{
+    uint64_t pad;
+    if (e->config.analysis_only || bseg_fill_bytes(e, payload, S, &pad) == 0) return ML_OK;
+    if (pad > 0xFFFFFFFFu - 16) return ML_ERR_OUT_OF_MEMORY;
+    return ml_chunk_write_zeros(e->config.write, e->config.write_user, ML_FILL_TYPE, (uint32_t)pad);
+}
+
 /* Codes the buffered basis segment as one BSEG chunk (after a `fill` when the
  * work bound of spec/format.md section 14 asks for one). */
 static ml_status write_bseg(ml_encoder *e)
@@ -1214,25 +1263,132 @@ static ml_status write_bseg(ml_encoder *e)
         if (e->rate_carry > 8.0 * nominal) e->rate_carry = 8.0 * nominal;
     }
     note_lambda(e, lambda);
-    if (!e->config.analysis_only) {
-        const uint64_t k = ml_get_u16(e->chunk.data + 10);
-        const uint64_t work = (uint64_t)S * ((uint64_t)e->vertex_count + e->triangle_count) +
-                              k * S * (uint64_t)e->vertex_count;
-        const uint64_t need = (work + ML_WORK_PER_BYTE - 1) / ML_WORK_PER_BYTE;
-        const uint64_t have = (uint64_t)e->chunk.size + ML_CHUNK_OVERHEAD;
-        if (need > have) {
-            uint64_t pad = need - have;
-            pad = pad > ML_CHUNK_OVERHEAD ? pad - ML_CHUNK_OVERHEAD : 0;
-            if (pad > 0xFFFFFFFFu - 16) return ML_ERR_OUT_OF_MEMORY;
-            if ((s = ml_chunk_write_zeros(e->config.write, e->config.write_user, ML_FILL_TYPE, (uint32_t)pad)) != ML_OK)
-                return s;
-        }
-    }
+    if ((s = write_bseg_fill(e, &e->chunk, S)) != ML_OK) return s;
     if ((s = write_chunk(e, "BSEG")) != ML_OK) return s;
     e->gops_total++;
     e->frames_coded += S;
     e->bseg_fill = 0;
     e->bseg_deviation = 0.0;
+    return ML_OK;
+}
+
+/* ---- mixed mode (spec/format.md sections 14.6, 14.7) ---- */
+
+/* The one slope both ways of coding a segment are allocated at. */
+static double mixed_lambda(const ml_encoder *e)
+{
+    return e->config.target == ML_TARGET_LAMBDA ? e->config.target_value : quality_lambda(e);
+}
+
+/* A write callback that appends to an ml_buffer (the lifting trial's chunks). */
+static int capture_write(void *user, const void *data, size_t size)
+{
+    ml_buffer *b = (ml_buffer *)user;
+    ml_buffer_append(b, data, size);
+    return b->failed;
+}
+
+/* Codes the buffered segment as a lifting segment, its chunks (GOPDs and the
+ * fills the work bound asks for) into e->capture instead of the output; the GOP
+ * and frame counts advance as if they had been written. */
+static ml_status mixed_code_lifting(ml_encoder *e)
+{
+    const ml_write_fn write = e->config.write;
+    void *const user = e->config.write_user;
+    const size_t W = 3 * (size_t)e->vertex_count;
+    const uint32_t S = e->bseg_fill;
+    uint32_t t;
+    ml_status s = ML_OK;
+    e->capture.size = 0;
+    e->config.write = capture_write;
+    e->config.write_user = &e->capture;
+    for (t = 0; t < S && s == ML_OK; t++) {
+        if (!ml_lift_fwd_push(&e->transform, e->bseg_frames + (size_t)t * W)) { s = ML_ERR_OUT_OF_MEMORY; break; }
+        e->seg_frames++;
+        if (t + 1 == S) {
+            /* the segment ends with the buffer: K GOPs, or fewer at the stream's end */
+            if (!ml_lift_fwd_end(&e->transform)) { s = ML_ERR_OUT_OF_MEMORY; break; }
+            e->seg_ended = 1;
+        }
+        s = drain(e);
+    }
+    e->config.write = write;
+    e->config.write_user = user;
+    if (s == ML_OK && e->capture.failed) s = ML_ERR_OUT_OF_MEMORY;
+    return s;
+}
+
+/* Codes the buffered segment as one BSEG payload into *out at lambda; *d its exact
+ * squared error on the grid, *bytes its chunk's (and fill's) bytes. */
+static ml_status mixed_code_basis(ml_encoder *e, double lambda, ml_buffer *out, double *d, uint64_t *bytes)
+{
+    const uint32_t S = e->bseg_fill;
+    ml_bseg_enc *an;
+    uint64_t pad;
+    ml_status s;
+    if ((s = ml_bseg_analyse(&e->allocator, e->bseg_frames, e->vertex_count, S, &e->adj, e->cost_table, &an)) != ML_OK)
+        return s;
+    s = ml_bseg_encode(an, lambda, e->gops_total, e->frames_coded, out);
+    ml_bseg_enc_free(an);
+    if (s != ML_OK) return s;
+    if (out->failed) return ML_ERR_OUT_OF_MEMORY;
+    *bytes = (uint64_t)out->size + ML_CHUNK_OVERHEAD + bseg_fill_bytes(e, out, S, &pad);
+    return ml_segment_error_basis(&e->allocator, out->data, (uint32_t)out->size, e->vertex_count, &e->adj,
+                                  e->bseg_frames, S, d);
+}
+
+/* Which way the segment is written: the lower D + lambda R, with D the exact
+ * squared error of what a decoder reconstructs and R the bits of the chunks. */
+static int mixed_prefers_basis(const ml_encoder *e, double lambda, double d_lift, uint64_t bytes_lift,
+                               double d_basis, uint64_t bytes_basis)
+{
+    if (e->disabled_tools & ML_ENCODER_MIXED_ALTERNATE) return (e->mixed_segments & 1u) != 0;
+    return d_basis + lambda * 8.0 * (double)bytes_basis < d_lift + lambda * 8.0 * (double)bytes_lift;
+}
+
+/* Codes the buffered segment both ways at one lambda and writes the better. */
+static ml_status write_mixed_segment(ml_encoder *e)
+{
+    const uint32_t S = e->bseg_fill, index = e->gops_total, first = e->frames_coded;
+    const double lambda = mixed_lambda(e);
+    double d_lift = 0.0, d_basis = 0.0;
+    uint64_t bytes_basis = 0;
+    ml_buffer basis;
+    ml_status s;
+    ml_buffer_init(&basis, &e->allocator);
+    s = mixed_code_basis(e, lambda, &basis, &d_basis, &bytes_basis);
+    if (s == ML_OK) s = mixed_code_lifting(e);
+    if (s == ML_OK)
+        s = ml_segment_error_lifting(&e->allocator, e->capture.data, e->capture.size, e->config.filter,
+                                     e->config.levels, e->vertex_count, &e->adj, e->bseg_frames, S, &d_lift);
+    if (s == ML_OK && mixed_prefers_basis(e, lambda, d_lift, e->capture.size, d_basis, bytes_basis)) {
+        /* the lifting trial's counts are undone: the BSEG takes one index */
+        e->gops_total = index + 1;
+        e->frames_coded = first + S;
+        s = write_bseg_fill(e, &basis, S);
+        if (s == ML_OK) s = ml_chunk_write(e->config.write, e->config.write_user, "BSEG", basis.data, (uint32_t)basis.size);
+    } else if (s == ML_OK && e->config.write(e->config.write_user, e->capture.data, e->capture.size) != 0) {
+        s = ML_ERR_WRITE;
+    }
+    ml_buffer_free(&basis);
+    if (s != ML_OK) return s;
+    note_lambda(e, lambda);
+    e->mixed_segments++;
+    e->bseg_fill = 0;
+    e->bseg_deviation = 0.0;
+    return ML_OK;
+}
+
+/* The mixed mode's push: the frame on the grid into the segment buffer. */
+static ml_status push_mixed_frame(ml_encoder *e, const float *xyz)
+{
+    const size_t W = 3 * (size_t)e->vertex_count;
+    ml_status s;
+    if (!ml_grid_quantize(&e->grid, xyz, e->vertex_count, e->bseg_frames + (size_t)e->bseg_fill * W))
+        return ML_ERR_RANGE;
+    e->bseg_fill++;
+    e->frames_total++;
+    if (e->bseg_fill == e->bseg_cap && (s = write_mixed_segment(e)) != ML_OK) return fail(e, s);
     return ML_OK;
 }
 
@@ -1299,6 +1455,7 @@ ml_status ml_encoder_push_frame(ml_encoder *e, const float *xyz)
         xyz = e->permuted;
     }
     if (e->config.mode == ML_MODE_BASIS) return push_basis_frame(e, xyz);
+    if (e->config.mode == ML_MODE_MIXED) return push_mixed_frame(e, xyz);
     /* a frame off the grid is refused without consuming it */
     if (!ml_grid_quantize(&e->grid, xyz, e->vertex_count, e->grid_frame)) return ML_ERR_RANGE;
     if (!ml_lift_fwd_push(&e->transform, e->grid_frame)) return fail(e, ML_ERR_OUT_OF_MEMORY);
@@ -1327,7 +1484,8 @@ ml_status ml_encoder_finish(ml_encoder *e)
     if (e->config.frame_count && e->config.frame_count != e->frames_total)
         return fail(e, ML_ERR_INVALID_ARGUMENT);
     if (!e->started && (s = start_stream(e, NULL)) != ML_OK) return fail(e, s);
-    if (e->bseg_fill > 0 && (s = write_bseg(e)) != ML_OK) return fail(e, s);
+    if (e->bseg_fill > 0 && (s = e->config.mode == ML_MODE_MIXED ? write_mixed_segment(e) : write_bseg(e)) != ML_OK)
+        return fail(e, s);
     if (e->seg_frames > 0 && !e->seg_ended) {
         if (!ml_lift_fwd_end(&e->transform)) return fail(e, ML_ERR_OUT_OF_MEMORY);
         e->seg_ended = 1;

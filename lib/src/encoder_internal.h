@@ -15,6 +15,9 @@
 /* Prices and codes every low band spatially only, as format version 2 did (no
  * ML_GOP_LF_TEMPORAL flag; still a valid version 3 stream). */
 #define ML_ENCODER_NO_LF_TEMPORAL 2u
+/* ML_MODE_MIXED: segments alternate lifting, basis, lifting, ... whatever their
+ * costs (for conformance vectors and tests that need both kinds in one stream). */
+#define ML_ENCODER_MIXED_ALTERNATE 4u
 
 /* Returns ML_ERR_STATE once a frame was pushed, ML_ERR_INVALID_ARGUMENT for
  * unknown bits. */

@@ -136,6 +136,7 @@ ml_status ml_gop_encode_keep(ml_buffer *out, const ml_gop_header *h, const ml_go
     ml_buffer_append_u8(out, h->flags);
     ml_buffer_append_u8(out, 0);
     ml_buffer_append_u16(out, h->frame_count);
+    if (h->mixed) ml_buffer_append_u32(out, h->first_frame);
     for (i = 0; i <= lay->levels; i++) {
         b = band_at(lay->levels, i);
         for (a = 0; a < 3; a++) {
@@ -178,6 +179,13 @@ ml_status ml_gop_encode_keep(ml_buffer *out, const ml_gop_header *h, const ml_go
 ml_status ml_gop_parse_header(const uint8_t *p, uint32_t size, uint32_t levels,
                               ml_gop_header *h, uint32_t *data_offset)
 {
+    return ml_gop_parse_header_mode(p, size, levels, 0, h, data_offset);
+}
+
+ml_status ml_gop_parse_header_mode(const uint8_t *p, uint32_t size, uint32_t levels, int mixed,
+                                   ml_gop_header *h, uint32_t *data_offset)
+{
+    const uint32_t known = ML_GOP_LAST_OF_SEGMENT | ML_GOP_LF_TEMPORAL_ALL | (mixed ? ML_GOP_SEGMENT_START : 0);
     ml_reader r;
     uint32_t i, b, a;
     ml_reader_init(&r, p, size);
@@ -185,9 +193,11 @@ ml_status ml_gop_parse_header(const uint8_t *p, uint32_t size, uint32_t levels,
     h->flags = ml_read_u8(&r);
     if (ml_read_u8(&r) != 0) return ML_ERR_CORRUPT;
     h->frame_count = ml_read_u16(&r);
-    /* the low-band modes are checked by the decoder, which knows the version and
-     * the GOP's place in its segment */
-    if (h->flags & ~(ML_GOP_LAST_OF_SEGMENT | ML_GOP_LF_TEMPORAL_ALL)) return ML_ERR_CORRUPT;
+    h->mixed = mixed;
+    h->first_frame = mixed ? ml_read_u32(&r) : 0;
+    /* the low-band modes and the segment start are checked by the decoder, which
+     * knows the version and the GOP's place in its segment */
+    if (h->flags & ~known) return ML_ERR_CORRUPT;
     for (i = 0; i <= levels; i++) {
         b = band_at(levels, i);
         for (a = 0; a < 3; a++) {

@@ -23,6 +23,9 @@
  * previous GOP's low band of the same segment (never in a segment's first GOP). */
 #define ML_GOP_LF_TEMPORAL(a) (2u << (a))
 #define ML_GOP_LF_TEMPORAL_ALL 14u
+/* Format version 5, mixed mode only: set on the first GOP of each lifting segment,
+ * which cannot be told from the GOP index there (basis segments take indices too). */
+#define ML_GOP_SEGMENT_START 16u
 #define ML_MAX_GOP_HIGH (1u << (ML_MAX_LEVELS - 1))  /* high frames of level 1 per GOP */
 
 /* Which coefficients a GOP holds. Band b = 0 is the low band, b = j the high band
@@ -41,6 +44,8 @@ typedef struct ml_gop_header {
     uint32_t gop_index;
     uint32_t flags;
     uint32_t frame_count;
+    int mixed;                /* mixed mode (HEAD mode 2): first_frame is in the payload */
+    uint32_t first_frame;     /* ... the stream index of the GOP's frame 0 */
     uint32_t step[ML_MAX_LEVELS + 1][3];
     uint32_t bias[ML_MAX_LEVELS + 1][3];
 } ml_gop_header;
@@ -79,10 +84,14 @@ uint32_t ml_gop_lf_modes(const ml_gop_header *h, const int32_t *low, const int32
  * low quantized at the header's step and dequantized, into out (3V). */
 void ml_gop_lf_reconstruct(const ml_gop_header *h, const int32_t *low, uint32_t vertex_count, int32_t *out);
 
-/* Parses the header part of a GOPD payload; *data_offset receives where the coded
- * coefficients start. Returns ML_OK or ML_ERR_CORRUPT. */
+/* Parses the header part of a GOPD payload of a lifting-mode stream; *data_offset
+ * receives where the coded coefficients start. Returns ML_OK or ML_ERR_CORRUPT. */
 ml_status ml_gop_parse_header(const uint8_t *p, uint32_t size, uint32_t levels,
                               ml_gop_header *h, uint32_t *data_offset);
+/* The same for either layout: mixed nonzero for a mixed-mode stream (first_frame
+ * after frame_count, flag ML_GOP_SEGMENT_START allowed). */
+ml_status ml_gop_parse_header_mode(const uint8_t *p, uint32_t size, uint32_t levels, int mixed,
+                                   ml_gop_header *h, uint32_t *data_offset);
 
 /* Decodes and dequantizes the coefficients into `frames` (the transform's slots).
  * adj: the spatial prediction of format version 2; NULL for version 1 (the low band

@@ -51,7 +51,8 @@ ml_status ml_header_parse_flags(const uint8_t *p, uint32_t size, ml_stream_info 
     if ((*flags & ~ML_HEAD_FLAGS_KNOWN) || (info->format_version < 2 && *flags) ||
         (info->format_version < 3 && p[27] != 0))
         return ML_ERR_CORRUPT;  /* reserved */
-    if (p[27] > ML_MODE_BASIS) return ML_ERR_UNSUPPORTED;  /* version 3: the mode */
+    /* version 3: the mode; version 5 adds the mixed mode */
+    if (p[27] > (info->format_version >= 5 ? ML_MODE_MIXED : ML_MODE_BASIS)) return ML_ERR_UNSUPPORTED;
     info->mode = (ml_mode)p[27];
     info->vertex_count = ml_get_u32(p + 4);
     info->triangle_count = ml_get_u32(p + 8);
@@ -69,5 +70,7 @@ ml_status ml_header_parse_flags(const uint8_t *p, uint32_t size, ml_stream_info 
     if (info->grid_bits < ML_MIN_GRID_BITS || info->grid_bits > ML_MAX_GRID_BITS) return ML_ERR_CORRUPT;
     for (a = 0; a < 3; a++) if (!finite_f(info->grid_origin[a])) return ML_ERR_CORRUPT;
     if (!finite_f(info->grid_step) || !(info->grid_step > 0.0f)) return ML_ERR_CORRUPT;
+    /* the mixed mode's lifting segments have K GOPs (spec section 14.6) */
+    if (info->mode == ML_MODE_MIXED && info->segment_gops == 0) return ML_ERR_CORRUPT;
     return ML_OK;
 }

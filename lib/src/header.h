@@ -6,6 +6,9 @@
 #include "meshlift.h"
 
 #define ML_HEAD_SIZE 48
+/* The format version written for the lifting and basis modes: version 5 only adds
+ * the mixed mode, so their streams stay version 4 (readable by older decoders). */
+#define ML_FORMAT_VERSION_SINGLE_MODE 4
 
 void ml_header_pack(const ml_stream_info *info, uint8_t out[ML_HEAD_SIZE]);
 /* Parses and validates a HEAD payload. Returns ML_OK, ML_ERR_UNSUPPORTED (newer
