@@ -78,12 +78,16 @@ static int is_gop(const chunk_entry *c)
 
 static const char *mode_text(ml_mode m)
 {
-    return m == ML_MODE_BASIS ? "basis" : "lifting";
+    return m == ML_MODE_BASIS ? "basis" : m == ML_MODE_MIXED ? "mixed" : "lifting";
 }
 
 /* What the mode means for latency (spec/format.md sections 11 and 14). */
 static const char *latency_text(ml_mode m)
 {
+    if (m == ML_MODE_MIXED)
+        return "one segment: the encoder codes each segment both ways once its last frame is in and "
+               "writes the better; the decoder gives a basis segment's first frame once its chunk is "
+               "in, a lifting segment's frames as the inverse transform completes them";
     return m == ML_MODE_BASIS
          ? "one segment: the encoder writes a segment's BSEG chunk after its last frame, and the "
            "decoder gives the segment's first frame once the whole chunk is in"
@@ -147,17 +151,22 @@ static size_t seek_points(const stream_summary *s, const chunk_list *chunks,
                           void (*fn)(void *user, size_t i, uint64_t frame, uint64_t offset), void *user)
 {
     const uint64_t K = s->info->segment_gops, G = (uint64_t)1 << s->info->levels;
+    const int mixed = s->info->mode == ML_MODE_MIXED;
     uint64_t after_critical = 8, gop = 0;
     size_t i, n = 0;
     for (i = 0; i < chunks->count; i++) {
         const chunk_entry *c = &chunks->items[i];
         if (memcmp(c->type, "BSEG", 4) == 0) {
-            /* the basis mode: every BSEG starts a segment */
+            /* every BSEG starts a segment (the mixed mode's lifting run restarts) */
             if (fn) fn(user, n, c->frames_before, after_critical);
             n++;
+            gop = 0;
         } else if (is_gop(c)) {
             if (gop == 0 || (K && gop % K == 0)) {
-                if (fn) fn(user, n, gop * G, after_critical);
+                /* the mixed mode's lifting segments have K GOPs but the last, and the
+                 * decoder has given every earlier frame when a segment's first GOP
+                 * is read (it reads no byte while a frame waits) */
+                if (fn) fn(user, n, mixed ? c->frames_before : gop * G, after_critical);
                 n++;
             }
             gop++;
@@ -174,11 +183,30 @@ static void seek_point_text(void *user, size_t i, uint64_t frame, uint64_t offse
     printf("%s frame %llu at byte %llu", i ? "," : "", (unsigned long long)frame, (unsigned long long)offset);
 }
 
+static const char *segment_kind_at(const chunk_list *chunks, uint64_t offset);
+
+/* user: the chunk list, for each segment's kind */
 static void seek_point_json(void *user, size_t i, uint64_t frame, uint64_t offset)
 {
-    (void)user;
-    printf("%s{\"first_frame\": %llu, \"offset\": %llu}", i ? ", " : "", (unsigned long long)frame,
-           (unsigned long long)offset);
+    printf("%s{\"first_frame\": %llu, \"offset\": %llu, \"segment_mode\": \"%s\"}", i ? ", " : "",
+           (unsigned long long)frame, (unsigned long long)offset, segment_kind_at((const chunk_list *)user, offset));
+}
+
+/* Each segment's kind and first frame (for the mixed mode, whose segments differ):
+ * one line per seek point. */
+static const char *segment_kind_at(const chunk_list *chunks, uint64_t offset)
+{
+    size_t i;
+    for (i = 0; i < chunks->count; i++)
+        if (chunks->items[i].offset >= offset && is_gop(&chunks->items[i]))
+            return memcmp(chunks->items[i].type, "BSEG", 4) == 0 ? "basis" : "lifting";
+    return "?";
+}
+
+static void segment_line(void *user, size_t i, uint64_t frame, uint64_t offset)
+{
+    printf("segment %lu: %s, from frame %llu\n", (unsigned long)i, segment_kind_at((const chunk_list *)user, offset),
+           (unsigned long long)frame);
 }
 
 static void print_text(const stream_summary *s, const chunk_list *chunks)
@@ -223,6 +251,7 @@ static void print_text(const stream_summary *s, const chunk_list *chunks)
         if (is_gop(&chunks->items[i]))
             printf("%s %lu: %llu bytes\n", in->mode == ML_MODE_BASIS ? "segment" : "GOP", (unsigned long)gops++,
                    (unsigned long long)chunk_bytes(chunks, i, s->total_bytes));
+    if (in->mode == ML_MODE_MIXED) seek_points(s, chunks, segment_line, (void *)chunks);
     printf("seek points (segment starts, for decode --frames and ml_decoder_seek): %lu:",
            (unsigned long)seek_points(s, chunks, NULL, NULL));
     seek_points(s, chunks, seek_point_text, NULL);
@@ -251,7 +280,7 @@ static void print_json(const stream_summary *s, const chunk_list *chunks)
     printf(",\n  \"mode\": ");
     json_string(stdout, mode_text(in->mode));
     printf(",\n  \"latency\": ");
-    json_string(stdout, in->mode == ML_MODE_BASIS ? "one segment" : "a few GOPs");
+    json_string(stdout, in->mode == ML_MODE_LIFTING ? "a few GOPs" : "one segment");
     printf(",\n  \"filter\": ");
     if (filter)
         json_string(stdout, filter);
@@ -285,7 +314,7 @@ static void print_json(const stream_summary *s, const chunk_list *chunks)
             first = 0;
         }
     printf("],\n  \"seek_points\": [");
-    seek_points(s, chunks, seek_point_json, NULL);
+    seek_points(s, chunks, seek_point_json, (void *)chunks);
     printf("],\n  \"total_bytes\": %llu", (unsigned long long)s->total_bytes);
     printf(",\n  \"bpvf\": ");
     json_number(stdout, s->bpvf);
