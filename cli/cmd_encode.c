@@ -13,6 +13,7 @@
 
 #include <errno.h>
 #include <float.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -477,7 +478,8 @@ static int encode_into(const encode_args *a, ml_encoder_config *config, file_sin
     float lo[3], hi[3];
     progress prog;
 
-    if (a->two_pass && analysis_pass(a, config, err, errlen) != 0)
+    /* the mixed mode meets targets by a search over quality (encode_mixed_search) */
+    if (a->two_pass && config->mode != ML_MODE_MIXED && analysis_pass(a, config, err, errlen) != 0)
         goto done;
     if (open_input(a, config, &reader, err, errlen) != 0)
         goto done;
@@ -627,18 +629,197 @@ static int copy_to_stdout(const char *path, char *err, size_t errlen)
     return 0;
 }
 
+/* ---- the mixed mode's targets: a search over quality ---- */
+
+#define MIXED_SEARCH_TRIES 10
+/* the search stops within 1% of the target; targets are met within 2% */
+#define MIXED_SEARCH_CLOSE 0.01
+
+/* One encode of the search: its quality and g = log(measured / target), signed so
+ * that g rises with quality (a rate rises with it, an error falls). */
+typedef struct quality_try { double quality, g; } quality_try;
+
+/* The slope of g in quality when the tries do not show it: the quality setting
+ * halves the low band's step every 9 points, which halves the error. */
+#define MIXED_DEFAULT_SLOPE (0.6931471805599453 / 9.0)
+
+/* The next quality to try, from the tries so far: inside the bracket the tries
+ * make (secant, kept off its ends so that it shrinks), else a step by the last
+ * two tries' slope (or the default one). -1 when no quality can do better. */
+static double next_quality(const quality_try *t, int n)
+{
+    double lo = -1.0, hi = 101.0, glo = 0.0, ghi = 0.0, slope = MIXED_DEFAULT_SLOPE, q;
+    int i;
+    for (i = 0; i < n; i++) {
+        if (t[i].g < 0.0 && t[i].quality > lo) { lo = t[i].quality; glo = t[i].g; }
+        if (t[i].g > 0.0 && t[i].quality < hi) { hi = t[i].quality; ghi = t[i].g; }
+    }
+    if (lo >= 0.0 && hi <= 100.0) {
+        const double w = hi - lo;
+        if (w < 0.02) return -1.0;
+        q = lo - glo * w / (ghi - glo);
+        if (q < lo + 0.1 * w) q = lo + 0.1 * w;
+        if (q > hi - 0.1 * w) q = hi - 0.1 * w;
+        return q;
+    }
+    if (n >= 2 && t[n - 1].quality != t[n - 2].quality) {
+        const double s = (t[n - 1].g - t[n - 2].g) / (t[n - 1].quality - t[n - 2].quality);
+        if (s > 0.2 * MIXED_DEFAULT_SLOPE && s < 5.0 * MIXED_DEFAULT_SLOPE) slope = s;
+    }
+    q = t[n - 1].quality - t[n - 1].g / slope;
+    if (q > t[n - 1].quality + 25.0) q = t[n - 1].quality + 25.0;
+    if (q < t[n - 1].quality - 25.0) q = t[n - 1].quality - 25.0;
+    if (q < 0.0) q = 0.0;
+    if (q > 100.0) q = 100.0;
+    if (q == t[n - 1].quality) return -1.0;   /* at the end of the range already */
+    return q;
+}
+
+/* The first quality of the search: quality 50 gives about KG 0.3% (and the error
+ * halves every 9 points); rates and RMSE start there. */
+static double first_quality(const ml_encoder_config *config)
+{
+    double q = 50.0;
+    if (config->target == ML_TARGET_KG_ERROR) q = 50.0 + 9.0 * log2(0.3 / config->target_value);
+    return q < 0.0 ? 0.0 : q > 100.0 ? 100.0 : q;
+}
+
+/* The measure the target is on, of an encoded and measured candidate. */
+static double target_measure(const ml_encoder_config *config, const mode_candidate *c)
+{
+    if (config->target == ML_TARGET_RATE) return mode_bpvf(c->bytes, c->vertices, c->frames);
+    return config->target == ML_TARGET_KG_ERROR ? c->kg_error : c->rmse_over_diag;
+}
+
+/* Encodes in the mixed mode at `quality` into a new staged temporary and measures
+ * the stream against the input (cand: bytes, frames, KG error, RMSE). */
+static int mixed_try(const encode_args *a, const ml_encoder_config *config, double quality, const char *path,
+                     int force, staged_output *staged, file_sink *sink, mode_candidate *cand, char *err,
+                     size_t errlen)
+{
+    ml_encoder_config c = *config;
+    seq_reader *reader = NULL;
+    int r;
+    c.target = ML_TARGET_QUALITY;
+    c.target_value = 0.0;
+    c.quality = (float)quality;
+    memset(cand, 0, sizeof *cand);
+    cand->mode_name = "mixed";
+    if (encode_candidate(a, &c, path, force, staged, sink, &cand->frames, &cand->vertices, err, errlen) != 0)
+        return -1;
+    cand->bytes = sink->bytes;
+    cand->path = staged->temp_path;
+    r = open_input(a, &c, &reader, err, errlen) != 0 || mode_candidate_measure(cand, reader, err, errlen) != 0 ? -1 : 0;
+    seq_reader_close(reader);
+    cand->usable = r == 0;
+    return r;
+}
+
+/* The mixed mode with a target (--kg-error, --rmse, --rate): the library takes
+ * quality and lambda only, so the quality that meets the target is searched for,
+ * encoding and measuring each try; the try closest to the target is left in
+ * *staged (measured in *cand). With --quality, one encode. */
+static int encode_mixed_search(const encode_args *a, const ml_encoder_config *config, const char *path,
+                               int force, staged_output *staged, file_sink *sink, mode_candidate *cand,
+                               char *err, size_t errlen)
+{
+    quality_try tries[MIXED_SEARCH_TRIES];
+    double q = first_quality(config), best = HUGE_VAL, best_q = q;
+    int n = 0;
+    if (config->target == ML_TARGET_QUALITY)
+        return mixed_try(a, config, config->quality, path, force, staged, sink, cand, err, errlen);
+    while (n < MIXED_SEARCH_TRIES) {
+        staged_output st;
+        file_sink sk;
+        mode_candidate c;
+        double g;
+        memset(&st, 0, sizeof st);
+        if (mixed_try(a, config, q, path, force, &st, &sk, &c, err, errlen) != 0) {
+            staged_output_abort(&st);
+            return -1;
+        }
+        g = log(target_measure(config, &c) / config->target_value);
+        if (config->target != ML_TARGET_RATE) g = -g;
+        tries[n].quality = q;
+        tries[n].g = g;
+        n++;
+        if (fabs(g) < best) {
+            best = fabs(g);
+            best_q = q;
+            staged_output_abort(staged);
+            *staged = st;
+            *sink = sk;
+            *cand = c;
+            cand->path = staged->temp_path;
+        } else {
+            staged_output_abort(&st);
+        }
+        if (fabs(g) <= log(1.0 + MIXED_SEARCH_CLOSE) || (q = next_quality(tries, n)) < 0.0) break;
+    }
+    fprintf(stderr, "meshlift encode: note: mixed mode: quality %.2f meets the target best (%d encodes)\n",
+            best_q, n);
+    return 0;
+}
+
+/* The mixed mode's segment: 256 frames unless --segment says otherwise (measured
+ * on cow and samba at quality 50: 256 frames take 9% and 19% fewer bits than 128
+ * at a lower KG error; the basis mode's segments are as long). */
+static void mixed_segment(const encode_args *a, ml_encoder_config *config)
+{
+    if (!a->segment) config->segment_gops = (256u >> config->levels) ? 256u >> config->levels : 1u;
+}
+
+/* --mode mixed with a target: the search, then the best try is kept. */
+static int run_mixed(const encode_args *a, ml_encoder_config *config, int auto_bounds)
+{
+    char err[CLI_ERR_SIZE];
+    staged_output staged;
+    file_sink sink;
+    mode_candidate cand;
+    const int to_stdout = strcmp(a->output, "-") == 0;
+    const char *tmpdir = getenv("TMPDIR");
+    char stdout_path[4096];
+    const char *path = a->output;
+    int result = CLI_EXIT_ERROR;
+    memset(&staged, 0, sizeof staged);
+    memset(&sink, 0, sizeof sink);
+    err[0] = 0;
+    if (auto_bounds && scan_bounds(a, config, err, sizeof err) != 0)
+        goto done;
+    if (to_stdout) {
+        snprintf(stdout_path, sizeof stdout_path, "%s/meshlift-mixed.mlf", tmpdir && *tmpdir ? tmpdir : "/tmp");
+        path = stdout_path;
+    }
+    if (encode_mixed_search(a, config, path, to_stdout || a->force, &staged, &sink, &cand, err, sizeof err) != 0)
+        goto done;
+    if (to_stdout) {
+        if (copy_to_stdout(cand.path, err, sizeof err) != 0) goto done;
+    } else if (staged_output_commit(&staged, err, sizeof err) != 0) {
+        goto done;
+    }
+    print_summary(a, config, cand.bytes, cand.vertices, cand.frames);
+    result = CLI_EXIT_OK;
+done:
+    if (result != CLI_EXIT_OK)
+        cli_print_error(command_name, err);
+    staged_output_abort(&staged);
+    return result;
+}
+
 /* --mode auto: encodes the input in each mode, measures each stream's KG error on
  * its own decoded frames, keeps the one with the lower rate at equal error
  * (cli/mode_choice.h) and removes the other. A mode the encoder refuses (the basis
  * mode's tables for a mesh too large for memory, say) leaves the other. */
 static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bounds)
 {
-    static const ml_mode modes[2] = { ML_MODE_LIFTING, ML_MODE_BASIS };
-    char err[CLI_ERR_SIZE], cand_err[2][CLI_ERR_SIZE];
-    staged_output staged[2];
-    file_sink sink[2];
-    ml_encoder_config cfg[2];
-    mode_candidate cand[2];
+    enum { MODES = 3 };
+    static const ml_mode modes[MODES] = { ML_MODE_LIFTING, ML_MODE_BASIS, ML_MODE_MIXED };
+    static const char *const names[MODES] = { "lifting", "basis", "mixed" };
+    char err[CLI_ERR_SIZE], cand_err[MODES][CLI_ERR_SIZE];
+    staged_output staged[MODES];
+    file_sink sink[MODES];
+    ml_encoder_config cfg[MODES];
+    mode_candidate cand[MODES];
     const int to_stdout = strcmp(a->output, "-") == 0;
     /* candidates for stdout are staged beside a name in the temporary directory,
      * never committed there */
@@ -657,11 +838,24 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
         snprintf(stdout_path, sizeof stdout_path, "%s/meshlift-auto.mlf", tmpdir && *tmpdir ? tmpdir : "/tmp");
         path = stdout_path;
     }
-    for (i = 0; i < 2; i++) {
+    for (i = 0; i < MODES; i++) {
         cfg[i] = *config;
         cfg[i].mode = modes[i];
-        cand[i].mode_name = i == 0 ? "lifting" : "basis";
+        cand[i].mode_name = names[i];
         cand_err[i][0] = 0;
+        if (modes[i] == ML_MODE_MIXED) {
+            /* its own search for a target; measured on the way */
+            mixed_segment(a, &cfg[i]);
+            if (encode_mixed_search(a, &cfg[i], path, to_stdout || a->force, &staged[i], &sink[i], &cand[i],
+                                    cand_err[i], sizeof cand_err[i]) != 0) {
+                staged_output_abort(&staged[i]);
+                memset(&cand[i], 0, sizeof cand[i]);
+                cand[i].mode_name = names[i];
+                continue;
+            }
+            ok++;
+            continue;
+        }
         if (encode_candidate(a, &cfg[i], path, to_stdout || a->force, &staged[i], &sink[i], &cand[i].frames,
                              &cand[i].vertices, cand_err[i], sizeof cand_err[i]) != 0) {
             staged_output_abort(&staged[i]);
@@ -694,24 +888,25 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
         t.kind = a->rate ? MODE_TARGET_RATE : a->kg_error ? MODE_TARGET_KG : a->rmse ? MODE_TARGET_RMSE
                                                                         : MODE_TARGET_NONE;
         t.value = config->target_value;
-        pick = mode_choose(cand, 2, &t);
+        pick = mode_choose(cand, MODES, &t);
     }
-    if (!cand[1 - pick].usable && cand_err[1 - pick][0])
-        fprintf(stderr, "meshlift encode: note: --mode auto: the %s mode was not tried: %s\n",
-                cand[1 - pick].mode_name, cand_err[1 - pick]);
+    for (i = 0; i < MODES; i++)
+        if (!cand[i].usable && cand_err[i][0])
+            fprintf(stderr, "meshlift encode: note: --mode auto: the %s mode was not tried: %s\n",
+                    cand[i].mode_name, cand_err[i]);
     if (to_stdout) {
         if (copy_to_stdout(cand[pick].path, err, sizeof err) != 0) goto done;
     } else if (staged_output_commit(&staged[pick], err, sizeof err) != 0) {
         goto done;
     }
     print_summary(a, &cfg[pick], cand[pick].bytes, cand[pick].vertices, cand[pick].frames);
-    mode_choice_print(to_stdout ? stderr : stdout, cand, 2, pick);
+    mode_choice_print(to_stdout ? stderr : stdout, cand, MODES, pick);
     result = CLI_EXIT_OK;
 
 done:
     if (result != CLI_EXIT_OK)
         cli_print_error(command_name, err);
-    for (i = 0; i < 2; i++) {
+    for (i = 0; i < MODES; i++) {
         if (sink[i].file) fclose(sink[i].file);
         staged_output_abort(&staged[i]);
     }
@@ -843,5 +1038,9 @@ int cmd_encode(int argc, char **argv)
     if (a.mode ? strcmp(a.mode, "auto") == 0
                : strcmp(a.input, "-") != 0 && !a.lossless && config.allocation == ML_ALLOCATION_RD)
         return run_auto(&a, &config, auto_bounds);
+    if (config.mode == ML_MODE_MIXED) {
+        mixed_segment(&a, &config);
+        return run_mixed(&a, &config, auto_bounds);
+    }
     return run_encode(&a, &config, auto_bounds);
 }
