@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Educational decoder for the meshlift bitstream, format versions 1 to 4.
+"""Educational decoder for the meshlift bitstream, format versions 1 to 5.
 
 Written from spec/format.md alone (plus the conformance vectors in spec/vectors/),
 section by section, to check that the written specification is complete.  Each
@@ -43,6 +43,9 @@ what this decoder assumes (all 10 vectors pass with these choices):
   - 14 (version 3, the basis mode; added from the section's text): the
     reconstruction sums in Python's unbounded integers and reduces modulo 2^64
     once, which the text allows (the order of the terms does not matter).
+  - 14.6 (version 5, the mixed mode; added from the section's text): a lifting
+    segment is "open" while this decoder holds GOPs of it (seg_local > 0); the
+    segment-start flag must be set exactly when none is open.
 """
 
 import os
@@ -234,10 +237,10 @@ def parse_head(payload, off, limits):
         raise StreamError(off, "3", "HEAD payload too short for format_version")
     h = Head()
     h.format_version = u16(payload, 0)
-    if h.format_version > 4:
-        raise Unsupported(off, "3", "format_version %d is newer than 4" % h.format_version)
+    if h.format_version > 5:
+        raise Unsupported(off, "3", "format_version %d is newer than 5" % h.format_version)
     if h.format_version < 1:
-        raise StreamError(off, "3", "format_version must be 1 to 4 (is %d)" % h.format_version)
+        raise StreamError(off, "3", "format_version must be 1 to 5 (is %d)" % h.format_version)
     if len(payload) != 48:
         raise StreamError(off - 8, "3", "HEAD payload must be 48 bytes (is %d)" % len(payload))
     h.flags = u16(payload, 2)
@@ -273,8 +276,9 @@ def parse_head(payload, off, limits):
         bad(26, "grid_bits must be 4..20 (is %d)" % h.grid_bits)
     if h.format_version < 3 and h.reserved != 0:
         bad(27, "HEAD reserved byte must be 0 before version 3 (is %d)" % h.reserved)
-    if h.reserved > 1:
-        raise Unsupported(off + 27, "3", "HEAD mode %d (0 lifting, 1 basis are defined)" % h.reserved)
+    if h.reserved > (2 if h.format_version >= 5 else 1):
+        raise Unsupported(off + 27, "3", "HEAD mode %d (0 lifting, 1 basis, from version 5 2 mixed "
+                          "are defined)" % h.reserved)
     h.mode = h.reserved
     for i in range(3):
         if not f32_is_finite(payload, 32 + 4 * i):
@@ -290,6 +294,9 @@ def parse_head(payload, off, limits):
     if h.T > limits.max_triangles:
         raise Unsupported(off + 8, "13", "triangle_count %d exceeds this decoder's limit %d"
                           % (h.T, limits.max_triangles))
+    # Section 14.6: the mixed mode's lifting segments have K GOPs.
+    if h.mode == 2 and h.K == 0:
+        bad(28, "segment_gops K must be >= 1 in the mixed mode")
     h.G = 1 << h.N
     return h
 
@@ -869,17 +876,24 @@ def parse_gopd_header(payload, off, head, expected_index):
     g = GopHeader()
     if len(payload) < 8:
         raise StreamError(off, "5", "GOPD payload too short (%d bytes)" % len(payload))
+    mixed = head.mode == 2
     g.gop_index = u32(payload, 0)
     g.flags = u8(payload, 4)
     g.reserved = u8(payload, 5)
     g.n = u16(payload, 6)
+    if mixed and len(payload) < 12:
+        raise StreamError(off, "14.6", "mixed-mode GOPD payload too short for first_frame")
+    # Section 14.6: the mixed mode's GOPD carries first_frame after frame_count.
+    g.first_frame = u32(payload, 8) if mixed else None
     if g.gop_index != expected_index:
         raise StreamError(off, "5", "gop_index %d, expected %d (0 for the first GOPD, "
-                          "+1 for each next one)" % (g.gop_index, expected_index))
-    allowed = 0x0F if head.format_version >= 3 else 0x01
+                          "+1 for each next one; mixed mode: for each GOPD or BSEG)"
+                          % (g.gop_index, expected_index))
+    allowed = 0x1F if mixed else 0x0F if head.format_version >= 3 else 0x01
     if g.flags & ~allowed & 0xFF:
         raise StreamError(off + 4, "5", "GOPD flags bits %s must be 0 (flags 0x%02X)"
-                          % ("4..7" if head.format_version >= 3 else "1..7", g.flags))
+                          % ("5..7" if mixed else "4..7" if head.format_version >= 3 else "1..7", g.flags))
+    g.start = bool(g.flags & 16)     # section 14.6: first GOP of its segment
     g.last = bool(g.flags & 1)
     g.temporal = [bool(g.flags & (2 << a)) for a in range(3)]   # version 3: LF modes
     if g.reserved != 0:
@@ -892,7 +906,7 @@ def parse_gopd_header(payload, off, head, expected_index):
     # Step table: for each band in band order, for each axis: varint step, u8 bias.
     g.step = {}
     g.bias = {}
-    pos = 8
+    pos = 12 if mixed else 8
     for b in band_order(head.N):
         for a in range(3):
             name = "step[%s][%s]" % ("LF" if b == 0 else "HF_%d" % b, "xyz"[a])
@@ -923,7 +937,8 @@ def parse_tail(payload, off, state):
         raise StreamError(off - 8, "6", "TAIL payload must be 8 bytes (is %d)" % len(payload))
     frame_count = u32(payload, 0)
     gop_count = u32(payload, 4)
-    seg = "BSEG" if state.head.mode == 1 else "GOPD"   # section 14.4: the basis mode counts BSEG chunks
+    # section 14.4: the basis mode counts BSEG chunks; 14.6: the mixed mode both
+    seg = {0: "GOPD", 1: "BSEG", 2: "GOPD and BSEG"}[state.head.mode]
     if frame_count != state.total_frames:
         raise StreamError(off, "6", "TAIL frame_count %d != sum of %s frame counts %d"
                           % (frame_count, seg, state.total_frames))
@@ -935,6 +950,9 @@ def parse_tail(payload, off, state):
                           % (gop_count, seg, state.gop_count))
     if state.head.mode == 0 and state.gop_count > 0 and not state.last_gop_was_last_of_segment:
         raise StreamError(off, "6", "the last GOPD does not have the last-of-segment flag set")
+    if state.head.mode == 2 and state.seg_local > 0:
+        raise StreamError(off, "14.6", "TAIL while a lifting segment is open (its last GOPD "
+                          "lacks the last-of-segment flag)")
 
 
 # ---------------------------------------------------------------------------
@@ -1427,12 +1445,19 @@ def _decode_stream(data, limits, state):
                 raise StreamError(off, "2", "GOPD before CONN")
             if state.head.mode == 1:
                 raise StreamError(off, "3", "GOPD in a basis-mode stream")
+            if state.head.mode == 2 and state.head.format_version < 5:
+                raise AssertionError   # parse_head refuses mode 2 before version 5
             decode_gopd(payload, poff, state, 12 + len(payload) + lead)
         elif ctype == b"BSEG" and state.head.format_version >= 3:
             if not state.seen_conn:
                 raise StreamError(off, "2", "BSEG before CONN")
-            if state.head.mode != 1:
+            if state.head.mode == 0:
                 raise StreamError(off, "3", "BSEG in a lifting-mode stream")
+            if state.head.mode == 2 and state.seg_local > 0:
+                raise StreamError(off, "14.6", "BSEG inside an open lifting segment")
+            if state.segment_ended_early:
+                raise StreamError(off, "14.6", "a BSEG follows a lifting segment that ended early "
+                                  "(only the stream's last segment may)")
             decode_bseg(payload, poff, state, 12 + len(payload) + lead)
         elif ctype == b"TAIL":
             if not state.seen_conn:
@@ -1474,6 +1499,16 @@ def decode_gopd(payload, poff, state, span):
         raise StreamError(poff - 8, "13", "GOPD work bound: n_g * (V + T) = %d > 8192 * %d bytes"
                           % (gh.n * (head.V + head.T), span))
     g = state.seg_local
+    if head.mode == 2:
+        # Section 14.6: the GOP's place, and the segment-start flag exactly when
+        # no lifting segment is open.
+        if gh.first_frame != state.total_frames:
+            raise StreamError(poff + 8, "14.6", "GOPD first_frame %d, expected %d (the frames before it)"
+                              % (gh.first_frame, state.total_frames))
+        if gh.start != (g == 0):
+            raise StreamError(poff + 4, "14.6", "GOPD segment-start flag %s where %s"
+                              % ("set" if gh.start else "clear",
+                                 "a lifting segment is open" if g else "none is open"))
     # Section 5: if K > 0, the GOP with local index K-1 must have the last flag.
     if head.K > 0 and g == head.K - 1 and not gh.last:
         raise StreamError(poff + 4, "5", "GOP with local index K-1 = %d in its segment "

@@ -26,7 +26,7 @@ static unsigned char *read_file(const char *path, size_t *size)
 int main(void)
 {
     size_t i;
-    (void)anim_make; (void)anim_free;  /* shared test helpers this test does not need */
+    (void)anim_make; (void)anim_free; (void)encode_anim;  /* shared test helpers this test does not need */
     for (i = 0; i < VECTOR_COUNT; i++) {
         const vector_def *v = &vector_set[i];
         char path[512];
@@ -36,7 +36,6 @@ int main(void)
         float *f;
         int32_t *got;
         mem_out m = { 0, 0, 0 };
-        anim a;
         int same = 1;
         snprintf(path, sizeof(path), "spec/vectors/%s.mlf", v->name);
         mlf = read_file(path, &mlf_size);
@@ -56,8 +55,7 @@ int main(void)
         CHECK_MSG(same, "vector %s decodes to other integers", v->name);
         CHECK(decode_buf(mlf, mlf_size, 1, 0, NULL, got, v->frames, &n, V) == ML_OK && n == v->frames);
         f = vector_frames(v, &tri, &ntri);
-        a.V = V; a.T = v->frames; a.ntri = ntri; a.tri = tri; a.xyz = f;
-        CHECK(encode_anim(&a, vector_config(v), &m) == ML_OK);
+        CHECK(vector_encode(v, f, tri, ntri, mem_write, &m) == ML_OK);
         /* only vectors of the version the encoder writes for them can be reproduced
          * (every stream is now written in the current version) */
         if (v->lossless && mlf_size > 22 && m.size > 22 && (mlf[16] | mlf[17] << 8) == (m.data[16] | m.data[17] << 8))

@@ -10,6 +10,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include "meshlift.h"
+#include "encoder_internal.h"
 
 typedef struct vector_def {
     const char *name;
@@ -27,7 +28,10 @@ typedef struct vector_def {
                  * shuffled, with the permutation; 4: the mesh of 1 with its
                  * triangles shuffled only within blocks of 48 (version 4's
                  * candidate and near lists find most of them) */
-    int basis;  /* 1: the basis mode (format version 3) */
+    int basis;  /* 1: the basis mode (format version 3); 2: the mixed mode (version 5)
+                 * with segments alternating lifting, basis, ... (the encoder's
+                 * ML_ENCODER_MIXED_ALTERNATE, so that both kinds are in the vector
+                 * whatever their costs) */
 } vector_def;
 
 static const vector_def vector_set[] = {
@@ -59,6 +63,9 @@ static const vector_def vector_set[] = {
     { "v21_v4_perm_local_order", 22, 15, 12, ML_FILTER_4_2, 2, 0, 1, 0, "version 4 permutation: triangles shuffled within blocks of 48 (every path of 4.4, a full cache)", 4, 0 },
     { "v22_v4_perm_torus", 10, 9, 18, ML_FILTER_6_2, 2, 1, 1, 0, "version 4 permutation of the shuffled torus with holes (merge, dummy vertices)", 3, 0 },
     { "v23_v4_perm_lossy", 13, 8, 24, ML_FILTER_4_2, 3, 2, 0, 70, "version 4 permutation of the shuffled grid with holes, two components and an unused vertex, lossy", 1, 0 },
+    /* format version 5: the mixed mode */
+    { "v24_v5_mixed_alternating", 6, 5, 36, ML_FILTER_4_2, 2, 2, 0, 60, "mixed mode: lifting, basis, lifting, basis segments of 8 frames, then a short lifting segment (4 frames, closed early); GOPD first_frame and segment-start flag, shared GOP index, LF temporal prediction in the second GOP of a lifting segment", 0, 2 },
+    { "v25_v5_mixed_valence_basis_last", 13, 8, 30, ML_FILTER_6_2, 3, 1, 0, 55, "mixed mode over the valence-coded grid with holes and the permutation: lifting, basis, lifting segments of 8 frames, then a short basis segment (6 frames)", 1, 2 },
 };
 #define VECTOR_COUNT (sizeof(vector_set) / sizeof(vector_set[0]))
 
@@ -135,8 +142,27 @@ static ml_encoder_config vector_config(const vector_def *v)
     c.frame_count = v->frames;
     c.triangle_list = v->conn == 0;
     c.reorder = v->conn == 2;
-    if (v->basis) c.mode = ML_MODE_BASIS;
+    if (v->basis) c.mode = v->basis == 2 ? ML_MODE_MIXED : ML_MODE_BASIS;
     return c;
+}
+
+/* Encodes a vector's animation with its configuration (the mixed vectors with
+ * their segments alternating). Returns the status. */
+static ml_status vector_encode(const vector_def *v, const float *xyz, const uint32_t *tri, uint32_t ntri,
+                               ml_write_fn write, void *user)
+{
+    ml_encoder_config c = vector_config(v);
+    ml_encoder *e;
+    ml_status s;
+    uint32_t t, V = v->gx * v->gy;
+    c.write = write;
+    c.write_user = user;
+    if ((s = ml_encoder_create(&c, V, tri, ntri, &e)) != ML_OK) return s;
+    if (v->basis == 2) s = ml_encoder_internal_disable(e, ML_ENCODER_MIXED_ALTERNATE);
+    for (t = 0; t < v->frames && s == ML_OK; t++) s = ml_encoder_push_frame(e, xyz + (size_t)t * V * 3);
+    if (s == ML_OK) s = ml_encoder_finish(e);
+    ml_encoder_destroy(e);
+    return s;
 }
 
 #endif

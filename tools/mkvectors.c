@@ -20,7 +20,7 @@ int main(int argc, char **argv)
     size_t i;
     char path[1024];
     FILE *readme;
-    (void)anim_make; (void)anim_free;  /* shared test helpers this tool does not need */
+    (void)anim_make; (void)anim_free; (void)encode_anim;  /* shared test helpers this tool does not need */
     if (argc != 2) { fprintf(stderr, "usage: mkvectors DIR\n"); return 2; }
     snprintf(path, sizeof(path), "%s/README.md", argv[1]);
     if (!(readme = fopen(path, "w"))) { fprintf(stderr, "mkvectors: cannot write %s\n", path); return 1; }
@@ -37,10 +37,8 @@ int main(int argc, char **argv)
         uint32_t *tri, ntri, n = 0, V = v->gx * v->gy;
         float *f = vector_frames(v, &tri, &ntri);
         mem_out m = { 0, 0, 0 };
-        anim a;
         int32_t *grid;
         ml_status s;
-        a.V = V; a.T = v->frames; a.ntri = ntri; a.tri = tri; a.xyz = f;
         snprintf(path, sizeof(path), "%s/%s.mlf", argv[1], v->name);
         {
             FILE *exists = fopen(path, "rb");
@@ -49,13 +47,13 @@ int main(int argc, char **argv)
                 size_t got = fread(head, 1, sizeof(head), exists);
                 fclose(exists);
                 fprintf(readme, "| %s | %u | %u | %s | %u | %u | %s | %u | %s |\n", v->name, V, v->frames,
-                        fname[v->filter], v->levels, v->segment_gops, v->basis ? "basis" : v->lossless ? "lossless" : "lossy",
+                        fname[v->filter], v->levels, v->segment_gops, v->basis == 2 ? "mixed" : v->basis ? "basis" : v->lossless ? "lossless" : "lossy",
                         got >= 18 ? (unsigned)(head[16] | head[17] << 8) : 0u, v->what);
                 free(f); free(tri);
                 continue;
             }
         }
-        if ((s = encode_anim(&a, vector_config(v), &m)) != ML_OK) { fprintf(stderr, "mkvectors: %s: %s\n", v->name, ml_status_string(s)); return 1; }
+        if ((s = vector_encode(v, f, tri, ntri, mem_write, &m)) != ML_OK) { fprintf(stderr, "mkvectors: %s: %s\n", v->name, ml_status_string(s)); return 1; }
         grid = (int32_t *)malloc(((size_t)v->frames * V * 3 + 1) * sizeof(int32_t));
         s = decode_buf(m.data, m.size, 0, 0, NULL, grid, v->frames, &n, V);
         if (s != ML_OK || n != v->frames) { fprintf(stderr, "mkvectors: %s does not decode\n", v->name); return 1; }
@@ -75,7 +73,7 @@ int main(int argc, char **argv)
             free(le);
         }
         fprintf(readme, "| %s | %u | %u | %s | %u | %u | %s | %u | %s |\n", v->name, V, v->frames, fname[v->filter],
-                v->levels, v->segment_gops, v->basis ? "basis" : v->lossless ? "lossless" : "lossy",
+                v->levels, v->segment_gops, v->basis == 2 ? "mixed" : v->basis ? "basis" : v->lossless ? "lossless" : "lossy",
                 m.size >= 18 ? (unsigned)(m.data[16] | m.data[17] << 8) : 0u, v->what);
         free(grid); free(m.data); free(f); free(tri);
     }
