@@ -16,6 +16,7 @@
 #include "coef_coder.h"
 #include "conn_perm.h"
 #include "connectivity.h"
+#include "encoder_internal.h"
 #include "gop_codec.h"
 #include "memory.h"
 #include "range_coder.h"
@@ -229,6 +230,112 @@ static void make_basis_base(base *b, uint32_t gx, uint32_t gy, uint32_t frames, 
     b->s.data = m.data; b->s.size = m.size; b->s.cap = m.cap;
     if (!sc_split(b->s.data, b->s.size, &b->c)) { fprintf(stderr, "split failed\n"); exit(1); }
     anim_free(&a);
+}
+
+/* ---- the mixed mode (section 14.6) */
+/* A mixed-mode encode (format version 5, HEAD mode 2) of 20 frames, levels 2 (G = 4)
+ * and K = 2, its segments alternating: a lifting segment (GOPD 0, GOPD 1), a basis
+ * segment (BSEG 2, frames 8..15), a short lifting segment closed early (GOPD 3,
+ * frames 16..19). */
+static void make_mixed_base(base *b)
+{
+    anim a;
+    ml_encoder_config c;
+    ml_encoder *e;
+    mem_out m = { 0, 0, 0 };
+    uint32_t t;
+    ml_status s;
+    anim_make(&a, 4, 3, 20, 0.3);
+    ml_encoder_config_default(&c);
+    c.mode = ML_MODE_MIXED; c.levels = 2; c.segment_gops = 2; c.frame_count = 20;
+    c.triangle_list = 1;
+    c.write = mem_write; c.write_user = &m;
+    if (ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) != ML_OK) exit(1);
+    s = ml_encoder_internal_disable(e, ML_ENCODER_MIXED_ALTERNATE);
+    for (t = 0; t < a.T && s == ML_OK; t++) s = ml_encoder_push_frame(e, a.xyz + (size_t)t * a.V * 3);
+    if (s == ML_OK) s = ml_encoder_finish(e);
+    ml_encoder_destroy(e);
+    if (s != ML_OK) { fprintf(stderr, "mixed encode failed\n"); exit(1); }
+    b->s.data = m.data; b->s.size = m.size; b->s.cap = m.cap;
+    if (!sc_split(b->s.data, b->s.size, &b->c)) { fprintf(stderr, "split failed\n"); exit(1); }
+    anim_free(&a);
+}
+
+/* Section 14.6's rules, each broken once in the mixed base stream. */
+static void mixed_vectors(sc_buf *o)
+{
+    base M;
+    size_t head, g0, g1, bseg, g3, tail;
+    unsigned char t8[8];
+    make_mixed_base(&M);
+    head = find(&M, "HEAD", 0); g0 = find(&M, "GOPD", 0); g1 = find(&M, "GOPD", 1);
+    bseg = find(&M, "BSEG", 0); g3 = find(&M, "GOPD", 2); tail = find(&M, "TAIL", 0);
+    if (g0 + 1 != g1 || g1 + 1 != bseg || bseg + 1 != g3 || g3 + 1 != tail) { fprintf(stderr, "mixed base layout\n"); exit(1); }
+
+    set_u32(o, &M, head, 28, 0);
+    emit("mixed_segment_gops_0", "ML_ERR_CORRUPT", at(&M, head), "14.6", "segment_gops K >= 1 in the mixed mode", o);
+    set_byte(o, &M, head, 0, 4);
+    emit("mixed_mode_in_version_4", "ML_ERR_UNSUPPORTED", at(&M, head), "3", "mode 2 exists from version 5: a version 4 decoder does not know it", o);
+    set_byte(o, &M, g0, 4, payload(&M, g0)[4] & ~16u);
+    emit("mixed_gop_start_flag_missing", "ML_ERR_CORRUPT", at(&M, g0), "14.6", "the first GOPD of a lifting segment has flag bit 4 set", o);
+    set_byte(o, &M, g1, 4, payload(&M, g1)[4] | 16u);
+    emit("mixed_gop_start_flag_inside", "ML_ERR_CORRUPT", at(&M, g1), "14.6", "flag bit 4 only on a lifting segment's first GOPD", o);
+    set_u32(o, &M, g1, 8, ml_get_u32(payload(&M, g1) + 8) + 1);
+    emit("mixed_gop_first_frame", "ML_ERR_CORRUPT", at(&M, g1), "14.6", "a GOPD's first_frame equals the frames before it", o);
+    set_u32(o, &M, g3, 0, 2);
+    emit("mixed_gop_index_gopd_only", "ML_ERR_CORRUPT", at(&M, g3), "14.6", "gop_index counts GOPD and BSEG chunks together", o);
+    set_u32(o, &M, bseg, 4, ml_get_u32(payload(&M, bseg) + 4) - 1);
+    emit("mixed_bseg_first_frame", "ML_ERR_CORRUPT", at(&M, bseg), "14.6", "a BSEG's first_frame counts the GOPD frames before it", o);
+    set_u32(o, &M, bseg, 0, 0);
+    emit("mixed_bseg_index_bseg_only", "ML_ERR_CORRUPT", at(&M, bseg), "14.6", "gop_index counts GOPD and BSEG chunks together", o);
+    /* the lifting segment's second GOP left out: the BSEG (renumbered to fit) comes
+     * while the segment is open */
+    o->size = 0;
+    sc_signature(o);
+    copy_chunks(o, &M, 0, g1);
+    {
+        const uint64_t bseg_at = o->size;
+        unsigned char *p = (unsigned char *)malloc(M.c.len[bseg] + 1);
+        memcpy(p, payload(&M, bseg), M.c.len[bseg]);
+        ml_put_u32(p, 1);
+        ml_put_u32(p + 4, 4);
+        sc_chunk(o, "BSEG", p, M.c.len[bseg]);
+        free(p);
+        copy_chunks(o, &M, g3, M.c.count);
+        emit("mixed_bseg_inside_lifting", "ML_ERR_CORRUPT", bseg_at, "14.6", "a BSEG only when no lifting segment is open", o);
+    }
+    /* TAIL right after a lifting segment's first GOP */
+    o->size = 0;
+    sc_signature(o);
+    copy_chunks(o, &M, 0, g1);
+    {
+        const uint64_t tail_at = o->size;
+        ml_put_u32(t8, 4); ml_put_u32(t8 + 4, 1);
+        sc_chunk(o, "TAIL", t8, 8);
+        emit("mixed_tail_lifting_open", "ML_ERR_CORRUPT", tail_at, "14.6", "no lifting segment open at TAIL", o);
+    }
+    set_u32(o, &M, tail, 4, 3);
+    emit("mixed_tail_gop_count_gopd_only", "ML_ERR_CORRUPT", at(&M, tail), "14.6", "TAIL gop_count counts GOPD and BSEG chunks", o);
+    /* a BSEG after the stream's short lifting segment (closed early) */
+    o->size = 0;
+    sc_signature(o);
+    copy_chunks(o, &M, 0, tail);
+    {
+        const uint64_t bseg_at = o->size;
+        unsigned char *p = (unsigned char *)malloc(M.c.len[bseg] + 1);
+        memcpy(p, payload(&M, bseg), M.c.len[bseg]);
+        ml_put_u32(p, 4);
+        ml_put_u32(p + 4, 20);
+        sc_chunk(o, "BSEG", p, M.c.len[bseg]);
+        free(p);
+        ml_put_u32(t8, 28); ml_put_u32(t8 + 4, 5);
+        sc_chunk(o, "TAIL", t8, 8);
+        emit("mixed_bseg_after_early_end", "ML_ERR_CORRUPT", bseg_at, "14.6", "after a lifting segment that ends early only TAIL may follow", o);
+    }
+    /* a mixed-mode GOPD too short for its first_frame field */
+    replace(o, &M, g0, payload(&M, g0), 10);
+    emit("mixed_gop_no_first_frame", "ML_ERR_CORRUPT", at(&M, g0), "14.6", "a mixed-mode GOPD holds first_frame after frame_count", o);
+    free(M.s.data);
 }
 
 /* A hand-made BSEG payload: the fixed fields, the vector table and the coded data
@@ -470,8 +577,8 @@ int main(int argc, char **argv)
     /* ---- section 3: HEAD fields */
     set_byte(&o, &A, head, 0, 0);
     emit("head_version_0", "ML_ERR_CORRUPT", at(&A, head), "3", "format_version 1 to 4", &o);
-    set_byte(&o, &A, head, 0, 5);
-    emit("head_version_5", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
+    set_byte(&o, &A, head, 0, 6);
+    emit("head_version_6", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
     set_byte(&o, &A, head, 3, 0x80);
     emit("head_flags", "ML_ERR_CORRUPT", at(&A, head), "3", "flags 0 (an undefined flag bit set)", &o);
     {
@@ -960,6 +1067,8 @@ int main(int argc, char **argv)
         }
         free(BA.s.data); free(H.s.data);
     }
+
+    mixed_vectors(&o);
 
     fclose(manifest);
     fprintf(stderr, "mkinvalid: %d streams in %s\n", written, outdir);
