@@ -813,8 +813,8 @@ done:
 static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bounds)
 {
     enum { MODES = 3 };
-    static const ml_mode modes[MODES] = { ML_MODE_LIFTING, ML_MODE_BASIS, ML_MODE_MIXED };
-    static const char *const names[MODES] = { "lifting", "basis", "mixed" };
+    static const ml_mode modes[MODES] = { ML_MODE_LIFTING, ML_MODE_MIXED, ML_MODE_BASIS };
+    static const char *const names[MODES] = { "lifting", "mixed", "basis" };
     char err[CLI_ERR_SIZE], cand_err[MODES][CLI_ERR_SIZE];
     staged_output staged[MODES];
     file_sink sink[MODES];
