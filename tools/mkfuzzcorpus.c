@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include "encoder_internal.h"
 #include "meshlift.h"
 #include "bytes.h"
 
@@ -73,6 +74,8 @@ static int encode(uint32_t gx, uint32_t gy, uint32_t frames, const ml_encoder_co
     c.write = blob_write;
     c.write_user = out;
     s = ml_encoder_create(&c, V, tri, T, &e);
+    /* the mixed mode's seeds hold both segment kinds whatever their costs */
+    if (s == ML_OK && c.mode == ML_MODE_MIXED) s = ml_encoder_internal_disable(e, ML_ENCODER_MIXED_ALTERNATE);
     for (t = 0; t < frames && s == ML_OK; t++) {
         for (v = 0; v < V; v++) {
             double u = (double)(v % gx) / gx, w = (double)(v / gx) / gy;
@@ -147,6 +150,12 @@ int main(int argc, char **argv)
         { 7, 6, 10, ML_FILTER_4_2, 2, 2, 0, 60, 2, 0 },
         { 7, 6, 10, ML_FILTER_4_2, 2, 2, 0, 60, 0, 0 },
     };
+    /* the mixed mode (format version 5): lifting, basis, ... segments (after the
+     * vectors, so that the older seeds keep their bytes) */
+    static const struct { uint32_t gx, gy, frames; ml_filter filter; uint32_t levels, K; float q; int conn, topo; } mixed[] = {
+        { 6, 5, 28, ML_FILTER_4_2, 2, 1, 50, 0, 2 },
+        { 5, 4, 21, ML_FILTER_2_2, 1, 3, 60, 2, 0 },
+    };
     unsigned i;
     int n = 0;
     char path[1024];
@@ -206,6 +215,22 @@ int main(int argc, char **argv)
             if (f) fclose(f);
             free(names[k]);
         }
+    }
+    for (i = 0; i < sizeof(mixed) / sizeof(mixed[0]); i++) {
+        ml_encoder_config c;
+        blob b = { NULL, 0, 0 };
+        char name[64];
+        uint32_t T = 0;
+        ml_encoder_config_default(&c);
+        c.mode = ML_MODE_MIXED;
+        c.filter = mixed[i].filter; c.levels = mixed[i].levels; c.segment_gops = mixed[i].K;
+        c.quality = mixed[i].q;
+        c.triangle_list = mixed[i].conn == 2;
+        if (i % 2) c.frame_count = mixed[i].frames;
+        if (!encode(mixed[i].gx, mixed[i].gy, mixed[i].frames, &c, &b, mixed[i].topo, &T)) { fprintf(stderr, "mixed encode %u failed\n", i); return 1; }
+        snprintf(name, sizeof(name), "mix%02u", i);
+        seed_stream(name, &b, mixed[i].gx * mixed[i].gy, T, n++);
+        free(b.data);
     }
     /* round trip: parameter bytes then frame data (see fuzz/fuzz_roundtrip.c) */
     {
