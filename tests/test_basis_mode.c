@@ -11,6 +11,7 @@
 #include "stream_craft.h"
 #include "coef_coder.h"
 #include "range_coder.h"
+#include "header.h"
 
 static ml_encoder_config basis_config(uint32_t frames)
 {
@@ -461,7 +462,7 @@ int main(void)
         CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
         c.lossless = 0; c.target = ML_TARGET_PLAN;
         CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
-        c.target = ML_TARGET_QUALITY; c.mode = (ml_mode)2;
+        c.target = ML_TARGET_QUALITY; c.mode = (ml_mode)3;   /* 2 is the mixed mode */
         CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
     }
 
@@ -472,7 +473,7 @@ int main(void)
     CHECK(encode_anim(&a, c, &m90) == ML_OK);
     CHECK(decode_buf(m50.data, m50.size, 0, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
     CHECK(decode_with(m50.data, m50.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
-    CHECK(info.format_version == ML_FORMAT_VERSION && info.mode == ML_MODE_BASIS);
+    CHECK(info.format_version == ML_FORMAT_VERSION_SINGLE_MODE && info.mode == ML_MODE_BASIS);
     kg50 = kg_error(&a, dec, a.T, info.grid_step, &mx);
     CHECK_MSG(kg50 > 0.0 && kg50 < 1.0, "KG %g%% at quality 50", kg50);
     CHECK(decode_buf(m90.data, m90.size, 1, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
@@ -487,7 +488,7 @@ int main(void)
     c.mode = ML_MODE_LIFTING;
     CHECK(encode_anim(&a, c, &ml) == ML_OK);
     CHECK(decode_with(ml.data, ml.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
-    CHECK(info.format_version == ML_FORMAT_VERSION && info.mode == ML_MODE_LIFTING && n == a.T);
+    CHECK(info.format_version == ML_FORMAT_VERSION_SINGLE_MODE && info.mode == ML_MODE_LIFTING && n == a.T);
     fprintf(stderr, "basis q50 %zu bytes KG %.4f%%, q90 %zu bytes KG %.4f%%, lifting q50 %zu bytes\n", m50.size, kg50,
             m90.size, kg90, ml.size);
 

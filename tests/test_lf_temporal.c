@@ -19,6 +19,7 @@
 #include "stream_craft.h"
 #include "coef_coder.h"
 #include "gop_codec.h"
+#include "header.h"
 #include "mesh_adjacency.h"
 #include "memory.h"
 
@@ -146,7 +147,7 @@ static void test_streams(void)
         c.frame_count = a.T;
         CHECK(encode_anim(&a, c, &m) == ML_OK);
         CHECK(sc_split(m.data, m.size, &ch));
-        CHECK(ml_get_u16(m.data + ch.at[0] + 8) == ML_FORMAT_VERSION);   /* HEAD format_version */
+        CHECK(ml_get_u16(m.data + ch.at[0] + 8) == ML_FORMAT_VERSION_SINGLE_MODE);   /* HEAD format_version */
         for (i = 0; i < ch.count; i++) {
             if (strcmp(ch.type[i], "GOPD") != 0) continue;
             if (!first_gop) first_gop = i;
