@@ -49,14 +49,18 @@ static void print_usage(FILE *out)
             "  --one-pass          with a target: stream, each GOP meeting the target as\n"
             "                      frames arrive (the default for --rate; the only way for\n"
             "                      standard input)\n"
-            "  --mode M            auto (the default for a file, lossy): encode in both modes,\n"
+            "  --mode M            auto (the default for a file, lossy): encode in each mode,\n"
             "                      keep the one with fewer bits at equal error (KG measured on\n"
-            "                      each decoded stream; takes both encodes' time);\n"
+            "                      each decoded stream; takes every encode's time);\n"
             "                      lifting (the default for standard input and --lossless: the\n"
             "                      temporal wavelet, frames out a few GOPs after they arrive);\n"
             "                      basis (a basis learned from each segment's trajectories, up\n"
             "                      to 256 frames: fewer bits for coordinated motion; latency\n"
-            "                      one segment; lossy only)\n"
+            "                      one segment; lossy only);\n"
+            "                      mixed (each segment, 256 frames unless --segment, coded\n"
+            "                      both ways and written the cheaper way at one rate-distortion\n"
+            "                      slope; --kg-error, --rmse and --rate by a search over\n"
+            "                      --quality; latency one segment; lossy only)\n"
             "  --allocation A      rd (default: rate-distortion optimised steps) or rule\n"
             "                      (the first version's per-level rule, for comparison)\n"
             "  --filter N,M        temporal lifting filter: %s (default %s)\n"
@@ -220,6 +224,10 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
     if (a->segment && cli_parse_uint32(a->segment, 0, UINT32_MAX, &config->segment_gops) != 0)
         return cli_usage_error(command_name, "--segment must be a whole number of GOPs "
                                "(0 for a single segment), not '%s'", a->segment);
+    if (config->mode == ML_MODE_MIXED && a->segment &&
+        (config->segment_gops == 0 || (uint64_t)config->segment_gops << config->levels > 1024))
+        return cli_usage_error(command_name, "--mode mixed needs segments of 1 to 1024 frames "
+                               "(--segment K with K x 2^levels <= 1024, K >= 1)");
     if (a->bits && cli_parse_uint32(a->bits, ML_MIN_GRID_BITS, ML_MAX_GRID_BITS,
                                     &config->grid_bits) != 0)
         return cli_usage_error(command_name, "--bits must be an integer from %d to %d, not '%s'",

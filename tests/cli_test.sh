@@ -517,11 +517,58 @@ tail -c +$((32 + 150 * 144 * 12 + 1)) "$T/lb_full.pc2" > "$T/lb_slice.bin"
 tail -c +33 "$T/lb_range.pc2" > "$T/lb_range.bin"
 check "basis mode: --frames equals the same frames of a whole decode" cmp "$T/lb_slice.bin" "$T/lb_range.bin"
 
+# the mixed mode (format version 5): each segment lifting or basis
+expect_rc 0 "encode --mode mixed" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/mixed.mlf" --mode mixed --quality 60
+expect_rc 0 "decode a mixed-mode stream" "$ML" decode "$T/mixed.mlf" -o "$T/mixed.pc2"
+if "$ML" info "$T/mixed.mlf" 2>/dev/null | grep -F "mode: mixed" >/dev/null && \
+   "$ML" info "$T/mixed.mlf" 2>/dev/null | grep -F "latency: one segment" >/dev/null && \
+   "$ML" info "$T/mixed.mlf" 2>/dev/null | grep "^segment 0: \(basis\|lifting\), from frame 0$" >/dev/null && \
+   "$ML" info "$T/mixed.mlf" 2>/dev/null | grep -F "format version: 5" >/dev/null; then
+    ok "info shows the mixed mode, its latency and each segment's kind"
+else
+    bad "info shows the mixed mode, its latency and each segment's kind" "$(errtext)"
+fi
+if "$ML" info "$T/mixed.mlf" --json 2>/dev/null | grep -F '"segment_mode": "' >/dev/null; then ok "info --json gives each segment's mode"; else bad "info --json gives each segment's mode" "$(errtext)"; fi
+expect_rc 2 "--mode mixed with --lossless is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/ml.mlf" --mode mixed --lossless
+expect_rc 2 "--mode mixed with --segment 0 is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/ml.mlf" --mode mixed --segment 0
+expect_rc 2 "--mode mixed with segments over 1024 frames is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/ml.mlf" --mode mixed --segment 65
+# a clip of two characters: a shared wave, then every vertex's own random walk
+"$GEN" "$T/two" --frames 128 --grid 12 --walk 0.03 >/dev/null 2>&1
+expect_rc 0 "encode a two-character clip --mode mixed" "$ML" encode "$T/two.pc2" --topology "$T/two.obj" -o "$T/two.mlf" --mode mixed --segment 4 --quality 60
+kinds=$("$ML" info "$T/two.mlf" 2>/dev/null | sed -n 's/^segment [0-9]*: \([a-z]*\),.*/\1/p' | tr '\n' ' ')
+if [ "$kinds" = "basis lifting " ]; then ok "the two-character clip's segments choose basis, then lifting"; else bad "the two-character clip's segments choose basis, then lifting" "$kinds"; fi
+"$ML" decode "$T/two.mlf" -o "$T/two_full.pc2" >/dev/null 2>&1
+"$ML" decode "$T/two.mlf" -o "$T/two_range.pc2" --frames 70:100 >/dev/null 2>&1
+tail -c +$((32 + 70 * 144 * 12 + 1)) "$T/two_full.pc2" | head -c $((31 * 144 * 12)) > "$T/two_slice.bin"
+tail -c +33 "$T/two_range.pc2" > "$T/two_range.bin"
+check "mixed mode: --frames equals the same frames of a whole decode" cmp "$T/two_slice.bin" "$T/two_range.bin"
+"$ML" decode "$T/two.mlf" -o "$T/two_res.pc2" --resilient >/dev/null 2>&1
+check "mixed mode: --resilient on an intact stream decodes the same" cmp "$T/two_full.pc2" "$T/two_res.pc2"
+off=$("$ML" info "$T/two.mlf" | awk '/BSEG offset/ { print $3; exit }')
+cp "$T/two.mlf" "$T/two_damaged.mlf"
+printf '\377' | dd of="$T/two_damaged.mlf" bs=1 seek=$((off + 100)) conv=notrunc 2>/dev/null
+expect_rc 3 "mixed mode: --resilient goes on past a damaged basis segment (exit 3)" "$ML" decode "$T/two_damaged.mlf" -o "$T/two_damaged.pc2" --resilient
+if grep -F "damaged data at byte $off (BSEG chunk" "$T/err" >/dev/null && grep -F "frames 0-63 lost" "$T/err" >/dev/null; then
+    ok "mixed mode: --resilient loses the basis segment's frames only"
+else
+    bad "mixed mode: --resilient loses the basis segment's frames only" "$(errtext)"
+fi
+tail -c +$((32 + 64 * 144 * 12 + 1)) "$T/two_full.pc2" > "$T/two_tail.bin"
+tail -c +$((32 + 64 * 144 * 12 + 1)) "$T/two_damaged.pc2" > "$T/two_damaged_tail.bin"
+check "mixed mode: the lifting segment after the damage decodes as in the intact stream" cmp "$T/two_tail.bin" "$T/two_damaged_tail.bin"
+expect_rc 0 "encode --mode mixed --kg-error" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/mixed_kg.mlf" --mode mixed --kg-error 0.5
+kg=$("$ML" compare "$S.pc2" "$T/mixed_kg.mlf" 2>/dev/null | sed -n 's/^KG error: *\([0-9.e+-]*\).*/\1/p')
+if [ -n "$kg" ] && awk -v k="$kg" 'BEGIN { exit !(k >= 0.49 && k <= 0.51) }'; then ok "--mode mixed --kg-error 0.5 lands within 2% ($kg)"; else bad "--mode mixed --kg-error 0.5 lands within 2%" "$kg"; fi
+expect_rc 0 "encode --mode mixed --rate" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/mixed_rate.mlf" --mode mixed --rate 2
+rate=$(sed -n 's/.* \([0-9.]*\) bpvf$/\1/p' "$T/out" | head -1)
+if [ -n "$rate" ] && awk -v r="$rate" 'BEGIN { exit !(r >= 1.96 && r <= 2.04) }'; then ok "--mode mixed --rate 2 lands within 2% ($rate)"; else bad "--mode mixed --rate 2 lands within 2%" "$rate"; fi
+
 # --mode auto (the default for a file): both modes encoded, the one with fewer bits
 # at equal error kept, byte for byte the stream that mode alone writes
 expect_rc 0 "encode --mode auto" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/auto.mlf" --mode auto --kg-error 0.5
 kept=$(sed -n 's/^mode auto: kept \([a-z]*\) .*/\1/p' "$T/out")
-if [ -n "$kept" ] && grep -F "lifting " "$T/out" >/dev/null && grep -F "basis " "$T/out" >/dev/null; then
+if [ -n "$kept" ] && grep -F "lifting " "$T/out" >/dev/null && grep -F "basis " "$T/out" >/dev/null && \
+   grep -F "mixed " "$T/out" >/dev/null; then
     ok "--mode auto says which mode it kept and what each measured"
 else
     bad "--mode auto says which mode it kept and what each measured" "$(cat "$T/out")"

@@ -1,14 +1,18 @@
 /* mlgen: generates synthetic animated meshes for the tests and the demo, so no
  * external data is needed.
  *
- *   mlgen OUT_PREFIX [--frames T] [--grid N] [--kind wave|twist|blob] [--obj-folder DIR]
+ *   mlgen OUT_PREFIX [--frames T] [--grid N] [--kind wave|twist|blob] [--walk A]
+ *         [--obj-folder DIR]
  *
  * writes OUT_PREFIX.obj (frame 0 with its faces), OUT_PREFIX.pc2 (every frame) and,
  * with --obj-folder, DIR/frame_0.obj ... DIR/frame_<T-1>.obj (deliberately not
  * zero-padded, so a reader that sorts names as text instead of by number is caught).
  *
  * The motion is smooth and non-rigid (travelling waves, twisting, breathing) plus a
- * slow rigid rotation, so it compresses like a real animation. The output depends
+ * slow rigid rotation, so it compresses like a real animation. --walk makes a clip
+ * of two characters (for the mixed mode's choice per segment): from the middle
+ * frame on, every coordinate also follows a random walk of its own (deterministic),
+ * motion with no structure shared across the mesh. The output depends
  * only on the arguments. This program is self-contained: it is built on its own
  * from this one file, so it carries its own small OBJ and PC2 writers. */
 #include <errno.h>
@@ -24,7 +28,7 @@
 
 static const char usage[] =
     "Usage: mlgen OUT_PREFIX [--frames T] [--grid N] [--kind wave|twist|blob]\n"
-    "             [--obj-folder DIR]\n"
+    "             [--walk A] [--obj-folder DIR]\n"
     "\n"
     "Writes OUT_PREFIX.obj (frame 0 with faces) and OUT_PREFIX.pc2 (all frames) of a\n"
     "synthetic animation; --obj-folder also writes one OBJ per frame into DIR.\n"
@@ -32,7 +36,18 @@ static const char usage[] =
     "  --grid N     surface resolution, 3 to 1024 (default 64: 4096 vertices)\n"
     "  --kind K     wave: a torus with travelling waves (closed surface, default)\n"
     "               twist: a twisting, bending tube (open surface)\n"
-    "               blob: a breathing, wobbling sphere (closed, with poles)\n";
+    "               blob: a breathing, wobbling sphere (closed, with poles)\n"
+    "  --walk A     from the middle frame on, each coordinate adds its own random\n"
+    "               walk of steps up to A/2 (default 0: none): a clip of two characters\n";
+
+/* The --walk steps: xorshift64, the same on every platform. */
+static double walk_step(uint64_t *s, double amplitude)
+{
+    *s ^= *s << 13;
+    *s ^= *s >> 7;
+    *s ^= *s << 17;
+    return amplitude * ((double)(*s >> 11) / 9007199254740992.0 - 0.5);
+}
 
 typedef enum kind { KIND_WAVE, KIND_TWIST, KIND_BLOB } kind;
 
@@ -257,8 +272,10 @@ static int usage_error(const char *message, const char *value)
 int main(int argc, char **argv)
 {
     const char *prefix = NULL, *folder = NULL;
-    unsigned long frames = 64, n = 64, t;
+    unsigned long frames = 64, n = 64, t, c;
     kind k = KIND_WAVE;
+    double walk_amplitude = 0.0, *walk = NULL;
+    uint64_t walk_state = 0x9E3779B97F4A7C15ull;
     mesh m;
     float *xyz = NULL;
     unsigned char *buf = NULL;
@@ -288,6 +305,11 @@ int main(int argc, char **argv)
                 else if (strcmp(v, "twist") == 0) k = KIND_TWIST;
                 else if (strcmp(v, "blob") == 0) k = KIND_BLOB;
                 else return usage_error("--kind must be wave, twist or blob, not", v);
+            } else if (strcmp(a, "--walk") == 0) {
+                char *end;
+                walk_amplitude = strtod(v, &end);
+                if (*end != '\0' || !(walk_amplitude >= 0.0 && walk_amplitude <= 1.0))
+                    return usage_error("--walk must be a number from 0 to 1, not", v);
             } else if (strcmp(a, "--obj-folder") == 0) {
                 folder = v;
             } else {
@@ -306,7 +328,8 @@ int main(int argc, char **argv)
     path = malloc(strlen(prefix) + (folder ? strlen(folder) : 0) + 32);
     if (!path || build_mesh(&m, k, n) != 0 ||
         !(xyz = malloc(3 * sizeof(float) * m.vertex_count)) ||
-        !(buf = malloc(12 * m.vertex_count))) {
+        !(buf = malloc(12 * m.vertex_count)) ||
+        !(walk = calloc(3 * m.vertex_count, sizeof(double)))) {
         fprintf(stderr, "mlgen: out of memory\n");
         goto done;
     }
@@ -322,6 +345,10 @@ int main(int argc, char **argv)
     }
     for (t = 0; t < frames; t++) {
         make_frame(&m, k, t, xyz);
+        for (c = 0; walk_amplitude > 0.0 && t >= frames / 2 && c < 3 * m.vertex_count; c++) {
+            walk[c] += walk_step(&walk_state, walk_amplitude);
+            xyz[c] += (float)walk[c];
+        }
         if (write_pc2_frame(pc2, xyz, m.vertex_count, buf) != 0) {
             sprintf(path, "%s.pc2", prefix);
             fprintf(stderr, "mlgen: %s: write error: %s\n", path, strerror(errno));
@@ -354,5 +381,6 @@ done:
     free(m.tris);
     free(xyz);
     free(buf);
+    free(walk);
     return status;
 }
