@@ -1,7 +1,7 @@
 /* mlbench: one meshlift operating point measured inside the process.
  *
  *   mlbench IN [--topology OBJ] [--quality Q | --lossless | --kg-error E | --rate R]
- *              [--mode lifting|basis|auto] [--allocation rd|rule] [--filter n,m]
+ *              [--mode lifting|basis|mixed|auto] [--allocation rd|rule] [--filter n,m]
  *              [--levels N] [--segment K] [--repeat R] [--csv] [--name LABEL]
  *
  * Loads the whole sequence into memory first (so file I/O is not timed), then
@@ -195,7 +195,7 @@ int main(int argc, char **argv)
     uint32_t V, F = 0, cap = 64, ntri;
     const uint32_t *tri;
     float *seq, *dec;
-    int i, repeat = 3, csv = 0;
+    int i, repeat = 3, csv = 0, segment_given = 0;
     point pts[2], *pt;
     const char *codec = "meshlift", *kept = "";
     double enc_s;
@@ -209,15 +209,15 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--allocation") && v) { ec.allocation = !strcmp(v, "rule") ? ML_ALLOCATION_RULE : ML_ALLOCATION_RD; i++; }
         else if (!strcmp(a, "--kg-error") && v) { ec.target = ML_TARGET_KG_ERROR; ec.target_value = atof(v); i++; }
         else if (!strcmp(a, "--rate") && v) { ec.target = ML_TARGET_RATE; ec.target_value = atof(v); i++; }
-        else if (!strcmp(a, "--mode") && v && (!strcmp(v, "lifting") || !strcmp(v, "basis") || !strcmp(v, "auto"))) { mode = v; i++; }
+        else if (!strcmp(a, "--mode") && v && (!strcmp(v, "lifting") || !strcmp(v, "basis") || !strcmp(v, "mixed") || !strcmp(v, "auto"))) { mode = v; i++; }
         else if (!strcmp(a, "--filter") && v) { if (!parse_filter(v, &ec.filter)) { fprintf(stderr, "mlbench: bad --filter %s\n", v); return 2; } i++; }
         else if (!strcmp(a, "--levels") && v) { ec.levels = (uint32_t)atoi(v); i++; }
-        else if (!strcmp(a, "--segment") && v) { ec.segment_gops = (uint32_t)atoi(v); i++; }
+        else if (!strcmp(a, "--segment") && v) { ec.segment_gops = (uint32_t)atoi(v); segment_given = 1; i++; }
         else if (!strcmp(a, "--repeat") && v) { repeat = atoi(v); i++; }
         else if (!strcmp(a, "--name") && v) { name = v; i++; }
         else if (!strcmp(a, "--csv")) csv = 1;
         else if (a[0] != '-' && !in) in = a;
-        else { fprintf(stderr, "usage: mlbench IN [--topology OBJ] [--quality Q|--lossless|--kg-error E|--rate R] [--mode lifting|basis|auto] [--filter n,m] [--levels N] [--segment K] [--repeat R] [--csv] [--name L]\n"); return 2; }
+        else { fprintf(stderr, "usage: mlbench IN [--topology OBJ] [--quality Q|--lossless|--kg-error E|--rate R] [--mode lifting|basis|mixed|auto] [--filter n,m] [--levels N] [--segment K] [--repeat R] [--csv] [--name L]\n"); return 2; }
     }
     if (!in) { fprintf(stderr, "mlbench: no input\n"); return 2; }
     if (repeat < 1) repeat = 1;
@@ -268,8 +268,18 @@ int main(int argc, char **argv)
         enc_s = pts[0].enc_s + pts[1].enc_s + pts[0].dec_s + pts[1].dec_s;
         ec.mode = pick ? ML_MODE_BASIS : ML_MODE_LIFTING;
     } else {
-        ec.mode = !strcmp(mode, "basis") ? ML_MODE_BASIS : ML_MODE_LIFTING;
+        ec.mode = !strcmp(mode, "basis") ? ML_MODE_BASIS : !strcmp(mode, "mixed") ? ML_MODE_MIXED : ML_MODE_LIFTING;
         if (ec.mode == ML_MODE_BASIS) codec = "meshlift-basis";
+        if (ec.mode == ML_MODE_MIXED) {
+            /* the CLI's segments (256 frames) unless given; quality only (the CLI
+             * meets targets by a search over quality) */
+            codec = "meshlift-mixed";
+            if (!segment_given) ec.segment_gops = (256u >> ec.levels) ? 256u >> ec.levels : 1u;
+            if (ec.target != ML_TARGET_QUALITY) {
+                fprintf(stderr, "mlbench: --mode mixed takes --quality (meshlift encode searches it for a target)\n");
+                return 2;
+            }
+        }
         if (!measure(ec, seq, V, F, tri, ntri, repeat, dec, &pts[0])) return 1;
         pt = &pts[0];
         enc_s = pt->enc_s;
