@@ -384,7 +384,7 @@ static ml_status mixed_gop_resume(ml_decoder *d, const ml_gop_header *h, int *sk
     if (d->seeking) {
         if (!start) return ML_OK;
         d->damaged = 0;
-    } else if (!start && h->gop_index == d->next_gop && h->first_frame == d->frames_total) {
+    } else if (!start && lifting_open(d) && h->gop_index == d->next_gop && h->first_frame == d->frames_total) {
         report_damage(d, from, 0, d->reader.chunk_offset);
         *skip = 0;
         return ML_OK;
