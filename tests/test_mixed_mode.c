@@ -215,6 +215,20 @@ static void test_alternating(void)
         CHECK_MSG(n + lost == T && lost > 0 && lost <= 8 && damages == 1, "%u frames, %u lost", n, lost);
         CHECK(memcmp(ref, got, (size_t)16 * a.V * 12) == 0);
         CHECK(memcmp(ref + (size_t)24 * a.V * 3, got + (size_t)24 * a.V * 3, (size_t)(T - 24) * a.V * 12) == 0);
+        /* a damaged ancillary chunk inside a lifting segment: nothing is lost */
+        {
+            const size_t second = starts[0] + 12 + ml_get_u32(m.data + starts[0]);
+            sc_buf s2 = { NULL, 0, 0 };
+            sc_put(&s2, m.data, second);
+            sc_chunk_x(&s2, "note", "abc", 3, 1);
+            sc_put(&s2, m.data + second, m.size - second);
+            free(bad.data);
+            bad.data = s2.data; bad.size = s2.size; bad.cap = s2.cap;
+        }
+        memset(got, 0, (size_t)T * a.V * 12);
+        CHECK(decode_from(&bad, 0, 1, got, a.V, &first, &n, &lost, &damages) == ML_OK);
+        CHECK_MSG(n == T && lost == 0 && damages == 1, "%u frames, %u lost, %u damages", n, lost, damages);
+        CHECK(memcmp(ref, got, (size_t)T * a.V * 12) == 0);
         free(bad.data);
     }
     free(ref); free(got); free(m.data);
