@@ -2,7 +2,8 @@
  * incremental chunk reader (ml_chunk_reader_feed) in pieces; every verified chunk
  * is checked (valid type, length within the limit, offsets consistent), every HEAD
  * payload goes through ml_header_parse (an accepted header packs back to the same
- * bytes, flags aside) and every GOPD header through ml_gop_parse_header. The raw input is also
+ * bytes, flags aside) and every GOPD header through ml_gop_parse_header_mode (the
+ * layout of the last HEAD's mode). The raw input is also
  * given to ml_header_parse directly.
  *
  * Input: byte 0 = piece size - 1 for the reader (odd: the stream's CRCs are
@@ -13,7 +14,7 @@
 #include "header.h"
 #include "quantizer.h"
 
-static void header_check(const uint8_t *p, uint32_t n, uint32_t *levels)
+static void header_check(const uint8_t *p, uint32_t n, uint32_t *levels, int *mixed)
 {
     ml_stream_info info;
     ml_status s = ml_header_parse(p, n, &info);
@@ -26,7 +27,9 @@ static void header_check(const uint8_t *p, uint32_t n, uint32_t *levels)
         FUZZ_CHECK(info.grid_step > 0.0f && info.format_version >= 1 && info.format_version <= ML_FORMAT_VERSION);
         ml_header_pack(&info, packed);   /* every field but the flags packs back as it was */
         FUZZ_CHECK(memcmp(packed, p, 2) == 0 && memcmp(packed + 4, p + 4, ML_HEAD_SIZE - 4) == 0);
+        FUZZ_CHECK(info.mode != ML_MODE_MIXED || (info.format_version >= 5 && info.segment_gops >= 1));
         if (levels) *levels = info.levels;
+        if (mixed) *mixed = info.mode == ML_MODE_MIXED;
     }
 }
 
@@ -38,12 +41,13 @@ FUZZ_ENTRY(header)
     ml_allocator a;
     fuzz_alloc counter;
     uint32_t levels = 4;
+    int mixed = 0;   /* the last HEAD's mode 2: GOPD headers carry first_frame */
     if (size < 1) return 0;
     piece = (size_t)data[0] + 1;
     n = size - 1;
     buf = fuzz_copy(data + 1, n);
     if (data[0] & 1) fuzz_fix_crcs(buf, n);
-    header_check(buf, (uint32_t)n, NULL);
+    header_check(buf, (uint32_t)n, NULL, NULL);
     memset(&counter, 0, sizeof(counter));
     a.alloc = fuzz_alloc_fn;
     a.free = fuzz_free_fn;
@@ -67,13 +71,16 @@ FUZZ_ENTRY(header)
             FUZZ_CHECK(r.payload.size == r.length);
             FUZZ_CHECK(r.chunk_offset + ML_CHUNK_OVERHEAD + r.length == r.offset);
             FUZZ_CHECK(ml_chunk_reader_at_boundary(&r));
-            if (memcmp(r.type, "HEAD", 4) == 0) header_check(r.payload.data, r.length, &levels);
+            if (memcmp(r.type, "HEAD", 4) == 0) header_check(r.payload.data, r.length, &levels, &mixed);
             if (memcmp(r.type, "GOPD", 4) == 0) {
                 ml_gop_header h;
                 uint32_t off = 0, b, ax;
-                if (ml_gop_parse_header(r.payload.data, r.length, levels, &h, &off) == ML_OK) {
-                    /* (bits 1..3: the LF temporal modes, version 3) */
-                    FUZZ_CHECK(off <= r.length && (h.flags & ~(ML_GOP_LAST_OF_SEGMENT | ML_GOP_LF_TEMPORAL_ALL)) == 0);
+                if (ml_gop_parse_header_mode(r.payload.data, r.length, levels, mixed, &h, &off) == ML_OK) {
+                    /* (bits 1..3: the LF temporal modes, version 3; bit 4: a mixed
+                     * stream's segment start, version 5) */
+                    FUZZ_CHECK(off <= r.length && off >= (mixed ? 12u : 8u) &&
+                               (h.flags & ~(ML_GOP_LAST_OF_SEGMENT | ML_GOP_LF_TEMPORAL_ALL |
+                                            (mixed ? ML_GOP_SEGMENT_START : 0u))) == 0);
                     for (b = 0; b <= levels; b++)
                         for (ax = 0; ax < 3; ax++)
                             FUZZ_CHECK(h.step[b][ax] >= 1 && h.step[b][ax] <= ML_STEP_MAX && h.bias[b][ax] <= 15);
