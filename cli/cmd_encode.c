@@ -861,6 +861,17 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
                 cand[i].mode_name = names[i];
                 continue;
             }
+            if (cfg[i].target == ML_TARGET_RATE &&
+                mode_bpvf(cand[i].bytes, cand[i].vertices, cand[i].frames) < 0.98 * cfg[i].target_value) {
+                /* a rate the mixed mode cannot spend (its finest quality codes
+                 * fewer bits): the rate asks for a finer stream than it gives */
+                snprintf(cand_err[i], sizeof cand_err[i], "it codes no finer than %.4f bpvf, below the %g asked for",
+                         mode_bpvf(cand[i].bytes, cand[i].vertices, cand[i].frames), cfg[i].target_value);
+                staged_output_abort(&staged[i]);
+                memset(&cand[i], 0, sizeof cand[i]);
+                cand[i].mode_name = names[i];
+                continue;
+            }
             ok++;
             continue;
         }
@@ -900,7 +911,7 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
     }
     for (i = 0; i < MODES; i++)
         if (!cand[i].usable && cand_err[i][0])
-            fprintf(stderr, "meshlift encode: note: --mode auto: the %s mode was not tried: %s\n",
+            fprintf(stderr, "meshlift encode: note: --mode auto: the %s mode is left out: %s\n",
                     cand[i].mode_name, cand_err[i]);
     if (to_stdout) {
         if (copy_to_stdout(cand[pick].path, err, sizeof err) != 0) goto done;
