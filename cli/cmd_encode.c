@@ -567,7 +567,11 @@ static void print_summary(const encode_args *a, const ml_encoder_config *config,
             (unsigned long long)bytes, bpvf);
     if (a->rate && config->target_value > 0.0 && bpvf < 0.98 * config->target_value) {
         /* the rate controller falls short only where no step can get finer */
-        if (config->mode == ML_MODE_BASIS)
+        if (config->mode == ML_MODE_MIXED)
+            fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: the mixed mode codes "
+                    "no finer (at quality 100 each segment takes its cheaper way, not the finest); "
+                    "--mode lifting can spend more, up to lossless\n", config->target_value);
+        else if (config->mode == ML_MODE_BASIS)
             fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: the basis mode codes "
                     "no finer (every useful vector kept at its finest step); --mode lifting can spend "
                     "more, up to lossless\n", config->target_value);
