@@ -562,6 +562,8 @@ if [ -n "$kg" ] && awk -v k="$kg" 'BEGIN { exit !(k >= 0.49 && k <= 0.51) }'; th
 expect_rc 0 "encode --mode mixed --rate" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/mixed_rate.mlf" --mode mixed --rate 2
 rate=$(sed -n 's/.* \([0-9.]*\) bpvf$/\1/p' "$T/out" | head -1)
 if [ -n "$rate" ] && awk -v r="$rate" 'BEGIN { exit !(r >= 1.96 && r <= 2.04) }'; then ok "--mode mixed --rate 2 lands within 2% ($rate)"; else bad "--mode mixed --rate 2 lands within 2%" "$rate"; fi
+expect_rc 0 "encode --mode mixed --rate above what it can spend" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/mixed_over.mlf" --mode mixed --rate 100
+if grep -F "note: below the 100 bpvf asked for: the mixed mode codes no finer" "$T/err" >/dev/null; then ok "a mixed-mode rate shortfall is noted"; else bad "a mixed-mode rate shortfall is noted" "$(errtext)"; fi
 
 # --mode auto (the default for a file): both modes encoded, the one with fewer bits
 # at equal error kept, byte for byte the stream that mode alone writes
