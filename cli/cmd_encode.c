@@ -1063,6 +1063,13 @@ int cmd_encode(int argc, char **argv)
         return run_auto(&a, &config, auto_bounds);
     if (config.mode == ML_MODE_MIXED) {
         mixed_segment(&a, &config);
+        /* --quality streams as any mode does; a target is searched for, reading
+         * the input once per try */
+        if (config.target == ML_TARGET_QUALITY) return run_encode(&a, &config, auto_bounds);
+        if (strcmp(a.input, "-") == 0)
+            return cli_usage_error(command_name, "--mode mixed meets --rate, --kg-error and --rmse by "
+                                   "encoding the input several times, which standard input cannot do; "
+                                   "give --quality, or name a file");
         return run_mixed(&a, &config, auto_bounds);
     }
     return run_encode(&a, &config, auto_bounds);
