@@ -568,9 +568,10 @@ static void print_summary(const encode_args *a, const ml_encoder_config *config,
     if (a->rate && config->target_value > 0.0 && bpvf < 0.98 * config->target_value) {
         /* the rate controller falls short only where no step can get finer */
         if (config->mode == ML_MODE_MIXED)
-            fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: the mixed mode codes "
-                    "no finer (at quality 100 each segment takes its cheaper way, not the finest); "
-                    "--mode lifting can spend more, up to lossless\n", config->target_value);
+            fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: no slope gives the mixed "
+                    "mode this rate (a segment's choice between its two ways jumps over it, or its "
+                    "finest slope codes less); --mode lifting or --mode basis can meet it\n",
+                    config->target_value);
         else if (config->mode == ML_MODE_BASIS)
             fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: the basis mode codes "
                     "no finer (every useful vector kept at its finest step); --mode lifting can spend "
@@ -643,7 +644,11 @@ static int copy_to_stdout(const char *path, char *err, size_t errlen)
 
 /* ---- the mixed mode's targets: a search over quality ---- */
 
-#define MIXED_SEARCH_TRIES 10
+#define MIXED_SEARCH_TRIES 12
+/* qualities above 100 go on as the lambdas they stand for (ml_encoder_quality_lambda):
+ * the finest slope the quality field allows is not the finest the mixed mode can
+ * spend (up to near lossless on the grid at 200) */
+#define MIXED_QUALITY_MAX 200.0
 /* the search stops within 1% of the target; targets are met within 2% */
 #define MIXED_SEARCH_CLOSE 0.01
 
@@ -660,13 +665,13 @@ typedef struct quality_try { double quality, g; } quality_try;
  * two tries' slope (or the default one). -1 when no quality can do better. */
 static double next_quality(const quality_try *t, int n)
 {
-    double lo = -1.0, hi = 101.0, glo = 0.0, ghi = 0.0, slope = MIXED_DEFAULT_SLOPE, q;
+    double lo = -1.0, hi = MIXED_QUALITY_MAX + 1.0, glo = 0.0, ghi = 0.0, slope = MIXED_DEFAULT_SLOPE, q;
     int i;
     for (i = 0; i < n; i++) {
         if (t[i].g < 0.0 && t[i].quality > lo) { lo = t[i].quality; glo = t[i].g; }
         if (t[i].g > 0.0 && t[i].quality < hi) { hi = t[i].quality; ghi = t[i].g; }
     }
-    if (lo >= 0.0 && hi <= 100.0) {
+    if (lo >= 0.0 && hi <= MIXED_QUALITY_MAX) {
         const double w = hi - lo;
         if (w < 0.02) return -1.0;
         q = lo - glo * w / (ghi - glo);
@@ -682,9 +687,19 @@ static double next_quality(const quality_try *t, int n)
     if (q > t[n - 1].quality + 25.0) q = t[n - 1].quality + 25.0;
     if (q < t[n - 1].quality - 25.0) q = t[n - 1].quality - 25.0;
     if (q < 0.0) q = 0.0;
-    if (q > 100.0) q = 100.0;
+    if (q > MIXED_QUALITY_MAX) q = MIXED_QUALITY_MAX;
     if (q == t[n - 1].quality) return -1.0;   /* at the end of the range already */
     return q;
+}
+
+/* How good a try is (lower is better): 0 within the targets' 2% tolerance, 1 on the
+ * side that meets the target (a rate not above it, an error not above it), 2 past it.
+ * A clip of one segment can jump over a rate (its one segment switches from basis to
+ * lifting as the slope falls): then the try below the rate is kept. */
+static int try_rank(const ml_encoder_config *config, double g)
+{
+    if (fabs(g) <= log(1.02)) return 0;
+    return (config->target == ML_TARGET_RATE ? g <= 0.0 : g >= 0.0) ? 1 : 2;
 }
 
 /* The first quality of the search: quality 50 gives about KG 0.3% (and the error
@@ -715,6 +730,14 @@ static int mixed_try(const encode_args *a, const ml_encoder_config *config, doub
     c.target = ML_TARGET_QUALITY;
     c.target_value = 0.0;
     c.quality = (float)quality;
+    if (quality > 100.0) {
+        c.quality = 100.0f;   /* the field's range; the lambda is what counts */
+        c.target = ML_TARGET_LAMBDA;
+        if (ml_encoder_quality_lambda(&c, quality, &c.target_value) != ML_OK) {
+            cli_set_error(err, errlen, "%s: out of memory", cli_display_name(a->input));
+            return -1;
+        }
+    }
     memset(cand, 0, sizeof *cand);
     cand->mode_name = "mixed";
     if (encode_candidate(a, &c, path, force, staged, sink, &cand->frames, &cand->vertices, err, errlen) != 0)
@@ -737,7 +760,7 @@ static int encode_mixed_search(const encode_args *a, const ml_encoder_config *co
 {
     quality_try tries[MIXED_SEARCH_TRIES];
     double q = first_quality(config), best = HUGE_VAL, best_q = q;
-    int n = 0;
+    int n = 0, best_rank = 3;
     if (config->target == ML_TARGET_QUALITY)
         return mixed_try(a, config, config->quality, path, force, staged, sink, cand, err, errlen);
     while (n < MIXED_SEARCH_TRIES) {
@@ -755,8 +778,9 @@ static int encode_mixed_search(const encode_args *a, const ml_encoder_config *co
         tries[n].quality = q;
         tries[n].g = g;
         n++;
-        if (fabs(g) < best) {
+        if (try_rank(config, g) < best_rank || (try_rank(config, g) == best_rank && fabs(g) < best)) {
             best = fabs(g);
+            best_rank = try_rank(config, g);
             best_q = q;
             staged_output_abort(staged);
             *staged = st;
@@ -768,8 +792,8 @@ static int encode_mixed_search(const encode_args *a, const ml_encoder_config *co
         }
         if (fabs(g) <= log(1.0 + MIXED_SEARCH_CLOSE) || (q = next_quality(tries, n)) < 0.0) break;
     }
-    fprintf(stderr, "meshlift encode: note: mixed mode: quality %.2f meets the target best (%d encodes)\n",
-            best_q, n);
+    fprintf(stderr, "meshlift encode: note: mixed mode: quality %.2f%s meets the target best (%d encodes)\n",
+            best_q, best_q > 100.0 ? " (as a lambda: finer than --quality allows)" : "", n);
     return 0;
 }
 

@@ -565,7 +565,7 @@ if [ -n "$rate" ] && awk -v r="$rate" 'BEGIN { exit !(r >= 1.96 && r <= 2.04) }'
 expect_rc 0 "encode --mode mixed --quality from standard input" sh -c "'$ML' encode - -o '$T/mixed_in.mlf' --mode mixed --quality 60 < '$T/mixed.mlf'"
 expect_rc 2 "--mode mixed with a target from standard input is a usage error" sh -c "'$ML' encode - -o '$T/mixed_in2.mlf' --mode mixed --kg-error 0.5 < '$T/mixed.mlf'"
 expect_rc 0 "encode --mode mixed --rate above what it can spend" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/mixed_over.mlf" --mode mixed --rate 100
-if grep -F "note: below the 100 bpvf asked for: the mixed mode codes no finer" "$T/err" >/dev/null; then ok "a mixed-mode rate shortfall is noted"; else bad "a mixed-mode rate shortfall is noted" "$(errtext)"; fi
+if grep -F "note: below the 100 bpvf asked for: no slope gives the mixed mode this rate" "$T/err" >/dev/null; then ok "a mixed-mode rate shortfall is noted"; else bad "a mixed-mode rate shortfall is noted" "$(errtext)"; fi
 
 # --mode auto (the default for a file): both modes encoded, the one with fewer bits
 # at equal error kept, byte for byte the stream that mode alone writes

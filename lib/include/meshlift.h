@@ -273,6 +273,16 @@ ml_status ml_encoder_analysis_lambda(const ml_encoder *encoder, ml_target target
 ml_status ml_encoder_analysis_plan(const ml_encoder *encoder, ml_target target, double value,
                                    ml_rd_plan *plan);
 
+/* The Lagrange multiplier (squared grid units per bit, as ML_TARGET_LAMBDA takes)
+ * that a quality setting stands for with config's filter and levels: the slope at
+ * which a low-band coefficient gets the step 2^((100 - quality) / 9). Any finite
+ * quality, also beyond 0..100 (above 100: finer than the quality field allows), so
+ * that a search over quality can go on through ML_TARGET_LAMBDA (the meshlift
+ * tool's mixed-mode targets). allocator of config is used for scratch. Errors:
+ * ML_ERR_INVALID_ARGUMENT (NULL pointers, a bad filter or levels, a quality that is
+ * not finite), ML_ERR_OUT_OF_MEMORY. */
+ml_status ml_encoder_quality_lambda(const ml_encoder_config *config, double quality, double *lambda);
+
 /* Adds an application chunk to the stream: an ancillary chunk (type: four ASCII
  * letters or digits, the first not an upper-case letter; not `fill`) with `size`
  * bytes of payload, copied. Decoders that do not know the type skip it; ours hands

@@ -770,12 +770,31 @@ static double stream_slope(ml_encoder *e, double allowed, uint32_t first_frame)
     return grid_solve(e->stream_wsse, want / beta);
 }
 
-/* The quality target's slope: that at which a coefficient of the low band gets the
- * rule's step s; at high rate d(wD)/dR = -w ln2 s^2 / 6. */
+/* The slope at which a coefficient of the low band (synthesis weight w0) gets the
+ * rule's step s for `quality`; at high rate d(wD)/dR = -w ln2 s^2 / 6. */
+static double lambda_of_quality(double quality, double w0)
+{
+    const double step = pow(2.0, (100.0 - quality) / 9.0);
+    return log(2.0) / 6.0 * step * step * w0;
+}
+
+/* The quality target's slope. */
 static double quality_lambda(const ml_encoder *e)
 {
-    const double step = pow(2.0, (100.0 - (double)e->config.quality) / 9.0);
-    return log(2.0) / 6.0 * step * step * e->weight[0];
+    return lambda_of_quality((double)e->config.quality, e->weight[0]);
+}
+
+ml_status ml_encoder_quality_lambda(const ml_encoder_config *config, double quality, double *lambda)
+{
+    double w[ML_MAX_LEVELS + 1];
+    ml_allocator a;
+    if (!config || !lambda || !ml_filter_get(config->filter) || config->levels > ML_MAX_LEVELS ||
+        !(quality - quality == 0.0) || (config->allocator.alloc == NULL) != (config->allocator.free == NULL))
+        return ML_ERR_INVALID_ARGUMENT;
+    a = ml_allocator_resolve(&config->allocator);
+    if (!ml_band_weights(config->filter, config->levels, w, &a)) return ML_ERR_OUT_OF_MEMORY;
+    *lambda = lambda_of_quality(quality, w[0]);
+    return ML_OK;
 }
 
 /* Chooses the steps of every subband for the configured target and codes the GOP
@@ -1105,10 +1124,8 @@ static double bseg_lambda(ml_encoder *e, ml_bseg_enc *an, uint32_t S, uint32_t f
         by_rate = 1;
         break;
     case ML_TARGET_QUALITY:
-    default: {
-        const double step = pow(2.0, (100.0 - (double)e->config.quality) / 9.0);
-        return log(2.0) / 6.0 * step * step * e->weight[0];
-    }
+    default:
+        return quality_lambda(e);
     }
     return bseg_solve(an, want, by_rate, ok);
 }
