@@ -263,6 +263,26 @@ static void test_config(void)
     ml_encoder_destroy(e);
     c.analysis_only = 1;
     CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
+    /* ml_encoder_quality_lambda: the slope quality stands for (a basis-mode stream at
+     * quality 50 equals one at that lambda), a factor 4 every 9 points, any quality */
+    {
+        ml_encoder_config b = mixed_config(4, 4, 8);
+        mem_out q = { 0, 0, 0 }, l = { 0, 0, 0 };
+        double l50, l59, l150;
+        CHECK(ml_encoder_quality_lambda(&b, 50.0, &l50) == ML_OK && l50 > 0.0);
+        CHECK(ml_encoder_quality_lambda(&b, 59.0, &l59) == ML_OK && fabs(l59 * 4.0 / l50 - 1.0) < 1e-12);
+        CHECK(ml_encoder_quality_lambda(&b, 150.0, &l150) == ML_OK && l150 > 0.0 && l150 < l50 * 1e-4);
+        CHECK(ml_encoder_quality_lambda(&b, NAN, &l150) == ML_ERR_INVALID_ARGUMENT);
+        CHECK(ml_encoder_quality_lambda(NULL, 50.0, &l150) == ML_ERR_INVALID_ARGUMENT);
+        b.mode = ML_MODE_BASIS;
+        b.quality = 50;
+        CHECK(encode_tools(&a, b, 0, &q) == ML_OK);
+        b.target = ML_TARGET_LAMBDA;
+        b.target_value = l50;
+        CHECK(encode_tools(&a, b, 0, &l) == ML_OK);
+        CHECK(q.size == l.size && memcmp(q.data, l.data, q.size) == 0);
+        free(q.data); free(l.data);
+    }
     /* no frames: HEAD, CONN, TAIL (0 frames, 0 chunks) */
     {
         anim none = a;
