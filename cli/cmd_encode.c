@@ -13,6 +13,7 @@
 
 #include <errno.h>
 #include <float.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -48,14 +49,18 @@ static void print_usage(FILE *out)
             "  --one-pass          with a target: stream, each GOP meeting the target as\n"
             "                      frames arrive (the default for --rate; the only way for\n"
             "                      standard input)\n"
-            "  --mode M            auto (the default for a file, lossy): encode in both modes,\n"
+            "  --mode M            auto (the default for a file, lossy): encode in each mode,\n"
             "                      keep the one with fewer bits at equal error (KG measured on\n"
-            "                      each decoded stream; takes both encodes' time);\n"
+            "                      each decoded stream; takes every encode's time);\n"
             "                      lifting (the default for standard input and --lossless: the\n"
             "                      temporal wavelet, frames out a few GOPs after they arrive);\n"
             "                      basis (a basis learned from each segment's trajectories, up\n"
             "                      to 256 frames: fewer bits for coordinated motion; latency\n"
-            "                      one segment; lossy only)\n"
+            "                      one segment; lossy only);\n"
+            "                      mixed (each segment, 256 frames unless --segment, coded\n"
+            "                      both ways and written the cheaper way at one rate-distortion\n"
+            "                      slope; --kg-error, --rmse and --rate by a search over\n"
+            "                      --quality; latency one segment; lossy only)\n"
             "  --allocation A      rd (default: rate-distortion optimised steps) or rule\n"
             "                      (the first version's per-level rule, for comparison)\n"
             "  --filter N,M        temporal lifting filter: %s (default %s)\n"
@@ -166,8 +171,9 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
     if (a->mode) {
         if (strcmp(a->mode, "lifting") == 0) config->mode = ML_MODE_LIFTING;
         else if (strcmp(a->mode, "basis") == 0) config->mode = ML_MODE_BASIS;
+        else if (strcmp(a->mode, "mixed") == 0) config->mode = ML_MODE_MIXED;
         else if (strcmp(a->mode, "auto") != 0)
-            return cli_usage_error(command_name, "--mode must be auto, lifting or basis, not '%s'", a->mode);
+            return cli_usage_error(command_name, "--mode must be auto, lifting, basis or mixed, not '%s'", a->mode);
         else if (strcmp(a->input, "-") == 0)
             return cli_usage_error(command_name, "--mode auto encodes the input once in each mode, "
                                    "which standard input cannot do; name a mode");
@@ -177,9 +183,10 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
         else if (a->allocation && strcmp(a->allocation, "rd") != 0)
             return cli_usage_error(command_name, "--allocation rule is for --mode lifting");
     }
-    if (config->mode == ML_MODE_BASIS) {
+    if (config->mode == ML_MODE_BASIS || config->mode == ML_MODE_MIXED) {
         if (a->lossless)
-            return cli_usage_error(command_name, "--lossless is for --mode lifting: the basis mode is lossy");
+            return cli_usage_error(command_name, "--lossless is for --mode lifting: the %s mode is lossy",
+                                   config->mode == ML_MODE_BASIS ? "basis" : "mixed");
         if (a->allocation && strcmp(a->allocation, "rd") != 0)
             return cli_usage_error(command_name, "--allocation rule is for --mode lifting");
     }
@@ -217,6 +224,10 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
     if (a->segment && cli_parse_uint32(a->segment, 0, UINT32_MAX, &config->segment_gops) != 0)
         return cli_usage_error(command_name, "--segment must be a whole number of GOPs "
                                "(0 for a single segment), not '%s'", a->segment);
+    if (config->mode == ML_MODE_MIXED && a->segment &&
+        (config->segment_gops == 0 || (uint64_t)config->segment_gops << config->levels > 1024))
+        return cli_usage_error(command_name, "--mode mixed needs segments of 1 to 1024 frames "
+                               "(--segment K with K x 2^levels <= 1024, K >= 1)");
     if (a->bits && cli_parse_uint32(a->bits, ML_MIN_GRID_BITS, ML_MAX_GRID_BITS,
                                     &config->grid_bits) != 0)
         return cli_usage_error(command_name, "--bits must be an integer from %d to %d, not '%s'",
@@ -475,7 +486,8 @@ static int encode_into(const encode_args *a, ml_encoder_config *config, file_sin
     float lo[3], hi[3];
     progress prog;
 
-    if (a->two_pass && analysis_pass(a, config, err, errlen) != 0)
+    /* the mixed mode meets targets by a search over quality (encode_mixed_search) */
+    if (a->two_pass && config->mode != ML_MODE_MIXED && analysis_pass(a, config, err, errlen) != 0)
         goto done;
     if (open_input(a, config, &reader, err, errlen) != 0)
         goto done;
@@ -555,7 +567,12 @@ static void print_summary(const encode_args *a, const ml_encoder_config *config,
             (unsigned long long)bytes, bpvf);
     if (a->rate && config->target_value > 0.0 && bpvf < 0.98 * config->target_value) {
         /* the rate controller falls short only where no step can get finer */
-        if (config->mode == ML_MODE_BASIS)
+        if (config->mode == ML_MODE_MIXED)
+            fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: no slope gives the mixed "
+                    "mode this rate (a segment's choice between its two ways jumps over it, or its "
+                    "finest slope codes less); --mode lifting or --mode basis can meet it\n",
+                    config->target_value);
+        else if (config->mode == ML_MODE_BASIS)
             fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: the basis mode codes "
                     "no finer (every useful vector kept at its finest step); --mode lifting can spend "
                     "more, up to lossless\n", config->target_value);
@@ -625,18 +642,220 @@ static int copy_to_stdout(const char *path, char *err, size_t errlen)
     return 0;
 }
 
+/* ---- the mixed mode's targets: a search over quality ---- */
+
+#define MIXED_SEARCH_TRIES 12
+/* qualities above 100 go on as the lambdas they stand for (ml_encoder_quality_lambda):
+ * the finest slope the quality field allows is not the finest the mixed mode can
+ * spend (up to near lossless on the grid at 200) */
+#define MIXED_QUALITY_MAX 200.0
+/* the search stops within 1% of the target; targets are met within 2% */
+#define MIXED_SEARCH_CLOSE 0.01
+
+/* One encode of the search: its quality and g = log(measured / target), signed so
+ * that g rises with quality (a rate rises with it, an error falls). */
+typedef struct quality_try { double quality, g; } quality_try;
+
+/* The slope of g in quality when the tries do not show it: the quality setting
+ * halves the low band's step every 9 points, which halves the error. */
+#define MIXED_DEFAULT_SLOPE (0.6931471805599453 / 9.0)
+
+/* The next quality to try, from the tries so far: inside the bracket the tries
+ * make (secant, kept off its ends so that it shrinks), else a step by the last
+ * two tries' slope (or the default one). -1 when no quality can do better. */
+static double next_quality(const quality_try *t, int n)
+{
+    double lo = -1.0, hi = MIXED_QUALITY_MAX + 1.0, glo = 0.0, ghi = 0.0, slope = MIXED_DEFAULT_SLOPE, q;
+    int i;
+    for (i = 0; i < n; i++) {
+        if (t[i].g < 0.0 && t[i].quality > lo) { lo = t[i].quality; glo = t[i].g; }
+        if (t[i].g > 0.0 && t[i].quality < hi) { hi = t[i].quality; ghi = t[i].g; }
+    }
+    if (lo >= 0.0 && hi <= MIXED_QUALITY_MAX) {
+        const double w = hi - lo;
+        if (w < 0.02) return -1.0;
+        q = lo - glo * w / (ghi - glo);
+        if (q < lo + 0.1 * w) q = lo + 0.1 * w;
+        if (q > hi - 0.1 * w) q = hi - 0.1 * w;
+        return q;
+    }
+    if (n >= 2 && t[n - 1].quality != t[n - 2].quality) {
+        const double s = (t[n - 1].g - t[n - 2].g) / (t[n - 1].quality - t[n - 2].quality);
+        if (s > 0.2 * MIXED_DEFAULT_SLOPE && s < 5.0 * MIXED_DEFAULT_SLOPE) slope = s;
+    }
+    q = t[n - 1].quality - t[n - 1].g / slope;
+    if (q > t[n - 1].quality + 25.0) q = t[n - 1].quality + 25.0;
+    if (q < t[n - 1].quality - 25.0) q = t[n - 1].quality - 25.0;
+    if (q < 0.0) q = 0.0;
+    if (q > MIXED_QUALITY_MAX) q = MIXED_QUALITY_MAX;
+    if (q == t[n - 1].quality) return -1.0;   /* at the end of the range already */
+    return q;
+}
+
+/* How good a try is (lower is better): 0 within the targets' 2% tolerance, 1 on the
+ * side that meets the target (a rate not above it, an error not above it), 2 past it.
+ * A clip of one segment can jump over a rate (its one segment switches from basis to
+ * lifting as the slope falls): then the try below the rate is kept. */
+static int try_rank(const ml_encoder_config *config, double g)
+{
+    if (fabs(g) <= log(1.02)) return 0;
+    return (config->target == ML_TARGET_RATE ? g <= 0.0 : g >= 0.0) ? 1 : 2;
+}
+
+/* The first quality of the search: quality 50 gives about KG 0.3% (and the error
+ * halves every 9 points); rates and RMSE start there. */
+static double first_quality(const ml_encoder_config *config)
+{
+    double q = 50.0;
+    if (config->target == ML_TARGET_KG_ERROR) q = 50.0 + 9.0 * log2(0.3 / config->target_value);
+    return q < 0.0 ? 0.0 : q > 100.0 ? 100.0 : q;
+}
+
+/* The measure the target is on, of an encoded and measured candidate. */
+static double target_measure(const ml_encoder_config *config, const mode_candidate *c)
+{
+    if (config->target == ML_TARGET_RATE) return mode_bpvf(c->bytes, c->vertices, c->frames);
+    return config->target == ML_TARGET_KG_ERROR ? c->kg_error : c->rmse_over_diag;
+}
+
+/* Encodes in the mixed mode at `quality` into a new staged temporary and measures
+ * the stream against the input (cand: bytes, frames, KG error, RMSE). */
+static int mixed_try(const encode_args *a, const ml_encoder_config *config, double quality, const char *path,
+                     int force, staged_output *staged, file_sink *sink, mode_candidate *cand, char *err,
+                     size_t errlen)
+{
+    ml_encoder_config c = *config;
+    seq_reader *reader = NULL;
+    int r;
+    c.target = ML_TARGET_QUALITY;
+    c.target_value = 0.0;
+    c.quality = (float)quality;
+    if (quality > 100.0) {
+        c.quality = 100.0f;   /* the field's range; the lambda is what counts */
+        c.target = ML_TARGET_LAMBDA;
+        if (ml_encoder_quality_lambda(&c, quality, &c.target_value) != ML_OK) {
+            cli_set_error(err, errlen, "%s: out of memory", cli_display_name(a->input));
+            return -1;
+        }
+    }
+    memset(cand, 0, sizeof *cand);
+    cand->mode_name = "mixed";
+    if (encode_candidate(a, &c, path, force, staged, sink, &cand->frames, &cand->vertices, err, errlen) != 0)
+        return -1;
+    cand->bytes = sink->bytes;
+    cand->path = staged->temp_path;
+    r = open_input(a, &c, &reader, err, errlen) != 0 || mode_candidate_measure(cand, reader, err, errlen) != 0 ? -1 : 0;
+    seq_reader_close(reader);
+    cand->usable = r == 0;
+    return r;
+}
+
+/* The mixed mode with a target (--kg-error, --rmse, --rate): the library takes
+ * quality and lambda only, so the quality that meets the target is searched for,
+ * encoding and measuring each try; the try closest to the target is left in
+ * *staged (measured in *cand). With --quality, one encode. */
+static int encode_mixed_search(const encode_args *a, const ml_encoder_config *config, const char *path,
+                               int force, staged_output *staged, file_sink *sink, mode_candidate *cand,
+                               char *err, size_t errlen)
+{
+    quality_try tries[MIXED_SEARCH_TRIES];
+    double q = first_quality(config), best = HUGE_VAL, best_q = q;
+    int n = 0, best_rank = 3;
+    if (config->target == ML_TARGET_QUALITY)
+        return mixed_try(a, config, config->quality, path, force, staged, sink, cand, err, errlen);
+    while (n < MIXED_SEARCH_TRIES) {
+        staged_output st;
+        file_sink sk;
+        mode_candidate c;
+        double g;
+        memset(&st, 0, sizeof st);
+        if (mixed_try(a, config, q, path, force, &st, &sk, &c, err, errlen) != 0) {
+            staged_output_abort(&st);
+            return -1;
+        }
+        g = log(target_measure(config, &c) / config->target_value);
+        if (config->target != ML_TARGET_RATE) g = -g;
+        tries[n].quality = q;
+        tries[n].g = g;
+        n++;
+        if (try_rank(config, g) < best_rank || (try_rank(config, g) == best_rank && fabs(g) < best)) {
+            best = fabs(g);
+            best_rank = try_rank(config, g);
+            best_q = q;
+            staged_output_abort(staged);
+            *staged = st;
+            *sink = sk;
+            *cand = c;
+            cand->path = staged->temp_path;
+        } else {
+            staged_output_abort(&st);
+        }
+        if (fabs(g) <= log(1.0 + MIXED_SEARCH_CLOSE) || (q = next_quality(tries, n)) < 0.0) break;
+    }
+    fprintf(stderr, "meshlift encode: note: mixed mode: quality %.2f%s meets the target best (%d encodes)\n",
+            best_q, best_q > 100.0 ? " (as a lambda: finer than --quality allows)" : "", n);
+    return 0;
+}
+
+/* The mixed mode's segment: 256 frames unless --segment says otherwise (measured
+ * on cow and samba at quality 50: 256 frames take 9% and 19% fewer bits than 128
+ * at a lower KG error; the basis mode's segments are as long). */
+static void mixed_segment(const encode_args *a, ml_encoder_config *config)
+{
+    if (!a->segment) config->segment_gops = (256u >> config->levels) ? 256u >> config->levels : 1u;
+}
+
+/* --mode mixed with a target: the search, then the best try is kept. */
+static int run_mixed(const encode_args *a, ml_encoder_config *config, int auto_bounds)
+{
+    char err[CLI_ERR_SIZE];
+    staged_output staged;
+    file_sink sink;
+    mode_candidate cand;
+    const int to_stdout = strcmp(a->output, "-") == 0;
+    const char *tmpdir = getenv("TMPDIR");
+    char stdout_path[4096];
+    const char *path = a->output;
+    int result = CLI_EXIT_ERROR;
+    memset(&staged, 0, sizeof staged);
+    memset(&sink, 0, sizeof sink);
+    err[0] = 0;
+    if (auto_bounds && scan_bounds(a, config, err, sizeof err) != 0)
+        goto done;
+    if (to_stdout) {
+        snprintf(stdout_path, sizeof stdout_path, "%s/meshlift-mixed.mlf", tmpdir && *tmpdir ? tmpdir : "/tmp");
+        path = stdout_path;
+    }
+    if (encode_mixed_search(a, config, path, to_stdout || a->force, &staged, &sink, &cand, err, sizeof err) != 0)
+        goto done;
+    if (to_stdout) {
+        if (copy_to_stdout(cand.path, err, sizeof err) != 0) goto done;
+    } else if (staged_output_commit(&staged, err, sizeof err) != 0) {
+        goto done;
+    }
+    print_summary(a, config, cand.bytes, cand.vertices, cand.frames);
+    result = CLI_EXIT_OK;
+done:
+    if (result != CLI_EXIT_OK)
+        cli_print_error(command_name, err);
+    staged_output_abort(&staged);
+    return result;
+}
+
 /* --mode auto: encodes the input in each mode, measures each stream's KG error on
  * its own decoded frames, keeps the one with the lower rate at equal error
  * (cli/mode_choice.h) and removes the other. A mode the encoder refuses (the basis
  * mode's tables for a mesh too large for memory, say) leaves the other. */
 static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bounds)
 {
-    static const ml_mode modes[2] = { ML_MODE_LIFTING, ML_MODE_BASIS };
-    char err[CLI_ERR_SIZE], cand_err[2][CLI_ERR_SIZE];
-    staged_output staged[2];
-    file_sink sink[2];
-    ml_encoder_config cfg[2];
-    mode_candidate cand[2];
+    enum { MODES = 3 };
+    static const ml_mode modes[MODES] = { ML_MODE_LIFTING, ML_MODE_MIXED, ML_MODE_BASIS };
+    static const char *const names[MODES] = { "lifting", "mixed", "basis" };
+    char err[CLI_ERR_SIZE], cand_err[MODES][CLI_ERR_SIZE];
+    staged_output staged[MODES];
+    file_sink sink[MODES];
+    ml_encoder_config cfg[MODES];
+    mode_candidate cand[MODES];
     const int to_stdout = strcmp(a->output, "-") == 0;
     /* candidates for stdout are staged beside a name in the temporary directory,
      * never committed there */
@@ -655,11 +874,35 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
         snprintf(stdout_path, sizeof stdout_path, "%s/meshlift-auto.mlf", tmpdir && *tmpdir ? tmpdir : "/tmp");
         path = stdout_path;
     }
-    for (i = 0; i < 2; i++) {
+    for (i = 0; i < MODES; i++) {
         cfg[i] = *config;
         cfg[i].mode = modes[i];
-        cand[i].mode_name = i == 0 ? "lifting" : "basis";
+        cand[i].mode_name = names[i];
         cand_err[i][0] = 0;
+        if (modes[i] == ML_MODE_MIXED) {
+            /* its own search for a target; measured on the way */
+            mixed_segment(a, &cfg[i]);
+            if (encode_mixed_search(a, &cfg[i], path, to_stdout || a->force, &staged[i], &sink[i], &cand[i],
+                                    cand_err[i], sizeof cand_err[i]) != 0) {
+                staged_output_abort(&staged[i]);
+                memset(&cand[i], 0, sizeof cand[i]);
+                cand[i].mode_name = names[i];
+                continue;
+            }
+            if (cfg[i].target == ML_TARGET_RATE &&
+                mode_bpvf(cand[i].bytes, cand[i].vertices, cand[i].frames) < 0.98 * cfg[i].target_value) {
+                /* a rate the mixed mode cannot spend (its finest quality codes
+                 * fewer bits): the rate asks for a finer stream than it gives */
+                snprintf(cand_err[i], sizeof cand_err[i], "it codes no finer than %.4f bpvf, below the %g asked for",
+                         mode_bpvf(cand[i].bytes, cand[i].vertices, cand[i].frames), cfg[i].target_value);
+                staged_output_abort(&staged[i]);
+                memset(&cand[i], 0, sizeof cand[i]);
+                cand[i].mode_name = names[i];
+                continue;
+            }
+            ok++;
+            continue;
+        }
         if (encode_candidate(a, &cfg[i], path, to_stdout || a->force, &staged[i], &sink[i], &cand[i].frames,
                              &cand[i].vertices, cand_err[i], sizeof cand_err[i]) != 0) {
             staged_output_abort(&staged[i]);
@@ -692,24 +935,25 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
         t.kind = a->rate ? MODE_TARGET_RATE : a->kg_error ? MODE_TARGET_KG : a->rmse ? MODE_TARGET_RMSE
                                                                         : MODE_TARGET_NONE;
         t.value = config->target_value;
-        pick = mode_choose(cand, 2, &t);
+        pick = mode_choose(cand, MODES, &t);
     }
-    if (!cand[1 - pick].usable && cand_err[1 - pick][0])
-        fprintf(stderr, "meshlift encode: note: --mode auto: the %s mode was not tried: %s\n",
-                cand[1 - pick].mode_name, cand_err[1 - pick]);
+    for (i = 0; i < MODES; i++)
+        if (!cand[i].usable && cand_err[i][0])
+            fprintf(stderr, "meshlift encode: note: --mode auto: the %s mode is left out: %s\n",
+                    cand[i].mode_name, cand_err[i]);
     if (to_stdout) {
         if (copy_to_stdout(cand[pick].path, err, sizeof err) != 0) goto done;
     } else if (staged_output_commit(&staged[pick], err, sizeof err) != 0) {
         goto done;
     }
     print_summary(a, &cfg[pick], cand[pick].bytes, cand[pick].vertices, cand[pick].frames);
-    mode_choice_print(to_stdout ? stderr : stdout, cand, 2, pick);
+    mode_choice_print(to_stdout ? stderr : stdout, cand, MODES, pick);
     result = CLI_EXIT_OK;
 
 done:
     if (result != CLI_EXIT_OK)
         cli_print_error(command_name, err);
-    for (i = 0; i < 2; i++) {
+    for (i = 0; i < MODES; i++) {
         if (sink[i].file) fclose(sink[i].file);
         staged_output_abort(&staged[i]);
     }
@@ -841,5 +1085,16 @@ int cmd_encode(int argc, char **argv)
     if (a.mode ? strcmp(a.mode, "auto") == 0
                : strcmp(a.input, "-") != 0 && !a.lossless && config.allocation == ML_ALLOCATION_RD)
         return run_auto(&a, &config, auto_bounds);
+    if (config.mode == ML_MODE_MIXED) {
+        mixed_segment(&a, &config);
+        /* --quality streams as any mode does; a target is searched for, reading
+         * the input once per try */
+        if (config.target == ML_TARGET_QUALITY) return run_encode(&a, &config, auto_bounds);
+        if (strcmp(a.input, "-") == 0)
+            return cli_usage_error(command_name, "--mode mixed meets --rate, --kg-error and --rmse by "
+                                   "encoding the input several times, which standard input cannot do; "
+                                   "give --quality, or name a file");
+        return run_mixed(&a, &config, auto_bounds);
+    }
     return run_encode(&a, &config, auto_bounds);
 }
