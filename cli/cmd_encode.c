@@ -51,7 +51,8 @@ static void print_usage(FILE *out)
             "                      standard input)\n"
             "  --mode M            auto (the default for a file, lossy): encode in each mode,\n"
             "                      keep the one with fewer bits at equal error (KG measured on\n"
-            "                      each decoded stream; takes every encode's time);\n"
+            "                      each decoded stream; takes every encode's time; mixed only\n"
+            "                      for a clip longer than one of its segments);\n"
             "                      lifting (the default for standard input and --lossless: the\n"
             "                      temporal wavelet, frames out a few GOPs after they arrive);\n"
             "                      basis (a basis learned from each segment's trajectories, up\n"
@@ -863,6 +864,7 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
     char stdout_path[4096];
     const char *path = a->output;
     int i, ok = 0, pick, result = CLI_EXIT_ERROR;
+    uint64_t frames_in = 0;
 
     memset(staged, 0, sizeof staged);
     memset(sink, 0, sizeof sink);
@@ -874,6 +876,13 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
         snprintf(stdout_path, sizeof stdout_path, "%s/meshlift-auto.mlf", tmpdir && *tmpdir ? tmpdir : "/tmp");
         path = stdout_path;
     }
+    {
+        /* the clip's length, where the input tells it (0: not known) */
+        seq_reader *reader = NULL;
+        if (open_input(a, config, &reader, err, sizeof err) == 0) frames_in = seq_reader_frame_count(reader);
+        seq_reader_close(reader);
+        err[0] = 0;
+    }
     for (i = 0; i < MODES; i++) {
         cfg[i] = *config;
         cfg[i].mode = modes[i];
@@ -882,6 +891,12 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
         if (modes[i] == ML_MODE_MIXED) {
             /* its own search for a target; measured on the way */
             mixed_segment(a, &cfg[i]);
+            if (frames_in >= 1 && frames_in <= ((uint64_t)cfg[i].segment_gops << cfg[i].levels)) {
+                /* a clip of one segment: its one choice, lifting or basis at one
+                 * slope, is what the two other candidates already measure (each
+                 * at its own slope), so encoding it too only doubles the time */
+                continue;
+            }
             if (encode_mixed_search(a, &cfg[i], path, to_stdout || a->force, &staged[i], &sink[i], &cand[i],
                                     cand_err[i], sizeof cand_err[i]) != 0) {
                 staged_output_abort(&staged[i]);

@@ -567,15 +567,23 @@ expect_rc 2 "--mode mixed with a target from standard input is a usage error" sh
 expect_rc 0 "encode --mode mixed --rate above what it can spend" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/mixed_over.mlf" --mode mixed --rate 100
 if grep -F "note: below the 100 bpvf asked for: no slope gives the mixed mode this rate" "$T/err" >/dev/null; then ok "a mixed-mode rate shortfall is noted"; else bad "a mixed-mode rate shortfall is noted" "$(errtext)"; fi
 
-# --mode auto (the default for a file): both modes encoded, the one with fewer bits
-# at equal error kept, byte for byte the stream that mode alone writes
+# --mode auto (the default for a file): every mode encoded, the one with fewer bits
+# at equal error kept, byte for byte the stream that mode alone writes; the mixed
+# mode only when the clip is longer than one of its segments (in one segment it is
+# the better of the two others)
 expect_rc 0 "encode --mode auto" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/auto.mlf" --mode auto --kg-error 0.5
 kept=$(sed -n 's/^mode auto: kept \([a-z]*\) .*/\1/p' "$T/out")
 if [ -n "$kept" ] && grep -F "lifting " "$T/out" >/dev/null && grep -F "basis " "$T/out" >/dev/null && \
-   grep -F "mixed " "$T/out" >/dev/null; then
-    ok "--mode auto says which mode it kept and what each measured"
+   ! grep -F "mixed " "$T/out" >/dev/null; then
+    ok "--mode auto says which mode it kept and what each measured (one segment: no mixed candidate)"
 else
-    bad "--mode auto says which mode it kept and what each measured" "$(cat "$T/out")"
+    bad "--mode auto says which mode it kept and what each measured (one segment: no mixed candidate)" "$(cat "$T/out")"
+fi
+expect_rc 0 "encode --mode auto, a clip of two mixed segments" "$ML" encode "$T/two.pc2" --topology "$T/two.obj" -o "$T/two_auto.mlf" --mode auto --segment 4 --quality 60
+if grep -F "mixed " "$T/out" >/dev/null && grep -F "lifting " "$T/out" >/dev/null; then
+    ok "--mode auto tries the mixed mode on a clip of more than one segment"
+else
+    bad "--mode auto tries the mixed mode on a clip of more than one segment" "$(cat "$T/out")"
 fi
 "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/auto_${kept:-none}.mlf" --mode "${kept:-none}" --kg-error 0.5 >/dev/null 2>&1
 check "--mode auto writes the kept mode's own stream" cmp "$T/auto.mlf" "$T/auto_${kept:-none}.mlf"
