@@ -81,6 +81,16 @@ int ml_predict_plan_applies(const uint32_t lim[3])
 /* |q| > lim, as one unsigned comparison */
 static int beyond(int64_t q, uint32_t lim) { return (uint64_t)q + lim > 2 * (uint64_t)lim; }
 
+/* The prediction of a vertex of `kind` on one axis, from the sum of its four slots'
+ * values, vertex 0's value w (the u unused slots read it) and v - 1's value:
+ * floor((S R + 2^15) / 2^16), S the sum of its earlier neighbours. Exact in 64 bits
+ * for values below 2^30 in magnitude. */
+static int64_t plan_pred(const plan_kinds *kd, uint32_t kind, int64_t slots, int64_t w, int64_t prev)
+{
+    const int64_t S = slots - (int64_t)kd->u[kind] * w + (prev & (int64_t)kd->pm[kind]);
+    return ml_floor16(S * (int64_t)kd->R[kind] + 32768);
+}
+
 /* Vertex v with ML_PLAN_GENERAL: ml_predict over its whole list, on y. */
 static int general_vertex(const ml_adjacency *adj, int32_t *y, const int32_t *x, uint32_t v, const uint32_t lim[3])
 {
@@ -137,9 +147,8 @@ static int undo_plain(const ml_predict_plan *p, const ml_adjacency *adj, int32_t
             continue;
         }
         for (a = 0; a < 3; a++) {
-            const int64_t s = (int64_t)y[4 * o[0] + a] + y[4 * o[1] + a] + y[4 * o[2] + a] + y[4 * o[3] + a] -
-                              (int64_t)kd->u[kind] * w[a] + (q[a] & (int64_t)kd->pm[kind]);
-            q[a] = (int64_t)x[3 * (size_t)v + a] + ml_floor16(s * (int64_t)kd->R[kind] + 32768);
+            const int64_t slots = (int64_t)y[4 * o[0] + a] + y[4 * o[1] + a] + y[4 * o[2] + a] + y[4 * o[3] + a];
+            q[a] = (int64_t)x[3 * (size_t)v + a] + plan_pred(kd, kind, slots, w[a], q[a]);
             if (beyond(q[a], lim[a])) return 1;   /* so every stored value is within its limit */
             yv[a] = (int32_t)q[a];
         }
@@ -148,6 +157,43 @@ static int undo_plain(const ml_predict_plan *p, const ml_adjacency *adj, int32_t
     return 0;
 }
 #else
+/* The per-kind constants as vectors: u copies of vertex 0's values w, the mask of
+ * v - 1, R(n) in the low half of each 64-bit lane, and 2^15 R (up to 2^31: it wraps
+ * in the lane, as the sums it is taken from do). */
+typedef struct plan_vec { __m128i uw[5], pm[12], R[12], corr[12]; } plan_vec;
+
+static void vec_init(plan_vec *pv, const plan_kinds *kd, __m128i w)
+{
+    uint32_t i;
+    pv->uw[0] = _mm_setzero_si128();
+    for (i = 1; i < 5; i++) pv->uw[i] = _mm_add_epi32(pv->uw[i - 1], w);
+    for (i = 0; i < 12; i++) {
+        pv->pm[i] = _mm_set1_epi32(kd->pm[i]);
+        pv->R[i] = _mm_set_epi32(0, (int32_t)kd->R[i], 0, (int32_t)kd->R[i]);
+        pv->corr[i] = _mm_slli_epi32(_mm_set1_epi32((int32_t)kd->R[i]), 15);
+    }
+}
+
+/* The sum of the values of a vertex's four slots (16-byte loads at base + stride u). */
+static __m128i vec_slots(const int32_t *base, size_t stride, const uint32_t *o)
+{
+    return _mm_add_epi32(_mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(base + stride * o[0])),
+                                       _mm_loadu_si128((const __m128i *)(const void *)(base + stride * o[1]))),
+                         _mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(base + stride * o[2])),
+                                       _mm_loadu_si128((const __m128i *)(const void *)(base + stride * o[3]))));
+}
+
+/* ((U R + 2^15) >> 16) per lane, U = S + 2^31 in [0, 2^32): the prediction plus
+ * 2^15 R (the caller takes corr[kind] off), the 64-bit products from _mm_mul_epu32
+ * on lanes 0 and 2, then 1 and 3. */
+static __m128i vec_floor(const plan_vec *pv, __m128i U, uint32_t kind)
+{
+    const __m128i round = _mm_set_epi32(0, 32768, 0, 32768), lo = _mm_set_epi32(0, -1, 0, -1);
+    const __m128i e = _mm_srli_epi64(_mm_add_epi64(_mm_mul_epu32(U, pv->R[kind]), round), 16);
+    const __m128i f = _mm_srli_epi64(_mm_add_epi64(_mm_mul_epu32(_mm_srli_epi64(U, 32), pv->R[kind]), round), 16);
+    return _mm_or_si128(_mm_and_si128(e, lo), _mm_slli_epi64(f, 32));
+}
+
 /* One vector per vertex (x, y, z, unused lane). The sum of the four slots, less u
  * copies of vertex 0, plus v - 1 under its mask, is S with |S| < 5 * 2^28; U = S +
  * 2^31 is then in [0, 2^32) and ((U R + 2^15) >> 16) - 2^15 R = floor((S R + 2^15) /
@@ -161,44 +207,29 @@ static int undo_sse2(const ml_predict_plan *p, const ml_adjacency *adj, int32_t 
 {
     const uint32_t V = p->vertex_count;
     int32_t *y = p->y;
-    __m128i uw[5], pm[12], R[12], corr[12];
-    const __m128i sign = _mm_slli_epi32(_mm_set1_epi32(1), 31), round = _mm_set_epi32(0, 32768, 0, 32768);
-    const __m128i lo = _mm_set_epi32(0, -1, 0, -1), lanes3 = _mm_set_epi32(0, -1, -1, -1);
+    plan_vec pv;
+    const __m128i sign = _mm_slli_epi32(_mm_set1_epi32(1), 31), lanes3 = _mm_set_epi32(0, -1, -1, -1);
     const __m128i hi = _mm_set_epi32(0, (int32_t)lim[2], (int32_t)lim[1], (int32_t)lim[0]);
     const __m128i nlo = _mm_sub_epi32(_mm_setzero_si128(), hi);
     __m128i q, badv = _mm_setzero_si128();
-    uint32_t v, i;
+    uint32_t v;
     int bad = first_vertex(y, x, lim);
     q = _mm_loadu_si128((const __m128i *)(const void *)y);
-    uw[0] = _mm_setzero_si128();
-    for (i = 1; i < 5; i++) uw[i] = _mm_add_epi32(uw[i - 1], q);
-    for (i = 0; i < 12; i++) {
-        pm[i] = _mm_set1_epi32(kd->pm[i]);
-        R[i] = _mm_set_epi32(0, (int32_t)kd->R[i], 0, (int32_t)kd->R[i]);
-        corr[i] = _mm_slli_epi32(_mm_set1_epi32((int32_t)kd->R[i]), 15);   /* 2^15 R, up to 2^31: wraps in the lane */
-    }
+    vec_init(&pv, kd, q);
     for (v = 1; v + 1 < V; v++) {
         const uint32_t kind = p->kind[v];
         const uint32_t *o = p->slot + 4 * (size_t)v;
-        __m128i s, r, U, e, f, pred;
+        __m128i s, r;
         if (kind == ML_PLAN_GENERAL) {
             bad |= general_vertex(adj, y, x, v, lim);
             q = _mm_loadu_si128((const __m128i *)(const void *)(y + 4 * (size_t)v));
             continue;
         }
-        s = _mm_add_epi32(_mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(y + 4 * (size_t)o[0])),
-                                        _mm_loadu_si128((const __m128i *)(const void *)(y + 4 * (size_t)o[1]))),
-                          _mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(y + 4 * (size_t)o[2])),
-                                        _mm_loadu_si128((const __m128i *)(const void *)(y + 4 * (size_t)o[3]))));
         /* what does not wait for v - 1 first: the chain from one vertex to the
          * next is then the mask, an add, the products and their recombination */
-        s = _mm_xor_si128(_mm_sub_epi32(s, uw[kd->u[kind]]), sign);
-        r = _mm_sub_epi32(_mm_loadu_si128((const __m128i *)(const void *)(x + 3 * (size_t)v)), corr[kind]);
-        U = _mm_add_epi32(s, _mm_and_si128(q, pm[kind]));
-        e = _mm_srli_epi64(_mm_add_epi64(_mm_mul_epu32(U, R[kind]), round), 16);
-        f = _mm_srli_epi64(_mm_add_epi64(_mm_mul_epu32(_mm_srli_epi64(U, 32), R[kind]), round), 16);
-        pred = _mm_or_si128(_mm_and_si128(e, lo), _mm_slli_epi64(f, 32));
-        q = _mm_add_epi32(r, pred);
+        s = _mm_xor_si128(_mm_sub_epi32(vec_slots(y, 4, o), pv.uw[kd->u[kind]]), sign);
+        r = _mm_sub_epi32(_mm_loadu_si128((const __m128i *)(const void *)(x + 3 * (size_t)v)), pv.corr[kind]);
+        q = _mm_add_epi32(r, vec_floor(&pv, _mm_add_epi32(s, _mm_and_si128(q, pv.pm[kind])), kind));
         badv = _mm_or_si128(badv, _mm_or_si128(_mm_cmpgt_epi32(q, hi), _mm_cmpgt_epi32(nlo, q)));
         _mm_storeu_si128((__m128i *)(void *)(y + 4 * (size_t)v), q);
     }
@@ -215,9 +246,8 @@ static int undo_sse2(const ml_predict_plan *p, const ml_adjacency *adj, int32_t 
             _mm_storeu_si128((__m128i *)(void *)qv, q);
             memcpy(w, y, sizeof w);
             for (a = 0; a < 3; a++) {
-                const int64_t sum = (int64_t)y[4 * o[0] + a] + y[4 * o[1] + a] + y[4 * o[2] + a] + y[4 * o[3] + a] -
-                                    (int64_t)kd->u[kind] * w[a] + ((int64_t)qv[a] & (int64_t)kd->pm[kind]);
-                const int64_t r = (int64_t)x[3 * (size_t)v + a] + ml_floor16(sum * (int64_t)kd->R[kind] + 32768);
+                const int64_t slots = (int64_t)y[4 * o[0] + a] + y[4 * o[1] + a] + y[4 * o[2] + a] + y[4 * o[3] + a];
+                const int64_t r = (int64_t)x[3 * (size_t)v + a] + plan_pred(kd, kind, slots, w[a], qv[a]);
                 bad |= beyond(r, lim[a]);
                 y[4 * (size_t)v + a] = (int32_t)r;
             }
@@ -268,9 +298,7 @@ int ml_predict_plan_undo1(const ml_predict_plan *p, const ml_adjacency *adj, int
         if (kind == ML_PLAN_GENERAL) {
             q = (int64_t)x[v] + ml_predict(adj, x, 1, v, chain);
         } else {
-            const int64_t s = (int64_t)x[o[0]] + x[o[1]] + x[o[2]] + x[o[3]] -
-                              (int64_t)kd.u[kind] * w + (q & (int64_t)kd.pm[kind]);
-            q = (int64_t)x[v] + ml_floor16(s * (int64_t)kd.R[kind] + 32768);
+            q = (int64_t)x[v] + plan_pred(&kd, kind, (int64_t)x[o[0]] + x[o[1]] + x[o[2]] + x[o[3]], w, q);
         }
         if (beyond(q, lim)) return 0;
         x[v] = (int32_t)q;
@@ -296,10 +324,9 @@ static void residuals_plain(const ml_predict_plan *p, const ml_adjacency *adj, c
             } else if (kind == ML_PLAN_GENERAL) {
                 pred = ml_predict(adj, q + a, 3, v, chain);
             } else {
-                const int64_t s = (int64_t)q[3 * (size_t)o[0] + a] + q[3 * (size_t)o[1] + a] + q[3 * (size_t)o[2] + a] +
-                                  q[3 * (size_t)o[3] + a] - (int64_t)kd->u[kind] * q[a] +
-                                  ((int64_t)q[3 * (size_t)(v - 1) + a] & (int64_t)kd->pm[kind]);
-                pred = ml_floor16(s * (int64_t)kd->R[kind] + 32768);
+                const int64_t slots = (int64_t)q[3 * (size_t)o[0] + a] + q[3 * (size_t)o[1] + a] +
+                                      q[3 * (size_t)o[2] + a] + q[3 * (size_t)o[3] + a];
+                pred = plan_pred(kd, kind, slots, q[a], q[3 * (size_t)(v - 1) + a]);
             }
             y[4 * (size_t)v + a] = (int32_t)((int64_t)q[3 * (size_t)v + a] - pred);
         }
@@ -318,29 +345,22 @@ static int residuals_sse2(const ml_predict_plan *p, const ml_adjacency *adj, con
 {
     const uint32_t V = p->vertex_count;
     int32_t *y = p->y;
-    __m128i uw[5], pm[12], R[12], corr[12], w;
-    const __m128i sign = _mm_slli_epi32(_mm_set1_epi32(1), 31), round = _mm_set_epi32(0, 32768, 0, 32768);
-    const __m128i lo = _mm_set_epi32(0, -1, 0, -1), lanes3 = _mm_set_epi32(0, -1, -1, -1);
+    plan_vec pv;
+    const __m128i sign = _mm_slli_epi32(_mm_set1_epi32(1), 31), lanes3 = _mm_set_epi32(0, -1, -1, -1);
     const __m128i big = _mm_set1_epi32((1 << 28) - 1), nbig = _mm_set1_epi32(-((1 << 28) - 1));
-    __m128i badv = _mm_setzero_si128();
-    uint32_t v, i;
+    __m128i badv, w;
+    uint32_t v;
     if (V < 2) return 0;   /* (the plain loop's) */
     w = _mm_loadu_si128((const __m128i *)(const void *)q);
     badv = _mm_or_si128(_mm_cmpgt_epi32(w, big), _mm_cmpgt_epi32(nbig, w));
     _mm_storeu_si128((__m128i *)(void *)y, w);   /* vertex 0: predicted 0 */
     y[3] = 0;
-    uw[0] = _mm_setzero_si128();
-    for (i = 1; i < 5; i++) uw[i] = _mm_add_epi32(uw[i - 1], w);
-    for (i = 0; i < 12; i++) {
-        pm[i] = _mm_set1_epi32(kd->pm[i]);
-        R[i] = _mm_set_epi32(0, (int32_t)kd->R[i], 0, (int32_t)kd->R[i]);
-        corr[i] = _mm_slli_epi32(_mm_set1_epi32((int32_t)kd->R[i]), 15);
-    }
+    vec_init(&pv, kd, w);
     for (v = 1; v + 1 < V; v++) {
         const uint32_t kind = p->kind[v];
         const uint32_t *o = p->slot + 4 * (size_t)v;
         const __m128i qv = _mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)v));
-        __m128i s, U, e, f, pred;
+        __m128i U;
         badv = _mm_or_si128(badv, _mm_or_si128(_mm_cmpgt_epi32(qv, big), _mm_cmpgt_epi32(nbig, qv)));
         if (kind == ML_PLAN_GENERAL) {
             uint32_t a;
@@ -348,17 +368,12 @@ static int residuals_sse2(const ml_predict_plan *p, const ml_adjacency *adj, con
                 y[4 * (size_t)v + a] = (int32_t)((int64_t)q[3 * (size_t)v + a] - ml_predict(adj, q + a, 3, v, chain));
             continue;
         }
-        s = _mm_add_epi32(_mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)o[0])),
-                                        _mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)o[1]))),
-                          _mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)o[2])),
-                                        _mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)o[3]))));
-        s = _mm_add_epi32(_mm_sub_epi32(s, uw[kd->u[kind]]),
-                          _mm_and_si128(_mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)(v - 1))), pm[kind]));
-        U = _mm_xor_si128(s, sign);
-        e = _mm_srli_epi64(_mm_add_epi64(_mm_mul_epu32(U, R[kind]), round), 16);
-        f = _mm_srli_epi64(_mm_add_epi64(_mm_mul_epu32(_mm_srli_epi64(U, 32), R[kind]), round), 16);
-        pred = _mm_sub_epi32(_mm_or_si128(_mm_and_si128(e, lo), _mm_slli_epi64(f, 32)), corr[kind]);
-        _mm_storeu_si128((__m128i *)(void *)(y + 4 * (size_t)v), _mm_sub_epi32(qv, pred));
+        U = _mm_add_epi32(_mm_sub_epi32(vec_slots(q, 3, o), pv.uw[kd->u[kind]]),
+                          _mm_and_si128(_mm_loadu_si128((const __m128i *)(const void *)(q + 3 * (size_t)(v - 1))), pv.pm[kind]));
+        U = _mm_xor_si128(U, sign);
+        /* e = q - (floor - 2^15 R) */
+        _mm_storeu_si128((__m128i *)(void *)(y + 4 * (size_t)v),
+                         _mm_sub_epi32(_mm_add_epi32(qv, pv.corr[kind]), vec_floor(&pv, U, kind)));
     }
     return _mm_movemask_epi8(_mm_and_si128(badv, lanes3)) == 0;
 }
