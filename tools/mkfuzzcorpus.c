@@ -128,11 +128,46 @@ static void seed_stream(const char *name, const blob *b, uint32_t V, uint32_t T,
     }
 }
 
+/* An encoded sheet: conn 0 the encoder's choice (the valence coder for these
+ * sheets), 1 the traversal order (no permutation), 2 the triangle list; topo as
+ * encode() takes it. */
+typedef struct enc_case {
+    uint32_t gx, gy, frames;
+    ml_filter filter;
+    uint32_t levels, K;
+    int lossless;
+    float q;
+    int conn, topo;
+} enc_case;
+
+/* Encodes case i of a table (in the mixed mode when mixed is set; the odd cases
+ * with the frame count given ahead) and seeds it as prefix%02u. 0: it failed. */
+static int seed_case(const enc_case *k, unsigned i, int mixed, const char *prefix, int *n)
+{
+    ml_encoder_config c;
+    blob b = { NULL, 0, 0 };
+    char name[64];
+    uint32_t T = 0;
+    ml_encoder_config_default(&c);
+    if (mixed) c.mode = ML_MODE_MIXED;
+    c.filter = k->filter; c.levels = k->levels; c.segment_gops = k->K;
+    c.lossless = k->lossless; c.quality = k->q;
+    c.reorder = k->conn == 1;
+    c.triangle_list = k->conn == 2;
+    if (i % 2) c.frame_count = k->frames;
+    if (!encode(k->gx, k->gy, k->frames, &c, &b, k->topo, &T)) {
+        fprintf(stderr, "%s encode %u failed\n", prefix, i);
+        return 0;
+    }
+    snprintf(name, sizeof(name), "%s%02u", prefix, i);
+    seed_stream(name, &b, k->gx * k->gy, T, (*n)++);
+    free(b.data);
+    return 1;
+}
+
 int main(int argc, char **argv)
 {
-    /* conn: 0 the encoder's choice (the valence coder for these sheets), 1 the
-     * traversal order (no permutation), 2 the triangle list */
-    static const struct { uint32_t gx, gy, frames; ml_filter filter; uint32_t levels, K; int lossless; float q; int conn, topo; } cfg[] = {
+    static const enc_case cfg[] = {
         { 6, 5, 8, ML_FILTER_4_2, 2, 2, 0, 50, 0, 2 },    /* torus */
         { 7, 4, 6, ML_FILTER_4_2, 1, 0, 1, 0, 0, 1 },     /* cylinder */
         { 8, 3, 5, ML_FILTER_2_2, 2, 1, 0, 40, 1, 2 },    /* torus, traversal order */
@@ -152,9 +187,9 @@ int main(int argc, char **argv)
     };
     /* the mixed mode (format version 5): lifting, basis, ... segments (after the
      * vectors, so that the older seeds keep their bytes) */
-    static const struct { uint32_t gx, gy, frames; ml_filter filter; uint32_t levels, K; float q; int conn, topo; } mixed[] = {
-        { 6, 5, 28, ML_FILTER_4_2, 2, 1, 50, 0, 2 },
-        { 5, 4, 21, ML_FILTER_2_2, 1, 3, 60, 2, 0 },
+    static const enc_case mixed[] = {
+        { 6, 5, 28, ML_FILTER_4_2, 2, 1, 0, 50, 0, 2 },
+        { 5, 4, 21, ML_FILTER_2_2, 1, 3, 0, 60, 2, 0 },
     };
     unsigned i;
     int n = 0;
@@ -164,22 +199,8 @@ int main(int argc, char **argv)
     if (argc > 1) root = argv[1];
     snprintf(path, sizeof(path), "%s/fuzz/corpus", root);
     mkdir(path, 0777);
-    for (i = 0; i < sizeof(cfg) / sizeof(cfg[0]); i++) {
-        ml_encoder_config c;
-        blob b = { NULL, 0, 0 };
-        char name[64];
-        uint32_t T = 0;
-        ml_encoder_config_default(&c);
-        c.filter = cfg[i].filter; c.levels = cfg[i].levels; c.segment_gops = cfg[i].K;
-        c.lossless = cfg[i].lossless; c.quality = cfg[i].q;
-        c.reorder = cfg[i].conn == 1;
-        c.triangle_list = cfg[i].conn == 2;
-        if (i % 2) c.frame_count = cfg[i].frames;
-        if (!encode(cfg[i].gx, cfg[i].gy, cfg[i].frames, &c, &b, cfg[i].topo, &T)) { fprintf(stderr, "encode %u failed\n", i); return 1; }
-        snprintf(name, sizeof(name), "enc%02u", i);
-        seed_stream(name, &b, cfg[i].gx * cfg[i].gy, T, n++);
-        free(b.data);
-    }
+    for (i = 0; i < sizeof(cfg) / sizeof(cfg[0]); i++)
+        if (!seed_case(&cfg[i], i, 0, "enc", &n)) return 1;
     /* the conformance vectors: version 1 streams exercise the older prediction */
     snprintf(path, sizeof(path), "%s/spec/vectors", root);
     dir = opendir(path);
@@ -216,22 +237,8 @@ int main(int argc, char **argv)
             free(names[k]);
         }
     }
-    for (i = 0; i < sizeof(mixed) / sizeof(mixed[0]); i++) {
-        ml_encoder_config c;
-        blob b = { NULL, 0, 0 };
-        char name[64];
-        uint32_t T = 0;
-        ml_encoder_config_default(&c);
-        c.mode = ML_MODE_MIXED;
-        c.filter = mixed[i].filter; c.levels = mixed[i].levels; c.segment_gops = mixed[i].K;
-        c.quality = mixed[i].q;
-        c.triangle_list = mixed[i].conn == 2;
-        if (i % 2) c.frame_count = mixed[i].frames;
-        if (!encode(mixed[i].gx, mixed[i].gy, mixed[i].frames, &c, &b, mixed[i].topo, &T)) { fprintf(stderr, "mixed encode %u failed\n", i); return 1; }
-        snprintf(name, sizeof(name), "mix%02u", i);
-        seed_stream(name, &b, mixed[i].gx * mixed[i].gy, T, n++);
-        free(b.data);
-    }
+    for (i = 0; i < sizeof(mixed) / sizeof(mixed[0]); i++)
+        if (!seed_case(&mixed[i], i, 1, "mix", &n)) return 1;
     /* round trip: parameter bytes then frame data (see fuzz/fuzz_roundtrip.c) */
     {
         static const unsigned char rt[][16] = {

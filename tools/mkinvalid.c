@@ -237,6 +237,21 @@ static void make_basis_base(base *b, uint32_t gx, uint32_t gy, uint32_t frames, 
  * and K = 2, its segments alternating: a lifting segment (GOPD 0, GOPD 1), a basis
  * segment (BSEG 2, frames 8..15), a short lifting segment closed early (GOPD 3,
  * frames 16..19). */
+/* Appends chunk k of b, a BSEG, with its gop_index and first_frame replaced;
+ * returns the offset it starts at. */
+static uint64_t put_bseg(sc_buf *o, const base *b, size_t k, uint32_t gop_index, uint32_t first_frame)
+{
+    const uint64_t at = o->size;
+    unsigned char *p = (unsigned char *)malloc(b->c.len[k] + 1);
+    if (!p) exit(1);
+    memcpy(p, payload(b, k), b->c.len[k]);
+    ml_put_u32(p, gop_index);
+    ml_put_u32(p + 4, first_frame);
+    sc_chunk(o, "BSEG", p, b->c.len[k]);
+    free(p);
+    return at;
+}
+
 static void make_mixed_base(base *b)
 {
     anim a;
@@ -294,13 +309,7 @@ static void mixed_vectors(sc_buf *o)
     sc_signature(o);
     copy_chunks(o, &M, 0, g1);
     {
-        const uint64_t bseg_at = o->size;
-        unsigned char *p = (unsigned char *)malloc(M.c.len[bseg] + 1);
-        memcpy(p, payload(&M, bseg), M.c.len[bseg]);
-        ml_put_u32(p, 1);
-        ml_put_u32(p + 4, 4);
-        sc_chunk(o, "BSEG", p, M.c.len[bseg]);
-        free(p);
+        const uint64_t bseg_at = put_bseg(o, &M, bseg, 1, 4);
         copy_chunks(o, &M, g3, M.c.count);
         emit("mixed_bseg_inside_lifting", "ML_ERR_CORRUPT", bseg_at, "14.6", "a BSEG only when no lifting segment is open", o);
     }
@@ -321,13 +330,7 @@ static void mixed_vectors(sc_buf *o)
     sc_signature(o);
     copy_chunks(o, &M, 0, tail);
     {
-        const uint64_t bseg_at = o->size;
-        unsigned char *p = (unsigned char *)malloc(M.c.len[bseg] + 1);
-        memcpy(p, payload(&M, bseg), M.c.len[bseg]);
-        ml_put_u32(p, 4);
-        ml_put_u32(p + 4, 20);
-        sc_chunk(o, "BSEG", p, M.c.len[bseg]);
-        free(p);
+        const uint64_t bseg_at = put_bseg(o, &M, bseg, 4, 20);
         ml_put_u32(t8, 28); ml_put_u32(t8 + 4, 5);
         sc_chunk(o, "TAIL", t8, 8);
         emit("mixed_bseg_after_early_end", "ML_ERR_CORRUPT", bseg_at, "14.6", "after a lifting segment that ends early only TAIL may follow", o);
