@@ -806,6 +806,16 @@ static void mixed_segment(const encode_args *a, ml_encoder_config *config)
     if (!a->segment) config->segment_gops = (256u >> config->levels) ? 256u >> config->levels : 1u;
 }
 
+/* Where a mode's tries are staged: beside the output, or for standard output beside
+ * a name in the temporary directory (never committed there). */
+static const char *staging_path(const encode_args *a, const char *tag, char *buf, size_t size)
+{
+    const char *tmpdir = getenv("TMPDIR");
+    if (strcmp(a->output, "-") != 0) return a->output;
+    snprintf(buf, size, "%s/meshlift-%s.mlf", tmpdir && *tmpdir ? tmpdir : "/tmp", tag);
+    return buf;
+}
+
 /* --mode mixed with a target: the search, then the best try is kept. */
 static int run_mixed(const encode_args *a, ml_encoder_config *config, int auto_bounds)
 {
@@ -814,19 +824,14 @@ static int run_mixed(const encode_args *a, ml_encoder_config *config, int auto_b
     file_sink sink;
     mode_candidate cand;
     const int to_stdout = strcmp(a->output, "-") == 0;
-    const char *tmpdir = getenv("TMPDIR");
     char stdout_path[4096];
-    const char *path = a->output;
+    const char *path = staging_path(a, "mixed", stdout_path, sizeof stdout_path);
     int result = CLI_EXIT_ERROR;
     memset(&staged, 0, sizeof staged);
     memset(&sink, 0, sizeof sink);
     err[0] = 0;
     if (auto_bounds && scan_bounds(a, config, err, sizeof err) != 0)
         goto done;
-    if (to_stdout) {
-        snprintf(stdout_path, sizeof stdout_path, "%s/meshlift-mixed.mlf", tmpdir && *tmpdir ? tmpdir : "/tmp");
-        path = stdout_path;
-    }
     if (encode_mixed_search(a, config, path, to_stdout || a->force, &staged, &sink, &cand, err, sizeof err) != 0)
         goto done;
     if (to_stdout) {
@@ -858,11 +863,8 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
     ml_encoder_config cfg[MODES];
     mode_candidate cand[MODES];
     const int to_stdout = strcmp(a->output, "-") == 0;
-    /* candidates for stdout are staged beside a name in the temporary directory,
-     * never committed there */
-    const char *tmpdir = getenv("TMPDIR");
     char stdout_path[4096];
-    const char *path = a->output;
+    const char *path = staging_path(a, "auto", stdout_path, sizeof stdout_path);
     int i, ok = 0, pick, result = CLI_EXIT_ERROR;
     uint64_t frames_in = 0;
 
@@ -872,10 +874,6 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
     err[0] = 0;
     if (auto_bounds && scan_bounds(a, config, err, sizeof err) != 0)
         goto done;
-    if (to_stdout) {
-        snprintf(stdout_path, sizeof stdout_path, "%s/meshlift-auto.mlf", tmpdir && *tmpdir ? tmpdir : "/tmp");
-        path = stdout_path;
-    }
     {
         /* the clip's length, where the input tells it (0: not known) */
         seq_reader *reader = NULL;
