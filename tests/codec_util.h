@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "meshlift.h"
+#include "encoder_internal.h"
 
 typedef struct mem_out { unsigned char *data; size_t size, cap; } mem_out;
 
@@ -55,8 +56,9 @@ static void anim_make(anim *a, uint32_t gx, uint32_t gy, uint32_t T, double spee
 
 static void anim_free(anim *a) { free(a->tri); free(a->xyz); }
 
-/* Encodes all frames of a with cfg (write callback filled in). Returns the status. */
-static ml_status encode_anim(const anim *a, ml_encoder_config cfg, mem_out *out)
+/* Encodes all frames of a with cfg (write callback filled in) and the encoder's
+ * internal switches `tools` (encoder_internal.h; 0: none). Returns the status. */
+static ml_status encode_anim_tools(const anim *a, ml_encoder_config cfg, unsigned tools, mem_out *out)
 {
     ml_encoder *e;
     ml_status s;
@@ -64,10 +66,17 @@ static ml_status encode_anim(const anim *a, ml_encoder_config cfg, mem_out *out)
     cfg.write = mem_write;
     cfg.write_user = out;
     if ((s = ml_encoder_create(&cfg, a->V, a->tri, a->ntri, &e)) != ML_OK) return s;
+    if (tools) s = ml_encoder_internal_disable(e, tools);
     for (t = 0; t < a->T && s == ML_OK; t++) s = ml_encoder_push_frame(e, a->xyz + (size_t)t * a->V * 3);
     if (s == ML_OK) s = ml_encoder_finish(e);
     ml_encoder_destroy(e);
     return s;
+}
+
+/* Encodes all frames of a with cfg. Returns the status. */
+static ml_status encode_anim(const anim *a, ml_encoder_config cfg, mem_out *out)
+{
+    return encode_anim_tools(a, cfg, 0, out);
 }
 
 /* Decodes buf feeding pieces whose sizes come from `piece` (0: whole buffer; 1: one

@@ -30,22 +30,6 @@ static ml_encoder_config mixed_config(uint32_t frames, uint32_t levels, uint32_t
     return c;
 }
 
-/* encode_anim with internal switches (ML_ENCODER_MIXED_ALTERNATE). */
-static ml_status encode_tools(const anim *a, ml_encoder_config c, unsigned tools, mem_out *out)
-{
-    ml_encoder *e;
-    ml_status s;
-    uint32_t t;
-    c.write = mem_write;
-    c.write_user = out;
-    if ((s = ml_encoder_create(&c, a->V, a->tri, a->ntri, &e)) != ML_OK) return s;
-    if (tools) s = ml_encoder_internal_disable(e, tools);
-    for (t = 0; t < a->T && s == ML_OK; t++) s = ml_encoder_push_frame(e, a->xyz + (size_t)t * a->V * 3);
-    if (s == ML_OK) s = ml_encoder_finish(e);
-    ml_encoder_destroy(e);
-    return s;
-}
-
 /* Decodes from byte `from` (0: the start; else after HEAD and CONN, a seek there),
  * resilient or not. Frames go to grid by their stream index; *first the first
  * index delivered, *n how many, *lost the frames the decoder reports lost. */
@@ -147,7 +131,7 @@ static void test_alternating(void)
     int32_t *ref, *got;
     int segs;
     anim_make(&a, 8, 6, T, 0.3);
-    CHECK(encode_tools(&a, mixed_config(T, L, K), ML_ENCODER_MIXED_ALTERNATE, &m) == ML_OK);
+    CHECK(encode_anim_tools(&a, mixed_config(T, L, K), ML_ENCODER_MIXED_ALTERNATE, &m) == ML_OK);
     segs = check_layout(&m, K, 1u << L, kinds, starts, &frames);
     CHECK(segs == 6 && strcmp(kinds, "LBLBLB") == 0 && frames == T);
     ref = (int32_t *)calloc((size_t)MAX_FRAMES * a.V * 3, sizeof(int32_t));
@@ -276,10 +260,10 @@ static void test_config(void)
         CHECK(ml_encoder_quality_lambda(NULL, 50.0, &l150) == ML_ERR_INVALID_ARGUMENT);
         b.mode = ML_MODE_BASIS;
         b.quality = 50;
-        CHECK(encode_tools(&a, b, 0, &q) == ML_OK);
+        CHECK(encode_anim_tools(&a, b, 0, &q) == ML_OK);
         b.target = ML_TARGET_LAMBDA;
         b.target_value = l50;
-        CHECK(encode_tools(&a, b, 0, &l) == ML_OK);
+        CHECK(encode_anim_tools(&a, b, 0, &l) == ML_OK);
         CHECK(q.size == l.size && memcmp(q.data, l.data, q.size) == 0);
         free(q.data); free(l.data);
     }
@@ -289,7 +273,7 @@ static void test_config(void)
         uint32_t n = 1;
         none.T = 0;
         m.size = 0;
-        CHECK(encode_tools(&none, mixed_config(0, 2, 2), 0, &m) == ML_OK);
+        CHECK(encode_anim_tools(&none, mixed_config(0, 2, 2), 0, &m) == ML_OK);
         CHECK(decode_buf(m.data, m.size, 1, 0, NULL, NULL, 0, &n, a.V) == ML_OK && n == 0);
     }
     free(m.data);
@@ -370,10 +354,10 @@ static void test_choice(void)
     c = mixed_config(T, L, K);
     c.target = ML_TARGET_LAMBDA;
     c.target_value = lambda;
-    CHECK(encode_tools(&a, c, 0, &mixed) == ML_OK);
-    CHECK(encode_tools(&a, c, ML_ENCODER_MIXED_ALTERNATE, &alt) == ML_OK);
+    CHECK(encode_anim_tools(&a, c, 0, &mixed) == ML_OK);
+    CHECK(encode_anim_tools(&a, c, ML_ENCODER_MIXED_ALTERNATE, &alt) == ML_OK);
     c.mode = ML_MODE_LIFTING;
-    CHECK(encode_tools(&a, c, 0, &lift) == ML_OK);
+    CHECK(encode_anim_tools(&a, c, 0, &lift) == ML_OK);
     CHECK(check_layout(&mixed, K, 1u << L, kinds, starts, &frames) == 4);
     j_mixed = grid_sse(&mixed, &a) + lambda * 8.0 * (double)mixed.size;
     j_alt = grid_sse(&alt, &a) + lambda * 8.0 * (double)alt.size;

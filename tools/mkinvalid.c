@@ -256,20 +256,13 @@ static void make_mixed_base(base *b)
 {
     anim a;
     ml_encoder_config c;
-    ml_encoder *e;
     mem_out m = { 0, 0, 0 };
-    uint32_t t;
     ml_status s;
     anim_make(&a, 4, 3, 20, 0.3);
     ml_encoder_config_default(&c);
     c.mode = ML_MODE_MIXED; c.levels = 2; c.segment_gops = 2; c.frame_count = 20;
     c.triangle_list = 1;
-    c.write = mem_write; c.write_user = &m;
-    if (ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) != ML_OK) exit(1);
-    s = ml_encoder_internal_disable(e, ML_ENCODER_MIXED_ALTERNATE);
-    for (t = 0; t < a.T && s == ML_OK; t++) s = ml_encoder_push_frame(e, a.xyz + (size_t)t * a.V * 3);
-    if (s == ML_OK) s = ml_encoder_finish(e);
-    ml_encoder_destroy(e);
+    s = encode_anim_tools(&a, c, ML_ENCODER_MIXED_ALTERNATE, &m);
     if (s != ML_OK) { fprintf(stderr, "mixed encode failed\n"); exit(1); }
     b->s.data = m.data; b->s.size = m.size; b->s.cap = m.cap;
     if (!sc_split(b->s.data, b->s.size, &b->c)) { fprintf(stderr, "split failed\n"); exit(1); }
