@@ -100,7 +100,7 @@ ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size,
         const uint32_t lim = ml_dequant_limit(step[j], offset[j]);
         ml_coef_model_init(&model);
         if (!ml_coef_decode(&rc, &model, x, 1, V)) goto done;
-        if (adj->plan && adj->plan->vertex_count == V) {
+        if (ml_predict_plan_of(adj, V)) {
             if (!ml_predict_plan_undo1(adj->plan, adj, x, j == 0, lim)) goto done;
         } else {
             for (v = 0; v < V; v++) {

@@ -129,6 +129,7 @@ ml_status ml_gop_encode_keep(ml_buffer *out, const ml_gop_header *h, const ml_go
                              const int32_t *prev_low, int32_t *scratch, const ml_gop_frames *quantized)
 {
     int32_t *residual = scratch + 3 * (size_t)vertex_count;
+    const ml_predict_plan *plan = ml_predict_plan_of(adj, vertex_count);
     ml_coef_model model[ML_MAX_LEVELS + 1][3];
     ml_range_encoder rc;
     uint32_t i, b, a, k;
@@ -169,10 +170,10 @@ ml_status ml_gop_encode_keep(ml_buffer *out, const ml_gop_header *h, const ml_go
                 const uint32_t step = h->step[b][a];
                 ml_quantize_array(frames->high[b][k] + a, q + a, V, 3, step, rounding_of(b, step));
             }
-            if (adj->plan && adj->plan->vertex_count == vertex_count) {
+            if (plan) {
                 /* the three axes' residuals at once (predict_plan.h: the same values) */
-                ml_predict_plan_residuals3(adj->plan, adj, q, 0);
-                for (a = 0; a < 3; a++) ml_coef_encode(&rc, &model[b][a], adj->plan->y + a, 4, vertex_count);
+                ml_predict_plan_residuals3(plan, adj, q, 0);
+                for (a = 0; a < 3; a++) ml_coef_encode(&rc, &model[b][a], plan->y + a, 4, vertex_count);
                 continue;
             }
             for (a = 0; a < 3; a++) {
@@ -299,8 +300,8 @@ static int undo_prediction3(const ml_adjacency *adj, int32_t *x, uint32_t V, int
  * values: predict_plan.h), else undo_prediction3. */
 static int undo3(const ml_adjacency *adj, int32_t *x, uint32_t V, int chain, const uint32_t lim[3])
 {
-    if (adj->plan && adj->plan->vertex_count == V && ml_predict_plan_applies(lim))
-        return ml_predict_plan_undo3(adj->plan, adj, x, chain, lim);
+    const ml_predict_plan *plan = ml_predict_plan_of(adj, V);
+    if (plan && ml_predict_plan_applies(lim)) return ml_predict_plan_undo3(plan, adj, x, chain, lim);
     return undo_prediction3(adj, x, V, chain, lim);
 }
 

@@ -29,6 +29,14 @@ typedef struct ml_predict_plan {
 /* Every limit below this: sums of five values stay in 32-bit lanes. */
 #define ML_PLAN_LIMIT ((uint32_t)1 << 28)
 
+/* adj's plan when one was made for these V vertices (the decoder makes it at the
+ * first segment chunk, the encoder at its creation), else NULL: the callers then
+ * take the adjacency lists themselves. */
+static inline const ml_predict_plan *ml_predict_plan_of(const ml_adjacency *adj, uint32_t V)
+{
+    return adj->plan && adj->plan->vertex_count == V ? adj->plan : NULL;
+}
+
 /* Builds the plan of adj (vertex_count vertices). Returns 0 when out of memory. */
 int ml_predict_plan_build(ml_predict_plan *p, const ml_adjacency *adj, const ml_allocator *a);
 void ml_predict_plan_free(ml_predict_plan *p, const ml_allocator *a);
