@@ -271,14 +271,10 @@ int main(int argc, char **argv)
         ec.mode = !strcmp(mode, "basis") ? ML_MODE_BASIS : !strcmp(mode, "mixed") ? ML_MODE_MIXED : ML_MODE_LIFTING;
         if (ec.mode == ML_MODE_BASIS) codec = "meshlift-basis";
         if (ec.mode == ML_MODE_MIXED) {
-            /* the CLI's segments (256 frames) unless given; quality only (the CLI
-             * meets targets by a search over quality) */
+            /* the CLI's segments (256 frames) unless given; a target is met as the
+             * library meets it, segment by segment (the CLI may search instead) */
             codec = "meshlift-mixed";
             if (!segment_given) ec.segment_gops = (256u >> ec.levels) ? 256u >> ec.levels : 1u;
-            if (ec.target != ML_TARGET_QUALITY) {
-                fprintf(stderr, "mlbench: --mode mixed takes --quality (meshlift encode searches it for a target)\n");
-                return 2;
-            }
         }
         if (!measure(ec, seq, V, F, tri, ntri, repeat, dec, &pts[0])) return 1;
         pt = &pts[0];

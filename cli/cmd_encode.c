@@ -60,8 +60,9 @@ static void print_usage(FILE *out)
             "                      one segment; lossy only);\n"
             "                      mixed (each segment, 256 frames unless --segment, coded\n"
             "                      both ways and written the cheaper way at one rate-distortion\n"
-            "                      slope; --kg-error, --rmse and --rate by a search over\n"
-            "                      --quality; latency one segment; lossy only)\n"
+            "                      slope; --kg-error, --rmse and --rate: in one segment\n"
+            "                      each way at the target, the better kept; in several,\n"
+            "                      a search over --quality; latency one segment; lossy only)\n"
             "  --allocation A      rd (default: rate-distortion optimised steps) or rule\n"
             "                      (the first version's per-level rule, for comparison)\n"
             "  --filter N,M        temporal lifting filter: %s (default %s)\n"
@@ -569,10 +570,10 @@ static void print_summary(const encode_args *a, const ml_encoder_config *config,
     if (a->rate && config->target_value > 0.0 && bpvf < 0.98 * config->target_value) {
         /* the rate controller falls short only where no step can get finer */
         if (config->mode == ML_MODE_MIXED)
-            fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: no slope gives the mixed "
-                    "mode this rate (a segment's choice between its two ways jumps over it, or its "
-                    "finest slope codes less); --mode lifting or --mode basis can meet it\n",
-                    config->target_value);
+            fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: a segment's basis way at "
+                    "its finest codes less and had less error than its lifting way at its share (or "
+                    "the lifting way is lossless below it); --mode lifting spends the rate, at more "
+                    "error\n", config->target_value);
         else if (config->mode == ML_MODE_BASIS)
             fprintf(stderr, "meshlift encode: note: below the %g bpvf asked for: the basis mode codes "
                     "no finer (every useful vector kept at its finest step); --mode lifting can spend "
@@ -720,7 +721,8 @@ static double target_measure(const ml_encoder_config *config, const mode_candida
 }
 
 /* Encodes in the mixed mode at `quality` into a new staged temporary and measures
- * the stream against the input (cand: bytes, frames, KG error, RMSE). */
+ * the stream against the input (cand: bytes, frames, KG error, RMSE). A negative
+ * quality: config's own target, which the library meets segment by segment. */
 static int mixed_try(const encode_args *a, const ml_encoder_config *config, double quality, const char *path,
                      int force, staged_output *staged, file_sink *sink, mode_candidate *cand, char *err,
                      size_t errlen)
@@ -728,9 +730,11 @@ static int mixed_try(const encode_args *a, const ml_encoder_config *config, doub
     ml_encoder_config c = *config;
     seq_reader *reader = NULL;
     int r;
-    c.target = ML_TARGET_QUALITY;
-    c.target_value = 0.0;
-    c.quality = (float)quality;
+    if (quality >= 0.0) {
+        c.target = ML_TARGET_QUALITY;
+        c.target_value = 0.0;
+        c.quality = (float)quality;
+    }
     if (quality > 100.0) {
         c.quality = 100.0f;   /* the field's range; the lambda is what counts */
         c.target = ML_TARGET_LAMBDA;
@@ -751,19 +755,40 @@ static int mixed_try(const encode_args *a, const ml_encoder_config *config, doub
     return r;
 }
 
-/* The mixed mode with a target (--kg-error, --rmse, --rate): the library takes
- * quality and lambda only, so the quality that meets the target is searched for,
- * encoding and measuring each try; the try closest to the target is left in
- * *staged (measured in *cand). With --quality, one encode. */
+/* The mixed mode with a target (--kg-error, --rmse, --rate). The library meets a
+ * target segment by segment (each segment's share, each way at the slope that
+ * meets it, the better way kept); one slope for the whole clip spends the bits
+ * better across several segments, so for a clip longer than one segment the
+ * quality that meets the target is searched for, encoding and measuring each try,
+ * and the library's own way is tried only when the search misses (a clip can jump
+ * over a target as its segments switch ways). For a clip of one segment the
+ * library's way is the answer. The try closest to the target is
+ * left in *staged (measured in *cand). With --quality, one encode. */
 static int encode_mixed_search(const encode_args *a, const ml_encoder_config *config, const char *path,
                                int force, staged_output *staged, file_sink *sink, mode_candidate *cand,
                                char *err, size_t errlen)
 {
     quality_try tries[MIXED_SEARCH_TRIES];
     double q = first_quality(config), best = HUGE_VAL, best_q = q;
-    int n = 0, best_rank = 3;
+    int n = 0, best_rank = 3, by_library = 0, one_segment;
     if (config->target == ML_TARGET_QUALITY)
         return mixed_try(a, config, config->quality, path, force, staged, sink, cand, err, errlen);
+    {
+        seq_reader *reader = NULL;
+        uint64_t frames_in = 0;
+        if (open_input(a, config, &reader, err, errlen) == 0) frames_in = seq_reader_frame_count(reader);
+        seq_reader_close(reader);
+        err[0] = 0;
+        one_segment = frames_in >= 1 && frames_in <= ((uint64_t)config->segment_gops << config->levels);
+    }
+    if (one_segment) {
+        /* in one segment one slope for both ways (the search) can do no better than
+         * each way at the target: this is the answer, met or not */
+        if (mixed_try(a, config, -1.0, path, force, staged, sink, cand, err, errlen) != 0) return -1;
+        fprintf(stderr, "meshlift encode: note: mixed mode: one segment, each way coded at the target, the "
+                        "better kept (1 encode)\n");
+        return 0;
+    }
     while (n < MIXED_SEARCH_TRIES) {
         staged_output st;
         file_sink sk;
@@ -783,6 +808,7 @@ static int encode_mixed_search(const encode_args *a, const ml_encoder_config *co
             best = fabs(g);
             best_rank = try_rank(config, g);
             best_q = q;
+            by_library = 0;
             staged_output_abort(staged);
             *staged = st;
             *sink = sk;
@@ -793,8 +819,38 @@ static int encode_mixed_search(const encode_args *a, const ml_encoder_config *co
         }
         if (fabs(g) <= log(1.0 + MIXED_SEARCH_CLOSE) || (q = next_quality(tries, n)) < 0.0) break;
     }
-    fprintf(stderr, "meshlift encode: note: mixed mode: quality %.2f%s meets the target best (%d encodes)\n",
-            best_q, best_q > 100.0 ? " (as a lambda: finer than --quality allows)" : "", n);
+    if (best_rank != 0 && !one_segment) {
+        /* the search missed: the library's segment-by-segment way */
+        staged_output st;
+        file_sink sk;
+        mode_candidate c;
+        double g;
+        memset(&st, 0, sizeof st);
+        if (mixed_try(a, config, -1.0, path, force, &st, &sk, &c, err, errlen) != 0) {
+            staged_output_abort(&st);
+            return -1;
+        }
+        n++;
+        g = log(target_measure(config, &c) / config->target_value);
+        if (config->target != ML_TARGET_RATE) g = -g;
+        if (try_rank(config, g) < best_rank || (try_rank(config, g) == best_rank && fabs(g) < best)) {
+            best_rank = try_rank(config, g);
+            by_library = 1;
+            staged_output_abort(staged);
+            *staged = st;
+            *sink = sk;
+            *cand = c;
+            cand->path = staged->temp_path;
+        } else {
+            staged_output_abort(&st);
+        }
+    }
+    if (by_library)
+        fprintf(stderr, "meshlift encode: note: mixed mode: each segment meeting its share meets the target best "
+                        "(%d encodes)\n", n);
+    else
+        fprintf(stderr, "meshlift encode: note: mixed mode: quality %.2f%s meets the target best (%d encodes)\n",
+                best_q, best_q > 100.0 ? " (as a lambda: finer than --quality allows)" : "", n);
     return 0;
 }
 
@@ -1100,13 +1156,12 @@ int cmd_encode(int argc, char **argv)
         return run_auto(&a, &config, auto_bounds);
     if (config.mode == ML_MODE_MIXED) {
         mixed_segment(&a, &config);
-        /* --quality streams as any mode does; a target is searched for, reading
-         * the input once per try */
-        if (config.target == ML_TARGET_QUALITY) return run_encode(&a, &config, auto_bounds);
-        if (strcmp(a.input, "-") == 0)
-            return cli_usage_error(command_name, "--mode mixed meets --rate, --kg-error and --rmse by "
-                                   "encoding the input several times, which standard input cannot do; "
-                                   "give --quality, or name a file");
+        /* --quality streams as any mode does, and so does a target in one pass
+         * (standard input, --one-pass: each segment meets its share in the
+         * library); on a file a target may be searched for, reading the input
+         * once per try */
+        if (config.target == ML_TARGET_QUALITY || a.one_pass || strcmp(a.input, "-") == 0)
+            return run_encode(&a, &config, auto_bounds);
         return run_mixed(&a, &config, auto_bounds);
     }
     return run_encode(&a, &config, auto_bounds);

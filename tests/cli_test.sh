@@ -563,9 +563,11 @@ expect_rc 0 "encode --mode mixed --rate" "$ML" encode "$S.pc2" --topology "$S.ob
 rate=$(sed -n 's/.* \([0-9.]*\) bpvf$/\1/p' "$T/out" | head -1)
 if [ -n "$rate" ] && awk -v r="$rate" 'BEGIN { exit !(r >= 1.96 && r <= 2.04) }'; then ok "--mode mixed --rate 2 lands within 2% ($rate)"; else bad "--mode mixed --rate 2 lands within 2%" "$rate"; fi
 expect_rc 0 "encode --mode mixed --quality from standard input" sh -c "'$ML' encode - -o '$T/mixed_in.mlf' --mode mixed --quality 60 < '$T/mixed.mlf'"
-expect_rc 2 "--mode mixed with a target from standard input is a usage error" sh -c "'$ML' encode - -o '$T/mixed_in2.mlf' --mode mixed --kg-error 0.5 < '$T/mixed.mlf'"
+expect_rc 0 "encode --mode mixed --kg-error from standard input (one pass: each segment its share)" sh -c "'$ML' encode - -o '$T/mixed_in2.mlf' --mode mixed --kg-error 0.5 < '$T/mixed.mlf'"
+kg=$("$ML" compare "$T/mixed.mlf" "$T/mixed_in2.mlf" 2>/dev/null | sed -n 's/^KG error: *\([0-9.e+-]*\).*/\1/p')
+if [ -n "$kg" ] && awk -v k="$kg" 'BEGIN { exit !(k >= 0.45 && k <= 0.55) }'; then ok "--mode mixed --kg-error 0.5 in one pass lands within 10% ($kg)"; else bad "--mode mixed --kg-error 0.5 in one pass lands within 10%" "$kg"; fi
 expect_rc 0 "encode --mode mixed --rate above what it can spend" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/mixed_over.mlf" --mode mixed --rate 100
-if grep -F "note: below the 100 bpvf asked for: no slope gives the mixed mode this rate" "$T/err" >/dev/null; then ok "a mixed-mode rate shortfall is noted"; else bad "a mixed-mode rate shortfall is noted" "$(errtext)"; fi
+if grep -F "note: below the 100 bpvf asked for: a segment's basis way at its finest codes less" "$T/err" >/dev/null; then ok "a mixed-mode rate shortfall is noted"; else bad "a mixed-mode rate shortfall is noted" "$(errtext)"; fi
 
 # --mode auto (the default for a file): every mode encoded, the one with fewer bits
 # at equal error kept, byte for byte the stream that mode alone writes; the mixed

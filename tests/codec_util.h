@@ -56,6 +56,29 @@ static void anim_make(anim *a, uint32_t gx, uint32_t gy, uint32_t T, double spee
 
 static void anim_free(anim *a) { free(a->tri); free(a->xyz); }
 
+/* KG error (percent) of decoded frames against the input, and the largest error
+ * in grid steps (inline: not every test that includes this file measures it). */
+static inline double anim_kg_error(const anim *a, const float *dec, uint32_t frames, double step, double *max_steps)
+{
+    double err = 0.0, dev = 0.0;
+    uint32_t t, v, k;
+    *max_steps = 0.0;
+    for (t = 0; t < frames; t++) {
+        const float *o = a->xyz + (size_t)t * a->V * 3, *d = dec + (size_t)t * a->V * 3;
+        double mean[3] = { 0, 0, 0 };
+        for (v = 0; v < a->V; v++)
+            for (k = 0; k < 3; k++) mean[k] += o[3 * v + k] / (double)a->V;
+        for (v = 0; v < a->V; v++)
+            for (k = 0; k < 3; k++) {
+                const double e = (double)o[3 * v + k] - d[3 * v + k], m = o[3 * v + k] - mean[k];
+                err += e * e;
+                dev += m * m;
+                if (fabs(e) / step > *max_steps) *max_steps = fabs(e) / step;
+            }
+    }
+    return 100.0 * sqrt(err / dev);
+}
+
 /* Encodes all frames of a with cfg (write callback filled in) and the encoder's
  * internal switches `tools` (encoder_internal.h; 0: none). Returns the status. */
 static ml_status encode_anim_tools(const anim *a, ml_encoder_config cfg, unsigned tools, mem_out *out)

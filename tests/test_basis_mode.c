@@ -22,29 +22,6 @@ static ml_encoder_config basis_config(uint32_t frames)
     return c;
 }
 
-/* KG error (percent) of decoded frames against the input, and the largest error
- * in grid steps. */
-static double kg_error(const anim *a, const float *dec, uint32_t frames, double step, double *max_steps)
-{
-    double err = 0.0, dev = 0.0;
-    uint32_t t, v, k;
-    *max_steps = 0.0;
-    for (t = 0; t < frames; t++) {
-        const float *o = a->xyz + (size_t)t * a->V * 3, *d = dec + (size_t)t * a->V * 3;
-        double mean[3] = { 0, 0, 0 };
-        for (v = 0; v < a->V; v++)
-            for (k = 0; k < 3; k++) mean[k] += o[3 * v + k] / (double)a->V;
-        for (v = 0; v < a->V; v++)
-            for (k = 0; k < 3; k++) {
-                const double e = (double)o[3 * v + k] - d[3 * v + k], m = o[3 * v + k] - mean[k];
-                err += e * e;
-                dev += m * m;
-                if (fabs(e) / step > *max_steps) *max_steps = fabs(e) / step;
-            }
-    }
-    return 100.0 * sqrt(err / dev);
-}
-
 typedef struct chunk_log { uint32_t n; char type[64][4]; uint64_t offset[64]; uint32_t size[64]; } chunk_log;
 
 static void log_chunk(void *user, const char type[4], uint64_t offset, uint32_t size)
@@ -428,7 +405,7 @@ static void test_large_mesh(void)
     CHECK(encode_anim(&a, c, &m) == ML_OK);
     CHECK(decode_buf(m.data, m.size, 0, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
     CHECK(decode_with(m.data, m.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
-    kg = kg_error(&a, dec, a.T, info.grid_step, &mx);
+    kg = anim_kg_error(&a, dec, a.T, info.grid_step, &mx);
     CHECK_MSG(kg > 0.4 && kg < 0.52, "large mesh: KG %.4f%% for a target of 0.5%%", kg);
     free(m.data);
     free(dec);
@@ -474,10 +451,10 @@ int main(void)
     CHECK(decode_buf(m50.data, m50.size, 0, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
     CHECK(decode_with(m50.data, m50.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
     CHECK(info.format_version == ML_FORMAT_VERSION_SINGLE_MODE && info.mode == ML_MODE_BASIS);
-    kg50 = kg_error(&a, dec, a.T, info.grid_step, &mx);
+    kg50 = anim_kg_error(&a, dec, a.T, info.grid_step, &mx);
     CHECK_MSG(kg50 > 0.0 && kg50 < 1.0, "KG %g%% at quality 50", kg50);
     CHECK(decode_buf(m90.data, m90.size, 1, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
-    kg90 = kg_error(&a, dec, a.T, info.grid_step, &mx);
+    kg90 = anim_kg_error(&a, dec, a.T, info.grid_step, &mx);
     CHECK_MSG(kg90 < kg50 / 4 && mx < 8.0, "KG %g%% (quality 50: %g%%), max %g steps at quality 90", kg90, kg50, mx);
     CHECK(m90.size > m50.size);
     CHECK(decode_buf(m90.data, m90.size, 0, 0, NULL, g1, a.T, &n, a.V) == ML_OK);
@@ -575,7 +552,7 @@ int main(void)
             CHECK(encode_anim(&b, t, &mt) == ML_OK);
             CHECK(decode_buf(mt.data, mt.size, 0, 0, bd, NULL, 600, &n, b.V) == ML_OK);
             CHECK(decode_with(mt.data, mt.size, 0, 0, NULL, NULL, b.V, &n, &first, &info, NULL) == ML_OK);
-            kg = kg_error(&b, bd, 600, info.grid_step, &mx);
+            kg = anim_kg_error(&b, bd, 600, info.grid_step, &mx);
             CHECK_MSG(fabs(kg / 0.5 - 1.0) < 0.1, "KG target 0.5%%: %g%%", kg);
             free(mt.data);
             memset(&mt, 0, sizeof(mt));

@@ -240,7 +240,10 @@ static void test_config(void)
     ml_encoder_destroy(e);
     c.lossless = 1;
     CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
-    c.lossless = 0; c.target = ML_TARGET_KG_ERROR; c.target_value = 0.3;   /* the tool searches quality */
+    c.lossless = 0; c.target = ML_TARGET_KG_ERROR; c.target_value = 0.3;   /* each segment its share */
+    CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_OK);
+    ml_encoder_destroy(e);
+    c.target = ML_TARGET_PLAN;              /* no analysis, no plan */
     CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_ERR_INVALID_ARGUMENT);
     c.target = ML_TARGET_LAMBDA; c.target_value = 100.0;
     CHECK(ml_encoder_create(&c, a.V, a.tri, a.ntri, &e) == ML_OK);
@@ -318,17 +321,17 @@ static double grid_sse(const mem_out *m, const anim *a)
     return sse;
 }
 
-/* A clip of two characters: a smooth wave the whole mesh shares (a few basis
- * vectors carry it) for the first half, then each vertex's own random walk (no
- * low-rank structure: the wavelet codes it with fewer bits). */
-static void two_character_clip(anim *a, uint32_t T)
+/* A smooth wave the whole mesh shares (a few basis vectors carry it) until frame
+ * `from`, then each vertex's own random walk on top (no low-rank structure: the
+ * wavelet codes it with fewer bits). */
+static void walk_clip(anim *a, uint32_t T, uint32_t from)
 {
     uint64_t rng = 0x2545F4914F6CDD1Dull;
     float *walk;
     uint32_t t, k;
     anim_make(a, 16, 12, T, 0.3);
     walk = (float *)calloc((size_t)a->V * 3, sizeof(float));
-    for (t = T / 2; t < T; t++)
+    for (t = from; t < T; t++)
         for (k = 0; k < a->V * 3; k++) {
             const double u = (double)(test_rng_next(&rng) >> 11) / 9007199254740992.0 - 0.5;
             walk[k] += (float)(0.02 * u);
@@ -336,6 +339,9 @@ static void two_character_clip(anim *a, uint32_t T)
         }
     free(walk);
 }
+
+/* A clip of two characters: the wave for the first half, the walk for the second. */
+static void two_character_clip(anim *a, uint32_t T) { walk_clip(a, T, T / 2); }
 
 /* At one lambda the segments choose the lower D + lambda R: the stream costs no
  * more than the lifting mode's or the alternating one, and both kinds are chosen. */
@@ -372,6 +378,78 @@ static void test_choice(void)
     anim_free(&a);
 }
 
+/* A mixed stream at a target: its bpvf (every byte) and KG error. */
+static void target_point(const anim *a, ml_encoder_config c, double *bpvf, double *kg, double *sse)
+{
+    mem_out m = { 0, 0, 0 };
+    ml_decoder_config dc;
+    ml_decoder *d;
+    ml_stream_info info;
+    float *dec = (float *)malloc((size_t)a->T * a->V * 12);
+    uint32_t n;
+    size_t used;
+    double mx;
+    CHECK(encode_anim(a, c, &m) == ML_OK);
+    CHECK(decode_buf(m.data, m.size, 0, 0, dec, NULL, a->T, &n, a->V) == ML_OK && n == a->T);
+    ml_decoder_config_default(&dc);
+    CHECK(ml_decoder_create(&dc, &d) == ML_OK);
+    CHECK(ml_decoder_push(d, m.data, m.size, &used) == ML_OK);
+    CHECK(ml_decoder_get_info(d, &info) == ML_OK);
+    ml_decoder_destroy(d);
+    *bpvf = 8.0 * (double)m.size / ((double)a->T * a->V);
+    *kg = anim_kg_error(a, dec, a->T, info.grid_step, &mx);
+    *sse = grid_sse(&m, a);
+    free(m.data);
+    free(dec);
+}
+
+/* Error and rate targets in the library: each segment meets its share, each way at
+ * what meets it, so the stream lands on the target (the tolerances of the basis
+ * mode's targets); and a clip of one segment at a rate gets the better of the two
+ * single modes at that rate (its error no more than either's, within the coder's
+ * 0.5% rate tolerance), where one slope for both ways jumps over rates. */
+static void test_targets(void)
+{
+    static const double kgs[2] = { 1.0, 0.3 }, rates[2] = { 2.0, 6.0 };
+    const uint32_t T = 64, L = 2, K = 4;
+    anim a;
+    ml_encoder_config c;
+    double bpvf, kg, sse, sse_lift, sse_basis;
+    int i;
+    two_character_clip(&a, T);
+    for (i = 0; i < 2; i++) {
+        c = mixed_config(T, L, K);
+        c.target = ML_TARGET_KG_ERROR;
+        c.target_value = kgs[i];
+        target_point(&a, c, &bpvf, &kg, &sse);
+        printf("targets: KG %.1f%% -> %.4f%% at %.4f bpvf\n", kgs[i], kg, bpvf);
+        CHECK_MSG(fabs(kg / kgs[i] - 1.0) < 0.1, "KG target %g%%: %g%%", kgs[i], kg);
+        c.target = ML_TARGET_RATE;
+        c.target_value = rates[i];
+        target_point(&a, c, &bpvf, &kg, &sse);
+        printf("targets: rate %.1f -> %.4f bpvf at KG %.4f%%\n", rates[i], bpvf, kg);
+        CHECK_MSG(fabs(bpvf / rates[i] - 1.0) < 0.05, "rate target %g: %g bpvf", rates[i], bpvf);
+    }
+    anim_free(&a);
+    for (i = 0; i < 4; i++) {
+        /* one segment: the wave with a walk from the middle (the basis way wins), and
+         * a walk from the start (the lifting way does) */
+        if (i % 2 == 0) walk_clip(&a, T, i == 0 ? T / 2 : 0);
+        c = mixed_config(T, L, T >> L);
+        c.target = ML_TARGET_RATE;
+        c.target_value = rates[i % 2];
+        target_point(&a, c, &bpvf, &kg, &sse);
+        c.mode = ML_MODE_LIFTING;
+        target_point(&a, c, &bpvf, &kg, &sse_lift);
+        c.mode = ML_MODE_BASIS;
+        target_point(&a, c, &bpvf, &kg, &sse_basis);
+        printf("one segment (walk from %s) at %.1f bpvf: squared grid error mixed %.4g, lifting %.4g, basis %.4g\n",
+               i < 2 ? "the middle" : "the start", rates[i % 2], sse, sse_lift, sse_basis);
+        CHECK_MSG(sse <= 1.02 * (sse_lift < sse_basis ? sse_lift : sse_basis), "one segment at %g bpvf", rates[i % 2]);
+        if (i % 2 == 1) anim_free(&a);
+    }
+}
+
 int main(void)
 {
     SC_USE_ALL();
@@ -379,5 +457,6 @@ int main(void)
     test_alternating();
     test_config();
     test_choice();
+    test_targets();
     TEST_MAIN_END("test_mixed_mode");
 }

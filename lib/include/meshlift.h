@@ -154,10 +154,16 @@ typedef enum ml_mode {
                              * 256 >> levels, what the meshlift tool uses) code cow and
                              * samba in 9% and 19% fewer bits than 128 at a lower
                              * error. Latency one segment, as the basis mode.
-                             * Lossy only; targets quality and lambda (the meshlift
-                             * tool meets error and rate targets by a search over
-                             * quality); no analysis, plan, lossless or fixed
-                             * allocations */
+                             * Lossy only; targets quality and lambda (one slope), and
+                             * KG error, RMSE and rate in one pass: each segment meets
+                             * its share, each way coded at what meets it (the basis
+                             * way as the basis mode does, the lifting way by a search
+                             * on its exact error, or as the lifting mode streams a
+                             * rate), and the way that does better at the share is
+                             * written (fewer bits at the error, less error at the
+                             * rate; a clip of one segment so gets the better single
+                             * mode at the target). No analysis, plan, lossless or
+                             * fixed allocations */
 } ml_mode;
 
 /* The basis mode's longest segment in frames (a clip of up to this many frames is

@@ -129,7 +129,10 @@ struct ml_encoder {
     /* mixed mode: the segment is buffered as for the basis mode (segment_gops GOPs),
      * then coded both ways; the lifting way's chunks are captured here first */
     ml_buffer capture;
+    ml_buffer capture_best;   /* with a target: the lifting trial closest to it */
     uint32_t mixed_segments;  /* segments written */
+    double trial_lambda;      /* > 0: the slope of the lifting trial being coded (a
+                               * target's search), in place of the quality's */
 
     ml_rd_plan plan;          /* ML_TARGET_PLAN */
     double plan_used;         /* bits or weighted error spent so far */
@@ -185,12 +188,12 @@ static int config_valid(const ml_encoder_config *c)
     /* the GOP index of a segment's last GOP must fit the format's u32 */
     if (c->segment_gops > ML_MAX_SEGMENT_GOPS) return 0;
     if ((int)c->mode < 0 || (int)c->mode > ML_MODE_MIXED) return 0;
-    /* the mixed mode: lossy, one lambda (quality or lambda targets), segments of K
-     * GOPs that a BSEG can hold too */
+    /* the mixed mode: lossy, one pass (quality and lambda: one slope; error and rate
+     * targets: each segment meets its share), segments of K GOPs that a BSEG can
+     * hold too */
     if (c->mode == ML_MODE_MIXED &&
-        (c->lossless || c->allocation != ML_ALLOCATION_RD || c->analysis_only ||
-         (c->target != ML_TARGET_QUALITY && c->target != ML_TARGET_LAMBDA) || c->segment_gops == 0 ||
-         (uint64_t)c->segment_gops << c->levels > ML_BSEG_MAX_FRAMES))
+        (c->lossless || c->allocation != ML_ALLOCATION_RD || c->analysis_only || c->target == ML_TARGET_PLAN ||
+         c->segment_gops == 0 || (uint64_t)c->segment_gops << c->levels > ML_BSEG_MAX_FRAMES))
         return 0;
     /* the basis mode: lossy, the Lagrangian allocation; two passes through an
      * analysis and ML_TARGET_LAMBDA (no plan: one slope meets a target closely, the
@@ -250,6 +253,7 @@ ml_status ml_encoder_create(const ml_encoder_config *config, uint32_t vertex_cou
     ml_buffer_init(&e->chunk, &e->allocator);
     ml_buffer_init(&e->app_chunks, &e->allocator);
     ml_buffer_init(&e->capture, &e->allocator);
+    ml_buffer_init(&e->capture_best, &e->allocator);
     e->triangles = (uint32_t *)ml_alloc_array(&e->allocator, 3 * (size_t)triangle_count, sizeof(uint32_t));
     e->grid_frame = (int32_t *)ml_alloc_array(&e->allocator, W, sizeof(int32_t));
     e->scratch = (int32_t *)ml_alloc_array(&e->allocator, W + 2 * (size_t)vertex_count, sizeof(int32_t));
@@ -323,6 +327,7 @@ void ml_encoder_destroy(ml_encoder *e)
     ml_buffer_free(&e->chunk);
     ml_buffer_free(&e->app_chunks);
     ml_buffer_free(&e->capture);
+    ml_buffer_free(&e->capture_best);
     ml_free(&a, e->triangles);
     ml_free(&a, e->vertex_order);
     ml_free(&a, e->permuted);
@@ -785,9 +790,10 @@ static double lambda_of_quality(double quality, double w0)
     return log(2.0) / 6.0 * step * step * w0;
 }
 
-/* The quality target's slope. */
+/* The quality target's slope (a mixed segment's lifting trial: the trial's). */
 static double quality_lambda(const ml_encoder *e)
 {
+    if (e->trial_lambda > 0.0) return e->trial_lambda;
     return lambda_of_quality((double)e->config.quality, e->weight[0]);
 }
 
@@ -1371,6 +1377,8 @@ static int mixed_prefers_basis(const ml_encoder *e, double lambda, double d_lift
     return d_basis + lambda * 8.0 * (double)bytes_basis < d_lift + lambda * 8.0 * (double)bytes_lift;
 }
 
+static ml_status write_mixed_segment_target(ml_encoder *e);
+
 /* Codes the buffered segment both ways at one lambda and writes the better. */
 static ml_status write_mixed_segment(ml_encoder *e)
 {
@@ -1380,6 +1388,8 @@ static ml_status write_mixed_segment(ml_encoder *e)
     uint64_t bytes_basis = 0;
     ml_buffer basis;
     ml_status s;
+    if (e->config.target != ML_TARGET_QUALITY && e->config.target != ML_TARGET_LAMBDA)
+        return write_mixed_segment_target(e);
     ml_buffer_init(&basis, &e->allocator);
     s = mixed_code_basis(e, lambda, &basis, &d_basis, &bytes_basis);
     if (s == ML_OK) s = mixed_code_lifting(e);
@@ -1404,13 +1414,218 @@ static ml_status write_mixed_segment(ml_encoder *e)
     return ML_OK;
 }
 
+/* ---- mixed mode with an error or rate target: each segment meets its share ---- */
+
+/* The segment's share of the target: the squared grid error it may have (before
+ * the grid's own rounding, as bseg_lambda), or by rate the bits of all its chunks. */
+static double mixed_share(const ml_encoder *e, uint32_t S, uint32_t first)
+{
+    const double coords = 3.0 * (double)e->vertex_count * S;
+    double want;
+    if (e->config.target == ML_TARGET_RATE) {
+        const double nominal = gop_bit_budget(e, first, S);
+        want = nominal + e->rate_carry;
+        return want < 0.5 * nominal ? 0.5 * nominal : want;
+    }
+    if (e->config.target == ML_TARGET_KG_ERROR) {
+        const double r = e->config.target_value / 100.0;
+        want = r * r * e->bseg_deviation - coords / 12.0;
+    } else {
+        const double r = e->config.target_value * e->diagonal_grid;
+        want = r * r * coords - coords / 12.0;
+    }
+    /* finer than the grid: as close to lossless as a slope gets */
+    return want > 1e-3 * coords ? want : 1e-3 * coords;
+}
+
+/* The buffered segment's lifting way at the slope `lambda`, from the segment's
+ * first GOP index and frame (every trial codes the same GOPs); chunks into
+ * e->capture, *d their exact squared grid error. */
+static ml_status mixed_lifting_trial(ml_encoder *e, double lambda, uint32_t index, uint32_t first, double *d)
+{
+    const ml_target target = e->config.target;
+    ml_status s;
+    e->gops_total = index;
+    e->frames_coded = first;
+    /* the quality path's allocation (candidates sampled, the model at the finest)
+     * at the trial's slope; the target's own streaming state is left alone */
+    e->config.target = ML_TARGET_QUALITY;
+    e->trial_lambda = lambda;
+    s = mixed_code_lifting(e);
+    e->config.target = target;
+    e->trial_lambda = 0.0;
+    if (s != ML_OK) return s;
+    return ml_segment_error_lifting(&e->allocator, e->capture.data, e->capture.size, e->config.filter,
+                                    e->config.levels, e->vertex_count, &e->adj, e->bseg_frames, e->bseg_fill, d);
+}
+
+#define ML_MIXED_TRIALS 6        /* lifting codings a segment's search may take */
+#define ML_MIXED_CLOSE 0.005     /* ... ending within this share of its target */
+
+/* The lifting way of a segment with a rate target: coded as the lifting mode
+ * streams a rate (each GOP's share plus what the earlier ones left, the steps
+ * allocated for the bits, not at one slope, so no rate is jumped over), the
+ * carry it starts from the segment's; *lambda the middle of the slopes its GOPs
+ * took, *d its exact error. */
+static ml_status mixed_lifting_rate(ml_encoder *e, uint32_t index, uint32_t first, double *lambda, double *d)
+{
+    const double carry = e->rate_carry, lmin = e->lambda_min, lmax = e->lambda_max;
+    ml_status s;
+    e->gops_total = index;
+    e->frames_coded = first;
+    e->lambda_min = 1e300;
+    e->lambda_max = 0.0;
+    s = mixed_code_lifting(e);
+    if (e->lambda_max > 0.0 && e->lambda_min <= e->lambda_max) *lambda = sqrt(e->lambda_min * e->lambda_max);
+    e->rate_carry = carry;   /* the segment's bits are carried once it is written */
+    e->lambda_min = e->lambda_min < lmin ? e->lambda_min : lmin;
+    e->lambda_max = e->lambda_max > lmax ? e->lambda_max : lmax;
+    if (s != ML_OK) return s;
+    {
+        ml_buffer swap = e->capture_best;
+        e->capture_best = e->capture;
+        e->capture = swap;
+    }
+    return ml_segment_error_lifting(&e->allocator, e->capture_best.data, e->capture_best.size, e->config.filter,
+                                    e->config.levels, e->vertex_count, &e->adj, e->bseg_frames, e->bseg_fill, d);
+}
+
+/* The lifting way of a segment with an error target: the slope found by a secant search
+ * on log(measure / share) against log(lambda), from the basis way's slope, each
+ * step coded and measured exactly; the trial closest to the share is left in
+ * e->capture_best, its slope in *lambda, its error in *d. */
+static ml_status mixed_lifting_search(ml_encoder *e, double want, uint32_t index, uint32_t first,
+                                      double *lambda, double *d)
+{
+    const int by_rate = e->config.target == ML_TARGET_RATE;
+    /* the slopes of log measure against log lambda the search starts from: error
+     * about in proportion to lambda, bits falling slower */
+    const double slope0 = by_rate ? -0.5 : 1.0;
+    double lam = *lambda, prev_lam = 0.0, prev_g = 0.0, prev_step = 0.0, best = HUGE_VAL;
+    int it;
+    ml_status s = ML_OK;
+    for (it = 0; it < ML_MIXED_TRIALS; it++) {
+        double dl, g, m, step, slope = slope0;
+        if ((s = mixed_lifting_trial(e, lam, index, first, &dl)) != ML_OK) return s;
+        m = by_rate ? 8.0 * (double)e->capture.size : dl;
+        /* an error of 0 (lossless on the grid) counts as far below any share */
+        g = log((m > 1e-3 * want ? m : 1e-3 * want) / want);
+        if (fabs(g) < best) {
+            ml_buffer swap = e->capture_best;
+            best = fabs(g);
+            e->capture_best = e->capture;
+            e->capture = swap;
+            *lambda = lam;
+            *d = dl;
+        }
+        if (fabs(g) <= log(1.0 + ML_MIXED_CLOSE)) break;
+        if (it > 0 && lam != prev_lam) {
+            const double sec = (g - prev_g) / (log(lam) - log(prev_lam));
+            /* a secant of the right sign and a sane size, else the default */
+            if (by_rate ? (sec < -0.05 && sec > -4.0) : (sec > 0.1 && sec < 4.0)) slope = sec;
+        }
+        step = -g / slope;
+        if (it > 0 && fabs(g - prev_g) < 1e-9 && step * prev_step > 0.0)
+            /* a flat stretch (lossless on the grid, say): stride out */
+            step = prev_step > 0.0 ? fmax(2.0 * prev_step, 2.0) : fmin(2.0 * prev_step, -2.0);
+        if (step > 4.0) step = 4.0;          /* at most a factor e^4 a step */
+        if (step < -4.0) step = -4.0;
+        prev_lam = lam;
+        prev_g = g;
+        prev_step = step;
+        lam *= exp(step);
+        if (!(lam > 1e-9 && lam < 1e30)) break;
+    }
+    return s;
+}
+
+/* Codes the buffered segment each way at the slope that meets its share, and
+ * writes the way that does better at the share: by error, fewer bits once each
+ * way's miss is priced at its own slope (bits + (D - share) / lambda); by rate,
+ * less error (D + lambda (bits - share)). A clip of one segment so gets what the
+ * better single mode gives at the target, where one slope for both ways would
+ * jump from one way's rate to the other's. */
+static ml_status write_mixed_segment_target(ml_encoder *e)
+{
+    const uint32_t S = e->bseg_fill, index = e->gops_total, first = e->frames_coded;
+    const int by_rate = e->config.target == ML_TARGET_RATE;
+    const double want = mixed_share(e, S, first);
+    double lam_b, lam_l, d_b = 0.0, d_l = 0.0, bits_b, bits_l, cost_b, cost_l;
+    uint64_t pad, bytes;
+    ml_bseg_enc *an;
+    ml_buffer held;   /* the BSEG payload while the lifting trials use e->chunk */
+    int ok = 1, basis;
+    ml_status s;
+    /* the basis way, as the basis mode meets a segment's share */
+    if ((s = ml_bseg_analyse(&e->allocator, e->bseg_frames, e->vertex_count, S, &e->adj, e->cost_table, &an)) != ML_OK)
+        return s;
+    lam_b = bseg_lambda(e, an, S, first, &ok);
+    e->chunk.size = 0;
+    s = ok ? ml_bseg_encode(an, lam_b, index, first, &e->chunk) : ML_ERR_OUT_OF_MEMORY;
+    if (s == ML_OK && by_rate) s = bseg_meet_rate(e, an, S, first, &lam_b);
+    ml_bseg_enc_free(an);
+    if (s == ML_OK && e->chunk.failed) s = ML_ERR_OUT_OF_MEMORY;
+    if (s == ML_OK)
+        s = ml_segment_error_basis(&e->allocator, e->chunk.data, (uint32_t)e->chunk.size, e->vertex_count, &e->adj,
+                                   e->bseg_frames, S, &d_b);
+    if (s != ML_OK) return s;
+    bits_b = 8.0 * (double)(e->chunk.size + ML_CHUNK_OVERHEAD + bseg_fill_bytes(e, &e->chunk, S, &pad));
+    held = e->chunk;
+    ml_buffer_init(&e->chunk, &e->allocator);
+    /* the lifting way (an error target: its search starts from the basis way's
+     * slope where that met the share, the two ways' slopes at a share being alike,
+     * else from the quality default's) */
+    lam_l = fabs(log((d_b > 0.0 ? d_b : 1e-3 * want) / want)) < log(1.5) ? lam_b : lambda_of_quality(50.0, e->weight[0]);
+    s = by_rate ? mixed_lifting_rate(e, index, first, &lam_l, &d_l)
+                : mixed_lifting_search(e, want, index, first, &lam_l, &d_l);
+    {
+        ml_buffer swap = e->chunk;
+        e->chunk = held;
+        held = swap;
+        ml_buffer_free(&held);
+    }
+    if (s != ML_OK) return s;
+    bits_l = 8.0 * (double)e->capture_best.size;
+    if (by_rate) {
+        cost_b = d_b + lam_b * (bits_b - want);
+        cost_l = d_l + lam_l * (bits_l - want);
+    } else {
+        cost_b = bits_b + (d_b - want) / lam_b;
+        cost_l = bits_l + (d_l - want) / lam_l;
+    }
+    basis = (e->disabled_tools & ML_ENCODER_MIXED_ALTERNATE) ? (e->mixed_segments & 1u) != 0 : cost_b < cost_l;
+    /* every lifting trial advanced the counts to the segment's end */
+    if (basis) {
+        e->gops_total = index + 1;
+        e->frames_coded = first + S;
+        if ((s = write_bseg_fill(e, &e->chunk, S)) != ML_OK) return s;
+        if ((s = write_chunk(e, "BSEG")) != ML_OK) return s;
+        bytes = (uint64_t)(bits_b / 8.0);
+        note_lambda(e, lam_b);
+    } else {
+        if (e->config.write(e->config.write_user, e->capture_best.data, e->capture_best.size) != 0) return ML_ERR_WRITE;
+        bytes = e->capture_best.size;
+        note_lambda(e, lam_l);
+    }
+    if (by_rate) {
+        const double nominal = gop_bit_budget(e, first, S);
+        e->rate_carry += nominal - 8.0 * (double)bytes;
+        if (e->rate_carry > 8.0 * nominal) e->rate_carry = 8.0 * nominal;
+    }
+    e->mixed_segments++;
+    e->bseg_fill = 0;
+    e->bseg_deviation = 0.0;
+    return ML_OK;
+}
+
 /* The mixed mode's push: the frame on the grid into the segment buffer. */
 static ml_status push_mixed_frame(ml_encoder *e, const float *xyz)
 {
     const size_t W = 3 * (size_t)e->vertex_count;
+    int32_t *slot = e->bseg_frames + (size_t)e->bseg_fill * W;
     ml_status s;
-    if (!ml_grid_quantize(&e->grid, xyz, e->vertex_count, e->bseg_frames + (size_t)e->bseg_fill * W))
-        return ML_ERR_RANGE;
+    if (!ml_grid_quantize(&e->grid, xyz, e->vertex_count, slot)) return ML_ERR_RANGE;
+    e->bseg_deviation += frame_deviation(slot, e->vertex_count);
     e->bseg_fill++;
     e->frames_total++;
     if (e->bseg_fill == e->bseg_cap && (s = write_mixed_segment(e)) != ML_OK) return fail(e, s);
