@@ -367,21 +367,31 @@ static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtr
     return ML_OK;
 }
 
-/* The first slot of vertex y whose next corner is x, or NONE. */
-static uint32_t find_slot(const pm_tri *t, uint32_t y, uint32_t x)
-{
-    uint32_t lo = t->start[y], hi = t->start[y + 1];
-    while (lo < hi) {
-        uint32_t mid = lo + (hi - lo) / 2;
-        if (t->snext[mid] < x) lo = mid + 1; else hi = mid;
-    }
-    return lo < t->start[y + 1] && t->snext[lo] == x ? lo : NONE;
-}
-
 /* Vertices with at most this many slots (nearly all) find their unused slots by a
  * scan of their own; the Fenwick tree, which bounds the work on a hostile vertex
  * with millions of slots, is kept for the others only. */
 #define PM_SCAN_SLOTS 32
+
+/* The first slot of vertex y whose next corner is x, or NONE. The slots are sorted
+ * by next corner: for a vertex of a few slots that is its first slot plus the
+ * count of those below x, counted without a branch (a binary search over six
+ * slots mispredicts about every other step, three searches a triangle); a search
+ * for the others. */
+static uint32_t find_slot(const pm_tri *t, uint32_t y, uint32_t x)
+{
+    uint32_t lo = t->start[y], hi = t->start[y + 1];
+    if (hi - lo <= PM_SCAN_SLOTS) {
+        uint32_t s, below = 0;
+        for (s = lo; s < hi; s++) below += (uint32_t)(t->snext[s] < x);
+        lo += below;
+    } else {
+        while (lo < hi) {
+            uint32_t mid = lo + (hi - lo) / 2;
+            if (t->snext[mid] < x) lo = mid + 1; else hi = mid;
+        }
+    }
+    return lo < t->start[y + 1] && t->snext[lo] == x ? lo : NONE;
+}
 
 static int big_vertex(const pm_tri *t, uint32_t a) { return t->start[a + 1] - t->start[a] > PM_SCAN_SLOTS; }
 static int slot_unused(const pm_tri *t, uint32_t s) { return !t->used[t->skc[s] / 3]; }
@@ -435,22 +445,29 @@ static uint32_t cache_find(const pm_tri *t, uint32_t v)
 }
 
 /* After output triangle o: its vertices move to the front of the cache, the first
- * corner foremost; a vertex without unused slots leaves it. */
+ * corner foremost; a vertex without unused slots leaves it. A vertex already in the
+ * cache and staying moves by one shift of the entries before it (most sit near the
+ * front), not by a removal and an insertion that each shift the whole list. */
 static void cache_update(pm_tri *t, const uint32_t o[3])
 {
     int j;
     for (j = 2; j >= 0; j--) {
-        uint32_t p = cache_find(t, o[j]);
+        const uint32_t v = o[j], p = cache_find(t, v);
+        if (p != NONE && t->left[v] != 0) {
+            memmove(t->cache + 1, t->cache, p * sizeof(uint32_t));
+            t->cache[0] = v;
+            continue;
+        }
         if (p != NONE) {
             memmove(t->cache + p, t->cache + p + 1, (t->fill - p - 1) * sizeof(uint32_t));
             t->fill--;
-            t->incache[o[j]] = 0;
+            t->incache[v] = 0;
         }
-        if (t->left[o[j]] == 0) continue;
+        if (t->left[v] == 0) continue;
         if (t->fill == PM_CACHE) t->incache[t->cache[--t->fill]] = 0;
         memmove(t->cache + 1, t->cache, t->fill * sizeof(uint32_t));
-        t->cache[0] = o[j];
-        t->incache[o[j]] = 1;
+        t->cache[0] = v;
+        t->incache[v] = 1;
         t->fill++;
     }
 }
@@ -495,12 +512,18 @@ static uint32_t near_list(pm_tri *t, uint32_t *list, uint32_t tick)
 {
     uint32_t j, n = 0;
     int d;
+    /* without a branch on "considered" or "has unused slots" (both unpredictable:
+     * a third of a stream's permutation decode went to mispredicting them): every
+     * candidate is stamped and written, and counts when it is new and has slots */
     for (j = 0; j < t->nrec && n < PM_CACHE; j++)
         for (d = 0; d < 4 && n < PM_CACHE; d++) {
-            int64_t w = (int64_t)t->rec[j] + PM_NEAR_D[d];
-            if (w < 0 || w >= (int64_t)t->V || t->mark[w] == tick) continue;
+            const int64_t w = (int64_t)t->rec[j] + PM_NEAR_D[d];
+            uint32_t fresh;
+            if (w < 0 || w >= (int64_t)t->V) continue;
+            fresh = (uint32_t)(t->mark[w] != tick) & (uint32_t)(t->left[w] != 0);
             t->mark[w] = tick;
-            if (t->left[w]) list[n++] = (uint32_t)w;
+            list[n] = (uint32_t)w;
+            n += fresh;
         }
     return n;
 }
@@ -534,13 +557,14 @@ static int break_here(ml_bitio *io, ml_abit *pre, ml_abit (*suf)[PM_CACHE], pm_t
 static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t *first, uint32_t ki,
                             int prev_path, uint32_t next_new, uint32_t tick, int *path)
 {
-    const uint32_t nn = next_new < t->V && !t->seen[next_new];
+    const uint32_t nn = next_new < t->V && !t->seen[next_new], n = nn + t->fill;
     uint32_t L[PM_CACHE + 1], N[PM_CACHE];
-    uint32_t n = 0, nnear = 0, pos = NONE, jn = NONE, j;
-    if (nn) L[n++] = next_new;
-    for (j = 0; j < t->fill; j++) L[n++] = t->cache[j];
-    /* (the decoder builds the near list only when it needs it) */
+    uint32_t nnear = 0, pos = NONE, jn = NONE, j;
+    /* (the decoder builds neither list in full: L is next_new, then the cache; the
+     * near list only when it needs it) */
     if (first) {
+        if (nn) L[0] = next_new;
+        for (j = 0; j < t->fill; j++) L[nn + j] = t->cache[j];
         nnear = near_list(t, N, tick);
         pos = list_find(t, L, n, ki);
         jn = list_find(t, N, nnear, ki);
@@ -551,7 +575,8 @@ static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t
         pos = code_pos(io, m->cpre, m->csuf, pos, n - 1, first != NULL);
         if (io->bad) return NONE;
         *path = 1;
-        return code_anchored(io, m, t, L[pos], nn && pos == 0 ? 0 : pos == nn ? 1 : 2, first, ki);
+        return code_anchored(io, m, t, nn && pos == 0 ? next_new : t->cache[pos - nn],
+                             nn && pos == 0 ? 0 : pos == nn ? 1 : 2, first, ki);
     }
     if (!first) nnear = near_list(t, N, tick);
     if (nnear == 0 || !ml_bio_abit(io, &m->nhit[prev_path], jn != NONE)) return NONE;
