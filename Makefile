@@ -105,8 +105,8 @@ check-exact:
 	  $$v -std=c99 -Ilib/include -Ilib/src -Itests tests/test_vectors.c $(LIB_SRC) $(LDLIBS) -o build/exact/test_vectors || exit 1; \
 	  build/exact/test_vectors || exit 1; \
 	done
-	@# the basis reconstruction's other kernels: plain C, and no processor dispatch
-	@for d in ML_BASIS_PLAIN ML_BASIS_NO_DISPATCH; do \
+	@# the basis reconstruction's other kernels: plain C (both forms), and no processor dispatch
+	@for d in ML_BASIS_PLAIN ML_F16_PLAIN ML_BASIS_NO_DISPATCH; do \
 	  echo "exact: gcc -O2 -D$$d"; \
 	  gcc -O2 -D$$d -std=c99 -Ilib/include -Ilib/src -Itests tests/test_vectors.c $(LIB_SRC) $(LDLIBS) -o build/exact/test_vectors_$$d || exit 1; \
 	  build/exact/test_vectors_$$d || exit 1; \

@@ -595,8 +595,62 @@ static void test_rank3(void)
     free(fr); free(rec); free(beta); free(q); free(C); free(model);
 }
 
+/* Version 6's 16-bit form: every kernel (plain, the build's SSE2, AVX2 where the
+ * processor has it) gives the reference's values and clamp count, for random
+ * operands at the edges of their ranges (|c|, |W| up to 32767, so sums wrap modulo
+ * 2^32), any G, frame ranges that fill the 8-frame batches and ones that do not,
+ * and vertex counts that leave partial blocks. */
+static void test_form16(void)
+{
+    uint64_t s = 0x5EED16ull;
+    int round;
+    for (round = 0; round < 60; round++) {
+        const uint32_t S = 1 + (uint32_t)(test_rng_next(&s) % 40), n = 3 * S;
+        const uint32_t k = 1 + (uint32_t)(test_rng_next(&s) % (n < 70 ? n : 70));
+        const uint32_t V = 1 + (uint32_t)(test_rng_next(&s) % 37);
+        const int wide = round % 3 == 0;   /* full-range operands: many sums wrap */
+        ml_basis b;
+        ml_basis_plan p;
+        const ml_allocator a = ml_allocator_resolve(NULL);
+        int32_t *W = (int32_t *)malloc((size_t)k * n * sizeof(int32_t)), *mean = (int32_t *)malloc(n * sizeof(int32_t));
+        int32_t *c = (int32_t *)malloc((size_t)k * V * sizeof(int32_t));
+        int32_t *ref = (int32_t *)malloc((size_t)S * V * 3 * sizeof(int32_t)), *got = (int32_t *)malloc((size_t)S * V * 3 * sizeof(int32_t));
+        uint32_t i, t0, t1;
+        int isa;
+        for (i = 0; i < k * n; i++) W[i] = (int32_t)(test_rng_next(&s) % (wide ? 65535 : 2001)) - (wide ? 32767 : 1000);
+        for (i = 0; i < k * V; i++) c[i] = (int32_t)(test_rng_next(&s) % (wide ? 65535 : 4001)) - (wide ? 32767 : 2000);
+        for (i = 0; i < n; i++) mean[i] = (int32_t)(test_rng_next(&s) % 2000001) - 1000000;
+        if (round % 7 == 1) for (i = 0; i < k * V; i++) c[i] = 32767;   /* the largest sums */
+        memset(&b, 0, sizeof b);
+        b.frames = S; b.n = n; b.count = k; b.mean = mean; b.scaled = W; b.form16 = 1;
+        b.shift = 1 + (uint32_t)(test_rng_next(&s) % 31);
+        t0 = (uint32_t)(test_rng_next(&s) % S);
+        t1 = t0 + 1 + (uint32_t)(test_rng_next(&s) % (S - t0));
+        if (round % 2 == 0) { t0 = 0; t1 = S; }
+        {
+            const uint64_t cref = ml_basis_reconstruct_reference(&b, c, V, V, t0, t1, ref);
+            int top;
+            CHECK(ml_basis_plan_init(&p, &a, &b, c, V, V) == ML_OK && p.path == ML_BASIS_PATH_16);
+            top = p.f16.isa;   /* AVX2 only where the processor runs it */
+            if (round == 0) printf("form 1 kernels: plain to %d\n", top);
+            for (isa = -1; isa <= top; isa++) {
+                uint64_t cg;
+                p.f16.isa = isa;
+                memset(got, 0x55, (size_t)S * V * 3 * sizeof(int32_t));
+                cg = ml_basis_reconstruct(&p, t0, t1, got);
+                CHECK_MSG(cg == cref && memcmp(ref, got, (size_t)(t1 - t0) * V * 3 * sizeof(int32_t)) == 0,
+                          "form 1, round %d (S %u k %u V %u G %u frames %u..%u), kernel %d", round, S, k, V, b.shift, t0,
+                          t1, isa);
+            }
+            ml_basis_plan_free(&p, &a);
+        }
+        free(W); free(mean); free(c); free(ref); free(got);
+    }
+}
+
 int main(void)
 {
+    test_form16();
     test_eigen();
     test_mean_covariance();
     test_quantize_vector();

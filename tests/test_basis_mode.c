@@ -104,21 +104,23 @@ static void fix_crc(unsigned char *chunk)
 static ml_status decode_edited(const mem_out *m, const anim *a, int what)
 {
     unsigned char *c = (unsigned char *)malloc(m->size);
-    size_t at;
+    size_t at, tab;
     uint32_t n, first;
     ml_status s;
     memcpy(c, m->data, m->size);
     at = find_chunk(m, "BSEG", 0);
+    /* the vector table: after the form fields from version 6 */
+    tab = at + 8 + (m->data[16] >= 6 ? 14 : 12);
     switch (what) {
     case 0: ml_put_u16(c + at + 8 + 10, 3 * ml_get_u16(c + at + 8 + 8) + 1); break;  /* k > 3S */
     case 1: ml_put_u16(c + at + 8 + 8, 0); break;                                  /* S = 0 */
-    case 2: c[at + 8 + 12 + 1] |= 0x80; break;                                     /* packed bit 15 */
+    case 2: c[tab + 1] |= 0x80; break;                                             /* packed bit 15 */
     case 3: c[at + 8 + 4] ^= 1; break;                                             /* first_frame */
     case 4: c[at + 8] ^= 1; break;                                                 /* gop_index */
-    case 5: c[at + 8 + 12] = (uint8_t)((c[at + 8 + 12] & 0xF0) | 13); break;      /* b_j = 17 */
-    case 6: c[at + 8 + 14] = 0; break;                                             /* step 0 (one-byte varint) */
+    case 5: c[tab] = (uint8_t)((c[tab] & 0xF0) | 13); break;                       /* b_j = 17 */
+    case 6: c[tab + 2] = 0; break;                                                 /* step 0 (one-byte varint) */
     case 7: c[16 + 27] = 1; c[16] = 2; break;                                      /* mode byte in version 2 */
-    case 8: c[16 + 27] = 2; break;                                                 /* HEAD mode 2 */
+    case 8: c[16 + 27] = 3; break;                                                 /* HEAD mode 3 */
     case 9: c[16 + 27] = 0; break;                                                 /* BSEG in the lifting mode */
     case 10: c[16] = 2; c[16 + 27] = 0; break;                                     /* BSEG in a version 2 stream */
     default: { /* the coded data one byte short */
@@ -144,6 +146,8 @@ static ml_status decode_edited(const mem_out *m, const anim *a, int what)
 #define HS_MAXK 64
 typedef struct hseg {
     uint32_t S, k, V;
+    int v6;                         /* a version 6 stream: form fields after k */
+    uint32_t form, shifts;
     uint32_t packed[HS_MAXK], step[HS_MAXK], bias[HS_MAXK];
     int32_t *mean, *basis, *coef;   /* 3S mean differences, k x 3S basis differences, k x V residuals */
 } hseg;
@@ -176,6 +180,7 @@ static void hseg_stream(const hseg *h, long fill, sc_buf *o)
     unsigned char t[8];
     uint32_t j, a;
     sc_u32(&p, 0); sc_u32(&p, 0); sc_u16(&p, h->S); sc_u16(&p, h->k);
+    if (h->v6) { sc_u8(&p, h->form); sc_u8(&p, h->shifts); }
     for (j = 0; j < h->k; j++) { sc_u16(&p, h->packed[j]); sc_varint(&p, h->step[j]); sc_u8(&p, h->bias[j]); }
     ml_buffer_init(&buf, &def);
     ml_renc_init(&e, &buf);
@@ -187,6 +192,7 @@ static void hseg_stream(const hseg *h, long fill, sc_buf *o)
     ml_buffer_free(&buf);
     sc_head_info(&info, h->V, 0, 0, 0);
     info.mode = ML_MODE_BASIS;
+    info.format_version = h->v6 ? 6 : 4;   /* 4: the BSEG layout of versions 3 to 5 (no form fields) */
     o->size = 0;
     sc_signature(o);
     sc_head(o, &info);
@@ -239,6 +245,62 @@ static ml_status hseg_decode_limits(const hseg *h, long fill, uint32_t max_frame
     free(f);
     sc_free(&o);
     return s;
+}
+
+/* Version 6's 16-bit form at its edges (section 14.3.1), one frame of one vertex:
+ * vector j has b = 16, e = E, so B' = beta; W = floor((step beta + 2^(h-1)) / 2^h). */
+static void test_form16_edges(void)
+{
+    int32_t g[3];
+    uint32_t n, j;
+    hseg h;
+    /* |W| <= 32767: step 1, beta 32767, h 0 (G = E + u = 1 + 0) valid; step 2, beta
+     * 16384 gives 32768 */
+    hseg_init(&h, 1, 1, 1);
+    h.v6 = 1; h.form = 1; h.shifts = 0;
+    h.packed[0] = packed_of(16, 1); h.step[0] = 1; h.basis[0] = 32767; h.coef[0] = 1;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && n == 1 && g[0] == 16384);   /* floor((32767 + 1) / 2) */
+    h.step[0] = 2; h.basis[0] = 16384;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    /* ... and h 1 brings it back: W = floor((32768 + 1) / 2) = 16384, G = 0 is invalid */
+    h.shifts = 1;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    h.packed[0] = packed_of(16, 2);   /* E = 2: G = 1 */
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && g[0] == 8192);   /* floor((16384 + 1) / 2) */
+    /* G <= 31: E = 31, u = 0, h = 0 valid (1 * 1 / 2^31 rounds to 0); u = 1 makes 32 */
+    h.packed[0] = packed_of(16, 31); h.step[0] = 1; h.basis[0] = 1; h.shifts = 0;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && g[0] == 0);
+    h.shifts = 1u << 5;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    /* u 0..4: 5 is invalid */
+    h.packed[0] = packed_of(16, 1); h.shifts = 5u << 5;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    /* the coefficient limit: u = 4: |q| <= floor((32767 - o) / 16) = 2047 (o = bias <= 15) */
+    h.packed[0] = packed_of(16, 4); h.shifts = 4u << 5; h.basis[0] = 1; h.coef[0] = 2047;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && g[0] == 128);   /* c = 32752, G = 8: 32752 / 256 = 127.9 */
+    h.coef[0] = -2048;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    h.coef[0] = 2047; h.bias[0] = 15;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && g[0] == 128);    /* c = 32752 + 15 = 32767 */
+    h.coef[0] = -2046;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && g[0] == -128);   /* c = -(32736 + 15) */
+    /* form 0 with shifts, form 2 */
+    h.form = 0; h.shifts = 1;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    h.form = 2; h.shifts = 0;
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_ERR_CORRUPT);
+    hseg_free(&h);
+    /* sums modulo 2^32: three vectors of c = 32752 (q 2047, u 4) and W = 32767 sum to
+     * 3 * 1073184784 = 3219554352, above 2^31: A = 3219554352 - 2^32 = -1075412944,
+     * G = E + u = 4 + 4: r = floor((A + 128) / 256) = -4200832 */
+    hseg_init(&h, 1, 3, 1);
+    h.v6 = 1; h.form = 1; h.shifts = 4u << 5;
+    for (j = 0; j < 3; j++) {
+        h.packed[j] = packed_of(16, 4); h.step[j] = 1; h.basis[(size_t)j * 3] = 32767;
+        h.coef[j] = 2047;   /* vector 0 chains from the previous vertex (none: 0), the others from 0 */
+    }
+    CHECK(hseg_decode(&h, -1, g, &n) == ML_OK && g[0] == -4200832 && g[1] == 0 && g[2] == 0);
+    hseg_free(&h);
 }
 
 static void test_edges(void)
@@ -450,7 +512,7 @@ int main(void)
     CHECK(encode_anim(&a, c, &m90) == ML_OK);
     CHECK(decode_buf(m50.data, m50.size, 0, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
     CHECK(decode_with(m50.data, m50.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
-    CHECK(info.format_version == ML_FORMAT_VERSION_SINGLE_MODE && info.mode == ML_MODE_BASIS);
+    CHECK(info.format_version == ML_FORMAT_VERSION && info.mode == ML_MODE_BASIS);
     kg50 = anim_kg_error(&a, dec, a.T, info.grid_step, &mx);
     CHECK_MSG(kg50 > 0.0 && kg50 < 1.0, "KG %g%% at quality 50", kg50);
     CHECK(decode_buf(m90.data, m90.size, 1, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
@@ -460,7 +522,7 @@ int main(void)
     CHECK(decode_buf(m90.data, m90.size, 0, 0, NULL, g1, a.T, &n, a.V) == ML_OK);
     CHECK(decode_buf(m90.data, m90.size, 17, 5, NULL, g2, a.T, &n, a.V) == ML_OK);
     CHECK(memcmp(g1, g2, (size_t)a.T * a.V * 12) == 0);
-    /* the lifting mode writes the same version */
+    /* the lifting mode writes version 4 (its streams have not changed since) */
     c = basis_config(a.T);
     c.mode = ML_MODE_LIFTING;
     CHECK(encode_anim(&a, c, &ml) == ML_OK);
@@ -482,6 +544,7 @@ int main(void)
     }
 
     test_edges();
+    test_form16_edges();
 
     /* the basis mode's HEAD fields filter, levels and segment_gops at their edges say
      * nothing about the coding: the same frames */

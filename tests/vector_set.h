@@ -28,7 +28,7 @@ typedef struct vector_def {
                  * shuffled, with the permutation; 4: the mesh of 1 with its
                  * triangles shuffled only within blocks of 48 (version 4's
                  * candidate and near lists find most of them) */
-    int basis;  /* 1: the basis mode (format version 3); 2: the mixed mode (version 5)
+    int basis;  /* 1: the basis mode (format version 3; 6 from v26 on); 2: the mixed mode (version 5; 6 from v27 on)
                  * with segments alternating lifting, basis, ... (the encoder's
                  * ML_ENCODER_MIXED_ALTERNATE, so that both kinds are in the vector
                  * whatever their costs) */
@@ -66,6 +66,9 @@ static const vector_def vector_set[] = {
     /* format version 5: the mixed mode */
     { "v24_v5_mixed_alternating", 6, 5, 36, ML_FILTER_4_2, 2, 2, 0, 60, "mixed mode: lifting, basis, lifting, basis segments of 8 frames, then a short lifting segment (4 frames, closed early); GOPD first_frame and segment-start flag, shared GOP index, LF temporal prediction in the second GOP of a lifting segment", 0, 2 },
     { "v25_v5_mixed_valence_basis_last", 13, 8, 30, ML_FILTER_6_2, 3, 1, 0, 55, "mixed mode over the valence-coded grid with holes and the permutation: lifting, basis, lifting segments of 8 frames, then a short basis segment (6 frames)", 1, 2 },
+    /* format version 6: the BSEG's 16-bit reconstruction (form 1) */
+    { "v26_v6_basis_form16", 5, 4, 300, ML_FILTER_4_2, 4, 8, 0, 65, "version 6 basis mode: two segments of 150 frames in form 1 (the 16-bit reconstruction, sums modulo 2^32)", 0, 1 },
+    { "v27_v6_mixed_form16", 13, 8, 30, ML_FILTER_6_2, 3, 1, 0, 60, "version 6 mixed mode over the valence-coded grid with holes and the permutation: lifting, basis (form 1), lifting segments, then a short basis segment", 1, 2 },
 };
 #define VECTOR_COUNT (sizeof(vector_set) / sizeof(vector_set[0]))
 

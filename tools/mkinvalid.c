@@ -226,7 +226,9 @@ static void make_basis_base(base *b, uint32_t gx, uint32_t gy, uint32_t frames, 
     ml_encoder_config_default(&c);
     c.mode = ML_MODE_BASIS; c.frame_count = head_frames;
     c.triangle_list = 1;   /* CONN method 0 with 0 triangles stays valid for any V */
-    if (encode_anim(&a, c, &m) != ML_OK) { fprintf(stderr, "basis encode failed\n"); exit(1); }
+    /* a version 4 stream: the BSEG layout of versions 3 to 5, which these vectors
+     * edit (version 6's form fields have vectors of their own, bseg6_*) */
+    if (encode_anim_tools(&a, c, ML_ENCODER_BSEG_V5, &m) != ML_OK) { fprintf(stderr, "basis encode failed\n"); exit(1); }
     b->s.data = m.data; b->s.size = m.size; b->s.cap = m.cap;
     if (!sc_split(b->s.data, b->s.size, &b->c)) { fprintf(stderr, "split failed\n"); exit(1); }
     anim_free(&a);
@@ -262,11 +264,63 @@ static void make_mixed_base(base *b)
     ml_encoder_config_default(&c);
     c.mode = ML_MODE_MIXED; c.levels = 2; c.segment_gops = 2; c.frame_count = 20;
     c.triangle_list = 1;
-    s = encode_anim_tools(&a, c, ML_ENCODER_MIXED_ALTERNATE, &m);
+    s = encode_anim_tools(&a, c, ML_ENCODER_MIXED_ALTERNATE | ML_ENCODER_BSEG_V5, &m);   /* version 5 */
     if (s != ML_OK) { fprintf(stderr, "mixed encode failed\n"); exit(1); }
     b->s.data = m.data; b->s.size = m.size; b->s.cap = m.cap;
     if (!sc_split(b->s.data, b->s.size, &b->c)) { fprintf(stderr, "split failed\n"); exit(1); }
     anim_free(&a);
+}
+
+/* Section 14.3.1 (version 6): the form fields of a real basis-mode encode (12
+ * vertices, 40 frames: one segment in the 16-bit form, h the smallest that keeps
+ * every |W| <= 32767), each broken once. */
+static void form16_vectors(sc_buf *o)
+{
+    base B;
+    anim a;
+    ml_encoder_config c;
+    mem_out m = { 0, 0, 0 };
+    size_t b0;
+    const unsigned char *p;
+    uint32_t k, j, E = 0, h, u;
+    ml_reader r;
+    anim_make(&a, 4, 3, 40, 0.3);
+    ml_encoder_config_default(&c);
+    c.mode = ML_MODE_BASIS; c.frame_count = 40; c.triangle_list = 1;
+    if (encode_anim(&a, c, &m) != ML_OK) { fprintf(stderr, "basis encode failed\n"); exit(1); }
+    B.s.data = m.data; B.s.size = m.size; B.s.cap = m.cap;
+    if (!sc_split(B.s.data, B.s.size, &B.c)) { fprintf(stderr, "split failed\n"); exit(1); }
+    anim_free(&a);
+    b0 = find(&B, "BSEG", 0);
+    p = payload(&B, b0);
+    k = ml_get_u16(p + 10);
+    if (ml_get_u16(payload(&B, find(&B, "HEAD", 0))) != 6 || p[12] != 1 || k < 1) {
+        fprintf(stderr, "form16_vectors: expected a version 6 stream in form 1\n");
+        exit(1);
+    }
+    h = p[13] & 31u; u = p[13] >> 5;
+    ml_reader_init(&r, p, B.c.len[b0]);
+    r.pos = 14;
+    for (j = 0; j < k; j++) {
+        const uint32_t e = (ml_read_u16(&r) >> 4) & 31u;
+        (void)ml_read_varint(&r); (void)ml_read_u8(&r);
+        if (e > E) E = e;
+    }
+    set_byte(o, &B, b0, 12, 2);
+    emit("bseg6_form_2", "ML_ERR_CORRUPT", at(&B, b0), "14.1", "form 0 or 1", o);
+    set_byte(o, &B, b0, 12, 0);
+    emit("bseg6_form_0_shifts", "ML_ERR_CORRUPT", at(&B, b0), "14.1", "form_shifts 0 with form 0", o);
+    set_byte(o, &B, b0, 13, h | (5u << 5));
+    emit("bseg6_u_5", "ML_ERR_CORRUPT", at(&B, b0), "14.1", "u 0..4", o);
+    if (h > 0) {
+        set_byte(o, &B, b0, 13, (h - 1) | (u << 5));
+        emit("bseg6_w_over", "ML_ERR_CORRUPT", at(&B, b0), "14.3.1", "every |W_j[i]| <= 32767 (h one below the encoder's)", o);
+    }
+    if (E + u <= 31) {
+        set_byte(o, &B, b0, 13, (E + u) | (u << 5));
+        emit("bseg6_g_0", "ML_ERR_CORRUPT", at(&B, b0), "14.3.1", "1 <= G = E + u - h <= 31 (G = 0)", o);
+    }
+    free(B.s.data);
 }
 
 /* Section 14.6's rules, each broken once in the mixed base stream. */
@@ -573,8 +627,8 @@ int main(int argc, char **argv)
     /* ---- section 3: HEAD fields */
     set_byte(&o, &A, head, 0, 0);
     emit("head_version_0", "ML_ERR_CORRUPT", at(&A, head), "3", "format_version 1 to 4", &o);
-    set_byte(&o, &A, head, 0, 6);
-    emit("head_version_6", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
+    set_byte(&o, &A, head, 0, 7);
+    emit("head_version_7", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
     set_byte(&o, &A, head, 3, 0x80);
     emit("head_flags", "ML_ERR_CORRUPT", at(&A, head), "3", "flags 0 (an undefined flag bit set)", &o);
     {
@@ -1065,6 +1119,7 @@ int main(int argc, char **argv)
     }
 
     mixed_vectors(&o);
+    form16_vectors(&o);
 
     fclose(manifest);
     fprintf(stderr, "mkinvalid: %d streams in %s\n", written, outdir);

@@ -37,7 +37,7 @@ extern "C" {
  * GOP's low band from the previous GOP's); 4: CONN's permutation model (the lifting
  * and basis modes are written as version 4); 5: the mixed mode (written as
  * version 5). */
-#define ML_FORMAT_VERSION 5
+#define ML_FORMAT_VERSION 6
 
 /* Returns ML_VERSION_NUMBER of the library actually linked. */
 unsigned ml_version(void);

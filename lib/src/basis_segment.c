@@ -14,16 +14,25 @@
 
 /* ------------------------------------------------------------------ decoder */
 
-ml_status ml_bseg_parse_fixed(const uint8_t *p, uint32_t size, ml_bseg_fixed *f)
+ml_status ml_bseg_parse_fixed(const uint8_t *p, uint32_t size, uint32_t version, ml_bseg_fixed *f)
 {
-    if (size < ML_BSEG_FIXED) return ML_ERR_CORRUPT;
+    f->fixed = version >= 6 ? ML_BSEG_FIXED_V6 : ML_BSEG_FIXED;
+    if (size < f->fixed) return ML_ERR_CORRUPT;
     f->gop_index = ml_get_u32(p);
     f->first_frame = ml_get_u32(p + 4);
     f->frames = ml_get_u16(p + 8);
     f->count = ml_get_u16(p + 10);
+    f->form = f->u = f->h = 0;
+    if (version >= 6) {
+        /* version 6: the form (0 exact, 1 the 16-bit one) and its shifts */
+        f->form = p[12];
+        f->h = p[13] & 31u;
+        f->u = p[13] >> 5;
+        if (f->form > 1 || (f->form == 0 && p[13] != 0) || f->u > 4) return ML_ERR_CORRUPT;
+    }
     if (f->frames < 1 || f->frames > ML_BSEG_MAX_FRAMES || f->count > 3 * f->frames) return ML_ERR_CORRUPT;
     /* the table, then at least the coded data's first byte */
-    if ((uint64_t)ML_BSEG_FIXED + (uint64_t)f->count * ML_BSEG_ENTRY_MIN + 1 > size) return ML_ERR_CORRUPT;
+    if ((uint64_t)f->fixed + (uint64_t)f->count * ML_BSEG_ENTRY_MIN + 1 > size) return ML_ERR_CORRUPT;
     return ML_OK;
 }
 
@@ -31,7 +40,7 @@ ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size,
                          uint32_t V, const ml_adjacency *adj, ml_basis *basis, int32_t **coef_out)
 {
     const uint32_t S = f->frames, k = f->count, n = 3 * S;
-    uint8_t *bits = NULL, *exps = NULL;
+    uint8_t *bits = NULL, *exps = NULL, *bias = NULL;
     uint32_t *step = NULL, *offset = NULL, j, i, v, E = 0;
     int32_t *mean = NULL, *beta = NULL, *coef = NULL, *tmp = NULL;
     ml_reader r;
@@ -45,19 +54,19 @@ ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size,
     exps = (uint8_t *)ml_alloc_array(a, k + 1, 1);
     step = (uint32_t *)ml_alloc_array(a, k + 1, sizeof(uint32_t));
     offset = (uint32_t *)ml_alloc_array(a, k + 1, sizeof(uint32_t));
-    if (!bits || !exps || !step || !offset) { s = ML_ERR_OUT_OF_MEMORY; goto done; }
+    bias = (uint8_t *)ml_alloc_array(a, k + 1, 1);
+    if (!bits || !exps || !step || !offset || !bias) { s = ML_ERR_OUT_OF_MEMORY; goto done; }
     ml_reader_init(&r, p, size);
-    r.pos = ML_BSEG_FIXED;
+    r.pos = f->fixed;
     for (j = 0; j < k; j++) {
         const uint32_t packed = ml_read_u16(&r), b = (packed & 15u) + 4u, e = (packed >> 4) & 31u;
-        uint32_t bias;
         step[j] = ml_read_varint(&r);
-        bias = ml_read_u8(&r);
-        if (r.failed || (packed >> 9) || b > ML_BASIS_BITS_MAX || step[j] < 1 || step[j] > ML_STEP_MAX || bias > 15)
+        bias[j] = ml_read_u8(&r);
+        if (r.failed || (packed >> 9) || b > ML_BASIS_BITS_MAX || step[j] < 1 || step[j] > ML_STEP_MAX || bias[j] > 15)
             goto done;
         bits[j] = (uint8_t)b;
         exps[j] = (uint8_t)e;
-        offset[j] = ml_dequant_offset(step[j], bias);
+        offset[j] = ml_dequant_offset(step[j], bias[j]);
         if (e > E) E = e;
     }
     for (j = 0; j < k; j++)
@@ -97,7 +106,7 @@ ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size,
     /* 3. the coefficients: spatial prediction residuals, chained for vector 0 */
     for (j = 0; j < k; j++) {
         int32_t *x = coef + (size_t)j * V;
-        const uint32_t lim = ml_dequant_limit(step[j], offset[j]);
+        const uint32_t lim = f->form ? ml_basis_form16_limit(f->u, bias[j]) : ml_dequant_limit(step[j], offset[j]);
         ml_coef_model_init(&model);
         if (!ml_coef_decode(&rc, &model, x, 1, V)) goto done;
         if (ml_predict_plan_of(adj, V)) {
@@ -109,13 +118,18 @@ ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size,
                 x[v] = (int32_t)q;
             }
         }
-        for (v = 0; v < V; v++) x[v] = ml_dequantize(x[v], step[j], offset[j]);
+        if (f->form)
+            for (v = 0; v < V; v++) x[v] = ml_basis_form16_coef(x[v], f->u, bias[j]);
+        else
+            for (v = 0; v < V; v++) x[v] = ml_dequantize(x[v], step[j], offset[j]);
     }
     if (rc.overrun != 0 || rc.pos != rc.size) goto done;
     s = ml_basis_init(basis, a, S, k, mean, beta, bits, exps);
+    if (s == ML_OK && f->form && (s = (ml_status)ml_basis_form16(basis, step, f->u, f->h)) != ML_OK)
+        ml_basis_free(basis, a);
     if (s == ML_OK) { *coef_out = coef; coef = NULL; }
 done:
-    ml_free(a, bits); ml_free(a, exps); ml_free(a, step); ml_free(a, offset);
+    ml_free(a, bits); ml_free(a, exps); ml_free(a, step); ml_free(a, offset); ml_free(a, bias);
     ml_free(a, mean); ml_free(a, beta); ml_free(a, coef); ml_free(a, tmp);
     return s;
 }
@@ -158,8 +172,13 @@ struct ml_bseg_enc {
     bvec *tab;
     double rest;             /* energy outside the candidates */
     int32_t *q, *res, *beta; /* scratch: V, max(V, n), n */
+    int no_form16;           /* always form 0 (ml_bseg_enc_no_form16) */
+    int v5;                  /* the payload of versions 3 to 5 (ml_bseg_enc_v5) */
     double *d;               /* scratch: n */
 };
+
+void ml_bseg_enc_no_form16(ml_bseg_enc *s) { s->no_form16 = 1; }
+void ml_bseg_enc_v5(ml_bseg_enc *s) { s->no_form16 = 1; s->v5 = 1; }
 
 void ml_bseg_enc_free(ml_bseg_enc *s)
 {
@@ -410,7 +429,7 @@ static int choose(const ml_bseg_enc *s, uint32_t j, double lambda, int *bsel, do
 
 int ml_bseg_model(ml_bseg_enc *s, double lambda, double *distortion, double *bits, uint32_t *kept)
 {
-    double D = s->rest, R = 8.0 * (ML_BSEG_FIXED + 5) + s->mean_bits;
+    double D = s->rest, R = 8.0 * ((s->v5 ? ML_BSEG_FIXED : ML_BSEG_FIXED_V6) + 5) + s->mean_bits;
     uint32_t j, k = 0;
     int ok = build_for(s, lambda);
     for (j = 0; j < s->K; j++) {
@@ -426,11 +445,99 @@ int ml_bseg_model(ml_bseg_enc *s, double lambda, double *distortion, double *bit
     return ok;
 }
 
+/* Does the basis (form 0, its closed-loop q) fit form 1? u the largest that keeps
+ * every |q| below form 1's limit, h the smallest that keeps every |W| <= 32767
+ * (and G <= 31); then the closed loop again against the form-1 basis, and the
+ * segment is reconstructed both by form 1 (sums modulo 2^32) and by the exact
+ * formula on the same numbers: form 1 is taken only where the two agree on every
+ * value (no sum left 32 bits) and no q met the limit. On success *basis and q are
+ * form 1's; returns 1, else 0 (basis and q as they were). */
+static int try_form16(ml_bseg_enc *s, ml_basis *basis, const int32_t *beta, const uint8_t *bits, const uint8_t *exps,
+                      ml_basis_quant *quant, uint32_t k, int32_t *q, uint32_t *u_out, uint32_t *h_out)
+{
+    const ml_allocator *a = &s->a;
+    const uint32_t V = s->V, S = s->S, E = basis->shift;
+    uint32_t *steps = NULL, u = 5, h, j, v, t;
+    int32_t *q1 = NULL, *c1 = NULL, *o1 = NULL, *o0 = NULL;
+    ml_basis b1;
+    ml_basis_plan p1, p0;
+    int ok = 0;
+    memset(&b1, 0, sizeof b1);
+    memset(&p1, 0, sizeof p1);
+    memset(&p0, 0, sizeof p0);
+    if (k == 0) return 0;
+    while (u-- > 0) {
+        int fits = 1;
+        for (j = 0; j < k && fits; j++) {
+            const uint32_t lim = ml_basis_form16_limit(u, quant[j].bias);
+            for (v = 0; v < V; v++)
+                if ((uint32_t)(q[(size_t)j * V + v] < 0 ? -q[(size_t)j * V + v] : q[(size_t)j * V + v]) >= lim) { fits = 0; break; }
+        }
+        if (fits) break;
+        if (u == 0) return 0;
+    }
+    for (h = E + u > 31 ? E + u - 31 : 0; h < E + u; h++) {
+        int fits = 1;
+        for (j = 0; j < k && fits; j++) {
+            const uint64_t m = (uint64_t)quant[j].step * basis->scaled_max[j] + (((uint64_t)1 << h) >> 1);
+            if ((m >> h) > ML_F16_MAX) fits = 0;
+        }
+        if (fits) break;
+    }
+    if (h >= E + u) return 0;
+    steps = (uint32_t *)ml_alloc_array(a, k, sizeof(uint32_t));
+    q1 = (int32_t *)ml_alloc_array(a, (size_t)k * V, sizeof(int32_t));
+    c1 = (int32_t *)ml_alloc_array(a, (size_t)k * V, sizeof(int32_t));
+    o1 = (int32_t *)ml_alloc_array(a, (size_t)ML_BASIS_BATCH * V * 3, sizeof(int32_t));
+    o0 = (int32_t *)ml_alloc_array(a, (size_t)ML_BASIS_BATCH * V * 3, sizeof(int32_t));
+    if (!steps || !q1 || !c1 || !o1 || !o0) goto done;
+    for (j = 0; j < k; j++) { steps[j] = quant[j].step; quant[j].form16_u = u; }
+    if (ml_basis_init(&b1, a, S, k, s->mean, beta, bits, exps) != ML_OK || ml_basis_form16(&b1, steps, u, h) != ML_OK)
+        goto done;
+    if (ml_basis_coefficients(a, &b1, s->frames, V, k, quant, q1) != ML_OK) goto done;
+    for (j = 0; j < k; j++) {
+        const uint32_t lim = ml_basis_form16_limit(u, quant[j].bias);
+        for (v = 0; v < V; v++) {
+            const int32_t x = q1[(size_t)j * V + v];
+            if ((uint32_t)(x < 0 ? -x : x) >= lim) goto done;
+            c1[(size_t)j * V + v] = ml_basis_form16_coef(x, u, quant[j].bias);
+        }
+    }
+    /* the exact sums: the same numbers through form 0's paths (64-bit or binary64) */
+    if (ml_basis_plan_init(&p1, a, &b1, c1, V, V) != ML_OK) goto done;
+    b1.form16 = 0;
+    if (ml_basis_plan_init(&p0, a, &b1, c1, V, V) != ML_OK) { b1.form16 = 1; goto done; }
+    for (t = 0; t < S; t += ML_BASIS_BATCH) {
+        const uint32_t t1 = S - t < ML_BASIS_BATCH ? S : t + ML_BASIS_BATCH;
+        b1.form16 = 0;
+        ml_basis_reconstruct(&p0, t, t1, o0);
+        b1.form16 = 1;
+        ml_basis_reconstruct(&p1, t, t1, o1);
+        if (memcmp(o0, o1, (size_t)(t1 - t) * V * 3 * sizeof(int32_t)) != 0) goto done;
+    }
+    b1.form16 = 1;
+    ok = 1;
+    ml_basis_free(basis, a);
+    *basis = b1;
+    memset(&b1, 0, sizeof b1);
+    memcpy(q, q1, (size_t)k * V * sizeof(int32_t));
+    *u_out = u;
+    *h_out = h;
+done:
+    if (!ok) for (j = 0; j < k; j++) quant[j].form16_u = 0;
+    b1.form16 = 1;
+    ml_basis_plan_free(&p1, a);
+    ml_basis_plan_free(&p0, a);
+    ml_basis_free(&b1, a);
+    ml_free(a, steps); ml_free(a, q1); ml_free(a, c1); ml_free(a, o1); ml_free(a, o0);
+    return ok;
+}
+
 ml_status ml_bseg_encode(ml_bseg_enc *s, double lambda, uint32_t gop_index, uint32_t first_frame, ml_buffer *out)
 {
     const ml_allocator *a = &s->a;
     const uint32_t V = s->V, S = s->S, n = s->n;
-    uint32_t *sel = NULL, j, k = 0, i, v;
+    uint32_t *sel = NULL, j, k = 0, i, v, form = 0, fu = 0, fh = 0;
     uint8_t *bits = NULL, *exps = NULL;
     int32_t *beta = NULL, *q = NULL, *res = NULL;
     ml_basis_quant *quant = NULL;
@@ -457,6 +564,8 @@ ml_status ml_bseg_encode(ml_bseg_enc *s, double lambda, uint32_t gop_index, uint
         quant[k].step = s->tab[j].c[c].step;
         quant[k].rounding = (uint32_t)(((uint64_t)quant[k].step * ML_HIGH_ROUNDING_16) >> 4);
         quant[k].offset = ml_dequant_offset(quant[k].step, s->tab[j].c[c].bias);
+        quant[k].bias = s->tab[j].c[c].bias;
+        quant[k].form16_u = 0;
         sel[k] = s->tab[j].c[c].bias;   /* kept for the table */
         k++;
     }
@@ -468,10 +577,16 @@ ml_status ml_bseg_encode(ml_bseg_enc *s, double lambda, uint32_t gop_index, uint
     q = (int32_t *)ml_alloc_array(a, (size_t)k * V + 1, sizeof(int32_t));
     if (!q) goto done;
     if ((st = (ml_status)ml_basis_coefficients(a, &basis, s->frames, V, k, quant, q)) != ML_OK) goto done;
+    /* the 16-bit form where it fits: a decoder's reconstruction several times faster */
+    if (!s->no_form16 && try_form16(s, &basis, beta, bits, exps, quant, k, q, &fu, &fh)) form = 1;
     ml_buffer_append_u32(out, gop_index);
     ml_buffer_append_u32(out, first_frame);
     ml_buffer_append_u16(out, S);
     ml_buffer_append_u16(out, k);
+    if (!s->v5) {
+        ml_buffer_append_u8(out, form);
+        ml_buffer_append_u8(out, form ? fh | (fu << 5) : 0);
+    }
     for (j = 0; j < k; j++) {
         ml_buffer_append_u16(out, (uint32_t)(bits[j] - ML_BASIS_BITS_MIN) | ((uint32_t)exps[j] << 4));
         ml_buffer_append_varint(out, quant[j].step);

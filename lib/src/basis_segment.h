@@ -22,18 +22,21 @@
 
 #define ML_BSEG_MAX_FRAMES 1024   /* S in a stream */
 #define ML_BSEG_ENC_FRAMES ML_BASIS_SEGMENT_FRAMES    /* the encoder's longest segment */
-#define ML_BSEG_FIXED 12          /* bytes before the vector table */
+#define ML_BSEG_FIXED 12          /* bytes before the vector table (versions 3 to 5) */
+#define ML_BSEG_FIXED_V6 14       /* ... from version 6: + u8 form, u8 form_shifts */
 #define ML_BSEG_ENTRY_MIN 4       /* smallest vector table entry */
 
 /* ---- decoder ---- */
 
 typedef struct ml_bseg_fixed {
     uint32_t gop_index, first_frame, frames, count;
+    uint32_t fixed;      /* bytes before the vector table */
+    uint32_t form, u, h; /* version 6: the reconstruction's form (0, or 1: 16-bit) and shifts */
 } ml_bseg_fixed;
 
-/* The fixed fields, checked against their ranges and the payload's size (k table
- * entries must fit). Returns ML_OK or ML_ERR_CORRUPT. */
-ml_status ml_bseg_parse_fixed(const uint8_t *p, uint32_t size, ml_bseg_fixed *f);
+/* The fixed fields of a stream of format `version`, checked against their ranges
+ * and the payload's size (k table entries must fit). Returns ML_OK or ML_ERR_CORRUPT. */
+ml_status ml_bseg_parse_fixed(const uint8_t *p, uint32_t size, uint32_t version, ml_bseg_fixed *f);
 
 /* Decodes the whole payload (parsed by ml_bseg_parse_fixed) for V vertices with
  * the spatial prediction over adj: *basis (ml_basis_init'ed, free with
@@ -53,6 +56,10 @@ typedef struct ml_bseg_enc ml_bseg_enc;
 ml_status ml_bseg_analyse(const ml_allocator *a, const int32_t *frames, uint32_t V, uint32_t S,
                           const ml_adjacency *adj, const float *cost_table, ml_bseg_enc **out);
 void ml_bseg_enc_free(ml_bseg_enc *s);
+/* Writes form 0 only (the exact reconstruction) from now on: for comparisons. */
+void ml_bseg_enc_no_form16(ml_bseg_enc *s);
+/* Writes the payload of versions 3 to 5 (no form fields, form 0). */
+void ml_bseg_enc_v5(ml_bseg_enc *s);
 
 /* The model at lambda: squared grid error of the segment (sum over every
  * coordinate of every frame) and bits of the chunk; *kept the vectors kept. The

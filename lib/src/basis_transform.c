@@ -85,6 +85,35 @@ int ml_basis_init(ml_basis *b, const ml_allocator *a, uint32_t S, uint32_t k, co
     return ML_OK;
 }
 
+int ml_basis_form16(ml_basis *b, const uint32_t *steps, uint32_t u, uint32_t h)
+{
+    const uint32_t n = b->n, k = b->count;
+    const int64_t half = ((int64_t)1 << h) >> 1, d = (int64_t)1 << h;
+    uint32_t i, j;
+    if (u > 4 || h > 31 || b->shift + u < h + 1 || b->shift + u - h > 31) return ML_ERR_CORRUPT;
+    /* first every W checked, then written: a failure leaves the basis as it was */
+    for (j = 0; j < k; j++)
+        for (i = 0; i < n; i++) {
+            const int64_t x = (int64_t)steps[j] * b->scaled[(size_t)j * n + i] + half;   /* |.| < 2^54 */
+            const int64_t w = x >= 0 ? x / d : -((-x + d - 1) / d);
+            if (w > ML_F16_MAX || w < -ML_F16_MAX) return ML_ERR_CORRUPT;
+        }
+    for (j = 0; j < k; j++) {
+        uint32_t mx = 0;
+        for (i = 0; i < n; i++) {
+            const int64_t x = (int64_t)steps[j] * b->scaled[(size_t)j * n + i] + half;
+            const int32_t w = (int32_t)(x >= 0 ? x / d : -((-x + d - 1) / d));
+            const uint32_t m = (uint32_t)(w < 0 ? -w : w);
+            b->scaled[(size_t)j * n + i] = w;
+            if (m > mx) mx = m;
+        }
+        b->scaled_max[j] = mx;
+    }
+    b->shift = b->shift + u - h;
+    b->form16 = 1;
+    return ML_OK;
+}
+
 /* ---- the reconstruction formula ---- */
 
 static inline int64_t to_signed64(uint64_t u)
@@ -126,7 +155,9 @@ static uint64_t reconstruct_range(const ml_basis *b, const int32_t *coef, size_t
                 uint64_t acc = 0;
                 for (j = 0; j < k; j++)
                     acc += (uint64_t)(int64_t)coef[(size_t)j * stride + v] * (uint64_t)(int64_t)b->scaled[(size_t)j * n + i];
-                o[(size_t)v * 3 + a] = to_grid(b->mean[i], shift_acc(acc, E), &clamped);
+                /* form 1: the same products, their sum modulo 2^32 */
+                o[(size_t)v * 3 + a] = b->form16 ? ml_form16_value((uint32_t)acc, E, b->mean[i], &clamped)
+                                                 : to_grid(b->mean[i], shift_acc(acc, E), &clamped);
             }
     }
     return clamped;
@@ -274,6 +305,11 @@ static int plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b,
     size_t basis_n, block_n, coef_n;
     memset(p, 0, sizeof *p);
     p->basis = b; p->coef = coef; p->stride = stride; p->V = V;
+    if (b->form16) {
+        /* form 1 has one exact way, the 16-bit pairs (any bound: the sums wrap) */
+        p->path = p->layout_path = ML_BASIS_PATH_16;
+        return ml_form16_plan_init(&p->f16, a, b->scaled, b->mean, b->frames, k, b->shift, coef, stride, V);
+    }
     for (j = 0; j < k; j++) {
         const int32_t *c = coef + (size_t)j * stride;
         uint32_t mx = 0;
@@ -340,6 +376,7 @@ int ml_basis_plan_init_all_paths(ml_basis_plan *p, const ml_allocator *a, const 
 
 void ml_basis_plan_free(ml_basis_plan *p, const ml_allocator *a)
 {
+    ml_form16_plan_free(&p->f16, a);
     ml_free(a, p->scratch);
     p->scratch = NULL;
     p->basis_slots = p->coef_slots = NULL;
@@ -566,6 +603,7 @@ uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_
     uint32_t tc, t, f, a, u;
     size_t blk;
     if (t0 >= t1) return 0;
+    if (b->form16) return ml_form16_reconstruct(&p->f16, t0, t1, out);
     if (p->layout_path != p->path || p->layout_isa != p->isa) plan_layout(p);
     if (p->path == ML_BASIS_PATH_DOUBLE) {
 #if defined(ML_BASIS_DISPATCH)
@@ -679,12 +717,14 @@ int ml_basis_coefficients(const ml_allocator *a, const ml_basis *b, const int32_
             if (!quant) { out[(size_t)j * V + v] = c; continue; }
             {
                 const ml_basis_quant *qz = quant + j;
-                const uint32_t lim = ml_dequant_limit(qz->step, qz->offset);
+                const uint32_t lim = b->form16 ? ml_basis_form16_limit(qz->form16_u, qz->bias)
+                                               : ml_dequant_limit(qz->step, qz->offset);
                 int32_t q = ml_quantize(c, qz->step, qz->rounding), ch;
                 if (q > (int32_t)lim) q = (int32_t)lim;
                 if (q < -(int32_t)lim) q = -(int32_t)lim;
                 out[(size_t)j * V + v] = q;
-                ch = ml_dequantize(q, qz->step, qz->offset);
+                /* form 1: the coefficient in units of step / 2^u against W */
+                ch = b->form16 ? ml_basis_form16_coef(q, qz->form16_u, qz->bias) : ml_dequantize(q, qz->step, qz->offset);
                 if (ch) {
                     const int32_t *bs = b->scaled + (size_t)j * n;
                     const uint64_t cu = (uint64_t)(int64_t)ch;

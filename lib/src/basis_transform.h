@@ -23,6 +23,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "memory.h"
+#include "basis_form16.h"
 
 #define ML_BASIS_BITS_MIN 4
 #define ML_BASIS_BITS_MAX 16
@@ -49,6 +50,9 @@ typedef struct ml_basis {
     uint8_t *exps;        /* k: e_j */
     int64_t *norm2;       /* k: sum_i beta_j[i]^2 */
     uint32_t *scaled_max; /* k: max_i |B'_j[i]| */
+    int form16;           /* 1: form 1 (ml_basis_form16): scaled holds W, shift G, and
+                           * the coefficients are in units of step / 2^u, sums wrap
+                           * modulo 2^32 */
 } ml_basis;
 
 /* Checks the fields and builds the scaled vectors: S frames (1..1024), k vectors
@@ -60,6 +64,25 @@ int ml_basis_init(ml_basis *b, const ml_allocator *a, uint32_t S, uint32_t k, co
                   const int32_t *beta, const uint8_t *bits, const uint8_t *exps);
 void ml_basis_free(ml_basis *b, const ml_allocator *a);
 
+/* Turns an ml_basis_init'ed basis into form 1 (spec/format.md 14.3.1) with the
+ * vectors' steps, u (0..4) and h (0..31): scaled becomes
+ * W_j[i] = floor((step_j B'_j[i] + floor(2^h / 2)) / 2^h), shift G = E + u - h.
+ * Returns ML_OK, or ML_ERR_CORRUPT (and the basis is unchanged) when a |W| passes
+ * 32767 or G is outside 1..31. */
+int ml_basis_form16(ml_basis *b, const uint32_t *steps, uint32_t u, uint32_t h);
+
+/* Form 1's coefficient of a quantized value q with the vector's bias (0..15). */
+static inline int32_t ml_basis_form16_coef(int32_t q, uint32_t u, uint32_t bias)
+{
+    const int32_t o = (int32_t)((bias << u) >> 4);
+    return q == 0 ? 0 : q > 0 ? (q << u) + o : -(((-q) << u) + o);
+}
+/* The largest |q| form 1 takes with u and the bias. */
+static inline uint32_t ml_basis_form16_limit(uint32_t u, uint32_t bias)
+{
+    return (uint32_t)(ML_F16_MAX - (int32_t)((bias << u) >> 4)) >> u;
+}
+
 /* ---- encoder: coefficients ---- */
 
 /* The dead-zone quantizer of one vector's coefficients (quantizer.h). */
@@ -67,6 +90,8 @@ typedef struct ml_basis_quant {
     uint32_t step;      /* 1..ML_STEP_MAX */
     uint32_t rounding;  /* encoder rounding, e.g. floor(step * 6 / 16) */
     uint32_t offset;    /* ml_dequant_offset(step, bias) */
+    uint32_t bias;      /* 0..15, and u: form 1's coefficient (ml_basis_form16_coef) */
+    uint32_t form16_u;
 } ml_basis_quant;
 
 /* Coefficients of every vertex of the segment (frames as in basis_pca.h, V vertices)
@@ -105,7 +130,7 @@ uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, 
  * vertices x axes x frames. Output and clamp count equal the reference's for every
  * input. Reconstructing several frames per call (ML_BASIS_BATCH) is what lets a
  * block of coefficients serve several frames from L1. */
-enum { ML_BASIS_PATH_64 = 0, ML_BASIS_PATH_DOUBLE = 1, ML_BASIS_PATH_32 = 2 };
+enum { ML_BASIS_PATH_64 = 0, ML_BASIS_PATH_DOUBLE = 1, ML_BASIS_PATH_32 = 2, ML_BASIS_PATH_16 = 3 };
 #define ML_BASIS_BATCH 8   /* frames a decoder reconstructs per call */
 
 typedef struct ml_basis_plan {
@@ -129,6 +154,7 @@ typedef struct ml_basis_plan {
     uint64_t *basis_slots;
     double *cblock;       /* the double path's block being computed */
     uint64_t *coef_slots; /* NULL when only the double path may run */
+    ml_form16_plan f16;   /* form 1: its own layout (path ML_BASIS_PATH_16, the only one) */
 } ml_basis_plan;
 
 /* One pass over the k x V coefficients, one over the basis. Returns ML_OK or

@@ -537,7 +537,7 @@ static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
     ml_status s;
     if (d->info.format_version < 3) return ML_ERR_UNSUPPORTED;   /* unknown to versions 1 and 2 */
     if (!d->have_conn || !(d->info.mode == ML_MODE_BASIS || d->mixed)) return ML_ERR_CORRUPT;
-    if ((s = ml_bseg_parse_fixed(p, size, &f)) != ML_OK) return s;
+    if ((s = ml_bseg_parse_fixed(p, size, d->info.format_version, &f)) != ML_OK) return s;
     if (d->mixed && (d->seeking || d->damaged)) {
         /* a segment start: resume at the first one found (seek), or at the first
          * one not before what is expected (resilient, spec section 14.6) */

@@ -404,7 +404,8 @@ ml_status ml_encoder_add_chunk(ml_encoder *e, const char type[4], const void *da
 /* Signature, HEAD and CONN, once the grid is known. */
 ml_status ml_encoder_internal_disable(ml_encoder *e, unsigned tools)
 {
-    if (!e || (tools & ~(ML_ENCODER_NO_SPATIAL_PREDICTION | ML_ENCODER_NO_LF_TEMPORAL | ML_ENCODER_MIXED_ALTERNATE)))
+    if (!e || (tools & ~(ML_ENCODER_NO_SPATIAL_PREDICTION | ML_ENCODER_NO_LF_TEMPORAL | ML_ENCODER_MIXED_ALTERNATE |
+                         ML_ENCODER_BSEG_V5)))
         return ML_ERR_INVALID_ARGUMENT;
     if (e->started || e->error) return ML_ERR_STATE;
     e->disabled_tools = tools;
@@ -435,7 +436,9 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     memset(&info, 0, sizeof(info));
     /* version 3: the basis mode, and the lifting mode's low-band prediction from
      * the previous GOP */
-    info.format_version = e->config.mode == ML_MODE_MIXED ? ML_FORMAT_VERSION : ML_FORMAT_VERSION_SINGLE_MODE;
+    /* the lifting mode's streams are those of version 4; a BSEG's form is version 6's */
+    info.format_version = e->config.mode == ML_MODE_LIFTING ? ML_FORMAT_VERSION_SINGLE_MODE : ML_FORMAT_VERSION;
+    if (e->disabled_tools & ML_ENCODER_BSEG_V5) info.format_version = e->config.mode == ML_MODE_MIXED ? 5 : 4;
     info.mode = e->config.mode;
     info.vertex_count = e->vertex_count;
     info.triangle_count = e->triangle_count;
@@ -1236,13 +1239,24 @@ static ml_status write_bseg_fill(ml_encoder *e, const ml_buffer *payload, uint32
 
 /* Codes the buffered basis segment as one BSEG chunk (after a `fill` when the
  * work bound of spec/format.md section 14 asks for one). */
+/* The segment's analysis, in the BSEG layout of the stream's version. */
+static ml_status bseg_analyse(ml_encoder *e, uint32_t S, ml_bseg_enc **an)
+{
+    ml_status s = ml_bseg_analyse(&e->allocator, e->bseg_frames, e->vertex_count, S, &e->adj, e->cost_table, an);
+    if (s == ML_OK && (e->disabled_tools & ML_ENCODER_BSEG_V5)) ml_bseg_enc_v5(*an);
+    return s;
+}
+
+/* The format version whose BSEG layout the encoder writes. */
+static uint32_t bseg_version(const ml_encoder *e) { return e->disabled_tools & ML_ENCODER_BSEG_V5 ? 5 : ML_FORMAT_VERSION; }
+
 static ml_status write_bseg(ml_encoder *e)
 {
     const uint32_t S = e->bseg_fill, first = e->frames_coded;
     ml_bseg_enc *an;
     double lambda;
     ml_status s;
-    if ((s = ml_bseg_analyse(&e->allocator, e->bseg_frames, e->vertex_count, S, &e->adj, e->cost_table, &an)) != ML_OK)
+    if ((s = bseg_analyse(e, S, &an)) != ML_OK)
         return s;
     if (e->config.analysis_only) {
         /* the first of two passes: the segment's modelled totals at every grid
@@ -1357,14 +1371,14 @@ static ml_status mixed_code_basis(ml_encoder *e, double lambda, ml_buffer *out, 
     ml_bseg_enc *an;
     uint64_t pad;
     ml_status s;
-    if ((s = ml_bseg_analyse(&e->allocator, e->bseg_frames, e->vertex_count, S, &e->adj, e->cost_table, &an)) != ML_OK)
+    if ((s = bseg_analyse(e, S, &an)) != ML_OK)
         return s;
     s = ml_bseg_encode(an, lambda, e->gops_total, e->frames_coded, out);
     ml_bseg_enc_free(an);
     if (s != ML_OK) return s;
     if (out->failed) return ML_ERR_OUT_OF_MEMORY;
     *bytes = (uint64_t)out->size + ML_CHUNK_OVERHEAD + bseg_fill_bytes(e, out, S, &pad);
-    return ml_segment_error_basis(&e->allocator, out->data, (uint32_t)out->size, e->vertex_count, &e->adj,
+    return ml_segment_error_basis(&e->allocator, out->data, (uint32_t)out->size, bseg_version(e), e->vertex_count, &e->adj,
                                   e->bseg_frames, S, d);
 }
 
@@ -1557,7 +1571,7 @@ static ml_status write_mixed_segment_target(ml_encoder *e)
     int ok = 1, basis;
     ml_status s;
     /* the basis way, as the basis mode meets a segment's share */
-    if ((s = ml_bseg_analyse(&e->allocator, e->bseg_frames, e->vertex_count, S, &e->adj, e->cost_table, &an)) != ML_OK)
+    if ((s = bseg_analyse(e, S, &an)) != ML_OK)
         return s;
     lam_b = bseg_lambda(e, an, S, first, &ok);
     e->chunk.size = 0;
@@ -1566,7 +1580,7 @@ static ml_status write_mixed_segment_target(ml_encoder *e)
     ml_bseg_enc_free(an);
     if (s == ML_OK && e->chunk.failed) s = ML_ERR_OUT_OF_MEMORY;
     if (s == ML_OK)
-        s = ml_segment_error_basis(&e->allocator, e->chunk.data, (uint32_t)e->chunk.size, e->vertex_count, &e->adj,
+        s = ml_segment_error_basis(&e->allocator, e->chunk.data, (uint32_t)e->chunk.size, bseg_version(e), e->vertex_count, &e->adj,
                                    e->bseg_frames, S, &d_b);
     if (s != ML_OK) return s;
     bits_b = 8.0 * (double)(e->chunk.size + ML_CHUNK_OVERHEAD + bseg_fill_bytes(e, &e->chunk, S, &pad));

@@ -18,6 +18,10 @@
 /* ML_MODE_MIXED: segments alternate lifting, basis, lifting, ... whatever their
  * costs (for conformance vectors and tests that need both kinds in one stream). */
 #define ML_ENCODER_MIXED_ALTERNATE 4u
+/* Writes BSEG chunks as format versions 3 to 5 did (no form fields: the exact
+ * reconstruction), in a stream of version 4 (basis mode) or 5 (mixed mode): for
+ * the tools that make test streams of those versions (tools/mkinvalid). */
+#define ML_ENCODER_BSEG_V5 8u
 
 /* Returns ML_ERR_STATE once a frame was pushed, ML_ERR_INVALID_ARGUMENT for
  * unknown bits. */

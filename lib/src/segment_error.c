@@ -98,7 +98,7 @@ ml_status ml_segment_error_lifting(const ml_allocator *a, const uint8_t *chunks,
     return s;
 }
 
-ml_status ml_segment_error_basis(const ml_allocator *a, const uint8_t *payload, uint32_t size, uint32_t V,
+ml_status ml_segment_error_basis(const ml_allocator *a, const uint8_t *payload, uint32_t size, uint32_t version, uint32_t V,
                                  const ml_adjacency *adj, const int32_t *frames, uint32_t S, double *sse)
 {
     const size_t W = 3 * (size_t)V;
@@ -109,7 +109,7 @@ ml_status ml_segment_error_basis(const ml_allocator *a, const uint8_t *payload, 
     uint32_t t;
     ml_status s;
     *sse = 0.0;
-    if ((s = ml_bseg_parse_fixed(payload, size, &f)) != ML_OK) return s;
+    if ((s = ml_bseg_parse_fixed(payload, size, version, &f)) != ML_OK) return s;
     if (f.frames != S) return ML_ERR_CORRUPT;
     if ((s = ml_bseg_decode(a, payload, size, &f, V, adj, &basis, &coef)) != ML_OK) return s;
     out = (int32_t *)ml_alloc_array(a, W * ML_BASIS_BATCH, sizeof(int32_t));

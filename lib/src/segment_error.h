@@ -21,7 +21,7 @@ ml_status ml_segment_error_lifting(const ml_allocator *a, const uint8_t *chunks,
                                    const int32_t *frames, uint32_t S, double *sse);
 
 /* A basis segment: one BSEG payload of S frames. As above. */
-ml_status ml_segment_error_basis(const ml_allocator *a, const uint8_t *payload, uint32_t size, uint32_t V,
+ml_status ml_segment_error_basis(const ml_allocator *a, const uint8_t *payload, uint32_t size, uint32_t version, uint32_t V,
                                  const ml_adjacency *adj, const int32_t *frames, uint32_t S, double *sse);
 
 #endif

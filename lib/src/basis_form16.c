@@ -1,0 +1,219 @@
+/* The basis mode's 16-bit reconstruction (basis_form16.h; spec/format.md 14.3.1). */
+#include "basis_form16.h"
+
+#include <string.h>
+
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__SSE2__) && !defined(ML_F16_PLAIN)
+#define ML_F16_SSE2 1
+#include <emmintrin.h>
+#endif
+/* AVX2 kernels beside the build's own (gcc's and clang's target attribute), taken
+ * when the processor runs them; the same wrapped sums, so the same output. */
+#if defined(ML_F16_SSE2) && defined(__GNUC__) && !defined(ML_BASIS_NO_DISPATCH)
+#define ML_F16_AVX2 1
+#include <immintrin.h>
+#endif
+
+#define VB ML_F16_VB
+#define FB 8   /* frames a kernel call keeps sums for */
+
+/* The low and high halves of a pair as signed 16-bit values (portably). */
+static int32_t lo16(uint32_t x) { const int32_t v = (int32_t)(x & 0xFFFFu); return v - ((v & 0x8000) << 1); }
+static int32_t hi16(uint32_t x) { return lo16(x >> 16); }
+static uint32_t pair(int32_t a, int32_t b) { return ((uint32_t)a & 0xFFFFu) | (((uint32_t)b & 0xFFFFu) << 16); }
+
+int32_t ml_form16_value(uint32_t acc, uint32_t shift, int32_t mean, uint64_t *clamped)
+{
+    const int64_t A = acc >= 0x80000000u ? (int64_t)acc - ((int64_t)1 << 32) : (int64_t)acc;
+    const int64_t x = A + ((int64_t)1 << (shift - 1)), d = (int64_t)1 << shift;
+    const int64_t r = x >= 0 ? x / d : -((-x + d - 1) / d);   /* floor(x / 2^G) */
+    const int64_t g = (int64_t)mean + r;
+    if (g > (1 << 24) - 1) { ++*clamped; return (1 << 24) - 1; }
+    if (g < -((1 << 24) - 1)) { ++*clamped; return -((1 << 24) - 1); }
+    return (int32_t)g;
+}
+
+static int cpu_avx2(void)
+{
+#if defined(ML_F16_AVX2)
+    return __builtin_cpu_supports("avx2") ? 1 : 0;
+#else
+    return 0;
+#endif
+}
+
+int ml_form16_plan_init(ml_form16_plan *p, const ml_allocator *a, const int32_t *W, const int32_t *mean,
+                        uint32_t S, uint32_t k, uint32_t shift, const int32_t *coef, size_t stride, uint32_t V)
+{
+    const uint32_t n = 3 * S, K2 = (k + 1) / 2;
+    const size_t nb = ((size_t)V + VB - 1) / VB;
+    size_t blk;
+    uint32_t q, i, u;
+    memset(p, 0, sizeof *p);
+    p->V = V; p->S = S; p->k = k; p->K2 = K2; p->shift = shift; p->mean = mean;
+    p->cp = (uint32_t *)ml_alloc_array(a, nb * K2 * VB + 1, sizeof(uint32_t));
+    p->wp = (uint32_t *)ml_alloc_array(a, (size_t)n * K2 + 1, sizeof(uint32_t));
+    if (!p->cp || !p->wp) { ml_form16_plan_free(p, a); return ML_ERR_OUT_OF_MEMORY; }
+    for (blk = 0; blk < nb; blk++)
+        for (q = 0; q < K2; q++)
+            for (u = 0; u < VB; u++) {
+                const size_t v = blk * VB + u;
+                const int32_t c0 = v < V ? coef[(size_t)(2 * q) * stride + v] : 0;
+                const int32_t c1 = v < V && 2 * q + 1 < k ? coef[(size_t)(2 * q + 1) * stride + v] : 0;
+                p->cp[(blk * K2 + q) * VB + u] = pair(c0, c1);
+            }
+    for (i = 0; i < n; i++)
+        for (q = 0; q < K2; q++)
+            p->wp[(size_t)i * K2 + q] = pair(W[(size_t)(2 * q) * n + i], 2 * q + 1 < k ? W[(size_t)(2 * q + 1) * n + i] : 0);
+    p->isa = cpu_avx2();
+    return ML_OK;
+}
+
+void ml_form16_plan_free(ml_form16_plan *p, const ml_allocator *a)
+{
+    ml_free(a, p->cp);
+    ml_free(a, p->wp);
+    p->cp = p->wp = NULL;
+}
+
+/* Writes sums s[f][u] of frames t .. t + nf - 1, axis a, vertices v0 .. v0 + nu - 1. */
+static uint64_t finish_scalar(const ml_form16_plan *p, uint32_t s[FB][VB], uint32_t nf, uint32_t t, uint32_t t0,
+                              uint32_t a, uint32_t v0, uint32_t nu, int32_t *out)
+{
+    uint64_t clamped = 0;
+    uint32_t f, u;
+    for (f = 0; f < nf; f++) {
+        const int32_t m = p->mean[a * p->S + t + f];
+        int32_t *o = out + ((size_t)(t + f - t0) * p->V + v0) * 3 + a;
+        for (u = 0; u < nu; u++) o[3 * u] = ml_form16_value(s[f][u], p->shift, m, &clamped);
+    }
+    return clamped;
+}
+
+/* The plain kernel: the sums of one block, axis, frame range, pair by pair. */
+static void sums_plain(const ml_form16_plan *p, size_t blk, uint32_t a, uint32_t t, uint32_t nf, uint32_t s[FB][VB])
+{
+    const uint32_t K2 = p->K2;
+    const uint32_t *cp = p->cp + blk * K2 * VB;
+    uint32_t f, q, u;
+    for (f = 0; f < nf; f++) {
+        const uint32_t *w = p->wp + (size_t)(a * p->S + t + f) * K2;
+        for (u = 0; u < VB; u++) s[f][u] = 0;
+        for (q = 0; q < K2; q++) {
+            const int32_t w0 = lo16(w[q]), w1 = hi16(w[q]);
+            for (u = 0; u < VB; u++) {
+                const uint32_t c = cp[q * VB + u];
+                /* each product below 2^30 in magnitude; the sum wraps modulo 2^32 */
+                s[f][u] += (uint32_t)(lo16(c) * w0) + (uint32_t)(hi16(c) * w1);
+            }
+        }
+    }
+}
+
+#if defined(ML_F16_SSE2)
+/* SSE2: two vectors of 4 pairs for the block's 8 vertices, pmaddwd per pair. */
+static void sums_sse2(const ml_form16_plan *p, size_t blk, uint32_t a, uint32_t t, uint32_t nf, uint32_t s[FB][VB])
+{
+    const uint32_t K2 = p->K2;
+    const uint32_t *cp = p->cp + blk * K2 * VB;
+    uint32_t f, q;
+    for (f = 0; f < nf; f++) {
+        const uint32_t *w = p->wp + (size_t)(a * p->S + t + f) * K2;
+        __m128i s0 = _mm_setzero_si128(), s1 = _mm_setzero_si128();
+        for (q = 0; q < K2; q++) {
+            const __m128i wv = _mm_set1_epi32((int)w[q]);
+            s0 = _mm_add_epi32(s0, _mm_madd_epi16(_mm_loadu_si128((const __m128i *)(const void *)(cp + q * VB)), wv));
+            s1 = _mm_add_epi32(s1, _mm_madd_epi16(_mm_loadu_si128((const __m128i *)(const void *)(cp + q * VB + 4)), wv));
+        }
+        _mm_storeu_si128((__m128i *)(void *)&s[f][0], s0);
+        _mm_storeu_si128((__m128i *)(void *)&s[f][4], s1);
+    }
+}
+#endif
+
+#if defined(ML_F16_AVX2)
+#define ML_F16_TARGET __attribute__((target("avx2")))
+/* AVX2, a full batch of FB frames: FB sums of 8 pairs in registers over the pairs,
+ * one coefficient load and FB broadcasts of basis pairs per pair. */
+ML_F16_TARGET static void sums_avx2_full(const ml_form16_plan *p, size_t blk, uint32_t a, uint32_t t,
+                                         uint32_t s[FB][VB])
+{
+    const uint32_t K2 = p->K2;
+    const uint32_t *cp = p->cp + blk * K2 * VB;
+    const uint32_t *w = p->wp + (size_t)(a * p->S + t) * K2;
+    __m256i s0 = _mm256_setzero_si256(), s1 = s0, s2 = s0, s3 = s0, s4 = s0, s5 = s0, s6 = s0, s7 = s0;
+    uint32_t q;
+    for (q = 0; q < K2; q++) {
+        const __m256i c = _mm256_loadu_si256((const __m256i *)(const void *)(cp + q * VB));
+        s0 = _mm256_add_epi32(s0, _mm256_madd_epi16(c, _mm256_set1_epi32((int)w[q])));
+        s1 = _mm256_add_epi32(s1, _mm256_madd_epi16(c, _mm256_set1_epi32((int)w[K2 + q])));
+        s2 = _mm256_add_epi32(s2, _mm256_madd_epi16(c, _mm256_set1_epi32((int)w[2 * K2 + q])));
+        s3 = _mm256_add_epi32(s3, _mm256_madd_epi16(c, _mm256_set1_epi32((int)w[3 * K2 + q])));
+        s4 = _mm256_add_epi32(s4, _mm256_madd_epi16(c, _mm256_set1_epi32((int)w[4 * K2 + q])));
+        s5 = _mm256_add_epi32(s5, _mm256_madd_epi16(c, _mm256_set1_epi32((int)w[5 * K2 + q])));
+        s6 = _mm256_add_epi32(s6, _mm256_madd_epi16(c, _mm256_set1_epi32((int)w[6 * K2 + q])));
+        s7 = _mm256_add_epi32(s7, _mm256_madd_epi16(c, _mm256_set1_epi32((int)w[7 * K2 + q])));
+    }
+    _mm256_storeu_si256((__m256i *)(void *)s[0], s0); _mm256_storeu_si256((__m256i *)(void *)s[1], s1);
+    _mm256_storeu_si256((__m256i *)(void *)s[2], s2); _mm256_storeu_si256((__m256i *)(void *)s[3], s3);
+    _mm256_storeu_si256((__m256i *)(void *)s[4], s4); _mm256_storeu_si256((__m256i *)(void *)s[5], s5);
+    _mm256_storeu_si256((__m256i *)(void *)s[6], s6); _mm256_storeu_si256((__m256i *)(void *)s[7], s7);
+}
+
+/* The finish of FB frames x 8 vertices of one axis in AVX2: floor((A + 2^(G-1)) /
+ * 2^G) as (A >> G) + ((A >> (G-1)) & 1), the mean added (|mean| < 2^24, |r| < 2^30:
+ * no overflow), clamped; the values go to their interleaved places one by one. */
+ML_F16_TARGET static uint64_t finish_avx2(const ml_form16_plan *p, uint32_t s[FB][VB], uint32_t t, uint32_t t0,
+                                          uint32_t a, uint32_t v0, uint32_t nu, int32_t *out)
+{
+    const __m128i g = _mm_cvtsi32_si128((int)p->shift), g1 = _mm_cvtsi32_si128((int)p->shift - 1);
+    const __m256i one = _mm256_set1_epi32(1), hi = _mm256_set1_epi32((1 << 24) - 1), lo = _mm256_set1_epi32(-((1 << 24) - 1));
+    uint64_t clamped = 0;
+    uint32_t f, u;
+    for (f = 0; f < FB; f++) {
+        const __m256i A = _mm256_loadu_si256((const __m256i *)(const void *)s[f]);
+        const __m256i r = _mm256_add_epi32(_mm256_sra_epi32(A, g), _mm256_and_si256(_mm256_sra_epi32(A, g1), one));
+        const __m256i x = _mm256_add_epi32(r, _mm256_set1_epi32(p->mean[a * p->S + t + f]));
+        const __m256i over = _mm256_or_si256(_mm256_cmpgt_epi32(x, hi), _mm256_cmpgt_epi32(lo, x));
+        const __m256i y = _mm256_max_epi32(_mm256_min_epi32(x, hi), lo);
+        int32_t v[VB];
+        int32_t *o = out + ((size_t)(t + f - t0) * p->V + v0) * 3 + a;
+        unsigned mask = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(over)) & ((1u << nu) - 1u);
+        _mm256_storeu_si256((__m256i *)(void *)v, y);
+        for (u = 0; u < nu; u++) o[3 * u] = v[u];
+        while (mask) { clamped++; mask &= mask - 1; }
+    }
+    return clamped;
+}
+#endif
+
+uint64_t ml_form16_reconstruct(const ml_form16_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
+{
+    const size_t nb = ((size_t)p->V + VB - 1) / VB;
+    uint32_t s[FB][VB];
+    uint64_t clamped = 0;
+    uint32_t t, a;
+    size_t blk;
+    for (blk = 0; blk < nb; blk++) {
+        const uint32_t v0 = (uint32_t)(blk * VB), nu = p->V - v0 < VB ? p->V - v0 : VB;
+        for (t = t0; t < t1; t += FB) {
+            const uint32_t nf = t1 - t < FB ? t1 - t : FB;
+            for (a = 0; a < 3; a++) {
+#if defined(ML_F16_AVX2)
+                if (p->isa == 1 && nf == FB) {
+                    sums_avx2_full(p, blk, a, t, s);
+                    clamped += finish_avx2(p, s, t, t0, a, v0, nu, out);
+                    continue;
+                }
+#endif
+#if defined(ML_F16_SSE2)
+                if (p->isa >= 0) sums_sse2(p, blk, a, t, nf, s);
+                else
+#endif
+                    sums_plain(p, blk, a, t, nf, s);
+                clamped += finish_scalar(p, s, nf, t, t0, a, v0, nu, out);
+            }
+        }
+    }
+    return clamped;
+}
