@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Educational decoder for the meshlift bitstream, format versions 1 to 5.
+"""Educational decoder for the meshlift bitstream, format versions 1 to 6.
 
 Written from spec/format.md alone (plus the conformance vectors in spec/vectors/),
 section by section, to check that the written specification is complete.  Each
@@ -46,6 +46,11 @@ what this decoder assumes (all 10 vectors pass with these choices):
   - 14.6 (version 5, the mixed mode; added from the section's text): a lifting
     segment is "open" while this decoder holds GOPs of it (seg_local > 0); the
     segment-start flag must be set exactly when none is open.
+  - 14.3.1 (version 6, the 16-bit form 1; added from the section's text): the
+    sums are taken in Python's unbounded integers and reduced modulo 2^32 once
+    (the text allows any order).  G is checked right after the vector table (it
+    needs only E, u and h), every |W| once the basis is decoded, before the
+    coefficients; an invalid segment is refused whichever rule it breaks first.
 """
 
 import os
@@ -237,10 +242,10 @@ def parse_head(payload, off, limits):
         raise StreamError(off, "3", "HEAD payload too short for format_version")
     h = Head()
     h.format_version = u16(payload, 0)
-    if h.format_version > 5:
-        raise Unsupported(off, "3", "format_version %d is newer than 5" % h.format_version)
+    if h.format_version > 6:
+        raise Unsupported(off, "3", "format_version %d is newer than 6" % h.format_version)
     if h.format_version < 1:
-        raise StreamError(off, "3", "format_version must be 1 to 5 (is %d)" % h.format_version)
+        raise StreamError(off, "3", "format_version must be 1 to 6 (is %d)" % h.format_version)
     if len(payload) != 48:
         raise StreamError(off - 8, "3", "HEAD payload must be 48 bytes (is %d)" % len(payload))
     h.flags = u16(payload, 2)
@@ -1548,8 +1553,103 @@ def decode_gopd(payload, poff, state, span):
 
 
 # ---------------------------------------------------------------------------
-# Section 14. Chunk BSEG: basis segments (version 3)
+# Section 14. Chunk BSEG: basis segments (version 3; form 1 from version 6)
 # ---------------------------------------------------------------------------
+
+INT16_MAX = 32767      # 14.3.1: every operand of form 1 fits a signed 16-bit integer
+
+
+def parse_bseg_form(payload, version, bad):
+    """Section 14.1: form and form_shifts, payload bytes 12 and 13 from version 6
+    (absent before, where the form is 0).  Returns (form, h, u, table_pos)."""
+    if version < 6:
+        return 0, 0, 0, 12
+    form, shifts = payload[12], payload[13]
+    if form > 1:
+        bad(12, "14.1", "form %d (0 exact, 1 16-bit are defined)" % form)
+    if form == 0 and shifts != 0:
+        bad(13, "14.1", "form_shifts must be 0 with form 0 (is %d)" % shifts)
+    h, u = shifts & 31, shifts >> 5
+    if u > 4:
+        bad(13, "14.1", "form 1: u = %d (form_shifts bits 5..7) > 4" % u)
+    return form, h, u, 14
+
+
+def bseg_quantizer(form, u, step, bias):
+    """Section 14.2, step 3: (unit, offset, limit) of one vector's coefficients,
+    c = sign(q) * (unit * |q| + offset) for q != 0 with |q| <= limit.  Form 0
+    dequantizes as section 10 with the step; form 1 counts in units of U = 2^u
+    (the step is in the basis, 14.3.1), its limit keeping |c| <= 32767."""
+    if form == 0:
+        offset = (step * bias) // 16
+        return step, offset, ((1 << 30) - offset) // step
+    U = 1 << u
+    offset = (bias * U) // 16
+    return U, offset, (INT16_MAX - offset) // U
+
+
+def form16_weights(scaled, steps, h, err_offset):
+    """Section 14.3.1: W_j[i] = floor((step_j * B'_j[i] + floor(2^h / 2)) / 2^h),
+    each |W_j[i]| <= 32767.  Python's integers make the product exact."""
+    half = (1 << h) // 2
+    weights = []
+    for j, row in enumerate(scaled):
+        w = [(steps[j] * b + half) >> h for b in row]      # >> on Python ints is the floor
+        for i, x in enumerate(w):
+            if abs(x) > INT16_MAX:
+                raise StreamError(err_offset, "14.3.1", "form 1: |W_%d[%d]| = %d > 32767 "
+                                  "(step %d, h %d)" % (j, i, abs(x), steps[j], h))
+        weights.append(w)
+    return weights
+
+
+def exact_rounding(E):
+    """Section 14.3: r from the sum acc of c_j[v] * B'_j[i] (form 0): the sum plus
+    floor(2^E / 2) modulo 2^64, read as signed, over 2^E (floor)."""
+    half = (1 << E) // 2
+
+    def r(acc):
+        A = (acc + half) % (1 << 64)
+        if A >= 1 << 63:
+            A -= 1 << 64
+        return A >> E
+    return r
+
+
+def form16_rounding(G):
+    """Section 14.3.1: r from the sum acc of c_j[v] * W_j[i] (form 1): the sum
+    modulo 2^32, read as signed, then floor((A + 2^(G-1)) / 2^G).  The sum of A and
+    2^(G-1) is exact here (Python), as the text's "without overflow" asks."""
+    def r(acc):
+        A = acc % (1 << 32)
+        if A >= 1 << 31:
+            A -= 1 << 32
+        return (A + (1 << (G - 1))) >> G
+    return r
+
+
+def reconstruct_bseg(V, S, mean, coef, basis, rounding):
+    """Sections 14.3 and 14.3.1: the segment's S grid frames (coded vertex order).
+    basis: B' (form 0) or W (form 1); rounding maps the exact sum over j of
+    c_j[v] * basis_j[i] to r (the sum is reduced once, which the text allows: the
+    order of the terms does not matter)."""
+    k = len(coef)
+    gmax = (1 << 24) - 1
+    frames = []
+    for t in range(S):
+        frame = [0] * (3 * V)
+        for v in range(V):
+            cv = [coef[j][v] for j in range(k)]
+            for a in range(3):
+                i = a * S + t
+                acc = 0
+                for j in range(k):
+                    acc += cv[j] * basis[j][i]
+                g = mean[i] + rounding(acc)
+                frame[3 * v + a] = max(-gmax, min(gmax, g))
+        frames.append(frame)
+    return frames
+
 
 def decode_bseg(payload, poff, state, span):
     """Section 14: one basis segment, decoded and reconstructed whole."""
@@ -1557,60 +1657,65 @@ def decode_bseg(payload, poff, state, span):
     V = head.V
     size = len(payload)
 
-    def bad(at, rule):
-        raise StreamError(poff + at, "14", rule)
+    def bad(at, section, rule):
+        raise StreamError(poff + at, section, rule)
 
-    if size < 12:
-        bad(0, "BSEG payload shorter than its 12 fixed bytes")
+    fixed = 14 if head.format_version >= 6 else 12      # 14.1: form fields from version 6
+    if size < fixed:
+        bad(0, "14.1", "BSEG payload shorter than its %d fixed bytes" % fixed)
     gop_index = u32(payload, 0)
     first_frame = u32(payload, 4)
     S = u16(payload, 8)
     k = u16(payload, 10)
     if gop_index != state.gop_count:
-        bad(0, "gop_index %d, expected %d" % (gop_index, state.gop_count))
+        bad(0, "14.1", "gop_index %d, expected %d" % (gop_index, state.gop_count))
     if first_frame != state.total_frames:
-        bad(4, "first_frame %d, expected %d" % (first_frame, state.total_frames))
+        bad(4, "14.1", "first_frame %d, expected %d" % (first_frame, state.total_frames))
     if not 1 <= S <= 1024:
-        bad(8, "frame_count S must be 1..1024 (is %d)" % S)
+        bad(8, "14.1", "frame_count S must be 1..1024 (is %d)" % S)
     if k > 3 * S:
-        bad(10, "vector_count %d > 3S = %d" % (k, 3 * S))
+        bad(10, "14.1", "vector_count %d > 3S = %d" % (k, 3 * S))
+    form, h, u, pos = parse_bseg_form(payload, head.format_version, bad)
+    table = pos
     # 14.4: the work bound
     work = S * (V + head.T) + k * S * V
     if work > 8192 * span:
-        bad(-8, "BSEG work bound: S(V+T) + kSV = %d > 8192 * %d bytes" % (work, span))
+        bad(-8, "14.4", "BSEG work bound: S(V+T) + kSV = %d > 8192 * %d bytes" % (work, span))
     n = 3 * S
-    pos = 12
-    bits, exps, steps, offsets = [], [], [], []
+    bits, exps, steps, quant = [], [], [], []
     for j in range(k):
         if pos + 2 > size:
-            bad(pos, "vector table runs past the payload")
+            bad(pos, "14.1", "vector table runs past the payload")
         packed = u16(payload, pos)
         if packed >> 9:
-            bad(pos, "vector %d: bits 9..15 of packed must be 0" % j)
+            bad(pos, "14.1", "vector %d: bits 9..15 of packed must be 0" % j)
         b = (packed & 15) + 4
         e = (packed >> 4) & 31
         if b > 16:
-            bad(pos, "vector %d: b_j = %d > 16" % (j, b))
-        step, pos = read_varint(payload, pos + 2, size, poff, "14", "step of vector %d" % j)
+            bad(pos, "14.1", "vector %d: b_j = %d > 16" % (j, b))
+        step, pos = read_varint(payload, pos + 2, size, poff, "14.1", "step of vector %d" % j)
         if not 1 <= step <= 1 << 24:
-            bad(pos, "vector %d: step %d outside 1..2^24" % (j, step))
+            bad(pos, "14.1", "vector %d: step %d outside 1..2^24" % (j, step))
         if pos >= size:
-            bad(pos, "vector table runs past the payload")
+            bad(pos, "14.1", "vector table runs past the payload")
         bias = payload[pos]
         pos += 1
         if bias > 15:
-            bad(pos - 1, "vector %d: bias %d > 15" % (j, bias))
+            bad(pos - 1, "14.1", "vector %d: bias %d > 15" % (j, bias))
         bits.append(b)
         exps.append(e)
         steps.append(step)
-        offsets.append((step * bias) // 16)
+        quant.append(bseg_quantizer(form, u, step, bias))
     E = max(exps) if k else 0
     for j in range(k):
         if bits[j] + E - exps[j] > 31:
-            bad(12, "vector %d: b_j + E - e_j = %d > 31" % (j, bits[j] + E - exps[j]))
+            bad(table, "14.1", "vector %d: b_j + E - e_j = %d > 31" % (j, bits[j] + E - exps[j]))
+    G = E + u - h
+    if form == 1 and not 1 <= G <= 31:
+        bad(13, "14.3.1", "form 1: G = E + u - h = %d + %d - %d = %d outside 1..31" % (E, u, h, G))
     coded = payload[pos:]
     if len(coded) < 1 or coded[0] != 0:
-        bad(pos, "the first byte of the coded data must be 0")
+        bad(pos, "14.2", "the first byte of the coded data must be 0")
     rc = RangeDecoder(coded, poff + pos)
     # 14.2.1 the mean trajectory
     mean = [0] * n
@@ -1620,7 +1725,7 @@ def decode_bseg(payload, poff, state, span):
         for t in range(S):
             acc += d[t]
             if abs(acc) > (1 << 24) - 1:
-                raise StreamError(rc.offset(), "14", "|mean[%d]| > 2^24 - 1" % (a * S + t))
+                raise StreamError(rc.offset(), "14.2", "|mean[%d]| > 2^24 - 1" % (a * S + t))
             mean[a * S + t] = acc
     # 14.2.2 the basis
     beta = []
@@ -1632,43 +1737,32 @@ def decode_bseg(payload, poff, state, span):
         for i in range(n):
             acc = (0 if i % S == 0 else acc) + d[i]
             if abs(acc) > lim:
-                raise StreamError(rc.offset(), "14", "|beta_%d[%d]| > 2^(b_j-1) - 1" % (j, i))
+                raise StreamError(rc.offset(), "14.2", "|beta_%d[%d]| > 2^(b_j-1) - 1" % (j, i))
             row[i] = acc
         beta.append(row)
+    # 14.3: B'; with form 1 the step is folded in (14.3.1), checked before the
+    # coefficients are decoded (the rule needs only the basis and the table).
+    basis = [[x << (E - exps[j]) for x in beta[j]] for j in range(k)]
+    if form == 1:
+        basis = form16_weights(basis, steps, h, rc.offset())
     # 14.2.3 the coefficients
     if k and state.earlier is None:
         state.earlier = earlier_neighbours(V, state.coded_triangles)
     coef = []
     for j in range(k):
         e = decode_array(rc, Model(), V)
-        lim = ((1 << 30) - offsets[j]) // steps[j]
+        unit, offset, lim = quant[j]
         q = [0] * V
         for v in range(V):
             q[v] = e[v] + predict(state.earlier, q, v, j == 0)
             if abs(q[v]) > lim:
-                raise StreamError(rc.offset(), "14", "vector %d: |q_%d| = %d > %d" % (j, v, abs(q[v]), lim))
-        coef.append([0 if x == 0 else (1 if x > 0 else -1) * (abs(x) * steps[j] + offsets[j]) for x in q])
+                raise StreamError(rc.offset(), "14.2", "vector %d: |q_%d| = %d > %d (form %d)"
+                                  % (j, v, abs(q[v]), lim, form))
+        coef.append([0 if x == 0 else (1 if x > 0 else -1) * (abs(x) * unit + offset) for x in q])
     rc.finish()
-    # 14.3 the reconstruction
-    scaled = [[x << (E - exps[j]) for x in beta[j]] for j in range(k)]
-    half = (1 << E) // 2
-    gmax = (1 << 24) - 1
-    frames = []
-    for t in range(S):
-        frame = [0] * (3 * V)
-        for v in range(V):
-            cv = [coef[j][v] for j in range(k)]
-            for a in range(3):
-                i = a * S + t
-                acc = 0
-                for j in range(k):
-                    acc += cv[j] * scaled[j][i]
-                A = (acc + half) % (1 << 64)
-                if A >= 1 << 63:
-                    A -= 1 << 64
-                g = mean[i] + (A >> E)          # >> on Python ints is the floor
-                frame[3 * v + a] = max(-gmax, min(gmax, g))
-        frames.append(frame)
+    # 14.3 / 14.3.1 the reconstruction
+    frames = reconstruct_bseg(V, S, mean, coef, basis,
+                              form16_rounding(G) if form == 1 else exact_rounding(E))
     if state.perm is not None:
         frames = [output_order(f, state.perm) for f in frames]
     state.frames.extend(frames)

@@ -187,6 +187,50 @@ ML_F16_TARGET static uint64_t finish_avx2(const ml_form16_plan *p, uint32_t s[FB
 }
 #endif
 
+#if defined(ML_F16_AVX2)
+/* The three axes' sums of FB frames of a full block of 8 vertices, finished as
+ * finish_avx2 does and stored interleaved (x y z per vertex, 24 values a frame, 3
+ * vector stores): each output vector picks its lanes from the three axes'
+ * vectors by one permutation each and two blends (a scalar store per value was a
+ * third of the reconstruction's time). */
+ML_F16_TARGET static uint64_t finish_avx2_xyz(const ml_form16_plan *p, uint32_t s[3][FB][VB], uint32_t t, uint32_t t0,
+                                              uint32_t v0, int32_t *out)
+{
+    const __m128i g = _mm_cvtsi32_si128((int)p->shift), g1 = _mm_cvtsi32_si128((int)p->shift - 1);
+    const __m256i one = _mm256_set1_epi32(1), hi = _mm256_set1_epi32((1 << 24) - 1), lo = _mm256_set1_epi32(-((1 << 24) - 1));
+    const __m256i i0 = _mm256_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2), i1 = _mm256_setr_epi32(2, 3, 3, 3, 4, 4, 4, 5);
+    const __m256i i2 = _mm256_setr_epi32(5, 5, 6, 6, 6, 7, 7, 7);
+    uint64_t clamped = 0;
+    uint32_t f, a;
+    for (f = 0; f < FB; f++) {
+        __m256i y[3];
+        int32_t *o = out + ((size_t)(t + f - t0) * p->V + v0) * 3;
+        for (a = 0; a < 3; a++) {
+            const __m256i A = _mm256_loadu_si256((const __m256i *)(const void *)s[a][f]);
+            const __m256i r = _mm256_add_epi32(_mm256_sra_epi32(A, g), _mm256_and_si256(_mm256_sra_epi32(A, g1), one));
+            const __m256i x = _mm256_add_epi32(r, _mm256_set1_epi32(p->mean[a * p->S + t + f]));
+            const __m256i over = _mm256_or_si256(_mm256_cmpgt_epi32(x, hi), _mm256_cmpgt_epi32(lo, x));
+            unsigned mask = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(over));
+            y[a] = _mm256_max_epi32(_mm256_min_epi32(x, hi), lo);
+            while (mask) { clamped++; mask &= mask - 1; }
+        }
+        _mm256_storeu_si256((__m256i *)(void *)o,
+                            _mm256_blend_epi32(_mm256_blend_epi32(_mm256_permutevar8x32_epi32(y[0], i0),
+                                                                  _mm256_permutevar8x32_epi32(y[1], i0), 0x92),
+                                               _mm256_permutevar8x32_epi32(y[2], i0), 0x24));
+        _mm256_storeu_si256((__m256i *)(void *)(o + 8),
+                            _mm256_blend_epi32(_mm256_blend_epi32(_mm256_permutevar8x32_epi32(y[0], i1),
+                                                                  _mm256_permutevar8x32_epi32(y[1], i1), 0x24),
+                                               _mm256_permutevar8x32_epi32(y[2], i1), 0x49));
+        _mm256_storeu_si256((__m256i *)(void *)(o + 16),
+                            _mm256_blend_epi32(_mm256_blend_epi32(_mm256_permutevar8x32_epi32(y[0], i2),
+                                                                  _mm256_permutevar8x32_epi32(y[1], i2), 0x49),
+                                               _mm256_permutevar8x32_epi32(y[2], i2), 0x92));
+    }
+    return clamped;
+}
+#endif
+
 uint64_t ml_form16_reconstruct(const ml_form16_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
 {
     const size_t nb = ((size_t)p->V + VB - 1) / VB;
@@ -198,6 +242,14 @@ uint64_t ml_form16_reconstruct(const ml_form16_plan *p, uint32_t t0, uint32_t t1
         const uint32_t v0 = (uint32_t)(blk * VB), nu = p->V - v0 < VB ? p->V - v0 : VB;
         for (t = t0; t < t1; t += FB) {
             const uint32_t nf = t1 - t < FB ? t1 - t : FB;
+#if defined(ML_F16_AVX2)
+            if (p->isa == 1 && nf == FB && nu == VB) {
+                uint32_t s3[3][FB][VB];
+                for (a = 0; a < 3; a++) sums_avx2_full(p, blk, a, t, s3[a]);
+                clamped += finish_avx2_xyz(p, s3, t, t0, v0, out);
+                continue;
+            }
+#endif
             for (a = 0; a < 3; a++) {
 #if defined(ML_F16_AVX2)
                 if (p->isa == 1 && nf == FB) {
