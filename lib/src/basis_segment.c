@@ -448,23 +448,28 @@ int ml_bseg_model(ml_bseg_enc *s, double lambda, double *distortion, double *bit
 /* Does the basis (form 0, its closed-loop q) fit form 1? u the largest that keeps
  * every |q| below form 1's limit, h the smallest that keeps every |W| <= 32767
  * (and G <= 31); then the closed loop again against the form-1 basis, and the
- * segment is reconstructed both by form 1 (sums modulo 2^32) and by the exact
- * formula on the same numbers: form 1 is taken only where the two agree on every
- * value (no sum left 32 bits) and no q met the limit. On success *basis and q are
- * form 1's; returns 1, else 0 (basis and q as they were). */
+ * segment is reconstructed by form 1 (sums modulo 2^32), by the exact formula on
+ * the same numbers, and by form 0: form 1 is taken only where the first two agree
+ * on every value (no sum left 32 bits), no q met the limit, and its squared error
+ * is within ML_FORM16_LOSS of form 0's (W keeps about 15 bits of the basis: at the
+ * finest steps, samba at KG 0.1%, that alone would add 5%). On success *basis and
+ * q are form 1's; returns 1, else 0 (basis and q as they were). */
+#define ML_FORM16_LOSS 1.005
 static int try_form16(ml_bseg_enc *s, ml_basis *basis, const int32_t *beta, const uint8_t *bits, const uint8_t *exps,
                       ml_basis_quant *quant, uint32_t k, int32_t *q, uint32_t *u_out, uint32_t *h_out)
 {
     const ml_allocator *a = &s->a;
     const uint32_t V = s->V, S = s->S, E = basis->shift;
     uint32_t *steps = NULL, u = 5, h, j, v, t;
-    int32_t *q1 = NULL, *c1 = NULL, *o1 = NULL, *o0 = NULL;
+    int32_t *q1 = NULL, *c1 = NULL, *o1 = NULL, *o0 = NULL, *c0 = NULL, *of = NULL;
     ml_basis b1;
-    ml_basis_plan p1, p0;
+    ml_basis_plan p1, p0, pf;
+    double sse1 = 0.0, sse0 = 0.0;
     int ok = 0;
     memset(&b1, 0, sizeof b1);
     memset(&p1, 0, sizeof p1);
     memset(&p0, 0, sizeof p0);
+    memset(&pf, 0, sizeof pf);
     if (k == 0) return 0;
     while (u-- > 0) {
         int fits = 1;
@@ -490,7 +495,12 @@ static int try_form16(ml_bseg_enc *s, ml_basis *basis, const int32_t *beta, cons
     c1 = (int32_t *)ml_alloc_array(a, (size_t)k * V, sizeof(int32_t));
     o1 = (int32_t *)ml_alloc_array(a, (size_t)ML_BASIS_BATCH * V * 3, sizeof(int32_t));
     o0 = (int32_t *)ml_alloc_array(a, (size_t)ML_BASIS_BATCH * V * 3, sizeof(int32_t));
-    if (!steps || !q1 || !c1 || !o1 || !o0) goto done;
+    of = (int32_t *)ml_alloc_array(a, (size_t)ML_BASIS_BATCH * V * 3, sizeof(int32_t));
+    c0 = (int32_t *)ml_alloc_array(a, (size_t)k * V, sizeof(int32_t));
+    if (!steps || !q1 || !c1 || !o1 || !o0 || !of || !c0) goto done;
+    for (j = 0; j < k; j++)
+        for (v = 0; v < V; v++)
+            c0[(size_t)j * V + v] = ml_dequantize(q[(size_t)j * V + v], quant[j].step, quant[j].offset);
     for (j = 0; j < k; j++) { steps[j] = quant[j].step; quant[j].form16_u = u; }
     if (ml_basis_init(&b1, a, S, k, s->mean, beta, bits, exps) != ML_OK || ml_basis_form16(&b1, steps, u, h) != ML_OK)
         goto done;
@@ -507,15 +517,26 @@ static int try_form16(ml_bseg_enc *s, ml_basis *basis, const int32_t *beta, cons
     if (ml_basis_plan_init(&p1, a, &b1, c1, V, V) != ML_OK) goto done;
     b1.form16 = 0;
     if (ml_basis_plan_init(&p0, a, &b1, c1, V, V) != ML_OK) { b1.form16 = 1; goto done; }
+    b1.form16 = 1;
+    if (ml_basis_plan_init(&pf, a, basis, c0, V, V) != ML_OK) goto done;
     for (t = 0; t < S; t += ML_BASIS_BATCH) {
         const uint32_t t1 = S - t < ML_BASIS_BATCH ? S : t + ML_BASIS_BATCH;
+        const size_t nv = (size_t)(t1 - t) * V * 3;
+        const int32_t *x = s->frames + (size_t)t * V * 3;
+        size_t i;
         b1.form16 = 0;
         ml_basis_reconstruct(&p0, t, t1, o0);
         b1.form16 = 1;
         ml_basis_reconstruct(&p1, t, t1, o1);
-        if (memcmp(o0, o1, (size_t)(t1 - t) * V * 3 * sizeof(int32_t)) != 0) goto done;
+        if (memcmp(o0, o1, nv * sizeof(int32_t)) != 0) goto done;
+        ml_basis_reconstruct(&pf, t, t1, of);
+        for (i = 0; i < nv; i++) {
+            const double e1 = (double)o1[i] - x[i], e0 = (double)of[i] - x[i];
+            sse1 += e1 * e1;
+            sse0 += e0 * e0;
+        }
     }
-    b1.form16 = 1;
+    if (sse1 > ML_FORM16_LOSS * sse0) goto done;
     ok = 1;
     ml_basis_free(basis, a);
     *basis = b1;
@@ -528,8 +549,9 @@ done:
     b1.form16 = 1;
     ml_basis_plan_free(&p1, a);
     ml_basis_plan_free(&p0, a);
+    ml_basis_plan_free(&pf, a);
     ml_basis_free(&b1, a);
-    ml_free(a, steps); ml_free(a, q1); ml_free(a, c1); ml_free(a, o1); ml_free(a, o0);
+    ml_free(a, steps); ml_free(a, q1); ml_free(a, c1); ml_free(a, o1); ml_free(a, o0); ml_free(a, of); ml_free(a, c0);
     return ok;
 }
 
