@@ -523,7 +523,7 @@ expect_rc 0 "decode a mixed-mode stream" "$ML" decode "$T/mixed.mlf" -o "$T/mixe
 if "$ML" info "$T/mixed.mlf" 2>/dev/null | grep -F "mode: mixed" >/dev/null && \
    "$ML" info "$T/mixed.mlf" 2>/dev/null | grep -F "latency: one segment" >/dev/null && \
    "$ML" info "$T/mixed.mlf" 2>/dev/null | grep "^segment 0: \(basis\|lifting\), from frame 0$" >/dev/null && \
-   "$ML" info "$T/mixed.mlf" 2>/dev/null | grep -F "format version: 5" >/dev/null; then
+   "$ML" info "$T/mixed.mlf" 2>/dev/null | grep -F "format version: 6" >/dev/null; then
     ok "info shows the mixed mode, its latency and each segment's kind"
 else
     bad "info shows the mixed mode, its latency and each segment's kind" "$(errtext)"
