@@ -26,7 +26,9 @@ int32_t ml_form16_value(uint32_t acc, uint32_t shift, int32_t mean, uint64_t *cl
 {
     const int64_t A = acc >= 0x80000000u ? (int64_t)acc - ((int64_t)1 << 32) : (int64_t)acc;
     const int64_t x = A + ((int64_t)1 << (shift - 1)), d = (int64_t)1 << shift;
-    const int64_t r = x >= 0 ? x / d : -((-x + d - 1) / d);   /* floor(x / 2^G) */
+    /* floor(x / 2^G) by shifts of non-negative values (a right shift of a negative
+     * one is the implementation's choice in C99; a division is slow) */
+    const int64_t r = x >= 0 ? (int64_t)((uint64_t)x >> shift) : -(int64_t)((uint64_t)(-x + d - 1) >> shift);
     const int64_t g = (int64_t)mean + r;
     if (g > (1 << 24) - 1) { ++*clamped; return (1 << 24) - 1; }
     if (g < -((1 << 24) - 1)) { ++*clamped; return -((1 << 24) - 1); }

@@ -85,6 +85,12 @@ int ml_basis_init(ml_basis *b, const ml_allocator *a, uint32_t S, uint32_t k, co
     return ML_OK;
 }
 
+/* floor(x / 2^h), d = 2^h, |x| < 2^62, by shifts of non-negative values. */
+static int64_t floor_shift64(int64_t x, uint32_t h, int64_t d)
+{
+    return x >= 0 ? (int64_t)((uint64_t)x >> h) : -(int64_t)((uint64_t)(-x + d - 1) >> h);
+}
+
 int ml_basis_form16(ml_basis *b, const uint32_t *steps, uint32_t u, uint32_t h)
 {
     const uint32_t n = b->n, k = b->count;
@@ -95,14 +101,14 @@ int ml_basis_form16(ml_basis *b, const uint32_t *steps, uint32_t u, uint32_t h)
     for (j = 0; j < k; j++)
         for (i = 0; i < n; i++) {
             const int64_t x = (int64_t)steps[j] * b->scaled[(size_t)j * n + i] + half;   /* |.| < 2^54 */
-            const int64_t w = x >= 0 ? x / d : -((-x + d - 1) / d);
+            const int64_t w = floor_shift64(x, h, d);
             if (w > ML_F16_MAX || w < -ML_F16_MAX) return ML_ERR_CORRUPT;
         }
     for (j = 0; j < k; j++) {
         uint32_t mx = 0;
         for (i = 0; i < n; i++) {
             const int64_t x = (int64_t)steps[j] * b->scaled[(size_t)j * n + i] + half;
-            const int32_t w = (int32_t)(x >= 0 ? x / d : -((-x + d - 1) / d));
+            const int32_t w = (int32_t)floor_shift64(x, h, d);
             const uint32_t m = (uint32_t)(w < 0 ? -w : w);
             b->scaled[(size_t)j * n + i] = w;
             if (m > mx) mx = m;
