@@ -1107,13 +1107,41 @@ static uint32_t bseg_length(const ml_encoder *e, uint32_t index)
  * segment's modelled totals for its share by bisection on log2 lambda. */
 static double bseg_solve(ml_bseg_enc *an, double want, int by_rate, int *ok);
 
+/* The bits (all chunks) a buffered segment of S frames may take under a rate
+ * target: its share plus what earlier segments left, at least half its share. */
+static double segment_bit_share(const ml_encoder *e, uint32_t S, uint32_t first)
+{
+    const double nominal = gop_bit_budget(e, first, S);
+    const double want = nominal + e->rate_carry;
+    return want < 0.5 * nominal ? 0.5 * nominal : want;
+}
+
+/* After a segment of S frames took `bits` under a rate target: what it left (or
+ * overspent) carries to the next, at most 8 shares ahead. */
+static void carry_rate(ml_encoder *e, uint32_t S, uint32_t first, double bits)
+{
+    const double nominal = gop_bit_budget(e, first, S);
+    e->rate_carry += nominal - bits;
+    if (e->rate_carry > 8.0 * nominal) e->rate_carry = 8.0 * nominal;
+}
+
+/* The squared grid error a buffered segment of S frames may have under a KG or
+ * RMSE target, the grid's own rounding included. */
+static double segment_allowed_error(const ml_encoder *e, uint32_t S)
+{
+    if (e->config.target == ML_TARGET_KG_ERROR) {
+        const double r = e->config.target_value / 100.0;
+        return r * r * e->bseg_deviation;
+    } else {
+        const double r = e->config.target_value * e->diagonal_grid;
+        return r * r * 3.0 * (double)e->vertex_count * S;
+    }
+}
+
 /* The payload bits a basis segment may take under a rate target. */
 static double bseg_rate_budget(const ml_encoder *e, uint32_t S, uint32_t first)
 {
-    const double nominal = gop_bit_budget(e, first, S);
-    double want = nominal + e->rate_carry;
-    if (want < 0.5 * nominal) want = 0.5 * nominal;
-    return want - 8.0 * ML_CHUNK_OVERHEAD;
+    return segment_bit_share(e, S, first) - 8.0 * ML_CHUNK_OVERHEAD;
 }
 
 static double bseg_lambda(ml_encoder *e, ml_bseg_enc *an, uint32_t S, uint32_t first, int *ok)
@@ -1124,18 +1152,11 @@ static double bseg_lambda(ml_encoder *e, ml_bseg_enc *an, uint32_t S, uint32_t f
     switch (e->config.target) {
     case ML_TARGET_LAMBDA:
         return e->config.target_value;
-    case ML_TARGET_KG_ERROR: {
-        const double r = e->config.target_value / 100.0;
-        want = r * r * e->bseg_deviation - coords / 12.0;
+    case ML_TARGET_KG_ERROR:
+    case ML_TARGET_RMSE:
+        want = segment_allowed_error(e, S) - coords / 12.0;
         by_rate = 0;
         break;
-    }
-    case ML_TARGET_RMSE: {
-        const double r = e->config.target_value * e->diagonal_grid;
-        want = r * r * coords - coords / 12.0;
-        by_rate = 0;
-        break;
-    }
     case ML_TARGET_RATE:
         want = bseg_rate_budget(e, S, first);
         by_rate = 1;
@@ -1237,8 +1258,6 @@ static ml_status write_bseg_fill(ml_encoder *e, const ml_buffer *payload, uint32
     return ml_chunk_write_zeros(e->config.write, e->config.write_user, ML_FILL_TYPE, (uint32_t)pad);
 }
 
-/* Codes the buffered basis segment as one BSEG chunk (after a `fill` when the
- * work bound of spec/format.md section 14 asks for one). */
 /* The segment's analysis, in the BSEG layout of the stream's version. */
 static ml_status bseg_analyse(ml_encoder *e, uint32_t S, ml_bseg_enc **an)
 {
@@ -1250,6 +1269,8 @@ static ml_status bseg_analyse(ml_encoder *e, uint32_t S, ml_bseg_enc **an)
 /* The format version whose BSEG layout the encoder writes. */
 static uint32_t bseg_version(const ml_encoder *e) { return e->disabled_tools & ML_ENCODER_BSEG_V5 ? 5 : ML_FORMAT_VERSION; }
 
+/* Codes the buffered basis segment as one BSEG chunk (after a `fill` when the
+ * work bound of spec/format.md section 14 asks for one). */
 static ml_status write_bseg(ml_encoder *e)
 {
     const uint32_t S = e->bseg_fill, first = e->frames_coded;
@@ -1265,13 +1286,10 @@ static ml_status write_bseg(ml_encoder *e)
          * rate share) the totals are held: its error no longer counts in a
          * sequence's total there, and the smaller lambdas would build the tables
          * of vectors no lossy target keeps. */
-        const double coords = 3.0 * (double)e->vertex_count * S;
         double stop_d = -1.0, stop_r = 1e300, D = 0.0, R = 0.0;
         int l, ok = 1, held = 0;
-        if (e->config.target == ML_TARGET_KG_ERROR)
-            stop_d = 1e-2 * (e->config.target_value / 100.0) * (e->config.target_value / 100.0) * e->bseg_deviation;
-        else if (e->config.target == ML_TARGET_RMSE)
-            stop_d = 1e-2 * (e->config.target_value * e->diagonal_grid) * (e->config.target_value * e->diagonal_grid) * coords;
+        if (e->config.target == ML_TARGET_KG_ERROR || e->config.target == ML_TARGET_RMSE)
+            stop_d = 1e-2 * segment_allowed_error(e, S);
         else if (e->config.target == ML_TARGET_RATE && e->config.target_value > 0.0)
             stop_r = 64.0 * gop_bit_budget(e, first, S);
         for (l = ML_ANALYSIS_LAMBDAS - 1; l >= 0; l--) {
@@ -1302,11 +1320,7 @@ static ml_status write_bseg(ml_encoder *e)
     if (s == ML_OK && e->config.target == ML_TARGET_RATE) s = bseg_meet_rate(e, an, S, first, &lambda);
     ml_bseg_enc_free(an);
     if (s != ML_OK) return s;
-    if (e->config.target == ML_TARGET_RATE) {
-        const double nominal = gop_bit_budget(e, first, S);
-        e->rate_carry += nominal - 8.0 * (double)(e->chunk.size + ML_CHUNK_OVERHEAD);
-        if (e->rate_carry > 8.0 * nominal) e->rate_carry = 8.0 * nominal;
-    }
+    if (e->config.target == ML_TARGET_RATE) carry_rate(e, S, first, 8.0 * (double)(e->chunk.size + ML_CHUNK_OVERHEAD));
     note_lambda(e, lambda);
     if ((s = write_bseg_fill(e, &e->chunk, S)) != ML_OK) return s;
     if ((s = write_chunk(e, "BSEG")) != ML_OK) return s;
@@ -1436,41 +1450,38 @@ static double mixed_share(const ml_encoder *e, uint32_t S, uint32_t first)
 {
     const double coords = 3.0 * (double)e->vertex_count * S;
     double want;
-    if (e->config.target == ML_TARGET_RATE) {
-        const double nominal = gop_bit_budget(e, first, S);
-        want = nominal + e->rate_carry;
-        return want < 0.5 * nominal ? 0.5 * nominal : want;
-    }
-    if (e->config.target == ML_TARGET_KG_ERROR) {
-        const double r = e->config.target_value / 100.0;
-        want = r * r * e->bseg_deviation - coords / 12.0;
-    } else {
-        const double r = e->config.target_value * e->diagonal_grid;
-        want = r * r * coords - coords / 12.0;
-    }
+    if (e->config.target == ML_TARGET_RATE) return segment_bit_share(e, S, first);
+    want = segment_allowed_error(e, S) - coords / 12.0;
     /* finer than the grid: as close to lossless as a slope gets */
     return want > 1e-3 * coords ? want : 1e-3 * coords;
 }
 
-/* The buffered segment's lifting way at the slope `lambda`, from the segment's
- * first GOP index and frame (every trial codes the same GOPs); chunks into
- * e->capture, *d their exact squared grid error. */
+/* The buffered segment's lifting way as the configuration's target codes it, from
+ * the segment's first GOP index and frame (every trial codes the same GOPs);
+ * chunks into e->capture, *d their exact squared grid error. */
+static ml_status mixed_lifting_code(ml_encoder *e, uint32_t index, uint32_t first, double *d)
+{
+    ml_status s;
+    e->gops_total = index;
+    e->frames_coded = first;
+    if ((s = mixed_code_lifting(e)) != ML_OK) return s;
+    return ml_segment_error_lifting(&e->allocator, e->capture.data, e->capture.size, e->config.filter,
+                                    e->config.levels, e->vertex_count, &e->adj, e->bseg_frames, e->bseg_fill, d);
+}
+
+/* As mixed_lifting_code, at the slope `lambda`: the quality path's allocation
+ * (candidates sampled, the model at the finest) at that slope; the target's own
+ * streaming state is left alone. */
 static ml_status mixed_lifting_trial(ml_encoder *e, double lambda, uint32_t index, uint32_t first, double *d)
 {
     const ml_target target = e->config.target;
     ml_status s;
-    e->gops_total = index;
-    e->frames_coded = first;
-    /* the quality path's allocation (candidates sampled, the model at the finest)
-     * at the trial's slope; the target's own streaming state is left alone */
     e->config.target = ML_TARGET_QUALITY;
     e->trial_lambda = lambda;
-    s = mixed_code_lifting(e);
+    s = mixed_lifting_code(e, index, first, d);
     e->config.target = target;
     e->trial_lambda = 0.0;
-    if (s != ML_OK) return s;
-    return ml_segment_error_lifting(&e->allocator, e->capture.data, e->capture.size, e->config.filter,
-                                    e->config.levels, e->vertex_count, &e->adj, e->bseg_frames, e->bseg_fill, d);
+    return s;
 }
 
 #define ML_MIXED_TRIALS 6        /* lifting codings a segment's search may take */
@@ -1485,45 +1496,39 @@ static ml_status mixed_lifting_rate(ml_encoder *e, uint32_t index, uint32_t firs
 {
     const double carry = e->rate_carry, lmin = e->lambda_min, lmax = e->lambda_max;
     ml_status s;
-    e->gops_total = index;
-    e->frames_coded = first;
     e->lambda_min = 1e300;
     e->lambda_max = 0.0;
-    s = mixed_code_lifting(e);
+    s = mixed_lifting_code(e, index, first, d);
     if (e->lambda_max > 0.0 && e->lambda_min <= e->lambda_max) *lambda = sqrt(e->lambda_min * e->lambda_max);
     e->rate_carry = carry;   /* the segment's bits are carried once it is written */
     e->lambda_min = e->lambda_min < lmin ? e->lambda_min : lmin;
     e->lambda_max = e->lambda_max > lmax ? e->lambda_max : lmax;
-    if (s != ML_OK) return s;
-    {
+    if (s == ML_OK) {
         ml_buffer swap = e->capture_best;
         e->capture_best = e->capture;
         e->capture = swap;
     }
-    return ml_segment_error_lifting(&e->allocator, e->capture_best.data, e->capture_best.size, e->config.filter,
-                                    e->config.levels, e->vertex_count, &e->adj, e->bseg_frames, e->bseg_fill, d);
+    return s;
 }
 
-/* The lifting way of a segment with an error target: the slope found by a secant search
- * on log(measure / share) against log(lambda), from the basis way's slope, each
- * step coded and measured exactly; the trial closest to the share is left in
+/* The lifting way of a segment with an error target: the slope found by a secant
+ * search on log(error / share) against log(lambda), from the given slope, each step
+ * coded and measured exactly; the trial closest to the share is left in
  * e->capture_best, its slope in *lambda, its error in *d. */
 static ml_status mixed_lifting_search(ml_encoder *e, double want, uint32_t index, uint32_t first,
                                       double *lambda, double *d)
 {
-    const int by_rate = e->config.target == ML_TARGET_RATE;
-    /* the slopes of log measure against log lambda the search starts from: error
-     * about in proportion to lambda, bits falling slower */
-    const double slope0 = by_rate ? -0.5 : 1.0;
+    /* the slope of log error against log lambda the search starts from: the error
+     * about in proportion to lambda */
+    const double slope0 = 1.0;
     double lam = *lambda, prev_lam = 0.0, prev_g = 0.0, prev_step = 0.0, best = HUGE_VAL;
     int it;
     ml_status s = ML_OK;
     for (it = 0; it < ML_MIXED_TRIALS; it++) {
-        double dl, g, m, step, slope = slope0;
+        double dl, g, step, slope = slope0;
         if ((s = mixed_lifting_trial(e, lam, index, first, &dl)) != ML_OK) return s;
-        m = by_rate ? 8.0 * (double)e->capture.size : dl;
         /* an error of 0 (lossless on the grid) counts as far below any share */
-        g = log((m > 1e-3 * want ? m : 1e-3 * want) / want);
+        g = log((dl > 1e-3 * want ? dl : 1e-3 * want) / want);
         if (fabs(g) < best) {
             ml_buffer swap = e->capture_best;
             best = fabs(g);
@@ -1536,7 +1541,7 @@ static ml_status mixed_lifting_search(ml_encoder *e, double want, uint32_t index
         if (it > 0 && lam != prev_lam) {
             const double sec = (g - prev_g) / (log(lam) - log(prev_lam));
             /* a secant of the right sign and a sane size, else the default */
-            if (by_rate ? (sec < -0.05 && sec > -4.0) : (sec > 0.1 && sec < 4.0)) slope = sec;
+            if (sec > 0.1 && sec < 4.0) slope = sec;
         }
         step = -g / slope;
         if (it > 0 && fabs(g - prev_g) < 1e-9 && step * prev_step > 0.0)
@@ -1565,7 +1570,7 @@ static ml_status write_mixed_segment_target(ml_encoder *e)
     const int by_rate = e->config.target == ML_TARGET_RATE;
     const double want = mixed_share(e, S, first);
     double lam_b, lam_l, d_b = 0.0, d_l = 0.0, bits_b, bits_l, cost_b, cost_l;
-    uint64_t pad, bytes;
+    uint64_t pad, bytes, bytes_b;
     ml_bseg_enc *an;
     ml_buffer held;   /* the BSEG payload while the lifting trials use e->chunk */
     int ok = 1, basis;
@@ -1583,7 +1588,8 @@ static ml_status write_mixed_segment_target(ml_encoder *e)
         s = ml_segment_error_basis(&e->allocator, e->chunk.data, (uint32_t)e->chunk.size, bseg_version(e), e->vertex_count, &e->adj,
                                    e->bseg_frames, S, &d_b);
     if (s != ML_OK) return s;
-    bits_b = 8.0 * (double)(e->chunk.size + ML_CHUNK_OVERHEAD + bseg_fill_bytes(e, &e->chunk, S, &pad));
+    bytes_b = (uint64_t)e->chunk.size + ML_CHUNK_OVERHEAD + bseg_fill_bytes(e, &e->chunk, S, &pad);
+    bits_b = 8.0 * (double)bytes_b;
     held = e->chunk;
     ml_buffer_init(&e->chunk, &e->allocator);
     /* the lifting way (an error target: its search starts from the basis way's
@@ -1614,18 +1620,14 @@ static ml_status write_mixed_segment_target(ml_encoder *e)
         e->frames_coded = first + S;
         if ((s = write_bseg_fill(e, &e->chunk, S)) != ML_OK) return s;
         if ((s = write_chunk(e, "BSEG")) != ML_OK) return s;
-        bytes = (uint64_t)(bits_b / 8.0);
+        bytes = bytes_b;
         note_lambda(e, lam_b);
     } else {
         if (e->config.write(e->config.write_user, e->capture_best.data, e->capture_best.size) != 0) return ML_ERR_WRITE;
         bytes = e->capture_best.size;
         note_lambda(e, lam_l);
     }
-    if (by_rate) {
-        const double nominal = gop_bit_budget(e, first, S);
-        e->rate_carry += nominal - 8.0 * (double)bytes;
-        if (e->rate_carry > 8.0 * nominal) e->rate_carry = 8.0 * nominal;
-    }
+    if (by_rate) carry_rate(e, S, first, 8.0 * (double)bytes);
     e->mixed_segments++;
     e->bseg_fill = 0;
     e->bseg_deviation = 0.0;
