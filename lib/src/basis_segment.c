@@ -455,14 +455,29 @@ int ml_bseg_model(ml_bseg_enc *s, double lambda, double *distortion, double *bit
  * finest steps, samba at KG 0.1%, that alone would add 5%). On success *basis and
  * q are form 1's; returns 1, else 0 (basis and q as they were). */
 #define ML_FORM16_LOSS 1.005
+
+/* Is every quantized coefficient (k arrays of V) below form 1's limit with u? */
+static int below_form16_limit(const int32_t *q, uint32_t V, uint32_t k, const ml_basis_quant *quant, uint32_t u)
+{
+    uint32_t j, v;
+    for (j = 0; j < k; j++) {
+        const uint32_t lim = ml_basis_form16_limit(u, quant[j].bias);
+        for (v = 0; v < V; v++) {
+            const int32_t x = q[(size_t)j * V + v];
+            if ((uint32_t)(x < 0 ? -x : x) >= lim) return 0;
+        }
+    }
+    return 1;
+}
+
 static int try_form16(ml_bseg_enc *s, ml_basis *basis, const int32_t *beta, const uint8_t *bits, const uint8_t *exps,
                       ml_basis_quant *quant, uint32_t k, int32_t *q, uint32_t *u_out, uint32_t *h_out)
 {
     const ml_allocator *a = &s->a;
     const uint32_t V = s->V, S = s->S, E = basis->shift;
-    uint32_t *steps = NULL, u = 5, h, j, v, t;
+    uint32_t *steps = NULL, u, h, j, v, t;
     int32_t *q1 = NULL, *c1 = NULL, *o1 = NULL, *o0 = NULL, *c0 = NULL, *of = NULL;
-    ml_basis b1;
+    ml_basis b1, exact;
     ml_basis_plan p1, p0, pf;
     double sse1 = 0.0, sse0 = 0.0;
     int ok = 0;
@@ -471,16 +486,8 @@ static int try_form16(ml_bseg_enc *s, ml_basis *basis, const int32_t *beta, cons
     memset(&p0, 0, sizeof p0);
     memset(&pf, 0, sizeof pf);
     if (k == 0) return 0;
-    while (u-- > 0) {
-        int fits = 1;
-        for (j = 0; j < k && fits; j++) {
-            const uint32_t lim = ml_basis_form16_limit(u, quant[j].bias);
-            for (v = 0; v < V; v++)
-                if ((uint32_t)(q[(size_t)j * V + v] < 0 ? -q[(size_t)j * V + v] : q[(size_t)j * V + v]) >= lim) { fits = 0; break; }
-        }
-        if (fits) break;
+    for (u = 4; !below_form16_limit(q, V, k, quant, u); u--)
         if (u == 0) return 0;
-    }
     for (h = E + u > 31 ? E + u - 31 : 0; h < E + u; h++) {
         int fits = 1;
         for (j = 0; j < k && fits; j++) {
@@ -505,28 +512,23 @@ static int try_form16(ml_bseg_enc *s, ml_basis *basis, const int32_t *beta, cons
     if (ml_basis_init(&b1, a, S, k, s->mean, beta, bits, exps) != ML_OK || ml_basis_form16(&b1, steps, u, h) != ML_OK)
         goto done;
     if (ml_basis_coefficients(a, &b1, s->frames, V, k, quant, q1) != ML_OK) goto done;
-    for (j = 0; j < k; j++) {
-        const uint32_t lim = ml_basis_form16_limit(u, quant[j].bias);
-        for (v = 0; v < V; v++) {
-            const int32_t x = q1[(size_t)j * V + v];
-            if ((uint32_t)(x < 0 ? -x : x) >= lim) goto done;
-            c1[(size_t)j * V + v] = ml_basis_form16_coef(x, u, quant[j].bias);
-        }
-    }
-    /* the exact sums: the same numbers through form 0's paths (64-bit or binary64) */
-    if (ml_basis_plan_init(&p1, a, &b1, c1, V, V) != ML_OK) goto done;
-    b1.form16 = 0;
-    if (ml_basis_plan_init(&p0, a, &b1, c1, V, V) != ML_OK) { b1.form16 = 1; goto done; }
-    b1.form16 = 1;
-    if (ml_basis_plan_init(&pf, a, basis, c0, V, V) != ML_OK) goto done;
+    if (!below_form16_limit(q1, V, k, quant, u)) goto done;
+    for (j = 0; j < k; j++)
+        for (v = 0; v < V; v++)
+            c1[(size_t)j * V + v] = ml_basis_form16_coef(q1[(size_t)j * V + v], u, quant[j].bias);
+    /* the exact sums: the same numbers through form 0's paths (64-bit or binary64),
+     * by a view of b1 that shares its arrays and is marked form 0 */
+    exact = b1;
+    exact.form16 = 0;
+    if (ml_basis_plan_init(&p1, a, &b1, c1, V, V) != ML_OK || ml_basis_plan_init(&p0, a, &exact, c1, V, V) != ML_OK ||
+        ml_basis_plan_init(&pf, a, basis, c0, V, V) != ML_OK)
+        goto done;
     for (t = 0; t < S; t += ML_BASIS_BATCH) {
         const uint32_t t1 = S - t < ML_BASIS_BATCH ? S : t + ML_BASIS_BATCH;
         const size_t nv = (size_t)(t1 - t) * V * 3;
         const int32_t *x = s->frames + (size_t)t * V * 3;
         size_t i;
-        b1.form16 = 0;
         ml_basis_reconstruct(&p0, t, t1, o0);
-        b1.form16 = 1;
         ml_basis_reconstruct(&p1, t, t1, o1);
         if (memcmp(o0, o1, nv * sizeof(int32_t)) != 0) goto done;
         ml_basis_reconstruct(&pf, t, t1, of);
@@ -546,7 +548,6 @@ static int try_form16(ml_bseg_enc *s, ml_basis *basis, const int32_t *beta, cons
     *h_out = h;
 done:
     if (!ok) for (j = 0; j < k; j++) quant[j].form16_u = 0;
-    b1.form16 = 1;
     ml_basis_plan_free(&p1, a);
     ml_basis_plan_free(&p0, a);
     ml_basis_plan_free(&pf, a);
