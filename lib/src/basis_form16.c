@@ -25,10 +25,7 @@ static uint32_t pair(int32_t a, int32_t b) { return ((uint32_t)a & 0xFFFFu) | ((
 int32_t ml_form16_value(uint32_t acc, uint32_t shift, int32_t mean, uint64_t *clamped)
 {
     const int64_t A = acc >= 0x80000000u ? (int64_t)acc - ((int64_t)1 << 32) : (int64_t)acc;
-    const int64_t x = A + ((int64_t)1 << (shift - 1)), d = (int64_t)1 << shift;
-    /* floor(x / 2^G) by shifts of non-negative values (a right shift of a negative
-     * one is the implementation's choice in C99; a division is slow) */
-    const int64_t r = x >= 0 ? (int64_t)((uint64_t)x >> shift) : -(int64_t)((uint64_t)(-x + d - 1) >> shift);
+    const int64_t r = ml_floor_shift64(A + ((int64_t)1 << (shift - 1)), shift);
     const int64_t g = (int64_t)mean + r;
     if (g > (1 << 24) - 1) { ++*clamped; return (1 << 24) - 1; }
     if (g < -((1 << 24) - 1)) { ++*clamped; return -((1 << 24) - 1); }
@@ -162,44 +159,49 @@ ML_F16_TARGET static void sums_avx2_full(const ml_form16_plan *p, size_t blk, ui
     _mm256_storeu_si256((__m256i *)(void *)s[6], s6); _mm256_storeu_si256((__m256i *)(void *)s[7], s7);
 }
 
-/* The finish of FB frames x 8 vertices of one axis in AVX2: floor((A + 2^(G-1)) /
- * 2^G) as (A >> G) + ((A >> (G-1)) & 1), the mean added (|mean| < 2^24, |r| < 2^30:
- * no overflow), clamped; the values go to their interleaved places one by one. */
+/* The finish of 8 sums A of one axis and frame in AVX2: floor((A + 2^(G-1)) / 2^G)
+ * as (A >> G) + ((A >> (G-1)) & 1), the mean added (|mean| < 2^24, |r| < 2^30: no
+ * overflow), clamped; *clamped counts the clamped lanes below nu. */
+ML_F16_TARGET static inline __m256i finish_vector(const ml_form16_plan *p, const uint32_t *s, int32_t mean, uint32_t nu,
+                                           uint64_t *clamped)
+{
+    const __m128i g = _mm_cvtsi32_si128((int)p->shift), g1 = _mm_cvtsi32_si128((int)p->shift - 1);
+    const __m256i hi = _mm256_set1_epi32((1 << 24) - 1), lo = _mm256_set1_epi32(-((1 << 24) - 1));
+    const __m256i A = _mm256_loadu_si256((const __m256i *)(const void *)s);
+    const __m256i r = _mm256_add_epi32(_mm256_sra_epi32(A, g), _mm256_and_si256(_mm256_sra_epi32(A, g1), _mm256_set1_epi32(1)));
+    const __m256i x = _mm256_add_epi32(r, _mm256_set1_epi32(mean));
+    const __m256i over = _mm256_or_si256(_mm256_cmpgt_epi32(x, hi), _mm256_cmpgt_epi32(lo, x));
+    unsigned mask = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(over)) & ((1u << nu) - 1u);
+    while (mask) { ++*clamped; mask &= mask - 1; }
+    return _mm256_max_epi32(_mm256_min_epi32(x, hi), lo);
+}
+
+/* The finish of FB frames x 8 vertices of one axis; the values go to their
+ * interleaved places one by one (a partial block: nu vertices). */
 ML_F16_TARGET static uint64_t finish_avx2(const ml_form16_plan *p, uint32_t s[FB][VB], uint32_t t, uint32_t t0,
                                           uint32_t a, uint32_t v0, uint32_t nu, int32_t *out)
 {
-    const __m128i g = _mm_cvtsi32_si128((int)p->shift), g1 = _mm_cvtsi32_si128((int)p->shift - 1);
-    const __m256i one = _mm256_set1_epi32(1), hi = _mm256_set1_epi32((1 << 24) - 1), lo = _mm256_set1_epi32(-((1 << 24) - 1));
     uint64_t clamped = 0;
     uint32_t f, u;
     for (f = 0; f < FB; f++) {
-        const __m256i A = _mm256_loadu_si256((const __m256i *)(const void *)s[f]);
-        const __m256i r = _mm256_add_epi32(_mm256_sra_epi32(A, g), _mm256_and_si256(_mm256_sra_epi32(A, g1), one));
-        const __m256i x = _mm256_add_epi32(r, _mm256_set1_epi32(p->mean[a * p->S + t + f]));
-        const __m256i over = _mm256_or_si256(_mm256_cmpgt_epi32(x, hi), _mm256_cmpgt_epi32(lo, x));
-        const __m256i y = _mm256_max_epi32(_mm256_min_epi32(x, hi), lo);
         int32_t v[VB];
         int32_t *o = out + ((size_t)(t + f - t0) * p->V + v0) * 3 + a;
-        unsigned mask = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(over)) & ((1u << nu) - 1u);
-        _mm256_storeu_si256((__m256i *)(void *)v, y);
+        _mm256_storeu_si256((__m256i *)(void *)v, finish_vector(p, s[f], p->mean[a * p->S + t + f], nu, &clamped));
         for (u = 0; u < nu; u++) o[3 * u] = v[u];
-        while (mask) { clamped++; mask &= mask - 1; }
     }
     return clamped;
 }
 #endif
 
 #if defined(ML_F16_AVX2)
-/* The three axes' sums of FB frames of a full block of 8 vertices, finished as
- * finish_avx2 does and stored interleaved (x y z per vertex, 24 values a frame, 3
+/* The three axes' sums of FB frames of a full block of 8 vertices, finished by
+ * finish_vector and stored interleaved (x y z per vertex, 24 values a frame, 3
  * vector stores): each output vector picks its lanes from the three axes'
  * vectors by one permutation each and two blends (a scalar store per value was a
  * third of the reconstruction's time). */
 ML_F16_TARGET static uint64_t finish_avx2_xyz(const ml_form16_plan *p, uint32_t s[3][FB][VB], uint32_t t, uint32_t t0,
                                               uint32_t v0, int32_t *out)
 {
-    const __m128i g = _mm_cvtsi32_si128((int)p->shift), g1 = _mm_cvtsi32_si128((int)p->shift - 1);
-    const __m256i one = _mm256_set1_epi32(1), hi = _mm256_set1_epi32((1 << 24) - 1), lo = _mm256_set1_epi32(-((1 << 24) - 1));
     const __m256i i0 = _mm256_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2), i1 = _mm256_setr_epi32(2, 3, 3, 3, 4, 4, 4, 5);
     const __m256i i2 = _mm256_setr_epi32(5, 5, 6, 6, 6, 7, 7, 7);
     uint64_t clamped = 0;
@@ -207,15 +209,7 @@ ML_F16_TARGET static uint64_t finish_avx2_xyz(const ml_form16_plan *p, uint32_t 
     for (f = 0; f < FB; f++) {
         __m256i y[3];
         int32_t *o = out + ((size_t)(t + f - t0) * p->V + v0) * 3;
-        for (a = 0; a < 3; a++) {
-            const __m256i A = _mm256_loadu_si256((const __m256i *)(const void *)s[a][f]);
-            const __m256i r = _mm256_add_epi32(_mm256_sra_epi32(A, g), _mm256_and_si256(_mm256_sra_epi32(A, g1), one));
-            const __m256i x = _mm256_add_epi32(r, _mm256_set1_epi32(p->mean[a * p->S + t + f]));
-            const __m256i over = _mm256_or_si256(_mm256_cmpgt_epi32(x, hi), _mm256_cmpgt_epi32(lo, x));
-            unsigned mask = (unsigned)_mm256_movemask_ps(_mm256_castsi256_ps(over));
-            y[a] = _mm256_max_epi32(_mm256_min_epi32(x, hi), lo);
-            while (mask) { clamped++; mask &= mask - 1; }
-        }
+        for (a = 0; a < 3; a++) y[a] = finish_vector(p, s[a][f], p->mean[a * p->S + t + f], VB, &clamped);
         _mm256_storeu_si256((__m256i *)(void *)o,
                             _mm256_blend_epi32(_mm256_blend_epi32(_mm256_permutevar8x32_epi32(y[0], i0),
                                                                   _mm256_permutevar8x32_epi32(y[1], i0), 0x92),

@@ -42,6 +42,13 @@ void ml_form16_plan_free(ml_form16_plan *p, const ml_allocator *a);
  * by the plan's isa. Returns the number of values clamped. */
 uint64_t ml_form16_reconstruct(const ml_form16_plan *p, uint32_t t0, uint32_t t1, int32_t *out);
 
+/* floor(x / 2^h) for |x| < 2^62, by shifts of non-negative values (a right shift
+ * of a negative one is the implementation's choice in C99; a division is slow). */
+static inline int64_t ml_floor_shift64(int64_t x, uint32_t h)
+{
+    return x >= 0 ? (int64_t)((uint64_t)x >> h) : -(int64_t)((uint64_t)(-x + ((int64_t)1 << h) - 1) >> h);
+}
+
 /* One value by the formula (the reference): A the wrapped sum. */
 int32_t ml_form16_value(uint32_t acc, uint32_t shift, int32_t mean, uint64_t *clamped);
 

@@ -85,30 +85,24 @@ int ml_basis_init(ml_basis *b, const ml_allocator *a, uint32_t S, uint32_t k, co
     return ML_OK;
 }
 
-/* floor(x / 2^h), d = 2^h, |x| < 2^62, by shifts of non-negative values. */
-static int64_t floor_shift64(int64_t x, uint32_t h, int64_t d)
-{
-    return x >= 0 ? (int64_t)((uint64_t)x >> h) : -(int64_t)((uint64_t)(-x + d - 1) >> h);
-}
-
 int ml_basis_form16(ml_basis *b, const uint32_t *steps, uint32_t u, uint32_t h)
 {
     const uint32_t n = b->n, k = b->count;
-    const int64_t half = ((int64_t)1 << h) >> 1, d = (int64_t)1 << h;
+    const int64_t half = ((int64_t)1 << h) >> 1;
     uint32_t i, j;
     if (u > 4 || h > 31 || b->shift + u < h + 1 || b->shift + u - h > 31) return ML_ERR_CORRUPT;
     /* first every W checked, then written: a failure leaves the basis as it was */
     for (j = 0; j < k; j++)
         for (i = 0; i < n; i++) {
             const int64_t x = (int64_t)steps[j] * b->scaled[(size_t)j * n + i] + half;   /* |.| < 2^54 */
-            const int64_t w = floor_shift64(x, h, d);
+            const int64_t w = ml_floor_shift64(x, h);
             if (w > ML_F16_MAX || w < -ML_F16_MAX) return ML_ERR_CORRUPT;
         }
     for (j = 0; j < k; j++) {
         uint32_t mx = 0;
         for (i = 0; i < n; i++) {
             const int64_t x = (int64_t)steps[j] * b->scaled[(size_t)j * n + i] + half;
-            const int32_t w = (int32_t)floor_shift64(x, h, d);
+            const int32_t w = (int32_t)ml_floor_shift64(x, h);
             const uint32_t m = (uint32_t)(w < 0 ? -w : w);
             b->scaled[(size_t)j * n + i] = w;
             if (m > mx) mx = m;
