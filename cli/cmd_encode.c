@@ -755,6 +755,43 @@ static int mixed_try(const encode_args *a, const ml_encoder_config *config, doub
     return r;
 }
 
+/* The search's best try so far (the one staged): its rank and |g|. */
+typedef struct mixed_best { int rank; double miss; } mixed_best;
+
+/* One try of the search at quality (negative: the library's own way), kept in
+ * *staged, *sink and *cand (the earlier one dropped) when it ranks better than
+ * *best. *g its g = log(measured / target), signed so that it rises with quality.
+ * Returns -1 on error, 1 when kept, 0 when not. */
+static int mixed_try_keep(const encode_args *a, const ml_encoder_config *config, double quality, const char *path,
+                          int force, staged_output *staged, file_sink *sink, mode_candidate *cand,
+                          mixed_best *best, double *g, char *err, size_t errlen)
+{
+    staged_output st;
+    file_sink sk;
+    mode_candidate c;
+    int rank;
+    memset(&st, 0, sizeof st);
+    if (mixed_try(a, config, quality, path, force, &st, &sk, &c, err, errlen) != 0) {
+        staged_output_abort(&st);
+        return -1;
+    }
+    *g = log(target_measure(config, &c) / config->target_value);
+    if (config->target != ML_TARGET_RATE) *g = -*g;
+    rank = try_rank(config, *g);
+    if (!(rank < best->rank || (rank == best->rank && fabs(*g) < best->miss))) {
+        staged_output_abort(&st);
+        return 0;
+    }
+    best->rank = rank;
+    best->miss = fabs(*g);
+    staged_output_abort(staged);
+    *staged = st;
+    *sink = sk;
+    *cand = c;
+    cand->path = staged->temp_path;
+    return 1;
+}
+
 /* The mixed mode with a target (--kg-error, --rmse, --rate). The library meets a
  * target segment by segment (each segment's share, each way at the slope that
  * meets it, the better way kept); one slope for the whole clip spends the bits
@@ -769,8 +806,9 @@ static int encode_mixed_search(const encode_args *a, const ml_encoder_config *co
                                char *err, size_t errlen)
 {
     quality_try tries[MIXED_SEARCH_TRIES];
-    double q = first_quality(config), best = HUGE_VAL, best_q = q;
-    int n = 0, best_rank = 3, by_library = 0, one_segment;
+    mixed_best best = { 3, HUGE_VAL };
+    double q = first_quality(config), best_q = q, g;
+    int n = 0, by_library = 0, one_segment, kept;
     if (config->target == ML_TARGET_QUALITY)
         return mixed_try(a, config, config->quality, path, force, staged, sink, cand, err, errlen);
     {
@@ -790,60 +828,20 @@ static int encode_mixed_search(const encode_args *a, const ml_encoder_config *co
         return 0;
     }
     while (n < MIXED_SEARCH_TRIES) {
-        staged_output st;
-        file_sink sk;
-        mode_candidate c;
-        double g;
-        memset(&st, 0, sizeof st);
-        if (mixed_try(a, config, q, path, force, &st, &sk, &c, err, errlen) != 0) {
-            staged_output_abort(&st);
+        if ((kept = mixed_try_keep(a, config, q, path, force, staged, sink, cand, &best, &g, err, errlen)) < 0)
             return -1;
-        }
-        g = log(target_measure(config, &c) / config->target_value);
-        if (config->target != ML_TARGET_RATE) g = -g;
+        if (kept) best_q = q;
         tries[n].quality = q;
         tries[n].g = g;
         n++;
-        if (try_rank(config, g) < best_rank || (try_rank(config, g) == best_rank && fabs(g) < best)) {
-            best = fabs(g);
-            best_rank = try_rank(config, g);
-            best_q = q;
-            by_library = 0;
-            staged_output_abort(staged);
-            *staged = st;
-            *sink = sk;
-            *cand = c;
-            cand->path = staged->temp_path;
-        } else {
-            staged_output_abort(&st);
-        }
         if (fabs(g) <= log(1.0 + MIXED_SEARCH_CLOSE) || (q = next_quality(tries, n)) < 0.0) break;
     }
-    if (best_rank != 0 && !one_segment) {
+    if (best.rank != 0) {
         /* the search missed: the library's segment-by-segment way */
-        staged_output st;
-        file_sink sk;
-        mode_candidate c;
-        double g;
-        memset(&st, 0, sizeof st);
-        if (mixed_try(a, config, -1.0, path, force, &st, &sk, &c, err, errlen) != 0) {
-            staged_output_abort(&st);
+        if ((kept = mixed_try_keep(a, config, -1.0, path, force, staged, sink, cand, &best, &g, err, errlen)) < 0)
             return -1;
-        }
+        by_library = kept;
         n++;
-        g = log(target_measure(config, &c) / config->target_value);
-        if (config->target != ML_TARGET_RATE) g = -g;
-        if (try_rank(config, g) < best_rank || (try_rank(config, g) == best_rank && fabs(g) < best)) {
-            best_rank = try_rank(config, g);
-            by_library = 1;
-            staged_output_abort(staged);
-            *staged = st;
-            *sink = sk;
-            *cand = c;
-            cand->path = staged->temp_path;
-        } else {
-            staged_output_abort(&st);
-        }
     }
     if (by_library)
         fprintf(stderr, "meshlift encode: note: mixed mode: each segment meeting its share meets the target best "
