@@ -7,7 +7,10 @@
  * with --grid), and between the decodes copies the decoded size with memcpy: it
  * prints the median (and fastest) decode and memcpy throughput in vertex-frames per
  * second and their ratio, all from the same run, so the numbers hold on a loaded
- * machine. --reuse pulls every frame into the same buffer (a player's vertex buffer,
+ * machine. It also prints the stream's setup (the time until the connectivity is
+ * decoded: the header, the triangles and their order, paid once per stream) and the
+ * frames' throughput after it (what a player looping the clip or seeking in it
+ * gets per frame). --reuse pulls every frame into the same buffer (a player's vertex buffer,
  * warm in the cache) instead of one buffer per frame. --loop N only decodes N times
  * (for perf record).
  *
@@ -29,6 +32,7 @@ ml_status old_ml_decoder_get_info(const ml_decoder *decoder, ml_stream_info *inf
 ml_status old_ml_decoder_pull_frame(ml_decoder *decoder, float *xyz, uint32_t *frame_index);
 ml_status old_ml_decoder_pull_frame_grid(ml_decoder *decoder, int32_t *xyz, uint32_t *frame_index);
 ml_status old_ml_decoder_finish(ml_decoder *decoder);
+ml_status old_ml_decoder_get_triangles(const ml_decoder *decoder, const uint32_t **triangles, uint32_t *count);
 void old_ml_decoder_destroy(ml_decoder *decoder);
 void old_ml_decoder_config_default(ml_decoder_config *config);
 #endif
@@ -42,15 +46,16 @@ typedef struct api {
     ml_status (*finish)(ml_decoder *);
     void (*destroy)(ml_decoder *);
     void (*config_default)(ml_decoder_config *);
+    ml_status (*triangles)(const ml_decoder *, const uint32_t **, uint32_t *);
 } api;
 
 static const api api_new = { ml_decoder_create, ml_decoder_push, ml_decoder_get_info, ml_decoder_pull_frame,
                              ml_decoder_pull_frame_grid, ml_decoder_finish, ml_decoder_destroy,
-                             ml_decoder_config_default };
+                             ml_decoder_config_default, ml_decoder_get_triangles };
 #ifdef DECBENCH_AB
 static const api api_old = { old_ml_decoder_create, old_ml_decoder_push, old_ml_decoder_get_info,
                              old_ml_decoder_pull_frame, old_ml_decoder_pull_frame_grid, old_ml_decoder_finish,
-                             old_ml_decoder_destroy, old_ml_decoder_config_default };
+                             old_ml_decoder_destroy, old_ml_decoder_config_default, old_ml_decoder_get_triangles };
 #endif
 
 static double now(void)
@@ -69,7 +74,7 @@ static double cpu_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static double last_cpu;
+static double last_cpu, last_setup;
 static int reuse;
 
 /* Decodes the whole stream into out (frames * V * 3 values); returns the seconds
@@ -80,14 +85,18 @@ static double decode(const api *a, const unsigned char *data, size_t size, size_
     ml_decoder_config dc;
     ml_decoder *d;
     size_t pos = 0, used;
-    uint32_t n = 0;
+    uint32_t n = 0, count;
+    const uint32_t *tri;
     double t0 = now(), c0 = cpu_now();
+    last_setup = -1.0;
     a->config_default(&dc);
     if (a->create(&dc, &d) != ML_OK) return -1.0;
     while (pos < size) {
         size_t want = size - pos < piece ? size - pos : piece;
         if (a->push(d, data + pos, want, &used) != ML_OK) { a->destroy(d); return -1.0; }
         pos += used;
+        /* (the connectivity is decoded in the push that completes its chunk) */
+        if (last_setup < 0 && a->triangles(d, &tri, &count) == ML_OK) last_setup = now() - t0;
         for (;;) {
             ml_status s;
             if (n >= max_frames) break;
@@ -128,7 +137,7 @@ int main(int argc, char **argv)
     ml_stream_info info;
     uint32_t V, F, n;
     void *out, *src;
-    double *t_new, *t_copy, *c_new, *c_copy, vf;
+    double *t_new, *t_copy, *c_new, *c_copy, *s_new, *f_new, vf;
 #ifdef DECBENCH_AB
     double *t_old, *c_old;
     void *out_old;
@@ -194,6 +203,8 @@ int main(int argc, char **argv)
     t_copy = (double *)malloc(sizeof(double) * (size_t)repeat);
     c_new = (double *)malloc(sizeof(double) * (size_t)repeat);
     c_copy = (double *)malloc(sizeof(double) * (size_t)repeat);
+    s_new = (double *)malloc(sizeof(double) * (size_t)repeat);
+    f_new = (double *)malloc(sizeof(double) * (size_t)repeat);
 #ifdef DECBENCH_AB
     t_old = (double *)malloc(sizeof(double) * (size_t)repeat);
     c_old = (double *)malloc(sizeof(double) * (size_t)repeat);
@@ -211,6 +222,8 @@ int main(int argc, char **argv)
         t_new[i] = decode(&api_new, data, size, piece, grid, out, V, F, &n);
         if (t_new[i] < 0 || n != F) { fprintf(stderr, "decbench: decode failed (%u of %u frames)\n", n, F); return 1; }
         c_new[i] = last_cpu;
+        s_new[i] = last_setup > 0 ? last_setup : 0.0;
+        f_new[i] = t_new[i] - s_new[i];
 #ifdef DECBENCH_AB
         if (memcmp(out, out_old, reuse ? frame_bytes : frame_bytes * F) != 0) {
             for (t = 0; t < (reuse ? 1u : F); t++)
@@ -239,6 +252,8 @@ int main(int argc, char **argv)
             printf("decode: median %.2f M vertex-frames/s (fastest %.2f)\n", vf / med_new / 1e6, vf / mn / 1e6);
             printf("memcpy: median %.2f M vertex-frames/s (fastest %.2f)\n", vf / med_copy / 1e6, vf / mc / 1e6);
             printf("decode / memcpy: %.4f (medians)\n", med_copy / med_new);
+            printf("stream setup (header and connectivity): median %.3f ms; frames after it: median %.2f M "
+                   "vertex-frames/s\n", 1e3 * median(s_new, repeat), vf / median(f_new, repeat) / 1e6);
             printf("thread CPU time: decode median %.2f M vertex-frames/s, memcpy %.2f, ratio %.4f\n",
                    vf / median(c_new, repeat) / 1e6, vf / median(c_copy, repeat) / 1e6,
                    median(c_copy, repeat) / median(c_new, repeat));
@@ -253,7 +268,7 @@ int main(int argc, char **argv)
 #endif
         }
     }
-    free(data); free(out); free(src); free(t_new); free(t_copy); free(c_new); free(c_copy);
+    free(data); free(out); free(src); free(t_new); free(t_copy); free(c_new); free(c_copy); free(s_new); free(f_new);
 #ifdef DECBENCH_AB
     free(t_old); free(c_old); free(out_old);
 #endif
