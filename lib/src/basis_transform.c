@@ -685,36 +685,61 @@ static int32_t clamp_residual(int64_t r)
     return (int32_t)(r > RESIDUAL_MAX ? RESIDUAL_MAX : r < -RESIDUAL_MAX ? -RESIDUAL_MAX : r);
 }
 
+void ml_basis_centred_block(const int32_t *frames, uint32_t V, uint32_t S, const int32_t *mean, uint32_t v0,
+                            uint32_t nb, int64_t *out)
+{
+    const uint32_t n = 3 * S;
+    uint32_t t, r, ax;
+    for (t = 0; t < S; t++) {
+        const int32_t *f = frames + ((size_t)t * V + v0) * 3;
+        for (r = 0; r < nb; r++)
+            for (ax = 0; ax < 3; ax++)
+                out[(size_t)r * n + ax * S + t] = (int64_t)f[(size_t)r * 3 + ax] - mean[ax * S + t];
+    }
+}
+
 int ml_basis_coefficients(const ml_allocator *a, const ml_basis *b, const int32_t *frames, uint32_t V,
                           uint32_t k, const ml_basis_quant *quant, int32_t *out)
 {
     const uint32_t S = b->frames, n = b->n, E = b->shift;
     int32_t *d, *r;
+    int64_t *blk, dot;
     uint64_t *acc = NULL;
-    uint32_t v, t, ax, i, j;
+    uint32_t v, i, j;
     if (k > b->count) return ML_ERR_INVALID_ARGUMENT;
     d = ml_alloc_array(a, n, sizeof(int32_t));
     r = ml_alloc_array(a, n, sizeof(int32_t));
+    blk = ml_alloc_array(a, (size_t)n * ML_BASIS_BLOCK, sizeof(int64_t));
     if (quant) acc = ml_alloc_array(a, n, sizeof(uint64_t));
-    if (!d || !r || (quant && !acc)) {
-        ml_free(a, d); ml_free(a, r); ml_free(a, acc);
+    if (!d || !r || !blk || (quant && !acc)) {
+        ml_free(a, d); ml_free(a, r); ml_free(a, blk); ml_free(a, acc);
         return ML_ERR_OUT_OF_MEMORY;
     }
     for (v = 0; v < V; v++) {
-        for (t = 0; t < S; t++)
-            for (ax = 0; ax < 3; ax++) {
-                const uint32_t idx = ax * S + t;
-                d[idx] = clamp_residual((int64_t)frames[((size_t)t * V + v) * 3 + ax] - b->mean[idx]);
-            }
+        if (v % ML_BASIS_BLOCK == 0)
+            ml_basis_centred_block(frames, V, S, b->mean, v, V - v < ML_BASIS_BLOCK ? V - v : ML_BASIS_BLOCK, blk);
+        for (i = 0; i < n; i++) d[i] = clamp_residual(blk[(size_t)(v % ML_BASIS_BLOCK) * n + i]);
         memcpy(r, d, n * sizeof(int32_t));
         if (acc) memset(acc, 0, n * sizeof(uint64_t));
+        /* dot: the residual's product with vector j's beta; in the closed loop the
+         * update of the residual by vector j also sums its product with vector
+         * j + 1's (one pass over the residual instead of two; integer sums, so the
+         * order does not matter) */
+        dot = 0;
+        if (k > 0)
+            for (i = 0; i < n; i++) dot += (int64_t)r[i] * b->beta[i];
         for (j = 0; j < k; j++) {
-            const int32_t *beta = b->beta + (size_t)j * n;
-            int64_t dot = 0;
+            const int32_t *next = j + 1 < k ? b->beta + (size_t)(j + 1) * n : NULL;
+            int64_t dot_next = 0;
             int32_t c;
-            for (i = 0; i < n; i++) dot += (int64_t)r[i] * beta[i];
             c = project_round(dot, b->norm2[j], b->exps[j]);
-            if (!quant) { out[(size_t)j * V + v] = c; continue; }
+            if (!quant) {
+                out[(size_t)j * V + v] = c;
+                if (next)
+                    for (i = 0; i < n; i++) dot_next += (int64_t)r[i] * next[i];
+                dot = dot_next;
+                continue;
+            }
             {
                 const ml_basis_quant *qz = quant + j;
                 const uint32_t lim = b->form16 ? ml_basis_form16_limit(qz->form16_u, qz->bias)
@@ -725,7 +750,7 @@ int ml_basis_coefficients(const ml_allocator *a, const ml_basis *b, const int32_
                 out[(size_t)j * V + v] = q;
                 /* form 1: the coefficient in units of step / 2^u against W */
                 ch = b->form16 ? ml_basis_form16_coef(q, qz->form16_u, qz->bias) : ml_dequantize(q, qz->step, qz->offset);
-                if (ch) {
+                if (ch && next) {
                     const int32_t *bs = b->scaled + (size_t)j * n;
                     const uint64_t cu = (uint64_t)(int64_t)ch;
                     for (i = 0; i < n; i++) {
@@ -734,11 +759,16 @@ int ml_basis_coefficients(const ml_allocator *a, const ml_basis *b, const int32_
                         y = shift_acc(acc[i], E);
                         y = y > ((int64_t)1 << 32) ? ((int64_t)1 << 32) : y < -((int64_t)1 << 32) ? -((int64_t)1 << 32) : y;
                         r[i] = clamp_residual((int64_t)d[i] - y);
+                        dot_next += (int64_t)r[i] * next[i];
                     }
+                } else if (next) {
+                    for (i = 0; i < n; i++) dot_next += (int64_t)r[i] * next[i];
                 }
+                /* (after the last vector the residual is not needed) */
+                dot = dot_next;
             }
         }
     }
-    ml_free(a, d); ml_free(a, r); ml_free(a, acc);
+    ml_free(a, d); ml_free(a, r); ml_free(a, blk); ml_free(a, acc);
     return ML_OK;
 }

@@ -94,6 +94,15 @@ typedef struct ml_basis_quant {
     uint32_t form16_u;
 } ml_basis_quant;
 
+/* The centred trajectories (frames minus the mean trajectory, in 64 bits) of vertices
+ * v0 .. v0 + nb - 1, row r (n = 3S values, ax * S + t) for vertex v0 + r, read frame
+ * by frame: a frame's vertices are contiguous, so a block of vertices reads each
+ * frame once where one vertex at a time takes a cache miss per value. The encoder's
+ * projections work through blocks of ML_BASIS_BLOCK vertices. */
+#define ML_BASIS_BLOCK 16u
+void ml_basis_centred_block(const int32_t *frames, uint32_t V, uint32_t S, const int32_t *mean, uint32_t v0,
+                            uint32_t nb, int64_t *out);
+
 /* Coefficients of every vertex of the segment (frames as in basis_pca.h, V vertices)
  * for the first k vectors of b (k <= b->count), out[j * V + v].
  * The projection of a residual r (n integers) on vector j is computed exactly in
