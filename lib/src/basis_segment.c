@@ -294,23 +294,44 @@ static int may_keep(const ml_bseg_enc *s, uint32_t j, double lambda)
     return tb->energy * 1.01 + 1.0 > lambda * (tb->rb_min + 8.0 * 4);
 }
 
+#define ML_BSEG_BUILD_AHEAD 8u
+
 /* Builds the tables of vectors built .. J-1: their open-loop coefficients (the
  * projections of the centred trajectories), then each table. */
 static int build_prefix(ml_bseg_enc *s, uint32_t J)
 {
     const uint32_t V = s->V, S = s->S, n = s->n, J0 = s->built;
     float *coef;
+    int64_t *blk;
     uint32_t v, i, j;
     if (J <= J0) return 1;
     if (s->failed) return 0;
     coef = (float *)ml_alloc_array(&s->a, (size_t)(J - J0) * V, sizeof(float));
-    if (!coef) { s->failed = 1; return 0; }
+    blk = (int64_t *)ml_alloc_array(&s->a, (size_t)n * ML_BASIS_BLOCK, sizeof(int64_t));
+    if (!coef || !blk) { ml_free(&s->a, coef); ml_free(&s->a, blk); s->failed = 1; return 0; }
     for (v = 0; v < V; v++) {
-        for (i = 0; i < n; i++) {
-            const uint32_t ax = i / S, t = i % S;
-            s->d[i] = (double)s->frames[((size_t)t * V + v) * 3 + ax] - s->mean[i];
+        if (v % ML_BASIS_BLOCK == 0)
+            ml_basis_centred_block(s->frames, V, S, s->mean, v, V - v < ML_BASIS_BLOCK ? V - v : ML_BASIS_BLOCK, blk);
+        for (i = 0; i < n; i++) s->d[i] = (double)blk[(size_t)(v % ML_BASIS_BLOCK) * n + i];
+        /* four vectors at a time: four independent sums instead of one chain of
+         * dependent additions (each sum still adds its terms in index order, so
+         * every projection is the same double as one at a time) */
+        for (j = J0; j + 4 <= J; j += 4) {
+            const double *u0 = s->vec + (size_t)j * n, *u1 = u0 + n, *u2 = u1 + n, *u3 = u2 + n;
+            double c0 = 0.0, c1 = 0.0, c2 = 0.0, c3 = 0.0;
+            for (i = 0; i < n; i++) {
+                const double di = s->d[i];
+                c0 += di * u0[i];
+                c1 += di * u1[i];
+                c2 += di * u2[i];
+                c3 += di * u3[i];
+            }
+            coef[(size_t)(j - J0) * V + v] = (float)c0;
+            coef[(size_t)(j + 1 - J0) * V + v] = (float)c1;
+            coef[(size_t)(j + 2 - J0) * V + v] = (float)c2;
+            coef[(size_t)(j + 3 - J0) * V + v] = (float)c3;
         }
-        for (j = J0; j < J; j++) {
+        for (; j < J; j++) {
             const double *u = s->vec + (size_t)j * n;
             double c = 0.0;
             for (i = 0; i < n; i++) c += s->d[i] * u[i];
@@ -319,6 +340,7 @@ static int build_prefix(ml_bseg_enc *s, uint32_t J)
     }
     for (j = J0; j < J; j++) coef_table(s, j, coef + (size_t)(j - J0) * V);
     ml_free(&s->a, coef);
+    ml_free(&s->a, blk);
     s->built = J;
     return 1;
 }
@@ -328,6 +350,11 @@ static int build_for(ml_bseg_enc *s, double lambda)
 {
     uint32_t j, J = s->built;
     for (j = s->built; j < s->K; j++) if (may_keep(s, j, lambda)) J = j + 1;
+    /* at least ML_BSEG_BUILD_AHEAD more at a time: each build reads every vertex's
+     * trajectory, and the searches ask for a vector or two at each lambda (a
+     * vector built and not kept changes nothing: choose() drops it) */
+    if (J > s->built && J < s->built + ML_BSEG_BUILD_AHEAD)
+        J = s->built + ML_BSEG_BUILD_AHEAD < s->K ? s->built + ML_BSEG_BUILD_AHEAD : s->K;
     return build_prefix(s, J);
 }
 
