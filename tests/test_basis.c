@@ -13,6 +13,7 @@
 #include "testutil.h"
 #include "basis_pca.h"
 #include "basis_transform.h"
+#include "basis_residual.h"
 #include "quantizer.h"
 
 static ml_allocator alloc_default(void) { return ml_allocator_resolve(NULL); }
@@ -648,9 +649,68 @@ static void test_form16(void)
     }
 }
 
+/* The closed loop's residual update: the plain kernel and (where the processor has
+ * it) the AVX2 one against the formula written out here, on random operands over
+ * their whole ranges: accumulators that wrap modulo 2^64, every shift, both clamps
+ * (|y| > 2^32, |d - y| > 2^26), lengths that leave every tail. */
+static int64_t floor_shift_ref(uint64_t a, uint32_t E)
+{
+    /* floor(A / 2^E) for A the signed value of a */
+    if (a < ((uint64_t)1 << 63)) return (int64_t)(a >> E);
+    return -(int64_t)((~a) >> E) - 1;
+}
+
+static void test_residual_update(void)
+{
+    enum { N = 771 };
+    uint64_t s = 0x5eed0007u, acc0[N], acc[2][N];
+    int32_t d[N], bs[N], next[N], r[2][N], rref[N];
+    const int isas = ml_basis_residual_isa() ? 2 : 1;
+    uint32_t trial, i;
+    int isa, clamped_y = 0, clamped_r = 0;
+    for (trial = 0; trial < 400; trial++) {
+        const uint32_t n = trial < 8 ? trial : (uint32_t)(test_rng_next(&s) % (N + 1));
+        const uint32_t E = (uint32_t)(test_rng_next(&s) % 64);
+        const int wide = (int)(test_rng_next(&s) % 3);   /* 0 small, 1 mid, 2 full range */
+        const int32_t ch = trial % 7 == 0 ? INT32_MIN : trial % 11 == 0 ? INT32_MAX
+                         : (int32_t)(uint32_t)test_rng_next(&s) >> (wide == 2 ? 0 : wide == 1 ? 12 : 24);
+        int64_t dot_ref = 0;
+        for (i = 0; i < n; i++) {
+            acc0[i] = wide == 2 ? test_rng_next(&s) : (uint64_t)((int64_t)(test_rng_next(&s) >> 20) - ((int64_t)1 << 43));
+            bs[i] = (int32_t)(uint32_t)test_rng_next(&s) >> (wide == 2 ? 0 : 10);
+            d[i] = (int32_t)(test_rng_next(&s) % (2 * ((uint32_t)1 << 26) + 1)) - (1 << 26);
+            next[i] = (int32_t)(test_rng_next(&s) % 65535) - 32767;
+        }
+        for (i = 0; i < n; i++) {
+            const uint64_t a = acc0[i] + (uint64_t)(int64_t)ch * (uint64_t)(int64_t)bs[i];
+            int64_t y = floor_shift_ref(a + ((((uint64_t)1) << E) >> 1), E), x;
+            if (y > ((int64_t)1 << 32)) { y = (int64_t)1 << 32; clamped_y++; }
+            if (y < -((int64_t)1 << 32)) { y = -((int64_t)1 << 32); clamped_y++; }
+            x = (int64_t)d[i] - y;
+            if (x > ((int64_t)1 << 26)) { x = (int64_t)1 << 26; clamped_r++; }
+            if (x < -((int64_t)1 << 26)) { x = -((int64_t)1 << 26); clamped_r++; }
+            rref[i] = (int32_t)x;
+            dot_ref += x * next[i];
+        }
+        for (isa = 0; isa < isas; isa++) {
+            int64_t dot;
+            memcpy(acc[isa], acc0, n * sizeof(uint64_t));
+            dot = ml_basis_residual_update(acc[isa], r[isa], d, bs, ch, E, next, n, isa);
+            CHECK(dot == dot_ref);
+            CHECK(n == 0 || memcmp(r[isa], rref, n * sizeof(int32_t)) == 0);
+            for (i = 0; i < n; i++)
+                if (acc[isa][i] != acc0[i] + (uint64_t)(int64_t)ch * (uint64_t)(int64_t)bs[i]) break;
+            CHECK(i == n);
+        }
+    }
+    /* the operands reached both clamps */
+    CHECK(clamped_y > 0 && clamped_r > 0);
+}
+
 int main(void)
 {
     test_form16();
+    test_residual_update();
     test_eigen();
     test_mean_covariance();
     test_quantize_vector();

@@ -1,6 +1,7 @@
 /* The basis mode's fixed-point basis, encoder coefficients and decoder
  * reconstruction (basis_transform.h; spec/format.md section 14). */
 #include "basis_transform.h"
+#include "basis_residual.h"
 
 #include <math.h>
 #include <string.h>
@@ -703,6 +704,7 @@ int ml_basis_coefficients(const ml_allocator *a, const ml_basis *b, const int32_
 {
     const uint32_t S = b->frames, n = b->n, E = b->shift;
     int32_t *d, *r;
+    const int isa = ml_basis_residual_isa();
     int64_t *blk, dot;
     uint64_t *acc = NULL;
     uint32_t v, i, j;
@@ -751,16 +753,7 @@ int ml_basis_coefficients(const ml_allocator *a, const ml_basis *b, const int32_
                 /* form 1: the coefficient in units of step / 2^u against W */
                 ch = b->form16 ? ml_basis_form16_coef(q, qz->form16_u, qz->bias) : ml_dequantize(q, qz->step, qz->offset);
                 if (ch && next) {
-                    const int32_t *bs = b->scaled + (size_t)j * n;
-                    const uint64_t cu = (uint64_t)(int64_t)ch;
-                    for (i = 0; i < n; i++) {
-                        int64_t y;
-                        acc[i] += cu * (uint64_t)(int64_t)bs[i];
-                        y = shift_acc(acc[i], E);
-                        y = y > ((int64_t)1 << 32) ? ((int64_t)1 << 32) : y < -((int64_t)1 << 32) ? -((int64_t)1 << 32) : y;
-                        r[i] = clamp_residual((int64_t)d[i] - y);
-                        dot_next += (int64_t)r[i] * next[i];
-                    }
+                    dot_next = ml_basis_residual_update(acc, r, d, b->scaled + (size_t)j * n, ch, E, next, n, isa);
                 } else if (next) {
                     for (i = 0; i < n; i++) dot_next += (int64_t)r[i] * next[i];
                 }
