@@ -119,65 +119,54 @@ static void vert_free(pm_vert *v, const ml_allocator *a)
     ml_free(a, v->as); ml_free(a, v->adj); ml_free(a, v->cand); ml_free(a, v->visited); ml_free(a, v->F.t);
 }
 
-static int cmp_u32(const void *x, const void *y)
-{
-    uint32_t a = *(const uint32_t *)x, b = *(const uint32_t *)y;
-    return a < b ? -1 : a > b;
-}
-
-/* Short lists (twice a usual valence) sort by insertion: qsort's call per list and
- * its comparator calls per element were 2% of a stream's decode (the encoder
- * shares this). Long ones (a hostile stream may give one vertex millions of
- * neighbours) still go to qsort. Either order is the same: the values are sorted,
- * then repeats dropped. */
-#define PM_SHORT_SORT 24
-
-static void sort_u32(uint32_t *a, uint32_t n)
-{
-    uint32_t i, j;
-    if (n > PM_SHORT_SORT) { qsort(a, n, sizeof(uint32_t), cmp_u32); return; }
-    for (i = 1; i < n; i++) {
-        const uint32_t x = a[i];
-        for (j = i; j > 0 && a[j - 1] > x; j--) a[j] = a[j - 1];
-        a[j] = x;
-    }
-}
-
-/* The neighbours of every vertex of the decoded triangles, sorted, without repeats. */
+/* The neighbours of every vertex of the decoded triangles, ascending, without
+ * repeats: the edges listed by their first vertex, then transposed (vertex x, taken
+ * in ascending order, is appended to the list of each of its neighbours, so every
+ * list comes out sorted with its repeats side by side). Two linear passes: no sort,
+ * whose mispredicted comparisons were a seventh of a stream's permutation decode,
+ * and linear time for a hostile vertex of millions of neighbours too. */
 static ml_status vert_init(pm_vert *v, uint32_t V, uint32_t T, const uint32_t *dtri, const ml_allocator *a)
 {
-    uint32_t i, k, c, maxdeg = 0;
+    uint32_t i, k, c, maxdeg = 0, w = 0;
+    uint32_t *by_first, *pos;
     memset(v, 0, sizeof(*v));
     v->V = V;
     v->as = (uint32_t *)ml_alloc_zeroed(a, (size_t)V + 1, sizeof(uint32_t));
-    v->adj = (uint32_t *)ml_alloc_array(a, 6 * (size_t)T, sizeof(uint32_t));
+    v->adj = (uint32_t *)ml_alloc_array(a, 6 * (size_t)T + 1, sizeof(uint32_t));
     v->visited = (uint8_t *)ml_alloc_zeroed(a, V, 1);
-    if (!v->as || !v->adj || !v->visited) return ML_ERR_OUT_OF_MEMORY;
+    by_first = (uint32_t *)ml_alloc_array(a, 6 * (size_t)T + 1, sizeof(uint32_t));
+    pos = (uint32_t *)ml_alloc_array(a, (size_t)V + 1, sizeof(uint32_t));
+    if (!v->as || !v->adj || !v->visited || !by_first || !pos) {
+        ml_free(a, by_first); ml_free(a, pos);
+        return ML_ERR_OUT_OF_MEMORY;
+    }
+    /* each edge of each triangle both ways: 2 entries per corner */
     for (k = 0; k < T; k++)
         for (c = 0; c < 3; c++) { v->as[dtri[3 * k + c] + 1] += 2; }
     for (i = 0; i < V; i++) v->as[i + 1] += v->as[i];
+    memcpy(pos, v->as, ((size_t)V + 1) * sizeof(uint32_t));
     for (k = 0; k < T; k++)
         for (c = 0; c < 3; c++) {
-            uint32_t x = dtri[3 * k + c], y = dtri[3 * k + (c + 1) % 3];
-            v->adj[v->as[x]++] = y;
-            v->adj[v->as[y]++] = x;
+            const uint32_t x = dtri[3 * k + c], y = dtri[3 * k + (c + 1) % 3];
+            by_first[pos[x]++] = y;
+            by_first[pos[y]++] = x;
         }
-    for (i = V; i > 0; i--) v->as[i] = v->as[i - 1];
-    v->as[0] = 0;
-    /* sort and drop repeats, compacting in place */
-    {
-        uint32_t w = 0, start = 0;
-        for (i = 0; i < V; i++) {
-            uint32_t end = v->as[i + 1], j, first = w;
-            sort_u32(v->adj + start, end - start);
-            for (j = start; j < end; j++)
-                if (j == start || v->adj[j] != v->adj[j - 1]) v->adj[w++] = v->adj[j];
-            v->as[i] = first;
-            if (w - first > maxdeg) maxdeg = w - first;
-            start = end;
-        }
-        v->as[V] = w;
+    /* transposed: the lists of y receive x in ascending order of x (the lists have
+     * the same lengths both ways, each edge being listed from both ends) */
+    memcpy(pos, v->as, ((size_t)V + 1) * sizeof(uint32_t));
+    for (i = 0; i < V; i++)
+        for (k = v->as[i]; k < v->as[i + 1]; k++) v->adj[pos[by_first[k]]++] = i;
+    ml_free(a, by_first);
+    ml_free(a, pos);
+    /* drop repeats, compacting in place */
+    for (i = 0; i < V; i++) {
+        const uint32_t start = v->as[i], end = v->as[i + 1], first = w;
+        for (k = start; k < end; k++)
+            if (k == start || v->adj[k] != v->adj[k - 1]) v->adj[w++] = v->adj[k];
+        v->as[i] = first;
+        if (w - first > maxdeg) maxdeg = w - first;
     }
+    v->as[V] = w;
     v->cand = (uint32_t *)ml_alloc_array(a, (size_t)maxdeg + 1, sizeof(uint32_t));
     if (!v->cand || !fen_init(&v->F, V, a)) return ML_ERR_OUT_OF_MEMORY;
     return ML_OK;
@@ -284,33 +273,6 @@ typedef struct pm_tri {
     int broken;            /* encoder only: ML_PERM_BREAK_*, -1 once done, else 0 */
 } pm_tri;
 
-typedef struct slot_key { uint32_t next, kc; } slot_key;
-
-static int cmp_slot(const void *x, const void *y)
-{
-    const slot_key *a = (const slot_key *)x, *b = (const slot_key *)y;
-    if (a->next != b->next) return a->next < b->next ? -1 : 1;
-    return a->kc < b->kc ? -1 : a->kc > b->kc;
-}
-
-/* As sort_u32: insertion for a vertex's few slots (the keys are distinct, 3k + c
- * is, so the order is the one qsort gives). */
-static int slot_less(const slot_key *a, const slot_key *b)
-{
-    return a->next != b->next ? a->next < b->next : a->kc < b->kc;
-}
-
-static void sort_slots(slot_key *a, uint32_t n)
-{
-    uint32_t i, j;
-    if (n > PM_SHORT_SORT) { qsort(a, n, sizeof(slot_key), cmp_slot); return; }
-    for (i = 1; i < n; i++) {
-        const slot_key x = a[i];
-        for (j = i; j > 0 && slot_less(&x, &a[j - 1]); j--) a[j] = a[j - 1];
-        a[j] = x;
-    }
-}
-
 static void tri_free(pm_tri *t, const ml_allocator *a)
 {
     ml_free(a, t->E); ml_free(a, t->start); ml_free(a, t->snext); ml_free(a, t->skc);
@@ -319,13 +281,15 @@ static void tri_free(pm_tri *t, const ml_allocator *a)
 }
 
 /* Every corner of every triangle is a slot; slots are grouped by their vertex and
- * sorted by (next corner's vertex, 3k + c). */
+ * ordered by (next corner's vertex, 3k + c): two stable counting passes over the
+ * corners in order of 3k + c, by the next corner, then by the vertex (no sort: its
+ * comparisons mispredicted; linear time whatever the valences). */
 static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtri, const uint32_t *P,
                           const ml_allocator *a)
 {
     const uint32_t H = 3 * T;
     uint32_t i, v;
-    slot_key *keys;
+    uint32_t *pos, *by_next;
     memset(t, 0, sizeof(*t));
     t->V = V; t->T = T;
     t->E = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
@@ -338,32 +302,32 @@ static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtr
     t->mark = (uint32_t *)ml_alloc_zeroed(a, V, sizeof(uint32_t));
     t->left = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
     t->incache = (uint8_t *)ml_alloc_zeroed(a, V, 1);
-    keys = (slot_key *)ml_alloc_array(a, H, sizeof(slot_key));
-    if (!t->E || !t->start || !t->snext || !t->skc || !t->slot_of || !t->used || !t->seen || !t->mark || !t->left || !t->incache || !keys ||
-        !fen_init(&t->G, H, a)) {
-        ml_free(a, keys);
+    pos = (uint32_t *)ml_alloc_zeroed(a, (size_t)V + 1, sizeof(uint32_t));
+    by_next = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
+    if (!t->E || !t->start || !t->snext || !t->skc || !t->slot_of || !t->used || !t->seen || !t->mark || !t->left ||
+        !t->incache || !pos || !by_next || !fen_init(&t->G, H, a)) {
+        ml_free(a, pos);
+        ml_free(a, by_next);
         return ML_ERR_OUT_OF_MEMORY;
     }
     for (i = 0; i < H; i++) t->E[i] = P[dtri[i]];
+    /* pass 1: corners 3k + c by the vertex of the next corner, ascending */
+    for (i = 0; i < H; i++) pos[t->E[i - i % 3 + (i % 3 + 1) % 3] + 1]++;
+    for (v = 0; v < V; v++) pos[v + 1] += pos[v];
+    for (i = 0; i < H; i++) by_next[pos[t->E[i - i % 3 + (i % 3 + 1) % 3]]++] = i;
+    /* pass 2: by the corner's own vertex, keeping pass 1's order within each */
     for (i = 0; i < H; i++) t->start[t->E[i] + 1]++;
     for (v = 0; v < V; v++) t->start[v + 1] += t->start[v];
+    memcpy(pos, t->start, ((size_t)V + 1) * sizeof(uint32_t));
     for (i = 0; i < H; i++) {
-        uint32_t s = t->start[t->E[i]]++;
-        keys[s].next = t->E[i - i % 3 + (i % 3 + 1) % 3];
-        keys[s].kc = i;
+        const uint32_t kc = by_next[i], s = pos[t->E[kc]]++;
+        t->skc[s] = kc;
+        t->snext[s] = t->E[kc - kc % 3 + (kc % 3 + 1) % 3];
+        t->slot_of[kc] = s;
     }
-    for (v = V; v > 0; v--) t->start[v] = t->start[v - 1];
-    t->start[0] = 0;
     for (v = 0; v < V; v++) t->left[v] = t->start[v + 1] - t->start[v];
-    for (v = 0; v < V; v++)
-        if (t->start[v + 1] - t->start[v] > 1)
-            sort_slots(keys + t->start[v], t->start[v + 1] - t->start[v]);
-    for (i = 0; i < H; i++) {
-        t->snext[i] = keys[i].next;
-        t->skc[i] = keys[i].kc;
-        t->slot_of[keys[i].kc] = i;
-    }
-    ml_free(a, keys);
+    ml_free(a, pos);
+    ml_free(a, by_next);
     return ML_OK;
 }
 
