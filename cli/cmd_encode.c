@@ -102,6 +102,7 @@ typedef struct encode_args {
     const char *rate, *kg_error, *rmse, *allocation;
     const char *animation, *scene, *mode;
     int lossless, force, two_pass, one_pass, reorder, keep_normals;
+    frame_cache *cache;  /* an OBJ folder's frames between the reads (frame_cache.h) */
 } encode_args;
 
 /* Bytes leave the encoder through this callback into the staged file. */
@@ -269,6 +270,7 @@ static int open_input(const encode_args *a, const ml_encoder_config *config, seq
         gltf.fps_den = config->fps_den;
     }
     options.gltf = &gltf;
+    options.cache = a->cache;
     return seq_reader_open_ex(a->input, a->topology, 0, &options, reader, err, errlen);
 }
 
@@ -1077,6 +1079,30 @@ done:
     return result;
 }
 
+/* Bytes of frames an encode keeps between the reads of its input. */
+#define ENCODE_CACHE_BUDGET ((size_t)256 << 20)
+
+/* The encode in the mode and way the options ask for. */
+static int encode_dispatch(const encode_args *a, ml_encoder_config *config, int auto_bounds)
+{
+    /* --mode auto, the default for a file (not standard input) when the basis
+     * mode can code it at all: lossy, rate-distortion allocation */
+    if (a->mode ? strcmp(a->mode, "auto") == 0
+                : strcmp(a->input, "-") != 0 && !a->lossless && config->allocation == ML_ALLOCATION_RD)
+        return run_auto(a, config, auto_bounds);
+    if (config->mode == ML_MODE_MIXED) {
+        mixed_segment(a, config);
+        /* --quality streams as any mode does, and so does a target in one pass
+         * (standard input, --one-pass: each segment meets its share in the
+         * library); on a file a target may be searched for, reading the input
+         * once per try */
+        if (config->target == ML_TARGET_QUALITY || a->one_pass || strcmp(a->input, "-") == 0)
+            return run_encode(a, config, auto_bounds);
+        return run_mixed(a, config, auto_bounds);
+    }
+    return run_encode(a, config, auto_bounds);
+}
+
 int cmd_encode(int argc, char **argv)
 {
     encode_args a = {0};
@@ -1147,20 +1173,10 @@ int cmd_encode(int argc, char **argv)
      * can only stream. */
     if ((a.kg_error || a.rmse) && !a.one_pass && strcmp(a.input, "-") != 0)
         a.two_pass = 1;
-    /* --mode auto, the default for a file (not standard input) when the basis
-     * mode can code it at all: lossy, rate-distortion allocation */
-    if (a.mode ? strcmp(a.mode, "auto") == 0
-               : strcmp(a.input, "-") != 0 && !a.lossless && config.allocation == ML_ALLOCATION_RD)
-        return run_auto(&a, &config, auto_bounds);
-    if (config.mode == ML_MODE_MIXED) {
-        mixed_segment(&a, &config);
-        /* --quality streams as any mode does, and so does a target in one pass
-         * (standard input, --one-pass: each segment meets its share in the
-         * library); on a file a target may be searched for, reading the input
-         * once per try */
-        if (config.target == ML_TARGET_QUALITY || a.one_pass || strcmp(a.input, "-") == 0)
-            return run_encode(&a, &config, auto_bounds);
-        return run_mixed(&a, &config, auto_bounds);
-    }
-    return run_encode(&a, &config, auto_bounds);
+    /* the frames of an OBJ folder are kept for the later reads (frame_cache.h): without
+     * memory for the cache the input is read from its files each time */
+    a.cache = frame_cache_create(ENCODE_CACHE_BUDGET);
+    status = encode_dispatch(&a, &config, auto_bounds);
+    frame_cache_free(a.cache);
+    return status;
 }

@@ -9,6 +9,7 @@
 #ifndef SEQ_READER_H
 #define SEQ_READER_H
 
+#include "frame_cache.h"
 #include "gltf_io.h"
 #include "meshlift.h"
 
@@ -39,6 +40,8 @@ typedef struct seq_reader_options {
     int has_range;                   /* a stream: only frames first_frame..last_frame */
     uint32_t first_frame, last_frame; /* (inclusive; last UINT32_MAX: to the end), found
                                       * by seeking when the stream is a file */
+    frame_cache *cache;              /* an OBJ folder: frames from and into it
+                                      * (frame_cache.h), or NULL */
 } seq_reader_options;
 
 /* Frames lost to damage and filled in (a resilient stream; 0 otherwise). */
