@@ -27,7 +27,43 @@ void ml_basis_mean(const int32_t *frames, uint32_t V, uint32_t S, int32_t *mean)
 #define PANEL_ROWS 128  /* vertices per packed block */
 
 /* c (4 x 4 tile, leading dimension ld) += sum over the rows of x^T y, x and y two
- * packed panels (rows x 4 each). */
+ * packed panels (rows x 4 each). The sixteen sums stay in registers (an array of
+ * them went through memory at every row: a store-to-load chain per addition); each
+ * still adds its products row by row, a rounded product then a rounded sum, so the
+ * SSE2 form gives the doubles the plain one gives where products and sums are not
+ * fused (gcc's ISO C modes do not fuse them; x86-64's baseline has no FMA). */
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__SSE2__)
+#include <emmintrin.h>
+static void cov_tile(const double *x, const double *y, uint32_t rows, double *c, size_t ld)
+{
+    __m128d a00 = _mm_setzero_pd(), a01 = a00, a10 = a00, a11 = a00, a20 = a00, a21 = a00, a30 = a00, a31 = a00;
+    uint32_t u;
+    for (u = 0; u < rows; u++) {
+        const double *xu = x + 4 * (size_t)u, *yu = y + 4 * (size_t)u;
+        const __m128d y0 = _mm_loadu_pd(yu), y1 = _mm_loadu_pd(yu + 2);
+        __m128d xi = _mm_set1_pd(xu[0]);
+        a00 = _mm_add_pd(a00, _mm_mul_pd(xi, y0));
+        a01 = _mm_add_pd(a01, _mm_mul_pd(xi, y1));
+        xi = _mm_set1_pd(xu[1]);
+        a10 = _mm_add_pd(a10, _mm_mul_pd(xi, y0));
+        a11 = _mm_add_pd(a11, _mm_mul_pd(xi, y1));
+        xi = _mm_set1_pd(xu[2]);
+        a20 = _mm_add_pd(a20, _mm_mul_pd(xi, y0));
+        a21 = _mm_add_pd(a21, _mm_mul_pd(xi, y1));
+        xi = _mm_set1_pd(xu[3]);
+        a30 = _mm_add_pd(a30, _mm_mul_pd(xi, y0));
+        a31 = _mm_add_pd(a31, _mm_mul_pd(xi, y1));
+    }
+    _mm_storeu_pd(c, _mm_add_pd(_mm_loadu_pd(c), a00));
+    _mm_storeu_pd(c + 2, _mm_add_pd(_mm_loadu_pd(c + 2), a01));
+    _mm_storeu_pd(c + ld, _mm_add_pd(_mm_loadu_pd(c + ld), a10));
+    _mm_storeu_pd(c + ld + 2, _mm_add_pd(_mm_loadu_pd(c + ld + 2), a11));
+    _mm_storeu_pd(c + 2 * ld, _mm_add_pd(_mm_loadu_pd(c + 2 * ld), a20));
+    _mm_storeu_pd(c + 2 * ld + 2, _mm_add_pd(_mm_loadu_pd(c + 2 * ld + 2), a21));
+    _mm_storeu_pd(c + 3 * ld, _mm_add_pd(_mm_loadu_pd(c + 3 * ld), a30));
+    _mm_storeu_pd(c + 3 * ld + 2, _mm_add_pd(_mm_loadu_pd(c + 3 * ld + 2), a31));
+}
+#else
 static void cov_tile(const double *x, const double *y, uint32_t rows, double *c, size_t ld)
 {
     double acc[4][4];
@@ -41,6 +77,7 @@ static void cov_tile(const double *x, const double *y, uint32_t rows, double *c,
     for (i = 0; i < 4; i++)
         for (j = 0; j < 4; j++) c[i * ld + j] += acc[i][j];
 }
+#endif
 
 uint32_t ml_basis_covariance(const ml_allocator *a, const int32_t *frames, uint32_t V, uint32_t S,
                              const int32_t *mean, uint32_t step, double *C)
