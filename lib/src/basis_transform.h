@@ -71,11 +71,16 @@ void ml_basis_free(ml_basis *b, const ml_allocator *a);
  * 32767 or G is outside 1..31. */
 int ml_basis_form16(ml_basis *b, const uint32_t *steps, uint32_t u, uint32_t h);
 
-/* Form 1's coefficient of a quantized value q with the vector's bias (0..15). */
+/* Form 1's coefficient of a quantized value q with the vector's bias (0..15):
+ * 0 for 0, else sign(q) (|q| 2^u + floor(bias 2^u / 16)). Written as selects the
+ * compilers make without branches (a decoded value's sign and zeroness are
+ * unpredictable: the branches were a third of the segment's parse). */
 static inline int32_t ml_basis_form16_coef(int32_t q, uint32_t u, uint32_t bias)
 {
-    const int32_t o = (int32_t)((bias << u) >> 4);
-    return q == 0 ? 0 : q > 0 ? (q << u) + o : -(((-q) << u) + o);
+    const uint32_t o = (bias << u) >> 4;
+    const uint32_t m = q < 0 ? 0u - (uint32_t)q : (uint32_t)q;
+    const int32_t c = (int32_t)((m << u) + (o & (0u - (uint32_t)(m != 0))));
+    return q < 0 ? -c : c;
 }
 /* The largest |q| form 1 takes with u and the bias. */
 static inline uint32_t ml_basis_form16_limit(uint32_t u, uint32_t bias)
