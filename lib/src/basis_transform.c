@@ -686,6 +686,15 @@ static int32_t clamp_residual(int64_t r)
     return (int32_t)(r > RESIDUAL_MAX ? RESIDUAL_MAX : r < -RESIDUAL_MAX ? -RESIDUAL_MAX : r);
 }
 
+/* sum_i r[i] beta[i]: fits 64 bits (|r| <= 2^26, |beta| < 2^15, n <= 768) */
+static int64_t residual_dot(const int32_t *r, const int32_t *beta, uint32_t n)
+{
+    int64_t dot = 0;
+    uint32_t i;
+    for (i = 0; i < n; i++) dot += (int64_t)r[i] * beta[i];
+    return dot;
+}
+
 void ml_basis_centred_block(const int32_t *frames, uint32_t V, uint32_t S, const int32_t *mean, uint32_t v0,
                             uint32_t nb, int64_t *out)
 {
@@ -727,19 +736,14 @@ int ml_basis_coefficients(const ml_allocator *a, const ml_basis *b, const int32_
          * update of the residual by vector j also sums its product with vector
          * j + 1's (one pass over the residual instead of two; integer sums, so the
          * order does not matter) */
-        dot = 0;
-        if (k > 0)
-            for (i = 0; i < n; i++) dot += (int64_t)r[i] * b->beta[i];
+        dot = k > 0 ? residual_dot(r, b->beta, n) : 0;
         for (j = 0; j < k; j++) {
             const int32_t *next = j + 1 < k ? b->beta + (size_t)(j + 1) * n : NULL;
-            int64_t dot_next = 0;
             int32_t c;
             c = project_round(dot, b->norm2[j], b->exps[j]);
             if (!quant) {
                 out[(size_t)j * V + v] = c;
-                if (next)
-                    for (i = 0; i < n; i++) dot_next += (int64_t)r[i] * next[i];
-                dot = dot_next;
+                if (next) dot = residual_dot(r, next, n);
                 continue;
             }
             {
@@ -752,13 +756,10 @@ int ml_basis_coefficients(const ml_allocator *a, const ml_basis *b, const int32_
                 out[(size_t)j * V + v] = q;
                 /* form 1: the coefficient in units of step / 2^u against W */
                 ch = b->form16 ? ml_basis_form16_coef(q, qz->form16_u, qz->bias) : ml_dequantize(q, qz->step, qz->offset);
-                if (ch && next) {
-                    dot_next = ml_basis_residual_update(acc, r, d, b->scaled + (size_t)j * n, ch, E, next, n, isa);
-                } else if (next) {
-                    for (i = 0; i < n; i++) dot_next += (int64_t)r[i] * next[i];
-                }
                 /* (after the last vector the residual is not needed) */
-                dot = dot_next;
+                if (next)
+                    dot = ch ? ml_basis_residual_update(acc, r, d, b->scaled + (size_t)j * n, ch, E, next, n, isa)
+                             : residual_dot(r, next, n);
             }
         }
     }
