@@ -11,7 +11,7 @@
 
 #define SIGN64 ((uint64_t)1 << 63)
 #define Y_MAX ((int64_t)1 << 32)
-#define R_MAX ((int64_t)1 << 26)
+#define R_MAX ML_BASIS_RESIDUAL_MAX
 
 int ml_basis_residual_isa(void)
 {
@@ -22,24 +22,19 @@ int ml_basis_residual_isa(void)
 #endif
 }
 
-static inline int64_t to_signed64(uint64_t u)
-{
-    return u < SIGN64 ? (int64_t)u : -(int64_t)(~u) - 1;
-}
-
 static inline int64_t clamp64(int64_t x, int64_t m) { return x > m ? m : x < -m ? -m : x; }
 
 /* Entries i0 .. n-1 one at a time (the plain kernel, and the AVX2 one's tail). */
 static int64_t update_plain(uint64_t *acc, int32_t *r, const int32_t *d, const int32_t *bs, int32_t ch, uint32_t E,
                             const int32_t *next, uint32_t i0, uint32_t n)
 {
-    const uint64_t cu = (uint64_t)(int64_t)ch, half = ((uint64_t)1 << E) >> 1;
+    const uint64_t cu = (uint64_t)(int64_t)ch;
     int64_t dot = 0;
     uint32_t i;
     for (i = i0; i < n; i++) {
         int64_t y;
         acc[i] += cu * (uint64_t)(int64_t)bs[i];
-        y = clamp64(to_signed64((((acc[i] + half) ^ SIGN64) >> E) - (SIGN64 >> E)), Y_MAX);
+        y = clamp64(ml_basis_shift_acc(acc[i], E), Y_MAX);
         r[i] = (int32_t)clamp64((int64_t)d[i] - y, R_MAX);
         dot += (int64_t)r[i] * next[i];
     }
@@ -57,8 +52,8 @@ ML_RESIDUAL_TARGET static inline __m256i clamp4(__m256i x, __m256i m, __m256i ne
 }
 
 /* Four entries a step: the products by vpmuldq (signed 32 x 32 -> 64 bits: ch and bs
- * are 32-bit, so is r after its clamp), the shift as logical shifts of the offset
- * value, as the plain kernel writes it. */
+ * are 32-bit, so is r after its clamp), the shift as ml_basis_shift_acc writes it
+ * (logical shifts of the offset value). */
 ML_RESIDUAL_TARGET static int64_t update_avx2(uint64_t *acc, int32_t *r, const int32_t *d, const int32_t *bs,
                                               int32_t ch, uint32_t E, const int32_t *next, uint32_t n)
 {
@@ -89,8 +84,8 @@ ML_RESIDUAL_TARGET static int64_t update_avx2(uint64_t *acc, int32_t *r, const i
     }
     _mm256_storeu_si256((__m256i *)(void *)lanes, dot4);
     /* lane sums modulo 2^64, then the tail: the exact sum, as it fits 64 bits */
-    dot = to_signed64((uint64_t)lanes[0] + (uint64_t)lanes[1] + (uint64_t)lanes[2] + (uint64_t)lanes[3]);
-    return to_signed64((uint64_t)dot + (uint64_t)update_plain(acc, r, d, bs, ch, E, next, i, n));
+    dot = ml_to_signed64((uint64_t)lanes[0] + (uint64_t)lanes[1] + (uint64_t)lanes[2] + (uint64_t)lanes[3]);
+    return ml_to_signed64((uint64_t)dot + (uint64_t)update_plain(acc, r, d, bs, ch, E, next, i, n));
 }
 #endif
 

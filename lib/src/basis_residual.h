@@ -7,6 +7,24 @@
 
 #include <stdint.h>
 
+/* The fixed-point pieces the closed loop shares with the reconstruction
+ * (basis_transform.c): residual entries are clamped to +-ML_BASIS_RESIDUAL_MAX. */
+#define ML_BASIS_RESIDUAL_MAX ((int64_t)1 << 26)
+
+/* The signed value of u modulo 2^64 (two's complement, without an
+ * implementation-defined conversion). */
+static inline int64_t ml_to_signed64(uint64_t u)
+{
+    return u < ((uint64_t)1 << 63) ? (int64_t)u : -(int64_t)(~u) - 1;
+}
+
+/* floor(A / 2^E), A = (acc + floor(2^E / 2)) mod 2^64 as a signed value (E < 64). */
+static inline int64_t ml_basis_shift_acc(uint64_t acc, uint32_t E)
+{
+    const uint64_t sign = (uint64_t)1 << 63, a = acc + (((uint64_t)1 << E) >> 1);
+    return ml_to_signed64(((a ^ sign) >> E) - (sign >> E));
+}
+
 /* 1 when ml_basis_residual_update can take the AVX2 kernel on this processor. */
 int ml_basis_residual_isa(void);
 

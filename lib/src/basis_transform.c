@@ -8,7 +8,6 @@
 #include "quantizer.h"
 
 #define SIGN64 ((uint64_t)1 << 63)
-#define RESIDUAL_MAX ((int64_t)1 << 26)
 
 int ml_basis_quantize_vector(const double *u, uint32_t n, uint32_t bits, int32_t *beta)
 {
@@ -117,18 +116,6 @@ int ml_basis_form16(ml_basis *b, const uint32_t *steps, uint32_t u, uint32_t h)
 
 /* ---- the reconstruction formula ---- */
 
-static inline int64_t to_signed64(uint64_t u)
-{
-    return u < SIGN64 ? (int64_t)u : -(int64_t)(~u) - 1;
-}
-
-/* floor(A / 2^E), A = (acc + floor(2^E / 2)) mod 2^64 as a signed value. */
-static inline int64_t shift_acc(uint64_t acc, uint32_t E)
-{
-    const uint64_t a = acc + (((uint64_t)1 << E) >> 1);
-    return to_signed64(((a ^ SIGN64) >> E) - (SIGN64 >> E));
-}
-
 /* mean + r clamped to the grid; |mean| <= 2^24 - 1 (ml_basis_init). */
 static inline int32_t to_grid(int32_t mean, int64_t r, uint64_t *clamped)
 {
@@ -158,7 +145,7 @@ static uint64_t reconstruct_range(const ml_basis *b, const int32_t *coef, size_t
                     acc += (uint64_t)(int64_t)coef[(size_t)j * stride + v] * (uint64_t)(int64_t)b->scaled[(size_t)j * n + i];
                 /* form 1: the same products, their sum modulo 2^32 */
                 o[(size_t)v * 3 + a] = b->form16 ? ml_form16_value((uint32_t)acc, E, b->mean[i], &clamped)
-                                                 : to_grid(b->mean[i], shift_acc(acc, E), &clamped);
+                                                 : to_grid(b->mean[i], ml_basis_shift_acc(acc, E), &clamped);
             }
     }
     return clamped;
@@ -647,7 +634,7 @@ uint64_t ml_basis_reconstruct(ml_basis_plan *p, uint32_t t0, uint32_t t1, int32_
                         for (a = 0; a < 3; a++) {
                             const int32_t m = b->mean[a * S + t + f];
                             for (u = 0; u < nu; u++)
-                                o[3 * u + a] = to_grid(m, shift_acc(s[f][a][u], E), &clamped);
+                                o[3 * u + a] = to_grid(m, ml_basis_shift_acc(s[f][a][u], E), &clamped);
                         }
                     }
                 }
@@ -683,7 +670,8 @@ static int32_t project_round(int64_t dot, int64_t nrm, uint32_t e)
 
 static int32_t clamp_residual(int64_t r)
 {
-    return (int32_t)(r > RESIDUAL_MAX ? RESIDUAL_MAX : r < -RESIDUAL_MAX ? -RESIDUAL_MAX : r);
+    const int64_t m = ML_BASIS_RESIDUAL_MAX;
+    return (int32_t)(r > m ? m : r < -m ? -m : r);
 }
 
 /* sum_i r[i] beta[i]: fits 64 bits (|r| <= 2^26, |beta| < 2^15, n <= 768) */
