@@ -30,8 +30,8 @@ struct seq_reader {
     pc2_reader *pc2;
     mlf_source *mlf;
     gltf_scene *gltf;
-    frame_cache *cache;       /* OBJ folder: the frames of an earlier read, or NULL */
-    char *cache_key;          /* the folder as the cache knows it */
+    frame_cache *cache;       /* OBJ folder: the frames of an earlier read, or NULL
+                               * (the folder's path, folder.folder, names them) */
 };
 
 static int detect_kind(const char *path, input_kind *kind, char *err, size_t errlen)
@@ -238,11 +238,7 @@ int seq_reader_open_ex(const char *path, const char *topology_path, unsigned fla
     switch (kind) {
     case INPUT_OBJ_FOLDER:
         status = open_obj_folder(r, path, err, errlen);
-        /* (without memory for the key the folder is simply read from its files) */
-        if (status == 0 && options->cache && (r->cache_key = malloc(strlen(path) + 1)) != NULL) {
-            strcpy(r->cache_key, path);
-            r->cache = options->cache;
-        }
+        r->cache = options->cache;
         break;
     case INPUT_OBJ_FILE:
         status = open_obj_file(r, path, err, errlen);
@@ -343,7 +339,7 @@ int seq_reader_next(seq_reader *r, float *xyz, char *err, size_t errlen)
         if (r->frames_read == 0) {
             /* The first frame was parsed at open for its topology. */
             memcpy(xyz, r->mesh.xyz, 3 * sizeof(float) * (size_t)r->vertex_count);
-        } else if (!frame_cache_get(r->cache, r->cache_key, r->vertex_count, r->frames_read, xyz)) {
+        } else if (!frame_cache_get(r->cache, r->folder.folder, r->vertex_count, r->frames_read, xyz)) {
             const char *path = frame_folder_path(&r->folder, r->frames_read);
             if (!path) {
                 cli_set_error(err, errlen, "%s: out of memory", r->folder.folder);
@@ -351,7 +347,7 @@ int seq_reader_next(seq_reader *r, float *xyz, char *err, size_t errlen)
             }
             if (obj_read_frame(path, &r->mesh, xyz, err, errlen) != 0)
                 return -1;
-            frame_cache_put(r->cache, r->cache_key, r->vertex_count, r->frames_read, xyz);
+            frame_cache_put(r->cache, r->folder.folder, r->vertex_count, r->frames_read, xyz);
         }
         got = 1;
         break;
@@ -381,7 +377,6 @@ void seq_reader_close(seq_reader *r)
     pc2_reader_close(r->pc2);
     mlf_source_close(r->mlf);
     gltf_scene_close(r->gltf);
-    free(r->cache_key);
     free(r->name);
     free(r);
 }
