@@ -351,8 +351,12 @@ static int build_for(ml_bseg_enc *s, double lambda)
     uint32_t j, J = s->built;
     for (j = s->built; j < s->K; j++) if (may_keep(s, j, lambda)) J = j + 1;
     /* at least ML_BSEG_BUILD_AHEAD more at a time: each build reads every vertex's
-     * trajectory, and the searches ask for a vector or two at each lambda (a
-     * vector built and not kept changes nothing: choose() drops it) */
+     * trajectory, and the searches ask for a vector or two at each lambda. A vector
+     * built ahead goes to choose() too, which drops it unless its coefficients hold
+     * more energy than may_keep's margin over the eigenvalue (a subsampled
+     * covariance's estimate can be that far off; a vector kept then pays its way,
+     * as with one that may_keep had built): the 9 encodes compared when this came
+     * in gave the same bytes */
     if (J > s->built && J < s->built + ML_BSEG_BUILD_AHEAD)
         J = s->built + ML_BSEG_BUILD_AHEAD < s->K ? s->built + ML_BSEG_BUILD_AHEAD : s->K;
     return build_prefix(s, J);
