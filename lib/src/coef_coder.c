@@ -106,7 +106,7 @@ int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t str
             cls = 0;
         }
         {
-            const int neg = ml_rdec_bit(&r, &m->sign[sctx]);
+            const int neg = ml_rdec_bit_select(&r, &m->sign[sctx]);
             uint32_t am = 1;
             if (ml_rdec_bit(&r, &m->gt1[cls])) {
                 ml_prob *pp = m->prefix[class_group[cls]];
@@ -117,10 +117,12 @@ int ml_coef_decode(ml_range_decoder *d, ml_coef_model *m, int32_t *v, size_t str
                 am = ((1u << L) | ml_rdec_bypass(&r, L)) + 1;
                 if (am >= ML_COEF_MAX) { *d = r; return 0; }
             }
-            v[o] = neg ? -(int32_t)am : (int32_t)am;
+            /* the sign by arithmetic, not a branch: it is data, and a branch on it
+             * mispredicts about every other value (am < 2^30: 2 am fits) */
+            v[o] = (int32_t)am - 2 * (int32_t)am * neg;
             o += stride;
             a = am > 9 ? 9 : am;
-            sctx = neg ? 2u : 1u;
+            sctx = 1u + (unsigned)neg;
         }
     }
 done:

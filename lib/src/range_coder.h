@@ -92,6 +92,24 @@ static inline int ml_rdec_bit(ml_range_decoder *d, ml_prob *p)
     return bit;
 }
 
+/* ml_rdec_bit without a branch on the decision (selects instead): for a decision
+ * whose value the caller only uses as data (a sign), where a branch would be
+ * mispredicted about every other time. Same arithmetic, same result. */
+static inline int ml_rdec_bit_select(ml_range_decoder *d, ml_prob *p)
+{
+    const uint32_t bound = (d->range >> ML_PROB_BITS) * *p, P = *p;
+    const uint32_t bit = d->code >= bound, mask = 0u - bit;
+    const uint32_t up = P + (((1u << ML_PROB_BITS) - P) >> ML_PROB_SHIFT), down = P - (P >> ML_PROB_SHIFT);
+    d->code -= bound & mask;
+    d->range = (bound & ~mask) | ((d->range - bound) & mask);
+    *p = (ml_prob)((up & ~mask) | (down & mask));
+    while (d->range < (1u << 24)) {
+        d->range <<= 8;
+        d->code = (d->code << 8) | ml_rdec_byte(d);
+    }
+    return (int)bit;
+}
+
 static inline uint32_t ml_rdec_bypass(ml_range_decoder *d, int nbits)
 {
     uint32_t v = 0;
