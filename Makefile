@@ -119,6 +119,10 @@ check-exact:
 	@build/exact/test_vectors_plan_plain
 	@gcc -O2 -DML_PLAN_PLAIN -std=c99 -Ilib/include -Ilib/src -Itests tests/test_predict_plan.c $(LIB_SRC) $(LDLIBS) -o build/exact/test_predict_plan_plain
 	@build/exact/test_predict_plan_plain
+	@# the permutation decoder's recent-vertex search without SSE2
+	@echo "exact: gcc -O2 -DML_PERM_PLAIN"
+	@gcc -O2 -DML_PERM_PLAIN -std=c99 -Ilib/include -Ilib/src -Itests tests/test_vectors.c $(LIB_SRC) $(LDLIBS) -o build/exact/test_vectors_perm_plain
+	@build/exact/test_vectors_perm_plain
 
 check: setup
 	$(MAKE) check-warnings

@@ -5,6 +5,11 @@
 #include "conn_bitio.h"
 #include "memory.h"
 
+#if defined(__SSE2__) && defined(__GNUC__) && !defined(ML_PERM_PLAIN)
+#include <emmintrin.h>
+#define PM_SSE2 1
+#endif
+
 #define EGP 24
 #define NONE 0xFFFFFFFFu
 
@@ -107,8 +112,11 @@ static int64_t code_signed(ml_bitio *io, ml_abit *z, ml_abit *s, ml_abit *m, int
 /* ------------------------------------------------------------------ vertices */
 
 typedef struct pm_vert {
-    uint32_t V;
-    uint32_t *as, *adj;    /* neighbours of each traversal vertex, ascending */
+    uint32_t V, T;
+    const uint32_t *dtri;  /* the decoded triangles (for the neighbour lists) */
+    const ml_allocator *a;
+    uint32_t *as, *adj;    /* neighbours of each traversal vertex, ascending (model 0
+                            * only: built when the walk is coded, vert_neighbours) */
     uint32_t *cand;        /* scratch: one vertex's unvisited neighbours */
     uint8_t *visited;
     fen F;
@@ -119,18 +127,31 @@ static void vert_free(pm_vert *v, const ml_allocator *a)
     ml_free(a, v->as); ml_free(a, v->adj); ml_free(a, v->cand); ml_free(a, v->visited); ml_free(a, v->F.t);
 }
 
-/* The neighbours of every vertex of the decoded triangles, ascending, without
- * repeats: the edges listed by their first vertex, then transposed (vertex x, taken
- * in ascending order, is appended to the list of each of its neighbours, so every
+/* What both vertex models need: the tree of unused ranks. */
+static ml_status vert_init(pm_vert *v, uint32_t V, uint32_t T, const uint32_t *dtri, const ml_allocator *a)
+{
+    memset(v, 0, sizeof(*v));
+    v->V = V;
+    v->T = T;
+    v->dtri = dtri;
+    v->a = a;
+    return fen_init(&v->F, V, a) ? ML_OK : ML_ERR_OUT_OF_MEMORY;
+}
+
+/* The walk's neighbours of every vertex of the decoded triangles, ascending, without
+ * repeats (once; a stream whose vertices are coded by ranks never needs them): the
+ * edges listed by their first vertex, then transposed (vertex x, taken in
+ * ascending order, is appended to the list of each of its neighbours, so every
  * list comes out sorted with its repeats side by side). Two linear passes: no sort,
  * whose mispredicted comparisons were a seventh of a stream's permutation decode,
  * and linear time for a hostile vertex of millions of neighbours too. */
-static ml_status vert_init(pm_vert *v, uint32_t V, uint32_t T, const uint32_t *dtri, const ml_allocator *a)
+static ml_status vert_neighbours(pm_vert *v)
 {
+    const ml_allocator *a = v->a;
+    const uint32_t V = v->V, T = v->T, *dtri = v->dtri;
     uint32_t i, k, c, maxdeg = 0, w = 0;
     uint32_t *by_first, *pos;
-    memset(v, 0, sizeof(*v));
-    v->V = V;
+    if (v->as) return ML_OK;
     v->as = (uint32_t *)ml_alloc_zeroed(a, (size_t)V + 1, sizeof(uint32_t));
     v->adj = (uint32_t *)ml_alloc_array(a, 6 * (size_t)T + 1, sizeof(uint32_t));
     v->visited = (uint8_t *)ml_alloc_zeroed(a, V, 1);
@@ -168,14 +189,13 @@ static ml_status vert_init(pm_vert *v, uint32_t V, uint32_t T, const uint32_t *d
     }
     v->as[V] = w;
     v->cand = (uint32_t *)ml_alloc_array(a, (size_t)maxdeg + 1, sizeof(uint32_t));
-    if (!v->cand || !fen_init(&v->F, V, a)) return ML_ERR_OUT_OF_MEMORY;
-    return ML_OK;
+    return v->cand ? ML_OK : ML_ERR_OUT_OF_MEMORY;
 }
 
 static void vert_reset(pm_vert *v)
 {
     uint32_t i;
-    memset(v->visited, 0, v->V);
+    if (v->visited) memset(v->visited, 0, v->V);
     for (i = 1; i <= v->V; i++) v->F.t[i] = i & (0u - i);
 }
 
@@ -246,6 +266,7 @@ static ml_status code_vertices(ml_bitio *io, pm_model *m, pm_vert *v, int model,
     model = ml_bio_abit(io, &m->vmodel, model);
     if (io->bad) return ML_ERR_CORRUPT;
     if (model == 1) return code_ranks(io, m, v, P, enc);
+    if ((st = vert_neighbours(v)) != ML_OK) return st;
     if (enc)
         for (i = 0; i < v->V; i++) Q[P[i]] = i;
     if ((st = code_walk(io, m, v, Q, enc)) != ML_OK) return st;
@@ -268,7 +289,8 @@ typedef struct pm_tri {
     uint8_t *incache;      /* V: 1 while the vertex is in cache[] */
     fen G;                 /* unused slots; kept for the slots of vertices with more
                             * than PM_SCAN_SLOTS only (the others are scanned) */
-    uint32_t cache[PM_CACHE], fill;  /* version 4: recent vertices with unused slots */
+    uint32_t cache[PM_CACHE + 8], fill;  /* version 4: recent vertices with unused slots
+                                          * (8 more: cache_find reads 8 at a time) */
     uint32_t rec[3 * PM_REC], nrec;  /* version 4: the corners of the last triangles */
     int broken;            /* encoder only: ML_PERM_BREAK_*, -1 once done, else 0 */
 } pm_tri;
@@ -398,13 +420,32 @@ static uint32_t code_rotation(ml_bitio *io, ml_abit *r0, ml_abit *r2, const pm_t
     return 3 * k + (c + rot) % 3;
 }
 
-/* Position of vertex v in the cache, or NONE. */
+/* Position of vertex v in the cache, or NONE. The entries past fill are stale
+ * copies of earlier ones, and a vertex in the cache is there once: the first match
+ * is the position. With SSE2 eight entries a step (the scalar scan's exit
+ * mispredicted: a tenth of the triangles' decode). */
 static uint32_t cache_find(const pm_tri *t, uint32_t v)
 {
     uint32_t j;
     if (!t->incache[v]) return NONE;
+#if defined(PM_SSE2)
+    {
+        const __m128i key = _mm_set1_epi32((int)v);
+        for (j = 0; j < t->fill; j += 8) {
+            const __m128i a = _mm_loadu_si128((const __m128i *)(const void *)(t->cache + j));
+            const __m128i b = _mm_loadu_si128((const __m128i *)(const void *)(t->cache + j + 4));
+            const unsigned m = (unsigned)_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(a, key))) |
+                               ((unsigned)_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(b, key))) << 4);
+            if (m) {
+                const uint32_t p = j + (uint32_t)__builtin_ctz(m);
+                return p < t->fill ? p : NONE;
+            }
+        }
+    }
+#else
     for (j = 0; j < t->fill; j++)
         if (t->cache[j] == v) return j;
+#endif
     return NONE;
 }
 
