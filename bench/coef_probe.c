@@ -1,7 +1,7 @@
 /* coef_probe: what another coefficient coder would buy, measured on a real stream
  * (prototypes for a format change; the format is not changed).
  *
- *   coef_probe IN.mlf [--repeat R]
+ *   coef_probe IN.mlf [--repeat R] [--only NAME]
  *
  * Takes every coefficient array of every GOP of IN.mlf (the prediction residuals the
  * range coder codes), re-codes each GOP's arrays with
@@ -24,7 +24,15 @@
  *           coefficient frame of the GOP (known before the array is decoded, so the
  *           values do not wait for each other). The tables' cost is estimated as 8
  *           bits per used context and 8 bits per nonzero frequency, and added;
- * and decodes each variant R times (default 9) in this process, the medians compared
+ *   arans   adaptive multi-symbol rANS, one token per value (0, +-1 .. +-7, escape)
+ *           with contexts of class and previous sign, the three axes of a frame in
+ *           lock step, one rANS state each (arans.h);
+ *   srans   the same tokens, contexts and lock step with static 11-bit tables per
+ *           GOP: a lookup per token; the tables' cost estimated (7 bits per used
+ *           frequency, 5 per used context, a bit per array flag), their building
+ *           timed with the decode and printed apart (srans.h);
+ * and decodes each variant R times (default 9) in this process (--only NAME: the base and
+ * that variant), the medians compared
  * with ml_coef_decode on the base bytes. Prints the bytes of the coefficient data
  * and of the stream, bpvf, adaptive decisions per value, and decode throughput in
  * values per second. Every variant's decode is checked against the arrays. */
@@ -40,6 +48,7 @@
 #include "header.h"
 #include "memory.h"
 #include "range_coder.h"
+#include "arans.h"
 
 #define RANS_BITS 12
 #define RANS_M (1u << RANS_BITS)
@@ -52,6 +61,8 @@ typedef struct gop_arrays {
     uint32_t *band;        /* band of each array (its model) */
     int32_t *val;          /* count * V values */
 } gop_arrays;
+
+#include "srans.h"
 
 static double now(void)
 {
@@ -488,8 +499,8 @@ static void rans_decode_gop(int mode, const gop_arrays *g, uint32_t V, const ran
 
 /* ------------------------------------------------------------------ driver */
 
-enum { BASE, BLOCK8, BLOCK16, BLOCK32, RUNS, AXIS3, RANS_NOCTX, RANS_CLASS, RANS_TIME, NVAR };
-static const char *var_name[NVAR] = { "base (format)", "block 8", "block 16", "block 32", "runs", "3 streams", "rans-noctx", "rans-class", "rans-time" };
+enum { BASE, BLOCK8, BLOCK16, BLOCK32, RUNS, AXIS3, RANS_NOCTX, RANS_CLASS, RANS_TIME, ARANS, SRANS, NVAR };
+static const char *var_name[NVAR] = { "base (format)", "block 8", "block 16", "block 32", "runs", "3 streams", "rans-noctx", "rans-class", "rans-time", "arans", "srans" };
 
 /* 3 streams: the format's coder, each axis in a range-coded stream of its own (the
  * models are per axis already, so only the two extra flushes and the offsets cost);
@@ -568,12 +579,46 @@ static void decode_axis3(const gop_arrays *g, uint32_t V, const ml_buffer *in, i
     }
 }
 
+/* arans: adaptive multi-symbol rANS, the three axes of a frame in lock step (arans.h) */
+static void encode_arans(const gop_arrays *g, uint32_t V, ml_buffer *out)
+{
+    static ar_model m;
+    ar_ops o = { NULL, 0, 0 };
+    uint8_t *bytes;
+    size_t size;
+    uint32_t k;
+    ar_model_init(&m);
+    for (k = 0; k + 2 < g->count; k += 3) {
+        const int32_t *const v[3] = { g->val + (size_t)k * V, g->val + (size_t)(k + 1) * V, g->val + (size_t)(k + 2) * V };
+        ar_encode_frame(&o, &m, g->band[k], v, V);
+    }
+    bytes = ar_finish(&o, &size);
+    ml_buffer_append(out, bytes, size + 8);
+    out->size -= 8;
+    free(bytes);
+    free(o.op);
+}
+
+static void decode_arans(const gop_arrays *g, uint32_t V, const ml_buffer *in, int32_t *dst)
+{
+    static ar_model m;
+    ar_dec d;
+    uint32_t k;
+    ar_model_init(&m);
+    ar_dec_init(&d, in->data);
+    for (k = 0; k + 2 < g->count; k += 3) {
+        int32_t *const v[3] = { dst + (size_t)k * V, dst + (size_t)(k + 1) * V, dst + (size_t)(k + 2) * V };
+        ar_decode_frame(&d, &m, g->band[k], v, V);
+    }
+}
+
 static void encode_gop(int var, const gop_arrays *g, uint32_t V, ml_buffer *out)
 {
     static var_model vm;
     ml_range_encoder e;
     uint32_t k;
     var_model_init(&vm);
+    if (var == ARANS) { encode_arans(g, V, out); return; }
     if (var == AXIS3) { encode_axis3(g, V, out, &vm); return; }
     ml_renc_init(&e, out);
     for (k = 0; k < g->count; k++) {
@@ -596,6 +641,7 @@ static void decode_gop(int var, const gop_arrays *g, uint32_t V, const ml_buffer
     ml_range_decoder r;
     uint32_t k;
     var_model_init(&vm);
+    if (var == ARANS) { decode_arans(g, V, in, dst); return; }
     if (var == AXIS3) { decode_axis3(g, V, in, dst, &vm); return; }
     ml_rdec_init(&r, in->data, in->size);
     for (k = 0; k < g->count; k++) {
@@ -615,6 +661,7 @@ int main(int argc, char **argv)
 {
     const char *in = NULL;
     int repeat = 9, i, var;
+    const char *only = NULL;   /* --only NAME: the base and that variant */
     FILE *f;
     unsigned char *data;
     size_t size = 0, cap = 1 << 20, pos;
@@ -626,6 +673,7 @@ int main(int argc, char **argv)
     ml_allocator al = ml_allocator_resolve(NULL);
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
         else if (argv[i][0] != '-' && !in) in = argv[i];
         else { fprintf(stderr, "usage: zero_runs IN.mlf [--repeat R]\n"); return 2; }
     }
@@ -698,13 +746,22 @@ int main(int argc, char **argv)
             size_t bytes = 0;
             double *t = (double *)malloc(sizeof(double) * (size_t)repeat), med;
             int ok = 1;
-            const int rans = var >= RANS_NOCTX, mode = var - RANS_NOCTX;
+            const int rans = var >= RANS_NOCTX && var <= RANS_TIME, mode = var - RANS_NOCTX;
+            if (only && var != BASE && strcmp(only, var_name[var])) { free(enc); free(t); continue; }
             rans_gop *rg = rans ? (rans_gop *)calloc(ngop, sizeof(rans_gop)) : NULL;
             double table_bits = 0;
             size_t rawb = 0;
+            sr_tables *st = var == SRANS ? (sr_tables *)calloc(ngop, sizeof(sr_tables)) : NULL;
+            uint8_t **sb = var == SRANS ? (uint8_t **)calloc(ngop, sizeof(uint8_t *)) : NULL;
+            uint32_t *pool = var == SRANS ? (uint32_t *)malloc(sizeof(uint32_t) * SR_M * AR_BANDS * 3 * SR_NCTX) : NULL;
             for (k = 0; k < ngop; k++) {
                 ml_buffer_init(&enc[k], &al);
-                if (rans) {
+                if (var == SRANS) {
+                    size_t sz;
+                    sb[k] = sr_encode_gop(&gops[k], V, &st[k], &sz);
+                    bytes += sz;
+                    table_bits += st[k].table_bits;
+                } else if (rans) {
                     rans_encode_gop(mode, &gops[k], V, &rg[k]);
                     bytes += rg[k].nbytes + rg[k].nraw;
                     rawb += rg[k].nraw;
@@ -718,7 +775,8 @@ int main(int argc, char **argv)
             for (i = 0; i < repeat; i++) {
                 double t0 = now();
                 for (k = 0; k < ngop; k++) {
-                    if (rans) rans_decode_gop(mode, &gops[k], V, &rg[k], dst);
+                    if (var == SRANS) sr_decode_gop(&gops[k], V, &st[k], sb[k], dst, pool);
+                    else if (rans) rans_decode_gop(mode, &gops[k], V, &rg[k], dst);
                     else decode_gop(var, &gops[k], V, &enc[k], dst);
                     if (i == 0 && memcmp(dst, gops[k].val, sizeof(int32_t) * gops[k].count * V)) ok = 0;
                 }
@@ -737,6 +795,21 @@ int main(int argc, char **argv)
                    8.0 * ((double)size + (double)bytes - base_bytes) / ((double)V * info.frame_count),
                    (double)values / med / 1e6, base_time / med, ok ? "" : "  DECODE MISMATCH");
             if (var == BASE && bytes != gop_payload_coef) printf("  (base re-coding differs from the stream's bytes)\n");
+            if (var == SRANS) {
+                double tb[9];
+                int r2;
+                for (r2 = 0; r2 < 9; r2++) {
+                    sr_dec_tables dt;
+                    double t0 = now();
+                    for (k = 0; k < ngop; k++) sr_build(&dt, &st[k], pool);
+                    tb[r2] = now() - t0;
+                }
+                qsort(tb, 9, sizeof(double), cmp_double);
+                printf("  of which tables and flags %.0f bytes (estimate); building the tables %.2f ms of the decode's %.2f\n",
+                       table_bits / 8, 1e3 * tb[4], 1e3 * med);
+                for (k = 0; k < ngop; k++) free(sb[k]);
+                free(sb); free(st); free(pool);
+            }
             if (rans) printf("  of which tables %.0f bytes (estimate), raw sign and escape bits %zu bytes\n", table_bits / 8, rawb);
             for (k = 0; k < ngop; k++) ml_buffer_free(&enc[k]);
             free(enc);
