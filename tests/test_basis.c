@@ -12,8 +12,10 @@
 #include <string.h>
 #include "testutil.h"
 #include "basis_pca.h"
+#include "basis_project.h"
 #include "basis_transform.h"
 #include "basis_residual.h"
+#include "cpu_features.h"
 #include "quantizer.h"
 
 static ml_allocator alloc_default(void) { return ml_allocator_resolve(NULL); }
@@ -665,7 +667,7 @@ static void test_residual_update(void)
     enum { N = 771 };
     uint64_t s = 0x5eed0007u, acc0[N], acc[2][N];
     int32_t d[N], bs[N], next[N], r[2][N], rref[N];
-    const int isas = ml_basis_residual_isa() ? 2 : 1;
+    const int isas = ml_cpu_avx2() ? 2 : 1;
     uint32_t trial, i;
     int isa, clamped_y = 0, clamped_r = 0;
     for (trial = 0; trial < 400; trial++) {
@@ -707,10 +709,63 @@ static void test_residual_update(void)
     CHECK(clamped_y > 0 && clamped_r > 0);
 }
 
+/* The open-loop projections: each kernel gives, bit for bit, the float of the dot
+ * product summed in index order in binary64 (the reference loop below), for every
+ * block size 1..16, even and odd vector counts, trajectories up to 2^40 and zeros. */
+static void test_project(void)
+{
+    enum { NMAX = 771, JMAX = 7 };
+    static int64_t blk[16 * NMAX];
+    static double vec[JMAX * NMAX], scratch[16 * NMAX];
+    static float out[2][JMAX * 16];
+    uint64_t s = 0x5eed0011u;
+    const int isas = ml_cpu_avx2() ? 2 : 1;
+    uint32_t trial, i, r, j;
+    int isa;
+    for (trial = 0; trial < 60; trial++) {
+        const uint32_t n = 1 + (uint32_t)(test_rng_next(&s) % NMAX), nb = 1 + trial % 16;
+        const uint32_t j0 = (uint32_t)(test_rng_next(&s) % 3), j1 = j0 + 1 + (uint32_t)(test_rng_next(&s) % (JMAX - j0));
+        const int shift = (int)(test_rng_next(&s) % 4) * 8;
+        for (r = 0; r < nb; r++)
+            for (i = 0; i < n; i++)
+                blk[(size_t)r * n + i] = trial % 13 == 0 ? 0 : (int64_t)(test_rng_next(&s) >> (24 + shift)) - ((int64_t)1 << (39 - shift));
+        for (j = 0; j < j1; j++)
+            for (i = 0; i < n; i++) vec[(size_t)j * n + i] = ((double)(int64_t)(test_rng_next(&s) >> 11) - 4503599627370496.0) / 4503599627370496.0 / 20.0;
+        if (trial % 2) {
+            /* nearly cancelling pairs: the sum is far below its terms, so the products'
+             * rounding (a fused multiply-add's would differ) shows in the float */
+            for (r = 0; r < nb; r++)
+                for (i = 1; i < n; i += 2) blk[(size_t)r * n + i] = blk[(size_t)r * n + i - 1];
+            for (j = 0; j < j1; j++)
+                for (i = 1; i < n; i += 2)
+                    vec[(size_t)j * n + i] = -vec[(size_t)j * n + i - 1] * (1.0 + ldexp((double)(test_rng_next(&s) % 1024), -40));
+        }
+        for (isa = 0; isa < isas; isa++) {
+            memset(out[isa], 0xFF, sizeof(out[isa]));
+            ml_basis_project_block(blk, nb, n, vec, j0, j1, out[isa], 16, scratch, isa);
+            for (j = j0; j < j1; j++)
+                for (r = 0; r < 16; r++) {
+                    const float got = out[isa][(size_t)(j - j0) * 16 + r];
+                    if (r < nb) {
+                        double c = 0.0;
+                        for (i = 0; i < n; i++) c += (double)blk[(size_t)r * n + i] * vec[(size_t)j * n + i];
+                        CHECK_MSG(memcmp(&got, &(float){ (float)c }, sizeof(float)) == 0,
+                                  "projection isa %d trial %u vector %u row %u", isa, trial, j, r);
+                    } else {
+                        uint32_t bits;
+                        memcpy(&bits, &got, sizeof bits);
+                        CHECK_MSG(bits == 0xFFFFFFFFu, "projection isa %d wrote past the block (row %u)", isa, r);
+                    }
+                }
+        }
+    }
+}
+
 int main(void)
 {
     test_form16();
     test_residual_update();
+    test_project();
     test_eigen();
     test_mean_covariance();
     test_quantize_vector();

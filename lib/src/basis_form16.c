@@ -1,5 +1,6 @@
 /* The basis mode's 16-bit reconstruction (basis_form16.h; spec/format.md 14.3.1). */
 #include "basis_form16.h"
+#include "cpu_features.h"
 
 #include <string.h>
 
@@ -32,15 +33,6 @@ int32_t ml_form16_value(uint32_t acc, uint32_t shift, int32_t mean, uint64_t *cl
     return (int32_t)g;
 }
 
-static int cpu_avx2(void)
-{
-#if defined(ML_F16_AVX2)
-    return __builtin_cpu_supports("avx2") ? 1 : 0;
-#else
-    return 0;
-#endif
-}
-
 int ml_form16_plan_init(ml_form16_plan *p, const ml_allocator *a, const int32_t *W, const int32_t *mean,
                         uint32_t S, uint32_t k, uint32_t shift, const int32_t *coef, size_t stride, uint32_t V)
 {
@@ -64,7 +56,7 @@ int ml_form16_plan_init(ml_form16_plan *p, const ml_allocator *a, const int32_t 
     for (i = 0; i < n; i++)
         for (q = 0; q < K2; q++)
             p->wp[(size_t)i * K2 + q] = pair(W[(size_t)(2 * q) * n + i], 2 * q + 1 < k ? W[(size_t)(2 * q + 1) * n + i] : 0);
-    p->isa = cpu_avx2();
+    p->isa = ml_cpu_avx2();
     return ML_OK;
 }
 

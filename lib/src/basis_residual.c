@@ -13,15 +13,6 @@
 #define Y_MAX ((int64_t)1 << 32)
 #define R_MAX ML_BASIS_RESIDUAL_MAX
 
-int ml_basis_residual_isa(void)
-{
-#if defined(ML_RESIDUAL_AVX2)
-    return __builtin_cpu_supports("avx2") ? 1 : 0;
-#else
-    return 0;
-#endif
-}
-
 static inline int64_t clamp64(int64_t x, int64_t m) { return x > m ? m : x < -m ? -m : x; }
 
 /* Entries i0 .. n-1 one at a time (the plain kernel, and the AVX2 one's tail). */

@@ -25,15 +25,13 @@ static inline int64_t ml_basis_shift_acc(uint64_t acc, uint32_t E)
     return ml_to_signed64(((a ^ sign) >> E) - (sign >> E));
 }
 
-/* 1 when ml_basis_residual_update can take the AVX2 kernel on this processor. */
-int ml_basis_residual_isa(void);
-
 /* For i < n: acc[i] += ch * bs[i] (modulo 2^64); y = floor(A / 2^E) for A the signed
  * value of (acc[i] + floor(2^E / 2)) mod 2^64, clamped to +-2^32; r[i] = d[i] - y
  * clamped to +-2^26 (d[i] within it). Returns the sum of r[i] * next[i] (next is a
  * sent vector beta_{j+1}, |next[i]| < 2^15, so with |r| <= 2^26 and n <= 768 the sum
  * fits 64 bits). E < 64. isa: 0 the plain kernel, 1
- * the AVX2 one (only where ml_basis_residual_isa() says so). */
+ * the AVX2 one (only where ml_cpu_avx2() says so; a build without the kernel
+ * takes the plain one). */
 int64_t ml_basis_residual_update(uint64_t *acc, int32_t *r, const int32_t *d, const int32_t *bs, int32_t ch,
                                  uint32_t E, const int32_t *next, uint32_t n, int isa);
 

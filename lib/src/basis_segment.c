@@ -5,8 +5,10 @@
 #include <string.h>
 
 #include "basis_pca.h"
+#include "basis_project.h"
 #include "bytes.h"
 #include "coef_coder.h"
+#include "cpu_features.h"
 #include "predict_plan.h"
 #include "quantizer.h"
 #include "range_coder.h"
@@ -174,7 +176,6 @@ struct ml_bseg_enc {
     int32_t *q, *res, *beta; /* scratch: V, max(V, n), n */
     int no_form16;           /* always form 0 (ml_bseg_enc_no_form16) */
     int v5;                  /* the payload of versions 3 to 5 (ml_bseg_enc_v5) */
-    double *d;               /* scratch: n */
 };
 
 void ml_bseg_enc_no_form16(ml_bseg_enc *s) { s->no_form16 = 1; }
@@ -191,7 +192,6 @@ void ml_bseg_enc_free(ml_bseg_enc *s)
     ml_free(&a, s->q);
     ml_free(&a, s->res);
     ml_free(&a, s->beta);
-    ml_free(&a, s->d);
     ml_free(&a, s);
 }
 
@@ -297,50 +297,35 @@ static int may_keep(const ml_bseg_enc *s, uint32_t j, double lambda)
 #define ML_BSEG_BUILD_AHEAD 8u
 
 /* Builds the tables of vectors built .. J-1: their open-loop coefficients (the
- * projections of the centred trajectories), then each table. */
+ * projections of the centred trajectories, a block of vertices at a time:
+ * basis_project.h), then each table. */
 static int build_prefix(ml_bseg_enc *s, uint32_t J)
 {
     const uint32_t V = s->V, S = s->S, n = s->n, J0 = s->built;
+    const int isa = ml_cpu_avx2();
     float *coef;
     int64_t *blk;
-    uint32_t v, i, j;
+    double *scratch;
+    uint32_t v, j;
     if (J <= J0) return 1;
     if (s->failed) return 0;
     coef = (float *)ml_alloc_array(&s->a, (size_t)(J - J0) * V, sizeof(float));
     blk = (int64_t *)ml_alloc_array(&s->a, (size_t)n * ML_BASIS_BLOCK, sizeof(int64_t));
-    if (!coef || !blk) { ml_free(&s->a, coef); ml_free(&s->a, blk); s->failed = 1; return 0; }
-    for (v = 0; v < V; v++) {
-        if (v % ML_BASIS_BLOCK == 0)
-            ml_basis_centred_block(s->frames, V, S, s->mean, v, V - v < ML_BASIS_BLOCK ? V - v : ML_BASIS_BLOCK, blk);
-        for (i = 0; i < n; i++) s->d[i] = (double)blk[(size_t)(v % ML_BASIS_BLOCK) * n + i];
-        /* four vectors at a time: four independent sums instead of one chain of
-         * dependent additions (each sum still adds its terms in index order, so
-         * every projection is the same double as one at a time) */
-        for (j = J0; j + 4 <= J; j += 4) {
-            const double *u0 = s->vec + (size_t)j * n, *u1 = u0 + n, *u2 = u1 + n, *u3 = u2 + n;
-            double c0 = 0.0, c1 = 0.0, c2 = 0.0, c3 = 0.0;
-            for (i = 0; i < n; i++) {
-                const double di = s->d[i];
-                c0 += di * u0[i];
-                c1 += di * u1[i];
-                c2 += di * u2[i];
-                c3 += di * u3[i];
-            }
-            coef[(size_t)(j - J0) * V + v] = (float)c0;
-            coef[(size_t)(j + 1 - J0) * V + v] = (float)c1;
-            coef[(size_t)(j + 2 - J0) * V + v] = (float)c2;
-            coef[(size_t)(j + 3 - J0) * V + v] = (float)c3;
-        }
-        for (; j < J; j++) {
-            const double *u = s->vec + (size_t)j * n;
-            double c = 0.0;
-            for (i = 0; i < n; i++) c += s->d[i] * u[i];
-            coef[(size_t)(j - J0) * V + v] = (float)c;
-        }
+    scratch = (double *)ml_alloc_array(&s->a, ML_BASIS_PROJECT_SCRATCH(n), sizeof(double));
+    if (!coef || !blk || !scratch) {
+        ml_free(&s->a, coef); ml_free(&s->a, blk); ml_free(&s->a, scratch);
+        s->failed = 1;
+        return 0;
+    }
+    for (v = 0; v < V; v += ML_BASIS_BLOCK) {
+        const uint32_t nb = V - v < ML_BASIS_BLOCK ? V - v : ML_BASIS_BLOCK;
+        ml_basis_centred_block(s->frames, V, S, s->mean, v, nb, blk);
+        ml_basis_project_block(blk, nb, n, s->vec, J0, J, coef + v, V, scratch, isa);
     }
     for (j = J0; j < J; j++) coef_table(s, j, coef + (size_t)(j - J0) * V);
     ml_free(&s->a, coef);
     ml_free(&s->a, blk);
+    ml_free(&s->a, scratch);
     s->built = J;
     return 1;
 }
@@ -386,8 +371,7 @@ ml_status ml_bseg_analyse(const ml_allocator *a, const int32_t *frames, uint32_t
     s->res = (int32_t *)ml_alloc_array(a, (V > n ? V : n), sizeof(int32_t));
     s->q = (int32_t *)ml_alloc_array(a, V, sizeof(int32_t));
     s->beta = (int32_t *)ml_alloc_array(a, n, sizeof(int32_t));
-    s->d = (double *)ml_alloc_array(a, n, sizeof(double));
-    if (!s->mean || !C || !val || !s->vec || !s->res || !s->q || !s->beta || !s->d) goto fail;
+    if (!s->mean || !C || !val || !s->vec || !s->res || !s->q || !s->beta) goto fail;
     ml_basis_mean(frames, V, S, s->mean);
     for (i = 0; i < 3; i++) {
         block_diffs(s->mean + i * S, S, S, s->res);

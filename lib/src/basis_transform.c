@@ -5,6 +5,7 @@
 
 #include <math.h>
 #include <string.h>
+#include "cpu_features.h"
 #include "quantizer.h"
 
 #define SIGN64 ((uint64_t)1 << 63)
@@ -701,7 +702,7 @@ int ml_basis_coefficients(const ml_allocator *a, const ml_basis *b, const int32_
 {
     const uint32_t S = b->frames, n = b->n, E = b->shift;
     int32_t *d, *r;
-    const int isa = ml_basis_residual_isa();
+    const int isa = ml_cpu_avx2();
     int64_t *blk, dot;
     uint64_t *acc = NULL;
     uint32_t v, i, j;

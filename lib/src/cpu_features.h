@@ -1,0 +1,17 @@
+/* What the processor can run, for the kernels that dispatch at run time (the basis
+ * mode's reconstruction, closed loop and projections). One check for all of them;
+ * every kernel keeps a plain path that gives the same results. */
+#ifndef ML_CPU_FEATURES_H
+#define ML_CPU_FEATURES_H
+
+/* Builds where the AVX2 kernels exist beside the plain code: x86 with gcc's or
+ * clang's target attribute, unless -DML_BASIS_NO_DISPATCH asks for the plain code
+ * only. */
+#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__) && !defined(ML_BASIS_NO_DISPATCH)
+#define ML_CPU_DISPATCH 1
+#endif
+
+/* 1 when the processor runs AVX2 (and the build has the kernels), else 0. */
+int ml_cpu_avx2(void);
+
+#endif
