@@ -126,6 +126,21 @@ int main(void)
                             (int32_t)((int64_t)x0[3 * (size_t)v + ax] - ml_predict(&adj, x0 + ax, 3, v, chain));
             CHECK_MSG(same, "round %u residual trial %u (V %u)", round, trial, V);
         }
+        /* the encoder's residuals of one array (a basis vector's coefficients), any
+         * int32 */
+        for (trial = 0; trial < 4; trial++) {
+            const int chain = trial & 1;
+            uint32_t v;
+            int same = 1;
+            for (i = 0; i < V; i++) {
+                const uint64_t r = test_rng_next(&rng);
+                x0[i] = (int32_t)(r % 4001) - 2000;
+                if (trial >= 2 && (r >> 32) % 100 == 0) x0[i] = (int32_t)(uint32_t)(r >> 16);
+            }
+            ml_predict_plan_residuals1(&plan, &adj, x0, chain, x1);
+            for (v = 0; v < V; v++) same &= x1[v] == (int32_t)((int64_t)x0[v] - ml_predict(&adj, x0, 1, v, chain));
+            CHECK_MSG(same, "round %u array residual trial %u (V %u)", round, trial, V);
+        }
         /* one array, limits up to 2^30 - 1 (a basis segment's coefficients) */
         for (trial = 0; trial < 4; trial++) {
             const int chain = trial & 1;

@@ -241,6 +241,7 @@ static void basis_costs(ml_bseg_enc *s, uint32_t j)
 static void coef_table(ml_bseg_enc *s, uint32_t j, const float *c)
 {
     const uint32_t V = s->V;
+    const ml_predict_plan *plan = ml_predict_plan_of(s->adj, V);
     bvec *tb = s->tab + j;
     int32_t *q = s->q, *res = s->res;
     uint32_t v, b, prev = 0;
@@ -275,7 +276,9 @@ static void coef_table(ml_bseg_enc *s, uint32_t j, const float *c)
         bf = floor(16.0 * sume / ((double)nz * step) + 0.5);
         bias = step <= 1 ? 0u : bf < 0 ? 0u : bf > 15 ? 15u : (uint32_t)bf;
         off = (double)(((uint64_t)step * bias) >> 4);
-        for (v = 0; v < V; v++) res[v] = q[v] - ml_predict(s->adj, q, 1, v, j == 0);
+        if (plan) ml_predict_plan_residuals1(plan, s->adj, q, j == 0, res);
+        else
+            for (v = 0; v < V; v++) res[v] = q[v] - ml_predict(s->adj, q, 1, v, j == 0);
         cd = tb->c + tb->ncand++;
         cd->step = step;
         cd->bias = bias;

@@ -306,6 +306,25 @@ int ml_predict_plan_undo1(const ml_predict_plan *p, const ml_adjacency *adj, int
     return 1;
 }
 
+void ml_predict_plan_residuals1(const ml_predict_plan *p, const ml_adjacency *adj, const int32_t *q, int chain,
+                                int32_t *res)
+{
+    const uint32_t V = p->vertex_count;
+    plan_kinds kd;
+    uint32_t v;
+    if (V == 0) return;
+    kinds_init(&kd, chain);
+    res[0] = q[0];   /* vertex 0: no earlier neighbour, nor a previous vertex */
+    for (v = 1; v < V; v++) {
+        const uint32_t kind = p->kind[v];
+        const uint32_t *o = p->slot + 4 * (size_t)v;
+        const int64_t pred = kind == ML_PLAN_GENERAL
+                                 ? ml_predict(adj, q, 1, v, chain)
+                                 : plan_pred(&kd, kind, (int64_t)q[o[0]] + q[o[1]] + q[o[2]] + q[o[3]], q[0], q[v - 1]);
+        res[v] = (int32_t)((int64_t)q[v] - pred);
+    }
+}
+
 /* The encoder's side: every q is known, so no value waits for another. Plain: per
  * axis in 64 bits, exact for any |q| < 2^30. */
 static void residuals_plain(const ml_predict_plan *p, const ml_adjacency *adj, const int32_t *q, int chain,

@@ -61,4 +61,10 @@ int ml_predict_plan_residuals3(const ml_predict_plan *p, const ml_adjacency *adj
  * one vector), any limit up to 2^30; x is rebuilt in place (p->y is not used). */
 int ml_predict_plan_undo1(const ml_predict_plan *p, const ml_adjacency *adj, int32_t *x, int chain, uint32_t lim);
 
+/* The encoder's side of one array: res[v] = q[v] - pred(v) for the V values q
+ * (stride 1, any int32), the previous-vertex fallback when chain is set: the values
+ * of ml_predict, without its loop over each list (p->y is not used). */
+void ml_predict_plan_residuals1(const ml_predict_plan *p, const ml_adjacency *adj, const int32_t *q, int chain,
+                                int32_t *res);
+
 #endif
