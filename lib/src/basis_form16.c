@@ -151,6 +151,41 @@ ML_F16_TARGET static void sums_avx2_full(const ml_form16_plan *p, size_t blk, ui
     _mm256_storeu_si256((__m256i *)(void *)s[6], s6); _mm256_storeu_si256((__m256i *)(void *)s[7], s7);
 }
 
+/* AVX2, two full blocks (16 vertices) at once, FB frames in two halves of 4: each
+ * broadcast basis pair serves both blocks' coefficient vectors (8 sums in
+ * registers), a third fewer instructions per product than one block at a time. */
+ML_F16_TARGET static void sums_avx2_pair(const ml_form16_plan *p, size_t blk, uint32_t a, uint32_t t,
+                                         uint32_t s0[FB][VB], uint32_t s1[FB][VB])
+{
+    const uint32_t K2 = p->K2;
+    const uint32_t *cp0 = p->cp + blk * K2 * VB, *cp1 = cp0 + K2 * VB;
+    uint32_t h, q;
+    for (h = 0; h < FB; h += 4) {
+        const uint32_t *w0 = p->wp + (size_t)(a * p->S + t + h) * K2, *w1 = w0 + K2, *w2 = w1 + K2, *w3 = w2 + K2;
+        __m256i a0 = _mm256_setzero_si256(), a1 = a0, a2 = a0, a3 = a0, b0 = a0, b1 = a0, b2 = a0, b3 = a0;
+        for (q = 0; q < K2; q++) {
+            const __m256i c0 = _mm256_loadu_si256((const __m256i *)(const void *)(cp0 + q * VB));
+            const __m256i c1 = _mm256_loadu_si256((const __m256i *)(const void *)(cp1 + q * VB));
+            __m256i w = _mm256_set1_epi32((int)w0[q]);
+            a0 = _mm256_add_epi32(a0, _mm256_madd_epi16(c0, w));
+            b0 = _mm256_add_epi32(b0, _mm256_madd_epi16(c1, w));
+            w = _mm256_set1_epi32((int)w1[q]);
+            a1 = _mm256_add_epi32(a1, _mm256_madd_epi16(c0, w));
+            b1 = _mm256_add_epi32(b1, _mm256_madd_epi16(c1, w));
+            w = _mm256_set1_epi32((int)w2[q]);
+            a2 = _mm256_add_epi32(a2, _mm256_madd_epi16(c0, w));
+            b2 = _mm256_add_epi32(b2, _mm256_madd_epi16(c1, w));
+            w = _mm256_set1_epi32((int)w3[q]);
+            a3 = _mm256_add_epi32(a3, _mm256_madd_epi16(c0, w));
+            b3 = _mm256_add_epi32(b3, _mm256_madd_epi16(c1, w));
+        }
+        _mm256_storeu_si256((__m256i *)(void *)s0[h], a0); _mm256_storeu_si256((__m256i *)(void *)s0[h + 1], a1);
+        _mm256_storeu_si256((__m256i *)(void *)s0[h + 2], a2); _mm256_storeu_si256((__m256i *)(void *)s0[h + 3], a3);
+        _mm256_storeu_si256((__m256i *)(void *)s1[h], b0); _mm256_storeu_si256((__m256i *)(void *)s1[h + 1], b1);
+        _mm256_storeu_si256((__m256i *)(void *)s1[h + 2], b2); _mm256_storeu_si256((__m256i *)(void *)s1[h + 3], b3);
+    }
+}
+
 /* The finish of 8 sums A of one axis and frame in AVX2: floor((A + 2^(G-1)) / 2^G)
  * as (A >> G) + ((A >> (G-1)) & 1), the mean added (|mean| < 2^24, |r| < 2^30: no
  * overflow), clamped; *clamped counts the clamped lanes below nu. */
@@ -219,41 +254,70 @@ ML_F16_TARGET static uint64_t finish_avx2_xyz(const ml_form16_plan *p, uint32_t 
 }
 #endif
 
+/* Frames ta <= t < t1 of block blk (out as ml_form16_reconstruct's, from frame t0),
+ * by the plan's isa, with s as scratch. */
+static uint64_t reconstruct_block(const ml_form16_plan *p, size_t blk, uint32_t ta, uint32_t t1, uint32_t t0,
+                                  int32_t *out, uint32_t s[FB][VB])
+{
+    const uint32_t v0 = (uint32_t)(blk * VB), nu = p->V - v0 < VB ? p->V - v0 : VB;
+    uint64_t clamped = 0;
+    uint32_t t, a;
+    for (t = ta; t < t1; t += FB) {
+        const uint32_t nf = t1 - t < FB ? t1 - t : FB;
+#if defined(ML_F16_AVX2)
+        if (p->isa == 1 && nf == FB && nu == VB) {
+            uint32_t s3[3][FB][VB];
+            for (a = 0; a < 3; a++) sums_avx2_full(p, blk, a, t, s3[a]);
+            clamped += finish_avx2_xyz(p, s3, t, t0, v0, out);
+            continue;
+        }
+#endif
+        for (a = 0; a < 3; a++) {
+#if defined(ML_F16_AVX2)
+            if (p->isa == 1 && nf == FB) {
+                sums_avx2_full(p, blk, a, t, s);
+                clamped += finish_avx2(p, s, t, t0, a, v0, nu, out);
+                continue;
+            }
+#endif
+#if defined(ML_F16_SSE2)
+            if (p->isa >= 0) sums_sse2(p, blk, a, t, nf, s);
+            else
+#endif
+                sums_plain(p, blk, a, t, nf, s);
+            clamped += finish_scalar(p, s, nf, t, t0, a, v0, nu, out);
+        }
+    }
+    return clamped;
+}
+
 uint64_t ml_form16_reconstruct(const ml_form16_plan *p, uint32_t t0, uint32_t t1, int32_t *out)
 {
     const size_t nb = ((size_t)p->V + VB - 1) / VB;
     uint32_t s[FB][VB];
     uint64_t clamped = 0;
-    uint32_t t, a;
     size_t blk;
     for (blk = 0; blk < nb; blk++) {
-        const uint32_t v0 = (uint32_t)(blk * VB), nu = p->V - v0 < VB ? p->V - v0 : VB;
-        for (t = t0; t < t1; t += FB) {
-            const uint32_t nf = t1 - t < FB ? t1 - t : FB;
 #if defined(ML_F16_AVX2)
-            if (p->isa == 1 && nf == FB && nu == VB) {
-                uint32_t s3[3][FB][VB];
-                for (a = 0; a < 3; a++) sums_avx2_full(p, blk, a, t, s3[a]);
+        const uint32_t v0 = (uint32_t)(blk * VB);
+        if (p->isa == 1 && p->V - v0 >= 2 * VB) {
+            /* two full blocks: their full batches of frames together, then the
+             * rest of each block's frames on its own */
+            uint32_t s3[3][FB][VB], u3[3][FB][VB], t, a;
+            for (t = t0; t + FB <= t1; t += FB) {
+                for (a = 0; a < 3; a++) sums_avx2_pair(p, blk, a, t, s3[a], u3[a]);
                 clamped += finish_avx2_xyz(p, s3, t, t0, v0, out);
-                continue;
+                clamped += finish_avx2_xyz(p, u3, t, t0, v0 + VB, out);
             }
-#endif
-            for (a = 0; a < 3; a++) {
-#if defined(ML_F16_AVX2)
-                if (p->isa == 1 && nf == FB) {
-                    sums_avx2_full(p, blk, a, t, s);
-                    clamped += finish_avx2(p, s, t, t0, a, v0, nu, out);
-                    continue;
-                }
-#endif
-#if defined(ML_F16_SSE2)
-                if (p->isa >= 0) sums_sse2(p, blk, a, t, nf, s);
-                else
-#endif
-                    sums_plain(p, blk, a, t, nf, s);
-                clamped += finish_scalar(p, s, nf, t, t0, a, v0, nu, out);
+            if (t < t1) {
+                clamped += reconstruct_block(p, blk, t, t1, t0, out, s);
+                clamped += reconstruct_block(p, blk + 1, t, t1, t0, out, s);
             }
+            blk++;
+            continue;
         }
+#endif
+        clamped += reconstruct_block(p, blk, t0, t1, t0, out, s);
     }
     return clamped;
 }
