@@ -138,7 +138,7 @@ static void ar_push(ar_ops *o, uint32_t st, uint32_t start, uint32_t freq)
     o->n++;
 }
 
-/* nb <= 12 raw bits as a uniform symbol (AR_PBITS >= 12) */
+/* nb < AR_PBITS raw bits as a uniform symbol */
 static void ar_push_bits(ar_ops *o, uint32_t st, uint32_t bits, uint32_t nb)
 {
     ar_push(o, st, bits << (AR_PBITS - nb), 1u << (AR_PBITS - nb));
@@ -161,7 +161,7 @@ static void ar_push_escape(ar_ops *o, uint32_t st, ar_cdf *esc, int32_t v)
     ar_push_token(o, st, esc, L < 15 ? L : 15);
     if (L >= 15) ar_push_bits(o, st, L - 15, 4);
     for (k = L; k > 0;) {
-        const uint32_t nb = k > 12 ? 12 : k;
+        const uint32_t nb = k > AR_PBITS - 3 ? AR_PBITS - 3 : k;
         k -= nb;
         ar_push_bits(o, st, (val >> k) & ((1u << nb) - 1u), nb);
     }
@@ -264,13 +264,16 @@ AR_INLINE static inline uint32_t ar_get_token(uint32_t *x, const uint8_t **p, ar
     return s;
 }
 
-static inline uint32_t ar_get_bits(uint32_t *x, const uint8_t **p, uint32_t nb)
+/* nb raw bits as a uniform symbol of a coder of pbits-bit frequencies (nb < pbits) */
+static inline uint32_t ar_get_bits_of(uint32_t *x, const uint8_t **p, uint32_t nb, uint32_t pbits)
 {
-    const uint32_t slot = *x & (AR_M - 1), sh = AR_PBITS - nb, v = slot >> sh;
-    *x = (*x >> AR_PBITS << sh) + (slot & ((1u << sh) - 1u));
+    const uint32_t slot = *x & ((1u << pbits) - 1u), sh = pbits - nb, v = slot >> sh;
+    *x = (*x >> pbits << sh) + (slot & ((1u << sh) - 1u));
     ar_renorm(x, p);
     return v;
 }
+
+static inline uint32_t ar_get_bits(uint32_t *x, const uint8_t **p, uint32_t nb) { return ar_get_bits_of(x, p, nb, AR_PBITS); }
 
 static int ar_get_flag(uint32_t *x, const uint8_t **p, ar_flag *f)
 {
@@ -282,18 +285,25 @@ static int ar_get_flag(uint32_t *x, const uint8_t **p, ar_flag *f)
     return (int)bit;
 }
 
-static int32_t ar_get_escape(uint32_t *x, const uint8_t **p, ar_cdf *esc)
+/* An escape's value after its sign and length token L: the length's extension,
+ * then the suffix in chunks below pbits bits (both coders' escapes). */
+static int32_t ar_escape_rest(uint32_t *x, const uint8_t **p, uint32_t neg, uint32_t L, uint32_t pbits)
 {
-    const uint32_t neg = ar_get_bits(x, p, 1);
-    uint32_t L = ar_get_token(x, p, esc), val = 1;
-    if (L == 15) L += ar_get_bits(x, p, 4);
+    uint32_t val = 1;
+    if (L == 15) L += ar_get_bits_of(x, p, 4, pbits);
     while (L > 0) {
-        const uint32_t nb = L > 12 ? 12 : L;
+        const uint32_t nb = L > pbits - 3 ? pbits - 3 : L;
         L -= nb;
-        val = (val << nb) | ar_get_bits(x, p, nb);
+        val = (val << nb) | ar_get_bits_of(x, p, nb, pbits);
     }
     val = val - 1 + AR_ESC_MAG;
     return neg ? -(int32_t)val : (int32_t)val;
+}
+
+static int32_t ar_get_escape(uint32_t *x, const uint8_t **p, ar_cdf *esc)
+{
+    const uint32_t neg = ar_get_bits(x, p, 1), L = ar_get_token(x, p, esc);
+    return ar_escape_rest(x, p, neg, L, AR_PBITS);
 }
 
 /* token s (not the escape) to its value */

@@ -120,7 +120,7 @@ static uint8_t *sr_encode_gop(const gop_arrays *g, uint32_t V, sr_tables *t, siz
             sr_push_sym(&o, ax, t->freq[band][ax][AR_CLASSES], L < 15 ? L : 15);
             if (L >= 15) sr_push_bits(&o, ax, L - 15, 4);
             for (kk = L; kk > 0;) {
-                const uint32_t nb = kk > 10 ? 10 : kk;
+                const uint32_t nb = kk > SR_PBITS - 3 ? SR_PBITS - 3 : kk;
                 kk -= nb;
                 sr_push_bits(&o, ax, (val >> kk) & ((1u << nb) - 1u), nb);
             }
@@ -166,26 +166,10 @@ AR_INLINE static inline uint32_t sr_get(uint32_t *x, const uint8_t **p, const ui
     return e & 15u;
 }
 
-static inline uint32_t sr_get_bits(uint32_t *x, const uint8_t **p, uint32_t nb)
-{
-    const uint32_t slot = *x & (SR_M - 1), sh = SR_PBITS - nb, v = slot >> sh;
-    *x = (*x >> SR_PBITS << sh) + (slot & ((1u << sh) - 1u));
-    ar_renorm(x, p);
-    return v;
-}
-
 static int32_t sr_get_escape(uint32_t *x, const uint8_t **p, const uint32_t *lut)
 {
-    const uint32_t neg = sr_get_bits(x, p, 1);
-    uint32_t L = sr_get(x, p, lut), val = 1;
-    if (L == 15) L += sr_get_bits(x, p, 4);
-    while (L > 0) {
-        const uint32_t nb = L > 10 ? 10 : L;
-        L -= nb;
-        val = (val << nb) | sr_get_bits(x, p, nb);
-    }
-    val = val - 1 + AR_ESC_MAG;
-    return neg ? -(int32_t)val : (int32_t)val;
+    const uint32_t neg = ar_get_bits_of(x, p, 1, SR_PBITS), L = sr_get(x, p, lut);
+    return ar_escape_rest(x, p, neg, L, SR_PBITS);
 }
 
 #define SR_ONE(X, T, E, CA, CB, PS, OUT)                                      \
