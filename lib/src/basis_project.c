@@ -39,7 +39,8 @@ static void project_plain(const double *d, uint32_t n, const double *vec, uint32
 #if defined(ML_CPU_DISPATCH)
 #define ML_PROJECT_TARGET __attribute__((target("avx2")))
 
-/* Sixteen trajectories at once, transposed into t[i * 16 + r] (zeros past nb): per
+/* ML_BASIS_PROJECT_ROWS (16: four registers) trajectories at once, transposed into
+ * t[i * 16 + r] (zeros past nb): per
  * index i, four loads of four trajectories' values, shared by two vectors' sums.
  * mul then add (no fused multiply-add: the plain loop rounds the product first). */
 ML_PROJECT_TARGET static void project_avx2(const double *t, uint32_t nb, uint32_t n, const double *vec, uint32_t j0,
@@ -83,7 +84,8 @@ void ml_basis_project_block(const int64_t *blk, uint32_t nb, uint32_t n, const d
 #if defined(ML_CPU_DISPATCH)
     if (isa) {
         for (i = 0; i < n; i++)
-            for (r = 0; r < 16; r++) scratch[(size_t)i * 16 + r] = r < nb ? (double)blk[(size_t)r * n + i] : 0.0;
+            for (r = 0; r < ML_BASIS_PROJECT_ROWS; r++)
+                scratch[(size_t)i * ML_BASIS_PROJECT_ROWS + r] = r < nb ? (double)blk[(size_t)r * n + i] : 0.0;
         project_avx2(scratch, nb, n, vec, j0, j1, out, out_stride);
         return;
     }

@@ -12,10 +12,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
-/* Doubles of scratch ml_basis_project_block needs for trajectories of n values. */
-#define ML_BASIS_PROJECT_SCRATCH(n) ((size_t)(n) * 16u)
+/* Trajectories a call takes at most, and the doubles of scratch it needs for
+ * trajectories of n values. */
+#define ML_BASIS_PROJECT_ROWS 16u
+#define ML_BASIS_PROJECT_SCRATCH(n) ((size_t)(n) * ML_BASIS_PROJECT_ROWS)
 
-/* For the nb <= 16 trajectories blk[r * n + i] (|value| < 2^53) and the vectors
+/* For the nb <= ML_BASIS_PROJECT_ROWS trajectories blk[r * n + i] (|value| < 2^53) and the vectors
  * vec[j * n + i], j0 <= j < j1: out[(j - j0) * out_stride + r] = (float) the dot
  * product of trajectory r and vector j. scratch: ML_BASIS_PROJECT_SCRATCH(n)
  * doubles. isa: 0 the plain kernel, 1 AVX2 (only where ml_cpu_avx2() says so). */

@@ -299,6 +299,9 @@ static int may_keep(const ml_bseg_enc *s, uint32_t j, double lambda)
 
 #define ML_BSEG_BUILD_AHEAD 8u
 
+/* build_prefix hands the projections a block of trajectories at a time */
+typedef char ml_block_fits_projection[ML_BASIS_BLOCK <= ML_BASIS_PROJECT_ROWS ? 1 : -1];
+
 /* Builds the tables of vectors built .. J-1: their open-loop coefficients (the
  * projections of the centred trajectories, a block of vertices at a time:
  * basis_project.h), then each table. */
