@@ -10,7 +10,7 @@
 #endif
 /* AVX2 kernels beside the build's own (gcc's and clang's target attribute), taken
  * when the processor runs them; the same wrapped sums, so the same output. */
-#if defined(ML_F16_SSE2) && defined(__GNUC__) && !defined(ML_BASIS_NO_DISPATCH)
+#if defined(ML_F16_SSE2) && defined(ML_CPU_DISPATCH)
 #define ML_F16_AVX2 1
 #include <immintrin.h>
 #endif

@@ -1,10 +1,10 @@
 /* The basis encoder's closed-loop residual update (basis_residual.h). */
 #include "basis_residual.h"
+#include "cpu_features.h"
 
 /* AVX2 beside the build's own code (gcc's and clang's target attribute), taken when
  * the processor runs it, as basis_form16.c does; exact integers either way. */
-#if (defined(__x86_64__) || defined(__i386__)) && defined(__GNUC__) && !defined(ML_BASIS_NO_DISPATCH) && \
-    !defined(ML_F16_PLAIN)
+#if defined(ML_CPU_DISPATCH) && !defined(ML_F16_PLAIN)
 #define ML_RESIDUAL_AVX2 1
 #include <immintrin.h>
 #endif

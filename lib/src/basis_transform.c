@@ -189,9 +189,9 @@ uint64_t ml_basis_reconstruct_reference(const ml_basis *b, const int32_t *coef, 
 #endif
 /* On x86 the double path also has kernels built for AVX2 + FMA and AVX-512
  * (gcc's and clang's target attribute), taken when the processor runs them
- * (__builtin_cpu_supports): a default build (SSE2) then gets the wide kernels
+ * (cpu_features.h): a default build (SSE2) then gets the wide kernels
  * too. Their sums are the same exact integers, so the output is the same. */
-#if defined(ML_BASIS_VECTORS) && (defined(__x86_64__) || defined(__i386__)) && !defined(ML_BASIS_NO_DISPATCH)
+#if defined(ML_BASIS_VECTORS) && defined(ML_CPU_DISPATCH)
 #define ML_BASIS_DISPATCH 1
 #endif
 
@@ -278,8 +278,8 @@ static void plan_layout(ml_basis_plan *p)
 static int cpu_isa(void)
 {
 #if defined(ML_BASIS_DISPATCH)
-    if (__builtin_cpu_supports("avx512f")) return 2;
-    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return 1;
+    if (ml_cpu_avx512f()) return 2;
+    if (ml_cpu_avx2_fma()) return 1;
 #endif
     return 0;
 }

@@ -8,3 +8,21 @@ int ml_cpu_avx2(void)
     return 0;
 #endif
 }
+
+int ml_cpu_avx2_fma(void)
+{
+#if defined(ML_CPU_DISPATCH)
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") ? 1 : 0;
+#else
+    return 0;
+#endif
+}
+
+int ml_cpu_avx512f(void)
+{
+#if defined(ML_CPU_DISPATCH)
+    return __builtin_cpu_supports("avx512f") ? 1 : 0;
+#else
+    return 0;
+#endif
+}

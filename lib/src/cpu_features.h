@@ -1,6 +1,6 @@
 /* What the processor can run, for the kernels that dispatch at run time (the basis
- * mode's reconstruction, closed loop and projections). One check for all of them;
- * every kernel keeps a plain path that gives the same results. */
+ * mode's reconstructions, closed loop and projections). One place for all the
+ * checks; every kernel keeps a plain path that gives the same results. */
 #ifndef ML_CPU_FEATURES_H
 #define ML_CPU_FEATURES_H
 
@@ -13,5 +13,8 @@
 
 /* 1 when the processor runs AVX2 (and the build has the kernels), else 0. */
 int ml_cpu_avx2(void);
+/* ... AVX2 and FMA; AVX-512F (the double-path reconstruction's wider kernels). */
+int ml_cpu_avx2_fma(void);
+int ml_cpu_avx512f(void);
 
 #endif
