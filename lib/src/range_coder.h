@@ -70,6 +70,16 @@ static inline uint8_t ml_rdec_byte(ml_range_decoder *d)
     return 0;
 }
 
+/* Brings range back to 2^24 or more after a decision, a byte at a time (a loop:
+ * with 15-bit probabilities one unlikely bit can take range below 2^16). */
+static inline void ml_rdec_renorm(ml_range_decoder *d)
+{
+    while (d->range < (1u << 24)) {
+        d->range <<= 8;
+        d->code = (d->code << 8) | ml_rdec_byte(d);
+    }
+}
+
 static inline int ml_rdec_bit(ml_range_decoder *d, ml_prob *p)
 {
     uint32_t bound = (d->range >> ML_PROB_BITS) * *p;
@@ -84,11 +94,7 @@ static inline int ml_rdec_bit(ml_range_decoder *d, ml_prob *p)
         *p = (ml_prob)(*p - (*p >> ML_PROB_SHIFT));
         bit = 1;
     }
-    /* a loop: with 15-bit probabilities one unlikely bit can take range below 2^16 */
-    while (d->range < (1u << 24)) {
-        d->range <<= 8;
-        d->code = (d->code << 8) | ml_rdec_byte(d);
-    }
+    ml_rdec_renorm(d);
     return bit;
 }
 
@@ -103,10 +109,7 @@ static inline int ml_rdec_bit_select(ml_range_decoder *d, ml_prob *p)
     d->code -= bound & mask;
     d->range = (bound & ~mask) | ((d->range - bound) & mask);
     *p = (ml_prob)((up & ~mask) | (down & mask));
-    while (d->range < (1u << 24)) {
-        d->range <<= 8;
-        d->code = (d->code << 8) | ml_rdec_byte(d);
-    }
+    ml_rdec_renorm(d);
     return (int)bit;
 }
 
