@@ -306,23 +306,31 @@ int ml_predict_plan_undo1(const ml_predict_plan *p, const ml_adjacency *adj, int
     return 1;
 }
 
+/* The prediction of known values q (stride apart) at vertex v > 0 by the plan
+ * (ml_predict's for the general kind); 64-bit sums, exact for any int32 values.
+ * Vertex 0 has no earlier neighbour nor a previous vertex: predicted 0, which the
+ * callers write themselves, outside their loops. */
+static inline int64_t plan_pred_at(const ml_predict_plan *p, const ml_adjacency *adj, const plan_kinds *kd,
+                                   const int32_t *q, size_t stride, uint32_t v, int chain)
+{
+    const uint32_t kind = p->kind[v];
+    const uint32_t *o = p->slot + 4 * (size_t)v;
+    if (kind == ML_PLAN_GENERAL) return ml_predict(adj, q, stride, v, chain);
+    return plan_pred(kd, kind,
+                     (int64_t)q[stride * o[0]] + q[stride * o[1]] + q[stride * o[2]] + q[stride * o[3]], q[0],
+                     q[stride * (v - 1)]);
+}
+
 void ml_predict_plan_residuals1(const ml_predict_plan *p, const ml_adjacency *adj, const int32_t *q, int chain,
                                 int32_t *res)
 {
-    const uint32_t V = p->vertex_count;
+    const uint32_t V = p->vertex_count;   /* (in a local: the stores to res could alias it) */
     plan_kinds kd;
     uint32_t v;
     if (V == 0) return;
     kinds_init(&kd, chain);
-    res[0] = q[0];   /* vertex 0: no earlier neighbour, nor a previous vertex */
-    for (v = 1; v < V; v++) {
-        const uint32_t kind = p->kind[v];
-        const uint32_t *o = p->slot + 4 * (size_t)v;
-        const int64_t pred = kind == ML_PLAN_GENERAL
-                                 ? ml_predict(adj, q, 1, v, chain)
-                                 : plan_pred(&kd, kind, (int64_t)q[o[0]] + q[o[1]] + q[o[2]] + q[o[3]], q[0], q[v - 1]);
-        res[v] = (int32_t)((int64_t)q[v] - pred);
-    }
+    res[0] = q[0];
+    for (v = 1; v < V; v++) res[v] = (int32_t)((int64_t)q[v] - plan_pred_at(p, adj, &kd, q, 1, v, chain));
 }
 
 /* The encoder's side: every q is known, so no value waits for another. Plain: per
@@ -333,22 +341,14 @@ static void residuals_plain(const ml_predict_plan *p, const ml_adjacency *adj, c
     const uint32_t V = p->vertex_count;
     int32_t *y = p->y;
     uint32_t v, a;
+    if (from == 0 && V > 0) {
+        for (a = 0; a < 3; a++) y[a] = q[a];
+        y[3] = 0;
+        from = 1;
+    }
     for (v = from; v < V; v++) {
-        const uint32_t kind = p->kind[v];
-        const uint32_t *o = p->slot + 4 * (size_t)v;
-        for (a = 0; a < 3; a++) {
-            int64_t pred;
-            if (v == 0) {
-                pred = 0;   /* no earlier neighbour, nor a previous vertex */
-            } else if (kind == ML_PLAN_GENERAL) {
-                pred = ml_predict(adj, q + a, 3, v, chain);
-            } else {
-                const int64_t slots = (int64_t)q[3 * (size_t)o[0] + a] + q[3 * (size_t)o[1] + a] +
-                                      q[3 * (size_t)o[2] + a] + q[3 * (size_t)o[3] + a];
-                pred = plan_pred(kd, kind, slots, q[a], q[3 * (size_t)(v - 1) + a]);
-            }
-            y[4 * (size_t)v + a] = (int32_t)((int64_t)q[3 * (size_t)v + a] - pred);
-        }
+        for (a = 0; a < 3; a++)
+            y[4 * (size_t)v + a] = (int32_t)((int64_t)q[3 * (size_t)v + a] - plan_pred_at(p, adj, kd, q + a, 3, v, chain));
         y[4 * (size_t)v + 3] = 0;
     }
 }
