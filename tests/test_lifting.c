@@ -29,6 +29,72 @@ static void fill(uint64_t *rng, uint32_t n, int smooth)
 /* Position of coefficient (level j high index k) in the reference layout. */
 static uint32_t high_pos(uint32_t n, uint32_t j, uint32_t k) { return ml_lift_low_length(n, j) + k; }
 
+/* The deferred high coefficients of the test below: given from ref on request. */
+typedef struct deferred { uint32_t n, next[ML_MAX_LEVELS + 1], calls; } deferred;
+
+static int fill_from_ref(void *user, uint32_t j, int32_t *dst)
+{
+    deferred *q = (deferred *)user;
+    uint32_t c;
+    if (j < 1 || j > ML_MAX_LEVELS || q->next[j] >= ml_lift_low_length(q->n, j - 1) / 2) return 0;
+    for (c = 0; c < W; c++) dst[c] = ref[c][high_pos(q->n, j, q->next[j])];
+    q->next[j]++;
+    q->calls++;
+    return 1;
+}
+
+/* The inverse as the decoder drives it: high bands deferred (ml_lift_inv_defer_high,
+ * asked for through the fill function), a GOP given only when no frame can be made
+ * without it, frames taken one at a time. The same samples as the reference, every
+ * high coefficient asked for once and in order, and the frames held bounded by the
+ * filter's reach per level, not by the GOPs given. */
+static void inverse_on_demand(const ml_allocator *a, const ml_filter_info *f, int fi, uint32_t levels, uint32_t n)
+{
+    const uint32_t gop = 1u << levels, ngop = (n + gop - 1) / gop;
+    const uint32_t P = (uint32_t)f->predict_pairs;
+    ml_lift_inv iv;
+    deferred q;
+    uint32_t g = 0, taken = 0, j, c, most = 0;
+    int mismatch = 0;
+    memset(&q, 0, sizeof(q));
+    q.n = n;
+    CHECK(ml_lift_inv_init(&iv, a, f, levels, W, 4096));
+    ml_lift_inv_set_fill(&iv, fill_from_ref, &q);
+    for (;;) {
+        uint32_t held = 0;
+        CHECK(ml_lift_inv_run(&iv, 1));
+        if (iv.out.end > taken) {
+            for (c = 0; c < W; c++)
+                if (ml_frame_ring_at(&iv.out, taken)[c] != sig[c][taken]) mismatch = 1;
+            taken++;
+            ml_frame_ring_drop_below(&iv.out, taken);
+        } else if (g < ngop) {
+            uint32_t count[ML_MAX_LEVELS + 1] = { 0 };
+            int32_t *slot = ml_lift_inv_low_slot(&iv);
+            for (c = 0; c < W; c++) slot[c] = ref[c][g];
+            for (j = 1; j <= levels; j++) {
+                const uint32_t per = gop >> j, nd = ml_lift_low_length(n, j - 1) / 2;
+                count[j] = g * per >= nd ? 0 : (g + 1) * per <= nd ? per : nd - g * per;
+            }
+            CHECK(ml_lift_inv_defer_high(&iv, count));
+            if (++g == ngop) ml_lift_inv_end(&iv, n);
+        } else {
+            break;
+        }
+        held = iv.pool.total - iv.pool.free_count;
+        if (held > most) most = held;
+    }
+    CHECK_MSG(taken == n && !mismatch, "on-demand inverse: %u of %u frames, mismatch %d (filter %d levels %u)",
+              taken, n, mismatch, fi, levels);
+    for (j = 1; j <= levels; j++)
+        CHECK_MSG(q.next[j] == ml_lift_low_length(n, j - 1) / 2, "level %u: %u high coefficients asked for", j, q.next[j]);
+    /* per level: the even samples a prediction reads (2P), the high ones near them and
+     * the low ones awaited (a few each); the bound does not grow with n */
+    CHECK_MSG(most <= levels * (3 * P + 4) + 2, "on-demand inverse held %u frames (filter %d levels %u n %u)",
+              most, fi, levels, n);
+    ml_lift_inv_free(&iv);
+}
+
 int main(void)
 {
     ml_allocator a = ml_allocator_resolve(NULL);
@@ -96,8 +162,26 @@ int main(void)
                 CHECK_MSG(!mismatch, "streaming inverse wrong: filter %d levels %u n %u", fi, levels, n);
                 ml_lift_inv_free(&iv);
                 ml_lift_fwd_free(&fw);
+                inverse_on_demand(&a, f, fi, levels, n);
             }
         }
+    }
+    {
+        /* deferring past the window limit fails and changes nothing */
+        ml_lift_inv iv;
+        deferred q;
+        uint32_t count[ML_MAX_LEVELS + 1] = { 0, 5, 3 };
+        memset(&q, 0, sizeof(q));
+        CHECK(ml_lift_inv_init(&iv, &a, ml_filter_get(ML_FILTER_4_2), 2, W, 8));
+        CHECK(!ml_lift_inv_defer_high(&iv, count));   /* no fill function */
+        ml_lift_inv_set_fill(&iv, fill_from_ref, &q);
+        CHECK(ml_lift_inv_defer_high(&iv, count));
+        CHECK(!ml_lift_inv_defer_high(&iv, count));   /* level 1: 10 > 8 */
+        CHECK(iv.stage[0].high_end == 5 && iv.stage[1].high_end == 3);
+        count[1] = 3;
+        CHECK(ml_lift_inv_defer_high(&iv, count));    /* 8 and 6 */
+        CHECK(iv.stage[0].high_end == 8 && iv.stage[1].high_end == 6);
+        ml_lift_inv_free(&iv);
     }
     /* reflection */
     CHECK(ml_reflect(-1, 5) == 1 && ml_reflect(5, 5) == 3 && ml_reflect(-7, 2) == 1 && ml_reflect(9, 1) == 0);

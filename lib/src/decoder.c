@@ -10,6 +10,7 @@
 #include "meshlift.h"
 #include "bytes.h"
 #include "chunk.h"
+#include "coef_store.h"
 #include "connectivity.h"
 #include "gop_codec.h"
 #include "grid.h"
@@ -81,6 +82,15 @@ struct ml_decoder {
 
     ml_lift_inv transform;
     int transform_ready;
+    /* the high-band frames of the GOPs decoded, held quantized until the transform
+     * asks for them (coef_store.h); a GOP's are staged while it decodes and held
+     * only once it decoded whole */
+    ml_coef_store held_store;
+    ml_coef_queue held[ML_MAX_LEVELS];
+    ml_coef_frame *staged[2 * ML_MAX_GOP_HIGH];
+    uint8_t staged_band[2 * ML_MAX_GOP_HIGH];
+    uint32_t staged_count;
+    int32_t *gop_scratch;     /* one coefficient frame (3V) to decode a high frame in */
     int32_t *prev_low;        /* the previous GOP's dequantized low band (3V; version 3) */
     int have_prev_low;        /* ... of the current segment */
     uint32_t gop_size;
@@ -196,7 +206,13 @@ void ml_decoder_destroy(ml_decoder *d)
     base = d->meter.base;
     ml_chunk_reader_free(&d->reader);
     ml_buffer_free(&d->resync);
-    if (d->transform_ready) ml_lift_inv_free(&d->transform);
+    if (d->transform_ready) {
+        uint32_t j;
+        ml_lift_inv_free(&d->transform);
+        for (j = 0; j < ML_MAX_LEVELS; j++) ml_coef_queue_clear(&d->held[j], &d->held_store);
+        ml_coef_store_free(&d->held_store);
+    }
+    ml_free(&a, d->gop_scratch);
     ml_free(&a, d->triangles);
     ml_free(&a, d->perm);
     ml_free(&a, d->prev_low);
@@ -269,6 +285,49 @@ static void report_damage(ml_decoder *d, uint32_t first, uint32_t count, uint64_
     if (d->config.on_damage) d->config.on_damage(d->config.damage_user, &d->damage);
 }
 
+/* The transform's fill function: the next held frame of level j, dequantized. */
+static int fill_high(void *user, uint32_t j, int32_t *dst)
+{
+    ml_decoder *d = (ml_decoder *)user;
+    ml_coef_frame *f = ml_coef_queue_pop(&d->held[j - 1]);
+    if (!f) return 0;   /* never: the transform asks only for the frames deferred */
+    ml_coef_unpack(&d->held_store, f, dst);
+    ml_coef_release(&d->held_store, f);
+    return 1;
+}
+
+/* The GOP decoder's sink: a high-band frame of the GOP under way, staged. */
+static int stage_high(void *user, uint32_t band, const int32_t *q, const uint32_t step[3], const uint32_t offset[3])
+{
+    ml_decoder *d = (ml_decoder *)user;
+    ml_coef_frame *f;
+    if (d->staged_count == sizeof(d->staged) / sizeof(d->staged[0])) return 0;
+    if (!(f = ml_coef_pack(&d->held_store, q, step, offset))) return 0;
+    d->staged[d->staged_count] = f;
+    d->staged_band[d->staged_count] = (uint8_t)band;
+    d->staged_count++;
+    return 1;
+}
+
+/* The staged frames: held (commit) or given back. */
+static void unstage(ml_decoder *d, int commit)
+{
+    uint32_t i;
+    for (i = 0; i < d->staged_count; i++) {
+        if (commit) ml_coef_queue_push(&d->held[d->staged_band[i] - 1], d->staged[i]);
+        else ml_coef_release(&d->held_store, d->staged[i]);
+    }
+    d->staged_count = 0;
+}
+
+/* The inverse transform restarted, the frames it held forgotten. */
+static void transform_reset(ml_decoder *d)
+{
+    uint32_t j;
+    ml_lift_inv_reset(&d->transform);
+    for (j = 0; j < ML_MAX_LEVELS; j++) ml_coef_queue_clear(&d->held[j], &d->held_store);
+}
+
 static ml_status on_head(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
     ml_status s;
@@ -285,6 +344,8 @@ static ml_status on_head(ml_decoder *d, const uint8_t *p, uint32_t size)
     if (!ml_lift_inv_init(&d->transform, &d->allocator, ml_filter_get(d->info.filter), d->info.levels,
                           width, 64u + (8u << d->info.levels)))
         return ML_ERR_CORRUPT;
+    ml_coef_store_init(&d->held_store, &d->allocator, width);
+    ml_lift_inv_set_fill(&d->transform, fill_high, d);
     d->transform_ready = 1;
     d->mixed = d->info.mode == ML_MODE_MIXED;
     if (d->info.mode == ML_MODE_BASIS || d->mixed) {
@@ -329,10 +390,11 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
     return ML_OK;
 }
 
-/* The transform's input rings before a GOP takes its slots: a GOP that fails gives
- * its slots back, so no frame is ever made from its partly decoded (or never
- * written) coefficients; the frames the earlier GOPs make are still delivered. */
-typedef struct gop_mark { uint32_t low_end, high_end[ML_MAX_LEVELS]; } gop_mark;
+/* The transform's low-band ring before a GOP takes its slot: a GOP that fails gives
+ * it back, so no frame is ever made from its partly decoded (or never written)
+ * coefficients; the frames the earlier GOPs make are still delivered. (Its high
+ * bands reach the transform only once it decoded whole: unstage.) */
+typedef struct gop_mark { uint32_t low_end; } gop_mark;
 
 static ml_frame_ring *low_ring(ml_decoder *d)
 {
@@ -341,16 +403,12 @@ static ml_frame_ring *low_ring(ml_decoder *d)
 
 static void mark_slots(ml_decoder *d, gop_mark *m)
 {
-    uint32_t j;
     m->low_end = low_ring(d)->end;
-    for (j = 0; j < d->info.levels; j++) m->high_end[j] = d->transform.stage[j].high_in.end;
 }
 
 static ml_status forget_slots(ml_decoder *d, const gop_mark *m, ml_status s)
 {
-    uint32_t j;
     low_ring(d)->end = m->low_end;
-    for (j = 0; j < d->info.levels; j++) d->transform.stage[j].high_in.end = m->high_end[j];
     return s;
 }
 
@@ -377,7 +435,7 @@ static int lifting_open(const ml_decoder *d)
 static void mixed_restart(ml_decoder *d, uint32_t gop_index, uint32_t first)
 {
     drop_basis(d);
-    ml_lift_inv_reset(&d->transform);
+    transform_reset(d);
     d->seeking = 0;
     d->next_gop = gop_index;
     d->frames_total = first;
@@ -419,8 +477,9 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     ml_gop_header h;
     ml_gop_layout lay;
     ml_gop_frames fr;
+    ml_gop_sink sink;
     gop_mark mark;
-    uint32_t data_offset, j, k, g, seg_len = 0;
+    uint32_t data_offset, g, seg_len = 0;
     int last;
     ml_status s;
     if (!d->have_conn || d->info.mode == ML_MODE_BASIS) return ML_ERR_CORRUPT;
@@ -457,7 +516,7 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
             d->seg_first_frame = (uint32_t)first;
             d->seg_pulled = d->seg_gop = d->seg_len = 0;
             d->seg_closed = d->seg_closed_early = 0;
-            ml_lift_inv_reset(&d->transform);
+            transform_reset(d);
             d->next_gop = h.gop_index;
             d->frames_total = (uint32_t)first;
         } else {
@@ -485,7 +544,7 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
         d->seg_gop = 0;
         d->seg_closed = 0;
         d->basis_mode = 0;
-        ml_lift_inv_reset(&d->transform);
+        transform_reset(d);
     }
     g = d->seg_gop;
     if (K && g + 1 == K && !last) return ML_ERR_CORRUPT;
@@ -500,16 +559,22 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     if (!predict_plan(d)) return ML_ERR_OUT_OF_MEMORY;
     if (last) seg_len = g * G + h.frame_count;
     ml_gop_layout_of(N, g, seg_len, &lay);
+    if (N > 0 && !d->gop_scratch &&
+        !(d->gop_scratch = (int32_t *)ml_alloc_array(&d->allocator, 3 * (size_t)d->info.vertex_count, sizeof(int32_t))))
+        return ML_ERR_OUT_OF_MEMORY;
     mark_slots(d, &mark);
-    if (!ml_lift_inv_reserve(&d->transform, lay.high_count)) return forget_slots(d, &mark, slot_failure(d));
+    if (!ml_lift_inv_reserve_low(&d->transform)) return forget_slots(d, &mark, slot_failure(d));
     fr.low = ml_lift_inv_low_slot(&d->transform);
     if (!fr.low) return forget_slots(d, &mark, slot_failure(d));
-    for (j = 1; j <= N; j++)
-        for (k = 0; k < lay.high_count[j]; k++)
-            if (!(fr.high[j][k] = ml_lift_inv_high_slot(&d->transform, j)))
-                return forget_slots(d, &mark, slot_failure(d));
-    s = ml_gop_decode(p + data_offset, size - data_offset, &h, &lay, &fr, d->info.vertex_count,
-                      d->have_adj ? &d->adj : NULL, g > 0 && d->have_prev_low ? d->prev_low : NULL);
+    /* the high bands go to the held frames (stage_high), not to slots */
+    sink.put = stage_high;
+    sink.user = d;
+    sink.scratch = d->gop_scratch;
+    d->staged_count = 0;
+    s = ml_gop_decode_to(p + data_offset, size - data_offset, &h, &lay, &fr, d->info.vertex_count,
+                         d->have_adj ? &d->adj : NULL, g > 0 && d->have_prev_low ? d->prev_low : NULL, &sink);
+    if (s == ML_OK && !ml_lift_inv_defer_high(&d->transform, lay.high_count)) s = slot_failure(d);
+    unstage(d, s == ML_OK);
     if (s != ML_OK) return forget_slots(d, &mark, s);
     if (d->prev_low) {
         memcpy(d->prev_low, fr.low, 3 * (size_t)d->info.vertex_count * sizeof(int32_t));
@@ -1004,7 +1069,7 @@ ml_status ml_decoder_seek(ml_decoder *d, uint64_t offset)
     d->damaged = 0;
     d->seeking = 1;
     d->meter.hit = 0;
-    ml_lift_inv_reset(&d->transform);
+    transform_reset(d);
     drop_basis(d);
     d->seg_pulled = d->seg_gop = d->seg_len = 0;
     d->seg_closed = d->seg_closed_early = 0;

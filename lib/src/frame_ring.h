@@ -8,7 +8,7 @@
  * Rings may share a pool of frames (ml_frame_pool): a dropped frame then goes back
  * to the pool for any ring of it to take, so the memory held is the most frames
  * the rings hold at once, not the sum of each ring's own peak rounded up to its
- * power-of-two capacity (the decoder's inverse transform: 77 frames held at most
+ * power-of-two capacity (the decoder's inverse transform once: 77 frames held at most
  * against 124 allocated on samba at 4 levels). */
 #ifndef ML_FRAME_RING_H
 #define ML_FRAME_RING_H

@@ -3,6 +3,7 @@
 
 #include "bytes.h"
 #include "coef_coder.h"
+#include "coef_store.h"
 #include "lifting.h"
 #include "quantizer.h"
 #include "range_coder.h"
@@ -234,6 +235,18 @@ static int dequantize_axis(int32_t *x, size_t V, uint32_t step, uint32_t bias)
     return 1;
 }
 
+/* dequantize_axis's check alone (the values stay quantized, for a sink). */
+static int within_limit_axis(const int32_t *x, size_t V, uint32_t step, uint32_t bias)
+{
+    const uint32_t off = ml_dequant_offset(step, bias), lim = ml_dequant_limit(step, off);
+    size_t v;
+    for (v = 0; v < V; v++) {
+        const int32_t q = x[3 * v];
+        if ((q < 0 ? (uint32_t)0 - (uint32_t)q : (uint32_t)q) > lim) return 0;
+    }
+    return 1;
+}
+
 /* Format version 2, one coefficient frame: x holds the decoded prediction residuals
  * of the three axes (xyz interleaved). Turns them into quantized values in place,
  * vertex by vertex (every earlier neighbour is already reconstructed), the three
@@ -305,31 +318,6 @@ static int undo3(const ml_adjacency *adj, int32_t *x, uint32_t V, int chain, con
     return undo_prediction3(adj, x, V, chain, lim);
 }
 
-/* Dequantizes a coefficient frame in place (xyz interleaved, every |q| within its
- * axis' ml_dequant_limit): x = 0 for q = 0, else sign(q) * (|q| * step + offset),
- * in 32-bit unsigned arithmetic (exact: the magnitudes stay below 2^30). Blocks of
- * 16 vertices with the per-axis constants laid out as the data are, so the loop
- * has a fixed trip count and vectorises. */
-#define DEQ_BLOCK 48   /* values: 16 vertices */
-static void dequantize3(int32_t *x, size_t V, const uint32_t step[3], const uint32_t off[3])
-{
-    uint32_t st[DEQ_BLOCK], of[DEQ_BLOCK];
-    const size_t n = 3 * V;
-    size_t i, b = 0;
-    for (i = 0; i < DEQ_BLOCK; i++) { st[i] = step[i % 3]; of[i] = off[i % 3]; }
-#define DEQ_ONE(j, k)                                                              \
-    do {                                                                           \
-        const uint32_t u = (uint32_t)x[j];                                         \
-        const uint32_t neg = u >> 31, m = neg ? 0u - u : u;                        \
-        const int32_t r = (int32_t)(m * st[k] + of[k]);                            \
-        x[j] = u == 0 ? 0 : (neg ? -r : r);                                        \
-    } while (0)
-    for (; b + DEQ_BLOCK <= n; b += DEQ_BLOCK)
-        for (i = 0; i < DEQ_BLOCK; i++) DEQ_ONE(b + i, i);
-    for (i = 0; b + i < n; i++) DEQ_ONE(b + i, i);
-#undef DEQ_ONE
-}
-
 /* Adds the temporal prediction to the flagged low-band axes of x (their decoded
  * differences) and checks each result against its axis' limit. */
 static int lf_add_temporal(int32_t *x, const int32_t *prev, uint32_t V, uint32_t flags, const uint32_t step[3],
@@ -351,6 +339,14 @@ static int lf_add_temporal(int32_t *x, const int32_t *prev, uint32_t V, uint32_t
 ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header *h,
                         const ml_gop_layout *lay, const ml_gop_frames *frames,
                         uint32_t vertex_count, const ml_adjacency *adj, const int32_t *prev_low)
+{
+    return ml_gop_decode_to(data, size, h, lay, frames, vertex_count, adj, prev_low, NULL);
+}
+
+ml_status ml_gop_decode_to(const uint8_t *data, uint32_t size, const ml_gop_header *h,
+                           const ml_gop_layout *lay, const ml_gop_frames *frames,
+                           uint32_t vertex_count, const ml_adjacency *adj, const int32_t *prev_low,
+                           const ml_gop_sink *sink)
 {
     const uint32_t temporal = h->flags & ML_GOP_LF_TEMPORAL_ALL;
     ml_coef_model model[ML_MAX_LEVELS + 1][3];
@@ -377,7 +373,7 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
                 lim[a] = ml_dequant_limit(step[a], off[a]);
             }
             for (k = 0; k < count; k++) {
-                int32_t *x = i == 0 ? frames->low : frames->high[b][k];
+                int32_t *x = i == 0 ? frames->low : sink ? sink->scratch : frames->high[b][k];
                 int zero = 1;
                 for (a = 0; a < 3; a++) {
                     const int r = ml_coef_decode(&rc, &model[b][a], x + a, 3, vertex_count);
@@ -388,7 +384,10 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
                  * the prediction of zeros is zero, so are the values and their
                  * dequantization; no pass over the frame is needed (the low band's
                  * temporal prediction is not zero, so it takes the full path) */
-                if (zero && !(i == 0 && temporal)) continue;
+                if (zero && !(i == 0 && temporal)) {
+                    if (i > 0 && sink && !sink->put(sink->user, b, NULL, step, off)) return ML_ERR_OUT_OF_MEMORY;
+                    continue;
+                }
                 if (i == 0 && temporal) {
                     /* the spatial prediction rebuilds the differences to the temporal
                      * prediction (each within 2^30), then the values (within lim) */
@@ -399,7 +398,11 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
                 } else if (!undo3(adj, x, vertex_count, i == 0, lim)) {
                     return ML_ERR_CORRUPT;
                 }
-                dequantize3(x, V, step, off);
+                if (i > 0 && sink) {
+                    if (!sink->put(sink->user, b, x, step, off)) return ML_ERR_OUT_OF_MEMORY;
+                    continue;
+                }
+                ml_dequantize3(x, 3 * V, step, off);
             }
         }
     } else {
@@ -417,11 +420,16 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
         for (i = 1; i <= lay->levels; i++) {
             b = band_at(lay->levels, i);
             for (k = 0; k < lay->high_count[b]; k++) {
+                uint32_t step[3], off[3];
                 for (a = 0; a < 3; a++) {
-                    int32_t *x = frames->high[b][k] + a;
+                    int32_t *x = (sink ? sink->scratch : frames->high[b][k]) + a;
                     if (!ml_coef_decode(&rc, &model[b][a], x, 3, vertex_count)) return ML_ERR_CORRUPT;
-                    if (!dequantize_axis(x, V, h->step[b][a], h->bias[b][a])) return ML_ERR_CORRUPT;
+                    if (!(sink ? within_limit_axis(x, V, h->step[b][a], h->bias[b][a])
+                               : dequantize_axis(x, V, h->step[b][a], h->bias[b][a]))) return ML_ERR_CORRUPT;
+                    step[a] = h->step[b][a];
+                    off[a] = ml_dequant_offset(step[a], h->bias[b][a]);
                 }
+                if (sink && !sink->put(sink->user, b, sink->scratch, step, off)) return ML_ERR_OUT_OF_MEMORY;
             }
         }
     }

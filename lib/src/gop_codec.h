@@ -103,4 +103,25 @@ ml_status ml_gop_decode(const uint8_t *data, uint32_t size, const ml_gop_header 
                         const ml_gop_layout *lay, const ml_gop_frames *frames,
                         uint32_t vertex_count, const ml_adjacency *adj, const int32_t *prev_low);
 
+/* Where ml_gop_decode_to gives a GOP's high-band frames instead of dequantizing
+ * them into frames->high (which it leaves alone): each frame is decoded into
+ * `scratch` (3 x vertex_count int32) and handed to `put` as its quantized values,
+ * in the payload's order (coarsest band first, frames in time order), with its
+ * per-axis steps and reconstruction offsets; q is NULL for a frame coded all zero.
+ * A put returning 0 (out of memory) ends the decode with ML_ERR_OUT_OF_MEMORY. The
+ * GOP may still fail after a put: the receiver holds what it was given until the
+ * decode returns ML_OK. */
+typedef struct ml_gop_sink {
+    int (*put)(void *user, uint32_t band, const int32_t *q, const uint32_t step[3], const uint32_t offset[3]);
+    void *user;
+    int32_t *scratch;
+} ml_gop_sink;
+
+/* ml_gop_decode with the high bands given to sink (format version 2 and later,
+ * adj not NULL; otherwise as ml_gop_decode). */
+ml_status ml_gop_decode_to(const uint8_t *data, uint32_t size, const ml_gop_header *h,
+                           const ml_gop_layout *lay, const ml_gop_frames *frames,
+                           uint32_t vertex_count, const ml_adjacency *adj, const int32_t *prev_low,
+                           const ml_gop_sink *sink);
+
 #endif

@@ -539,6 +539,7 @@ void ml_lift_inv_reset(ml_lift_inv *t)
         st->n = 0;
         st->ended = 0;
         st->next_s = st->next_o = st->next_out = 0;
+        st->high_end = 0;
     }
     ml_frame_ring_reset(&t->out, 0);
     t->failed = 0;
@@ -548,6 +549,31 @@ int32_t *ml_lift_inv_low_slot(ml_lift_inv *t)
 {
     if (t->levels == 0) return ml_frame_ring_append(&t->out);
     return ml_frame_ring_append(&t->stage[t->levels - 1].low_in);
+}
+
+int ml_lift_inv_reserve_low(ml_lift_inv *t)
+{
+    if (t->levels == 0) return ml_frame_ring_reserve(&t->out, 1);
+    return ml_frame_ring_reserve(&t->stage[t->levels - 1].low_in, 1);
+}
+
+void ml_lift_inv_set_fill(ml_lift_inv *t, ml_lift_fill fill, void *user)
+{
+    t->fill = fill;
+    t->fill_user = user;
+}
+
+int ml_lift_inv_defer_high(ml_lift_inv *t, const uint32_t *high_count)
+{
+    uint32_t j;
+    if (!t->fill) return 0;
+    /* the window limit of the ring they will enter, counted as if they were in it */
+    for (j = 1; j <= t->levels; j++) {
+        const ml_lift_inv_stage *st = &t->stage[j - 1];
+        if ((uint64_t)st->high_end + high_count[j] - st->high_in.begin > st->high_in.max_frames) return 0;
+    }
+    for (j = 1; j <= t->levels; j++) t->stage[j - 1].high_end += high_count[j];
+    return 1;
 }
 
 int ml_lift_inv_reserve(ml_lift_inv *t, const uint32_t *high_count)
@@ -562,8 +588,28 @@ int ml_lift_inv_reserve(ml_lift_inv *t, const uint32_t *high_count)
 
 int32_t *ml_lift_inv_high_slot(ml_lift_inv *t, uint32_t j)
 {
+    ml_lift_inv_stage *st;
+    int32_t *slot;
     if (j < 1 || j > t->levels) return NULL;
-    return ml_frame_ring_append(&t->stage[j - 1].high_in);
+    st = &t->stage[j - 1];
+    if (!(slot = ml_frame_ring_append(&st->high_in))) return NULL;
+    st->high_end = st->high_in.end;
+    return slot;
+}
+
+/* Whether high coefficient k of stage i is in high_in: 1, after asking the fill
+ * function for the deferred ones up to it if need be; 0 when not given yet; -1 on
+ * failure. */
+static int have_high(ml_lift_inv *t, uint32_t i, uint64_t k)
+{
+    ml_lift_inv_stage *st = &t->stage[i];
+    if (k < st->high_in.end) return 1;
+    if (k >= st->high_end) return 0;
+    while (st->high_in.end <= k) {
+        int32_t *slot = ml_frame_ring_append(&st->high_in);
+        if (!slot || !t->fill(t->fill_user, i + 1, slot)) return -1;
+    }
+    return 1;
 }
 
 void ml_lift_inv_end(ml_lift_inv *t, uint32_t n)
@@ -591,7 +637,9 @@ static int inv_stage_step(ml_lift_inv *t, uint32_t i, uint32_t dest_cap)
     ml_lift_inv_stage *st = &t->stage[i];
     const ml_filter_info *f = t->filter;
     const int P = f->predict_pairs;
-    const uint32_t ahead = (uint32_t)P + 2;
+    /* the odd sample x[2k+1] reads the even ones up to x[2(k + P)]: no more are
+     * computed ahead of the output (each one held ahead is a frame of memory) */
+    const uint32_t ahead = (uint32_t)P;
     ml_frame_ring *dest = i == 0 ? &t->out : &t->stage[i - 1].low_in;
     int progress = 1, any = 0;
     while (progress) {
@@ -605,7 +653,10 @@ static int inv_stage_step(ml_lift_inv *t, uint32_t i, uint32_t dest_cap)
             if (update) {
                 int64_t l = resolve_index(tt - 1, st->ended, st->n);
                 int64_t r = resolve_index(tt + 1, st->ended, st->n);
-                if ((l - 1) / 2 >= (int64_t)st->high_in.end || (r - 1) / 2 >= (int64_t)st->high_in.end) ok = 0;
+                const int hl = have_high(t, i, (uint64_t)((l - 1) / 2));
+                const int hr = hl > 0 ? have_high(t, i, (uint64_t)((r - 1) / 2)) : hl;
+                if (hl < 0 || hr < 0) return -1;
+                if (!hl || !hr) ok = 0;
                 else if (!ring_ok(&st->high_in, (l - 1) / 2) || !ring_ok(&st->high_in, (r - 1) / 2)) return -1;
                 else {
                     dl = ml_frame_ring_at(&st->high_in, (uint32_t)((l - 1) / 2));
@@ -635,7 +686,11 @@ static int inv_stage_step(ml_lift_inv *t, uint32_t i, uint32_t dest_cap)
                 const int32_t *ev[6];
                 const int64_t tt = 2 * (int64_t)k + 1;
                 int q, ok = 1;
-                if (k >= st->high_in.end) break;
+                {
+                    const int hk = have_high(t, i, k);
+                    if (hk < 0) return -1;
+                    if (!hk) break;
+                }
                 for (q = 0; q < 2 * P && ok; q++) {
                     int64_t u = (q & 1) ? tt + 1 + 2 * (q / 2) : tt - 1 - 2 * (q / 2);
                     int64_t r = resolve_index(u, st->ended, st->n);
@@ -667,8 +722,10 @@ static int inv_stage_step(ml_lift_inv *t, uint32_t i, uint32_t dest_cap)
 
 int ml_lift_inv_run(ml_lift_inv *t, uint32_t out_cap)
 {
-    /* a finer stage consumes its low band within a few samples of producing output */
-    const uint32_t inner_cap = (uint32_t)t->filter->predict_pairs + 4;
+    /* a finer stage consumes its low band within P + 1 samples of producing output
+     * (its even samples up to P ahead, see inv_stage_step); a larger cap only
+     * holds more frames (samba, 4 levels of [4,2]: P + 4 held 3 frames more) */
+    const uint32_t inner_cap = (uint32_t)t->filter->predict_pairs + 1;
     int progress = 1;
     if (t->failed) return 0;
     while (progress) {

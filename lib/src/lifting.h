@@ -110,10 +110,18 @@ typedef struct ml_lift_inv_stage {
     uint32_t n;               /* output length once ended */
     int ended;
     uint32_t next_s, next_o, next_out;
+    uint32_t high_end;        /* high coefficients given so far, in high_in or held by
+                               * the fill function (ml_lift_inv_defer_high) */
 } ml_lift_inv_stage;
+
+/* Writes the next deferred high coefficient of level j (1-based) into dst (the
+ * transform's frame); returns 0 on failure. */
+typedef int (*ml_lift_fill)(void *user, uint32_t j, int32_t *dst);
 
 typedef struct ml_lift_inv {
     const ml_filter_info *filter;
+    ml_lift_fill fill;        /* NULL: high coefficients only come through high slots */
+    void *fill_user;
     uint32_t levels;
     size_t width;
     ml_lift_inv_stage stage[ML_MAX_LEVELS];
@@ -135,6 +143,16 @@ int32_t *ml_lift_inv_high_slot(ml_lift_inv *t, uint32_t j);
 /* Makes room for one low-band slot and count[j] high slots of each level j, so
  * the slots of one GOP can be held together. Returns 0 beyond the window limit. */
 int ml_lift_inv_reserve(ml_lift_inv *t, const uint32_t *high_count);
+/* Deferred high coefficients: the transform asks fill for them, in order, only when
+ * a step needs them (so a GOP's finer bands need not be held as frames while the
+ * next GOPs' coarse bands are awaited). ml_lift_inv_defer_high says high_count[j]
+ * more of each level j (1-based) are held by fill, after those already given;
+ * returns 0, changing nothing, when a level would pass the window limit. A level
+ * takes its coefficients either way, not both. */
+void ml_lift_inv_set_fill(ml_lift_inv *t, ml_lift_fill fill, void *user);
+int ml_lift_inv_defer_high(ml_lift_inv *t, const uint32_t *high_count);
+/* Makes room for one low-band slot only (the high bands deferred). */
+int ml_lift_inv_reserve_low(ml_lift_inv *t);
 /* The segment has n frames: its end is known. */
 void ml_lift_inv_end(ml_lift_inv *t, uint32_t n);
 /* Reconstructs frames from the coefficients received so far, appending them to
