@@ -33,31 +33,53 @@ int32_t ml_form16_value(uint32_t acc, uint32_t shift, int32_t mean, uint64_t *cl
     return (int32_t)g;
 }
 
-int ml_form16_plan_init(ml_form16_plan *p, const ml_allocator *a, const int32_t *W, const int32_t *mean,
-                        uint32_t S, uint32_t k, uint32_t shift, const int32_t *coef, size_t stride, uint32_t V)
+uint32_t *ml_form16_pairs_alloc(const ml_allocator *a, uint32_t k, uint32_t V)
+{
+    const size_t nb = ((size_t)V + VB - 1) / VB, K2 = ((size_t)k + 1) / 2;
+    return (uint32_t *)ml_alloc_zeroed(a, nb * K2 * VB + 1, sizeof(uint32_t));
+}
+
+void ml_form16_pairs_put(uint32_t *cp, uint32_t k, uint32_t V, uint32_t j, const int32_t *row)
+{
+    const size_t nb = (size_t)V / VB, K2 = ((size_t)k + 1) / 2, q = j / 2;
+    /* row j is the low half of pair j / 2 when j is even, the high half when odd */
+    const uint32_t keep = (j & 1) ? 0xFFFFu : 0xFFFF0000u, sh = (j & 1) ? 16 : 0;
+    size_t blk, u;
+    for (blk = 0; blk < nb; blk++) {
+        uint32_t *d = cp + (blk * K2 + q) * VB;
+        const int32_t *c = row + blk * VB;
+        for (u = 0; u < VB; u++) d[u] = (d[u] & keep) | (((uint32_t)c[u] & 0xFFFFu) << sh);
+    }
+    if (nb * VB < V) {   /* the last block, partly past V (the rest stays 0) */
+        uint32_t *d = cp + (nb * K2 + q) * VB;
+        for (u = 0; nb * VB + u < V; u++) d[u] = (d[u] & keep) | (((uint32_t)row[nb * VB + u] & 0xFFFFu) << sh);
+    }
+}
+
+int ml_form16_plan_init_pairs(ml_form16_plan *p, const ml_allocator *a, const int32_t *W, const int32_t *mean,
+                              uint32_t S, uint32_t k, uint32_t shift, uint32_t *cp, uint32_t V)
 {
     const uint32_t n = 3 * S, K2 = (k + 1) / 2;
-    const size_t nb = ((size_t)V + VB - 1) / VB;
-    size_t blk;
-    uint32_t q, i, u;
+    uint32_t q, i;
     memset(p, 0, sizeof *p);
     p->V = V; p->S = S; p->k = k; p->K2 = K2; p->shift = shift; p->mean = mean;
-    p->cp = (uint32_t *)ml_alloc_array(a, nb * K2 * VB + 1, sizeof(uint32_t));
+    p->cp = cp;
     p->wp = (uint32_t *)ml_alloc_array(a, (size_t)n * K2 + 1, sizeof(uint32_t));
     if (!p->cp || !p->wp) { ml_form16_plan_free(p, a); return ML_ERR_OUT_OF_MEMORY; }
-    for (blk = 0; blk < nb; blk++)
-        for (q = 0; q < K2; q++)
-            for (u = 0; u < VB; u++) {
-                const size_t v = blk * VB + u;
-                const int32_t c0 = v < V ? coef[(size_t)(2 * q) * stride + v] : 0;
-                const int32_t c1 = v < V && 2 * q + 1 < k ? coef[(size_t)(2 * q + 1) * stride + v] : 0;
-                p->cp[(blk * K2 + q) * VB + u] = pair(c0, c1);
-            }
     for (i = 0; i < n; i++)
         for (q = 0; q < K2; q++)
             p->wp[(size_t)i * K2 + q] = pair(W[(size_t)(2 * q) * n + i], 2 * q + 1 < k ? W[(size_t)(2 * q + 1) * n + i] : 0);
     p->isa = ml_cpu_avx2();
     return ML_OK;
+}
+
+int ml_form16_plan_init(ml_form16_plan *p, const ml_allocator *a, const int32_t *W, const int32_t *mean,
+                        uint32_t S, uint32_t k, uint32_t shift, const int32_t *coef, size_t stride, uint32_t V)
+{
+    uint32_t *cp = ml_form16_pairs_alloc(a, k, V), j;
+    if (cp)
+        for (j = 0; j < k; j++) ml_form16_pairs_put(cp, k, V, j, coef + (size_t)j * stride);
+    return ml_form16_plan_init_pairs(p, a, W, mean, S, k, shift, cp, V);
 }
 
 void ml_form16_plan_free(ml_form16_plan *p, const ml_allocator *a)

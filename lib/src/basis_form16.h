@@ -38,6 +38,17 @@ int ml_form16_plan_init(ml_form16_plan *p, const ml_allocator *a, const int32_t 
                         uint32_t S, uint32_t k, uint32_t shift, const int32_t *coef, size_t stride, uint32_t V);
 void ml_form16_plan_free(ml_form16_plan *p, const ml_allocator *a);
 
+/* The coefficient pairs alone, filled a row at a time, for a decoder that never
+ * holds the k x V coefficients as int32 (samba's basis segment: 3.4 MB of them
+ * beside the pairs' 1.7 MB): ml_form16_pairs_alloc gives the plan's cp zeroed (NULL
+ * when out of memory), ml_form16_pairs_put writes coefficient row j (V values,
+ * |c| <= 32767) into it, and ml_form16_plan_init_pairs makes the plan around it,
+ * taking cp (freed with the plan, or on failure). */
+uint32_t *ml_form16_pairs_alloc(const ml_allocator *a, uint32_t k, uint32_t V);
+void ml_form16_pairs_put(uint32_t *cp, uint32_t k, uint32_t V, uint32_t j, const int32_t *row);
+int ml_form16_plan_init_pairs(ml_form16_plan *p, const ml_allocator *a, const int32_t *W, const int32_t *mean,
+                              uint32_t S, uint32_t k, uint32_t shift, uint32_t *cp, uint32_t V);
+
 /* Frames t0 <= t < t1 (t1 <= S) of all V vertices into out[((t - t0) * V + v) * 3 + a],
  * by the plan's isa. Returns the number of values clamped. */
 uint64_t ml_form16_reconstruct(const ml_form16_plan *p, uint32_t t0, uint32_t t1, int32_t *out);

@@ -38,8 +38,11 @@ ml_status ml_bseg_parse_fixed(const uint8_t *p, uint32_t size, uint32_t version,
     return ML_OK;
 }
 
-ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size, const ml_bseg_fixed *f,
-                         uint32_t V, const ml_adjacency *adj, ml_basis *basis, int32_t **coef_out)
+/* ml_bseg_decode and ml_bseg_decode_rows: the coefficients into *coef_out (rows
+ * NULL) or to rows, one row at a time. */
+static ml_status bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size, const ml_bseg_fixed *f,
+                             uint32_t V, const ml_adjacency *adj, ml_basis *basis, int32_t **coef_out,
+                             const ml_bseg_rows *rows)
 {
     const uint32_t S = f->frames, k = f->count, n = 3 * S;
     uint8_t *bits = NULL, *exps = NULL, *bias = NULL;
@@ -49,7 +52,7 @@ ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size,
     ml_range_decoder rc;
     ml_coef_model model;
     ml_status s = ML_ERR_CORRUPT;
-    *coef_out = NULL;
+    if (coef_out) *coef_out = NULL;
     memset(basis, 0, sizeof(*basis));
     if ((uint64_t)k * V > (uint64_t)((size_t)-1) / 8) return ML_ERR_OUT_OF_MEMORY;
     bits = (uint8_t *)ml_alloc_array(a, k + 1, 1);
@@ -76,7 +79,8 @@ ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size,
     if (r.pos >= size || p[r.pos] != 0) goto done;   /* the encoder's initial cache byte */
     mean = (int32_t *)ml_alloc_array(a, n, sizeof(int32_t));
     beta = (int32_t *)ml_alloc_array(a, (size_t)k * n + 1, sizeof(int32_t));
-    coef = (int32_t *)ml_alloc_array(a, (size_t)k * V + 1, sizeof(int32_t));
+    /* with rows, one row at a time */
+    coef = (int32_t *)ml_alloc_array(a, (size_t)(rows ? 1 : k) * V + 1, sizeof(int32_t));
     tmp = (int32_t *)ml_alloc_array(a, n, sizeof(int32_t));
     if (!mean || !beta || !coef || !tmp) { s = ML_ERR_OUT_OF_MEMORY; goto done; }
     ml_rdec_init(&rc, p + r.pos, size - r.pos);
@@ -107,7 +111,7 @@ ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size,
     }
     /* 3. the coefficients: spatial prediction residuals, chained for vector 0 */
     for (j = 0; j < k; j++) {
-        int32_t *x = coef + (size_t)j * V;
+        int32_t *x = coef + (rows ? 0 : (size_t)j * V);
         const uint32_t lim = f->form ? ml_basis_form16_limit(f->u, bias[j]) : ml_dequant_limit(step[j], offset[j]);
         ml_coef_model_init(&model);
         if (!ml_coef_decode(&rc, &model, x, 1, V)) goto done;
@@ -124,16 +128,29 @@ ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size,
             for (v = 0; v < V; v++) x[v] = ml_basis_form16_coef(x[v], f->u, bias[j]);
         else
             for (v = 0; v < V; v++) x[v] = ml_dequantize(x[v], step[j], offset[j]);
+        if (rows && !rows->put(rows->user, j, x)) { s = ML_ERR_OUT_OF_MEMORY; goto done; }
     }
     if (rc.overrun != 0 || rc.pos != rc.size) goto done;
     s = ml_basis_init(basis, a, S, k, mean, beta, bits, exps);
     if (s == ML_OK && f->form && (s = (ml_status)ml_basis_form16(basis, step, f->u, f->h)) != ML_OK)
         ml_basis_free(basis, a);
-    if (s == ML_OK) { *coef_out = coef; coef = NULL; }
+    if (s == ML_OK && coef_out) { *coef_out = coef; coef = NULL; }
 done:
     ml_free(a, bits); ml_free(a, exps); ml_free(a, step); ml_free(a, offset); ml_free(a, bias);
     ml_free(a, mean); ml_free(a, beta); ml_free(a, coef); ml_free(a, tmp);
     return s;
+}
+
+ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size, const ml_bseg_fixed *f,
+                         uint32_t V, const ml_adjacency *adj, ml_basis *basis, int32_t **coef_out)
+{
+    return bseg_decode(a, p, size, f, V, adj, basis, coef_out, NULL);
+}
+
+ml_status ml_bseg_decode_rows(const ml_allocator *a, const uint8_t *p, uint32_t size, const ml_bseg_fixed *f,
+                              uint32_t V, const ml_adjacency *adj, ml_basis *basis, const ml_bseg_rows *rows)
+{
+    return bseg_decode(a, p, size, f, V, adj, basis, NULL, rows);
 }
 
 /* ------------------------------------------------------------------ encoder */

@@ -45,6 +45,19 @@ ml_status ml_bseg_parse_fixed(const uint8_t *p, uint32_t size, uint32_t version,
 ml_status ml_bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t size, const ml_bseg_fixed *f,
                          uint32_t V, const ml_adjacency *adj, ml_basis *basis, int32_t **coef);
 
+/* Where ml_bseg_decode_rows gives the coefficients instead of a k x V array: row j
+ * (V dequantized values) once it is decoded and checked, j = 0 .. k-1 in order. A
+ * put returning 0 (out of memory) ends the decode with ML_ERR_OUT_OF_MEMORY. The
+ * segment may still fail after a put: the receiver keeps nothing until the decode
+ * returns ML_OK. */
+typedef struct ml_bseg_rows {
+    int (*put)(void *user, uint32_t j, const int32_t *row);
+    void *user;
+} ml_bseg_rows;
+
+ml_status ml_bseg_decode_rows(const ml_allocator *a, const uint8_t *p, uint32_t size, const ml_bseg_fixed *f,
+                              uint32_t V, const ml_adjacency *adj, ml_basis *basis, const ml_bseg_rows *rows);
+
 /* ---- encoder ---- */
 
 typedef struct ml_bseg_enc ml_bseg_enc;

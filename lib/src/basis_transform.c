@@ -338,6 +338,15 @@ int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *
     return plan_init(p, a, b, coef, stride, V, 0);
 }
 
+int ml_basis_plan_init_pairs(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, uint32_t *cp, uint32_t V)
+{
+    memset(p, 0, sizeof *p);
+    if (!b->form16) { ml_free(a, cp); return ML_ERR_INVALID_ARGUMENT; }
+    p->basis = b; p->V = V;
+    p->path = p->layout_path = ML_BASIS_PATH_16;
+    return ml_form16_plan_init_pairs(&p->f16, a, b->scaled, b->mean, b->frames, b->count, b->shift, cp, V);
+}
+
 int ml_basis_plan_init_all_paths(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
                                  size_t stride, uint32_t V)
 {

@@ -180,6 +180,10 @@ int ml_basis_plan_init(ml_basis_plan *p, const ml_allocator *a, const ml_basis *
  * it has no room for reconstructs by the reference's loop. */
 int ml_basis_plan_init_all_paths(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, const int32_t *coef,
                                  size_t stride, uint32_t V);
+/* The plan of a basis in the 16-bit form (b->form16) from its coefficient pairs
+ * (ml_form16_pairs_alloc, filled by ml_form16_pairs_put), which it takes (freed with
+ * the plan, or on failure): the k x V int32 coefficients are never needed. */
+int ml_basis_plan_init_pairs(ml_basis_plan *p, const ml_allocator *a, const ml_basis *b, uint32_t *cp, uint32_t V);
 void ml_basis_plan_free(ml_basis_plan *p, const ml_allocator *a);
 /* As ml_basis_reconstruct_reference, by the plan's path (when the caller changed
  * p->path, the operands are laid out again first). */

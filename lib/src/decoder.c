@@ -592,6 +592,16 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     return ML_OK;
 }
 
+/* ml_bseg_decode_rows' receiver for a 16-bit form segment: the plan's pairs. */
+typedef struct pairs_fill { uint32_t *cp, k, V; } pairs_fill;
+
+static int put_pairs_row(void *user, uint32_t j, const int32_t *row)
+{
+    const pairs_fill *f = (const pairs_fill *)user;
+    ml_form16_pairs_put(f->cp, f->k, f->V, j, row);
+    return 1;
+}
+
 /* A basis segment (spec section 14): decoded whole, then its frames are pulled. */
 static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
@@ -644,21 +654,44 @@ static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
     if (frames_pending(d) != 0) return ML_ERR_STATE;
     drop_basis(d);
     if (!predict_plan(d)) return ML_ERR_OUT_OF_MEMORY;
-    if ((s = ml_bseg_decode(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &coef)) != ML_OK)
-        return s;
+    if (f.form) {
+        /* the 16-bit form: each coefficient row straight into the plan's pairs (the
+         * k x V int32 coefficients, twice the pairs' size, are never held) */
+        pairs_fill fill;
+        ml_bseg_rows rows;
+        fill.cp = ml_form16_pairs_alloc(&d->allocator, f.count, d->info.vertex_count);
+        fill.k = f.count;
+        fill.V = d->info.vertex_count;
+        if (!fill.cp) return ML_ERR_OUT_OF_MEMORY;
+        rows.put = put_pairs_row;
+        rows.user = &fill;
+        if ((s = ml_bseg_decode_rows(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &rows)) != ML_OK) {
+            ml_free(&d->allocator, fill.cp);
+            return s;
+        }
+        d->basis = basis;
+        d->bcoef = NULL;
+        if (ml_basis_plan_init_pairs(&d->plan, &d->allocator, &d->basis, fill.cp, d->info.vertex_count) != ML_OK) {
+            ml_basis_free(&d->basis, &d->allocator);
+            return ML_ERR_OUT_OF_MEMORY;
+        }
+    } else {
+        if ((s = ml_bseg_decode(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &coef)) != ML_OK)
+            return s;
+        d->basis = basis;
+        d->bcoef = coef;
+        if (ml_basis_plan_init(&d->plan, &d->allocator, &d->basis, d->bcoef, d->info.vertex_count,
+                               d->info.vertex_count) != ML_OK) {
+            ml_basis_free(&d->basis, &d->allocator);
+            ml_free(&d->allocator, d->bcoef);
+            d->bcoef = NULL;
+            return ML_ERR_OUT_OF_MEMORY;
+        }
+    }
     if (d->mixed) {
         /* the lifting segment before it ended with all its frames pulled */
         d->basis_mode = 1;
         d->seg_gop = 0;
-    }
-    d->basis = basis;
-    d->bcoef = coef;
-    if (ml_basis_plan_init(&d->plan, &d->allocator, &d->basis, d->bcoef, d->info.vertex_count,
-                           d->info.vertex_count) != ML_OK) {
-        ml_basis_free(&d->basis, &d->allocator);
-        ml_free(&d->allocator, d->bcoef);
-        d->bcoef = NULL;
-        return ML_ERR_OUT_OF_MEMORY;
     }
     d->have_basis = 1;
     d->bseg_frames = f.frames;
