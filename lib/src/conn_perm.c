@@ -302,23 +302,28 @@ static void tri_free(pm_tri *t, const ml_allocator *a)
     ml_free(a, t->incache);
 }
 
+/* Vertices with at most this many slots (nearly all) find their unused slots by a
+ * scan of their own; the Fenwick tree, which bounds the work on a hostile vertex
+ * with millions of slots, is kept for the others only. */
+#define PM_SCAN_SLOTS 32
+
 /* Every corner of every triangle is a slot; slots are grouped by their vertex and
  * ordered by (next corner's vertex, 3k + c): two stable counting passes over the
  * corners in order of 3k + c, by the next corner, then by the vertex (no sort: its
  * comparisons mispredicted; linear time whatever the valences). */
-static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtri, const uint32_t *P,
+static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtri, const uint32_t *P, int enc,
                           const ml_allocator *a)
 {
     const uint32_t H = 3 * T;
     uint32_t i, v;
     uint32_t *pos, *by_next;
+    int big = 0;
     memset(t, 0, sizeof(*t));
     t->V = V; t->T = T;
     t->E = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
     t->start = (uint32_t *)ml_alloc_zeroed(a, (size_t)V + 1, sizeof(uint32_t));
     t->snext = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
     t->skc = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
-    t->slot_of = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
     t->used = (uint8_t *)ml_alloc_zeroed(a, T, 1);
     t->seen = (uint8_t *)ml_alloc_zeroed(a, V, 1);
     t->mark = (uint32_t *)ml_alloc_zeroed(a, V, sizeof(uint32_t));
@@ -326,26 +331,34 @@ static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtr
     t->incache = (uint8_t *)ml_alloc_zeroed(a, V, 1);
     pos = (uint32_t *)ml_alloc_zeroed(a, (size_t)V + 1, sizeof(uint32_t));
     by_next = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
-    if (!t->E || !t->start || !t->snext || !t->skc || !t->slot_of || !t->used || !t->seen || !t->mark || !t->left ||
-        !t->incache || !pos || !by_next || !fen_init(&t->G, H, a)) {
+    if (!t->E || !t->start || !t->snext || !t->skc || !t->used || !t->seen || !t->mark || !t->left ||
+        !t->incache || !pos || !by_next) {
         ml_free(a, pos);
         ml_free(a, by_next);
         return ML_ERR_OUT_OF_MEMORY;
     }
     for (i = 0; i < H; i++) t->E[i] = P[dtri[i]];
+    /* the tree of unused slots and each corner's slot serve only vertices of more
+     * than PM_SCAN_SLOTS slots in the decoder (the encoder also finds its slots by
+     * slot_of): 24 bytes a triangle left out of nearly every stream's setup */
+    for (i = 0; i < H; i++) t->start[t->E[i] + 1]++;   /* each vertex's slots (pass 2 below) */
+    for (v = 0; v < V && !big; v++) big = t->start[v + 1] > PM_SCAN_SLOTS;
+    if (enc || big) t->slot_of = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
+    if ((enc || big) && !t->slot_of) { ml_free(a, pos); ml_free(a, by_next); return ML_ERR_OUT_OF_MEMORY; }
+    if (big && !fen_init(&t->G, H, a)) { ml_free(a, pos); ml_free(a, by_next); return ML_ERR_OUT_OF_MEMORY; }
     /* pass 1: corners 3k + c by the vertex of the next corner, ascending */
     for (i = 0; i < H; i++) pos[t->E[i - i % 3 + (i % 3 + 1) % 3] + 1]++;
     for (v = 0; v < V; v++) pos[v + 1] += pos[v];
     for (i = 0; i < H; i++) by_next[pos[t->E[i - i % 3 + (i % 3 + 1) % 3]]++] = i;
-    /* pass 2: by the corner's own vertex, keeping pass 1's order within each */
-    for (i = 0; i < H; i++) t->start[t->E[i] + 1]++;
+    /* pass 2: by the corner's own vertex, keeping pass 1's order within each (the
+     * counts are in start already) */
     for (v = 0; v < V; v++) t->start[v + 1] += t->start[v];
     memcpy(pos, t->start, ((size_t)V + 1) * sizeof(uint32_t));
     for (i = 0; i < H; i++) {
         const uint32_t kc = by_next[i], s = pos[t->E[kc]]++;
         t->skc[s] = kc;
         t->snext[s] = t->E[kc - kc % 3 + (kc % 3 + 1) % 3];
-        t->slot_of[kc] = s;
+        if (t->slot_of) t->slot_of[kc] = s;
     }
     for (v = 0; v < V; v++) t->left[v] = t->start[v + 1] - t->start[v];
     ml_free(a, pos);
@@ -353,10 +366,6 @@ static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtr
     return ML_OK;
 }
 
-/* Vertices with at most this many slots (nearly all) find their unused slots by a
- * scan of their own; the Fenwick tree, which bounds the work on a hostile vertex
- * with millions of slots, is kept for the others only. */
-#define PM_SCAN_SLOTS 32
 
 /* The first slot of vertex y whose next corner is x, or NONE. The slots are sorted
  * by next corner: for a vertex of a few slots that is its first slot plus the
@@ -722,7 +731,7 @@ static ml_status perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const 
     memcpy(P, perm, (size_t)V * sizeof(uint32_t));
     if ((st = code_vertices(&io, &m, &v, best, P, Q, 1)) != ML_OK) goto done;
     for (k = 0; k < T; k++) kinv[tri_he[k] / 3] = k;
-    if ((st = tri_init(&t, V, T, dtri, perm, a)) != ML_OK) goto done;
+    if ((st = tri_init(&t, V, T, dtri, perm, 1, a)) != ML_OK) goto done;
     t.broken = broken;
     st = code_triangles(&io, &m, &t, tri, kinv, out, ML_FORMAT_VERSION);
     if (broken) st = t.broken == -1 ? ML_OK : ML_ERR_UNSUPPORTED;
@@ -764,7 +773,13 @@ ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint
     Q = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
     if (!Q) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
     if ((st = code_vertices(&io, &m, &v, 0, perm, Q, 0)) != ML_OK) goto done;
-    if ((st = tri_init(&t, V, T, dtri, perm, a)) != ML_OK) goto done;
+    /* the vertex part's structures are not needed by the triangles: freed first (a
+     * sixth of the stream setup's peak memory) */
+    vert_free(&v, a);
+    memset(&v, 0, sizeof(v));
+    ml_free(a, Q);
+    Q = NULL;
+    if ((st = tri_init(&t, V, T, dtri, perm, 0, a)) != ML_OK) goto done;
     st = code_triangles(&io, &m, &t, NULL, NULL, tri, version);
 done:
     vert_free(&v, a);
