@@ -253,6 +253,48 @@ static void test_flat_memory(void)
     CHECK_MSG(peak_dec[1] <= peak_dec[0] + peak_dec[0] / 10, "decoder peak %zu vs %zu", peak_dec[1], peak_dec[0]);
 }
 
+/* The lifting decoder's peak memory in frames of the mesh: the inverse transform's
+ * window holds about 2P + 3 full frames per level and the GOPs read ahead keep
+ * their high bands quantized (coef_store.h): with everything else it holds (mesh,
+ * prediction layout, chunk), 52 frames' worth at 4 levels of [4,2] for this mesh,
+ * where it held 92 when every coefficient was a full frame. */
+static void test_window_memory(void)
+{
+    anim a;
+    ml_encoder_config c;
+    ml_decoder_config dc;
+    counter cd = { 0, 0, 0 };
+    mem_out m = { 0, 0, 0 };
+    ml_decoder *d;
+    size_t used, pos = 0, frame_bytes;
+    float *f;
+    uint32_t n = 0;
+    anim_make(&a, 60, 50, 96, 0.1);
+    frame_bytes = (size_t)a.V * 3 * sizeof(int32_t);
+    ml_encoder_config_default(&c);
+    c.filter = ML_FILTER_4_2;
+    c.levels = 4;
+    CHECK(encode_anim(&a, c, &m) == ML_OK);
+    ml_decoder_config_default(&dc);
+    dc.allocator.alloc = count_alloc; dc.allocator.free = count_free; dc.allocator.user = &cd;
+    CHECK(ml_decoder_create(&dc, &d) == ML_OK);
+    f = (float *)malloc((size_t)a.V * 3 * sizeof(float));
+    while (pos < m.size) {
+        /* in 4 KiB pieces, frames pulled as they come (a player) */
+        const size_t piece = m.size - pos < 4096 ? m.size - pos : 4096;
+        CHECK(ml_decoder_push(d, m.data + pos, piece, &used) == ML_OK);
+        pos += used;
+        while (ml_decoder_pull_frame(d, f, NULL) == ML_OK) n++;
+    }
+    CHECK(ml_decoder_finish(d) == ML_OK);
+    while (ml_decoder_pull_frame(d, f, NULL) == ML_OK) n++;
+    CHECK(n == a.T);
+    ml_decoder_destroy(d);
+    CHECK_MSG(cd.peak <= 64 * frame_bytes, "decoder peak %zu bytes = %.1f frames of %u vertices", cd.peak,
+              (double)cd.peak / (double)frame_bytes, a.V);
+    free(f); free(m.data); anim_free(&a);
+}
+
 static void test_api_misuse(void)
 {
     ml_encoder_config c;
@@ -296,6 +338,7 @@ int main(void)
     test_truncation();
     test_container_rules();
     test_flat_memory();
+    test_window_memory();
     test_api_misuse();
     TEST_MAIN_END("test_codec");
 }
