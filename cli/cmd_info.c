@@ -22,7 +22,8 @@ static const char usage[] =
     "and bits per vertex, the permutation to the input order if present), its chunks,\n"
     "the bytes of each GOP, the seek points (each segment's first frame and byte\n"
     "offset), the total size and the bits per vertex per frame.\n"
-    "The stream is decoded completely to check it.\n"
+    "The stream is decoded completely to check it; the decoder's peak memory in that\n"
+    "decode is reported too (what ml_decoder_config.max_memory_bytes must allow).\n"
     "\n"
     "Options:\n"
     "  --json              machine-readable output\n"
@@ -116,6 +117,7 @@ typedef struct stream_summary {
     uint64_t total_bytes;
     double bpvf;
     ml_conn_info conn;
+    uint64_t decoder_peak;    /* bytes, ml_decoder_peak_memory after the whole stream */
 } stream_summary;
 
 /* Connectivity bits per vertex of the CONN chunk, without and with the permutation. */
@@ -258,6 +260,8 @@ static void print_text(const stream_summary *s, const chunk_list *chunks)
     printf("\n");
     printf("total bytes: %llu\n", (unsigned long long)s->total_bytes);
     printf("bpvf: %.4f\n", s->bpvf);
+    printf("decoder peak memory: %llu bytes (this decode, the stream read in pieces of %u bytes; "
+           "what max_memory_bytes must allow)\n", (unsigned long long)s->decoder_peak, (unsigned)MLF_SOURCE_BLOCK);
 }
 
 static void print_json(const stream_summary *s, const chunk_list *chunks)
@@ -318,6 +322,7 @@ static void print_json(const stream_summary *s, const chunk_list *chunks)
     printf("],\n  \"total_bytes\": %llu", (unsigned long long)s->total_bytes);
     printf(",\n  \"bpvf\": ");
     json_number(stdout, s->bpvf);
+    printf(",\n  \"decoder_peak_bytes\": %llu", (unsigned long long)s->decoder_peak);
     printf(",\n  \"connectivity\": {\"method\": \"%s\", \"bytes\": %lu, \"bits_per_vertex\": ",
            s->conn.method == ML_CONN_METHOD_VALENCE ? "valence" : "triangle_list",
            (unsigned long)(s->conn.payload_bytes - s->conn.permutation_bytes));
@@ -360,6 +365,7 @@ static int run_info(const char *input, int json)
         goto done;
     }
     summary.total_bytes = mlf_source_bytes_read(source);
+    summary.decoder_peak = mlf_source_decoder_peak_memory(source);
     summary.bpvf = summary.frames ? 8.0 * (double)summary.total_bytes /
                    ((double)summary.info->vertex_count * (double)summary.frames) : 0.0;
     if (json)

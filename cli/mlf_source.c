@@ -448,6 +448,11 @@ uint64_t mlf_source_bytes_read(const mlf_source *source)
     return source->bytes_read;
 }
 
+uint64_t mlf_source_decoder_peak_memory(const mlf_source *source)
+{
+    return ml_decoder_peak_memory(source->decoder);
+}
+
 void mlf_source_close(mlf_source *s)
 {
     if (!s)

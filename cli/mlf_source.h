@@ -61,6 +61,8 @@ int mlf_source_next(mlf_source *source, float *xyz, char *err, size_t errlen);
 
 /* Bytes read from the input so far (the whole stream once next returned 0). */
 uint64_t mlf_source_bytes_read(const mlf_source *source);
+/* The decoder's peak memory so far (ml_decoder_peak_memory). */
+uint64_t mlf_source_decoder_peak_memory(const mlf_source *source);
 
 /* Closes the file (never standard input) and destroys the decoder. Accepts NULL. */
 void mlf_source_close(mlf_source *source);

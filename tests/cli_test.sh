@@ -194,7 +194,7 @@ fi
 run "$ML" info "$T/folder.mlf" --json
 missing=
 for key in format_version vertices triangles fps frames filter levels segment_gops \
-           grid_bits grid_origin grid_step chunks gop_bytes total_bytes bpvf; do
+           grid_bits grid_origin grid_step chunks gop_bytes total_bytes bpvf decoder_peak_bytes; do
     grep "\"$key\":" "$T/out" >/dev/null || missing="$missing $key"
 done
 if [ "$rc" -eq 0 ] && [ -z "$missing" ]; then
@@ -204,6 +204,13 @@ else
 fi
 if command -v python3 >/dev/null 2>&1; then
     check "info --json is valid JSON" python3 -c 'import json,sys; json.load(open(sys.argv[1]))' "$T/out"
+    # the decoder's peak memory: more than one frame (400 vertices), less than the
+    # whole animation's 40 frames and a megabyte of state
+    check "info reports the decoder's peak memory" python3 -c '
+import json, sys
+d = json.load(open(sys.argv[1]))
+p = d["decoder_peak_bytes"]
+sys.exit(0 if 400 * 12 < p < 40 * 400 * 12 + (1 << 20) else 1)' "$T/out"
     run "$ML" compare "$S.pc2" "$T/dec.pc2" --json
     check "compare --json is valid JSON" python3 -c 'import json,sys; json.load(open(sys.argv[1]))' "$T/out"
 fi

@@ -31,8 +31,10 @@ static void count_free(void *u, void *ptr)
 }
 
 /* Decodes s with config dc (allocator replaced by a counter), pulling frames as
- * they come; returns the final status, the frames and the peak bytes. */
-static ml_status run(ml_decoder_config dc, const unsigned char *s, size_t n, uint32_t *frames, size_t *peak)
+ * they come; returns the final status, the frames and the peak bytes (and, when
+ * reported is not NULL, ml_decoder_peak_memory at the end). */
+static ml_status run_reporting(ml_decoder_config dc, const unsigned char *s, size_t n, uint32_t *frames,
+                               size_t *peak, uint64_t *reported)
 {
     counter c = { 0, 0 };
     ml_decoder *d;
@@ -54,12 +56,53 @@ static ml_status run(ml_decoder_config dc, const unsigned char *s, size_t n, uin
     fs = ml_decoder_finish(d);
     if (st == ML_OK) st = fs;
     while (f && ml_decoder_pull_frame_grid(d, f, NULL) == ML_OK) got++;
+    if (reported) *reported = ml_decoder_peak_memory(d);
     ml_decoder_destroy(d);
     CHECK(c.cur == 0);
     free(f);
     *frames = got;
     *peak = c.peak;
     return st;
+}
+
+static ml_status run(ml_decoder_config dc, const unsigned char *s, size_t n, uint32_t *frames, size_t *peak)
+{
+    return run_reporting(dc, s, n, frames, peak, NULL);
+}
+
+/* ml_decoder_peak_memory is what the allocator saw at most, and exactly what
+ * max_memory_bytes must allow for the stream: the same decode passes at that limit
+ * and fails one byte below it (lifting and basis mode). */
+static void test_peak_memory(void)
+{
+    int mode;
+    CHECK(ml_decoder_peak_memory(NULL) == 0);
+    for (mode = 0; mode < 2; mode++) {
+        anim a;
+        ml_encoder_config c;
+        ml_decoder_config dc;
+        mem_out m = { 0, 0, 0 };
+        uint64_t reported = 0, again = 0;
+        size_t peak = 0;
+        uint32_t frames = 0;
+        ml_status st;
+        anim_make(&a, 30, 20, 64, 0.2);
+        ml_encoder_config_default(&c);
+        c.mode = mode ? ML_MODE_BASIS : ML_MODE_LIFTING;
+        CHECK(encode_anim(&a, c, &m) == ML_OK);
+        ml_decoder_config_default(&dc);
+        st = run_reporting(dc, m.data, m.size, &frames, &peak, &reported);
+        CHECK_MSG(st == ML_OK && frames == 64 && reported == peak, "mode %d: status %d, reported %llu, allocator %zu",
+                  mode, (int)st, (unsigned long long)reported, peak);
+        dc.max_memory_bytes = reported;
+        st = run_reporting(dc, m.data, m.size, &frames, &peak, &again);
+        CHECK_MSG(st == ML_OK && frames == 64 && again == reported, "mode %d at its peak: status %d", mode, (int)st);
+        dc.max_memory_bytes = reported - 1;
+        st = run(dc, m.data, m.size, &frames, &peak);
+        CHECK_MSG(st == ML_ERR_LIMIT && peak < reported, "mode %d a byte below: status %d", mode, (int)st);
+        free(m.data);
+        anim_free(&a);
+    }
 }
 
 static void test_config(void)
@@ -486,6 +529,7 @@ static void test_allocation_failures(void)
 int main(void)
 {
     SC_USE_ALL();
+    test_peak_memory();
     test_config();
     test_memory_limit();
     test_count_limits();

@@ -483,6 +483,13 @@ const char *ml_decoder_error_chunk(const ml_decoder *decoder);
 uint32_t ml_decoder_frames_lost(const ml_decoder *decoder);
 uint32_t ml_decoder_damage_count(const ml_decoder *decoder);
 
+/* The most memory the decoder has held at once so far, in bytes, counted as
+ * max_memory_bytes counts it (its own state and every block it asked its
+ * allocator for, 16 bytes more each). After a stream was decoded, what decoding
+ * it takes: a player may give it as max_memory_bytes for the same stream fed in
+ * the same pieces. 0 for NULL. */
+uint64_t ml_decoder_peak_memory(const ml_decoder *decoder);
+
 /* Seeking: the bytes pushed next are the stream from byte `offset` on (any offset
  * after the connectivity chunk; it need not be a chunk boundary). The decoder drops
  * the frames it holds, finds the next chunk header, and resumes at the first GOP

@@ -28,6 +28,7 @@
 typedef struct ml_mem_meter {
     ml_allocator base;
     uint64_t used, limit;
+    uint64_t peak;            /* the most used has been */
     int hit;                  /* an allocation was refused for the limit */
     int base_failed;          /* the base allocator returned NULL */
 } ml_mem_meter;
@@ -44,6 +45,7 @@ static void *meter_alloc(void *user, size_t size)
     if (!p) { m->base_failed = 1; return NULL; }
     memcpy(p, &size, sizeof(size));
     m->used += (uint64_t)size + ML_METER_HEADER;
+    if (m->used > m->peak) m->peak = m->used;
     return p + ML_METER_HEADER;
 }
 
@@ -174,7 +176,7 @@ ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
     if (!d) return ML_ERR_OUT_OF_MEMORY;
     d->meter.base = a;
     d->meter.limit = c.max_memory_bytes;
-    d->meter.used = sizeof(*d);
+    d->meter.used = d->meter.peak = sizeof(*d);
     d->allocator.alloc = meter_alloc;
     d->allocator.free = meter_free;
     d->allocator.user = &d->meter;
@@ -1116,3 +1118,4 @@ ml_status ml_decoder_seek(ml_decoder *d, uint64_t offset)
     return ML_OK;
 }
 uint32_t ml_decoder_damage_count(const ml_decoder *d) { return d ? d->damage_count : 0; }
+uint64_t ml_decoder_peak_memory(const ml_decoder *d) { return d ? d->meter.peak : 0; }
