@@ -402,10 +402,17 @@ def section_latency(md, seqs, data):
     mib = lambda v: "%.1f MiB" % (max(v) / 2 ** 20)
     for s in seqs:
         rows = [r for r in data[s]["rows"] if r["codec"] == "meshlift" and not r["p"].get("lossless")]
-        confs = [("[%s], 4 levels" % f, lambda r, f=f: r["p"].get("filter") == f and r["p"].get("levels") == "4")
+        confs = [("[%s], 4 levels" % f, lambda r, f=f: r["codec"] == "meshlift" and r["p"].get("filter") == f
+                  and r["p"].get("levels") == "4")
                  for f in ("2,0", "2,2", "4,2", "6,2")]
-        confs += [("[4,2], %d levels" % l, lambda r, l=l: r["p"].get("filter") == "4,2" and r["p"].get("levels") == str(l))
+        confs += [("[4,2], %d levels" % l, lambda r, l=l: r["codec"] == "meshlift" and r["p"].get("filter") == "4,2"
+                   and r["p"].get("levels") == str(l))
                   for l in (1, 2, 3, 5, 6, 7)]
+        # the basis mode and the CLI's default (auto) beside them: one segment's
+        # latency, and their decoders' memory
+        for codec, name in (("meshlift-basis", "--mode basis"), ("meshlift-auto", "--mode auto")):
+            confs.append((name, lambda r, codec=codec: r["codec"] == codec))
+        rows += [r for r in data[s]["rows"] if r["codec"] in ("meshlift-basis", "meshlift-auto")]
         for name, sel in confs:
             c = [r for r in rows if sel(r)]
             if not c:
