@@ -604,7 +604,7 @@ static int have_high(ml_lift_inv *t, uint32_t i, uint64_t k)
 {
     ml_lift_inv_stage *st = &t->stage[i];
     if (k < st->high_in.end) return 1;
-    if (k >= st->high_end) return 0;
+    if (k >= st->high_end || !t->fill) return 0;
     while (st->high_in.end <= k) {
         int32_t *slot = ml_frame_ring_append(&st->high_in);
         if (!slot || !t->fill(t->fill_user, i + 1, slot)) return -1;
