@@ -256,8 +256,9 @@ static void test_flat_memory(void)
 /* The lifting decoder's peak memory in frames of the mesh: the inverse transform's
  * window holds about 2P + 3 full frames per level and the GOPs read ahead keep
  * their high bands quantized (coef_store.h): with everything else it holds (mesh,
- * prediction layout, chunk), 52 frames' worth at 4 levels of [4,2] for this mesh,
- * where it held 92 when every coefficient was a full frame. */
+ * prediction layout, chunk), 44 frames' worth at 4 levels of [4,2] for this mesh
+ * (bound 50), where it held 92 when every coefficient was a full frame and 52 while
+ * it kept P + 1 even samples behind its output. */
 static void test_window_memory(void)
 {
     anim a;
@@ -290,7 +291,7 @@ static void test_window_memory(void)
     while (ml_decoder_pull_frame(d, f, NULL) == ML_OK) n++;
     CHECK(n == a.T);
     ml_decoder_destroy(d);
-    CHECK_MSG(cd.peak <= 64 * frame_bytes, "decoder peak %zu bytes = %.1f frames of %u vertices", cd.peak,
+    CHECK_MSG(cd.peak <= 50 * frame_bytes, "decoder peak %zu bytes = %.1f frames of %u vertices", cd.peak,
               (double)cd.peak / (double)frame_bytes, a.V);
     free(f); free(m.data); anim_free(&a);
 }

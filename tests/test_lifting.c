@@ -88,9 +88,10 @@ static void inverse_on_demand(const ml_allocator *a, const ml_filter_info *f, in
               taken, n, mismatch, fi, levels);
     for (j = 1; j <= levels; j++)
         CHECK_MSG(q.next[j] == ml_lift_low_length(n, j - 1) / 2, "level %u: %u high coefficients asked for", j, q.next[j]);
-    /* per level: the even samples a prediction reads (2P), the high ones near them and
-     * the low ones awaited (a few each); the bound does not grow with n */
-    CHECK_MSG(most <= levels * (3 * P + 4) + 2, "on-demand inverse held %u frames (filter %d levels %u n %u)",
+    /* per level: the 2P even samples a prediction reads, the high ones near them and
+     * the low ones awaited (a few each); the bound does not grow with n (keeping
+     * P + 1 even samples behind the output instead of P - 1 breaks it) */
+    CHECK_MSG(most <= levels * (2 * P + 4) + 2, "on-demand inverse held %u frames (filter %d levels %u n %u)",
               most, fi, levels, n);
     ml_lift_inv_free(&iv);
 }

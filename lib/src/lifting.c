@@ -621,11 +621,14 @@ void ml_lift_inv_end(ml_lift_inv *t, uint32_t n)
     }
 }
 
+/* Drops what no later step reads: the odd sample x[2k+1] (the next output at most
+ * k = next_out / 2) reads the even samples k - P + 1 .. k + P, its mirror images at a
+ * segment's end among them (a reflection at the end maps to those of the left). */
 static void inv_stage_gc(ml_lift_inv_stage *st, uint32_t P)
 {
     ml_frame_ring_drop_below(&st->low_in, st->next_s);
     ml_frame_ring_drop_below(&st->high_in, min_u32(sat_sub(st->next_s, 1), st->next_o));
-    ml_frame_ring_drop_below(&st->even, sat_sub(min_u32(st->next_out / 2, st->next_o), P + 1));
+    ml_frame_ring_drop_below(&st->even, sat_sub(min_u32(st->next_out / 2, st->next_o), P - 1));
 }
 
 /* Advances stage i as far as its inputs allow, but no further than `ahead` samples
