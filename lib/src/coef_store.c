@@ -35,9 +35,8 @@ DEQ_FROM(deq_from_i8, int8_t)
 DEQ_FROM(deq_from_i16, int16_t)
 DEQ_FROM(deq_from_i32, int32_t)
 
-void ml_dequantize3(int32_t *x, size_t n, const uint32_t step[3], const uint32_t offset[3])
+void ml_dequantize3(int32_t *x, size_t n, const uint32_t step[3], const uint32_t off[3])
 {
-    const uint32_t *off = offset;
     DEQ_LOOP(x, x);
 }
 

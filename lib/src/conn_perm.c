@@ -344,8 +344,11 @@ static ml_status tri_init(pm_tri *t, uint32_t V, uint32_t T, const uint32_t *dtr
     for (i = 0; i < H; i++) t->start[t->E[i] + 1]++;   /* each vertex's slots (pass 2 below) */
     for (v = 0; v < V && !big; v++) big = t->start[v + 1] > PM_SCAN_SLOTS;
     if (enc || big) t->slot_of = (uint32_t *)ml_alloc_array(a, H, sizeof(uint32_t));
-    if ((enc || big) && !t->slot_of) { ml_free(a, pos); ml_free(a, by_next); return ML_ERR_OUT_OF_MEMORY; }
-    if (big && !fen_init(&t->G, H, a)) { ml_free(a, pos); ml_free(a, by_next); return ML_ERR_OUT_OF_MEMORY; }
+    if (((enc || big) && !t->slot_of) || (big && !fen_init(&t->G, H, a))) {
+        ml_free(a, pos);
+        ml_free(a, by_next);
+        return ML_ERR_OUT_OF_MEMORY;
+    }
     /* pass 1: corners 3k + c by the vertex of the next corner, ascending */
     for (i = 0; i < H; i++) pos[t->E[i - i % 3 + (i % 3 + 1) % 3] + 1]++;
     for (v = 0; v < V; v++) pos[v + 1] += pos[v];

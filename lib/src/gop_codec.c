@@ -222,20 +222,8 @@ ml_status ml_gop_parse_header_mode(const uint8_t *p, uint32_t size, uint32_t lev
     return ML_OK;
 }
 
-/* Reconstructs quantized values in place; rejects magnitudes that could overflow. */
-static int dequantize_axis(int32_t *x, size_t V, uint32_t step, uint32_t bias)
-{
-    const uint32_t off = ml_dequant_offset(step, bias), lim = ml_dequant_limit(step, off);
-    size_t v;
-    for (v = 0; v < V; v++) {
-        int32_t q = x[3 * v];
-        if ((q < 0 ? (uint32_t)0 - (uint32_t)q : (uint32_t)q) > lim) return 0;
-        x[3 * v] = ml_dequantize(q, step, off);
-    }
-    return 1;
-}
-
-/* dequantize_axis's check alone (the values stay quantized, for a sink). */
+/* Whether every |q| of one axis (stride 3) is within what its step can reconstruct
+ * below 2^30. */
 static int within_limit_axis(const int32_t *x, size_t V, uint32_t step, uint32_t bias)
 {
     const uint32_t off = ml_dequant_offset(step, bias), lim = ml_dequant_limit(step, off);
@@ -244,6 +232,17 @@ static int within_limit_axis(const int32_t *x, size_t V, uint32_t step, uint32_t
         const int32_t q = x[3 * v];
         if ((q < 0 ? (uint32_t)0 - (uint32_t)q : (uint32_t)q) > lim) return 0;
     }
+    return 1;
+}
+
+/* Reconstructs quantized values in place; rejects magnitudes that could overflow
+ * (format version 1's path: checked first, then reconstructed). */
+static int dequantize_axis(int32_t *x, size_t V, uint32_t step, uint32_t bias)
+{
+    const uint32_t off = ml_dequant_offset(step, bias);
+    size_t v;
+    if (!within_limit_axis(x, V, step, bias)) return 0;
+    for (v = 0; v < V; v++) x[3 * v] = ml_dequantize(x[3 * v], step, off);
     return 1;
 }
 

@@ -579,8 +579,7 @@ int ml_lift_inv_defer_high(ml_lift_inv *t, const uint32_t *high_count)
 int ml_lift_inv_reserve(ml_lift_inv *t, const uint32_t *high_count)
 {
     uint32_t j;
-    if (t->levels == 0) return ml_frame_ring_reserve(&t->out, 1);
-    if (!ml_frame_ring_reserve(&t->stage[t->levels - 1].low_in, 1)) return 0;
+    if (!ml_lift_inv_reserve_low(t)) return 0;
     for (j = 1; j <= t->levels; j++)
         if (!ml_frame_ring_reserve(&t->stage[j - 1].high_in, high_count[j])) return 0;
     return 1;
