@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Educational decoder for the meshlift bitstream, format versions 1 to 6.
+"""Educational decoder for the meshlift bitstream, format versions 1 to 7.
 
 Written from spec/format.md alone (plus the conformance vectors in spec/vectors/),
 section by section, to check that the written specification is complete.  Each
@@ -51,6 +51,9 @@ what this decoder assumes (all 10 vectors pass with these choices):
     (the text allows any order).  G is checked right after the vector table (it
     needs only E, u and h), every |W| once the basis is decoded, before the
     coefficients; an invalid segment is refused whichever rule it breaks first.
+  - 4.4 (version 7's vertex lists, next_new's successor and the rotation's rank
+    context; added from the section's text): the lists are built by scanning,
+    with Python lists' membership tests (O(64) per entry).
 """
 
 import os
@@ -242,10 +245,10 @@ def parse_head(payload, off, limits):
         raise StreamError(off, "3", "HEAD payload too short for format_version")
     h = Head()
     h.format_version = u16(payload, 0)
-    if h.format_version > 6:
-        raise Unsupported(off, "3", "format_version %d is newer than 6" % h.format_version)
+    if h.format_version > 7:
+        raise Unsupported(off, "3", "format_version %d is newer than 7" % h.format_version)
     if h.format_version < 1:
-        raise StreamError(off, "3", "format_version must be 1 to 6 (is %d)" % h.format_version)
+        raise StreamError(off, "3", "format_version must be 1 to 7 (is %d)" % h.format_version)
     if len(payload) != 48:
         raise StreamError(off - 8, "3", "HEAD payload must be 48 bytes (is %d)" % len(payload))
     h.flags = u16(payload, 2)
@@ -685,15 +688,31 @@ def decode_permutation_part(part, V, T, D, version):
               chit=cstates(4), cpre=cstates(7), csuf=[cstates(64) for _ in range(7)],
               nhit=cstates(4), npre=cstates(7), nsuf=[cstates(64) for _ in range(7)],
               cslot=[[cstates(24) for _ in range(6)] for _ in range(4)],
-              cr0=[cstates(4) for _ in range(4)], cr2=[cstates(4) for _ in range(4)])
+              cr0=[[cstates(3) for _ in range(4)] for _ in range(4)],
+              cr2=[[cstates(3) for _ in range(4)] for _ in range(4)],
+              # version 7: the vertex lists, next_new's successor
+              whit=CState(), wpre=cstates(7), wsuf=[cstates(64) for _ in range(7)], succ=CState())
+    nbr = [set() for _ in range(V)]
+    for (a, b, c) in D:
+        for x, y in ((a, b), (b, c), (c, a)):
+            nbr[x].add(y)
+            nbr[y].add(x)
+    nbr = [sorted(s) for s in nbr]
+
+    def position(pre, suf, mx):
+        # Exp-Golomb: prefix cut at floor(log2(mx + 1)) ones, adaptive suffix
+        kmax = (mx + 1).bit_length() - 1
+        k = 0
+        while k < kmax and part.cbit(pre[k]) == 1:
+            k += 1
+        n = 1
+        for _ in range(k):
+            n = 2 * n + part.cbit(suf[k][n])
+        if n - 1 > mx:
+            part.invalid("list position %d above its maximum %d" % (n - 1, mx))
+        return n - 1
     perm = [None] * V
     if part.cbit(st["vmodel"]) == 0:
-        nbr = [set() for _ in range(V)]
-        for (a, b, c) in D:
-            for x, y in ((a, b), (b, c), (c, a)):
-                nbr[x].add(y)
-                nbr[y].add(x)
-        nbr = [sorted(s) for s in nbr]
         taken = [False] * V
         Q = []
         for i in range(V):
@@ -703,6 +722,19 @@ def decode_permutation_part(part, V, T, D, version):
                 C = [x for x in nbr[u] if not taken[x]]
                 if C and part.cbit(st["isn"][min(len(C), 4) - 1]) == 1:
                     q = C[part.eg(st["idx"][min(len(C), 8) - 1], len(C) - 1)]
+                    Q.append(q)
+                    taken[q] = True
+                    continue
+                R = []                      # version 7: the recent list
+                for b in range(2, min(17, i) + 1) if version >= 7 else ():
+                    for x in nbr[Q[i - b]]:
+                        if not taken[x] and x not in R and len(R) < 64:
+                            R.append(x)
+                if R and part.cbit(st["whit"]) == 1:
+                    j = position(st["wpre"], st["wsuf"], 63)
+                    if j >= len(R):
+                        part.invalid("recent-list position %d past the list's %d entries" % (j, len(R)))
+                    q = R[j]
                     Q.append(q)
                     taken[q] = True
                     continue
@@ -718,6 +750,21 @@ def decode_permutation_part(part, V, T, D, version):
         used = [False] * V
         prev = 0
         for t in range(V):
+            N = []                          # version 7: the near list
+            for u in reversed(nbr[t]) if version >= 7 else ():
+                if u >= t:
+                    continue
+                for w in (perm[u] + 1, perm[u] - 1):
+                    if 0 <= w < V and not used[w] and w not in N and len(N) < 64:
+                        N.append(w)
+            if N and part.cbit(st["whit"]) == 1:
+                j = position(st["wpre"], st["wsuf"], 63)
+                if j >= len(N):
+                    part.invalid("near-list position %d past the list's %d entries" % (j, len(N)))
+                perm[t] = N[j]
+                used[perm[t]] = True
+                prev = perm[t]
+                continue
             ref = sum(1 for x in range(prev) if not used[x])
             r = ref + part.signed(st["vz"], st["vs"], st["vm"], -ref, V - t - 1 - ref)
             free = [x for x in range(V) if not used[x]]
@@ -741,19 +788,6 @@ def decode_permutation_part(part, V, T, D, version):
 
     def has_unused(v):
         return any(unused[kc // 3] for (nxt, kc) in slots.get(v, []))
-
-    def position(pre, suf, mx):
-        # Exp-Golomb: prefix cut at floor(log2(mx + 1)) ones, adaptive suffix
-        kmax = (mx + 1).bit_length() - 1
-        k = 0
-        while k < kmax and part.cbit(pre[k]) == 1:
-            k += 1
-        n = 1
-        for _ in range(k):
-            n = 2 * n + part.cbit(suf[k][n])
-        if n - 1 > mx:
-            part.invalid("list position %d above its maximum %d" % (n - 1, mx))
-        return n - 1
 
     out = []
     seen = [False] * V
@@ -802,13 +836,22 @@ def decode_permutation_part(part, V, T, D, version):
                 U = [kc for (nxt, kc) in slots.get(u, []) if unused[kc // 3]]
                 if not U:
                     part.invalid("vertex %d has no unused triangle" % u)
-                kc = U[part.eg(st["cslot"][kind][min(len(U), 6) - 1], len(U) - 1)]
+                kc = None
+                if version >= 7 and kind == 0 and u + 1 < V:
+                    x = find(u, u + 1)      # next_new's triangle towards next_new + 1
+                    if x is not None and unused[x // 3] and part.cbit(st["succ"]) == 1:
+                        kc = x
+                if kc is None:
+                    kc = U[part.eg(st["cslot"][kind][min(len(U), 6) - 1], len(U) - 1)]
                 k, c = kc // 3, kc % 3
                 sctx = int(seen[E[k][(c + 1) % 3]]) + 2 * int(seen[E[k][(c + 2) % 3]])
-                if part.cbit(st["cr0"][kind][sctx]) == 0:
+                g = 0
+                if version >= 7:            # the anchor's rank among the corners
+                    g = int(E[k][c] > E[k][(c + 1) % 3]) + int(E[k][c] > E[k][(c + 2) % 3])
+                if part.cbit(st["cr0"][kind][sctx][g]) == 0:
                     rot = 0
                 else:
-                    rot = 2 if part.cbit(st["cr2"][kind][sctx]) == 1 else 1
+                    rot = 2 if part.cbit(st["cr2"][kind][sctx][g]) == 1 else 1
                 chosen = (k, (c + rot) % 3)
         if chosen is None:
             e = 3

@@ -524,13 +524,14 @@ tail -c +$((32 + 150 * 144 * 12 + 1)) "$T/lb_full.pc2" > "$T/lb_slice.bin"
 tail -c +33 "$T/lb_range.pc2" > "$T/lb_range.bin"
 check "basis mode: --frames equals the same frames of a whole decode" cmp "$T/lb_slice.bin" "$T/lb_range.bin"
 
-# the mixed mode (format version 5): each segment lifting or basis
+# the mixed mode (format version 5): each segment lifting or basis (the stream is
+# version 7: it keeps the input order, with version 7's permutation part)
 expect_rc 0 "encode --mode mixed" "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/mixed.mlf" --mode mixed --quality 60
 expect_rc 0 "decode a mixed-mode stream" "$ML" decode "$T/mixed.mlf" -o "$T/mixed.pc2"
 if "$ML" info "$T/mixed.mlf" 2>/dev/null | grep -F "mode: mixed" >/dev/null && \
    "$ML" info "$T/mixed.mlf" 2>/dev/null | grep -F "latency: one segment" >/dev/null && \
    "$ML" info "$T/mixed.mlf" 2>/dev/null | grep "^segment 0: \(basis\|lifting\), from frame 0$" >/dev/null && \
-   "$ML" info "$T/mixed.mlf" 2>/dev/null | grep -F "format version: 6" >/dev/null; then
+   "$ML" info "$T/mixed.mlf" 2>/dev/null | grep -F "format version: 7" >/dev/null; then
     ok "info shows the mixed mode, its latency and each segment's kind"
 else
     bad "info shows the mixed mode, its latency and each segment's kind" "$(errtext)"

@@ -512,7 +512,8 @@ int main(void)
     CHECK(encode_anim(&a, c, &m90) == ML_OK);
     CHECK(decode_buf(m50.data, m50.size, 0, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
     CHECK(decode_with(m50.data, m50.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
-    CHECK(info.format_version == ML_FORMAT_VERSION && info.mode == ML_MODE_BASIS);
+    /* (the mesh keeps its input order: version 7's permutation part) */
+    CHECK(info.format_version == ML_FORMAT_VERSION_PERMUTATION && info.mode == ML_MODE_BASIS);
     kg50 = anim_kg_error(&a, dec, a.T, info.grid_step, &mx);
     CHECK_MSG(kg50 > 0.0 && kg50 < 1.0, "KG %g%% at quality 50", kg50);
     CHECK(decode_buf(m90.data, m90.size, 1, 0, dec, NULL, a.T, &n, a.V) == ML_OK && n == a.T);
@@ -522,12 +523,20 @@ int main(void)
     CHECK(decode_buf(m90.data, m90.size, 0, 0, NULL, g1, a.T, &n, a.V) == ML_OK);
     CHECK(decode_buf(m90.data, m90.size, 17, 5, NULL, g2, a.T, &n, a.V) == ML_OK);
     CHECK(memcmp(g1, g2, (size_t)a.T * a.V * 12) == 0);
-    /* the lifting mode writes version 4 (its streams have not changed since) */
+    /* the lifting mode writes version 4 (its streams have not changed since), but
+     * for a stream that keeps the input order: version 7 (its permutation part) */
     c = basis_config(a.T);
     c.mode = ML_MODE_LIFTING;
+    c.reorder = 1;
     CHECK(encode_anim(&a, c, &ml) == ML_OK);
     CHECK(decode_with(ml.data, ml.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
     CHECK(info.format_version == ML_FORMAT_VERSION_SINGLE_MODE && info.mode == ML_MODE_LIFTING && n == a.T);
+    free(ml.data);
+    memset(&ml, 0, sizeof(ml));
+    c.reorder = 0;
+    CHECK(encode_anim(&a, c, &ml) == ML_OK);
+    CHECK(decode_with(ml.data, ml.size, 0, 0, NULL, NULL, a.V, &n, &first, &info, NULL) == ML_OK);
+    CHECK(info.format_version == ML_FORMAT_VERSION_PERMUTATION && info.mode == ML_MODE_LIFTING && n == a.T);
     fprintf(stderr, "basis q50 %zu bytes KG %.4f%%, q90 %zu bytes KG %.4f%%, lifting q50 %zu bytes\n", m50.size, kg50,
             m90.size, kg90, ml.size);
 

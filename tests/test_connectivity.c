@@ -515,6 +515,110 @@ static void test_vectors_conn(void)
     }
 }
 
+/* Renumbers m's vertices in the order its triangle list first uses them (as
+ * vertex fetch optimisers do), the unused ones last. */
+static void tm_first_use(tmesh *m)
+{
+    uint32_t *label = (uint32_t *)malloc(((size_t)m->V + 1) * sizeof(uint32_t)), next = 0, i;
+    for (i = 0; i < m->V; i++) label[i] = UINT32_MAX;
+    for (i = 0; i < 3 * m->T; i++)
+        if (label[m->tri[i]] == UINT32_MAX) label[m->tri[i]] = next++;
+    for (i = 0; i < m->V; i++)
+        if (label[i] == UINT32_MAX) label[i] = next++;
+    for (i = 0; i < 3 * m->T; i++) m->tri[i] = label[m->tri[i]];
+    free(label);
+}
+
+/* Swaps triangles only within blocks of 24 (a list with local order, as real
+ * meshes have), rotating some. */
+static void tm_local_shuffle(tmesh *m)
+{
+    uint32_t *t = (uint32_t *)malloc(12 * (size_t)m->T + 4), k, j;
+    for (k = 0; k < m->T; k++) {
+        const uint32_t to = k / 24 * 24 + 24 <= m->T ? k / 24 * 24 + k * 7 % 24 : k;
+        for (j = 0; j < 3; j++) t[3 * to + j] = m->tri[3 * k + (j + k) % 3];
+    }
+    memcpy(m->tri, t, 12 * (size_t)m->T);
+    free(t);
+}
+
+/* Starts every triangle at its smallest vertex index (orientation kept), as many
+ * exporters write them. */
+static void tm_min_first(tmesh *m)
+{
+    uint32_t k;
+    for (k = 0; k < m->T; k++) {
+        uint32_t *p = m->tri + 3 * k;
+        while (p[0] > p[1] || p[0] > p[2]) { const uint32_t a = p[0]; p[0] = p[1]; p[1] = p[2]; p[2] = a; }
+    }
+}
+
+/* The permutation part of format versions 4 and 7, each vertex model: every one
+ * restores the input exactly when decoded as its version; version 7's lists make
+ * the part smaller where the input order has the locality they look for. */
+static uint32_t perm_bytes_of(const char *name, const tmesh *m, uint32_t version, int model)
+{
+    ml_allocator a = ml_allocator_resolve(NULL);
+    uint32_t *tri = (uint32_t *)malloc(12 * (size_t)m->T + 4), i, bytes = 0;
+    ml_buffer out;
+    ml_conn_coded cc;
+    ml_conn_decoded cd;
+    ml_status s;
+    ml_buffer_init(&out, &a);
+    s = ml_conn_encode_mesh_version(m->tri, m->T, m->V, 0, 0, version, model, &out, &cc, &a);
+    CHECK_MSG(s == ML_OK && cc.method == 1, "%s: version %u model %d: encode %d", name, version, model, (int)s);
+    if (s == ML_OK) {
+        s = ml_conn_decode_version(out.data, (uint32_t)out.size, m->V, m->T, 0, version, tri, &cd, &a);
+        CHECK_MSG(s == ML_OK && same_u32(tri, m->tri, 3 * (size_t)m->T), "%s: version %u model %d: decode %d",
+                  name, version, model, (int)s);
+        if (s == ML_OK && cd.perm) {
+            uint32_t ok = 1;
+            for (i = 0; i < m->V; i++) if (cd.perm[cc.order[i]] != i) ok = 0;
+            CHECK_MSG(ok, "%s: version %u model %d: permutation differs", name, version, model);
+        }
+        ml_conn_decoded_free(&cd, &a);
+        bytes = cc.perm_bytes;
+        ml_conn_coded_free(&cc, &a);
+    }
+    ml_buffer_free(&out);
+    free(tri);
+    return bytes;
+}
+
+static void test_perm_versions(void)
+{
+    static const char *names[] = { "holed grid, local, first use, min first", "icosphere L3 shuffled",
+                                   "fan of 300 shuffled", "torus, local order" };
+    int k;
+    for (k = 0; k < 4; k++) {
+        tmesh m;
+        uint32_t b4[3], b7[3], i;
+        int model;
+        if (k == 0) { gen_grid(&m, 30, 24, hole_every_4x3, 0); tm_local_shuffle(&m); tm_first_use(&m); tm_min_first(&m); }
+        else if (k == 1) { gen_ico_sphere(&m, 3); tm_shuffle(&m, 5, 3); }
+        else if (k == 2) {
+            tm_init(&m);
+            tm_vertex(&m, 0, 0, 0);
+            for (i = 0; i < 300; i++) tm_vertex(&m, cos(0.0209439510 * i), sin(0.0209439510 * i), 0.01 * i);
+            for (i = 0; i < 300; i++) tm_tri(&m, 0, 1 + i, 1 + (i + 1) % 300);
+            tm_shuffle(&m, 13, 0);
+        } else { gen_torus(&m, 30, 17); tm_local_shuffle(&m); }
+        for (model = -1; model <= 1; model++) {
+            b4[model + 1] = perm_bytes_of(names[k], &m, 4, model);
+            b7[model + 1] = perm_bytes_of(names[k], &m, 7, model);
+        }
+        fprintf(stderr, "  %-40s permutation bytes, version 4 / 7: smaller %u / %u, walk %u / %u, ranks %u / %u\n",
+                names[k], b4[0], b7[0], b4[1], b7[1], b4[2], b7[2]);
+        /* the smaller model is the smaller of the two */
+        CHECK(b4[0] == (b4[1] < b4[2] ? b4[1] : b4[2]) && b7[0] == (b7[1] < b7[2] ? b7[1] : b7[2]));
+        /* first-use numbering, triangles from their smallest index: what version 7
+         * serves (5% smaller at least; horse-gallop's part is 7.7% smaller; on
+         * random orders its flags cost a few bytes more) */
+        if (k == 0) CHECK_MSG(b7[0] < b4[0] * 0.95, "first-use order: version 7 %u bytes, version 4 %u", b7[0], b4[0]);
+        tm_free(&m);
+    }
+}
+
 int main(void)
 {
     (void)anim_make; (void)anim_free; (void)decode_buf;
@@ -525,5 +629,6 @@ int main(void)
     test_codec();
     test_head_flags();
     test_vectors_conn();
+    test_perm_versions();
     TEST_MAIN_END("test_connectivity");
 }

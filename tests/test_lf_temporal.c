@@ -147,7 +147,10 @@ static void test_streams(void)
         c.frame_count = a.T;
         CHECK(encode_anim(&a, c, &m) == ML_OK);
         CHECK(sc_split(m.data, m.size, &ch));
-        CHECK(ml_get_u16(m.data + ch.at[0] + 8) == ML_FORMAT_VERSION_SINGLE_MODE);   /* HEAD format_version */
+        /* HEAD format_version: the lifting mode's, or 7 with a permutation part */
+        CHECK(ml_get_u16(m.data + ch.at[0] + 8) ==
+              (strcmp(ch.type[1], "CONN") == 0 && m.data[ch.at[1] + 8] == 1 ? ML_FORMAT_VERSION_PERMUTATION
+                                                                              : ML_FORMAT_VERSION_SINGLE_MODE));
         for (i = 0; i < ch.count; i++) {
             if (strcmp(ch.type[i], "GOPD") != 0) continue;
             if (!first_gop) first_gop = i;

@@ -91,7 +91,11 @@ static int check_layout(const mem_out *m, uint32_t K, uint32_t G, char *kinds, u
     int ok = sc_split(m->data, m->size, &ch);
     CHECK(ok);
     if (!ok) return 0;
-    CHECK(ml_get_u16(m->data + ch.at[0] + 8) == ML_FORMAT_VERSION && m->data[ch.at[0] + 8 + 27] == ML_MODE_MIXED);
+    /* version 6, or 7 with a permutation part (CONN method 1, HEAD flag bit 0 clear) */
+    CHECK(ml_get_u16(m->data + ch.at[0] + 8) ==
+              (m->data[ch.at[1] + 8] == 1 && !(m->data[ch.at[0] + 8 + 2] & 1) ? ML_FORMAT_VERSION_PERMUTATION
+                                                                              : ML_FORMAT_VERSION_BSEG16) &&
+          m->data[ch.at[0] + 8 + 27] == ML_MODE_MIXED);
     for (i = 0; i < ch.count; i++) {
         const unsigned char *p = m->data + ch.at[i] + 8;
         if (strcmp(ch.type[i], "GOPD") == 0) {

@@ -27,7 +27,11 @@ typedef struct vector_def {
                  * 3: the grid closed into a torus (a handle: MERGE) with holes,
                  * shuffled, with the permutation; 4: the mesh of 1 with its
                  * triangles shuffled only within blocks of 48 (version 4's
-                 * candidate and near lists find most of them) */
+                 * candidate and near lists find most of them); 5: the mesh of 4
+                 * with its vertices numbered in the order its triangle list first
+                 * uses them (as vertex fetch optimisers number them; the unused
+                 * vertex last); 6: the mesh of 5 with the permutation's vertices
+                 * in the rank model (ML_ENCODER_PERM_RANKS) */
     int basis;  /* 1: the basis mode (format version 3; 6 from v26 on); 2: the mixed mode (version 5; 6 from v27 on)
                  * with segments alternating lifting, basis, ... (the encoder's
                  * ML_ENCODER_MIXED_ALTERNATE, so that both kinds are in the vector
@@ -69,17 +73,26 @@ static const vector_def vector_set[] = {
     /* format version 6: the BSEG's 16-bit reconstruction (form 1) */
     { "v26_v6_basis_form16", 5, 4, 300, ML_FILTER_4_2, 4, 8, 0, 65, "version 6 basis mode: two segments of 150 frames in form 1 (the 16-bit reconstruction, sums modulo 2^32)", 0, 1 },
     { "v27_v6_mixed_form16", 13, 8, 30, ML_FILTER_6_2, 3, 1, 0, 60, "version 6 mixed mode over the valence-coded grid with holes and the permutation: lifting, basis (form 1), lifting segments, then a short basis segment", 1, 2 },
+    /* format version 7: the permutation part's vertex lists */
+    { "v28_v7_perm_local_order", 22, 15, 12, ML_FILTER_4_2, 2, 0, 1, 0, "version 7 permutation: triangles shuffled within blocks of 48 (the walk's recent list or the ranks' near list, next_new's successor, the rotation's rank context)", 4, 0 },
+    { "v29_v7_perm_torus_lossy", 12, 10, 20, ML_FILTER_6_2, 3, 1, 0, 60, "version 7 permutation of the shuffled torus with holes, lossy, a segment per GOP", 3, 0 },
+    { "v30_v7_mixed_perm", 13, 8, 30, ML_FILTER_4_2, 3, 1, 0, 55, "version 7 mixed mode (lifting, basis, ... segments) over the shuffled grid with holes and the version 7 permutation", 1, 2 },
+    { "v31_v7_perm_first_use", 17, 12, 10, ML_FILTER_4_2, 2, 0, 1, 0, "version 7 permutation of vertices numbered by first use (the encoder takes the ranks and their near list; next_new's successor, the rotation's rank context)", 5, 0 },
+    { "v32_v7_perm_ranks_near", 17, 12, 10, ML_FILTER_2_2, 2, 1, 0, 50, "version 7 permutation in the rank model with the near list, vertices numbered by first use, lossy", 6, 0 },
 };
 #define VECTOR_COUNT (sizeof(vector_set) / sizeof(vector_set[0]))
 
 /* The triangles of vector v: the grid's two triangles per quad; for conn >= 1 with
  * the column of quads in the middle cut out (two components), a hole every few quads,
  * the first triangle left out (vertex 0 unused), and the list shuffled and each
- * triangle's corners rotated, so the permutation has something to restore. */
-static uint32_t *vector_triangles(const vector_def *v, uint32_t *ntri)
+ * triangle's corners rotated, so the permutation has something to restore; for
+ * conn >= 5 the vertices renumbered, *relabel (if given) getting the map from grid
+ * index to number (NULL for the others; free it). */
+static uint32_t *vector_triangles(const vector_def *v, uint32_t *ntri, uint32_t **relabel)
 {
     uint32_t x, y, n = 0, k, *t = (uint32_t *)malloc((6 * (size_t)v->gx * v->gy + 1) * sizeof(uint32_t));
     const uint32_t cut = v->gx / 2 - 1;
+    if (relabel) *relabel = NULL;
     if (v->conn == 3) {
         /* quads wrap around in both directions */
         for (y = 0; y < v->gy; y++)
@@ -103,11 +116,24 @@ static uint32_t *vector_triangles(const vector_def *v, uint32_t *ntri)
         uint32_t *s = (uint32_t *)malloc(((size_t)n + 1) * sizeof(uint32_t)), m = *ntri;
         for (k = 0; k < m; k++) {
             uint32_t to = m % 5 ? (k * 5 + 3) % m : m - 1 - k, r = k % 3, c;
-            if (v->conn == 4) to = k / 48 * 48 + (k / 48 * 48 + 48 <= m ? k * 29 % 48 : k % 48);
+            if (v->conn >= 4) to = k / 48 * 48 + (k / 48 * 48 + 48 <= m ? k * 29 % 48 : k % 48);
             for (c = 0; c < 3; c++) s[3 * to + c] = t[3 * k + (c + r) % 3];
         }
         free(t);
         t = s;
+    }
+    if (v->conn >= 5) {
+        /* number the vertices as the list first uses them, the unused ones last */
+        const uint32_t V = v->gx * v->gy;
+        uint32_t *label = (uint32_t *)malloc(((size_t)V + 1) * sizeof(uint32_t)), next = 0, i;
+        for (i = 0; i < V; i++) label[i] = UINT32_MAX;
+        for (k = 0; k < n; k++)
+            if (label[t[k]] == UINT32_MAX) label[t[k]] = next++;
+        for (i = 0; i < V; i++)
+            if (label[i] == UINT32_MAX) label[i] = next++;
+        for (k = 0; k < n; k++) t[k] = label[t[k]];
+        if (relabel) *relabel = label;
+        else free(label);
     }
     return t;
 }
@@ -115,19 +141,20 @@ static uint32_t *vector_triangles(const vector_def *v, uint32_t *ntri)
 /* Integer-valued motion: a parabolic wave with a drift; every value is k/256. */
 static float *vector_frames(const vector_def *v, uint32_t **tri, uint32_t *ntri)
 {
-    uint32_t V = v->gx * v->gy, x, y, t;
+    uint32_t V = v->gx * v->gy, x, y, t, *label = NULL;
     float *f = (float *)malloc(((size_t)v->frames * V * 3 + 1) * sizeof(float));
-    *tri = vector_triangles(v, ntri);
+    *tri = vector_triangles(v, ntri, &label);
     for (t = 0; t < v->frames; t++)
         for (y = 0; y < v->gy; y++)
             for (x = 0; x < v->gx; x++) {
                 int32_t ph = (int32_t)((x * 7 + y * 3 + t * 5) % 64) - 32;
                 int32_t wave = 1024 - ph * ph;          /* parabola in [0, 1024] */
-                float *p = f + ((size_t)t * V + y * v->gx + x) * 3;
+                float *p = f + ((size_t)t * V + (label ? label[y * v->gx + x] : y * v->gx + x)) * 3;
                 p[0] = (float)((int32_t)(x * 256) + (int32_t)(t * 3)) / 256.0f;
                 p[1] = (float)((int32_t)(y * 256) - (int32_t)((t * t) % 97)) / 256.0f;
                 p[2] = (float)(wave / 4 + (int32_t)((x * y * t) % 13)) / 256.0f;
             }
+    free(label);
     return f;
 }
 
@@ -162,6 +189,7 @@ static ml_status vector_encode(const vector_def *v, const float *xyz, const uint
     c.write_user = user;
     if ((s = ml_encoder_create(&c, V, tri, ntri, &e)) != ML_OK) return s;
     if (v->basis == 2) s = ml_encoder_internal_disable(e, ML_ENCODER_MIXED_ALTERNATE);
+    if (v->conn == 6) s = ml_encoder_internal_disable(e, ML_ENCODER_PERM_RANKS);
     for (t = 0; t < v->frames && s == ML_OK; t++) s = ml_encoder_push_frame(e, xyz + (size_t)t * V * 3);
     if (s == ML_OK) s = ml_encoder_finish(e);
     ml_encoder_destroy(e);

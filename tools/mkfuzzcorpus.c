@@ -1,7 +1,7 @@
 /* Writes the fuzz harnesses' seed corpora, fuzz/corpus/<target>/seed-*, from real
  * small encodes made with the library (several filters, level counts, segment
  * lengths, lossless and lossy, short and partial GOPs, no frames), plus the
- * conformance vectors of spec/vectors (format versions 1 to 6). Each target gets
+ * conformance vectors of spec/vectors (format versions 1 to 7). Each target gets
  * the streams in the framing its harness reads (fuzz/fuzz_*.c).
  * Usage: mkfuzzcorpus [repository root] (default .). Deterministic. */
 #include <dirent.h>

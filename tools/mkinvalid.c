@@ -286,7 +286,7 @@ static void form16_vectors(sc_buf *o)
     ml_reader r;
     anim_make(&a, 4, 3, 40, 0.3);
     ml_encoder_config_default(&c);
-    c.mode = ML_MODE_BASIS; c.frame_count = 40; c.triangle_list = 1;
+    c.mode = ML_MODE_BASIS; c.frame_count = 40; c.triangle_list = 1; c.quality = 30;
     if (encode_anim(&a, c, &m) != ML_OK) { fprintf(stderr, "basis encode failed\n"); exit(1); }
     B.s.data = m.data; B.s.size = m.size; B.s.cap = m.cap;
     if (!sc_split(B.s.data, B.s.size, &B.c)) { fprintf(stderr, "split failed\n"); exit(1); }
@@ -295,7 +295,7 @@ static void form16_vectors(sc_buf *o)
     p = payload(&B, b0);
     k = ml_get_u16(p + 10);
     if (ml_get_u16(payload(&B, find(&B, "HEAD", 0))) != 6 || p[12] != 1 || k < 1) {
-        fprintf(stderr, "form16_vectors: expected a version 6 stream in form 1\n");
+        fprintf(stderr, "form16_vectors: expected a version 6 stream in form 1 (version %u form %u k %u)\n", (unsigned)ml_get_u16(payload(&B, find(&B, "HEAD", 0))), (unsigned)p[12], (unsigned)k);
         exit(1);
     }
     h = p[13] & 31u; u = p[13] >> 5;
@@ -487,7 +487,7 @@ static void emit_h(const char *name, const char *status, const char *rule, const
     emit(name, status, at, "14", rule, o);
 }
 
-/* Section 4.4 (version 4): a list position one past the list's end. The base is a
+/* Section 4.4 (versions 4 and 7): a list position one past the list's end. The base is a
  * real encode of a grid whose triangles are shuffled within blocks of 24 (so the
  * permutation part uses its candidate and near lists); its permutation part is
  * coded again up to the broken position (ml_perm_encode_broken) behind the same
@@ -497,6 +497,8 @@ static void perm_list_vectors(sc_buf *o)
     static const struct { int what; const char *name, *rule; } cases[] = {
         { ML_PERM_BREAK_CANDIDATE, "conn_perm_candidate_past_end", "a candidate-list position below the list's length" },
         { ML_PERM_BREAK_NEAR, "conn_perm_near_past_end", "a near-list position below the list's length" },
+        { ML_PERM_BREAK_WALK, "conn_perm_walk_recent_past_end", "a recent-list position (version 7's walk) below the list's length" },
+        { ML_PERM_BREAK_RANKS, "conn_perm_ranks_near_past_end", "a near-list position (version 7's ranks) below the list's length" },
     };
     ml_allocator al = ml_allocator_resolve(NULL);
     anim a;
@@ -627,8 +629,8 @@ int main(int argc, char **argv)
     /* ---- section 3: HEAD fields */
     set_byte(&o, &A, head, 0, 0);
     emit("head_version_0", "ML_ERR_CORRUPT", at(&A, head), "3", "format_version 1 to 4", &o);
-    set_byte(&o, &A, head, 0, 7);
-    emit("head_version_7", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
+    set_byte(&o, &A, head, 0, 8);
+    emit("head_version_8", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
     set_byte(&o, &A, head, 3, 0x80);
     emit("head_flags", "ML_ERR_CORRUPT", at(&A, head), "3", "flags 0 (an undefined flag bit set)", &o);
     {

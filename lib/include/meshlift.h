@@ -36,8 +36,9 @@ extern "C" {
  * (both modes are written as version 3; a version 3 lifting stream may predict a
  * GOP's low band from the previous GOP's); 4: CONN's permutation model (the lifting
  * and basis modes are written as version 4); 5: the mixed mode (written as
- * version 5). */
-#define ML_FORMAT_VERSION 6
+ * version 5); 6: the basis segments' 16-bit form; 7: the permutation part's vertex
+ * lists (every stream that keeps the input order is written as version 7). */
+#define ML_FORMAT_VERSION 7
 
 /* Returns ML_VERSION_NUMBER of the library actually linked. */
 unsigned ml_version(void);

@@ -4,6 +4,7 @@
 #include <string.h>
 #include "conn_bitio.h"
 #include "memory.h"
+#include "mesh_adjacency.h"
 
 #if defined(__SSE2__) && defined(__GNUC__) && !defined(ML_PERM_PLAIN)
 #include <emmintrin.h>
@@ -24,6 +25,11 @@
 /* The encoder (informative) prefers a near-list position to a cache position of
  * PM_PREFER_NEAR or more: the cache's far positions cost more. */
 #define PM_PREFER_NEAR 8
+/* Version 7's vertex lists: the walk's recent list takes the unvisited neighbours
+ * of the 16 vertices before the previous one; the rank model's near list the
+ * original indices one away from those of the earlier coded neighbours. Both hold
+ * at most PM_CACHE vertices. */
+#define PM_WALK_BACK 17
 
 /* ------------------------------------------------------------------ Fenwick tree
  * over n positions holding 0 or 1 (all 1 at first): counts below a position and
@@ -73,6 +79,8 @@ typedef struct pm_model {
     ml_abit isn[4];                /* walk: the next vertex is a neighbour */
     ml_abit idx[8][EGP];           /* ... which one, by the count of candidates */
     ml_abit vz, vs, vm[EGP];       /* vertex rank difference */
+    ml_abit whit, wpre[PM_CACHE_BITS + 1], wsuf[PM_CACHE_BITS + 1][PM_CACHE];  /* version 7: a vertex of the
+                                   * walk's recent list or the ranks' near list, its position */
     ml_abit adj[4];                /* triangle: neighbour of the previous one (ctx: previous edge) */
     ml_abit e2[4], e1[4];          /* ... across which edge */
     ml_abit r0[3], r2[3];          /* ... with which corner first (ctx: edge) */
@@ -85,8 +93,10 @@ typedef struct pm_model {
     ml_abit csuf[PM_CACHE_BITS + 1][PM_CACHE];     /* ... suffix, by length and node */
     ml_abit nhit[4];               /* else a vertex in the near list (ctx: previous path) */
     ml_abit npre[PM_CACHE_BITS + 1], nsuf[PM_CACHE_BITS + 1][PM_CACHE];  /* its position */
+    ml_abit succ;                  /* version 7: next_new's triangle is its slot towards next_new + 1 */
     ml_abit cslot[4][6][EGP];      /* rank among the anchor's unused triangles (ctx: kind) */
-    ml_abit cr0[4][4], cr2[4][4];  /* which corner comes first (0: the anchor; ctx: kind, seen) */
+    ml_abit cr0[4][4][3], cr2[4][4][3];  /* which corner comes first (0: the anchor; ctx: kind, seen, and
+                                          * from version 7 the anchor's rank among the corners) */
 } pm_model;
 
 static void pm_init(pm_model *m) { ml_abit_init((ml_abit *)(void *)m, sizeof(*m) / sizeof(ml_abit)); }
@@ -109,6 +119,8 @@ static int64_t code_signed(ml_bitio *io, ml_abit *z, ml_abit *s, ml_abit *m, int
     return neg ? -(int64_t)mag - 1 : (int64_t)mag + 1;
 }
 
+static uint32_t code_pos(ml_bitio *io, ml_abit *pre, ml_abit (*suf)[PM_CACHE], uint32_t v, uint32_t max, int enc);
+
 /* ------------------------------------------------------------------ vertices */
 
 typedef struct pm_vert {
@@ -119,18 +131,32 @@ typedef struct pm_vert {
                             * only: built when the walk is coded, vert_neighbours) */
     uint32_t *cand;        /* scratch: one vertex's unvisited neighbours */
     uint8_t *visited;
+    uint32_t *stamp;       /* V: version 7's lists, stamped with tick per list built (unique entries) */
+    uint32_t tick;
+    uint8_t *used;         /* V: the rank model's original indices given so far */
+    ml_adjacency earlier;  /* version 7's ranks: each vertex's neighbours below it (the
+                            * lists the geometry's prediction reads: the decoder keeps
+                            * them, ml_perm_decode) */
+    int have_earlier;
+    uint32_t version;
+    int broken;            /* encoder only: ML_PERM_BREAK_WALK or _RANKS, -1 once done, else 0 */
     fen F;
 } pm_vert;
 
 static void vert_free(pm_vert *v, const ml_allocator *a)
 {
     ml_free(a, v->as); ml_free(a, v->adj); ml_free(a, v->cand); ml_free(a, v->visited); ml_free(a, v->F.t);
+    ml_free(a, v->stamp); ml_free(a, v->used);
+    if (v->have_earlier) ml_adjacency_free(&v->earlier, a);
+    v->have_earlier = 0;
 }
 
 /* What both vertex models need: the tree of unused ranks. */
-static ml_status vert_init(pm_vert *v, uint32_t V, uint32_t T, const uint32_t *dtri, const ml_allocator *a)
+static ml_status vert_init(pm_vert *v, uint32_t V, uint32_t T, const uint32_t *dtri, uint32_t version,
+                           const ml_allocator *a)
 {
     memset(v, 0, sizeof(*v));
+    v->version = version;
     v->V = V;
     v->T = T;
     v->dtri = dtri;
@@ -189,19 +215,124 @@ static ml_status vert_neighbours(pm_vert *v)
     }
     v->as[V] = w;
     v->cand = (uint32_t *)ml_alloc_array(a, (size_t)maxdeg + 1, sizeof(uint32_t));
-    return v->cand ? ML_OK : ML_ERR_OUT_OF_MEMORY;
+    if (!v->stamp) v->stamp = (uint32_t *)ml_alloc_zeroed(a, V, sizeof(uint32_t));
+    return v->cand && v->stamp ? ML_OK : ML_ERR_OUT_OF_MEMORY;
+}
+
+/* What version 7's rank model needs: the earlier neighbours (ml_adjacency, built once
+ * for the geometry too) and its two marks. */
+static ml_status vert_earlier(pm_vert *v)
+{
+    const ml_allocator *a = v->a;
+    if (!v->have_earlier) {
+        if (!ml_adjacency_build(&v->earlier, a, v->V, v->dtri, v->T)) return ML_ERR_OUT_OF_MEMORY;
+        v->have_earlier = 1;
+    }
+    if (!v->stamp) v->stamp = (uint32_t *)ml_alloc_zeroed(a, v->V, sizeof(uint32_t));
+    if (!v->used) v->used = (uint8_t *)ml_alloc_zeroed(a, v->V, 1);
+    return v->stamp && v->used ? ML_OK : ML_ERR_OUT_OF_MEMORY;
 }
 
 static void vert_reset(pm_vert *v)
 {
     uint32_t i;
     if (v->visited) memset(v->visited, 0, v->V);
+    if (v->stamp) memset(v->stamp, 0, (size_t)v->V * sizeof(uint32_t));
+    v->tick = 0;
+    if (v->used) memset(v->used, 0, v->V);
     for (i = 1; i <= v->V; i++) v->F.t[i] = i & (0u - i);
+}
+
+/* Position of x in list (n entries), or NONE. */
+static uint32_t list_pos(const uint32_t *list, uint32_t n, uint32_t x)
+{
+    uint32_t j;
+    for (j = 0; j < n; j++)
+        if (list[j] == x) return j;
+    return NONE;
+}
+
+/* Version 7, the walk's recent list for output index i (i > 1): the unvisited
+ * neighbours of Q[i - 2], Q[i - 3], ..., Q[i - PM_WALK_BACK] in turn (each
+ * ascending), each once, its first `limit` (at most PM_CACHE) entries. The decoder
+ * builds the first entry, reads the position, then builds up to it. Every Q[j] is
+ * in the window of at most 16 lists, each built at most twice, so they cost
+ * O(32 x the edges) in all, whatever the degrees. */
+static uint32_t walk_recent(pm_vert *v, const uint32_t *Q, uint32_t i, uint32_t *R, uint32_t limit)
+{
+    uint32_t n = 0, back, k;
+    for (back = 2; back <= PM_WALK_BACK && back <= i && n < limit; back++) {
+        const uint32_t w = Q[i - back];
+        for (k = v->as[w]; k < v->as[w + 1] && n < limit; k++) {
+            const uint32_t x = v->adj[k];
+            if (v->visited[x] || v->stamp[x] == v->tick) continue;
+            v->stamp[x] = v->tick;
+            R[n++] = x;
+        }
+    }
+    return n;
+}
+
+/* Version 7, the rank model's near list for coded vertex t (with a neighbour below
+ * it): for its neighbours u below t, from the largest down, the original indices
+ * P[u] + 1 and P[u] - 1 in turn, inside 0 .. V-1, not given yet, each once, its
+ * first `limit` (at most PM_CACHE) entries. */
+static uint32_t rank_near(pm_vert *v, const uint32_t *P, uint32_t t, uint32_t *N, uint32_t limit)
+{
+    const uint32_t *list = v->earlier.earlier;   /* ascending, each once */
+    uint32_t n = 0, k = v->earlier.start[t + 1], d;
+    while (k-- > v->earlier.start[t] && n < limit) {
+        const uint32_t u = list[k];
+        for (d = 0; d < 2 && n < limit; d++) {
+            const uint32_t w = d == 0 ? P[u] + 1 : P[u] - 1;   /* P[u] - 1 wraps to 2^32 - 1 for 0 */
+            if (w >= v->V || v->used[w] || v->stamp[w] == v->tick) continue;
+            v->stamp[w] = v->tick;
+            N[n++] = w;
+        }
+    }
+    return n;
+}
+
+/* One of version 7's lists: the walk's for output index `at` (order: Q) or the
+ * ranks' for coded vertex `at` (order: P). */
+typedef struct pm_list { pm_vert *v; const uint32_t *order; uint32_t at; int walk; } pm_list;
+
+static uint32_t list_build(const pm_list *l, uint32_t *out, uint32_t limit)
+{
+    pm_vert *v = l->v;
+    if (++v->tick == 0) {   /* (after 2^32 lists: the stamps start again) */
+        memset(v->stamp, 0, (size_t)v->V * sizeof(uint32_t));
+        v->tick = 1;
+    }
+    return l->walk ? walk_recent(v, l->order, l->at, out, limit) : rank_near(v, l->order, l->at, out, limit);
+}
+
+/* Version 7's list step: a flag (the vertex is in the list), then its position as
+ * one of 0 .. PM_CACHE - 1: the list's length is not needed first, so the decoder
+ * builds the list only up to the position (most of a list is never read). `want`:
+ * the encoder's vertex. Returns the listed vertex, or NONE when the flag says no or
+ * on bad (a position past the list's end). `broken` (tools/mkinvalid, encoder):
+ * codes the position one past the list's end and sets bad. */
+static uint32_t list_step(ml_bitio *io, pm_model *m, const pm_list *l, int enc, uint32_t want, int broken)
+{
+    uint32_t list[PM_CACHE], n, hit = NONE, j;
+    n = list_build(l, list, enc ? PM_CACHE : 1);
+    if (n == 0) return NONE;   /* an empty list codes nothing */
+    if (enc) {
+        hit = list_pos(list, n, want);
+        if (broken && n == PM_CACHE) broken = 0;
+    }
+    if (!ml_bio_abit(io, &m->whit, broken || hit != NONE)) return NONE;
+    j = code_pos(io, m->wpre, m->wsuf, broken ? n : hit, PM_CACHE - 1, enc);
+    if (broken) { io->bad = 1; return NONE; }
+    if (!enc && !io->bad && list_build(l, list, j + 1) <= j) io->bad = 1;
+    return io->bad ? NONE : list[j];
 }
 
 /* Model 0, the walk: original index i = 0, 1, ... gets traversal vertex Q[i]:
  * one of the unvisited neighbours of Q[i - 1] (by rank among them, ascending), or
- * a jump by rank among all unvisited vertices relative to Q[i - 1]. */
+ * (version 7) a vertex of the recent list, or a jump by rank among all unvisited
+ * vertices relative to Q[i - 1]. */
 static ml_status code_walk(ml_bitio *io, pm_model *m, pm_vert *v, uint32_t *Q, int enc)
 {
     const uint32_t V = v->V;
@@ -224,6 +355,14 @@ static ml_status code_walk(ml_bitio *io, pm_model *m, pm_vert *v, uint32_t *Q, i
                     goto take;
                 }
             }
+            if (v->version >= 7 && i > 1) {
+                const pm_list l = { v, Q, i, 1 };
+                const int brk = enc && v->broken == ML_PERM_BREAK_WALK;
+                const uint32_t x = list_step(io, m, &l, enc, q, brk);
+                if (brk && io->bad) v->broken = -1;
+                if (io->bad) return ML_ERR_CORRUPT;
+                if (x != NONE) { q = x; goto take; }
+            }
             ref = fen_prefix(&v->F, u);
         }
         r = enc ? fen_prefix(&v->F, q) : 0;
@@ -239,19 +378,33 @@ static ml_status code_walk(ml_bitio *io, pm_model *m, pm_vert *v, uint32_t *Q, i
     return ML_OK;
 }
 
-/* Model 1: traversal vertex t = 0, 1, ... gets original index P[t], by rank among
- * the unused indices relative to P[t - 1] (0 for the first). */
+/* Model 1: traversal vertex t = 0, 1, ... gets original index P[t]: (version 7)
+ * an index of the near list, or by rank among the unused indices relative to
+ * P[t - 1] (0 for the first). */
 static ml_status code_ranks(ml_bitio *io, pm_model *m, pm_vert *v, uint32_t *P, int enc)
 {
     const uint32_t V = v->V;
     uint32_t t, prev = 0;
     for (t = 0; t < V; t++) {
-        uint32_t ref = fen_prefix(&v->F, prev), r = enc ? fen_prefix(&v->F, P[t]) : 0, p;
-        int64_t d = code_signed(io, &m->vz, &m->vs, m->vm, (int64_t)r - ref, -(int64_t)ref,
+        uint32_t ref, r, p;
+        int64_t d;
+        if (v->version >= 7 && v->earlier.start[t + 1] > v->earlier.start[t]) {
+            const pm_list l = { v, P, t, 0 };
+            const int brk = enc && v->broken == ML_PERM_BREAK_RANKS;
+            const uint32_t x = list_step(io, m, &l, enc, P[t], brk);
+            if (brk && io->bad) v->broken = -1;
+            if (io->bad) return ML_ERR_CORRUPT;
+            if (x != NONE) { p = x; goto take; }
+        }
+        ref = fen_prefix(&v->F, prev);
+        r = enc ? fen_prefix(&v->F, P[t]) : 0;
+        d = code_signed(io, &m->vz, &m->vs, m->vm, (int64_t)r - ref, -(int64_t)ref,
                                 (int64_t)(V - t) - 1 - ref);
         if (io->bad) return ML_ERR_CORRUPT;
         p = fen_select(&v->F, (uint32_t)((int64_t)ref + d));
+    take:
         fen_clear(&v->F, p);
+        if (v->used) v->used[p] = 1;   /* (version 7 only)*/
         P[t] = prev = p;
     }
     return ML_OK;
@@ -265,7 +418,11 @@ static ml_status code_vertices(ml_bitio *io, pm_model *m, pm_vert *v, int model,
     ml_status st;
     model = ml_bio_abit(io, &m->vmodel, model);
     if (io->bad) return ML_ERR_CORRUPT;
-    if (model == 1) return code_ranks(io, m, v, P, enc);
+    /* the ranks of versions 1 to 6 need no neighbours, version 7's the earlier ones */
+    if (model == 1) {
+        if (v->version >= 7 && (st = vert_earlier(v)) != ML_OK) return st;
+        return code_ranks(io, m, v, P, enc);
+    }
     if ((st = vert_neighbours(v)) != ML_OK) return st;
     if (enc)
         for (i = 0; i < v->V; i++) Q[P[i]] = i;
@@ -293,6 +450,7 @@ typedef struct pm_tri {
                                           * (8 more: cache_find reads 8 at a time) */
     uint32_t rec[3 * PM_REC], nrec;  /* version 4: the corners of the last triangles */
     int broken;            /* encoder only: ML_PERM_BREAK_*, -1 once done, else 0 */
+    uint32_t version;
 } pm_tri;
 
 static void tri_free(pm_tri *t, const ml_allocator *a)
@@ -509,12 +667,28 @@ static uint32_t code_pos(ml_bitio *io, ml_abit *pre, ml_abit (*suf)[PM_CACHE], u
 static uint32_t code_anchored(ml_bitio *io, pm_model *m, pm_tri *t, uint32_t u, int rctx, const uint32_t *first,
                               uint32_t ki)
 {
-    uint32_t kc = code_slot(io, m->cslot[rctx], t, u, ki, first != NULL), k, cc;
+    uint32_t kc = NONE, k, cc;
     int sctx;
+    int rk = 0;
+    if (rctx == 0 && t->version >= 7 && u + 1 < t->V) {
+        /* next_new's triangle, often the one towards next_new + 1 (meshes whose
+         * vertices are numbered as the triangle list first uses them) */
+        const uint32_t sl = find_slot(t, u, u + 1);
+        if (sl != NONE && slot_unused(t, sl)) {
+            if (ml_bio_abit(io, &m->succ, first && t->skc[sl] / 3 == ki)) kc = t->skc[sl];
+            if (io->bad) return NONE;
+        }
+    }
+    if (kc == NONE) kc = code_slot(io, m->cslot[rctx], t, u, ki, first != NULL);
     if (kc == NONE) { io->bad = 1; return NONE; }
     k = kc / 3; cc = kc % 3;
     sctx = t->seen[t->E[3 * k + (cc + 1) % 3]] + 2 * t->seen[t->E[3 * k + (cc + 2) % 3]];
-    kc = code_rotation(io, &m->cr0[rctx][sctx], &m->cr2[rctx][sctx], t, kc, first);
+    if (t->version >= 7) {
+        /* many exporters start each triangle at its smallest (or largest) index */
+        const uint32_t x = t->E[3 * k + cc];
+        rk = (x > t->E[3 * k + (cc + 1) % 3]) + (x > t->E[3 * k + (cc + 2) % 3]);
+    }
+    kc = code_rotation(io, &m->cr0[rctx][sctx][rk], &m->cr2[rctx][sctx][rk], t, kc, first);
     if (kc == NONE) io->bad = 1;
     return kc;
 }
@@ -557,11 +731,11 @@ static uint32_t list_find(const pm_tri *t, const uint32_t *list, uint32_t n, uin
 
 /* tools/mkinvalid: codes position n in a list of n entries (one past its end, when
  * that has a code: n + 1 not a power of two) and stops the encoder (bad set). */
-static int break_here(ml_bitio *io, ml_abit *pre, ml_abit (*suf)[PM_CACHE], pm_tri *t, uint32_t n)
+static int break_here(ml_bitio *io, ml_abit *pre, ml_abit (*suf)[PM_CACHE], int *broken, uint32_t n)
 {
     if (((n + 1) & n) == 0) return 0;
     code_pos(io, pre, suf, n, n, 1);
-    t->broken = -1;
+    *broken = -1;
     io->bad = 1;
     return 1;
 }
@@ -588,7 +762,7 @@ static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t
         if (pos != NONE && pos >= PM_PREFER_NEAR && jn != NONE) pos = NONE;
     }
     if (n > 0 && ml_bio_abit(io, &m->chit[prev_path], pos != NONE)) {
-        if (first && t->broken == ML_PERM_BREAK_CANDIDATE && break_here(io, m->cpre, m->csuf, t, n)) return NONE;
+        if (first && t->broken == ML_PERM_BREAK_CANDIDATE && break_here(io, m->cpre, m->csuf, &t->broken, n)) return NONE;
         pos = code_pos(io, m->cpre, m->csuf, pos, n - 1, first != NULL);
         if (io->bad) return NONE;
         *path = 1;
@@ -597,7 +771,7 @@ static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t
     }
     if (!first) nnear = near_list(t, N, tick);
     if (nnear == 0 || !ml_bio_abit(io, &m->nhit[prev_path], jn != NONE)) return NONE;
-    if (first && t->broken == ML_PERM_BREAK_NEAR && break_here(io, m->npre, m->nsuf, t, nnear)) return NONE;
+    if (first && t->broken == ML_PERM_BREAK_NEAR && break_here(io, m->npre, m->nsuf, &t->broken, nnear)) return NONE;
     jn = code_pos(io, m->npre, m->nsuf, jn, nnear - 1, first != NULL);
     if (io->bad) return NONE;
     *path = 3;
@@ -615,6 +789,7 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
     const uint32_t T = t->T, V = t->V;
     uint32_t i, pc[3] = { 0, 0, 0 }, pe = 3, prev_a = 0, next_new = 0;
     int path = 2;    /* how the previous triangle was found: 0 neighbour, 1 candidate list, 2 else, 3 near list */
+    t->version = version;
     t->fill = 0;
     t->nrec = 0;
     for (i = 0; i < T; i++) {
@@ -692,7 +867,7 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
 
 static ml_status perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
                              const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he, int broken,
-                             const ml_allocator *a)
+                             uint32_t version, int vertex_model, const ml_allocator *a)
 {
     pm_vert v;
     pm_tri t;
@@ -703,14 +878,14 @@ static ml_status perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const 
     int model, best = 0;
     size_t best_size = 0;
     memset(&t, 0, sizeof(t));
-    if ((st = vert_init(&v, V, T, dtri, a)) != ML_OK) goto done;
+    if ((st = vert_init(&v, V, T, dtri, version, a)) != ML_OK) goto done;
     P = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
     Q = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
     kinv = (uint32_t *)ml_alloc_array(a, T, sizeof(uint32_t));
     out = (uint32_t *)ml_alloc_array(a, 3 * (size_t)T, sizeof(uint32_t));
     if (!P || !Q || !kinv || !out) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
-    /* the vertex model that codes smaller */
-    for (model = 0; model < 2; model++) {
+    /* the vertex model that codes smaller (unless the caller chose one) */
+    for (model = 0; model < 2 && vertex_model < 0; model++) {
         ml_buffer scratch;
         ml_range_encoder se;
         ml_buffer_init(&scratch, a);
@@ -727,16 +902,23 @@ static ml_status perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const 
         ml_buffer_free(&scratch);
         if (st != ML_OK) goto done;
     }
+    if (vertex_model >= 0) best = vertex_model;
     memset(&io, 0, sizeof(io));
     io.enc = e;
     pm_init(&m);
     vert_reset(&v);
     memcpy(P, perm, (size_t)V * sizeof(uint32_t));
+    if (broken == ML_PERM_BREAK_WALK || broken == ML_PERM_BREAK_RANKS) {
+        v.broken = broken;
+        code_vertices(&io, &m, &v, best, P, Q, 1);
+        st = v.broken == -1 ? ML_OK : ML_ERR_UNSUPPORTED;
+        goto done;
+    }
     if ((st = code_vertices(&io, &m, &v, best, P, Q, 1)) != ML_OK) goto done;
     for (k = 0; k < T; k++) kinv[tri_he[k] / 3] = k;
     if ((st = tri_init(&t, V, T, dtri, perm, 1, a)) != ML_OK) goto done;
     t.broken = broken;
-    st = code_triangles(&io, &m, &t, tri, kinv, out, ML_FORMAT_VERSION);
+    st = code_triangles(&io, &m, &t, tri, kinv, out, version);
     if (broken) st = t.broken == -1 ? ML_OK : ML_ERR_UNSUPPORTED;
 done:
     vert_free(&v, a);
@@ -747,20 +929,22 @@ done:
 
 ml_status ml_perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
                          const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he,
-                         const ml_allocator *a)
+                         uint32_t version, int vertex_model, const ml_allocator *a)
 {
-    return perm_encode(e, V, T, dtri, perm, tri, tri_he, 0, a);
+    return perm_encode(e, V, T, dtri, perm, tri, tri_he, 0, version, vertex_model, a);
 }
 
 ml_status ml_perm_encode_broken(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
                                 const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he, int what,
                                 const ml_allocator *a)
 {
-    return perm_encode(e, V, T, dtri, perm, tri, tri_he, what, a);
+    return perm_encode(e, V, T, dtri, perm, tri, tri_he, what, ML_FORMAT_VERSION,
+                       what == ML_PERM_BREAK_WALK ? 0 : what == ML_PERM_BREAK_RANKS ? 1 : -1, a);
 }
 
 ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint32_t *dtri,
-                         uint32_t *perm, uint32_t *tri, uint32_t version, const ml_allocator *a)
+                         uint32_t *perm, uint32_t *tri, uint32_t version, ml_adjacency *earlier, int *have_earlier,
+                         const ml_allocator *a)
 {
     pm_vert v;
     pm_tri t;
@@ -772,12 +956,18 @@ ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint
     memset(&io, 0, sizeof(io));
     io.dec = d;
     pm_init(&m);
-    if ((st = vert_init(&v, V, T, dtri, a)) != ML_OK) goto done;
+    if ((st = vert_init(&v, V, T, dtri, version, a)) != ML_OK) goto done;
     Q = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
     if (!Q) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
     if ((st = code_vertices(&io, &m, &v, 0, perm, Q, 0)) != ML_OK) goto done;
     /* the vertex part's structures are not needed by the triangles: freed first (a
-     * sixth of the stream setup's peak memory) */
+     * sixth of the stream setup's peak memory); the earlier neighbours go to the
+     * caller */
+    if (v.have_earlier && earlier) {
+        *earlier = v.earlier;
+        *have_earlier = 1;
+        v.have_earlier = 0;
+    }
     vert_free(&v, a);
     memset(&v, 0, sizeof(v));
     ml_free(a, Q);

@@ -114,6 +114,8 @@ void ml_conn_decoded_free(ml_conn_decoded *res, const ml_allocator *a)
     ml_free(a, res->perm);
     ml_free(a, res->coded_tri);
     res->perm = res->coded_tri = NULL;
+    if (res->have_earlier) ml_adjacency_free(&res->earlier, a);
+    res->have_earlier = 0;
 }
 
 /* A range-coded part must start with the encoder's zero byte and be read exactly. */
@@ -127,8 +129,8 @@ static int part_end(const ml_range_decoder *d) { return d->pos == d->size && d->
 
 /* Method 1 of the mesh, or ML_ERR_UNSUPPORTED when the valence coder cannot take
  * it (res->verdict says why) or its output fails the encoder's own check. */
-static ml_status valence_encode(const uint32_t *tri, uint32_t T, uint32_t V, int reorder, ml_buffer *out,
-                                ml_conn_coded *res, const ml_allocator *a)
+static ml_status valence_encode(const uint32_t *tri, uint32_t T, uint32_t V, int reorder, uint32_t version,
+                                int vertex_model, ml_buffer *out, ml_conn_coded *res, const ml_allocator *a)
 {
     ml_hmesh m;
     ml_hmesh_verdict verdict;
@@ -165,11 +167,11 @@ static ml_status valence_encode(const uint32_t *tri, uint32_t T, uint32_t V, int
         if (!perm || !perm2) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
         for (k = 0; k < V; k++) perm[res->order[k]] = k;
         ml_renc_init(&e, &perm_part);
-        if ((st = ml_perm_encode(&e, V, T, res->tri, perm, tri, tri_he, a)) != ML_OK) goto done;
+        if ((st = ml_perm_encode(&e, V, T, res->tri, perm, tri, tri_he, version, vertex_model, a)) != ML_OK) goto done;
         ml_renc_flush(&e);
         if (perm_part.failed) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
         if (!part_start(&d, perm_part.data, perm_part.size)) { st = ML_ERR_UNSUPPORTED; goto done; }
-        st = ml_perm_decode(&d, V, T, res->tri, perm2, check, ML_FORMAT_VERSION, a);
+        st = ml_perm_decode(&d, V, T, res->tri, perm2, check, version, NULL, NULL, a);
         if (st == ML_OK && (!part_end(&d) || memcmp(perm, perm2, (size_t)V * sizeof(uint32_t)) != 0 ||
                             (T && memcmp(check, tri, 3 * (size_t)T * sizeof(uint32_t)) != 0)))
             st = ML_ERR_UNSUPPORTED;
@@ -200,12 +202,20 @@ ml_status ml_conn_encode_mesh(const uint32_t *tri, uint32_t triangle_count, uint
                               int force_list, int reorder, ml_buffer *out, ml_conn_coded *res,
                               const ml_allocator *a)
 {
+    return ml_conn_encode_mesh_version(tri, triangle_count, vertex_count, force_list, reorder, ML_FORMAT_VERSION,
+                                       -1, out, res, a);
+}
+
+ml_status ml_conn_encode_mesh_version(const uint32_t *tri, uint32_t triangle_count, uint32_t vertex_count,
+                                      int force_list, int reorder, uint32_t version, int vertex_model,
+                                      ml_buffer *out, ml_conn_coded *res, const ml_allocator *a)
+{
     ml_status st;
     size_t start = out->size;
     memset(res, 0, sizeof(*res));
     /* (a mesh without triangles has nothing for the valence coder) */
     if (!force_list && triangle_count > 0) {
-        st = valence_encode(tri, triangle_count, vertex_count, reorder, out, res, a);
+        st = valence_encode(tri, triangle_count, vertex_count, reorder, version, vertex_model, out, res, a);
         if (st != ML_ERR_UNSUPPORTED) return st;
         out->size = start;
         memset(&res->stats, 0, sizeof(res->stats));
@@ -244,7 +254,7 @@ static ml_status valence_decode(const uint8_t *payload, uint32_t size, uint32_t 
     if (st == ML_OK && !part_end(&d)) st = ML_ERR_CORRUPT;
     if (st != ML_OK) return st;
     if (!part_start(&d, rest, rest_size)) return ML_ERR_CORRUPT;
-    st = ml_perm_decode(&d, V, T, res->coded_tri, res->perm, tri, version, a);
+    st = ml_perm_decode(&d, V, T, res->coded_tri, res->perm, tri, version, &res->earlier, &res->have_earlier, a);
     if (st == ML_OK && !part_end(&d)) st = ML_ERR_CORRUPT;
     res->perm_bytes = (uint32_t)rest_size;
     return st;

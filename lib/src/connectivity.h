@@ -14,6 +14,7 @@
 #include "meshlift.h"
 #include "buffer.h"
 #include "conn_valence.h"
+#include "mesh_adjacency.h"
 
 #define ML_CONN_TRIANGLE_LIST 0
 #define ML_CONN_VALENCE 1
@@ -40,6 +41,13 @@ typedef struct ml_conn_coded {
 ml_status ml_conn_encode_mesh(const uint32_t *tri, uint32_t triangle_count, uint32_t vertex_count,
                               int force_list, int reorder, ml_buffer *out, ml_conn_coded *res,
                               const ml_allocator *a);
+/* The same with the permutation part as format version `version` codes it (4 to
+ * ML_FORMAT_VERSION; ml_conn_encode_mesh: the current version), its vertices with
+ * model vertex_model (0 the walk, 1 the ranks, -1 whichever codes smaller: what
+ * ml_conn_encode_mesh does). */
+ml_status ml_conn_encode_mesh_version(const uint32_t *tri, uint32_t triangle_count, uint32_t vertex_count,
+                                      int force_list, int reorder, uint32_t version, int vertex_model,
+                                      ml_buffer *out, ml_conn_coded *res, const ml_allocator *a);
 void ml_conn_coded_free(ml_conn_coded *res, const ml_allocator *a);
 
 /* What the decoder read. */
@@ -50,6 +58,10 @@ typedef struct ml_conn_decoded {
     uint32_t *coded_tri;  /* 3T: the triangles in coded numbering (method 1 with a
                            * permutation); NULL: the same as tri */
     uint32_t perm_bytes;
+    ml_adjacency earlier; /* the earlier-neighbour lists of coded_tri, when the
+                           * permutation needed them (have_earlier): the geometry's
+                           * prediction may take them over (and clear have_earlier) */
+    int have_earlier;
 } ml_conn_decoded;
 
 /* Decodes a CONN payload: tri (3T entries, allocated by the caller) receives the

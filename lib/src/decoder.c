@@ -371,7 +371,12 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
     s = ml_conn_decode_version(p, size, d->info.vertex_count, d->info.triangle_count, d->head_flags,
                                d->info.format_version, d->triangles, &cd, &d->allocator);
     if (s != ML_OK) return s;
-    if (d->info.format_version >= 2) {
+    if (cd.have_earlier) {
+        /* the permutation's rank model built the prediction's lists already */
+        d->adj = cd.earlier;
+        cd.have_earlier = 0;
+        d->have_adj = 1;
+    } else if (d->info.format_version >= 2) {
         /* the geometry's vertex order is the coded one */
         if (!ml_adjacency_build(&d->adj, &d->allocator, d->info.vertex_count,
                                 cd.coded_tri ? cd.coded_tri : d->triangles, d->info.triangle_count)) {

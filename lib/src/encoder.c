@@ -405,7 +405,7 @@ ml_status ml_encoder_add_chunk(ml_encoder *e, const char type[4], const void *da
 ml_status ml_encoder_internal_disable(ml_encoder *e, unsigned tools)
 {
     if (!e || (tools & ~(ML_ENCODER_NO_SPATIAL_PREDICTION | ML_ENCODER_NO_LF_TEMPORAL | ML_ENCODER_MIXED_ALTERNATE |
-                         ML_ENCODER_BSEG_V5)))
+                         ML_ENCODER_BSEG_V5 | ML_ENCODER_PERM_RANKS)))
         return ML_ERR_INVALID_ARGUMENT;
     if (e->started || e->error) return ML_ERR_STATE;
     e->disabled_tools = tools;
@@ -418,6 +418,7 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     uint8_t head[ML_HEAD_SIZE];
     float mn[3], mx[3];
     ml_conn_coded conn;
+    uint32_t perm_version;
     ml_status s;
     if (e->config.use_bounds) {
         memcpy(mn, e->config.bounds_min, sizeof(mn));
@@ -437,7 +438,7 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     /* version 3: the basis mode, and the lifting mode's low-band prediction from
      * the previous GOP */
     /* the lifting mode's streams are those of version 4; a BSEG's form is version 6's */
-    info.format_version = e->config.mode == ML_MODE_LIFTING ? ML_FORMAT_VERSION_SINGLE_MODE : ML_FORMAT_VERSION;
+    info.format_version = e->config.mode == ML_MODE_LIFTING ? ML_FORMAT_VERSION_SINGLE_MODE : ML_FORMAT_VERSION_BSEG16;
     if (e->disabled_tools & ML_ENCODER_BSEG_V5) info.format_version = e->config.mode == ML_MODE_MIXED ? 5 : 4;
     info.mode = e->config.mode;
     info.vertex_count = e->vertex_count;
@@ -454,8 +455,15 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     /* CONN first: its method decides the HEAD flags and the vertex order of the
      * geometry (the valence coder's traversal order) */
     e->chunk.size = 0;
-    if ((s = ml_conn_encode_mesh(e->triangles, e->triangle_count, e->vertex_count, e->config.triangle_list,
-                                 e->config.reorder, &e->chunk, &conn, &e->allocator)) != ML_OK) return s;
+    /* a permutation part is coded as the HEAD's version codes it: version 7 from
+     * the older versions' streams up (the tools' old-version streams keep theirs) */
+    perm_version = e->disabled_tools & ML_ENCODER_BSEG_V5 ? ML_FORMAT_VERSION_SINGLE_MODE : ML_FORMAT_VERSION_PERMUTATION;
+    if ((s = ml_conn_encode_mesh_version(e->triangles, e->triangle_count, e->vertex_count, e->config.triangle_list,
+                                         e->config.reorder, perm_version, e->disabled_tools & ML_ENCODER_PERM_RANKS ? 1 : -1,
+                                         &e->chunk, &conn, &e->allocator)) != ML_OK)
+        return s;
+    if (conn.method == ML_CONN_VALENCE && !e->config.reorder && info.format_version < perm_version)
+        info.format_version = perm_version;
     e->vertex_order = conn.order;
     conn.order = NULL;
     if (e->vertex_order &&
@@ -1267,7 +1275,7 @@ static ml_status bseg_analyse(ml_encoder *e, uint32_t S, ml_bseg_enc **an)
 }
 
 /* The format version whose BSEG layout the encoder writes. */
-static uint32_t bseg_version(const ml_encoder *e) { return e->disabled_tools & ML_ENCODER_BSEG_V5 ? 5 : ML_FORMAT_VERSION; }
+static uint32_t bseg_version(const ml_encoder *e) { return e->disabled_tools & ML_ENCODER_BSEG_V5 ? 5 : ML_FORMAT_VERSION_BSEG16; }
 
 /* Codes the buffered basis segment as one BSEG chunk (after a `fill` when the
  * work bound of spec/format.md section 14 asks for one). */

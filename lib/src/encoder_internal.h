@@ -22,6 +22,9 @@
  * reconstruction), in a stream of version 4 (basis mode) or 5 (mixed mode): for
  * the tools that make test streams of those versions (tools/mkinvalid). */
 #define ML_ENCODER_BSEG_V5 8u
+/* Codes the permutation part's vertices with the rank model whatever the walk
+ * would cost (spec 4.4; for the conformance vectors of that model). */
+#define ML_ENCODER_PERM_RANKS 16u
 
 /* Returns ML_ERR_STATE once a frame was pushed, ML_ERR_INVALID_ARGUMENT for
  * unknown bits. */

@@ -6,9 +6,14 @@
 #include "meshlift.h"
 
 #define ML_HEAD_SIZE 48
-/* The format version written for the lifting and basis modes: version 5 only adds
- * the mixed mode, so their streams stay version 4 (readable by older decoders). */
+/* The format versions the encoder writes, each the lowest that expresses the
+ * stream (so that older decoders read it): the lifting mode's streams are those of
+ * version 4, the basis and mixed modes' those of version 6 (the BSEG's 16-bit
+ * form), and a stream with a permutation part (the input order kept) is version 7
+ * (its vertex lists, spec section 4.4) in every mode. */
 #define ML_FORMAT_VERSION_SINGLE_MODE 4
+#define ML_FORMAT_VERSION_BSEG16 6
+#define ML_FORMAT_VERSION_PERMUTATION 7
 
 void ml_header_pack(const ml_stream_info *info, uint8_t out[ML_HEAD_SIZE]);
 /* Parses and validates a HEAD payload. Returns ML_OK, ML_ERR_UNSUPPORTED (newer
