@@ -134,9 +134,10 @@ typedef struct pm_vert {
     uint32_t *stamp;       /* V: version 7's lists, stamped with tick per list built (unique entries) */
     uint32_t tick;
     uint8_t *used;         /* V: the rank model's original indices given so far */
-    ml_adjacency earlier;  /* version 7's ranks: each vertex's neighbours below it (the
-                            * lists the geometry's prediction reads: the decoder keeps
-                            * them, ml_perm_decode) */
+    ml_adjacency earlier;  /* each vertex's neighbours below it: the walk's lists and
+                            * version 7's ranks come from them, and the geometry's
+                            * prediction reads the same (the decoder keeps them,
+                            * ml_perm_decode) */
     int have_earlier;
     uint32_t version;
     int broken;            /* encoder only: ML_PERM_BREAK_WALK or _RANKS, -1 once done, else 0 */
@@ -164,70 +165,67 @@ static ml_status vert_init(pm_vert *v, uint32_t V, uint32_t T, const uint32_t *d
     return fen_init(&v->F, V, a) ? ML_OK : ML_ERR_OUT_OF_MEMORY;
 }
 
-/* The walk's neighbours of every vertex of the decoded triangles, ascending, without
- * repeats (once; a stream whose vertices are coded by ranks never needs them): the
- * edges listed by their first vertex, then transposed (vertex x, taken in
- * ascending order, is appended to the list of each of its neighbours, so every
- * list comes out sorted with its repeats side by side). Two linear passes: no sort,
- * whose mispredicted comparisons were a seventh of a stream's permutation decode,
- * and linear time for a hostile vertex of millions of neighbours too. */
+/* The earlier-neighbour lists of the decoded triangles (ml_adjacency: each vertex's
+ * neighbours below it, ascending, each once), built once: the walk's and the ranks'
+ * lists come from them, and the decoder's prediction takes them over
+ * (ml_perm_decode). */
+static ml_status vert_earlier_lists(pm_vert *v)
+{
+    if (!v->have_earlier) {
+        if (!ml_adjacency_build(&v->earlier, v->a, v->V, v->dtri, v->T)) return ML_ERR_OUT_OF_MEMORY;
+        v->have_earlier = 1;
+    }
+    return ML_OK;
+}
+
+/* The walk's neighbours of every vertex, ascending, without repeats (once; a
+ * stream whose vertices are coded by ranks never needs them): a vertex's earlier
+ * neighbours, then its later ones, which the earlier lists give transposed (w,
+ * taken in ascending order, is appended to the list of each u below it). One pass
+ * over the edges, each once, instead of two over the corners' edges both ways with
+ * their repeats (building the lists was a fifth of a walk stream's setup). */
 static ml_status vert_neighbours(pm_vert *v)
 {
     const ml_allocator *a = v->a;
-    const uint32_t V = v->V, T = v->T, *dtri = v->dtri;
-    uint32_t i, k, c, maxdeg = 0, w = 0;
-    uint32_t *by_first, *pos;
+    const uint32_t V = v->V;
+    const ml_adjacency *E;
+    uint32_t w, k, maxdeg = 0, *pos;
+    ml_status st;
     if (v->as) return ML_OK;
-    v->as = (uint32_t *)ml_alloc_zeroed(a, (size_t)V + 1, sizeof(uint32_t));
-    v->adj = (uint32_t *)ml_alloc_array(a, 6 * (size_t)T + 1, sizeof(uint32_t));
+    if ((st = vert_earlier_lists(v)) != ML_OK) return st;
+    E = &v->earlier;
+    v->as = (uint32_t *)ml_alloc_array(a, (size_t)V + 1, sizeof(uint32_t));
+    v->adj = (uint32_t *)ml_alloc_array(a, 2 * (size_t)E->start[V] + 1, sizeof(uint32_t));
     v->visited = (uint8_t *)ml_alloc_zeroed(a, V, 1);
-    by_first = (uint32_t *)ml_alloc_array(a, 6 * (size_t)T + 1, sizeof(uint32_t));
-    pos = (uint32_t *)ml_alloc_array(a, (size_t)V + 1, sizeof(uint32_t));
-    if (!v->as || !v->adj || !v->visited || !by_first || !pos) {
-        ml_free(a, by_first); ml_free(a, pos);
+    pos = (uint32_t *)ml_alloc_zeroed(a, (size_t)V + 1, sizeof(uint32_t));
+    if (!v->as || !v->adj || !v->visited || !pos) {
+        ml_free(a, pos);
         return ML_ERR_OUT_OF_MEMORY;
     }
-    /* each edge of each triangle both ways: 2 entries per corner */
-    for (k = 0; k < T; k++)
-        for (c = 0; c < 3; c++) { v->as[dtri[3 * k + c] + 1] += 2; }
-    for (i = 0; i < V; i++) v->as[i + 1] += v->as[i];
-    memcpy(pos, v->as, ((size_t)V + 1) * sizeof(uint32_t));
-    for (k = 0; k < T; k++)
-        for (c = 0; c < 3; c++) {
-            const uint32_t x = dtri[3 * k + c], y = dtri[3 * k + (c + 1) % 3];
-            by_first[pos[x]++] = y;
-            by_first[pos[y]++] = x;
-        }
-    /* transposed: the lists of y receive x in ascending order of x (the lists have
-     * the same lengths both ways, each edge being listed from both ends) */
-    memcpy(pos, v->as, ((size_t)V + 1) * sizeof(uint32_t));
-    for (i = 0; i < V; i++)
-        for (k = v->as[i]; k < v->as[i + 1]; k++) v->adj[pos[by_first[k]]++] = i;
-    ml_free(a, by_first);
-    ml_free(a, pos);
-    /* drop repeats, compacting in place */
-    for (i = 0; i < V; i++) {
-        const uint32_t start = v->as[i], end = v->as[i + 1], first = w;
-        for (k = start; k < end; k++)
-            if (k == start || v->adj[k] != v->adj[k - 1]) v->adj[w++] = v->adj[k];
-        v->as[i] = first;
-        if (w - first > maxdeg) maxdeg = w - first;
+    /* pos[u]: u's later neighbours, counted; then where the next one goes */
+    for (k = 0; k < E->start[V]; k++) pos[E->earlier[k]]++;
+    v->as[0] = 0;
+    for (w = 0; w < V; w++) {
+        const uint32_t ne = E->start[w + 1] - E->start[w], deg = ne + pos[w];
+        v->as[w + 1] = v->as[w] + deg;
+        if (deg > maxdeg) maxdeg = deg;
+        memcpy(v->adj + v->as[w], E->earlier + E->start[w], (size_t)ne * sizeof(uint32_t));
+        pos[w] = v->as[w] + ne;
     }
-    v->as[V] = w;
+    for (w = 0; w < V; w++)
+        for (k = E->start[w]; k < E->start[w + 1]; k++) v->adj[pos[E->earlier[k]]++] = w;
+    ml_free(a, pos);
     v->cand = (uint32_t *)ml_alloc_array(a, (size_t)maxdeg + 1, sizeof(uint32_t));
     if (!v->stamp) v->stamp = (uint32_t *)ml_alloc_zeroed(a, V, sizeof(uint32_t));
     return v->cand && v->stamp ? ML_OK : ML_ERR_OUT_OF_MEMORY;
 }
 
-/* What version 7's rank model needs: the earlier neighbours (ml_adjacency, built once
- * for the geometry too) and its two marks. */
+/* What version 7's rank model needs: the earlier neighbours and its two marks. */
 static ml_status vert_earlier(pm_vert *v)
 {
     const ml_allocator *a = v->a;
-    if (!v->have_earlier) {
-        if (!ml_adjacency_build(&v->earlier, a, v->V, v->dtri, v->T)) return ML_ERR_OUT_OF_MEMORY;
-        v->have_earlier = 1;
-    }
+    ml_status st;
+    if ((st = vert_earlier_lists(v)) != ML_OK) return st;
     if (!v->stamp) v->stamp = (uint32_t *)ml_alloc_zeroed(a, v->V, sizeof(uint32_t));
     if (!v->used) v->used = (uint8_t *)ml_alloc_zeroed(a, v->V, 1);
     return v->stamp && v->used ? ML_OK : ML_ERR_OUT_OF_MEMORY;
