@@ -110,6 +110,8 @@ typedef struct file_sink {
     FILE *file;
     uint64_t bytes;
     int saved_errno;
+    ml_conn_info conn;   /* how the encoder coded the connectivity (have_conn) */
+    int have_conn;
 } file_sink;
 
 static int sink_write(void *user, const void *data, size_t size)
@@ -549,6 +551,7 @@ static int encode_into(const encode_args *a, ml_encoder_config *config, file_sin
         describe_push_error(a, reader, status, frames, xyz, lo, hi, sink, err, errlen);
         goto done;
     }
+    sink->have_conn = ml_encoder_get_connectivity(encoder, &sink->conn) == ML_OK;
     result = 0;
 done:
     ml_encoder_destroy(encoder);
@@ -559,16 +562,25 @@ done:
     return result;
 }
 
-/* The summary line (on stderr when the stream goes to stdout), and the note when a
- * rate target could not be spent. */
+/* The summary line (on stderr when the stream goes to stdout), the note when the
+ * input order takes a tenth of the stream or more, and the note when a rate target
+ * could not be spent. */
 static void print_summary(const encode_args *a, const ml_encoder_config *config, uint64_t bytes,
-                          uint32_t vertices, uint32_t frames)
+                          uint32_t vertices, uint32_t frames, const file_sink *sink)
 {
     const int to_stdout = strcmp(a->output, "-") == 0;
     const double bpvf = mode_bpvf(bytes, vertices, frames);
     fprintf(to_stdout ? stderr : stdout, "%s: %lu frames, %lu vertices, %llu bytes, %.4f bpvf\n",
             to_stdout ? "<stdout>" : a->output, (unsigned long)frames, (unsigned long)vertices,
             (unsigned long long)bytes, bpvf);
+    if (sink->have_conn && sink->conn.has_permutation && bytes > 0 &&
+        10 * (uint64_t)sink->conn.permutation_bytes >= bytes)
+        /* (on the shared sequences 10-34% of a stream at KG 1%) */
+        fprintf(stderr, "meshlift encode: note: %.0f%% of the stream (%lu bytes) is the permutation that "
+                "gives the vertices and triangles back in the input's order; --reorder leaves it out "
+                "where the application can take them in the coder's order\n",
+                100.0 * (double)sink->conn.permutation_bytes / (double)bytes,
+                (unsigned long)sink->conn.permutation_bytes);
     if (a->rate && config->target_value > 0.0 && bpvf < 0.98 * config->target_value) {
         /* the rate controller falls short only where no step can get finer */
         if (config->mode == ML_MODE_MIXED)
@@ -751,7 +763,8 @@ static int mixed_try(const encode_args *a, const ml_encoder_config *config, doub
         return -1;
     cand->bytes = sink->bytes;
     cand->path = staged->temp_path;
-    r = open_input(a, &c, &reader, err, errlen) != 0 || mode_candidate_measure(cand, reader, err, errlen) != 0 ? -1 : 0;
+    r = open_input(a, &c, &reader, err, errlen) != 0 ||
+        mode_candidate_measure(cand, reader, c.reorder, c.triangle_list, err, errlen) != 0 ? -1 : 0;
     seq_reader_close(reader);
     cand->usable = r == 0;
     return r;
@@ -895,7 +908,7 @@ static int run_mixed(const encode_args *a, ml_encoder_config *config, int auto_b
     } else if (staged_output_commit(&staged, err, sizeof err) != 0) {
         goto done;
     }
-    print_summary(a, config, cand.bytes, cand.vertices, cand.frames);
+    print_summary(a, config, cand.bytes, cand.vertices, cand.frames, &sink);
     result = CLI_EXIT_OK;
 done:
     if (result != CLI_EXIT_OK)
@@ -983,7 +996,8 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
             /* the KG error of the stream's own decoded frames against the input */
             seq_reader *reader = NULL;
             if (open_input(a, &cfg[i], &reader, cand_err[i], sizeof cand_err[i]) != 0 ||
-                mode_candidate_measure(&cand[i], reader, cand_err[i], sizeof cand_err[i]) != 0) {
+                mode_candidate_measure(&cand[i], reader, cfg[i].reorder, cfg[i].triangle_list, cand_err[i],
+                                       sizeof cand_err[i]) != 0) {
                 seq_reader_close(reader);
                 staged_output_abort(&staged[i]);
                 cand[i].path = NULL;
@@ -1015,7 +1029,7 @@ static int run_auto(const encode_args *a, ml_encoder_config *config, int auto_bo
     } else if (staged_output_commit(&staged[pick], err, sizeof err) != 0) {
         goto done;
     }
-    print_summary(a, &cfg[pick], cand[pick].bytes, cand[pick].vertices, cand[pick].frames);
+    print_summary(a, &cfg[pick], cand[pick].bytes, cand[pick].vertices, cand[pick].frames, &sink[pick]);
     mode_choice_print(to_stdout ? stderr : stdout, cand, MODES, pick);
     result = CLI_EXIT_OK;
 
@@ -1067,7 +1081,7 @@ static int run_encode(const encode_args *a, ml_encoder_config *config, int auto_
     }
     if (!to_stdout && staged_output_commit(&staged, err, sizeof err) != 0)
         goto done;
-    print_summary(a, config, sink.bytes, vertices, frames);
+    print_summary(a, config, sink.bytes, vertices, frames, &sink);
     result = CLI_EXIT_OK;
 
 done:

@@ -12,14 +12,16 @@ double mode_bpvf(uint64_t bytes, uint32_t vertices, uint32_t frames)
     return vertices && frames ? 8.0 * (double)bytes / ((double)vertices * (double)frames) : 0.0;
 }
 
-int mode_candidate_measure(mode_candidate *cand, seq_reader *input, char *err, size_t errlen)
+int mode_candidate_measure(mode_candidate *cand, seq_reader *input, int reorder, int triangle_list, char *err,
+                           size_t errlen)
 {
     mlf_source *src = NULL;
     metrics m;
     metrics_result r;
-    float *a = NULL, *b = NULL;
+    float *a = NULL, *b = NULL, *c = NULL;
+    uint32_t *order = NULL;
     const uint32_t V = seq_reader_vertex_count(input);
-    uint32_t frames = 0;
+    uint32_t frames = 0, v;
     int got_a, got_b, result = -1;
     if (mlf_source_open(cand->path, NULL, NULL, &src, err, errlen) != 0) return -1;
     if (mlf_source_info(src)->vertex_count != V) {
@@ -33,6 +35,21 @@ int mode_candidate_measure(mode_candidate *cand, seq_reader *input, char *err, s
         cli_set_error(err, errlen, "%s: out of memory", cand->path);
         goto done;
     }
+    if (reorder) {
+        /* the decoded vertex order[v] is input vertex v */
+        uint32_t ntri;
+        const uint32_t *tri = seq_reader_triangles(input, &ntri);
+        order = malloc(sizeof(uint32_t) * (size_t)V);
+        c = malloc(3 * sizeof(float) * (size_t)V);
+        if (!order || !c) {
+            cli_set_error(err, errlen, "%s: out of memory", cand->path);
+            goto done;
+        }
+        if (ml_encoder_vertex_order(V, tri, ntri, triangle_list, NULL, order) != ML_OK) {
+            cli_set_error(err, errlen, "%s: the coder's vertex order could not be made", cand->path);
+            goto done;
+        }
+    }
     metrics_init(&m, V);
     for (;;) {
         got_a = seq_reader_next(input, a, err, errlen);
@@ -45,7 +62,14 @@ int mode_candidate_measure(mode_candidate *cand, seq_reader *input, char *err, s
             goto done;
         }
         if (!got_a) break;
-        metrics_add_frame(&m, a, b);
+        if (order) {
+            for (v = 0; v < V; v++) {
+                c[3 * (size_t)v] = b[3 * (size_t)order[v]];
+                c[3 * (size_t)v + 1] = b[3 * (size_t)order[v] + 1];
+                c[3 * (size_t)v + 2] = b[3 * (size_t)order[v] + 2];
+            }
+        }
+        metrics_add_frame(&m, a, order ? c : b);
         frames++;
     }
     metrics_get(&m, &r);
@@ -56,6 +80,8 @@ done:
     mlf_source_close(src);
     free(a);
     free(b);
+    free(c);
+    free(order);
     return result;
 }
 

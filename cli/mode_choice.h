@@ -37,8 +37,12 @@ typedef struct mode_target {
 double mode_bpvf(uint64_t bytes, uint32_t vertices, uint32_t frames);
 
 /* Decodes cand->path next to the frames `input` gives (opened afresh, at its first
- * frame) and sets cand->kg_error. Returns 0, or -1 with a message. */
-int mode_candidate_measure(mode_candidate *cand, seq_reader *input, char *err, size_t errlen);
+ * frame) and sets cand->kg_error. A stream encoded with `reorder` gives its
+ * vertices in the coder's order: each is compared with its input vertex
+ * (ml_encoder_vertex_order of the input's triangles, coded as a triangle list when
+ * triangle_list is set). Returns 0, or -1 with a message. */
+int mode_candidate_measure(mode_candidate *cand, seq_reader *input, int reorder, int triangle_list, char *err,
+                           size_t errlen);
 
 /* The rate at equal error that ranks the candidates (lower is better). */
 double mode_score(const mode_candidate *cand);

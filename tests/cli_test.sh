@@ -246,6 +246,27 @@ if [ "$expect_ok_reorder" -eq 0 ] && [ "$rc" -eq 0 ] && grep '"traversal_order":
 else
     bad "encode --reorder drops the permutation" "$(errtext)"
 fi
+# the sample's faces in a scattered order: the permutation then takes a good part of
+# the stream, and encode says so (and what --reorder saves); --mode auto with
+# --reorder measures each mode's error against the input vertex by vertex through
+# the coder's vertex order, so it meets the target (it once compared the reordered
+# vertices with the input's and measured over 100%)
+awk '/^f/ { f[n++] = $0; next } { print } END { for (i = 0; i < n; i++) print f[(i * 7919) % n] }' "$S.obj" > "$T/scattered.obj"
+run "$ML" encode "$S.pc2" --topology "$T/scattered.obj" --kg-error 0.5 -o "$T/scattered.mlf"
+if [ "$rc" -eq 0 ] && grep 'note: [0-9]*% of the stream ([0-9]* bytes) is the permutation' "$T/err" >/dev/null; then
+    ok "encode notes what the input order costs"
+else
+    bad "encode notes what the input order costs" "$(errtext)"
+fi
+run "$ML" encode "$S.pc2" --topology "$T/scattered.obj" --kg-error 0.5 --reorder -o "$T/scattered_r.mlf"
+kg_auto=$(sed -n 's/.*kept [a-z]* (lifting [0-9.]* bpvf at KG \([0-9.]*\)%.*/\1/p' "$T/out")
+if [ "$rc" -eq 0 ] && ! grep 'is the permutation' "$T/err" >/dev/null && [ -n "$kg_auto" ] &&
+   awk -v k="$kg_auto" 'BEGIN { exit !(k > 0.4 && k < 0.6) }' &&
+   [ "$(wc -c <"$T/scattered_r.mlf")" -lt "$(wc -c <"$T/scattered.mlf")" ]; then
+    ok "--mode auto --reorder measures the error in the input's vertex order ($kg_auto%)"
+else
+    bad "--mode auto --reorder measures the error in the input's vertex order (${kg_auto:-?}%)" "$(cat "$T/out" | tr '\n' ' ') $(errtext)"
+fi
 
 # ---------------------------------------------------------------- compare, quality
 run "$ML" compare "$S.pc2" "$T/dec.pc2"

@@ -449,6 +449,12 @@ typedef struct ml_conn_info {
 /* Describes the connectivity chunk once it has been read. Returns ML_OK, or
  * ML_NEED_INPUT when it is not in yet. */
 ml_status ml_decoder_get_connectivity(const ml_decoder *decoder, ml_conn_info *info);
+/* The encoder's side: how it coded the connectivity (the same as a decoder of the
+ * stream reports), once the stream has started (the first frame pushed, or finish
+ * of a stream without frames). Returns ML_OK, or ML_NEED_INPUT before that. An
+ * application can tell from it what keeping the input order costs (the
+ * permutation's bytes, which `reorder` saves). */
+ml_status ml_encoder_get_connectivity(const ml_encoder *encoder, ml_conn_info *info);
 
 /* Takes the next reconstructed frame, in order: writes vertex_count*3 floats to xyz
  * and its index to *frame_index (may be NULL).

@@ -39,6 +39,7 @@ struct ml_encoder {
     uint32_t *triangles;
     uint32_t *vertex_order;   /* input vertex -> coded index (CONN method 1), or NULL */
     float *permuted;          /* a pushed frame in coded vertex order */
+    ml_conn_info conn_info;   /* how CONN was coded (ml_encoder_get_connectivity) */
 
     ml_grid grid;
     int started;              /* header and connectivity written */
@@ -401,6 +402,14 @@ ml_status ml_encoder_add_chunk(ml_encoder *e, const char type[4], const void *da
     return ML_OK;
 }
 
+ml_status ml_encoder_get_connectivity(const ml_encoder *e, ml_conn_info *info)
+{
+    if (!e || !info) return ML_ERR_INVALID_ARGUMENT;
+    if (!e->started) return ML_NEED_INPUT;
+    *info = e->conn_info;
+    return ML_OK;
+}
+
 /* Signature, HEAD and CONN, once the grid is known. */
 ml_status ml_encoder_internal_disable(ml_encoder *e, unsigned tools)
 {
@@ -464,6 +473,11 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
         return s;
     if (conn.method == ML_CONN_VALENCE && !e->config.reorder && info.format_version < perm_version)
         info.format_version = perm_version;
+    e->conn_info.method = conn.method == ML_CONN_VALENCE ? ML_CONN_METHOD_VALENCE : ML_CONN_METHOD_TRIANGLE_LIST;
+    e->conn_info.traversal_order = conn.method == ML_CONN_VALENCE && e->config.reorder;
+    e->conn_info.has_permutation = conn.method == ML_CONN_VALENCE && !e->config.reorder;
+    e->conn_info.payload_bytes = (uint32_t)e->chunk.size;
+    e->conn_info.permutation_bytes = conn.perm_bytes;
     e->vertex_order = conn.order;
     conn.order = NULL;
     if (e->vertex_order &&
