@@ -191,9 +191,13 @@ def machine_line():
 
 
 def source_version():
-    """The commit measured, and whether the work tree differed from it."""
+    """The commit measured, and whether the work tree differed from it (the results
+    this run writes into bench/results are not a difference)."""
     try:
-        return subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True, text=True).stdout.strip() or "?"
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+        changed = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                  ":(exclude)bench/results"], capture_output=True, text=True).stdout.strip()
+        return (rev + ("-dirty" if changed else "")) if rev else "?"
     except OSError:
         return "?"
 

@@ -305,9 +305,10 @@ static uint32_t list_build(const pm_list *l, uint32_t *out, uint32_t limit)
     return l->walk ? walk_recent(v, l->order, l->at, out, limit) : rank_near(v, l->order, l->at, out, limit);
 }
 
-/* Version 7's list step: a flag (the vertex is in the list), then its position as
- * one of 0 .. PM_CACHE - 1: the list's length is not needed first, so the decoder
- * builds the list only up to the position (most of a list is never read). `want`:
+/* Version 7's list step: for a list that is not empty, a flag (the vertex is in the
+ * list), then its position as one of 0 .. PM_CACHE - 1: the list's length is not
+ * needed first, so the decoder builds the list's first entry, reads the flag and
+ * the position, then the list up to it (most of a list is never read). `want`:
  * the encoder's vertex. Returns the listed vertex, or NONE when the flag says no or
  * on bad (a position past the list's end). `broken` (tools/mkinvalid, encoder):
  * codes the position one past the list's end and sets bad. */
