@@ -364,6 +364,38 @@ static ml_status decode_all(const mem_out *m, uint32_t V, int32_t *grid, uint32_
     return s;
 }
 
+/* ml_encoder_get_connectivity: nothing before the stream starts, then what a
+ * decoder of the stream reports. */
+static void check_encoder_conn(const anim *an, ml_encoder_config c, const char *what)
+{
+    ml_encoder *e;
+    ml_conn_info ei, di;
+    mem_out out = { 0, 0, 0 };
+    int32_t *grid = (int32_t *)malloc((size_t)an->T * an->V * 12 + 4);
+    uint32_t *tri = (uint32_t *)malloc(12 * (size_t)an->ntri + 4), t;
+    c.write = mem_write;
+    c.write_user = &out;
+    c.frame_count = an->T;
+    CHECK(ml_encoder_create(&c, an->V, an->tri, an->ntri, &e) == ML_OK);
+    CHECK_MSG(ml_encoder_get_connectivity(e, &ei) == ML_NEED_INPUT, "%s: connectivity before the first frame", what);
+    for (t = 0; t < an->T; t++) CHECK(ml_encoder_push_frame(e, an->xyz + (size_t)t * an->V * 3) == ML_OK);
+    CHECK(ml_encoder_finish(e) == ML_OK);
+    CHECK(ml_encoder_get_connectivity(e, &ei) == ML_OK);
+    CHECK(ml_encoder_get_connectivity(NULL, &ei) == ML_ERR_INVALID_ARGUMENT);
+    ml_encoder_destroy(e);
+    CHECK(decode_all(&out, an->V, grid, an->T, tri, an->ntri, &di) == ML_OK);
+    CHECK_MSG(ei.method == di.method && ei.traversal_order == di.traversal_order &&
+              ei.has_permutation == di.has_permutation && ei.payload_bytes == di.payload_bytes &&
+              ei.permutation_bytes == di.permutation_bytes,
+              "%s: the encoder reports method %d, order %d, permutation %d, %u / %u bytes; the decoder %d, %d, %d, "
+              "%u / %u", what, (int)ei.method, ei.traversal_order, ei.has_permutation, ei.payload_bytes,
+              ei.permutation_bytes, (int)di.method, di.traversal_order, di.has_permutation, di.payload_bytes,
+              di.permutation_bytes);
+    free(out.data);
+    free(grid);
+    free(tri);
+}
+
 /* Through the public API: frames and triangles come back in the input order, or in
  * the coded order with reorder; ml_decoder_get_connectivity says which. */
 static void test_codec(void)
@@ -395,6 +427,13 @@ static void test_codec(void)
     tri = (uint32_t *)malloc(12 * (size_t)m.T);
     ml_encoder_config_default(&c);
     c.lossless = 1;
+    c.triangle_list = 1;
+    check_encoder_conn(&an, c, "triangle list");
+    c.triangle_list = 0;
+    check_encoder_conn(&an, c, "valence, input order");
+    c.reorder = 1;
+    check_encoder_conn(&an, c, "valence, reordered");
+    c.reorder = 0;
     /* the reference: the triangle list, vertices as given */
     c.triangle_list = 1;
     CHECK(encode_anim(&an, c, &out) == ML_OK);
