@@ -18,7 +18,9 @@ static const char usage[] =
     "\n"
     "Compares animation B with the reference A, frame by frame. A and B are any input\n"
     "'encode' accepts (an OBJ folder, a .pc2 -- no topology needed here --, an .obj,\n"
-    "or a .mlf / '-'); they must have the same number of vertices and frames.\n"
+    "or a .mlf / '-'); they must have the same number of vertices and frames. A .mlf\n"
+    "encoded with --reorder is compared vertex by vertex through the coder's order,\n"
+    "which the other side's triangles give (an OBJ with its faces).\n"
     "\n"
     "Prints the KG error of Karni & Gotsman in percent, the RMSE over all coordinates\n"
     "and the largest per-vertex error, both divided by the bounding-box diagonal of\n"
@@ -71,7 +73,9 @@ static int run_compare(const char *path_a, const char *path_b, int json)
 {
     char err[CLI_ERR_SIZE];
     seq_reader *a = NULL, *b = NULL;
-    float *xyz_a = NULL, *xyz_b = NULL;
+    float *xyz_a = NULL, *xyz_b = NULL, *xyz_c = NULL;
+    uint32_t *order = NULL;
+    int reordered_b = 0;
     const char *name_a = cli_display_name(path_a), *name_b = cli_display_name(path_b);
     uint32_t vertices, frames_a, frames_b;
     metrics m;
@@ -105,6 +109,27 @@ static int run_compare(const char *path_a, const char *path_b, int json)
         cli_set_error(err, sizeof err, "out of memory for %lu vertices", (unsigned long)vertices);
         goto done;
     }
+    if (seq_reader_in_coder_order(a) != seq_reader_in_coder_order(b)) {
+        /* a stream encoded with --reorder gives its vertices in the coder's order:
+         * the other side's triangles give the map (ml_encoder_vertex_order) */
+        seq_reader *in = seq_reader_in_coder_order(b) ? a : b;
+        uint32_t ntri;
+        const uint32_t *tri = seq_reader_triangles(in, &ntri);
+        if (!tri || ntri == 0) {
+            cli_set_error(err, sizeof err, "%s is in the coder's vertex order (encoded with --reorder) and %s "
+                          "has no triangles to map it back with: give an OBJ with the faces",
+                          seq_reader_in_coder_order(b) ? name_b : name_a, seq_reader_in_coder_order(b) ? name_a : name_b);
+            goto done;
+        }
+        order = malloc(sizeof(uint32_t) * (size_t)vertices);
+        xyz_c = malloc(3 * sizeof(float) * (size_t)vertices);
+        if (!order || !xyz_c || ml_encoder_vertex_order(vertices, tri, ntri, 0, NULL, order) != ML_OK) {
+            cli_set_error(err, sizeof err, "the coder's vertex order of %s could not be made",
+                          seq_reader_in_coder_order(b) ? name_a : name_b);
+            goto done;
+        }
+        reordered_b = seq_reader_in_coder_order(b);
+    }
 
     metrics_init(&m, vertices);
     progress_begin(&prog, "comparing");
@@ -125,6 +150,13 @@ static int run_compare(const char *path_a, const char *path_b, int json)
         }
         if (got_a == 0)
             break;
+        if (order) {
+            /* input vertex v is the coder's order[v] */
+            float *coded = reordered_b ? xyz_b : xyz_a;
+            uint32_t v;
+            for (v = 0; v < vertices; v++) memcpy(xyz_c + 3 * (size_t)v, coded + 3 * (size_t)order[v], 3 * sizeof(float));
+            memcpy(coded, xyz_c, 3 * sizeof(float) * (size_t)vertices);
+        }
         metrics_add_frame(&m, xyz_a, xyz_b);
         progress_update(&prog, m.frames, frames_a ? frames_a : frames_b);
     }
@@ -149,6 +181,8 @@ done:
     seq_reader_close(b);
     free(xyz_a);
     free(xyz_b);
+    free(xyz_c);
+    free(order);
     return result;
 }
 

@@ -307,6 +307,14 @@ int seq_reader_is_gltf(const seq_reader *reader)
     return reader->kind == INPUT_GLTF;
 }
 
+int seq_reader_in_coder_order(const seq_reader *reader)
+{
+    ml_conn_info info;
+    if (reader->kind != INPUT_MLF) return 0;
+    mlf_source_connectivity(reader->mlf, &info);
+    return info.traversal_order != 0;
+}
+
 const char *seq_reader_frame_source(seq_reader *reader)
 {
     if (reader->kind == INPUT_OBJ_FOLDER && reader->frames_read > 0) {

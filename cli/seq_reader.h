@@ -59,6 +59,9 @@ void seq_reader_app_chunk(const seq_reader *reader, size_t index, char type[4], 
 
 /* Nonzero for glTF input. */
 int seq_reader_is_gltf(const seq_reader *reader);
+/* Nonzero for a .mlf stream encoded with `reorder`: its vertices come in the
+ * connectivity coder's order, not its input's. */
+int seq_reader_in_coder_order(const seq_reader *reader);
 
 uint32_t seq_reader_vertex_count(const seq_reader *reader);
 

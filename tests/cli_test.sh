@@ -267,6 +267,21 @@ if [ "$rc" -eq 0 ] && ! grep 'is the permutation' "$T/err" >/dev/null && [ -n "$
 else
     bad "--mode auto --reorder measures the error in the input's vertex order (${kg_auto:-?}%)" "$(cat "$T/out" | tr '\n' ' ') $(errtext)"
 fi
+# compare maps a reordered stream's vertices back through the other side's faces
+run "$ML" encode "$F" --kg-error 0.5 --reorder --mode lifting -o "$T/folder_r.mlf"
+run "$ML" compare "$F" "$T/folder_r.mlf"
+kg_cmp=$(sed -n 's/^KG error: \([0-9.]*\) %/\1/p' "$T/out")
+if [ "$rc" -eq 0 ] && [ -n "$kg_cmp" ] && awk -v k="$kg_cmp" 'BEGIN { exit !(k > 0.4 && k < 0.6) }'; then
+    ok "compare measures a --reorder stream in the input's vertex order ($kg_cmp%)"
+else
+    bad "compare measures a --reorder stream in the input's vertex order (${kg_cmp:-?}%)" "$(cat "$T/out" | tr '\n' ' ') $(errtext)"
+fi
+run "$ML" compare "$S.pc2" "$T/folder_r.mlf"
+if [ "$rc" -ne 0 ] && grep "coder's vertex order" "$T/err" >/dev/null; then
+    ok "compare of a --reorder stream with a .pc2 (no faces) says why it cannot"
+else
+    bad "compare of a --reorder stream with a .pc2 (no faces) says why it cannot" "$(errtext)"
+fi
 
 # ---------------------------------------------------------------- compare, quality
 run "$ML" compare "$S.pc2" "$T/dec.pc2"
