@@ -14,13 +14,14 @@
 static const char *const command_name = "compare";
 
 static const char usage[] =
-    "Usage: meshlift compare A B [--json]\n"
+    "Usage: meshlift compare A B [--json] [--topology FRAME0.obj]\n"
     "\n"
     "Compares animation B with the reference A, frame by frame. A and B are any input\n"
     "'encode' accepts (an OBJ folder, a .pc2 -- no topology needed here --, an .obj,\n"
     "or a .mlf / '-'); they must have the same number of vertices and frames. A .mlf\n"
     "encoded with --reorder is compared vertex by vertex through the coder's order,\n"
-    "which the other side's triangles give (an OBJ with its faces).\n"
+    "which the other side's triangles give (an OBJ with its faces, or a .pc2 with\n"
+    "--topology).\n"
     "\n"
     "Prints the KG error of Karni & Gotsman in percent, the RMSE over all coordinates\n"
     "and the largest per-vertex error, both divided by the bounding-box diagonal of\n"
@@ -28,6 +29,8 @@ static const char usage[] =
     "\n"
     "Options:\n"
     "  --json              machine-readable output\n"
+    "  --topology FILE     the OBJ whose faces a .pc2 side uses (for a stream\n"
+    "                      encoded with --reorder on the other side)\n"
     "  -h, --help          show this help\n";
 
 static void print_text(const metrics_result *r, uint32_t vertices)
@@ -69,7 +72,14 @@ static void print_json(const metrics_result *r, uint32_t vertices, const char *a
     printf("\n}\n");
 }
 
-static int run_compare(const char *path_a, const char *path_b, int json)
+/* A .pc2 by its name (the side --topology is for). */
+static int is_pc2(const char *path)
+{
+    const size_t n = strlen(path);
+    return n >= 4 && (strcmp(path + n - 4, ".pc2") == 0 || strcmp(path + n - 4, ".PC2") == 0);
+}
+
+static int run_compare(const char *path_a, const char *path_b, const char *topology, int json)
 {
     char err[CLI_ERR_SIZE];
     seq_reader *a = NULL, *b = NULL;
@@ -87,8 +97,8 @@ static int run_compare(const char *path_a, const char *path_b, int json)
         cli_set_error(err, sizeof err, "A and B cannot both be standard input");
         goto done;
     }
-    if (seq_reader_open(path_a, NULL, SEQ_READER_FACES_OPTIONAL, &a, err, sizeof err) != 0 ||
-        seq_reader_open(path_b, NULL, SEQ_READER_FACES_OPTIONAL, &b, err, sizeof err) != 0)
+    if (seq_reader_open(path_a, is_pc2(path_a) ? topology : NULL, SEQ_READER_FACES_OPTIONAL, &a, err, sizeof err) != 0 ||
+        seq_reader_open(path_b, is_pc2(path_b) ? topology : NULL, SEQ_READER_FACES_OPTIONAL, &b, err, sizeof err) != 0)
         goto done;
     vertices = seq_reader_vertex_count(a);
     if (seq_reader_vertex_count(b) != vertices) {
@@ -117,7 +127,7 @@ static int run_compare(const char *path_a, const char *path_b, int json)
         const uint32_t *tri = seq_reader_triangles(in, &ntri);
         if (!tri || ntri == 0) {
             cli_set_error(err, sizeof err, "%s is in the coder's vertex order (encoded with --reorder) and %s "
-                          "has no triangles to map it back with: give an OBJ with the faces",
+                          "has no triangles to map it back with: give an OBJ with the faces, or --topology for a .pc2",
                           seq_reader_in_coder_order(b) ? name_b : name_a, seq_reader_in_coder_order(b) ? name_a : name_b);
             goto done;
         }
@@ -189,11 +199,12 @@ done:
 int cmd_compare(int argc, char **argv)
 {
     int json = 0;
-    const char *positional[2];
+    const char *positional[2], *topology = NULL;
     size_t count;
     int parsed;
     cli_option options[] = {
         {"json", 0, NULL, &json},
+        {"topology", 0, &topology, NULL},
     };
 
     parsed = cli_parse_args(command_name, argc, argv, options, sizeof options / sizeof options[0],
@@ -206,5 +217,7 @@ int cmd_compare(int argc, char **argv)
         return CLI_EXIT_USAGE;
     if (count != 2)
         return cli_usage_error(command_name, "expected two animations, A and B");
-    return run_compare(positional[0], positional[1], json);
+    if (topology && !is_pc2(positional[0]) && !is_pc2(positional[1]))
+        return cli_usage_error(command_name, "--topology is for a .pc2 side; neither A nor B is one");
+    return run_compare(positional[0], positional[1], topology, json);
 }

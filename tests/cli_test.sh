@@ -282,6 +282,14 @@ if [ "$rc" -ne 0 ] && grep "coder's vertex order" "$T/err" >/dev/null; then
 else
     bad "compare of a --reorder stream with a .pc2 (no faces) says why it cannot" "$(errtext)"
 fi
+run "$ML" compare "$S.pc2" "$T/folder_r.mlf" --topology "$S.obj"
+kg_top=$(sed -n 's/^KG error: \([0-9.]*\) %/\1/p' "$T/out")
+if [ "$rc" -eq 0 ] && [ "$kg_top" = "$kg_cmp" ]; then
+    ok "compare of a --reorder stream with a .pc2 and --topology ($kg_top%)"
+else
+    bad "compare of a --reorder stream with a .pc2 and --topology (${kg_top:-?}%, from the folder ${kg_cmp:-?}%)" "$(errtext)"
+fi
+expect_rc 2 "compare --topology without a .pc2 side is a usage error" "$ML" compare "$F" "$T/folder_r.mlf" --topology "$S.obj"
 
 # ---------------------------------------------------------------- compare, quality
 run "$ML" compare "$S.pc2" "$T/dec.pc2"
