@@ -119,26 +119,23 @@ static int run_compare(const char *path_a, const char *path_b, const char *topol
         cli_set_error(err, sizeof err, "out of memory for %lu vertices", (unsigned long)vertices);
         goto done;
     }
-    if (seq_reader_in_coder_order(a) != seq_reader_in_coder_order(b)) {
+    reordered_b = seq_reader_in_coder_order(b);
+    if (seq_reader_in_coder_order(a) != reordered_b) {
         /* a stream encoded with --reorder gives its vertices in the coder's order:
-         * the other side's triangles give the map (ml_encoder_vertex_order) */
-        seq_reader *in = seq_reader_in_coder_order(b) ? a : b;
-        uint32_t ntri;
-        const uint32_t *tri = seq_reader_triangles(in, &ntri);
-        if (!tri || ntri == 0) {
-            cli_set_error(err, sizeof err, "%s is in the coder's vertex order (encoded with --reorder) and %s "
-                          "has no triangles to map it back with: give an OBJ with the faces, or --topology for a .pc2",
-                          seq_reader_in_coder_order(b) ? name_b : name_a, seq_reader_in_coder_order(b) ? name_a : name_b);
+         * the other side's triangles give the map */
+        char why[CLI_ERR_SIZE];
+        if (!(order = seq_reader_coder_order(reordered_b ? a : b, 0, why, sizeof why))) {
+            cli_set_error(err, sizeof err, "%s is in the coder's vertex order (encoded with --reorder), and %s: %s "
+                          "(give an OBJ with the faces, or --topology for a .pc2)", reordered_b ? name_b : name_a,
+                          reordered_b ? name_a : name_b, why);
             goto done;
         }
-        order = malloc(sizeof(uint32_t) * (size_t)vertices);
-        xyz_c = malloc(3 * sizeof(float) * (size_t)vertices);
-        if (!order || !xyz_c || ml_encoder_vertex_order(vertices, tri, ntri, 0, NULL, order) != ML_OK) {
-            cli_set_error(err, sizeof err, "the coder's vertex order of %s could not be made",
-                          seq_reader_in_coder_order(b) ? name_a : name_b);
+        if (!(xyz_c = malloc(3 * sizeof(float) * (size_t)vertices))) {
+            cli_set_error(err, sizeof err, "out of memory for %lu vertices", (unsigned long)vertices);
             goto done;
         }
-        reordered_b = seq_reader_in_coder_order(b);
+    } else {
+        reordered_b = 0;
     }
 
     metrics_init(&m, vertices);
@@ -161,13 +158,12 @@ static int run_compare(const char *path_a, const char *path_b, const char *topol
         if (got_a == 0)
             break;
         if (order) {
-            /* input vertex v is the coder's order[v] */
             float *coded = reordered_b ? xyz_b : xyz_a;
-            uint32_t v;
-            for (v = 0; v < vertices; v++) memcpy(xyz_c + 3 * (size_t)v, coded + 3 * (size_t)order[v], 3 * sizeof(float));
-            memcpy(coded, xyz_c, 3 * sizeof(float) * (size_t)vertices);
+            seq_frame_to_input_order(order, vertices, coded, xyz_c);
+            metrics_add_frame(&m, reordered_b ? xyz_a : xyz_c, reordered_b ? xyz_c : xyz_b);
+        } else {
+            metrics_add_frame(&m, xyz_a, xyz_b);
         }
-        metrics_add_frame(&m, xyz_a, xyz_b);
         progress_update(&prog, m.frames, frames_a ? frames_a : frames_b);
     }
     progress_end(&prog);

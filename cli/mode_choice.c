@@ -21,7 +21,7 @@ int mode_candidate_measure(mode_candidate *cand, seq_reader *input, int reorder,
     float *a = NULL, *b = NULL, *c = NULL;
     uint32_t *order = NULL;
     const uint32_t V = seq_reader_vertex_count(input);
-    uint32_t frames = 0, v;
+    uint32_t frames = 0;
     int got_a, got_b, result = -1;
     if (mlf_source_open(cand->path, NULL, NULL, &src, err, errlen) != 0) return -1;
     if (mlf_source_info(src)->vertex_count != V) {
@@ -37,16 +37,13 @@ int mode_candidate_measure(mode_candidate *cand, seq_reader *input, int reorder,
     }
     if (reorder) {
         /* the decoded vertex order[v] is input vertex v */
-        uint32_t ntri;
-        const uint32_t *tri = seq_reader_triangles(input, &ntri);
-        order = malloc(sizeof(uint32_t) * (size_t)V);
-        c = malloc(3 * sizeof(float) * (size_t)V);
-        if (!order || !c) {
-            cli_set_error(err, errlen, "%s: out of memory", cand->path);
+        char why[CLI_ERR_SIZE];
+        if (!(order = seq_reader_coder_order(input, triangle_list, why, sizeof why))) {
+            cli_set_error(err, errlen, "%s: the input: %s", cand->path, why);
             goto done;
         }
-        if (ml_encoder_vertex_order(V, tri, ntri, triangle_list, NULL, order) != ML_OK) {
-            cli_set_error(err, errlen, "%s: the coder's vertex order could not be made", cand->path);
+        if (!(c = malloc(3 * sizeof(float) * (size_t)V))) {
+            cli_set_error(err, errlen, "%s: out of memory", cand->path);
             goto done;
         }
     }
@@ -62,13 +59,7 @@ int mode_candidate_measure(mode_candidate *cand, seq_reader *input, int reorder,
             goto done;
         }
         if (!got_a) break;
-        if (order) {
-            for (v = 0; v < V; v++) {
-                c[3 * (size_t)v] = b[3 * (size_t)order[v]];
-                c[3 * (size_t)v + 1] = b[3 * (size_t)order[v] + 1];
-                c[3 * (size_t)v + 2] = b[3 * (size_t)order[v] + 2];
-            }
-        }
+        if (order) seq_frame_to_input_order(order, V, b, c);
         metrics_add_frame(&m, a, order ? c : b);
         frames++;
     }

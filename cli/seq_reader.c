@@ -315,6 +315,33 @@ int seq_reader_in_coder_order(const seq_reader *reader)
     return info.traversal_order != 0;
 }
 
+uint32_t *seq_reader_coder_order(const seq_reader *reader, int triangle_list, char *err, size_t errlen)
+{
+    uint32_t *order;
+    if (!reader->triangle_count) {
+        cli_set_error(err, errlen, "it has no triangles to give the coder's vertex order");
+        return NULL;
+    }
+    order = malloc(sizeof(uint32_t) * (size_t)reader->vertex_count);
+    if (!order) {
+        cli_set_error(err, errlen, "out of memory for %lu vertices", (unsigned long)reader->vertex_count);
+        return NULL;
+    }
+    if (ml_encoder_vertex_order(reader->vertex_count, reader->triangles, reader->triangle_count, triangle_list,
+                                NULL, order) != ML_OK) {
+        cli_set_error(err, errlen, "the coder's vertex order could not be made");
+        free(order);
+        return NULL;
+    }
+    return order;
+}
+
+void seq_frame_to_input_order(const uint32_t *order, uint32_t vertex_count, const float *coded, float *out)
+{
+    uint32_t v;
+    for (v = 0; v < vertex_count; v++) memcpy(out + 3 * (size_t)v, coded + 3 * (size_t)order[v], 3 * sizeof(float));
+}
+
 const char *seq_reader_frame_source(seq_reader *reader)
 {
     if (reader->kind == INPUT_OBJ_FOLDER && reader->frames_read > 0) {

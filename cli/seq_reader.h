@@ -62,6 +62,13 @@ int seq_reader_is_gltf(const seq_reader *reader);
 /* Nonzero for a .mlf stream encoded with `reorder`: its vertices come in the
  * connectivity coder's order, not its input's. */
 int seq_reader_in_coder_order(const seq_reader *reader);
+/* The coder's order of this input's mesh (ml_encoder_vertex_order of its triangles;
+ * triangle_list as the encoder was told): a V-entry array to free, or NULL with a
+ * message (no triangles, out of memory). */
+uint32_t *seq_reader_coder_order(const seq_reader *reader, int triangle_list, char *err, size_t errlen);
+/* A frame of a stream in the coder's order, given back in the input's: out[v] =
+ * coded[order[v]] (xyz each). */
+void seq_frame_to_input_order(const uint32_t *order, uint32_t vertex_count, const float *coded, float *out);
 
 uint32_t seq_reader_vertex_count(const seq_reader *reader);
 

@@ -216,19 +216,17 @@ static ml_status vert_neighbours(pm_vert *v)
         for (k = E->start[w]; k < E->start[w + 1]; k++) v->adj[pos[E->earlier[k]]++] = w;
     ml_free(a, pos);
     v->cand = (uint32_t *)ml_alloc_array(a, (size_t)maxdeg + 1, sizeof(uint32_t));
-    if (!v->stamp) v->stamp = (uint32_t *)ml_alloc_zeroed(a, V, sizeof(uint32_t));
-    return v->cand && v->stamp ? ML_OK : ML_ERR_OUT_OF_MEMORY;
+    return v->cand ? ML_OK : ML_ERR_OUT_OF_MEMORY;
 }
 
-/* What version 7's rank model needs: the earlier neighbours and its two marks. */
-static ml_status vert_earlier(pm_vert *v)
+/* Version 7's marks: the lists' stamps, and for the ranks the indices given (older
+ * versions have no lists, and need neither). */
+static ml_status vert_marks(pm_vert *v, int ranks)
 {
-    const ml_allocator *a = v->a;
-    ml_status st;
-    if ((st = vert_earlier_lists(v)) != ML_OK) return st;
-    if (!v->stamp) v->stamp = (uint32_t *)ml_alloc_zeroed(a, v->V, sizeof(uint32_t));
-    if (!v->used) v->used = (uint8_t *)ml_alloc_zeroed(a, v->V, 1);
-    return v->stamp && v->used ? ML_OK : ML_ERR_OUT_OF_MEMORY;
+    if (v->version < 7) return ML_OK;
+    if (!v->stamp) v->stamp = (uint32_t *)ml_alloc_zeroed(v->a, v->V, sizeof(uint32_t));
+    if (ranks && !v->used) v->used = (uint8_t *)ml_alloc_zeroed(v->a, v->V, 1);
+    return v->stamp && (!ranks || v->used) ? ML_OK : ML_ERR_OUT_OF_MEMORY;
 }
 
 static void vert_reset(pm_vert *v)
@@ -310,11 +308,13 @@ static uint32_t list_build(const pm_list *l, uint32_t *out, uint32_t limit)
  * needed first, so the decoder builds the list's first entry, reads the flag and
  * the position, then the list up to it (most of a list is never read). `want`:
  * the encoder's vertex. Returns the listed vertex, or NONE when the flag says no or
- * on bad (a position past the list's end). `broken` (tools/mkinvalid, encoder):
- * codes the position one past the list's end and sets bad. */
-static uint32_t list_step(ml_bitio *io, pm_model *m, const pm_list *l, int enc, uint32_t want, int broken)
+ * on bad (a position past the list's end). For tools/mkinvalid the encoder with
+ * v->broken ML_PERM_BREAK_WALK (or _RANKS, the list's kind) codes the position one
+ * past the list's end instead, sets bad and marks the break done (-1). */
+static uint32_t list_step(ml_bitio *io, pm_model *m, const pm_list *l, int enc, uint32_t want)
 {
     uint32_t list[PM_CACHE], n, hit = NONE, j;
+    int broken = enc && l->v->broken == (l->walk ? ML_PERM_BREAK_WALK : ML_PERM_BREAK_RANKS);
     n = list_build(l, list, enc ? PM_CACHE : 1);
     if (n == 0) return NONE;   /* an empty list codes nothing */
     if (enc) {
@@ -323,7 +323,11 @@ static uint32_t list_step(ml_bitio *io, pm_model *m, const pm_list *l, int enc, 
     }
     if (!ml_bio_abit(io, &m->whit, broken || hit != NONE)) return NONE;
     j = code_pos(io, m->wpre, m->wsuf, broken ? n : hit, PM_CACHE - 1, enc);
-    if (broken) { io->bad = 1; return NONE; }
+    if (broken) {
+        l->v->broken = -1;
+        io->bad = 1;
+        return NONE;
+    }
     if (!enc && !io->bad && list_build(l, list, j + 1) <= j) io->bad = 1;
     return io->bad ? NONE : list[j];
 }
@@ -356,9 +360,7 @@ static ml_status code_walk(ml_bitio *io, pm_model *m, pm_vert *v, uint32_t *Q, i
             }
             if (v->version >= 7 && i > 1) {
                 const pm_list l = { v, Q, i, 1 };
-                const int brk = enc && v->broken == ML_PERM_BREAK_WALK;
-                const uint32_t x = list_step(io, m, &l, enc, q, brk);
-                if (brk && io->bad) v->broken = -1;
+                const uint32_t x = list_step(io, m, &l, enc, q);
                 if (io->bad) return ML_ERR_CORRUPT;
                 if (x != NONE) { q = x; goto take; }
             }
@@ -389,9 +391,7 @@ static ml_status code_ranks(ml_bitio *io, pm_model *m, pm_vert *v, uint32_t *P, 
         int64_t d;
         if (v->version >= 7 && v->earlier.start[t + 1] > v->earlier.start[t]) {
             const pm_list l = { v, P, t, 0 };
-            const int brk = enc && v->broken == ML_PERM_BREAK_RANKS;
-            const uint32_t x = list_step(io, m, &l, enc, P[t], brk);
-            if (brk && io->bad) v->broken = -1;
+            const uint32_t x = list_step(io, m, &l, enc, P[t]);
             if (io->bad) return ML_ERR_CORRUPT;
             if (x != NONE) { p = x; goto take; }
         }
@@ -419,10 +419,10 @@ static ml_status code_vertices(ml_bitio *io, pm_model *m, pm_vert *v, int model,
     if (io->bad) return ML_ERR_CORRUPT;
     /* the ranks of versions 1 to 6 need no neighbours, version 7's the earlier ones */
     if (model == 1) {
-        if (v->version >= 7 && (st = vert_earlier(v)) != ML_OK) return st;
+        if (v->version >= 7 && ((st = vert_earlier_lists(v)) != ML_OK || (st = vert_marks(v, 1)) != ML_OK)) return st;
         return code_ranks(io, m, v, P, enc);
     }
-    if ((st = vert_neighbours(v)) != ML_OK) return st;
+    if ((st = vert_neighbours(v)) != ML_OK || (st = vert_marks(v, 0)) != ML_OK) return st;
     if (enc)
         for (i = 0; i < v->V; i++) Q[P[i]] = i;
     if ((st = code_walk(io, m, v, Q, enc)) != ML_OK) return st;

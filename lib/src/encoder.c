@@ -471,13 +471,12 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
                                          e->config.reorder, perm_version, e->disabled_tools & ML_ENCODER_PERM_RANKS ? 1 : -1,
                                          &e->chunk, &conn, &e->allocator)) != ML_OK)
         return s;
-    if (conn.method == ML_CONN_VALENCE && !e->config.reorder && info.format_version < perm_version)
-        info.format_version = perm_version;
     e->conn_info.method = conn.method == ML_CONN_VALENCE ? ML_CONN_METHOD_VALENCE : ML_CONN_METHOD_TRIANGLE_LIST;
-    e->conn_info.traversal_order = conn.method == ML_CONN_VALENCE && e->config.reorder;
-    e->conn_info.has_permutation = conn.method == ML_CONN_VALENCE && !e->config.reorder;
+    e->conn_info.traversal_order = (conn.head_flags & ML_HEAD_FLAG_TRAVERSAL) != 0;
+    e->conn_info.has_permutation = conn.method == ML_CONN_VALENCE && !e->conn_info.traversal_order;
     e->conn_info.payload_bytes = (uint32_t)e->chunk.size;
     e->conn_info.permutation_bytes = conn.perm_bytes;
+    if (e->conn_info.has_permutation && info.format_version < perm_version) info.format_version = perm_version;
     e->vertex_order = conn.order;
     conn.order = NULL;
     if (e->vertex_order &&
