@@ -345,8 +345,14 @@ static ml_status code_walk(ml_bitio *io, pm_model *m, pm_vert *v, uint32_t *Q, i
         int64_t d;
         if (i > 0) {
             uint32_t u = Q[i - 1];
-            for (k = v->as[u]; k < v->as[u + 1]; k++)
-                if (!v->visited[v->adj[k]]) v->cand[c++] = v->adj[k];
+            /* every neighbour written, counted when unvisited: no branch on the
+             * visited flag (unpredictable; its mispredictions were a fifth of the
+             * walk's decode) */
+            for (k = v->as[u]; k < v->as[u + 1]; k++) {
+                const uint32_t x = v->adj[k];
+                v->cand[c] = x;
+                c += (uint32_t)!v->visited[x];
+            }
             if (c) {
                 uint32_t hit = NONE, j;
                 if (enc)
