@@ -865,13 +865,20 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
     for (b = 0; b <= e->config.levels; b++)
         for (a = 0; a < 3; a++) wt[3 * b + a] = band_weight[b];
     /* the slope this GOP is likely to take at the finest: the quality target's own,
-     * else the smallest an earlier GOP took (none before the first GOP) */
-    guard_lambda = e->config.target == ML_TARGET_QUALITY ? quality_lambda(e) : e->lambda_min;
-    /* the analysis and a fixed lambda (its second pass) simulate every candidate
-     * (no interpolation, no refinement), so both make the same choice at the same
-     * lambda */
-    spacing = (e->config.analysis_only || e->config.target == ML_TARGET_LAMBDA ||
-               e->config.target == ML_TARGET_PLAN) ? 1 : 8;
+     * a plan's richer one, else the smallest an earlier GOP took (none before the
+     * first GOP) */
+    guard_lambda = e->config.target == ML_TARGET_QUALITY ? quality_lambda(e)
+                 : e->config.target == ML_TARGET_PLAN ? e->plan.lambda_low : e->lambda_min;
+    /* the analysis and a fixed lambda simulate every candidate (no interpolation, no
+     * refinement): the analysis's totals over its grid of slopes are what the plan
+     * is made of. A plan's two slopes take every 4th candidate and exact rates
+     * around their choices (below): the second pass of a two-pass --kg-error 0.3
+     * 1.45x faster on cow and samba (1.15x horse-gallop), its targets as close
+     * (bench/targets.sh, two-pass lifting: every --rate, --kg-error and --rmse
+     * within the same 4.5% as before; every 8th candidate, as a quality target
+     * takes, was about as fast and missed one --kg-error by 4.9%) */
+    spacing = e->config.analysis_only || e->config.target == ML_TARGET_LAMBDA ? 1
+            : e->config.target == ML_TARGET_PLAN ? 4 : 8;
     if (!build_curves(e, lay, fr, spacing, band_weight, per_frame, guard_lambda > 0.0 && guard_lambda < 1e300))
         return ML_ERR_OUT_OF_MEMORY;
     if (spacing > 1 && guard_lambda > 0.0 && guard_lambda < 1e300) {
@@ -971,8 +978,17 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
         uint32_t choice_high[3 * (ML_MAX_LEVELS + 1)];
         const double share = e->plan.budget * (double)(first_frame + h->frame_count) / (double)e->plan.frames;
         double used = e->plan_used, scale = 1.0;
-        ml_alloc_at_lambda(e->curve, wt, n, e->plan.lambda_high, choice_high, &r_high);
-        ml_alloc_at_lambda(e->curve, wt, n, e->plan.lambda_low, choice, &r);
+        int round;
+        /* both slopes' choices, with exact rates around each (refine_choice) until
+         * neither moves */
+        for (round = 0; round < 8; round++) {
+            int changed;
+            ml_alloc_at_lambda(e->curve, wt, n, e->plan.lambda_high, choice_high, &r_high);
+            changed = refine_choice(e, choice_high, n);
+            ml_alloc_at_lambda(e->curve, wt, n, e->plan.lambda_low, choice, &r);
+            changed |= refine_choice(e, choice, n);
+            if (!changed) break;
+        }
         if (!e->plan.by_rate && (scale = model_correction(e)) != 1.0)
             /* a distortion budget on the real error, as far as it is measured */
             used = e->measured_real + scale * (e->plan_used - e->measured_model);
