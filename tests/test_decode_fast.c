@@ -7,7 +7,7 @@
  *    ml_gop_encode (whose residuals come from ml_predict, the definition) and
  *    decoding must give sign(q) (|q| step + offset) of the quantized values exactly;
  *    a value beyond the dequantization limit must fail the GOP.
- *  - Float conversion: ml_grid_dequantize and ml_grid_dequantize_permuted (blocks of
+ *  - Float conversion: ml_grid_dequantize and ml_grid_dequantize_gathered (blocks of
  *    16 points) against (float)(origin + q * step) per value, every count 0..70. */
 #include <stdlib.h>
 #include <string.h>
@@ -144,10 +144,10 @@ static void test_grid(void)
         ml_grid_dequantize(&g, q, count, got);
         CHECK_MSG(memcmp(got, want, 3 * count * sizeof(float)) == 0, "ml_grid_dequantize, %u points", count);
         memset(got, 0xAB, sizeof(got));
-        ml_grid_dequantize_permuted(&g, q, count, perm, got);
+        ml_grid_dequantize_gathered(&g, q, count, perm, got);
         for (i = 0; i < count; i++)
-            CHECK_MSG(memcmp(got + 3 * perm[i], want + 3 * i, 3 * sizeof(float)) == 0,
-                      "ml_grid_dequantize_permuted, %u points, point %u", count, i);
+            CHECK_MSG(memcmp(got + 3 * i, want + 3 * perm[i], 3 * sizeof(float)) == 0,
+                      "ml_grid_dequantize_gathered, %u points, point %u", count, i);
     }
 }
 

@@ -75,7 +75,7 @@ struct ml_decoder {
     ml_grid grid;
     uint32_t *triangles;
     uint32_t head_flags;
-    uint32_t *perm;           /* coded vertex -> input vertex, when CONN has a permutation */
+    uint32_t *from_coded;     /* input vertex -> coded vertex, when CONN has a permutation */
     ml_conn_info conn;
     ml_adjacency adj;         /* format 2: earlier neighbours for the spatial prediction */
     ml_predict_plan pplan;    /* ... and the faster undo of it (adj.plan, built at the
@@ -216,7 +216,7 @@ void ml_decoder_destroy(ml_decoder *d)
     }
     ml_free(&a, d->gop_scratch);
     ml_free(&a, d->triangles);
-    ml_free(&a, d->perm);
+    ml_free(&a, d->from_coded);
     ml_free(&a, d->prev_low);
     ml_predict_plan_free(&d->pplan, &a);
     ml_adjacency_free(&d->adj, &a);
@@ -385,12 +385,29 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
         }
         d->have_adj = 1;
     }
-    d->perm = cd.perm;
-    cd.perm = NULL;
+    if (cd.perm) {
+        /* inverted once, so that each frame is written in the input's order and read
+         * from the coded one (ml_grid_dequantize_gathered) */
+        uint32_t v;
+        d->from_coded = (uint32_t *)ml_alloc_array(&d->allocator, d->info.vertex_count, sizeof(uint32_t));
+        if (!d->from_coded) {
+            ml_conn_decoded_free(&cd, &d->allocator);
+            return ML_ERR_OUT_OF_MEMORY;
+        }
+        /* a hole (a vertex given twice) would leave an index unset: checked, though
+         * the permutation decoder only ever takes unused vertices */
+        memset(d->from_coded, 0xFF, (size_t)d->info.vertex_count * sizeof(uint32_t));
+        for (v = 0; v < d->info.vertex_count; v++) d->from_coded[cd.perm[v]] = v;
+        for (v = 0; v < d->info.vertex_count; v++)
+            if (d->from_coded[v] == UINT32_MAX) {
+                ml_conn_decoded_free(&cd, &d->allocator);
+                return ML_ERR_CORRUPT;
+            }
+    }
     ml_conn_decoded_free(&cd, &d->allocator);
     d->conn.method = cd.method == 1 ? ML_CONN_METHOD_VALENCE : ML_CONN_METHOD_TRIANGLE_LIST;
     d->conn.traversal_order = (d->head_flags & ML_HEAD_FLAG_TRAVERSAL) != 0;
-    d->conn.has_permutation = d->perm != NULL;
+    d->conn.has_permutation = d->from_coded != NULL;
     d->conn.payload_bytes = size;
     d->conn.permutation_bytes = cd.perm_bytes;
     d->have_conn = 1;
@@ -1049,9 +1066,9 @@ ml_status ml_decoder_pull_frame(ml_decoder *d, float *xyz, uint32_t *frame_index
     ml_status s;
     if (!d || !xyz) return ML_ERR_INVALID_ARGUMENT;
     if ((s = next_frame(d, &f, frame_index)) != ML_OK) return s;
-    if (d->perm) {
+    if (d->from_coded) {
         /* back to the input vertex order */
-        ml_grid_dequantize_permuted(&d->grid, f, d->info.vertex_count, d->perm, xyz);
+        ml_grid_dequantize_gathered(&d->grid, f, d->info.vertex_count, d->from_coded, xyz);
     } else {
         ml_grid_dequantize(&d->grid, f, d->info.vertex_count, xyz);
     }
@@ -1065,10 +1082,10 @@ ml_status ml_decoder_pull_frame_grid(ml_decoder *d, int32_t *xyz, uint32_t *fram
     ml_status s;
     if (!d || !xyz) return ML_ERR_INVALID_ARGUMENT;
     if ((s = next_frame(d, &f, frame_index)) != ML_OK) return s;
-    if (d->perm) {
+    if (d->from_coded) {
         uint32_t v;
         for (v = 0; v < d->info.vertex_count; v++)
-            memcpy(xyz + 3 * (size_t)d->perm[v], f + 3 * (size_t)v, 3 * sizeof(int32_t));
+            memcpy(xyz + 3 * (size_t)v, f + 3 * (size_t)d->from_coded[v], 3 * sizeof(int32_t));
     } else {
         memcpy(xyz, f, 3 * (size_t)d->info.vertex_count * sizeof(int32_t));
     }

@@ -149,34 +149,27 @@ void ml_grid_dequantize(const ml_grid *g, const int32_t *q, size_t count, float 
     for (i = 0; b + i < n; i++) xyz[b + i] = (float)(o[i] + (double)q[b + i] * s);
 }
 
-void ml_grid_dequantize_permuted(const ml_grid *g, const int32_t *q, size_t count, const uint32_t *perm,
+void ml_grid_dequantize_gathered(const ml_grid *g, const int32_t *q, size_t count, const uint32_t *from,
                                  float *xyz)
 {
     const double s = (double)g->step;
     double o[DQ_VALUES];
-    float t[DQ_VALUES];
+    int32_t t[DQ_VALUES];
     size_t b = 0, i;
     origin_pattern(g, o);
-    /* One sequential pass over the output first brings its lines into the cache (the
-     * hardware prefetches it), so the scattered stores below do not each wait for a
-     * line from memory: 1.02-1.05x decode on cow/samba q50 when every frame goes to
-     * a buffer of its own, no cost measured when one buffer is reused (decbench
-     * --reuse, ab_decode.sh). */
-    memset(xyz, 0, 3 * count * sizeof(float));
+    /* The output written in order, each block of points gathered first from the
+     * coded order (q is the decoder's frame, warm in the cache): no scattered
+     * stores, and no pass to bring the output's lines in first, which the scattered
+     * stores needed. */
     for (; b + DQ_POINTS <= count; b += DQ_POINTS) {
-        const int32_t *qb = q + 3 * b;
-        for (i = 0; i < DQ_VALUES; i++) t[i] = (float)(o[i] + (double)qb[i] * s);
-        for (i = 0; i < DQ_POINTS; i++) {
-            float *d = xyz + 3 * (size_t)perm[b + i];
-            d[0] = t[3 * i];
-            d[1] = t[3 * i + 1];
-            d[2] = t[3 * i + 2];
-        }
+        float *xb = xyz + 3 * b;
+        for (i = 0; i < DQ_POINTS; i++) memcpy(t + 3 * i, q + 3 * (size_t)from[b + i], 3 * sizeof(int32_t));
+        for (i = 0; i < DQ_VALUES; i++) xb[i] = (float)(o[i] + (double)t[i] * s);
     }
     for (; b < count; b++) {
-        float *d = xyz + 3 * (size_t)perm[b];
-        d[0] = (float)(o[0] + (double)q[3 * b] * s);
-        d[1] = (float)(o[1] + (double)q[3 * b + 1] * s);
-        d[2] = (float)(o[2] + (double)q[3 * b + 2] * s);
+        const int32_t *p = q + 3 * (size_t)from[b];
+        xyz[3 * b] = (float)(o[0] + (double)p[0] * s);
+        xyz[3 * b + 1] = (float)(o[1] + (double)p[1] * s);
+        xyz[3 * b + 2] = (float)(o[2] + (double)p[2] * s);
     }
 }

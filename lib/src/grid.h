@@ -26,8 +26,8 @@ int ml_bounds_of(const float *xyz, size_t count, float mn[3], float mx[3]);
  * not finite or falls outside the grid's limit. */
 int ml_grid_quantize(const ml_grid *g, const float *xyz, size_t count, int32_t *out);
 void ml_grid_dequantize(const ml_grid *g, const int32_t *q, size_t count, float *xyz);
-/* As ml_grid_dequantize, point i written to xyz + 3 * perm[i]. */
-void ml_grid_dequantize_permuted(const ml_grid *g, const int32_t *q, size_t count, const uint32_t *perm,
+/* As ml_grid_dequantize, point i of the output read from q + 3 * from[i]. */
+void ml_grid_dequantize_gathered(const ml_grid *g, const int32_t *q, size_t count, const uint32_t *from,
                                  float *xyz);
 
 #endif
