@@ -142,8 +142,10 @@ check: setup
 # ASan and UBSan (clang; Debian's libclang-rt-14-dev) and run for FUZZ_SECONDS
 # seconds on a copy of its seed corpus (fuzz/corpus/NAME) under build/fuzz/corpus.
 # A crash, leak, timeout or out-of-memory fails the target and leaves the input in
-# build/fuzz/crash-NAME-*. `make check` replays every committed corpus file through
-# the same harnesses without a fuzzing engine (tests/test_fuzz_replay.c).
+# build/fuzz/crash-NAME-*. The command line's input readers (fuzz_obj, fuzz_pc2)
+# run with a 64 MB malloc limit: no input of 20000 bytes needs more. `make check`
+# replays every committed corpus file through the same harnesses without a fuzzing
+# engine (tests/test_fuzz_replay.c).
 FUZZ_SECONDS ?= 60
 FUZZ_CC ?= clang
 FUZZ_B := build/fuzz
@@ -156,10 +158,17 @@ $(FUZZ_B)/lib/%.o: lib/src/%.c $(wildcard lib/include/*.h lib/src/*.h)
 	@mkdir -p $(dir $@)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
 
-$(FUZZ_B)/fuzz_%: fuzz/fuzz_%.c fuzz/fuzz_common.h $(FUZZ_LIB_OBJ)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $< $(FUZZ_LIB_OBJ) $(LDLIBS) -o $@
+# The harnesses of the command line's input readers link those readers too.
+FUZZ_CLI_SRC_obj := cli/obj.c cli/line_reader.c cli/cli_common.c
+FUZZ_CLI_SRC_pc2 := cli/pc2.c cli/cli_common.c
+FUZZ_CLI_FLAGS := -D_POSIX_C_SOURCE=200809L -Icli
+
+$(FUZZ_B)/fuzz_%: fuzz/fuzz_%.c fuzz/fuzz_common.h $(FUZZ_LIB_OBJ) $(wildcard cli/*.c cli/*.h)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_CLI_FLAGS) -fsanitize=fuzzer $< $(FUZZ_CLI_SRC_$*) $(FUZZ_LIB_OBJ) $(LDLIBS) -o $@
 
 $(B)/tests/test_fuzz_replay: $(wildcard fuzz/*.c fuzz/*.h)
+# (kept between builds: make would otherwise delete them as intermediate files)
+.SECONDARY: $(FUZZ_LIB_OBJ)
 
 .PHONY: fuzz fuzz-build
 fuzz-build: $(FUZZ_NAMES:%=$(FUZZ_B)/fuzz_%)
@@ -170,6 +179,7 @@ fuzz: setup
 	  mkdir -p $(FUZZ_B)/corpus/$$t; \
 	  echo "fuzz: $$t for $(FUZZ_SECONDS) s"; \
 	  if ! $(FUZZ_B)/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -dict=fuzz/meshlift.dict $(FUZZ_FLAGS) \
+	       $$(case $$t in obj|pc2) echo -malloc_limit_mb=64;; esac) \
 	       -print_final_stats=1 -artifact_prefix=$(FUZZ_B)/crash-$$t- \
 	       $(FUZZ_B)/corpus/$$t fuzz/corpus/$$t > $(FUZZ_B)/$$t.log 2>&1; then \
 	    tail -60 $(FUZZ_B)/$$t.log; echo "fuzz: $$t FAILED (log $(FUZZ_B)/$$t.log)"; exit 1; fi; \
@@ -185,13 +195,15 @@ fuzz-coverage:
 	@mkdir -p $(FUZZ_B)/cov
 	@rm -f $(FUZZ_B)/cov/*.profraw
 	@set -e; for t in $(FUZZ_NAMES); do \
-	  $(FUZZ_CC) -std=c99 -O1 -fprofile-instr-generate -fcoverage-mapping -Ilib/include -Ilib/src \
-	    fuzz/fuzz_$$t.c fuzz/standalone_main.c $(LIB_SRC) $(LDLIBS) -o $(FUZZ_B)/cov/$$t; \
+	  $(FUZZ_CC) -std=c99 -O1 -fprofile-instr-generate -fcoverage-mapping -Ilib/include -Ilib/src $(FUZZ_CLI_FLAGS) \
+	    fuzz/fuzz_$$t.c fuzz/standalone_main.c $$(case $$t in obj) echo $(FUZZ_CLI_SRC_obj);; pc2) echo $(FUZZ_CLI_SRC_pc2);; esac) \
+	    $(LIB_SRC) $(LDLIBS) -o $(FUZZ_B)/cov/$$t; \
 	  find fuzz/corpus/$$t $(FUZZ_B)/corpus/$$t -type f 2>/dev/null | \
 	    LLVM_PROFILE_FILE=$(FUZZ_B)/cov/$$t-%p.profraw xargs -r -n 200 $(FUZZ_B)/cov/$$t; \
 	  llvm-profdata merge -sparse $(FUZZ_B)/cov/$$t-*.profraw -o $(FUZZ_B)/cov/$$t.profdata; \
 	  echo "fuzz-coverage: $$t"; \
-	  llvm-cov report $(FUZZ_B)/cov/$$t -instr-profile=$(FUZZ_B)/cov/$$t.profdata $(LIB_SRC) | tail -1; \
+	  llvm-cov report $(FUZZ_B)/cov/$$t -instr-profile=$(FUZZ_B)/cov/$$t.profdata \
+	    $$(case $$t in obj) echo $(FUZZ_CLI_SRC_obj);; pc2) echo $(FUZZ_CLI_SRC_pc2);; *) echo $(LIB_SRC);; esac) | tail -1; \
 	done; \
 	llvm-profdata merge -sparse $(FUZZ_B)/cov/*-*.profraw -o $(FUZZ_B)/cov/all.profdata; \
 	echo "fuzz-coverage: all harnesses, per file"; \

@@ -135,11 +135,9 @@ int pc2_reader_open(const char *path, pc2_reader **out, char *err, size_t errlen
     }
     r->point_count = (uint32_t)points;
     r->sample_count = (uint32_t)samples;
-    r->buffer = malloc((size_t)r->point_count * 12u);
-    if (!r->buffer) {
-        reader_fail(r, err, errlen, "out of memory");
-        goto failed;
-    }
+    /* the sample buffer comes with the first sample (pc2_reader_next), when the
+     * file's size has shown the data are there: a 32-byte header of 2^24 points and
+     * no samples allocates nothing */
     *out = r;
     return 0;
 
@@ -158,6 +156,11 @@ int pc2_reader_next(pc2_reader *r, float *xyz, char *err, size_t errlen)
     size_t bytes = (size_t)r->point_count * 12u, i;
     if (r->next_sample >= r->sample_count)
         return 0;
+    if (!r->buffer && !(r->buffer = malloc(bytes))) {
+        cli_set_error(err, errlen, "%s: out of memory for a sample of %lu points", r->path,
+                      (unsigned long)r->point_count);
+        return -1;
+    }
     if (fread(r->buffer, 1, bytes, r->file) != bytes) {
         /* The size was checked at open; only a concurrent change or an I/O error
          * can get us here. */

@@ -165,6 +165,77 @@ static int seed_case(const enc_case *k, unsigned i, int mixed, const char *prefi
     return 1;
 }
 
+/* The OBJ reader's seeds (fuzz/fuzz_obj.c): two little-endian bytes of the mesh
+ * file's length, the mesh, then a frame read against it. Each exercises a form the
+ * reader takes (polygons, the v/vt/vn index forms, negative indices, comments,
+ * CRLF, extra numbers) or an error it reports (a frame of other faces, too few
+ * vertices, a bad number, an index out of range). */
+static void seed_obj(void)
+{
+    static const char *const cases[][3] = {
+        { "triangle", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "v 0 0 1\nv 1 0 1\nv 0 1 1\nf 1 2 3\n" },
+        { "quad-forms", "# a quad and a triangle\r\nv 0 0 0 1\r\nv 1 0 0\r\nv 1 1 0\r\nv 0 1 0 0.5 0.5 0.5\r\n"
+                        "vt 0 0\r\nvn 0 0 1\r\nf 1/1/1 2/1/1 3/1/1 4/1/1\r\nf 1//1 3//1 4//1\r\n",
+          "v 0 0 2\nv 1 0 2\nv 1 1 2\nv 0 1 2\nf 1 2 3 4\nf 1 3 4\n" },
+        { "negative", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf -4 -3 -2\nf -3 -1 -2\ng part\ns off\n",
+          "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n" },
+        { "other-faces", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n",
+          "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 3 4\n" },
+        { "short-frame", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "v 0 0 0\nv 1 0 0\nf 1 2 3\n" },
+        { "bad-number", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "v 0 0 0\nv 1e999 0 0\nv 0 1 0\nf 1 2 3\n" },
+        { "bad-index", "v 0 0 0\nv 1 0 0\nf 1 2 3\n", "" },
+    };
+    unsigned i;
+    for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+        const size_t n = strlen(cases[i][1]);
+        const unsigned char len[2] = { (unsigned char)(n & 255), (unsigned char)(n >> 8) };
+        unsigned char *buf = (unsigned char *)malloc(n + strlen(cases[i][2]) + 1);
+        if (!buf) exit(1);
+        memcpy(buf, cases[i][1], n);
+        memcpy(buf + n, cases[i][2], strlen(cases[i][2]));
+        put_file("obj", cases[i][0], len, 2, buf, n + strlen(cases[i][2]));
+        free(buf);
+    }
+}
+
+/* A PC2 file of V points and T samples (header as cli/pc2.h lays it out), the
+ * coordinates small exact steps; `bad` puts a NaN in the last sample. */
+static size_t pc2_file(unsigned char *out, int32_t version, int32_t V, int32_t T, uint32_t samples_written, int bad)
+{
+    static const unsigned char magic[12] = { 'P', 'O', 'I', 'N', 'T', 'C', 'A', 'C', 'H', 'E', '2', 0 };
+    const float start = 1.0f, rate = 1.0f;
+    size_t n = 0;
+    uint32_t i;
+    memcpy(out, magic, 12);
+    n = 12;
+    ml_put_u32(out + n, (uint32_t)version); n += 4;
+    ml_put_u32(out + n, (uint32_t)V); n += 4;
+    memcpy(out + n, &start, 4); n += 4;   /* (little-endian hosts: the seeds are fixed bytes) */
+    memcpy(out + n, &rate, 4); n += 4;
+    ml_put_u32(out + n, (uint32_t)T); n += 4;
+    for (i = 0; i < samples_written * 3u * (uint32_t)V; i++) {
+        float f = (float)((int)(i % 7u) - 3) * 0.25f;
+        if (bad && i == samples_written * 3u * (uint32_t)V - 1) f = (float)NAN;
+        memcpy(out + n, &f, 4);
+        n += 4;
+    }
+    return n;
+}
+
+/* The PC2 reader's seeds (fuzz/fuzz_pc2.c): good files, no samples, a header of 2^24
+ * points and none, a truncated file, a NaN, another version. */
+static void seed_pc2(void)
+{
+    static unsigned char buf[32 + 12 * 4 * 3];
+    put_file("pc2", "good", NULL, 0, buf, pc2_file(buf, 1, 4, 3, 3, 0));
+    put_file("pc2", "one-point", NULL, 0, buf, pc2_file(buf, 1, 1, 2, 2, 0));
+    put_file("pc2", "no-samples", NULL, 0, buf, pc2_file(buf, 1, 4, 0, 0, 0));
+    put_file("pc2", "huge-empty", NULL, 0, buf, pc2_file(buf, 1, 1 << 24, 0, 0, 0));
+    put_file("pc2", "truncated", NULL, 0, buf, pc2_file(buf, 1, 4, 3, 2, 0));
+    put_file("pc2", "nan", NULL, 0, buf, pc2_file(buf, 1, 4, 3, 3, 1));
+    put_file("pc2", "version2", NULL, 0, buf, pc2_file(buf, 2, 4, 3, 3, 0));
+}
+
 int main(int argc, char **argv)
 {
     static const enc_case cfg[] = {
@@ -262,5 +333,7 @@ int main(int argc, char **argv)
             put_file("roundtrip", name, NULL, 0, buf, sizeof(buf));
         }
     }
+    seed_obj();
+    seed_pc2();
     return 0;
 }
