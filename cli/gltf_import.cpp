@@ -214,8 +214,13 @@ const unsigned char *view_range(const Model &m, int view, size_t offset, size_t 
 }
 
 // Reads accessor `index` as doubles (count * components), normalized integers
-// mapped as the spec says, sparse substitution applied.
-std::vector<double> read_accessor(const Model &m, int index, int &components, const std::string &role)
+// mapped as the spec says, sparse substitution applied; `want` components per
+// element unless 0. Everything is checked before the values are allocated, so a
+// small file cannot make the reader allocate much: elements read from a buffer
+// view exist in the file (view_range), and an accessor without one (zeros, its
+// sparse values aside) may hold at most as many values as CLI_MAX_VERTICES
+// elements of 4 components (a morph target's displacements, a skin's weights).
+std::vector<double> read_accessor_want(const Model &m, int index, int want, int &components, const std::string &role)
 {
     std::string what = role + ": accessor " + std::to_string(index);
     if (index < 0 || (size_t)index >= m.accessors.size()) fail(what + " does not exist");
@@ -223,52 +228,65 @@ std::vector<double> read_accessor(const Model &m, int index, int &components, co
     components = tinygltf::GetNumComponentsInType(a.type);
     int csize = component_size(a.componentType);
     if (components <= 0 || csize == 0) fail(what + ": unknown type or component type");
+    if (want > 0 && components != want)
+        fail(what + " has " + std::to_string(components) + " components per element, expected " +
+             std::to_string(want));
     size_t elem = (size_t)components * csize;
     if (a.count > (size_t)1 << 28) fail(what + ": too many elements");
-    std::vector<double> out((size_t)a.count * components, 0.0);
+    const unsigned char *p = nullptr;
+    size_t stride = elem;
     if (a.bufferView >= 0) {
-        size_t stride = elem;
         int bs = m.bufferViews.size() > (size_t)a.bufferView ? m.bufferViews[a.bufferView].byteStride : 0;
         if (bs > 0) stride = (size_t)bs;
-        const unsigned char *p = view_range(m, a.bufferView, a.byteOffset, stride, a.count, elem, what);
-        for (size_t i = 0; i < a.count; i++)
-            for (int c = 0; c < components; c++)
-                out[i * components + c] = read_component(p + i * stride + (size_t)c * csize,
-                                                          a.componentType, a.normalized);
+        p = view_range(m, a.bufferView, a.byteOffset, stride, a.count, elem, what);
+    } else if ((uint64_t)a.count * (uint64_t)components > 4 * (uint64_t)CLI_MAX_VERTICES) {
+        fail(what + ": " + std::to_string(a.count) + " elements of " + std::to_string(components) +
+             " components without a buffer view (more values than " + std::to_string(CLI_MAX_VERTICES) +
+             " elements of 4)");
     }
+    const unsigned char *ip = nullptr, *vp = nullptr;
+    size_t n = 0;
+    int isize = 0;
     if (a.sparse.isSparse) {
-        size_t n = (size_t)a.sparse.count;
-        int isize = component_size(a.sparse.indices.componentType);
+        n = (size_t)a.sparse.count;
+        isize = component_size(a.sparse.indices.componentType);
         if (a.sparse.count < 0 || n > a.count || isize == 0 ||
             a.sparse.indices.componentType == TINYGLTF_COMPONENT_TYPE_BYTE ||
             a.sparse.indices.componentType == TINYGLTF_COMPONENT_TYPE_SHORT ||
             a.sparse.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT)
             fail(what + ": bad sparse count or index type");
-        const unsigned char *ip = view_range(m, a.sparse.indices.bufferView, a.sparse.indices.byteOffset,
-                                             isize, n, isize, what + " sparse indices");
-        const unsigned char *vp = view_range(m, a.sparse.values.bufferView, a.sparse.values.byteOffset,
-                                             elem, n, elem, what + " sparse values");
-        for (size_t i = 0; i < n; i++) {
-            double di = read_component(ip + i * isize, a.sparse.indices.componentType, false);
-            if (di >= (double)a.count) fail(what + ": sparse index " + std::to_string((long long)di) +
-                                            " is out of range");
-            size_t e = (size_t)di;
+        ip = view_range(m, a.sparse.indices.bufferView, a.sparse.indices.byteOffset, isize, n, isize,
+                        what + " sparse indices");
+        vp = view_range(m, a.sparse.values.bufferView, a.sparse.values.byteOffset, elem, n, elem,
+                        what + " sparse values");
+    }
+    std::vector<double> out((size_t)a.count * components, 0.0);
+    if (p)
+        for (size_t i = 0; i < a.count; i++)
             for (int c = 0; c < components; c++)
-                out[e * components + c] = read_component(vp + i * elem + (size_t)c * csize,
+                out[i * components + c] = read_component(p + i * stride + (size_t)c * csize,
                                                           a.componentType, a.normalized);
-        }
+    for (size_t i = 0; i < n; i++) {
+        double di = read_component(ip + i * isize, a.sparse.indices.componentType, false);
+        if (di >= (double)a.count) fail(what + ": sparse index " + std::to_string((long long)di) +
+                                        " is out of range");
+        size_t e = (size_t)di;
+        for (int c = 0; c < components; c++)
+            out[e * components + c] = read_component(vp + i * elem + (size_t)c * csize,
+                                                      a.componentType, a.normalized);
     }
     return out;
+}
+
+std::vector<double> read_accessor(const Model &m, int index, int &components, const std::string &role)
+{
+    return read_accessor_want(m, index, 0, components, role);
 }
 
 std::vector<double> read_accessor_expect(const Model &m, int index, int want, const std::string &role)
 {
     int comps = 0;
-    std::vector<double> v = read_accessor(m, index, comps, role);
-    if (comps != want)
-        fail(role + ": accessor " + std::to_string(index) + " has " + std::to_string(comps) +
-             " components per element, expected " + std::to_string(want));
-    return v;
+    return read_accessor_want(m, index, want, comps, role);
 }
 
 bool is_integer_text(const char *s)

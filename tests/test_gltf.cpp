@@ -552,6 +552,11 @@ int main()
     check_error(dir, "cycle", replace_once(json, "\"matrix\":[1,0,0,0,0,1,0,0,0,0,1,0,0,1,0,1]}", "\"matrix\":[1,0,0,0,0,1,0,0,0,0,1,0,0,1,0,1],\"children\":[1]}"),
                 {"cycle.gltf", "node 1 has two parents"});
     check_error(dir, "nobuffer", replace_once(json, "asset.bin", "missing.bin"), {"nobuffer.gltf", "missing.bin"});
+    // the sparse morph target's accessor (no buffer view: zeros) grown to 2^28 elements: refused
+    // before its values are allocated, naming it
+    check_error(dir, "hugezeros", replace_once(json, "\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[0,0,1],",
+                                               "\"count\":268435456,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[0,0,1],"),
+                {"hugezeros.gltf", "accessor", "268435456 elements", "without a buffer view"});
     {
         // index 9 in a primitive of 4 vertices
         // the index buffer view comes right after the 48 bytes of positions
