@@ -142,8 +142,8 @@ check: setup
 # ASan and UBSan (clang; Debian's libclang-rt-14-dev) and run for FUZZ_SECONDS
 # seconds on a copy of its seed corpus (fuzz/corpus/NAME) under build/fuzz/corpus.
 # A crash, leak, timeout or out-of-memory fails the target and leaves the input in
-# build/fuzz/crash-NAME-*. The command line's input readers (fuzz_obj, fuzz_pc2)
-# run with a 64 MB malloc limit: no input of 20000 bytes needs more. `make check`
+# build/fuzz/crash-NAME-*. The command line's input readers (fuzz_obj, fuzz_pc2,
+# fuzz_gltf) run with a 64 MB malloc limit: no input of 20000 bytes needs more. `make check`
 # replays every committed corpus file through the same harnesses without a fuzzing
 # engine (tests/test_fuzz_replay.c).
 FUZZ_SECONDS ?= 60
@@ -158,17 +158,35 @@ $(FUZZ_B)/lib/%.o: lib/src/%.c $(wildcard lib/include/*.h lib/src/*.h)
 	@mkdir -p $(dir $@)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
 
-# The harnesses of the command line's input readers link those readers too.
+# The harnesses of the command line's input readers link those readers too (the
+# glTF import, C++ on Debian's tinygltf, compiled with clang++ and the same
+# sanitizers; tinygltf itself is not instrumented).
+FUZZ_CXX ?= clang++
 FUZZ_CLI_SRC_obj := cli/obj.c cli/line_reader.c cli/cli_common.c
 FUZZ_CLI_SRC_pc2 := cli/pc2.c cli/cli_common.c
 FUZZ_CLI_FLAGS := -D_POSIX_C_SOURCE=200809L -Icli
+
+$(FUZZ_B)/cli/%.o: cli/%.cpp $(wildcard cli/*.h)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CXX) -std=c++11 -g -O1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all \
+	  -fsanitize=fuzzer-no-link -isystem /usr/include/stb -Ilib/include -Icli -c $< -o $@
+
+# (linked by clang++: UBSan's C++ checks need its C++ runtime)
+FUZZ_GLTF_OBJ := $(FUZZ_B)/fuzz_gltf.o $(FUZZ_B)/cli/cli_common.o $(FUZZ_B)/cli/gltf_import.o $(FUZZ_B)/cli/gltf_chunks.o
+$(FUZZ_B)/fuzz_gltf.o: fuzz/fuzz_gltf.c fuzz/fuzz_common.h cli/gltf_io.h
+	$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_CLI_FLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+$(FUZZ_B)/cli/cli_common.o: cli/cli_common.c cli/cli_common.h
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_CLI_FLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+$(FUZZ_B)/fuzz_gltf: $(FUZZ_GLTF_OBJ) $(FUZZ_LIB_OBJ)
+	$(FUZZ_CXX) -g -fsanitize=address,undefined,fuzzer $(FUZZ_GLTF_OBJ) $(FUZZ_LIB_OBJ) -ltinygltf $(LDLIBS) -o $@
 
 $(FUZZ_B)/fuzz_%: fuzz/fuzz_%.c fuzz/fuzz_common.h $(FUZZ_LIB_OBJ) $(wildcard cli/*.c cli/*.h)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_CLI_FLAGS) -fsanitize=fuzzer $< $(FUZZ_CLI_SRC_$*) $(FUZZ_LIB_OBJ) $(LDLIBS) -o $@
 
 $(B)/tests/test_fuzz_replay: $(wildcard fuzz/*.c fuzz/*.h)
 # (kept between builds: make would otherwise delete them as intermediate files)
-.SECONDARY: $(FUZZ_LIB_OBJ)
+.SECONDARY: $(FUZZ_LIB_OBJ) $(FUZZ_GLTF_OBJ)
 
 .PHONY: fuzz fuzz-build
 fuzz-build: $(FUZZ_NAMES:%=$(FUZZ_B)/fuzz_%)
@@ -179,7 +197,7 @@ fuzz: setup
 	  mkdir -p $(FUZZ_B)/corpus/$$t; \
 	  echo "fuzz: $$t for $(FUZZ_SECONDS) s"; \
 	  if ! $(FUZZ_B)/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -dict=fuzz/meshlift.dict $(FUZZ_FLAGS) \
-	       $$(case $$t in obj|pc2) echo -malloc_limit_mb=64;; esac) \
+	       $$(case $$t in obj|pc2|gltf) echo -malloc_limit_mb=64;; esac) \
 	       -print_final_stats=1 -artifact_prefix=$(FUZZ_B)/crash-$$t- \
 	       $(FUZZ_B)/corpus/$$t fuzz/corpus/$$t > $(FUZZ_B)/$$t.log 2>&1; then \
 	    tail -60 $(FUZZ_B)/$$t.log; echo "fuzz: $$t FAILED (log $(FUZZ_B)/$$t.log)"; exit 1; fi; \
@@ -190,11 +208,13 @@ fuzz: setup
 # Line and region coverage of the library by the fuzz corpora (committed seeds and
 # whatever `make fuzz` kept under build/fuzz/corpus): each harness with a plain main
 # (fuzz/standalone_main.c) and clang's source-based coverage, then llvm-cov's report.
+# (the glTF harness is left out: C++, and its code is the command line's, not the library's)
+FUZZ_COV_NAMES := $(filter-out gltf,$(FUZZ_NAMES))
 .PHONY: fuzz-coverage
 fuzz-coverage:
 	@mkdir -p $(FUZZ_B)/cov
 	@rm -f $(FUZZ_B)/cov/*.profraw
-	@set -e; for t in $(FUZZ_NAMES); do \
+	@set -e; for t in $(FUZZ_COV_NAMES); do \
 	  $(FUZZ_CC) -std=c99 -O1 -fprofile-instr-generate -fcoverage-mapping -Ilib/include -Ilib/src $(FUZZ_CLI_FLAGS) \
 	    fuzz/fuzz_$$t.c fuzz/standalone_main.c $$(case $$t in obj) echo $(FUZZ_CLI_SRC_obj);; pc2) echo $(FUZZ_CLI_SRC_pc2);; esac) \
 	    $(LIB_SRC) $(LDLIBS) -o $(FUZZ_B)/cov/$$t; \
@@ -207,7 +227,7 @@ fuzz-coverage:
 	done; \
 	llvm-profdata merge -sparse $(FUZZ_B)/cov/*-*.profraw -o $(FUZZ_B)/cov/all.profdata; \
 	echo "fuzz-coverage: all harnesses, per file"; \
-	llvm-cov report $(FUZZ_B)/cov/decode $(patsubst %,-object %,$(filter-out $(FUZZ_B)/cov/decode,$(FUZZ_NAMES:%=$(FUZZ_B)/cov/%))) \
+	llvm-cov report $(FUZZ_B)/cov/decode $(patsubst %,-object %,$(filter-out $(FUZZ_B)/cov/decode,$(FUZZ_COV_NAMES:%=$(FUZZ_B)/cov/%))) \
 	  -instr-profile=$(FUZZ_B)/cov/all.profdata $(LIB_SRC)
 
 demo: setup

@@ -634,6 +634,16 @@ void collect_parts(gltf_scene *s, int scene_index, bool keep_normals)
                         fail(label + ": JOINTS_" + std::to_string(set) + " and WEIGHTS_" + std::to_string(set) + " must come together");
                     std::vector<double> jv = read_accessor_expect(m, j->second, 4, label + " JOINTS_" + std::to_string(set));
                     std::vector<double> wv = read_accessor_expect(m, w->second, 4, label + " WEIGHTS_" + std::to_string(set));
+                    // the types glTF 2.0 allows (3.7.3.1): joints are indices, so
+                    // each value is a small whole number below
+                    const tinygltf::Accessor &ja = m.accessors[j->second], &wa = m.accessors[w->second];
+                    if (ja.normalized || (ja.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+                                          ja.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT))
+                        fail(label + ": JOINTS_" + std::to_string(set) + " must be unsigned byte or short");
+                    if (wa.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT &&
+                        !(wa.normalized && (wa.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                                            wa.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)))
+                        fail(label + ": WEIGHTS_" + std::to_string(set) + " must be float or normalized unsigned byte or short");
                     if (jv.size() != 4 * vc || wv.size() != 4 * vc)
                         fail(label + ": JOINTS_/WEIGHTS_" + std::to_string(set) + " count differs from POSITION's");
                     d.influences += 4;

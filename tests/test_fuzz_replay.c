@@ -16,6 +16,7 @@
 #include "../fuzz/fuzz_alloc.c"
 #include "../fuzz/fuzz_obj.c"
 #include "../fuzz/fuzz_pc2.c"
+#include "../fuzz/fuzz_gltf.c"
 
 typedef int (*entry_fn)(const uint8_t *, size_t);
 
@@ -67,7 +68,7 @@ int main(void)
         { "resilient", fuzz_entry_resilient }, { "seek", fuzz_entry_seek },
         { "roundtrip", fuzz_entry_roundtrip }, { "conn", fuzz_entry_conn },
         { "header", fuzz_entry_header }, { "alloc", fuzz_entry_alloc },
-        { "obj", fuzz_entry_obj }, { "pc2", fuzz_entry_pc2 },
+        { "obj", fuzz_entry_obj }, { "pc2", fuzz_entry_pc2 }, { "gltf", fuzz_entry_gltf },
     };
     unsigned i;
     for (i = 0; i < sizeof(targets) / sizeof(targets[0]); i++) {

@@ -552,6 +552,19 @@ int main()
     check_error(dir, "cycle", replace_once(json, "\"matrix\":[1,0,0,0,0,1,0,0,0,0,1,0,0,1,0,1]}", "\"matrix\":[1,0,0,0,0,1,0,0,0,0,1,0,0,1,0,1],\"children\":[1]}"),
                 {"cycle.gltf", "node 1 has two parents"});
     check_error(dir, "nobuffer", replace_once(json, "asset.bin", "missing.bin"), {"nobuffer.gltf", "missing.bin"});
+    {
+        // the first primitive's JOINTS_0 pointed at its WEIGHTS_0 (normalized unsigned bytes): joints
+        // are indices, refused by type (a float joint once reached an out-of-range conversion)
+        std::string j = json;
+        size_t at = j.find("\"JOINTS_0\":"), wt = j.find("\"WEIGHTS_0\":", at);
+        CHECK(at != std::string::npos && wt != std::string::npos);
+        if (at != std::string::npos && wt != std::string::npos) {
+            size_t js = at + 11, je = j.find_first_not_of("0123456789", js);
+            size_t ws = wt + 12, we = j.find_first_not_of("0123456789", ws);
+            j.replace(js, je - js, j.substr(ws, we - ws));
+            check_error(dir, "jointtype", j, {"jointtype.gltf", "JOINTS_0 must be unsigned byte or short"});
+        }
+    }
     // the sparse morph target's accessor (no buffer view: zeros) grown to 2^28 elements: refused
     // before its values are allocated, naming it
     check_error(dir, "hugezeros", replace_once(json, "\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[0,0,1],",
