@@ -596,14 +596,21 @@ void collect_parts(gltf_scene *s, int scene_index, bool keep_normals)
             d.pos = read_accessor_expect(m, pos_it->second, 3, label + " POSITION");
             size_t vc = d.pos.size() / 3;
             if (vc == 0) fail(label + " has no vertices");
+            // an attribute's count checked before its values are read: an accessor of
+            // zeros could otherwise claim millions of elements only to be refused
+            auto count_is_vc = [&](int index, const std::string &message) {
+                if (index >= 0 && (size_t)index < m.accessors.size() && m.accessors[index].count != vc) fail(message);
+            };
             auto uv_it = pr.attributes.find("TEXCOORD_0");
             if (uv_it != pr.attributes.end()) {
+                count_is_vc(uv_it->second, label + ": TEXCOORD_0 and POSITION have different counts");
                 d.uv = read_accessor_expect(m, uv_it->second, 2, label + " TEXCOORD_0");
                 if (d.uv.size() != 2 * vc) fail(label + ": TEXCOORD_0 and POSITION have different counts");
             }
             if (keep_normals) {
                 auto n_it = pr.attributes.find("NORMAL");
                 if (n_it != pr.attributes.end()) {
+                    count_is_vc(n_it->second, label + ": NORMAL and POSITION have different counts");
                     d.nrm = read_accessor_expect(m, n_it->second, 3, label + " NORMAL");
                     if (d.nrm.size() != 3 * vc) fail(label + ": NORMAL and POSITION have different counts");
                 }
@@ -614,12 +621,14 @@ void collect_parts(gltf_scene *s, int scene_index, bool keep_normals)
                 auto tp = tg.find("POSITION");
                 d.targets.emplace_back();
                 if (tp != tg.end()) {
+                    count_is_vc(tp->second, tl + ": POSITION count differs from the primitive's");
                     d.targets.back() = read_accessor_expect(m, tp->second, 3, tl + " POSITION");
                     if (d.targets.back().size() != 3 * vc) fail(tl + ": POSITION count differs from the primitive's");
                 }
                 d.ntargets.emplace_back();
                 auto tn = tg.find("NORMAL");
                 if (!d.nrm.empty() && tn != tg.end()) {
+                    count_is_vc(tn->second, tl + ": NORMAL count differs from the primitive's");
                     d.ntargets.back() = read_accessor_expect(m, tn->second, 3, tl + " NORMAL");
                     if (d.ntargets.back().size() != 3 * vc) fail(tl + ": NORMAL count differs from the primitive's");
                 }
@@ -632,6 +641,8 @@ void collect_parts(gltf_scene *s, int scene_index, bool keep_normals)
                     if (j == pr.attributes.end() && w == pr.attributes.end()) break;
                     if (j == pr.attributes.end() || w == pr.attributes.end())
                         fail(label + ": JOINTS_" + std::to_string(set) + " and WEIGHTS_" + std::to_string(set) + " must come together");
+                    count_is_vc(j->second, label + ": JOINTS_/WEIGHTS_" + std::to_string(set) + " count differs from POSITION's");
+                    count_is_vc(w->second, label + ": JOINTS_/WEIGHTS_" + std::to_string(set) + " count differs from POSITION's");
                     std::vector<double> jv = read_accessor_expect(m, j->second, 4, label + " JOINTS_" + std::to_string(set));
                     std::vector<double> wv = read_accessor_expect(m, w->second, 4, label + " WEIGHTS_" + std::to_string(set));
                     // the types glTF 2.0 allows (3.7.3.1): joints are indices, so

@@ -566,10 +566,27 @@ int main()
         }
     }
     // the sparse morph target's accessor (no buffer view: zeros) grown to 2^28 elements: refused
-    // before its values are allocated, naming it
-    check_error(dir, "hugezeros", replace_once(json, "\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[0,0,1],",
-                                               "\"count\":268435456,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[0,0,1],"),
-                {"hugezeros.gltf", "accessor", "268435456 elements", "without a buffer view"});
+    // by its count before its values are allocated
+    check_error(dir, "hugetarget", replace_once(json, "\"count\":4,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[0,0,1],",
+                                                "\"count\":268435456,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[0,0,1],"),
+                {"hugetarget.gltf", "target 0: POSITION count differs"});
+    {
+        // the first primitive's POSITION an accessor of its own without a buffer view and 2^28
+        // elements (added last): refused before its values are allocated
+        std::string j = json;
+        size_t open = j.find("\"accessors\":[") + 12, i = open, n = 0;
+        int depth = 0;
+        for (; i < j.size(); i++) {
+            if (j[i] == '[' || j[i] == '{') { if (depth == 1 && j[i] == '{') n++; depth++; }
+            if (j[i] == ']' || j[i] == '}') { if (--depth == 0) break; }
+        }
+        CHECK(i < j.size());
+        j.insert(i, ",{\"componentType\":5126,\"count\":268435456,\"type\":\"VEC3\"}");
+        size_t at = j.find("\"POSITION\":") + 11, end = j.find_first_not_of("0123456789", at);
+        j.replace(at, end - at, std::to_string(n));
+        check_error(dir, "hugezeros", j, {"hugezeros.gltf", "accessor " + std::to_string(n), "268435456 elements",
+                                          "without a buffer view"});
+    }
     {
         // index 9 in a primitive of 4 vertices
         // the index buffer view comes right after the 48 bytes of positions
