@@ -71,9 +71,58 @@ static char *next_token(char **cursor)
     return start;
 }
 
+/* The plain decimal forms ([+-]digits[.digits][e[+-]digits]) with at most 15
+ * significant digits and a power of ten within 10^+-22: the digits are an exact
+ * integer and so is the power, and one IEEE multiply or divide of two exact
+ * values rounds correctly, which is what strtod gives (Clinger's fast path). Such
+ * numbers are nearly all of an exported OBJ's, and strtod's general algorithm was
+ * half of `meshlift encode` on an OBJ folder. Returns 0 when the token has that
+ * form, else -1 (strtod decides). */
+static int parse_decimal_fast(const char *s, double *value)
+{
+    static const double pow10[23] = { 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11,
+                                      1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22 };
+    uint64_t m = 0;
+    int negative = 0, digits = 0, significant = 0, scale = 0, e = 0;
+    if (*s == '-' || *s == '+') negative = *s++ == '-';
+    for (; *s >= '0' && *s <= '9'; s++, digits++) {
+        if (m == 0 && *s == '0') continue;          /* leading zeros carry nothing */
+        if (++significant > 15) return -1;
+        m = m * 10 + (uint64_t)(*s - '0');
+    }
+    if (*s == '.') {
+        for (s++; *s >= '0' && *s <= '9'; s++, digits++) {
+            scale--;
+            if (m == 0 && *s == '0') continue;
+            if (++significant > 15) return -1;
+            m = m * 10 + (uint64_t)(*s - '0');
+        }
+    }
+    if (digits == 0) return -1;
+    if (*s == 'e' || *s == 'E') {
+        int eneg = 0, edigits = 0;
+        s++;
+        if (*s == '-' || *s == '+') eneg = *s++ == '-';
+        for (; *s >= '0' && *s <= '9'; s++, edigits++) {
+            if (e > 1000) return -1;
+            e = e * 10 + (*s - '0');
+        }
+        if (edigits == 0) return -1;
+        if (eneg) e = -e;
+    }
+    if (*s != '\0') return -1;
+    e += scale;
+    if (m == 0) e = 0;
+    if (e < -22 || e > 22) return -1;
+    *value = e >= 0 ? (double)m * pow10[e] : (double)m / pow10[-e];
+    if (negative) *value = -*value;
+    return 0;
+}
+
 static int parse_real(const char *token, double *value)
 {
     char *end;
+    if (parse_decimal_fast(token, value) == 0) return 0;
     errno = 0;
     *value = strtod(token, &end);
     return (end != token && *end == '\0') ? 0 : -1;

@@ -196,6 +196,68 @@ static void check_obj_error(const char *name, const char *text, const char *wher
     CHECK(m.xyz == NULL && m.triangles == NULL);
 }
 
+/* The OBJ reader's numbers equal strtod's, rounded to float, whichever path reads
+ * them (its fast path takes plain decimals of up to 15 significant digits within
+ * 10^+-22; strtod the rest): 3000 generated tokens of every shape, signs, leading
+ * and trailing zeros, dots first and last, exponents in and out of that range,
+ * up to 19 digits, -0, and float ties (where a double one unit off would round to
+ * the other float). */
+static void test_obj_numbers(void)
+{
+    enum { N = 3000 };
+    static char tokens[N][48];
+    obj_mesh m;
+    char err[CLI_ERR_SIZE] = "";
+    FILE *f = fopen(path_in("numbers.obj"), "wb");
+    uint64_t x = 0x243F6A8885A308D3ull;
+    unsigned i, bad = 0;
+    CHECK(f != NULL);
+    if (!f) return;
+    for (i = 0; i < N; i++) {
+        char *t = tokens[i];
+        unsigned n = 0, digits, dot, j;
+        x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+        if (x & 1) t[n++] = '-'; else if (x & 2) t[n++] = '+';
+        digits = 1 + (unsigned)((x >> 8) % 19);
+        dot = (unsigned)((x >> 16) % (digits + 2));   /* digits + 1: no dot */
+        for (j = 0; j < digits; j++) {
+            if (j == dot) t[n++] = '.';
+            /* a run of zeros now and then (leading, inner or trailing) */
+            t[n++] = (char)('0' + ((x >> 24) & 4 ? 0 : (unsigned)((x >> (j % 40)) % 10)));
+            if (j % 5 == 4) { x ^= x << 13; x ^= x >> 7; x ^= x << 17; }
+        }
+        if (dot == digits) t[n++] = '.';
+        if ((x >> 40) % 3 == 0) {
+            int e = (int)((x >> 44) % 49) - 30;   /* -30 .. 18: within float range */
+            n += (unsigned)sprintf(t + n, "%s%d", (x >> 52) & 1 ? "E" : "e", e);
+        }
+        t[n] = '\0';
+        if (i >= N - 400) {
+            /* float ties: an odd integer in [2^24, 2^25) lies halfway between two
+             * floats, so a double one unit off rounds it the other way; written
+             * with fractional digits and exponents that cancel */
+            static const char *const forms[5] = { "%s%lu", "%s%lu0e-1", "%s%lu00e-2", "%s%lu.000", "%s%lu000000e-6" };
+            const unsigned long n = (1ul << 24) + 2 * (unsigned long)((x >> 20) % (1u << 23)) + 1;
+            sprintf(t, forms[i % 5], (x & 1) ? "-" : "", n);
+        }
+        if (i == 0) strcpy(t, "-0");
+        if (i == 1) strcpy(t, "0.0000000000000000000001");
+        if (i == 2) strcpy(t, "999999999999999e22");
+        fprintf(f, "v %s 1 2\n", t);
+    }
+    fprintf(f, "f 1 2 3\n");
+    fclose(f);
+    CHECK_MSG(obj_read_mesh(path_in("numbers.obj"), &m, err, sizeof err) == 0, "%s", err);
+    if (m.vertex_count != N) { obj_mesh_free(&m); CHECK(m.vertex_count == N); return; }
+    for (i = 0; i < N; i++) {
+        const float want = (float)strtod(tokens[i], NULL);
+        if (memcmp(&want, &m.xyz[3 * i], sizeof want) != 0 && bad++ < 5)
+            CHECK_MSG(0, "'%s' read as %.9g, strtod gives %.9g", tokens[i], m.xyz[3 * i], want);
+    }
+    CHECK_MSG(bad == 0, "%u of %u numbers differ from strtod", bad, N);
+    obj_mesh_free(&m);
+}
+
 static void test_obj_errors(void)
 {
     static const char nul_line[] = "v 0 0 0\nv 1\0 0 0\n";
@@ -863,6 +925,7 @@ int main(void)
     }
     test_parsers();
     test_obj_forms();
+    test_obj_numbers();
     test_obj_errors();
     test_obj_frames();
     test_obj_write();
