@@ -71,31 +71,48 @@ static char *next_token(char **cursor)
     return start;
 }
 
-/* The plain decimal forms ([+-]digits[.digits][e[+-]digits]) with at most 15
- * significant digits and a power of ten within 10^+-22: the digits are an exact
- * integer and so is the power, and one IEEE multiply or divide of two exact
- * values rounds correctly, which is what strtod gives (Clinger's fast path). Such
- * numbers are nearly all of an exported OBJ's, and strtod's general algorithm was
- * half of `meshlift encode` on an OBJ folder. Returns 0 when the token has that
- * form, else -1 (strtod decides). */
+/* A plain decimal ([+-]digits[.digits][e[+-]digits]) whose power of ten, once
+ * its digits are an integer m (the first 19 significant ones), is within 10^+-22
+ * (exact in a double), without strtod, whose general algorithm was half of
+ * `meshlift encode` on an OBJ folder. The reader keeps floats, so what must match
+ * is (float)strtod(token):
+ *  - up to 15 significant digits: m is exact too, and one IEEE multiply or divide
+ *    of two exact values rounds correctly (Clinger's fast path): strtod's double;
+ *  - more: m * 10^e is within 2^-51 of the decimal's value (m rounded to a
+ *    double, the operation rounded, the digits past 19 dropped: 10^-18), and so is
+ *    strtod's double; when the interval of 2^-46 around the result rounds to one
+ *    float (it does unless the value is within 2^-46 of a midpoint between two
+ *    floats), that float is strtod's, and the result is returned for it. Values
+ *    outside 1e-37 .. 1e38 (subnormal floats, overflow) go to strtod.
+ * Returns 0 with *value (whose float is strtod's float), else -1 (strtod decides). */
 static int parse_decimal_fast(const char *s, double *value)
 {
     static const double pow10[23] = { 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11,
                                       1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22 };
     uint64_t m = 0;
-    int negative = 0, digits = 0, significant = 0, scale = 0, e = 0;
+    int negative = 0, digits = 0, significant = 0, scale = 0, e = 0, dropped = 0;
+    double v, lo, hi, a;
     if (*s == '-' || *s == '+') negative = *s++ == '-';
     for (; *s >= '0' && *s <= '9'; s++, digits++) {
         if (m == 0 && *s == '0') continue;          /* leading zeros carry nothing */
-        if (++significant > 15) return -1;
-        m = m * 10 + (uint64_t)(*s - '0');
+        if (significant < 19) {
+            m = m * 10 + (uint64_t)(*s - '0');
+            significant++;
+        } else {
+            scale++;                                /* a digit dropped before the dot */
+            dropped = 1;
+        }
     }
     if (*s == '.') {
         for (s++; *s >= '0' && *s <= '9'; s++, digits++) {
-            scale--;
-            if (m == 0 && *s == '0') continue;
-            if (++significant > 15) return -1;
-            m = m * 10 + (uint64_t)(*s - '0');
+            if (m == 0 && *s == '0') { scale--; continue; }
+            if (significant < 19) {
+                m = m * 10 + (uint64_t)(*s - '0');
+                significant++;
+                scale--;
+            } else {
+                dropped = 1;
+            }
         }
     }
     if (digits == 0) return -1;
@@ -111,11 +128,21 @@ static int parse_decimal_fast(const char *s, double *value)
         if (eneg) e = -e;
     }
     if (*s != '\0') return -1;
+    if (m == 0) {
+        *value = negative ? -0.0 : 0.0;
+        return 0;
+    }
     e += scale;
-    if (m == 0) e = 0;
     if (e < -22 || e > 22) return -1;
-    *value = e >= 0 ? (double)m * pow10[e] : (double)m / pow10[-e];
-    if (negative) *value = -*value;
+    v = e >= 0 ? (double)m * pow10[e] : (double)m / pow10[-e];
+    if (significant > 15 || dropped) {
+        if (!(v > 1e-37 && v < 1e38)) return -1;
+        a = v * 0x1p-46;
+        lo = v - a;
+        hi = v + a;
+        if ((float)lo != (float)hi) return -1;     /* near a midpoint: strtod rounds */
+    }
+    *value = negative ? -v : v;
     return 0;
 }
 

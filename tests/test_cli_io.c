@@ -197,15 +197,16 @@ static void check_obj_error(const char *name, const char *text, const char *wher
 }
 
 /* The OBJ reader's numbers equal strtod's, rounded to float, whichever path reads
- * them (its fast path takes plain decimals of up to 15 significant digits within
- * 10^+-22; strtod the rest): 3000 generated tokens of every shape, signs, leading
- * and trailing zeros, dots first and last, exponents in and out of that range,
- * up to 19 digits, -0, and float ties (where a double one unit off would round to
- * the other float). */
+ * them (its fast paths take plain decimals within 10^+-22, exactly up to 15
+ * significant digits, by an interval check beyond; strtod the rest): 3000
+ * generated tokens of every shape, signs, leading and trailing zeros, dots first
+ * and last, exponents in and out of that range, up to 25 digits, -0, and float
+ * ties (where a value a little off rounds to the other float), some with digits
+ * past the 19th. */
 static void test_obj_numbers(void)
 {
     enum { N = 3000 };
-    static char tokens[N][48];
+    static char tokens[N][64];
     obj_mesh m;
     char err[CLI_ERR_SIZE] = "";
     FILE *f = fopen(path_in("numbers.obj"), "wb");
@@ -218,7 +219,7 @@ static void test_obj_numbers(void)
         unsigned n = 0, digits, dot, j;
         x ^= x << 13; x ^= x >> 7; x ^= x << 17;
         if (x & 1) t[n++] = '-'; else if (x & 2) t[n++] = '+';
-        digits = 1 + (unsigned)((x >> 8) % 19);
+        digits = 1 + (unsigned)((x >> 8) % 25);
         dot = (unsigned)((x >> 16) % (digits + 2));   /* digits + 1: no dot */
         for (j = 0; j < digits; j++) {
             if (j == dot) t[n++] = '.';
@@ -236,9 +237,17 @@ static void test_obj_numbers(void)
             /* float ties: an odd integer in [2^24, 2^25) lies halfway between two
              * floats, so a double one unit off rounds it the other way; written
              * with fractional digits and exponents that cancel */
-            static const char *const forms[5] = { "%s%lu", "%s%lu0e-1", "%s%lu00e-2", "%s%lu.000", "%s%lu000000e-6" };
+            static const char *const forms[6] = { "%s%lu", "%s%lu0e-1", "%s%lu00e-2", "%s%lu.000", "%s%lu000000e-6",
+                                                  "%s%lu.0000000000000000001" };
             const unsigned long n = (1ul << 24) + 2 * (unsigned long)((x >> 20) % (1u << 23)) + 1;
-            sprintf(t, forms[i % 5], (x & 1) ? "-" : "", n);
+            sprintf(t, forms[i % 6], (x & 1) ? "-" : "", n);
+        }
+        if (i >= N - 800 && i < N - 400) {
+            /* a hair above a float tie, 18 digits: strtod's double is the tie itself
+             * (rounded to even as a float) up to half a double unit above it, the
+             * next double (rounded up) beyond: an estimate a unit off would differ */
+            const unsigned long n = (1ul << 24) + 2 * (unsigned long)((x >> 20) % (1u << 23)) + 1;
+            sprintf(t, "%s%lu.%010u", (x & 1) ? "-" : "", n, 10u + i % 20u);
         }
         if (i == 0) strcpy(t, "-0");
         if (i == 1) strcpy(t, "0.0000000000000000000001");
