@@ -456,19 +456,90 @@ int obj_read_frame(const char *path, const obj_mesh *topology, float *xyz,
     return 0;
 }
 
+/* printf's "%.9g" of a float, the same characters, without printf where that is
+ * sure: for 1e-4 <= |v| < 1e9 (the fixed notation of %.9g), v times the power of
+ * ten that puts nine digits before the point is one IEEE multiply of exact
+ * values, within 2^-53 of the exact product (at most 1.2e-7 at 1e9), so unless its
+ * fraction is within 2.5e-7 of one half, rounding it to an integer gives the nine
+ * digits printf rounds the exact value to. Near a half, outside that range, zero
+ * and non-finite values: snprintf. printf was four fifths of `meshlift decode` to
+ * an OBJ folder. Writes at most 32 characters and a NUL; returns the length. */
+static int format_g9(float f, char *out)
+{
+    static const double pow10[13] = { 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12 };
+    static const double below[14] = { 1e-4, 1e-3, 1e-2, 1e-1, 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9 };
+    const double d = fabs((double)f);
+    char digits[9];
+    double sc, r, frac;
+    uint32_t n;
+    int k, i, len = 0, last;
+    if (!(d >= 1e-4 && d < 1e9)) return snprintf(out, 33, "%.9g", (double)f);
+    for (k = -4; d >= below[k + 5]; k++) continue;   /* 10^k <= d < 10^(k+1) */
+    sc = d * pow10[8 - k];                            /* in [1e8, 1e9) */
+    r = floor(sc);
+    frac = sc - r;
+    if (fabs(frac - 0.5) < 2.5e-7) return snprintf(out, 33, "%.9g", (double)f);
+    n = (uint32_t)r + (frac > 0.5);
+    if (n == 1000000000u) {                           /* rounded up to the next power */
+        n = 100000000u;
+        if (++k == 9) return snprintf(out, 33, "%.9g", (double)f);
+    }
+    for (i = 8; i >= 0; i--, n /= 10) digits[i] = (char)('0' + n % 10);
+    for (last = 8; last > k && last > 0 && digits[last] == '0'; last--) continue;   /* trailing zeros of the fraction */
+    if (f < 0) out[len++] = '-';
+    if (k < 0) {
+        out[len++] = '0';
+        out[len++] = '.';
+        for (i = k + 1; i < 0; i++) out[len++] = '0';
+        for (i = 0; i <= last; i++) out[len++] = digits[i];
+    } else {
+        for (i = 0; i <= k; i++) out[len++] = digits[i];
+        if (last > k) {
+            out[len++] = '.';
+            for (i = k + 1; i <= last; i++) out[len++] = digits[i];
+        }
+    }
+    out[len] = '\0';
+    return len;
+}
+
+static int format_index(unsigned long v, char *out)
+{
+    char t[24];
+    int n = 0, len = 0;
+    do { t[n++] = (char)('0' + v % 10); v /= 10; } while (v);
+    while (n) out[len++] = t[--n];
+    return len;
+}
+
 int obj_write(FILE *file, const float *xyz, uint32_t vertex_count,
               const uint32_t *triangles, uint32_t triangle_count)
 {
+    char line[128];
     uint32_t i;
+    int j, n;
     for (i = 0; i < vertex_count; i++) {
         const float *v = xyz + 3 * (size_t)i;
-        if (fprintf(file, "v %.9g %.9g %.9g\n", v[0], v[1], v[2]) < 0)
+        n = 0;
+        line[n++] = 'v';
+        for (j = 0; j < 3; j++) {
+            line[n++] = ' ';
+            n += format_g9(v[j], line + n);
+        }
+        line[n++] = '\n';
+        if (fwrite(line, 1, (size_t)n, file) != (size_t)n)
             return -1;
     }
     for (i = 0; i < triangle_count; i++) {
         const uint32_t *t = triangles + 3 * (size_t)i;
-        if (fprintf(file, "f %lu %lu %lu\n", (unsigned long)t[0] + 1,
-                    (unsigned long)t[1] + 1, (unsigned long)t[2] + 1) < 0)
+        n = 0;
+        line[n++] = 'f';
+        for (j = 0; j < 3; j++) {
+            line[n++] = ' ';
+            n += format_index((unsigned long)t[j] + 1, line + n);
+        }
+        line[n++] = '\n';
+        if (fwrite(line, 1, (size_t)n, file) != (size_t)n)
             return -1;
     }
     return ferror(file) ? -1 : 0;

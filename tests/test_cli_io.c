@@ -352,6 +352,55 @@ static void test_obj_write(void)
     obj_mesh_free(&m);
 }
 
+/* obj_write's numbers are printf's "%.9g", character for character, whichever way
+ * it formats them (its own digits for 1e-4 <= |v| < 1e9 away from a rounding half,
+ * snprintf else): 200000 floats, a quarter of them random bit patterns (every
+ * exponent, subnormals, infinities and NaNs), the others coordinates of every
+ * scale, values just below powers of ten (rounding up to the next), integers,
+ * and -0. */
+static void test_obj_write_numbers(void)
+{
+    enum { N = 200000 };
+    float *xyz = (float *)malloc(3 * sizeof(float) * N);
+    uint32_t tri[3] = {0, 1, 2}, i;
+    uint64_t x = 0x9E3779B97F4A7C15ull;
+    char line[256], want[256];
+    unsigned bad = 0, lines = 0;
+    FILE *f;
+    CHECK(xyz != NULL);
+    if (!xyz) return;
+    for (i = 0; i < 3 * N; i++) {
+        uint32_t bits;
+        float v;
+        x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+        bits = (uint32_t)(x >> 32);
+        switch (i % 8) {
+        case 0: case 1: memcpy(&v, &bits, sizeof v); break;                       /* any pattern */
+        case 2: v = (float)ldexp((double)(bits >> 8), (int)(x % 60) - 50); break;   /* every scale */
+        case 3: v = (float)(int32_t)bits / 1024.0f; break;
+        case 4: v = (float)pow(10.0, (double)((int)(x % 14) - 4)) * (1.0f - (float)(x >> 60) * 1e-9f); break;
+        case 5: v = (float)(int32_t)(bits >> 4); break;                            /* integers */
+        default: v = (float)((double)(int32_t)bits * 1e-9); break;
+        }
+        if (i == 0) v = -0.0f;
+        xyz[i] = v;
+    }
+    f = fopen(path_in("numbers_w.obj"), "wb");
+    CHECK(f != NULL && obj_write(f, xyz, N, tri, 1) == 0);
+    if (f) fclose(f);
+    f = fopen(path_in("numbers_w.obj"), "rb");
+    CHECK(f != NULL);
+    for (i = 0; f && i < N && fgets(line, sizeof line, f); i++, lines++) {
+        snprintf(want, sizeof want, "v %.9g %.9g %.9g\n", xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+        if (strcmp(line, want) != 0 && bad++ < 5) CHECK_MSG(0, "obj_write wrote '%s', printf '%s'", line, want);
+    }
+    CHECK(lines == N);
+    CHECK(f && fgets(line, sizeof line, f) && strcmp(line, "f 1 2 3\n") == 0);
+    CHECK_MSG(bad == 0, "%u of %u vertex lines differ from printf's", bad, N);
+    if (f) fclose(f);
+    free(xyz);
+}
+
 /* ------------------------------------------------------------------ frame folders */
 
 static void test_frame_names(void)
@@ -935,6 +984,7 @@ int main(void)
     test_parsers();
     test_obj_forms();
     test_obj_numbers();
+    test_obj_write_numbers();
     test_obj_errors();
     test_obj_frames();
     test_obj_write();
