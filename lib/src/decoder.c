@@ -394,10 +394,12 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
             ml_conn_decoded_free(&cd, &d->allocator);
             return ML_ERR_OUT_OF_MEMORY;
         }
-        /* a hole (a vertex given twice) would leave an index unset: checked, though
-         * the permutation decoder only ever takes unused vertices */
+        /* an index out of range, or a hole (a vertex given twice) that would leave
+         * one unset: checked, though the permutation decoder only ever takes unused
+         * vertices below the count */
         memset(d->from_coded, 0xFF, (size_t)d->info.vertex_count * sizeof(uint32_t));
-        for (v = 0; v < d->info.vertex_count; v++) d->from_coded[cd.perm[v]] = v;
+        for (v = 0; v < d->info.vertex_count; v++)
+            if (cd.perm[v] < d->info.vertex_count) d->from_coded[cd.perm[v]] = v;
         for (v = 0; v < d->info.vertex_count; v++)
             if (d->from_coded[v] == UINT32_MAX) {
                 ml_conn_decoded_free(&cd, &d->allocator);
