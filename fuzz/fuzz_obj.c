@@ -5,8 +5,9 @@
  * Input: bytes 0-1 = the mesh file's length n (little-endian, clipped to what is
  * there), then n bytes of the mesh file, then the frame file. Invariants: every
  * call returns 0 or -1, an error names the file it was reading and a line; an
- * accepted mesh has indices below its vertex count and finite coordinates; the
- * mesh read again as a frame of itself succeeds with the same coordinates; a frame
+ * accepted mesh has indices below its vertex count and finite coordinates, each
+ * the float strtod reads from its token; the mesh read again as a frame of itself
+ * succeeds with the same coordinates; a frame
  * read against it succeeds or fails, leaving nothing allocated. */
 #include "fuzz_common.h"
 #include <math.h>
@@ -36,6 +37,44 @@ static void obj_fuzz_error(const char *err, const char *path)
     FUZZ_CHECK(strncmp(err, path, n) == 0 && err[n] == ':' && err[n + 1] != '\0');
 }
 
+/* The mesh's coordinates as strtod reads them, the harness's own way through the
+ * file (lines, '#' comments, the reader's blanks, a first token "v"): the reader's
+ * numbers must be these floats, bit for bit (its fast paths are strtod's). */
+static void obj_fuzz_numbers(const uint8_t *data, size_t size, const obj_mesh *mesh)
+{
+    char *text = (char *)malloc(size + 1), *line, *next;
+    uint32_t v = 0;
+    FUZZ_CHECK(text != NULL);
+    memcpy(text, data, size);
+    text[size] = '\0';
+    for (line = text; line; line = next) {
+        char *tok[4], *c;
+        int n = 0;
+        next = strchr(line, '\n');
+        if (next) *next++ = '\0';
+        if ((c = strchr(line, '#')) != NULL) *c = '\0';
+        for (c = line; *c && n < 4;) {
+            while (*c == ' ' || *c == '\t' || *c == '\r' || *c == '\v' || *c == '\f') *c++ = '\0';
+            if (!*c) break;
+            tok[n++] = c;
+            while (*c && *c != ' ' && *c != '\t' && *c != '\r' && *c != '\v' && *c != '\f') c++;
+        }
+        if (n == 4 && strcmp(tok[0], "v") == 0) {
+            int k;
+            FUZZ_CHECK(v < mesh->vertex_count);
+            for (k = 0; k < 3; k++) {
+                /* (each token ends at its first blank, written as a NUL above, or at
+                 * the 4th token's blank: strtod stops there too) */
+                const float want = (float)strtod(tok[k + 1], NULL);
+                FUZZ_CHECK(memcmp(&want, &mesh->xyz[3 * v + k], sizeof want) == 0);
+            }
+            v++;
+        }
+    }
+    FUZZ_CHECK(v == mesh->vertex_count);
+    free(text);
+}
+
 FUZZ_ENTRY(obj)
 {
     char mesh_path[128], frame_path[128], err[512];
@@ -59,6 +98,7 @@ FUZZ_ENTRY(obj)
         FUZZ_CHECK(xyz != NULL);
         for (i = 0; i < 3 * mesh.triangle_count; i++) FUZZ_CHECK(mesh.triangles[i] < mesh.vertex_count);
         for (i = 0; i < 3 * mesh.vertex_count; i++) FUZZ_CHECK(isfinite(mesh.xyz[i]));
+        obj_fuzz_numbers(data + 2, n, &mesh);
         /* the same file as a frame of itself: the two parsers agree */
         FUZZ_CHECK(obj_read_frame(mesh_path, &mesh, xyz, err, sizeof(err)) == 0);
         FUZZ_CHECK(memcmp(xyz, mesh.xyz, 3 * (size_t)mesh.vertex_count * sizeof(float)) == 0);
