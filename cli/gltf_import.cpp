@@ -215,12 +215,14 @@ const unsigned char *view_range(const Model &m, int view, size_t offset, size_t 
 
 // Reads accessor `index` as doubles (count * components), normalized integers
 // mapped as the spec says, sparse substitution applied; `want` components per
-// element unless 0. Everything is checked before the values are allocated, so a
+// element unless 0, and `count` elements (else fail(*mismatch)) unless mismatch is
+// null. Everything is checked before the values are allocated, so a
 // small file cannot make the reader allocate much: elements read from a buffer
 // view exist in the file (view_range), and an accessor without one (zeros, its
 // sparse values aside) may hold at most as many values as CLI_MAX_VERTICES
 // elements of 4 components (a morph target's displacements, a skin's weights).
-std::vector<double> read_accessor_want(const Model &m, int index, int want, int &components, const std::string &role)
+std::vector<double> read_accessor_want(const Model &m, int index, int want, int &components, const std::string &role,
+                                       size_t count = 0, const std::string *mismatch = nullptr)
 {
     std::string what = role + ": accessor " + std::to_string(index);
     if (index < 0 || (size_t)index >= m.accessors.size()) fail(what + " does not exist");
@@ -231,6 +233,7 @@ std::vector<double> read_accessor_want(const Model &m, int index, int want, int 
     if (want > 0 && components != want)
         fail(what + " has " + std::to_string(components) + " components per element, expected " +
              std::to_string(want));
+    if (mismatch && a.count != count) fail(*mismatch);
     size_t elem = (size_t)components * csize;
     if (a.count > (size_t)1 << 28) fail(what + ": too many elements");
     const unsigned char *p = nullptr;
@@ -287,6 +290,14 @@ std::vector<double> read_accessor_expect(const Model &m, int index, int want, co
 {
     int comps = 0;
     return read_accessor_want(m, index, want, comps, role);
+}
+
+// A vertex attribute: `want` components for each of the primitive's vc vertices.
+std::vector<double> read_attribute(const Model &m, int index, int want, size_t vc, const std::string &role,
+                                   const std::string &mismatch)
+{
+    int comps = 0;
+    return read_accessor_want(m, index, want, comps, role, vc, &mismatch);
 }
 
 bool is_integer_text(const char *s)
@@ -596,23 +607,16 @@ void collect_parts(gltf_scene *s, int scene_index, bool keep_normals)
             d.pos = read_accessor_expect(m, pos_it->second, 3, label + " POSITION");
             size_t vc = d.pos.size() / 3;
             if (vc == 0) fail(label + " has no vertices");
-            // an attribute's count checked before its values are read: an accessor of
-            // zeros could otherwise claim millions of elements only to be refused
-            auto count_is_vc = [&](int index, const std::string &message) {
-                if (index >= 0 && (size_t)index < m.accessors.size() && m.accessors[index].count != vc) fail(message);
-            };
             auto uv_it = pr.attributes.find("TEXCOORD_0");
             if (uv_it != pr.attributes.end()) {
-                count_is_vc(uv_it->second, label + ": TEXCOORD_0 and POSITION have different counts");
-                d.uv = read_accessor_expect(m, uv_it->second, 2, label + " TEXCOORD_0");
-                if (d.uv.size() != 2 * vc) fail(label + ": TEXCOORD_0 and POSITION have different counts");
+                d.uv = read_attribute(m, uv_it->second, 2, vc, label + " TEXCOORD_0",
+                                      label + ": TEXCOORD_0 and POSITION have different counts");
             }
             if (keep_normals) {
                 auto n_it = pr.attributes.find("NORMAL");
                 if (n_it != pr.attributes.end()) {
-                    count_is_vc(n_it->second, label + ": NORMAL and POSITION have different counts");
-                    d.nrm = read_accessor_expect(m, n_it->second, 3, label + " NORMAL");
-                    if (d.nrm.size() != 3 * vc) fail(label + ": NORMAL and POSITION have different counts");
+                    d.nrm = read_attribute(m, n_it->second, 3, vc, label + " NORMAL",
+                                           label + ": NORMAL and POSITION have different counts");
                 }
             }
             for (size_t ti = 0; ti < pr.targets.size(); ti++) {
@@ -621,16 +625,14 @@ void collect_parts(gltf_scene *s, int scene_index, bool keep_normals)
                 auto tp = tg.find("POSITION");
                 d.targets.emplace_back();
                 if (tp != tg.end()) {
-                    count_is_vc(tp->second, tl + ": POSITION count differs from the primitive's");
-                    d.targets.back() = read_accessor_expect(m, tp->second, 3, tl + " POSITION");
-                    if (d.targets.back().size() != 3 * vc) fail(tl + ": POSITION count differs from the primitive's");
+                    d.targets.back() = read_attribute(m, tp->second, 3, vc, tl + " POSITION",
+                                                      tl + ": POSITION count differs from the primitive's");
                 }
                 d.ntargets.emplace_back();
                 auto tn = tg.find("NORMAL");
                 if (!d.nrm.empty() && tn != tg.end()) {
-                    count_is_vc(tn->second, tl + ": NORMAL count differs from the primitive's");
-                    d.ntargets.back() = read_accessor_expect(m, tn->second, 3, tl + " NORMAL");
-                    if (d.ntargets.back().size() != 3 * vc) fail(tl + ": NORMAL count differs from the primitive's");
+                    d.ntargets.back() = read_attribute(m, tn->second, 3, vc, tl + " NORMAL",
+                                                       tl + ": NORMAL count differs from the primitive's");
                 }
             }
             if (d.skin >= 0) {
@@ -641,10 +643,9 @@ void collect_parts(gltf_scene *s, int scene_index, bool keep_normals)
                     if (j == pr.attributes.end() && w == pr.attributes.end()) break;
                     if (j == pr.attributes.end() || w == pr.attributes.end())
                         fail(label + ": JOINTS_" + std::to_string(set) + " and WEIGHTS_" + std::to_string(set) + " must come together");
-                    count_is_vc(j->second, label + ": JOINTS_/WEIGHTS_" + std::to_string(set) + " count differs from POSITION's");
-                    count_is_vc(w->second, label + ": JOINTS_/WEIGHTS_" + std::to_string(set) + " count differs from POSITION's");
-                    std::vector<double> jv = read_accessor_expect(m, j->second, 4, label + " JOINTS_" + std::to_string(set));
-                    std::vector<double> wv = read_accessor_expect(m, w->second, 4, label + " WEIGHTS_" + std::to_string(set));
+                    const std::string counts = label + ": JOINTS_/WEIGHTS_" + std::to_string(set) + " count differs from POSITION's";
+                    std::vector<double> jv = read_attribute(m, j->second, 4, vc, label + " JOINTS_" + std::to_string(set), counts);
+                    std::vector<double> wv = read_attribute(m, w->second, 4, vc, label + " WEIGHTS_" + std::to_string(set), counts);
                     // the types glTF 2.0 allows (3.7.3.1): joints are indices, so
                     // each value is a small whole number below
                     const tinygltf::Accessor &ja = m.accessors[j->second], &wa = m.accessors[w->second];
@@ -655,8 +656,6 @@ void collect_parts(gltf_scene *s, int scene_index, bool keep_normals)
                         !(wa.normalized && (wa.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
                                             wa.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)))
                         fail(label + ": WEIGHTS_" + std::to_string(set) + " must be float or normalized unsigned byte or short");
-                    if (jv.size() != 4 * vc || wv.size() != 4 * vc)
-                        fail(label + ": JOINTS_/WEIGHTS_" + std::to_string(set) + " count differs from POSITION's");
                     d.influences += 4;
                     d.joints.resize((size_t)d.influences * vc);
                     d.weights.resize((size_t)d.influences * vc);
