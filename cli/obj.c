@@ -71,6 +71,10 @@ static char *next_token(char **cursor)
     return start;
 }
 
+/* 10^0 .. 10^22, each exact in a double: the number reader's and writer's powers. */
+static const double pow10_exact[23] = { 1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                        1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22 };
+
 /* A plain decimal ([+-]digits[.digits][e[+-]digits]) whose power of ten, once
  * its digits are an integer m (the first 19 significant ones), is within 10^+-22
  * (exact in a double), without strtod, whose general algorithm was half of
@@ -87,8 +91,6 @@ static char *next_token(char **cursor)
  * Returns 0 with *value (whose float is strtod's float), else -1 (strtod decides). */
 static int parse_decimal_fast(const char *s, double *value)
 {
-    static const double pow10[23] = { 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11,
-                                      1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22 };
     uint64_t m = 0;
     int negative = 0, digits = 0, significant = 0, scale = 0, e = 0, dropped = 0;
     double v, lo, hi, a;
@@ -134,7 +136,7 @@ static int parse_decimal_fast(const char *s, double *value)
     }
     e += scale;
     if (e < -22 || e > 22) return -1;
-    v = e >= 0 ? (double)m * pow10[e] : (double)m / pow10[-e];
+    v = e >= 0 ? (double)m * pow10_exact[e] : (double)m / pow10_exact[-e];
     if (significant > 15 || dropped) {
         if (!(v > 1e-37 && v < 1e38)) return -1;
         a = v * 0x1p-46;
@@ -466,7 +468,6 @@ int obj_read_frame(const char *path, const obj_mesh *topology, float *xyz,
  * an OBJ folder. Writes at most 32 characters and a NUL; returns the length. */
 static int format_g9(float f, char *out)
 {
-    static const double pow10[13] = { 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12 };
     static const double below[14] = { 1e-4, 1e-3, 1e-2, 1e-1, 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9 };
     const double d = fabs((double)f);
     char digits[9];
@@ -475,7 +476,7 @@ static int format_g9(float f, char *out)
     int k, i, len = 0, last;
     if (!(d >= 1e-4 && d < 1e9)) return snprintf(out, 33, "%.9g", (double)f);
     for (k = -4; d >= below[k + 5]; k++) continue;   /* 10^k <= d < 10^(k+1) */
-    sc = d * pow10[8 - k];                            /* in [1e8, 1e9) */
+    sc = d * pow10_exact[8 - k];                      /* in [1e8, 1e9) */
     r = floor(sc);
     frac = sc - r;
     if (fabs(frac - 0.5) < 2.5e-7) return snprintf(out, 33, "%.9g", (double)f);

@@ -873,10 +873,11 @@ static ml_status code_gop(ml_encoder *e, ml_gop_header *h, const ml_gop_layout *
      * refinement): the analysis's totals over its grid of slopes are what the plan
      * is made of. A plan's two slopes take every 4th candidate and exact rates
      * around their choices (below): the second pass of a two-pass --kg-error 0.3
-     * 1.45x faster on cow and samba (1.15x horse-gallop), its targets as close
-     * (bench/targets.sh, two-pass lifting: every --rate, --kg-error and --rmse
-     * within the same 4.5% as before; every 8th candidate, as a quality target
-     * takes, was about as fast and missed one --kg-error by 4.9%) */
+     * 1.49x / 1.44x / 1.17x faster on cow / samba / horse-gallop, its targets as
+     * close (bench/targets.sh, two-pass lifting: every --rate, --kg-error and
+     * --rmse within the band it had, the worst +4.32% as before; every 8th
+     * candidate, as a quality target takes, was about as fast and missed one
+     * --kg-error by 4.86%) */
     spacing = e->config.analysis_only || e->config.target == ML_TARGET_LAMBDA ? 1
             : e->config.target == ML_TARGET_PLAN ? 4 : 8;
     if (!build_curves(e, lay, fr, spacing, band_weight, per_frame, guard_lambda > 0.0 && guard_lambda < 1e300))
