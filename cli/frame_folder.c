@@ -76,6 +76,11 @@ static int ensure_path_capacity(frame_folder *ff, size_t needed)
 
 int frame_folder_open(const char *folder, frame_folder *out, char *err, size_t errlen)
 {
+    return frame_folder_list(folder, ".obj", out, err, errlen);
+}
+
+int frame_folder_list(const char *folder, const char *extension, frame_folder *out, char *err, size_t errlen)
+{
     DIR *dir;
     struct dirent *entry;
     size_t capacity = 0;
@@ -103,7 +108,7 @@ int frame_folder_open(const char *folder, frame_folder *out, char *err, size_t e
         const char *name = entry->d_name;
         struct stat st;
         char *copy;
-        if (name[0] == '.' || !cli_has_extension(name, ".obj"))
+        if (name[0] == '.' || !cli_has_extension(name, extension))
             continue;
         if (ensure_path_capacity(out, strlen(out->folder) + strlen(name) + 2) != 0)
             goto out_of_memory;
@@ -111,8 +116,8 @@ int frame_folder_open(const char *folder, frame_folder *out, char *err, size_t e
         if (stat(out->path, &st) != 0 || !S_ISREG(st.st_mode))
             continue;
         if (out->count == MAX_FRAMES) {
-            cli_set_error(err, errlen, "%s: more than %lu OBJ files", folder,
-                          (unsigned long)MAX_FRAMES);
+            cli_set_error(err, errlen, "%s: more than %lu %s files", folder,
+                          (unsigned long)MAX_FRAMES, extension);
             closedir(dir);
             frame_folder_close(out);
             return -1;

@@ -20,6 +20,9 @@ typedef struct frame_folder {
 /* Lists the folder. Returns 0 (count may be 0), or -1 with a message. */
 int frame_folder_open(const char *folder, frame_folder *out, char *err, size_t errlen);
 
+/* The same listing and order for the files whose names end in extension (".pc2"). */
+int frame_folder_list(const char *folder, const char *extension, frame_folder *out, char *err, size_t errlen);
+
 /* "folder/name" of frame i; valid until the next call or close. */
 const char *frame_folder_path(frame_folder *ff, size_t i);
 

@@ -197,6 +197,56 @@ static int open_mlf(seq_reader *r, const char *path, const seq_reader_options *o
     return 0;
 }
 
+/* A folder that holds a point cache: the layout of a PC2 beside the OBJ of its
+ * first frame (cow/cow.obj + cow/cow.pc2) is read as that PC2 with the OBJ's faces,
+ * rather than as a one-frame OBJ folder that would leave the cache out unseen.
+ * Sets *pc2 (and *topology when the caller gave none) to allocated paths and
+ * returns 1; returns 0 for a folder with no .pc2 (an OBJ folder), -1 with a message
+ * when which files belong together is not clear. */
+static int resolve_point_cache_folder(const char *path, const char *topology_path, char **pc2,
+                                      char **topology, char *err, size_t errlen)
+{
+    frame_folder caches, objs;
+    int status = 0;
+    *pc2 = *topology = NULL;
+    if (frame_folder_list(path, ".pc2", &caches, err, errlen) != 0)
+        return -1;
+    if (caches.count == 0) {
+        frame_folder_close(&caches);
+        return 0;
+    }
+    if (frame_folder_list(path, ".obj", &objs, err, errlen) != 0) {
+        frame_folder_close(&caches);
+        return -1;
+    }
+    if (caches.count != 1 || (!topology_path && objs.count != 1)) {
+        cli_set_error(err, errlen, "%s: the folder holds %lu .pc2 point cache%s and %lu .obj file%s: "
+                      "name the point cache and its faces (FILE.pc2 --topology FRAME0.obj), or keep "
+                      "only OBJ frames in the folder", caches.folder, (unsigned long)caches.count,
+                      caches.count == 1 ? "" : "s", (unsigned long)objs.count, objs.count == 1 ? "" : "s");
+        status = -1;
+    } else {
+        const char *cache_path = frame_folder_path(&caches, 0);
+        const char *obj_path = topology_path ? topology_path : frame_folder_path(&objs, 0);
+        *pc2 = cache_path ? malloc(strlen(cache_path) + 1) : NULL;
+        *topology = obj_path ? malloc(strlen(obj_path) + 1) : NULL;
+        if (!*pc2 || !*topology) {
+            free(*pc2);
+            free(*topology);
+            *pc2 = *topology = NULL;
+            cli_set_error(err, errlen, "%s: out of memory", caches.folder);
+            status = -1;
+        } else {
+            strcpy(*pc2, cache_path);
+            strcpy(*topology, obj_path);
+            status = 1;
+        }
+    }
+    frame_folder_close(&caches);
+    frame_folder_close(&objs);
+    return status;
+}
+
 int seq_reader_open(const char *path, const char *topology_path, unsigned flags,
                     seq_reader **out, char *err, size_t errlen)
 {
@@ -217,6 +267,18 @@ int seq_reader_open_ex(const char *path, const char *topology_path, unsigned fla
         options = &none;
     if (detect_kind(path, &kind, err, errlen) != 0)
         return -1;
+    if (kind == INPUT_OBJ_FOLDER) {
+        char *pc2 = NULL, *topology = NULL;
+        const int found = resolve_point_cache_folder(path, topology_path, &pc2, &topology, err, errlen);
+        if (found < 0)
+            return -1;
+        if (found > 0) {
+            status = seq_reader_open_ex(pc2, topology, flags, options, out, err, errlen);
+            free(pc2);
+            free(topology);
+            return status;
+        }
+    }
     if (topology_path && kind != INPUT_PC2) {
         cli_set_error(err, errlen, "%s: a topology file (--topology) is only used with .pc2 input",
                       cli_display_name(path));

@@ -1,7 +1,8 @@
 /* Reads an animation frame by frame, whatever it is stored in:
  *   - a folder of OBJ frames (natural order of the file names; topology from the
  *     first file, which every later file must repeat),
- *   - a .pc2 point cache, with the faces from a topology OBJ,
+ *   - a .pc2 point cache, with the faces from a topology OBJ (or a folder holding
+ *     one .pc2 and one .obj: read as that pair),
  *   - a single .obj (one frame),
  *   - a meshlift stream (.mlf, or "-" for standard input), decoded incrementally,
  *   - a glTF 2.0 file (.gltf, .glb), one animation baked frame by frame (gltf_io.h).

@@ -133,6 +133,16 @@ expect_rc 0 "encode a .pc2 with --topology" "$ML" encode "$S.pc2" --topology "$S
 # The folder's names are frame_0 ... frame_39 without padding: equal streams mean
 # the folder was read in numeric order and OBJ parsing kept every float exactly.
 check "OBJ folder and .pc2 give the same stream" cmp "$T/folder.mlf" "$T/pc2.mlf"
+# A folder holding a point cache beside the OBJ of its faces (the way such caches
+# are shipped) is read as that pair, not as a one-frame OBJ folder.
+mkdir "$T/cache_folder" && cp "$S.pc2" "$S.obj" "$T/cache_folder/"
+expect_rc 0 "encode a folder of one .pc2 and its .obj" "$ML" encode "$T/cache_folder" -o "$T/cache_folder.mlf"
+check "a .pc2 + .obj folder gives the .pc2's stream" cmp "$T/cache_folder.mlf" "$T/pc2.mlf"
+cp "$S.obj" "$T/cache_folder/second.obj"
+expect_error "a .pc2 beside two .obj files is refused as ambiguous" "1 .pc2 point cache and 2 .obj files" \
+    "$ML" encode "$T/cache_folder" -o "$T/cache_folder2.mlf"
+expect_rc 0 "a .pc2 folder with --topology names the faces" "$ML" encode "$T/cache_folder" \
+    --topology "$S.obj" -o "$T/cache_folder3.mlf"
 run "$ML" encode "$S.obj" -o "$T/single.mlf"
 if [ "$rc" -eq 0 ] && grep '^[^ ]*: 1 frames' "$T/out" >/dev/null; then
     ok "encode a single .obj as one frame"
