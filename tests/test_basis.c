@@ -598,11 +598,12 @@ static void test_rank3(void)
     free(fr); free(rec); free(beta); free(q); free(C); free(model);
 }
 
-/* Version 6's 16-bit form: every kernel (plain, the build's SSE2, AVX2 where the
- * processor has it) gives the reference's values and clamp count, for random
- * operands at the edges of their ranges (|c|, |W| up to 32767, so sums wrap modulo
- * 2^32), any G, frame ranges that fill the 8-frame batches and ones that do not,
- * and vertex counts that leave partial blocks. */
+/* Version 6's 16-bit form: every kernel (plain, the build's SSE2, AVX2 and AVX-512
+ * VNNI where the processor has them) gives the reference's values and clamp count,
+ * for random operands at the edges of their ranges (|c|, |W| up to 32767, so sums
+ * wrap modulo 2^32), any G, frame ranges that fill the 8-frame batches and ones
+ * that do not, and vertex counts that leave partial blocks and odd block counts
+ * (the two-block kernels' last block alone). */
 static void test_form16(void)
 {
     uint64_t s = 0x5EED16ull;
@@ -610,7 +611,7 @@ static void test_form16(void)
     for (round = 0; round < 60; round++) {
         const uint32_t S = 1 + (uint32_t)(test_rng_next(&s) % 40), n = 3 * S;
         const uint32_t k = 1 + (uint32_t)(test_rng_next(&s) % (n < 70 ? n : 70));
-        const uint32_t V = 1 + (uint32_t)(test_rng_next(&s) % 37);
+        const uint32_t V = 1 + (uint32_t)(test_rng_next(&s) % 61);
         const int wide = round % 3 == 0;   /* full-range operands: many sums wrap */
         ml_basis b;
         ml_basis_plan p;
@@ -634,7 +635,7 @@ static void test_form16(void)
             const uint64_t cref = ml_basis_reconstruct_reference(&b, c, V, V, t0, t1, ref);
             int top;
             CHECK(ml_basis_plan_init(&p, &a, &b, c, V, V) == ML_OK && p.path == ML_BASIS_PATH_16);
-            top = p.f16.isa;   /* AVX2 only where the processor runs it */
+            top = p.f16.isa;   /* AVX2 and AVX-512 VNNI only where the processor runs them */
             if (round == 0) printf("form 1 kernels: plain to %d\n", top);
             for (isa = -1; isa <= top; isa++) {
                 uint64_t cg;

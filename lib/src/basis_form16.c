@@ -69,7 +69,7 @@ int ml_form16_plan_init_pairs(ml_form16_plan *p, const ml_allocator *a, const in
     for (i = 0; i < n; i++)
         for (q = 0; q < K2; q++)
             p->wp[(size_t)i * K2 + q] = pair(W[(size_t)(2 * q) * n + i], 2 * q + 1 < k ? W[(size_t)(2 * q + 1) * n + i] : 0);
-    p->isa = ml_cpu_avx2();
+    p->isa = ml_cpu_avx512_vnni() ? 2 : ml_cpu_avx2();
     return ML_OK;
 }
 
@@ -208,6 +208,57 @@ ML_F16_TARGET static void sums_avx2_pair(const ml_form16_plan *p, size_t blk, ui
     }
 }
 
+#if defined(ML_F16_AVX2)
+#define ML_F16_TARGET_VNNI __attribute__((target("avx2,avx512f,avx512bw,avx512vnni")))
+/* AVX-512 VNNI, two full blocks (16 vertices) at once, all FB frames: a vector holds
+ * one pair of both blocks' coefficients, and vpdpwssd multiplies the pairs and adds
+ * to the 32-bit sums in one instruction where AVX2 takes a pmaddwd and an add per 8
+ * vertices. The same wrapped sums: each lane's two products sum below 2^31 in
+ * magnitude (|c|, |W| <= 32767) and the accumulation wraps modulo 2^32. */
+/* acc + the pair products of c and the basis pair *w in every lane (vpdpwssd). gcc 12
+ * copies all eight sums between registers around each vpdpwssd of the intrinsic;
+ * written out, the instruction is the one clang emits for it, the basis pair
+ * broadcast from memory. */
+ML_F16_TARGET_VNNI static inline __m512i dpwssd_broadcast(__m512i acc, __m512i c, const uint32_t *w)
+{
+#if defined(__clang__)
+    return _mm512_dpwssd_epi32(acc, c, _mm512_set1_epi32((int)*w));
+#else
+    __asm__("vpdpwssd %2%{1to16%}, %1, %0" : "+v"(acc) : "v"(c), "m"(*w));
+    return acc;
+#endif
+}
+
+ML_F16_TARGET_VNNI static void sums_vnni_pair(const ml_form16_plan *p, size_t blk, uint32_t a, uint32_t t,
+                                             uint32_t s0[FB][VB], uint32_t s1[FB][VB])
+{
+    const size_t K2 = p->K2;
+    const uint32_t *cp0 = p->cp + blk * K2 * VB;
+    const uint32_t *w0 = p->wp + (size_t)(a * p->S + t) * K2, *w1 = w0 + K2, *w2 = w1 + K2, *w3 = w2 + K2;
+    const uint32_t *w4 = w3 + K2, *w5 = w4 + K2, *w6 = w5 + K2, *w7 = w6 + K2;
+    __m512i a0 = _mm512_setzero_si512(), a1 = a0, a2 = a0, a3 = a0, a4 = a0, a5 = a0, a6 = a0, a7 = a0;
+    size_t q;
+    for (q = 0; q < K2; q++) {
+        const uint32_t *c0 = cp0 + q * VB;
+        const __m512i c = _mm512_inserti64x4(_mm512_castsi256_si512(_mm256_loadu_si256((const __m256i *)(const void *)c0)),
+                                             _mm256_loadu_si256((const __m256i *)(const void *)(c0 + K2 * VB)), 1);
+        a0 = dpwssd_broadcast(a0, c, w0 + q);
+        a1 = dpwssd_broadcast(a1, c, w1 + q);
+        a2 = dpwssd_broadcast(a2, c, w2 + q);
+        a3 = dpwssd_broadcast(a3, c, w3 + q);
+        a4 = dpwssd_broadcast(a4, c, w4 + q);
+        a5 = dpwssd_broadcast(a5, c, w5 + q);
+        a6 = dpwssd_broadcast(a6, c, w6 + q);
+        a7 = dpwssd_broadcast(a7, c, w7 + q);
+    }
+#define ML_F16_SPLIT(f, v) do { _mm256_storeu_si256((__m256i *)(void *)s0[f], _mm512_castsi512_si256(v)); \
+                                _mm256_storeu_si256((__m256i *)(void *)s1[f], _mm512_extracti64x4_epi64(v, 1)); } while (0)
+    ML_F16_SPLIT(0, a0); ML_F16_SPLIT(1, a1); ML_F16_SPLIT(2, a2); ML_F16_SPLIT(3, a3);
+    ML_F16_SPLIT(4, a4); ML_F16_SPLIT(5, a5); ML_F16_SPLIT(6, a6); ML_F16_SPLIT(7, a7);
+#undef ML_F16_SPLIT
+}
+#endif
+
 /* The finish of 8 sums A of one axis and frame in AVX2: floor((A + 2^(G-1)) / 2^G)
  * as (A >> G) + ((A >> (G-1)) & 1), the mean added (|mean| < 2^24, |r| < 2^30: no
  * overflow), clamped; *clamped counts the clamped lanes below nu. */
@@ -287,7 +338,7 @@ static uint64_t reconstruct_block(const ml_form16_plan *p, size_t blk, uint32_t 
     for (t = ta; t < t1; t += FB) {
         const uint32_t nf = t1 - t < FB ? t1 - t : FB;
 #if defined(ML_F16_AVX2)
-        if (p->isa == 1 && nf == FB && nu == VB) {
+        if (p->isa >= 1 && nf == FB && nu == VB) {
             uint32_t s3[3][FB][VB];
             for (a = 0; a < 3; a++) sums_avx2_full(p, blk, a, t, s3[a]);
             clamped += finish_avx2_xyz(p, s3, t, t0, v0, out);
@@ -296,7 +347,7 @@ static uint64_t reconstruct_block(const ml_form16_plan *p, size_t blk, uint32_t 
 #endif
         for (a = 0; a < 3; a++) {
 #if defined(ML_F16_AVX2)
-            if (p->isa == 1 && nf == FB) {
+            if (p->isa >= 1 && nf == FB) {
                 sums_avx2_full(p, blk, a, t, s);
                 clamped += finish_avx2(p, s, t, t0, a, v0, nu, out);
                 continue;
@@ -322,12 +373,14 @@ uint64_t ml_form16_reconstruct(const ml_form16_plan *p, uint32_t t0, uint32_t t1
     for (blk = 0; blk < nb; blk++) {
 #if defined(ML_F16_AVX2)
         const uint32_t v0 = (uint32_t)(blk * VB);
-        if (p->isa == 1 && p->V - v0 >= 2 * VB) {
+        if (p->isa >= 1 && p->V - v0 >= 2 * VB) {
             /* two full blocks: their full batches of frames together, then the
              * rest of each block's frames on its own */
             uint32_t s3[3][FB][VB], u3[3][FB][VB], t, a;
             for (t = t0; t + FB <= t1; t += FB) {
-                for (a = 0; a < 3; a++) sums_avx2_pair(p, blk, a, t, s3[a], u3[a]);
+                for (a = 0; a < 3; a++)
+                    if (p->isa == 2) sums_vnni_pair(p, blk, a, t, s3[a], u3[a]);
+                    else sums_avx2_pair(p, blk, a, t, s3[a], u3[a]);
                 clamped += finish_avx2_xyz(p, s3, t, t0, v0, out);
                 clamped += finish_avx2_xyz(p, u3, t, t0, v0 + VB, out);
             }

@@ -28,7 +28,8 @@ typedef struct ml_form16_plan {
     uint32_t *cp;                  /* ceil(V / VB) * K2 * VB */
     uint32_t *wp;                  /* 3S * K2 */
     int isa;                       /* -1 the plain kernel, 0 the build's own (SSE2 on x86),
-                                    * 1 AVX2 (x86, chosen by the processor); a caller may lower it */
+                                    * 1 AVX2, 2 AVX-512 VNNI for two blocks at once (x86, chosen by
+                                    * the processor); a caller may lower it */
 } ml_form16_plan;
 
 /* Lays out the k x n basis values W (row j at W + j * n, n = 3S, |W| <= 32767)

@@ -26,3 +26,13 @@ int ml_cpu_avx512f(void)
     return 0;
 #endif
 }
+
+int ml_cpu_avx512_vnni(void)
+{
+#if defined(ML_CPU_DISPATCH)
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+           __builtin_cpu_supports("avx512vnni") ? 1 : 0;
+#else
+    return 0;
+#endif
+}

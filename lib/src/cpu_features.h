@@ -16,5 +16,7 @@ int ml_cpu_avx2(void);
 /* ... AVX2 and FMA; AVX-512F (the double-path reconstruction's wider kernels). */
 int ml_cpu_avx2_fma(void);
 int ml_cpu_avx512f(void);
+/* ... AVX-512 BW and VNNI (the 16-bit reconstruction's vpdpwssd kernel). */
+int ml_cpu_avx512_vnni(void);
 
 #endif
