@@ -618,13 +618,42 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     return ML_OK;
 }
 
-/* ml_bseg_decode_rows' receiver for a 16-bit form segment: the plan's pairs. */
-typedef struct pairs_fill { uint32_t *cp, k, V; } pairs_fill;
+/* ml_bseg_decode_rows' receiver for a 16-bit form segment: the plan's pairs, in the
+ * input's vertex order when the stream has a permutation (from, with V values of
+ * scratch in tmp), so that the segment's frames come out of the reconstruction in
+ * that order: one gather per coefficient row instead of one per frame. */
+typedef struct pairs_fill { uint32_t *cp, k, V; const uint32_t *from; int32_t *tmp; } pairs_fill;
+
+static void gather_row(const uint32_t *from, uint32_t V, const int32_t *row, int32_t *out)
+{
+    uint32_t v;
+    for (v = 0; v < V; v++) out[v] = row[from[v]];
+}
 
 static int put_pairs_row(void *user, uint32_t j, const int32_t *row)
 {
     const pairs_fill *f = (const pairs_fill *)user;
+    if (f->from) {
+        gather_row(f->from, f->V, row, f->tmp);
+        row = f->tmp;
+    }
     ml_form16_pairs_put(f->cp, f->k, f->V, j, row);
+    return 1;
+}
+
+/* The k coefficient rows of a form-0 segment (k x V) into the input's vertex order,
+ * as put_pairs_row does for the 16-bit form. Returns 0 when out of memory. */
+static int rows_to_input_order(ml_decoder *d, int32_t *coef, uint32_t k)
+{
+    const uint32_t V = d->info.vertex_count;
+    int32_t *tmp = (int32_t *)ml_alloc_array(&d->allocator, V, sizeof(int32_t));
+    uint32_t j;
+    if (!tmp) return 0;
+    for (j = 0; j < k; j++) {
+        gather_row(d->from_coded, V, coef + (size_t)j * V, tmp);
+        memcpy(coef + (size_t)j * V, tmp, (size_t)V * sizeof(int32_t));
+    }
+    ml_free(&d->allocator, tmp);
     return 1;
 }
 
@@ -688,10 +717,18 @@ static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
         fill.cp = ml_form16_pairs_alloc(&d->allocator, f.count, d->info.vertex_count);
         fill.k = f.count;
         fill.V = d->info.vertex_count;
-        if (!fill.cp) return ML_ERR_OUT_OF_MEMORY;
+        fill.from = d->from_coded;
+        fill.tmp = d->from_coded ? (int32_t *)ml_alloc_array(&d->allocator, d->info.vertex_count, sizeof(int32_t)) : NULL;
+        if (!fill.cp || (d->from_coded && !fill.tmp)) {
+            ml_free(&d->allocator, fill.cp);
+            ml_free(&d->allocator, fill.tmp);
+            return ML_ERR_OUT_OF_MEMORY;
+        }
         rows.put = put_pairs_row;
         rows.user = &fill;
-        if ((s = ml_bseg_decode_rows(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &rows)) != ML_OK) {
+        s = ml_bseg_decode_rows(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &rows);
+        ml_free(&d->allocator, fill.tmp);
+        if (s != ML_OK) {
             ml_free(&d->allocator, fill.cp);
             return s;
         }
@@ -704,6 +741,11 @@ static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
     } else {
         if ((s = ml_bseg_decode(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &coef)) != ML_OK)
             return s;
+        if (d->from_coded && !rows_to_input_order(d, coef, f.count)) {
+            ml_basis_free(&basis, &d->allocator);
+            ml_free(&d->allocator, coef);
+            return ML_ERR_OUT_OF_MEMORY;
+        }
         d->basis = basis;
         d->bcoef = coef;
         if (ml_basis_plan_init(&d->plan, &d->allocator, &d->basis, d->bcoef, d->info.vertex_count,
@@ -1052,6 +1094,12 @@ static ml_status next_frame(ml_decoder *d, const int32_t **frame, uint32_t *inde
     return ML_NEED_INPUT;
 }
 
+/* Whether next_frame's frame has its vertices in the coded order, to be put back in
+ * the input's: a lifting frame of a stream with a permutation. A basis segment's
+ * coefficient rows were put in the input's order as they were decoded, so its
+ * frames already are. */
+static int frame_in_coded_order(const ml_decoder *d) { return d->from_coded && !d->basis_mode; }
+
 static void frame_taken(ml_decoder *d)
 {
     d->seg_pulled++;
@@ -1068,7 +1116,7 @@ ml_status ml_decoder_pull_frame(ml_decoder *d, float *xyz, uint32_t *frame_index
     ml_status s;
     if (!d || !xyz) return ML_ERR_INVALID_ARGUMENT;
     if ((s = next_frame(d, &f, frame_index)) != ML_OK) return s;
-    if (d->from_coded) {
+    if (frame_in_coded_order(d)) {
         /* back to the input vertex order */
         ml_grid_dequantize_gathered(&d->grid, f, d->info.vertex_count, d->from_coded, xyz);
     } else {
@@ -1084,7 +1132,7 @@ ml_status ml_decoder_pull_frame_grid(ml_decoder *d, int32_t *xyz, uint32_t *fram
     ml_status s;
     if (!d || !xyz) return ML_ERR_INVALID_ARGUMENT;
     if ((s = next_frame(d, &f, frame_index)) != ML_OK) return s;
-    if (d->from_coded) {
+    if (frame_in_coded_order(d)) {
         uint32_t v;
         for (v = 0; v < d->info.vertex_count; v++)
             memcpy(xyz + 3 * (size_t)v, f + 3 * (size_t)d->from_coded[v], 3 * sizeof(int32_t));
