@@ -47,7 +47,7 @@ static ml_status bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t s
     const uint32_t S = f->frames, k = f->count, n = 3 * S;
     uint8_t *bits = NULL, *exps = NULL, *bias = NULL;
     uint32_t *step = NULL, *offset = NULL, j, i, v, E = 0;
-    int32_t *mean = NULL, *beta = NULL, *coef = NULL, *tmp = NULL;
+    int32_t *mean = NULL, *beta = NULL, *coef = NULL, *tmp = NULL, *x3 = NULL;
     ml_reader r;
     ml_range_decoder rc;
     ml_coef_model model;
@@ -82,7 +82,9 @@ static ml_status bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t s
     /* with rows, one row at a time */
     coef = (int32_t *)ml_alloc_array(a, (size_t)(rows ? 1 : k) * V + 1, sizeof(int32_t));
     tmp = (int32_t *)ml_alloc_array(a, n, sizeof(int32_t));
-    if (!mean || !beta || !coef || !tmp) { s = ML_ERR_OUT_OF_MEMORY; goto done; }
+    /* three rows interleaved (and the vector undo's fourth lane read past the last) */
+    x3 = k > 3 ? (int32_t *)ml_alloc_array(a, 3 * (size_t)V + 1, sizeof(int32_t)) : NULL;
+    if (!mean || !beta || !coef || !tmp || (k > 3 && !x3)) { s = ML_ERR_OUT_OF_MEMORY; goto done; }
     ml_rdec_init(&rc, p + r.pos, size - r.pos);
     /* 1. the mean trajectory: temporal differences per axis block */
     for (i = 0; i < 3; i++) {
@@ -110,25 +112,50 @@ static ml_status bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t s
         }
     }
     /* 3. the coefficients: spatial prediction residuals, chained for vector 0 */
-    for (j = 0; j < k; j++) {
-        int32_t *x = coef + (rows ? 0 : (size_t)j * V);
-        const uint32_t lim = f->form ? ml_basis_form16_limit(f->u, bias[j]) : ml_dequant_limit(step[j], offset[j]);
-        ml_coef_model_init(&model);
-        if (!ml_coef_decode(&rc, &model, x, 1, V)) goto done;
-        if (ml_predict_plan_of(adj, V)) {
-            if (!ml_predict_plan_undo1(adj->plan, adj, x, j == 0, lim)) goto done;
-        } else {
-            for (v = 0; v < V; v++) {
-                const int64_t q = (int64_t)x[v] + ml_predict(adj, x, 1, v, j == 0);
-                if (q > (int64_t)lim || q < -(int64_t)lim) goto done;
-                x[v] = (int32_t)q;
+    for (j = 0; j < k;) {
+        const ml_predict_plan *plan = ml_predict_plan_of(adj, V);
+        uint32_t lim3[3], g, c;
+        for (g = 0; g < 3 && j + g < k; g++)
+            lim3[g] = f->form ? ml_basis_form16_limit(f->u, bias[j + g]) : ml_dequant_limit(step[j + g], offset[j + g]);
+        if (plan && j > 0 && j + 3 <= k && x3 && ml_predict_plan_applies(lim3)) {
+            /* three unchained rows at once, interleaved as a frame's axes are: the
+             * plan's vector undo takes them together where one row at a time waits
+             * on each vertex's value before the next */
+            for (g = 0; g < 3; g++) {
+                ml_coef_model_init(&model);
+                if (!ml_coef_decode(&rc, &model, x3 + g, 3, V)) goto done;
             }
+            if (!ml_predict_plan_undo3(plan, adj, x3, 0, lim3)) goto done;
+            c = 3;
+        } else {
+            int32_t *x = coef + (rows ? 0 : (size_t)j * V);
+            ml_coef_model_init(&model);
+            if (!ml_coef_decode(&rc, &model, x, 1, V)) goto done;
+            if (plan) {
+                if (!ml_predict_plan_undo1(plan, adj, x, j == 0, lim3[0])) goto done;
+            } else {
+                for (v = 0; v < V; v++) {
+                    const int64_t q = (int64_t)x[v] + ml_predict(adj, x, 1, v, j == 0);
+                    if (q > (int64_t)lim3[0] || q < -(int64_t)lim3[0]) goto done;
+                    x[v] = (int32_t)q;
+                }
+            }
+            c = 1;
         }
-        if (f->form)
-            for (v = 0; v < V; v++) x[v] = ml_basis_form16_coef(x[v], f->u, bias[j]);
-        else
-            for (v = 0; v < V; v++) x[v] = ml_dequantize(x[v], step[j], offset[j]);
-        if (rows && !rows->put(rows->user, j, x)) { s = ML_ERR_OUT_OF_MEMORY; goto done; }
+        for (g = 0; g < c; g++, j++) {
+            int32_t *x = coef + (rows ? 0 : (size_t)j * V);
+            if (c == 3) {
+                if (f->form)
+                    for (v = 0; v < V; v++) x[v] = ml_basis_form16_coef(x3[3 * (size_t)v + g], f->u, bias[j]);
+                else
+                    for (v = 0; v < V; v++) x[v] = ml_dequantize(x3[3 * (size_t)v + g], step[j], offset[j]);
+            } else if (f->form) {
+                for (v = 0; v < V; v++) x[v] = ml_basis_form16_coef(x[v], f->u, bias[j]);
+            } else {
+                for (v = 0; v < V; v++) x[v] = ml_dequantize(x[v], step[j], offset[j]);
+            }
+            if (rows && !rows->put(rows->user, j, x)) { s = ML_ERR_OUT_OF_MEMORY; goto done; }
+        }
     }
     if (rc.overrun != 0 || rc.pos != rc.size) goto done;
     s = ml_basis_init(basis, a, S, k, mean, beta, bits, exps);
@@ -137,7 +164,7 @@ static ml_status bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t s
     if (s == ML_OK && coef_out) { *coef_out = coef; coef = NULL; }
 done:
     ml_free(a, bits); ml_free(a, exps); ml_free(a, step); ml_free(a, offset); ml_free(a, bias);
-    ml_free(a, mean); ml_free(a, beta); ml_free(a, coef); ml_free(a, tmp);
+    ml_free(a, mean); ml_free(a, beta); ml_free(a, coef); ml_free(a, tmp); ml_free(a, x3);
     return s;
 }
 
