@@ -653,7 +653,7 @@ static void test_form16(void)
 }
 
 /* The closed loop's residual update: the plain kernel and (where the processor has
- * it) the AVX2 one against the formula written out here, on random operands over
+ * it) the AVX2 and AVX-512F ones against the formula written out here, on random operands over
  * their whole ranges: accumulators that wrap modulo 2^64, every shift, both clamps
  * (|y| > 2^32, |d - y| > 2^26), lengths that leave every tail. */
 static int64_t floor_shift_ref(uint64_t a, uint32_t E)
@@ -666,9 +666,9 @@ static int64_t floor_shift_ref(uint64_t a, uint32_t E)
 static void test_residual_update(void)
 {
     enum { N = 771 };
-    uint64_t s = 0x5eed0007u, acc0[N], acc[2][N];
-    int32_t d[N], bs[N], next[N], r[2][N], rref[N];
-    const int isas = ml_cpu_avx2() ? 2 : 1;
+    uint64_t s = 0x5eed0007u, acc0[N], acc[3][N];
+    int32_t d[N], bs[N], next[N], r[3][N], rref[N];
+    const int isas = ml_cpu_avx512f() && ml_cpu_avx2() ? 3 : ml_cpu_avx2() ? 2 : 1;
     uint32_t trial, i;
     int isa, clamped_y = 0, clamped_r = 0;
     for (trial = 0; trial < 400; trial++) {

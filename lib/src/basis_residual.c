@@ -78,13 +78,48 @@ ML_RESIDUAL_TARGET static int64_t update_avx2(uint64_t *acc, int32_t *r, const i
     dot = ml_to_signed64((uint64_t)lanes[0] + (uint64_t)lanes[1] + (uint64_t)lanes[2] + (uint64_t)lanes[3]);
     return ml_to_signed64((uint64_t)dot + (uint64_t)update_plain(acc, r, d, bs, ch, E, next, i, n));
 }
+/* Eight entries a step in AVX-512F: the same operations, with 64-bit min and max
+ * for the clamps (AVX2 has none) and the residuals narrowed by vpmovqd. */
+#define ML_RESIDUAL_TARGET512 __attribute__((target("avx2,avx512f")))
+ML_RESIDUAL_TARGET512 static int64_t update_avx512(uint64_t *acc, int32_t *r, const int32_t *d, const int32_t *bs,
+                                                  int32_t ch, uint32_t E, const int32_t *next, uint32_t n)
+{
+    const __m512i c = _mm512_set1_epi64((int64_t)ch);
+    const __m512i half = _mm512_set1_epi64((int64_t)(((uint64_t)1 << E) >> 1));
+    const __m512i sign = _mm512_set1_epi64((int64_t)SIGN64);
+    const __m512i bias = _mm512_set1_epi64((int64_t)(SIGN64 >> E));
+    const __m512i ymax = _mm512_set1_epi64(Y_MAX), nymax = _mm512_set1_epi64(-Y_MAX);
+    const __m512i rmax = _mm512_set1_epi64(R_MAX), nrmax = _mm512_set1_epi64(-R_MAX);
+    const __m128i count = _mm_cvtsi32_si128((int)E);
+    __m512i dot8 = _mm512_setzero_si512();
+    int64_t lanes[8];
+    uint64_t dot = 0;
+    uint32_t i, l;
+    for (i = 0; i + 8 <= n; i += 8) {
+        const __m512i b = _mm512_cvtepi32_epi64(_mm256_loadu_si256((const __m256i *)(const void *)(bs + i)));
+        const __m512i dv = _mm512_cvtepi32_epi64(_mm256_loadu_si256((const __m256i *)(const void *)(d + i)));
+        const __m512i nx = _mm512_cvtepi32_epi64(_mm256_loadu_si256((const __m256i *)(const void *)(next + i)));
+        __m512i a = _mm512_loadu_si512((const void *)(acc + i)), y, rv;
+        a = _mm512_add_epi64(a, _mm512_mul_epi32(c, b));
+        _mm512_storeu_si512((void *)(acc + i), a);
+        y = _mm512_sub_epi64(_mm512_srl_epi64(_mm512_xor_si512(_mm512_add_epi64(a, half), sign), count), bias);
+        y = _mm512_min_epi64(_mm512_max_epi64(y, nymax), ymax);
+        rv = _mm512_min_epi64(_mm512_max_epi64(_mm512_sub_epi64(dv, y), nrmax), rmax);
+        dot8 = _mm512_add_epi64(dot8, _mm512_mul_epi32(rv, nx));
+        _mm256_storeu_si256((__m256i *)(void *)(r + i), _mm512_cvtepi64_epi32(rv));
+    }
+    _mm512_storeu_si512((void *)lanes, dot8);
+    for (l = 0; l < 8; l++) dot += (uint64_t)lanes[l];   /* modulo 2^64, as the sum fits */
+    return ml_to_signed64(dot + (uint64_t)update_plain(acc, r, d, bs, ch, E, next, i, n));
+}
 #endif
 
 int64_t ml_basis_residual_update(uint64_t *acc, int32_t *r, const int32_t *d, const int32_t *bs, int32_t ch,
                                  uint32_t E, const int32_t *next, uint32_t n, int isa)
 {
 #if defined(ML_RESIDUAL_AVX2)
-    if (isa) return update_avx2(acc, r, d, bs, ch, E, next, n);
+    if (isa == 2) return update_avx512(acc, r, d, bs, ch, E, next, n);
+    if (isa == 1) return update_avx2(acc, r, d, bs, ch, E, next, n);
 #endif
     (void)isa;
     return update_plain(acc, r, d, bs, ch, E, next, 0, n);

@@ -29,9 +29,9 @@ static inline int64_t ml_basis_shift_acc(uint64_t acc, uint32_t E)
  * value of (acc[i] + floor(2^E / 2)) mod 2^64, clamped to +-2^32; r[i] = d[i] - y
  * clamped to +-2^26 (d[i] within it). Returns the sum of r[i] * next[i] (next is a
  * sent vector beta_{j+1}, |next[i]| < 2^15, so with |r| <= 2^26 and n <= 768 the sum
- * fits 64 bits). E < 64. isa: 0 the plain kernel, 1
- * the AVX2 one (only where ml_cpu_avx2() says so; a build without the kernel
- * takes the plain one). */
+ * fits 64 bits). E < 64. isa: 0 the plain kernel, 1 the AVX2 one (only where
+ * ml_cpu_avx2() says so), 2 the AVX-512F one (only where ml_cpu_avx512f() says so);
+ * a build without the kernels takes the plain one. */
 int64_t ml_basis_residual_update(uint64_t *acc, int32_t *r, const int32_t *d, const int32_t *bs, int32_t ch,
                                  uint32_t E, const int32_t *next, uint32_t n, int isa);
 
