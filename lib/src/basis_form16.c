@@ -64,8 +64,11 @@ int ml_form16_plan_init_pairs(ml_form16_plan *p, const ml_allocator *a, const in
     memset(p, 0, sizeof *p);
     p->V = V; p->S = S; p->k = k; p->K2 = K2; p->shift = shift; p->mean = mean;
     p->cp = cp;
-    p->wp = (uint32_t *)ml_alloc_array(a, (size_t)n * K2 + 1, sizeof(uint32_t));
+    /* FB - 1 rows of zeros past the last: the vector kernels always read a batch of
+     * FB frames, and a segment's last batch may hold fewer (their sums are not used) */
+    p->wp = (uint32_t *)ml_alloc_array(a, ((size_t)n + FB) * K2 + 1, sizeof(uint32_t));
     if (!p->cp || !p->wp) { ml_form16_plan_free(p, a); return ML_ERR_OUT_OF_MEMORY; }
+    memset(p->wp + (size_t)n * K2, 0, ((size_t)FB * K2 + 1) * sizeof(uint32_t));
     for (i = 0; i < n; i++)
         for (q = 0; q < K2; q++)
             p->wp[(size_t)i * K2 + q] = pair(W[(size_t)(2 * q) * n + i], 2 * q + 1 < k ? W[(size_t)(2 * q + 1) * n + i] : 0);
@@ -278,12 +281,12 @@ ML_F16_TARGET static inline __m256i finish_vector(const ml_form16_plan *p, const
 
 /* The finish of FB frames x 8 vertices of one axis; the values go to their
  * interleaved places one by one (a partial block: nu vertices). */
-ML_F16_TARGET static uint64_t finish_avx2(const ml_form16_plan *p, uint32_t s[FB][VB], uint32_t t, uint32_t t0,
-                                          uint32_t a, uint32_t v0, uint32_t nu, int32_t *out)
+ML_F16_TARGET static uint64_t finish_avx2(const ml_form16_plan *p, uint32_t s[FB][VB], uint32_t nf, uint32_t t,
+                                          uint32_t t0, uint32_t a, uint32_t v0, uint32_t nu, int32_t *out)
 {
     uint64_t clamped = 0;
     uint32_t f, u;
-    for (f = 0; f < FB; f++) {
+    for (f = 0; f < nf; f++) {
         int32_t v[VB];
         int32_t *o = out + ((size_t)(t + f - t0) * p->V + v0) * 3 + a;
         _mm256_storeu_si256((__m256i *)(void *)v, finish_vector(p, s[f], p->mean[a * p->S + t + f], nu, &clamped));
@@ -299,14 +302,14 @@ ML_F16_TARGET static uint64_t finish_avx2(const ml_form16_plan *p, uint32_t s[FB
  * vector stores): each output vector picks its lanes from the three axes'
  * vectors by one permutation each and two blends (a scalar store per value was a
  * third of the reconstruction's time). */
-ML_F16_TARGET static uint64_t finish_avx2_xyz(const ml_form16_plan *p, uint32_t s[3][FB][VB], uint32_t t, uint32_t t0,
-                                              uint32_t v0, int32_t *out)
+ML_F16_TARGET static uint64_t finish_avx2_xyz(const ml_form16_plan *p, uint32_t s[3][FB][VB], uint32_t nf, uint32_t t,
+                                              uint32_t t0, uint32_t v0, int32_t *out)
 {
     const __m256i i0 = _mm256_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2), i1 = _mm256_setr_epi32(2, 3, 3, 3, 4, 4, 4, 5);
     const __m256i i2 = _mm256_setr_epi32(5, 5, 6, 6, 6, 7, 7, 7);
     uint64_t clamped = 0;
     uint32_t f, a;
-    for (f = 0; f < FB; f++) {
+    for (f = 0; f < nf; f++) {
         __m256i y[3];
         int32_t *o = out + ((size_t)(t + f - t0) * p->V + v0) * 3;
         for (a = 0; a < 3; a++) y[a] = finish_vector(p, s[a][f], p->mean[a * p->S + t + f], VB, &clamped);
@@ -338,18 +341,19 @@ static uint64_t reconstruct_block(const ml_form16_plan *p, size_t blk, uint32_t 
     for (t = ta; t < t1; t += FB) {
         const uint32_t nf = t1 - t < FB ? t1 - t : FB;
 #if defined(ML_F16_AVX2)
-        if (p->isa >= 1 && nf == FB && nu == VB) {
+        /* (a batch of fewer than FB frames reads the basis's zero rows past its end) */
+        if (p->isa >= 1 && nu == VB) {
             uint32_t s3[3][FB][VB];
             for (a = 0; a < 3; a++) sums_avx2_full(p, blk, a, t, s3[a]);
-            clamped += finish_avx2_xyz(p, s3, t, t0, v0, out);
+            clamped += finish_avx2_xyz(p, s3, nf, t, t0, v0, out);
             continue;
         }
 #endif
         for (a = 0; a < 3; a++) {
 #if defined(ML_F16_AVX2)
-            if (p->isa >= 1 && nf == FB) {
+            if (p->isa >= 1) {
                 sums_avx2_full(p, blk, a, t, s);
-                clamped += finish_avx2(p, s, t, t0, a, v0, nu, out);
+                clamped += finish_avx2(p, s, nf, t, t0, a, v0, nu, out);
                 continue;
             }
 #endif
@@ -374,19 +378,16 @@ uint64_t ml_form16_reconstruct(const ml_form16_plan *p, uint32_t t0, uint32_t t1
 #if defined(ML_F16_AVX2)
         const uint32_t v0 = (uint32_t)(blk * VB);
         if (p->isa >= 1 && p->V - v0 >= 2 * VB) {
-            /* two full blocks: their full batches of frames together, then the
-             * rest of each block's frames on its own */
+            /* two full blocks together, a batch of FB frames at a time (the last
+             * batch may be short: the kernels read zero rows past the basis) */
             uint32_t s3[3][FB][VB], u3[3][FB][VB], t, a;
-            for (t = t0; t + FB <= t1; t += FB) {
+            for (t = t0; t < t1; t += FB) {
+                const uint32_t nf = t1 - t < FB ? t1 - t : FB;
                 for (a = 0; a < 3; a++)
                     if (p->isa == 2) sums_vnni_pair(p, blk, a, t, s3[a], u3[a]);
                     else sums_avx2_pair(p, blk, a, t, s3[a], u3[a]);
-                clamped += finish_avx2_xyz(p, s3, t, t0, v0, out);
-                clamped += finish_avx2_xyz(p, u3, t, t0, v0 + VB, out);
-            }
-            if (t < t1) {
-                clamped += reconstruct_block(p, blk, t, t1, t0, out, s);
-                clamped += reconstruct_block(p, blk + 1, t, t1, t0, out, s);
+                clamped += finish_avx2_xyz(p, s3, nf, t, t0, v0, out);
+                clamped += finish_avx2_xyz(p, u3, nf, t, t0, v0 + VB, out);
             }
             blk++;
             continue;

@@ -26,7 +26,8 @@ typedef struct ml_form16_plan {
     uint32_t V, S, k, K2, shift;   /* shift: G, 1..31 */
     const int32_t *mean;           /* 3S, the basis's */
     uint32_t *cp;                  /* ceil(V / VB) * K2 * VB */
-    uint32_t *wp;                  /* 3S * K2 */
+    uint32_t *wp;                  /* (3S + 8) * K2: zero rows past the last, which a short
+                                    * last batch of frames reads */
     int isa;                       /* -1 the plain kernel, 0 the build's own (SSE2 on x86),
                                     * 1 AVX2, 2 AVX-512 VNNI for two blocks at once (x86, chosen by
                                     * the processor); a caller may lower it */
