@@ -8,7 +8,8 @@
  *    decoding must give sign(q) (|q| step + offset) of the quantized values exactly;
  *    a value beyond the dequantization limit must fail the GOP.
  *  - Float conversion: ml_grid_dequantize and ml_grid_dequantize_gathered (blocks of
- *    16 points) against (float)(origin + q * step) per value, every count 0..70. */
+ *    16 points, in AVX-512F where the processor has it) against
+ *    (float)(origin + q * step) per value, every count 0..70. */
 #include <stdlib.h>
 #include <string.h>
 #include "testutil.h"

@@ -5,6 +5,11 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#include "cpu_features.h"
+#if defined(ML_CPU_DISPATCH)
+#include <immintrin.h>
+#define ML_GRID_AVX512 1
+#endif
 
 /* The spec defines the float conversion as a separate multiply and add; clang would
  * otherwise fuse them (gcc does not contract in ISO C mode). */
@@ -135,17 +140,43 @@ static void origin_pattern(const ml_grid *g, double o[DQ_VALUES])
     for (i = 0; i < DQ_VALUES; i++) o[i] = (double)g->origin[i % 3];
 }
 
+#if defined(ML_GRID_AVX512)
+/* A block of DQ_VALUES values in AVX-512F: eight doubles a vector, the same
+ * conversions, multiply and add (each exact or correctly rounded as in C), so the
+ * same floats. */
+__attribute__((target("avx2,avx512f"))) static void dequantize_block_avx512(const double o[DQ_VALUES], double s,
+                                                                           const int32_t *q, float *xyz)
+{
+    const __m512d sv = _mm512_set1_pd(s);
+    int i;
+    for (i = 0; i < DQ_VALUES; i += 8) {
+        const __m512d v = _mm512_cvtepi32_pd(_mm256_loadu_si256((const __m256i *)(const void *)(q + i)));
+        _mm256_storeu_ps(xyz + i, _mm512_cvtpd_ps(_mm512_add_pd(_mm512_loadu_pd(o + i), _mm512_mul_pd(v, sv))));
+    }
+}
+#endif
+
+static void dequantize_block(const double o[DQ_VALUES], double s, const int32_t *q, float *xyz, int wide)
+{
+    size_t i;
+#if defined(ML_GRID_AVX512)
+    if (wide) { dequantize_block_avx512(o, s, q, xyz); return; }
+#endif
+    (void)wide;
+    for (i = 0; i < DQ_VALUES; i++) xyz[i] = (float)(o[i] + (double)q[i] * s);
+}
+
 void ml_grid_dequantize(const ml_grid *g, const int32_t *q, size_t count, float *xyz)
 {
     const double s = (double)g->step;
     const size_t n = 3 * count;
+    const int wide = ml_cpu_avx512f();
     double o[DQ_VALUES];
     size_t b = 0, i;
     origin_pattern(g, o);
     /* q * s is exact in double (24-bit q times 24-bit s), so the result does not
      * depend on whether the compiler fuses the multiply and the add. */
-    for (; b + DQ_VALUES <= n; b += DQ_VALUES)
-        for (i = 0; i < DQ_VALUES; i++) xyz[b + i] = (float)(o[i] + (double)q[b + i] * s);
+    for (; b + DQ_VALUES <= n; b += DQ_VALUES) dequantize_block(o, s, q + b, xyz + b, wide);
     for (i = 0; b + i < n; i++) xyz[b + i] = (float)(o[i] + (double)q[b + i] * s);
 }
 
@@ -153,6 +184,7 @@ void ml_grid_dequantize_gathered(const ml_grid *g, const int32_t *q, size_t coun
                                  float *xyz)
 {
     const double s = (double)g->step;
+    const int wide = ml_cpu_avx512f();
     double o[DQ_VALUES];
     int32_t t[DQ_VALUES];
     size_t b = 0, i;
@@ -164,7 +196,7 @@ void ml_grid_dequantize_gathered(const ml_grid *g, const int32_t *q, size_t coun
     for (; b + DQ_POINTS <= count; b += DQ_POINTS) {
         float *xb = xyz + 3 * b;
         for (i = 0; i < DQ_POINTS; i++) memcpy(t + 3 * i, q + 3 * (size_t)from[b + i], 3 * sizeof(int32_t));
-        for (i = 0; i < DQ_VALUES; i++) xb[i] = (float)(o[i] + (double)t[i] * s);
+        dequantize_block(o, s, t, xb, wide);
     }
     for (; b < count; b++) {
         const int32_t *p = q + 3 * (size_t)from[b];
