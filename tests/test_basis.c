@@ -762,8 +762,30 @@ static void test_project(void)
     }
 }
 
+/* ml_floor_shift64 against floor division written out with the quotient's sign
+ * handled by hand, over |x| < 2^62 and every h < 63, the edges included. */
+static void test_floor_shift(void)
+{
+    uint64_t s = 0x5EEDF100u;
+    uint32_t trial, h;
+    const int64_t edge = ((int64_t)1 << 62) - 1;
+    for (trial = 0; trial < 20000; trial++) {
+        int64_t x = (int64_t)(test_rng_next(&s) >> (2 + trial % 60));
+        int64_t want;
+        if (trial & 1) x = -x;
+        if (trial % 997 == 0) x = trial & 2 ? edge : -edge;
+        h = (uint32_t)(test_rng_next(&s) % 63);
+        {
+            const int64_t d = (int64_t)1 << h, q = x / d, r = x % d;   /* C99: q truncates toward 0 */
+            want = (r != 0 && x < 0) ? q - 1 : q;
+        }
+        CHECK_MSG(ml_floor_shift64(x, h) == want, "ml_floor_shift64(%lld, %u)", (long long)x, h);
+    }
+}
+
 int main(void)
 {
+    test_floor_shift();
     test_form16();
     test_residual_update();
     test_project();

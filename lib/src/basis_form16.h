@@ -55,11 +55,16 @@ int ml_form16_plan_init_pairs(ml_form16_plan *p, const ml_allocator *a, const in
  * by the plan's isa. Returns the number of values clamped. */
 uint64_t ml_form16_reconstruct(const ml_form16_plan *p, uint32_t t0, uint32_t t1, int32_t *out);
 
-/* floor(x / 2^h) for |x| < 2^62, by shifts of non-negative values (a right shift
- * of a negative one is the implementation's choice in C99; a division is slow). */
+/* floor(x / 2^h) for |x| < 2^62 and h < 63, by a shift of a non-negative value (a
+ * right shift of a negative one is the implementation's choice in C99; a division is
+ * slow): x + 2^62 is in [0, 2^63), and 2^62 / 2^h is exact, so
+ * floor((x + 2^62) / 2^h) - 2^62 / 2^h = floor(x / 2^h). No branch on the sign,
+ * which the basis's conversion to the 16-bit form mispredicted about every other
+ * value. */
 static inline int64_t ml_floor_shift64(int64_t x, uint32_t h)
 {
-    return x >= 0 ? (int64_t)((uint64_t)x >> h) : -(int64_t)((uint64_t)(-x + ((int64_t)1 << h) - 1) >> h);
+    const uint64_t off = (uint64_t)1 << 62;
+    return (int64_t)(((uint64_t)x + off) >> h) - (int64_t)(off >> h);
 }
 
 /* One value by the formula (the reference): A the wrapped sum. */

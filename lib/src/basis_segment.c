@@ -103,10 +103,13 @@ static ml_status bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t s
         const int64_t lim = ((int64_t)1 << (bits[j] - 1)) - 1;
         int32_t *bj = beta + (size_t)j * n;
         int64_t acc = 0;
+        uint32_t at = 0;   /* i % S */
         ml_coef_model_init(&model);
         if (!ml_coef_decode(&rc, &model, tmp, 1, n)) goto done;
         for (i = 0; i < n; i++) {
-            acc = (i % S == 0 ? 0 : acc) + tmp[i];
+            /* (a counter, not i % S: a division per value was 5% of cow's decode) */
+            acc = (at == 0 ? 0 : acc) + tmp[i];
+            if (++at == S) at = 0;
             if (acc > lim || acc < -lim) goto done;
             bj[i] = (int32_t)acc;
         }
@@ -143,16 +146,19 @@ static ml_status bseg_decode(const ml_allocator *a, const uint8_t *p, uint32_t s
             c = 1;
         }
         for (g = 0; g < c; g++, j++) {
+            /* the row's constants in locals: the stores to x could alias them */
             int32_t *x = coef + (rows ? 0 : (size_t)j * V);
+            const uint32_t u = f->u, bj = bias[j], sj = step[j], oj = offset[j];
             if (c == 3) {
+                const int32_t *from = x3 + g;
                 if (f->form)
-                    for (v = 0; v < V; v++) x[v] = ml_basis_form16_coef(x3[3 * (size_t)v + g], f->u, bias[j]);
+                    for (v = 0; v < V; v++) x[v] = ml_basis_form16_coef(from[3 * (size_t)v], u, bj);
                 else
-                    for (v = 0; v < V; v++) x[v] = ml_dequantize(x3[3 * (size_t)v + g], step[j], offset[j]);
+                    for (v = 0; v < V; v++) x[v] = ml_dequantize(from[3 * (size_t)v], sj, oj);
             } else if (f->form) {
-                for (v = 0; v < V; v++) x[v] = ml_basis_form16_coef(x[v], f->u, bias[j]);
+                for (v = 0; v < V; v++) x[v] = ml_basis_form16_coef(x[v], u, bj);
             } else {
-                for (v = 0; v < V; v++) x[v] = ml_dequantize(x[v], step[j], offset[j]);
+                for (v = 0; v < V; v++) x[v] = ml_dequantize(x[v], sj, oj);
             }
             if (rows && !rows->put(rows->user, j, x)) { s = ML_ERR_OUT_OF_MEMORY; goto done; }
         }

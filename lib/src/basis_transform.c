@@ -92,13 +92,17 @@ int ml_basis_form16(ml_basis *b, const uint32_t *steps, uint32_t u, uint32_t h)
     const int64_t half = ((int64_t)1 << h) >> 1;
     uint32_t i, j;
     if (u > 4 || h > 31 || b->shift + u < h + 1 || b->shift + u - h > 31) return ML_ERR_CORRUPT;
-    /* first every W checked, then written: a failure leaves the basis as it was */
-    for (j = 0; j < k; j++)
+    /* first every W checked, then written: a failure leaves the basis as it was (the
+     * check of a whole row at once, without a branch per value) */
+    for (j = 0; j < k; j++) {
+        uint64_t out = 0;
         for (i = 0; i < n; i++) {
             const int64_t x = (int64_t)steps[j] * b->scaled[(size_t)j * n + i] + half;   /* |.| < 2^54 */
-            const int64_t w = ml_floor_shift64(x, h);
-            if (w > ML_F16_MAX || w < -ML_F16_MAX) return ML_ERR_CORRUPT;
+            /* |w| > ML_F16_MAX as one unsigned comparison */
+            out |= (uint64_t)ml_floor_shift64(x, h) + ML_F16_MAX > 2 * (uint64_t)ML_F16_MAX;
         }
+        if (out) return ML_ERR_CORRUPT;
+    }
     for (j = 0; j < k; j++) {
         uint32_t mx = 0;
         for (i = 0; i < n; i++) {
