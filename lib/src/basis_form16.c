@@ -213,11 +213,6 @@ ML_F16_TARGET static void sums_avx2_pair(const ml_form16_plan *p, size_t blk, ui
 
 #if defined(ML_F16_AVX2)
 #define ML_F16_TARGET_VNNI __attribute__((target("avx2,avx512f,avx512bw,avx512vnni")))
-/* AVX-512 VNNI, two full blocks (16 vertices) at once, all FB frames: a vector holds
- * one pair of both blocks' coefficients, and vpdpwssd multiplies the pairs and adds
- * to the 32-bit sums in one instruction where AVX2 takes a pmaddwd and an add per 8
- * vertices. The same wrapped sums: each lane's two products sum below 2^31 in
- * magnitude (|c|, |W| <= 32767) and the accumulation wraps modulo 2^32. */
 /* acc + the pair products of c and the basis pair *w in every lane (vpdpwssd). gcc 12
  * copies all eight sums between registers around each vpdpwssd of the intrinsic;
  * written out, the instruction is the one clang emits for it, the basis pair
@@ -232,6 +227,11 @@ ML_F16_TARGET_VNNI static inline __m512i dpwssd_broadcast(__m512i acc, __m512i c
 #endif
 }
 
+/* AVX-512 VNNI, two full blocks (16 vertices) at once, all FB frames: a vector holds
+ * one pair of both blocks' coefficients, and vpdpwssd multiplies the pairs and adds
+ * to the 32-bit sums in one instruction where AVX2 takes a pmaddwd and an add per 8
+ * vertices. The same wrapped sums: each lane's two products sum below 2^31 in
+ * magnitude (|c|, |W| <= 32767) and the accumulation wraps modulo 2^32. */
 ML_F16_TARGET_VNNI static void sums_vnni_pair(const ml_form16_plan *p, size_t blk, uint32_t a, uint32_t t,
                                              uint32_t s0[FB][VB], uint32_t s1[FB][VB])
 {
@@ -330,15 +330,15 @@ ML_F16_TARGET static uint64_t finish_avx2_xyz(const ml_form16_plan *p, uint32_t 
 }
 #endif
 
-/* Frames ta <= t < t1 of block blk (out as ml_form16_reconstruct's, from frame t0),
- * by the plan's isa, with s as scratch. */
-static uint64_t reconstruct_block(const ml_form16_plan *p, size_t blk, uint32_t ta, uint32_t t1, uint32_t t0,
-                                  int32_t *out, uint32_t s[FB][VB])
+/* Frames t0 <= t < t1 of block blk (out as ml_form16_reconstruct's), by the plan's
+ * isa, with s as scratch. */
+static uint64_t reconstruct_block(const ml_form16_plan *p, size_t blk, uint32_t t0, uint32_t t1, int32_t *out,
+                                  uint32_t s[FB][VB])
 {
     const uint32_t v0 = (uint32_t)(blk * VB), nu = p->V - v0 < VB ? p->V - v0 : VB;
     uint64_t clamped = 0;
     uint32_t t, a;
-    for (t = ta; t < t1; t += FB) {
+    for (t = t0; t < t1; t += FB) {
         const uint32_t nf = t1 - t < FB ? t1 - t : FB;
 #if defined(ML_F16_AVX2)
         /* (a batch of fewer than FB frames reads the basis's zero rows past its end) */
@@ -393,7 +393,7 @@ uint64_t ml_form16_reconstruct(const ml_form16_plan *p, uint32_t t0, uint32_t t1
             continue;
         }
 #endif
-        clamped += reconstruct_block(p, blk, t0, t1, t0, out, s);
+        clamped += reconstruct_block(p, blk, t0, t1, out, s);
     }
     return clamped;
 }
