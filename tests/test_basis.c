@@ -668,7 +668,7 @@ static void test_residual_update(void)
     enum { N = 771 };
     uint64_t s = 0x5eed0007u, acc0[N], acc[3][N];
     int32_t d[N], bs[N], next[N], r[3][N], rref[N];
-    const int isas = ml_cpu_avx512f() && ml_cpu_avx2() ? 3 : ml_cpu_avx2() ? 2 : 1;
+    const int isas = ml_basis_residual_isa() + 1;   /* the plain kernel and each one above it */
     uint32_t trial, i;
     int isa, clamped_y = 0, clamped_r = 0;
     for (trial = 0; trial < 400; trial++) {

@@ -124,3 +124,12 @@ int64_t ml_basis_residual_update(uint64_t *acc, int32_t *r, const int32_t *d, co
     (void)isa;
     return update_plain(acc, r, d, bs, ch, E, next, 0, n);
 }
+
+int ml_basis_residual_isa(void)
+{
+#if defined(ML_RESIDUAL_AVX2)
+    if (ml_cpu_avx512f()) return 2;
+    if (ml_cpu_avx2()) return 1;
+#endif
+    return 0;
+}

@@ -35,4 +35,7 @@ static inline int64_t ml_basis_shift_acc(uint64_t acc, uint32_t E)
 int64_t ml_basis_residual_update(uint64_t *acc, int32_t *r, const int32_t *d, const int32_t *bs, int32_t ch,
                                  uint32_t E, const int32_t *next, uint32_t n, int isa);
 
+/* The fastest isa of ml_basis_residual_update this build and processor run. */
+int ml_basis_residual_isa(void);
+
 #endif

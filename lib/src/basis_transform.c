@@ -715,7 +715,7 @@ int ml_basis_coefficients(const ml_allocator *a, const ml_basis *b, const int32_
 {
     const uint32_t S = b->frames, n = b->n, E = b->shift;
     int32_t *d, *r;
-    const int isa = ml_cpu_avx512f() ? 2 : ml_cpu_avx2();   /* the closed loop's kernel */
+    const int isa = ml_basis_residual_isa();
     int64_t *blk, dot;
     uint64_t *acc = NULL;
     uint32_t v, i, j;
