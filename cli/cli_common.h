@@ -62,6 +62,9 @@ int cli_parse_double(const char *text, double *out); /* finite values only */
  * is reduced and must be positive and fit in 32 bits. Returns 0 or -1. */
 int cli_parse_fps(const char *text, uint32_t *num, uint32_t *den);
 
+/* A copy of s in memory of its own (free it), or NULL when out of memory. */
+char *cli_copy_string(const char *s);
+
 /* Nonzero when path ends in ext (e.g. ".pc2"), compared without regard to ASCII case. */
 int cli_has_extension(const char *path, const char *ext);
 

@@ -1,4 +1,5 @@
 #include "frame_cache.h"
+#include "cli_common.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -50,9 +51,8 @@ void frame_cache_put(frame_cache *c, const char *input, uint32_t vertex_count, u
     if (!c || c->full || vertex_count == 0 || i == 0)
         return;
     if (!c->input) {
-        if (i != 1 || !(c->input = malloc(strlen(input) + 1)))
+        if (i != 1 || !(c->input = cli_copy_string(input)))
             return;
-        strcpy(c->input, input);
         c->vertex_count = vertex_count;
     }
     if (!serves(c, input, vertex_count) || i != c->frames + 1)

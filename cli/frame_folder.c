@@ -86,12 +86,11 @@ int frame_folder_list(const char *folder, const char *extension, frame_folder *o
     size_t capacity = 0;
 
     memset(out, 0, sizeof *out);
-    out->folder = malloc(strlen(folder) + 1);
+    out->folder = cli_copy_string(folder);
     if (!out->folder) {
         cli_set_error(err, errlen, "%s: out of memory", folder);
         return -1;
     }
-    strcpy(out->folder, folder);
     {
         /* "frames/" and "frames" name the same folder; keep messages tidy. */
         size_t len = strlen(out->folder);
@@ -130,10 +129,9 @@ int frame_folder_list(const char *folder, const char *extension, frame_folder *o
             out->names = bigger;
             capacity = grown;
         }
-        copy = malloc(strlen(name) + 1);
+        copy = cli_copy_string(name);
         if (!copy)
             goto out_of_memory;
-        strcpy(copy, name);
         out->names[out->count++] = copy;
     }
     closedir(dir);

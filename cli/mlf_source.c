@@ -167,14 +167,13 @@ static int open_source(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
 
     *out = NULL;
     s = calloc(1, sizeof *s);
-    if (!s || !(s->name = malloc(strlen(name) + 1)) || !(s->block = malloc(MLF_SOURCE_BLOCK))) {
+    if (!s || !(s->name = cli_copy_string(name)) || !(s->block = malloc(MLF_SOURCE_BLOCK))) {
         if (s)
             free(s->name);
         free(s);
         cli_set_error(err, errlen, "%s: out of memory", name);
         return -1;
     }
-    strcpy(s->name, name);
     if (strcmp(path, "-") == 0) {
         s->file = stdin;
     } else {

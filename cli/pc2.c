@@ -74,12 +74,11 @@ int pc2_reader_open(const char *path, pc2_reader **out, char *err, size_t errlen
 
     *out = NULL;
     r = calloc(1, sizeof *r);
-    if (!r || !(r->path = malloc(strlen(path) + 1))) {
+    if (!r || !(r->path = cli_copy_string(path))) {
         free(r);
         cli_set_error(err, errlen, "%s: out of memory", path);
         return -1;
     }
-    strcpy(r->path, path);
     r->file = fopen(path, "rb");
     if (!r->file) {
         cli_set_error(err, errlen, "%s: cannot open: %s", path, strerror(errno));
@@ -215,7 +214,7 @@ int pc2_writer_open(const char *path, uint32_t point_count, float start_frame,
         return -1;
     }
     w = calloc(1, sizeof *w);
-    if (!w || !(w->path = malloc(strlen(path) + 1)) ||
+    if (!w || !(w->path = cli_copy_string(path)) ||
         !(w->buffer = malloc((size_t)point_count * 12u))) {
         if (w)
             free(w->path);
@@ -223,7 +222,6 @@ int pc2_writer_open(const char *path, uint32_t point_count, float start_frame,
         cli_set_error(err, errlen, "%s: out of memory", path);
         return -1;
     }
-    strcpy(w->path, path);
     w->point_count = point_count;
     w->file = fopen(path, "wb");
     if (!w->file) {

@@ -228,8 +228,8 @@ static int resolve_point_cache_folder(const char *path, const char *topology_pat
     } else {
         const char *cache_path = frame_folder_path(&caches, 0);
         const char *obj_path = topology_path ? topology_path : frame_folder_path(&objs, 0);
-        *pc2 = cache_path ? malloc(strlen(cache_path) + 1) : NULL;
-        *topology = obj_path ? malloc(strlen(obj_path) + 1) : NULL;
+        *pc2 = cache_path ? cli_copy_string(cache_path) : NULL;
+        *topology = obj_path ? cli_copy_string(obj_path) : NULL;
         if (!*pc2 || !*topology) {
             free(*pc2);
             free(*topology);
@@ -237,8 +237,6 @@ static int resolve_point_cache_folder(const char *path, const char *topology_pat
             cli_set_error(err, errlen, "%s: out of memory", caches.folder);
             status = -1;
         } else {
-            strcpy(*pc2, cache_path);
-            strcpy(*topology, obj_path);
             status = 1;
         }
     }
@@ -290,13 +288,12 @@ int seq_reader_open_ex(const char *path, const char *topology_path, unsigned fla
         return -1;
     }
     r->kind = kind;
-    r->name = malloc(strlen(cli_display_name(path)) + 1);
+    r->name = cli_copy_string(cli_display_name(path));
     if (!r->name) {
         free(r);
         cli_set_error(err, errlen, "%s: out of memory", cli_display_name(path));
         return -1;
     }
-    strcpy(r->name, cli_display_name(path));
     switch (kind) {
     case INPUT_OBJ_FOLDER:
         status = open_obj_folder(r, path, err, errlen);

@@ -12,14 +12,6 @@
 #include <sys/types.h>
 #include <unistd.h>
 
-static char *copy_string(const char *s)
-{
-    char *c = malloc(strlen(s) + 1);
-    if (c)
-        strcpy(c, s);
-    return c;
-}
-
 /* The directory part of a path ("." when there is none) and its last component,
  * ignoring trailing slashes. Returns -1 for names that cannot be created. */
 static int split_path(const char *path, char **dir, char **base)
@@ -37,11 +29,11 @@ static int split_path(const char *path, char **dir, char **base)
     memcpy(trimmed, path, len);
     trimmed[len] = '\0';
     slash = strrchr(trimmed, '/');
-    *base = copy_string(slash ? slash + 1 : trimmed);
+    *base = cli_copy_string(slash ? slash + 1 : trimmed);
     if (!slash)
-        *dir = copy_string(".");
+        *dir = cli_copy_string(".");
     else if (slash == trimmed)
-        *dir = copy_string("/");
+        *dir = cli_copy_string("/");
     else {
         *dir = malloc((size_t)(slash - trimmed) + 1);
         if (*dir) {
