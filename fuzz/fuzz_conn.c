@@ -5,7 +5,8 @@
  * own choice of method, with the permutation) must decode to the same triangles.
  *
  * Input: bytes 0-1 = V - 1 (little-endian, mod FUZZ_MAX_VERTICES), bytes 2-3 = T
- * (mod 2048), byte 4 bit 0 = HEAD flag bit 0 (traversal order), then the payload. */
+ * (mod 2048), byte 4 bits 0 and 1 = HEAD flag bits 0 (traversal order) and 1 (the
+ * permutation's vertex part only), then the payload. */
 #include "fuzz_common.h"
 #include "buffer.h"
 #include "connectivity.h"
@@ -22,7 +23,7 @@ FUZZ_ENTRY(conn)
     if (size < 5) return 0;
     V = 1 + ((uint32_t)data[0] | ((uint32_t)data[1] << 8)) % FUZZ_MAX_VERTICES;
     T = ((uint32_t)data[2] | ((uint32_t)data[3] << 8)) % 2048u;
-    flags = data[4] & ML_HEAD_FLAG_TRAVERSAL;
+    flags = data[4] & (ML_HEAD_FLAG_TRAVERSAL | ML_HEAD_FLAG_TRIANGLES_CODED);
     n = size - 5;
     payload = fuzz_copy(data + 5, n);
     memset(&counter, 0, sizeof(counter));
@@ -47,6 +48,9 @@ FUZZ_ENTRY(conn)
             FUZZ_CHECK(seen != NULL);
             for (i = 0; i < V; i++) { FUZZ_CHECK(res.perm[i] < V && !seen[res.perm[i]]); seen[res.perm[i]] = 1; }
             free(seen);
+            /* the vertex part alone: the coded triangles, renumbered */
+            if (flags & ML_HEAD_FLAG_TRIANGLES_CODED)
+                for (i = 0; i < 3 * T; i++) FUZZ_CHECK(tri[i] == res.perm[res.coded_tri[i]]);
         }
         ml_conn_decoded_free(&res, &a);
         /* encode what was decoded (input order kept) and decode it again */

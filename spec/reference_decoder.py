@@ -245,10 +245,10 @@ def parse_head(payload, off, limits):
         raise StreamError(off, "3", "HEAD payload too short for format_version")
     h = Head()
     h.format_version = u16(payload, 0)
-    if h.format_version > 7:
-        raise Unsupported(off, "3", "format_version %d is newer than 7" % h.format_version)
+    if h.format_version > 8:
+        raise Unsupported(off, "3", "format_version %d is newer than 8" % h.format_version)
     if h.format_version < 1:
-        raise StreamError(off, "3", "format_version must be 1 to 7 (is %d)" % h.format_version)
+        raise StreamError(off, "3", "format_version must be 1 to 8 (is %d)" % h.format_version)
     if len(payload) != 48:
         raise StreamError(off - 8, "3", "HEAD payload must be 48 bytes (is %d)" % len(payload))
     h.flags = u16(payload, 2)
@@ -268,8 +268,11 @@ def parse_head(payload, off, limits):
     def bad(field_off, rule):
         raise StreamError(off + field_off, "3", rule)
 
-    if h.flags & ~1 or (h.format_version < 2 and h.flags != 0):
-        bad(2, "HEAD flags: only bit 0 is defined, from version 2 (flags %d)" % h.flags)
+    if h.flags & ~3 or (h.format_version < 2 and h.flags != 0):
+        bad(2, "HEAD flags: only bits 0 (from version 2) and 1 (from version 8) are defined (flags %d)" % h.flags)
+    if h.flags & 2 and (h.format_version < 8 or h.flags & 1):
+        bad(2, "HEAD flag bit 1 is defined from version 8, with bit 0 clear (flags %d, version %d)"
+            % (h.flags, h.format_version))
     if h.V < 1:
         bad(4, "vertex_count must be >= 1")
     if h.fps_num < 1:
@@ -327,8 +330,8 @@ def parse_conn(payload, off, head):
         return parse_conn_valence(payload, off, head)
     if method != 0:
         raise Unsupported(off, "4", "CONN method %d (0, and 1 from version 2, are defined)" % method)
-    if head.flags & 1:
-        raise StreamError(off, "4.1", "HEAD flag bit 0 is set with CONN method 0")
+    if head.flags & 3:
+        raise StreamError(off, "4.1", "HEAD flag bit %d is set with CONN method 0" % (0 if head.flags & 1 else 1))
     raw_size = u32(payload, 1)
     if not 3 * T <= raw_size <= 15 * T:
         raise StreamError(off + 1, "4", "raw_size %d not in [3T, 15T] = [%d, %d]"
@@ -678,8 +681,9 @@ def decode_valence_part(part, V, T):
     return out, counts["R"]
 
 
-def decode_permutation_part(part, V, T, D, version):
-    """Section 4.4.  Returns (perm, output triangle list)."""
+def decode_permutation_part(part, V, T, D, version, triangles=True):
+    """Section 4.4.  Returns (perm, output triangle list); without triangles (HEAD
+    flag bit 1) the part ends after the vertices and the list is D renumbered."""
     st = dict(vmodel=CState(), isn=cstates(4), idx=[cstates(24) for _ in range(8)],
               vz=CState(), vs=CState(), vm=cstates(24), adj=cstates(4), e2=cstates(4),
               e1=cstates(4), r0=cstates(3), r2=cstates(3), newv=CState(), tz=CState(),
@@ -772,6 +776,8 @@ def decode_permutation_part(part, V, T, D, version):
             used[perm[t]] = True
             prev = perm[t]
     E = [(perm[a], perm[b], perm[c]) for (a, b, c) in D]
+    if not triangles:
+        return perm, E
     slots = {}
     for k, tri in enumerate(E):
         for c in range(3):
@@ -901,7 +907,8 @@ def parse_conn_valence(payload, off, head):
             raise StreamError(rest_off, "4.2", "HEAD flag bit 0 is set but a permutation part follows")
         return coded, coded, None
     part = ConnPart(rest, rest_off, "permutation")
-    perm, output = decode_permutation_part(part, V, T, coded, head.format_version)
+    perm, output = decode_permutation_part(part, V, T, coded, head.format_version,
+                                           triangles=not head.flags & 2)
     part.finish()
     return coded, output, perm
 

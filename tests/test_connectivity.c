@@ -113,14 +113,15 @@ static void garbage(const char *name, const uint8_t *p, size_t n, uint32_t V, ui
     free(tri);
 }
 
-/* Encodes m both ways and checks the round trips; returns the method. */
+/* Encodes m the three ways (ML_REORDER_NONE, _ALL, _TRIANGLES) and checks the round
+ * trips; returns the method. */
 static uint32_t roundtrip(const char *name, const tmesh *m, uint32_t expect_method, int fuzz_rounds)
 {
     ml_allocator a = ml_allocator_resolve(NULL);
-    uint32_t *tri = (uint32_t *)malloc(12 * (size_t)m->T + 4), method = 99;
-    size_t bytes[2] = { 0, 0 }, perm = 0;
+    uint32_t *tri = (uint32_t *)malloc(12 * (size_t)m->T + 4), method = 99, *full_perm = NULL;
+    size_t bytes[3] = { 0, 0, 0 }, perm = 0, vertex_part = 0;
     int reorder;
-    for (reorder = 0; reorder < 2; reorder++) {
+    for (reorder = ML_REORDER_NONE; reorder <= ML_REORDER_TRIANGLES; reorder++) {
         ml_buffer out;
         ml_conn_coded cc;
         ml_conn_decoded cd;
@@ -132,12 +133,25 @@ static uint32_t roundtrip(const char *name, const tmesh *m, uint32_t expect_meth
         method = cc.method;
         CHECK_MSG(cc.method == expect_method, "%s: method %u, expected %u (verdict %d)", name, cc.method,
                   expect_method, cc.verdict);
-        CHECK(cc.head_flags == (cc.method == 1 && reorder ? ML_HEAD_FLAG_TRAVERSAL : 0));
+        CHECK(cc.head_flags == (cc.method != 1 ? 0 : reorder == ML_REORDER_ALL ? ML_HEAD_FLAG_TRAVERSAL
+                                : reorder == ML_REORDER_TRIANGLES ? ML_HEAD_FLAG_TRIANGLES_CODED : 0));
         s = ml_conn_decode_full(out.data, (uint32_t)out.size, m->V, m->T, cc.head_flags, tri, &cd, &a);
         CHECK_MSG(s == ML_OK, "%s: decode %d (reorder %d)", name, (int)s, reorder);
         if (s == ML_OK) {
-            if (!reorder || cc.method == 0) {
+            if (reorder == ML_REORDER_NONE || cc.method == 0) {
                 CHECK_MSG(same_u32(tri, m->tri, 3 * (size_t)m->T), "%s: triangle list differs", name);
+            } else if (reorder == ML_REORDER_TRIANGLES) {
+                /* the input's vertex numbering, the input's triangles (oriented as
+                 * given) in the coded order: the coded list renumbered */
+                uint32_t i, ok = cd.perm != NULL && full_perm != NULL;
+                for (i = 0; ok && i < m->V; i++) if (cd.perm[i] != full_perm[i]) ok = 0;
+                CHECK_MSG(ok, "%s: the vertex part alone gives another permutation", name);
+                CHECK_MSG(same_triangle_set(m->tri, tri, m->T), "%s: triangles in coded order differ", name);
+                for (i = 0; ok && i < 3 * m->T; i++) if (tri[i] != cd.perm[cc.tri[i]]) ok = 0;
+                CHECK_MSG(ok, "%s: the triangles are not the coded list renumbered", name);
+                vertex_part = cd.perm_bytes;
+                CHECK_MSG(m->T == 0 || cd.perm_bytes < perm, "%s: vertex part %u bytes, whole permutation %zu",
+                          name, cd.perm_bytes, perm);
             } else {
                 uint32_t *mapped = (uint32_t *)malloc(12 * (size_t)m->T + 4), *seen, i, ok = 1;
                 seen = (uint32_t *)calloc(m->V + 1, sizeof(uint32_t));
@@ -152,13 +166,17 @@ static uint32_t roundtrip(const char *name, const tmesh *m, uint32_t expect_meth
                 free(mapped);
                 free(seen);
             }
-            if (cc.method == 1 && !reorder) {
+            if (cc.method == 1 && reorder != ML_REORDER_ALL) {
                 uint32_t i, ok = cd.perm != NULL && cd.coded_tri != NULL;
                 for (i = 0; ok && i < m->V; i++) if (cd.perm[cc.order[i]] != i) ok = 0;
                 CHECK_MSG(ok, "%s: decoded permutation differs", name);
                 CHECK(ok && same_u32(cd.coded_tri, cc.tri, 3 * (size_t)m->T));
                 CHECK(cd.perm_bytes == cc.perm_bytes);
-                perm = cc.perm_bytes;
+                if (reorder == ML_REORDER_NONE) {
+                    perm = cc.perm_bytes;
+                    full_perm = (uint32_t *)malloc(4 * (size_t)m->V);
+                    if (full_perm) memcpy(full_perm, cd.perm, 4 * (size_t)m->V);
+                }
             }
         }
         ml_conn_decoded_free(&cd, &a);
@@ -167,9 +185,11 @@ static uint32_t roundtrip(const char *name, const tmesh *m, uint32_t expect_meth
         ml_conn_coded_free(&cc, &a);
         ml_buffer_free(&out);
     }
-    fprintf(stderr, "  %-28s V %6u T %6u  method %u  reordered %7.3f bpv  with permutation %7.3f bpv (of which permutation %6.3f)\n",
-            name, m->V, m->T, method, 8.0 * bytes[1] / m->V, 8.0 * bytes[0] / m->V, 8.0 * perm / m->V);
+    fprintf(stderr, "  %-28s V %6u T %6u  method %u  reordered %7.3f bpv  with permutation %7.3f bpv (of which permutation %6.3f, "
+            "its vertex part %6.3f)\n", name, m->V, m->T, method, 8.0 * bytes[1] / m->V, 8.0 * bytes[0] / m->V,
+            8.0 * perm / m->V, 8.0 * vertex_part / m->V);
     free(tri);
+    free(full_perm);
     return method;
 }
 
@@ -385,6 +405,7 @@ static void check_encoder_conn(const anim *an, ml_encoder_config c, const char *
     ml_encoder_destroy(e);
     CHECK(decode_all(&out, an->V, grid, an->T, tri, an->ntri, &di) == ML_OK);
     CHECK_MSG(ei.method == di.method && ei.traversal_order == di.traversal_order &&
+              ei.triangles_reordered == di.triangles_reordered &&
               ei.has_permutation == di.has_permutation && ei.payload_bytes == di.payload_bytes &&
               ei.permutation_bytes == di.permutation_bytes,
               "%s: the encoder reports method %d, order %d, permutation %d, %u / %u bytes; the decoder %d, %d, %d, "
@@ -433,6 +454,8 @@ static void test_codec(void)
     check_encoder_conn(&an, c, "valence, input order");
     c.reorder = 1;
     check_encoder_conn(&an, c, "valence, reordered");
+    c.reorder = ML_REORDER_TRIANGLES;
+    check_encoder_conn(&an, c, "valence, vertices as given, triangles reordered");
     c.reorder = 0;
     /* the reference: the triangle list, vertices as given */
     c.triangle_list = 1;
@@ -445,11 +468,29 @@ static void test_codec(void)
     c.triangle_list = 0;
     CHECK(encode_anim(&an, c, &out) == ML_OK);
     CHECK(decode_all(&out, m.V, got, frames, tri, m.T, &info) == ML_OK);
-    CHECK(info.method == ML_CONN_METHOD_VALENCE && info.has_permutation && !info.traversal_order);
+    CHECK(info.method == ML_CONN_METHOD_VALENCE && info.has_permutation && !info.traversal_order &&
+          !info.triangles_reordered);
     CHECK(info.permutation_bytes > 0 && info.permutation_bytes < info.payload_bytes);
     CHECK(memcmp(tri, m.tri, 12 * (size_t)m.T) == 0);
     CHECK_MSG(memcmp(got, ref, (size_t)frames * m.V * 12) == 0, "frames differ with the permutation");
     free(out.data); out.data = NULL; out.size = out.cap = 0;
+    {
+        /* ML_REORDER_TRIANGLES: the same frames (the vertices as given), the input's
+         * triangles in another order, a permutation part of the vertices only */
+        const uint32_t whole = info.permutation_bytes;
+        c.reorder = ML_REORDER_TRIANGLES;
+        CHECK(encode_anim(&an, c, &out) == ML_OK);
+        CHECK(out.size > 20 && out.data[8 + 8] == ML_FORMAT_VERSION_TRIANGLE_ORDER && out.data[8 + 10] == 2);
+        CHECK(decode_all(&out, m.V, got, frames, tri, m.T, &info) == ML_OK);
+        CHECK(info.method == ML_CONN_METHOD_VALENCE && info.has_permutation && !info.traversal_order &&
+              info.triangles_reordered);
+        CHECK_MSG(info.permutation_bytes > 0 && info.permutation_bytes < whole,
+                  "vertex part %u bytes, the whole permutation %u", info.permutation_bytes, whole);
+        CHECK_MSG(memcmp(got, ref, (size_t)frames * m.V * 12) == 0, "frames differ with the vertex part alone");
+        CHECK_MSG(same_triangle_set(tri, m.tri, m.T), "the triangles of a vertex-order stream differ");
+        CHECK(memcmp(tri, m.tri, 12 * (size_t)m.T) != 0);   /* (this shuffled mesh's coded order is another) */
+        free(out.data); out.data = NULL; out.size = out.cap = 0;
+    }
     /* reorder: traversal order, as ml_conn_encode_mesh numbers it */
     c.reorder = 1;
     CHECK(encode_anim(&an, c, &out) == ML_OK);
@@ -491,11 +532,13 @@ static void test_codec(void)
     CHECK(info.method == ML_CONN_METHOD_TRIANGLE_LIST && !info.has_permutation && !info.traversal_order);
     CHECK(memcmp(tri, m.tri, 12 * (size_t)m.T) == 0 && memcmp(got, ref, (size_t)frames * m.V * 12) == 0);
     free(out.data);
-    /* config: reorder and triangle_list are 0 or 1 */
+    /* config: reorder is ML_REORDER_NONE, _ALL or _TRIANGLES, triangle_list 0 or 1 */
     {
         ml_encoder *e = NULL;
         c.write = mem_write; c.write_user = &out;
-        c.reorder = 2;
+        c.reorder = 3;
+        CHECK(ml_encoder_create(&c, m.V, m.tri, m.T, &e) == ML_ERR_INVALID_ARGUMENT && !e);
+        c.reorder = -1;
         CHECK(ml_encoder_create(&c, m.V, m.tri, m.T, &e) == ML_ERR_INVALID_ARGUMENT && !e);
         c.reorder = 0; c.triangle_list = -1;
         CHECK(ml_encoder_create(&c, m.V, m.tri, m.T, &e) == ML_ERR_INVALID_ARGUMENT && !e);

@@ -31,7 +31,9 @@ typedef struct vector_def {
                  * with its vertices numbered in the order its triangle list first
                  * uses them (as vertex fetch optimisers number them; the unused
                  * vertex last); 6: the mesh of 5 with the permutation's vertices
-                 * in the rank model (ML_ENCODER_PERM_RANKS) */
+                 * in the rank model (ML_ENCODER_PERM_RANKS); 7: the mesh of 5 with
+                 * the vertices in the input order and the triangles in the coded
+                 * order (ML_REORDER_TRIANGLES: HEAD flag bit 1, version 8) */
     int basis;  /* 1: the basis mode (format version 3; 6 from v26 on); 2: the mixed mode (version 5; 6 from v27 on)
                  * with segments alternating lifting, basis, ... (the encoder's
                  * ML_ENCODER_MIXED_ALTERNATE, so that both kinds are in the vector
@@ -79,6 +81,8 @@ static const vector_def vector_set[] = {
     { "v30_v7_mixed_perm", 13, 8, 30, ML_FILTER_4_2, 3, 1, 0, 55, "version 7 mixed mode (lifting, basis, ... segments) over the shuffled grid with holes and the version 7 permutation", 1, 2 },
     { "v31_v7_perm_first_use", 17, 12, 10, ML_FILTER_4_2, 2, 0, 1, 0, "version 7 permutation of vertices numbered by first use (the encoder takes the ranks and their near list; next_new's successor, the rotation's rank context)", 5, 0 },
     { "v32_v7_perm_ranks_near", 17, 12, 10, ML_FILTER_2_2, 2, 1, 0, 50, "version 7 permutation in the rank model with the near list, vertices numbered by first use, lossy", 6, 0 },
+    { "v33_v8_vertex_order_only", 17, 12, 10, ML_FILTER_4_2, 2, 0, 0, 50, "version 8: the vertices in the input order, the triangles in the coded order (HEAD flag bit 1, the permutation part's vertex part only), vertices numbered by first use, lossy", 7, 0 },
+    { "v34_v8_basis_vertex_order_only", 13, 8, 40, ML_FILTER_4_2, 4, 8, 0, 75, "version 8 basis mode with the vertices in the input order and the triangles in the coded order (HEAD flag bit 1)", 7, 1 },
 };
 #define VECTOR_COUNT (sizeof(vector_set) / sizeof(vector_set[0]))
 
@@ -171,7 +175,7 @@ static ml_encoder_config vector_config(const vector_def *v)
     c.fps_den = 1;
     c.frame_count = v->frames;
     c.triangle_list = v->conn == 0;
-    c.reorder = v->conn == 2;
+    c.reorder = v->conn == 2 ? ML_REORDER_ALL : v->conn == 7 ? ML_REORDER_TRIANGLES : ML_REORDER_NONE;
     if (v->basis) c.mode = v->basis == 2 ? ML_MODE_MIXED : ML_MODE_BASIS;
     return c;
 }

@@ -123,14 +123,15 @@ static void seed_stream(const char *name, const blob *b, uint32_t V, uint32_t T,
         uint32_t hlen;
         pre[0] = (unsigned char)((V - 1) & 0xFF); pre[1] = (unsigned char)((V - 1) >> 8);
         pre[2] = (unsigned char)(T & 0xFF); pre[3] = (unsigned char)(T >> 8);
-        pre[4] = find_chunk(b, "HEAD", &hat, &hlen) ? (unsigned char)(b->data[hat + 2] & 1) : 0;   /* HEAD flags */
+        pre[4] = find_chunk(b, "HEAD", &hat, &hlen) ? (unsigned char)(b->data[hat + 2] & 3) : 0;   /* HEAD flags */
         put_file("conn", name, pre, 5, b->data + at, len);
     }
 }
 
 /* An encoded sheet: conn 0 the encoder's choice (the valence coder for these
- * sheets), 1 the traversal order (no permutation), 2 the triangle list; topo as
- * encode() takes it. */
+ * sheets), 1 the traversal order (no permutation), 2 the triangle list, 3 the
+ * vertices as given and the triangles in the coded order (the permutation's vertex
+ * part only); topo as encode() takes it. */
 typedef struct enc_case {
     uint32_t gx, gy, frames;
     ml_filter filter;
@@ -152,7 +153,7 @@ static int seed_case(const enc_case *k, unsigned i, int mixed, const char *prefi
     if (mixed) c.mode = ML_MODE_MIXED;
     c.filter = k->filter; c.levels = k->levels; c.segment_gops = k->K;
     c.lossless = k->lossless; c.quality = k->q;
-    c.reorder = k->conn == 1;
+    c.reorder = k->conn == 1 ? ML_REORDER_ALL : k->conn == 3 ? ML_REORDER_TRIANGLES : ML_REORDER_NONE;
     c.triangle_list = k->conn == 2;
     if (i % 2) c.frame_count = k->frames;
     if (!encode(k->gx, k->gy, k->frames, &c, &b, k->topo, &T)) {
@@ -256,6 +257,12 @@ int main(int argc, char **argv)
         { 7, 6, 10, ML_FILTER_4_2, 2, 2, 0, 60, 2, 0 },
         { 7, 6, 10, ML_FILTER_4_2, 2, 2, 0, 60, 0, 0 },
     };
+    /* format version 8: the vertices as given, the triangles in the coded order
+     * (seeded last, so that the older seeds keep their bytes) */
+    static const enc_case vertex_order[] = {
+        { 8, 4, 5, ML_FILTER_4_2, 2, 0, 0, 50, 3, 3 },    /* two components */
+        { 6, 5, 8, ML_FILTER_4_2, 2, 2, 0, 50, 3, 2 },    /* torus */
+    };
     /* the mixed mode (format version 5): lifting, basis, ... segments (after the
      * vectors, so that the older seeds keep their bytes) */
     static const enc_case mixed[] = {
@@ -310,6 +317,8 @@ int main(int argc, char **argv)
     }
     for (i = 0; i < sizeof(mixed) / sizeof(mixed[0]); i++)
         if (!seed_case(&mixed[i], i, 1, "mix", &n)) return 1;
+    for (i = 0; i < sizeof(vertex_order) / sizeof(vertex_order[0]); i++)
+        if (!seed_case(&vertex_order[i], i, 0, "vo", &n)) return 1;
     /* round trip: parameter bytes then frame data (see fuzz/fuzz_roundtrip.c) */
     {
         static const unsigned char rt[][16] = {

@@ -560,6 +560,27 @@ static void perm_list_vectors(sc_buf *o)
         sc_free(&pl);
         ml_buffer_free(&part);
     }
+    /* HEAD flag bit 1 (version 8: the vertex part alone), each rule broken once on
+     * the same base (version 7, the whole permutation part) */
+    {
+        static const struct { unsigned version, flags; const char *name, *status, *rule; int at_conn; } flag_cases[] = {
+            { 7, 2, "head_flag_triangles_before_version_8", "ML_ERR_CORRUPT", "flag bit 1 from version 8 only", 0 },
+            { 8, 3, "head_flags_traversal_and_triangles", "ML_ERR_CORRUPT", "flag bit 1 only with bit 0 clear", 0 },
+            { 8, 2, "conn_perm_triangle_part_after_vertex_only", "ML_ERR_CORRUPT",
+              "with flag bit 1 the permutation part ends after its vertex part", 1 },
+        };
+        const size_t head = find(&B, "HEAD", 0);
+        for (i = 0; i < sizeof(flag_cases) / sizeof(flag_cases[0]); i++) {
+            sc_buf pl = { NULL, 0, 0 };
+            sc_put(&pl, payload(&B, head), B.c.len[head]);
+            pl.data[0] = (unsigned char)flag_cases[i].version; pl.data[1] = 0;
+            pl.data[2] = (unsigned char)flag_cases[i].flags; pl.data[3] = 0;
+            replace(o, &B, head, pl.data, pl.size);
+            emit(flag_cases[i].name, flag_cases[i].status, at(&B, flag_cases[i].at_conn ? conn : head),
+                 flag_cases[i].at_conn ? "4.4" : "3", flag_cases[i].rule, o);
+            sc_free(&pl);
+        }
+    }
     ml_conn_decoded_free(&cd, &al);
     free(shuffled); free(out); free(tri_he); free(m.data);
     anim_free(&a);
@@ -629,8 +650,8 @@ int main(int argc, char **argv)
     /* ---- section 3: HEAD fields */
     set_byte(&o, &A, head, 0, 0);
     emit("head_version_0", "ML_ERR_CORRUPT", at(&A, head), "3", "format_version 1 to 4", &o);
-    set_byte(&o, &A, head, 0, 8);
-    emit("head_version_8", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
+    set_byte(&o, &A, head, 0, 9);
+    emit("head_version_9", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
     set_byte(&o, &A, head, 3, 0x80);
     emit("head_flags", "ML_ERR_CORRUPT", at(&A, head), "3", "flags 0 (an undefined flag bit set)", &o);
     {
@@ -642,6 +663,17 @@ int main(int argc, char **argv)
         sc_free(&pl);
     }
     emit("head_reserved", "ML_ERR_CORRUPT", at(&A, head), "3", "reserved byte 27 is 0 before version 3", &o);
+    {
+        /* flag bit 1 says the permutation part has its vertices only: a triangle
+         * list (method 0) has no permutation part */
+        sc_buf pl = { NULL, 0, 0 };
+        sc_put(&pl, payload(&A, head), A.c.len[head]);
+        pl.data[0] = 8; pl.data[1] = 0; pl.data[2] = 2;
+        replace(&o, &A, head, pl.data, pl.size);
+        sc_free(&pl);
+    }
+    emit("conn_list_with_head_flag_triangles", "ML_ERR_CORRUPT", at(&A, conn), "4.1",
+         "HEAD flag bit 1 needs CONN method 1", &o);
     set_u32(&o, &A, head, 4, 0);
     emit("head_vertex_count_0", "ML_ERR_CORRUPT", at(&A, head), "3", "vertex_count >= 1", &o);
     set_u32(&o, &A, head, 12, 0);

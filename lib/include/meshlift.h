@@ -37,8 +37,15 @@ extern "C" {
  * GOP's low band from the previous GOP's); 4: CONN's permutation model (the lifting
  * and basis modes are written as version 4); 5: the mixed mode (written as
  * version 5); 6: the basis segments' 16-bit form; 7: the permutation part's vertex
- * lists (every stream that keeps the input order is written as version 7). */
-#define ML_FORMAT_VERSION 7
+ * lists (every stream that keeps the input order is written as version 7); 8: the
+ * vertices' order kept without the triangles' (ML_REORDER_TRIANGLES, HEAD flag
+ * bit 1; only those streams are written as version 8). */
+#define ML_FORMAT_VERSION 8
+
+/* ml_encoder_config.reorder: what the decoder gives back in the input's order. */
+#define ML_REORDER_NONE 0       /* vertices and triangles as given */
+#define ML_REORDER_ALL 1        /* both in the connectivity coder's traversal order */
+#define ML_REORDER_TRIANGLES 2  /* vertices as given, triangles in the coder's order */
 
 /* Returns ML_VERSION_NUMBER of the library actually linked. */
 unsigned ml_version(void);
@@ -218,15 +225,24 @@ typedef struct ml_encoder_config {
                              * (low band, then high bands of levels 1..N), x y z each;
                              * read during create only */
 
-    int reorder;            /* 0 (default): the decoder gives vertices and triangles back
-                             * exactly as given to ml_encoder_create (same indices, same
-                             * triangle order, same corner order), at the cost of a
-                             * permutation coded once in the connectivity chunk. 1: it
-                             * gives them in the connectivity coder's traversal order
-                             * (the same mesh, renumbered; triangles reordered, corners
-                             * possibly rotated; HEAD flag bit 0), and the permutation
-                             * is not coded. Meshes the valence coder cannot take keep
-                             * their order either way. */
+    int reorder;            /* ML_REORDER_NONE (0, default): the decoder gives vertices
+                             * and triangles back exactly as given to ml_encoder_create
+                             * (same indices, same triangle order, same corner order),
+                             * at the cost of a permutation coded once in the
+                             * connectivity chunk. ML_REORDER_ALL (1): it gives them in
+                             * the connectivity coder's traversal order (the same mesh,
+                             * renumbered; triangles reordered, corners possibly
+                             * rotated; HEAD flag bit 0), and the permutation is not
+                             * coded. ML_REORDER_TRIANGLES (2): the vertices as given
+                             * (same indices), the triangles in the coder's order (each
+                             * one of the input's, same orientation, its first corner
+                             * possibly another; HEAD flag bit 1, format version 8):
+                             * only the permutation's vertex part is coded, about a
+                             * third of it, and the decoder's stream setup skips the
+                             * rest (for applications whose triangle order carries no
+                             * meaning: per-vertex attributes stay valid, per-triangle
+                             * ones and triangle ranges do not). Meshes the valence
+                             * coder cannot take keep their order either way. */
     int triangle_list;      /* 0 (default) or 1: code the connectivity as the plain
                              * triangle list (CONN method 0) even when the valence coder
                              * could take the mesh (for comparisons and old-style streams) */
@@ -310,10 +326,10 @@ uint32_t ml_encoder_frames_pending(const ml_encoder *encoder);
 void ml_encoder_destroy(ml_encoder *encoder);
 
 /* The vertex order the encoder gives a mesh: order[v] (vertex_count entries) is the
- * index input vertex v has in a stream encoded with `reorder`, i.e. the connectivity
- * coder's traversal order (the order the geometry is coded in either way); the
- * identity for meshes coded as a triangle list (not an oriented manifold, no
- * triangles, or `triangle_list` set: pass that flag here too). For remapping other
+ * index input vertex v has in a stream encoded with `reorder` = ML_REORDER_ALL, i.e.
+ * the connectivity coder's traversal order (the order the geometry is coded in either
+ * way); the identity for meshes coded as a triangle list (not an oriented manifold,
+ * no triangles, or `triangle_list` set: pass that flag here too). For remapping other
  * per-vertex data to a reordered stream. allocator may be NULL (malloc/free).
  * Errors: ML_ERR_INVALID_ARGUMENT (NULL pointers, vertex_count 0, an index out of
  * range), ML_ERR_OUT_OF_MEMORY. */
@@ -440,8 +456,13 @@ typedef enum ml_conn_method {
 typedef struct ml_conn_info {
     ml_conn_method method;
     int traversal_order;        /* nonzero: vertices and triangles come in the coder's
-                                 * traversal order (the stream was encoded with reorder) */
-    int has_permutation;        /* nonzero: the chunk codes the way back to the input order */
+                                 * traversal order (encoded with ML_REORDER_ALL) */
+    int has_permutation;        /* nonzero: the chunk codes the way back to the input order
+                                 * (of the vertices, and of the triangles unless
+                                 * triangles_reordered) */
+    int triangles_reordered;    /* nonzero: the triangles come in the coder's order (with
+                                 * traversal_order, or alone: the stream was encoded
+                                 * with ML_REORDER_TRIANGLES, the vertices as given) */
     uint32_t payload_bytes;     /* size of the CONN payload */
     uint32_t permutation_bytes; /* the part of it that is the permutation */
 } ml_conn_info;

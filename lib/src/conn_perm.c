@@ -872,7 +872,7 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
 
 static ml_status perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
                              const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he, int broken,
-                             uint32_t version, int vertex_model, const ml_allocator *a)
+                             uint32_t version, int vertex_model, int triangles, const ml_allocator *a)
 {
     pm_vert v;
     pm_tri t;
@@ -919,7 +919,7 @@ static ml_status perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const 
         st = v.broken == -1 ? ML_OK : ML_ERR_UNSUPPORTED;
         goto done;
     }
-    if ((st = code_vertices(&io, &m, &v, best, P, Q, 1)) != ML_OK) goto done;
+    if ((st = code_vertices(&io, &m, &v, best, P, Q, 1)) != ML_OK || !triangles) goto done;
     for (k = 0; k < T; k++) kinv[tri_he[k] / 3] = k;
     if ((st = tri_init(&t, V, T, dtri, perm, 1, a)) != ML_OK) goto done;
     t.broken = broken;
@@ -934,9 +934,9 @@ done:
 
 ml_status ml_perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
                          const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he,
-                         uint32_t version, int vertex_model, const ml_allocator *a)
+                         uint32_t version, int vertex_model, int triangles, const ml_allocator *a)
 {
-    return perm_encode(e, V, T, dtri, perm, tri, tri_he, 0, version, vertex_model, a);
+    return perm_encode(e, V, T, dtri, perm, tri, tri_he, 0, version, vertex_model, triangles, a);
 }
 
 ml_status ml_perm_encode_broken(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
@@ -944,12 +944,12 @@ ml_status ml_perm_encode_broken(ml_range_encoder *e, uint32_t V, uint32_t T, con
                                 const ml_allocator *a)
 {
     return perm_encode(e, V, T, dtri, perm, tri, tri_he, what, ML_FORMAT_VERSION,
-                       what == ML_PERM_BREAK_WALK ? 0 : what == ML_PERM_BREAK_RANKS ? 1 : -1, a);
+                       what == ML_PERM_BREAK_WALK ? 0 : what == ML_PERM_BREAK_RANKS ? 1 : -1, 1, a);
 }
 
 ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint32_t *dtri,
-                         uint32_t *perm, uint32_t *tri, uint32_t version, ml_adjacency *earlier, int *have_earlier,
-                         const ml_allocator *a)
+                         uint32_t *perm, uint32_t *tri, uint32_t version, int triangles, ml_adjacency *earlier,
+                         int *have_earlier, const ml_allocator *a)
 {
     pm_vert v;
     pm_tri t;
@@ -977,6 +977,12 @@ ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint
     memset(&v, 0, sizeof(v));
     ml_free(a, Q);
     Q = NULL;
+    if (!triangles) {
+        /* (HEAD flag bit 1) the coded triangles in output numbering, as they are */
+        uint32_t i;
+        for (i = 0; i < 3 * T; i++) tri[i] = perm[dtri[i]];
+        goto done;
+    }
     if ((st = tri_init(&t, V, T, dtri, perm, 0, a)) != ML_OK) goto done;
     st = code_triangles(&io, &m, &t, NULL, NULL, tri, version);
 done:

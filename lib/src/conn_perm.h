@@ -23,11 +23,12 @@
  * the vertices with model vertex_model (0 the walk, 1 the ranks, -1 the smaller).
  * perm[t]: original index of traversal vertex t; tri: the original triangle list;
  * tri_he[k]: decoded triangle k is original triangle tri_he[k] / 3 (from its corner
- * tri_he[k] % 3). Returns ML_OK, ML_ERR_OUT_OF_MEMORY, or ML_ERR_UNSUPPORTED when
- * the inputs disagree (a bug: the caller falls back). */
+ * tri_he[k] % 3). triangles 0 (version 8, HEAD flag bit 1) codes the vertex part
+ * only (tri and tri_he are not read). Returns ML_OK, ML_ERR_OUT_OF_MEMORY, or
+ * ML_ERR_UNSUPPORTED when the inputs disagree (a bug: the caller falls back). */
 ml_status ml_perm_encode(ml_range_encoder *e, uint32_t V, uint32_t T, const uint32_t *dtri,
                          const uint32_t *perm, const uint32_t *tri, const uint32_t *tri_he,
-                         uint32_t version, int vertex_model, const ml_allocator *a);
+                         uint32_t version, int vertex_model, int triangles, const ml_allocator *a);
 
 /* For tools/mkinvalid: the same, but the first version 4 candidate-list
  * (ML_PERM_BREAK_CANDIDATE) or near-list (ML_PERM_BREAK_NEAR) position that can be,
@@ -44,13 +45,14 @@ ml_status ml_perm_encode_broken(ml_range_encoder *e, uint32_t V, uint32_t T, con
                                 const ml_allocator *a);
 
 /* Fills perm (V) and tri (3T, the original list) from a part of format version
- * `version` (versions 1 to 3 lack the recent-vertex cache). When the part's vertex
- * model needed the earlier-neighbour lists of dtri (version 7's ranks), they are
- * handed to *earlier and *have_earlier set (the caller frees them), if earlier is
- * not NULL; the same lists the geometry's prediction builds (mesh_adjacency.h).
+ * `version` (versions 1 to 3 lack the recent-vertex cache); a part without its
+ * triangles (triangles 0: HEAD flag bit 1) gives tri as dtri in output numbering.
+ * When the part's vertex model needed the earlier-neighbour lists of dtri (version
+ * 7's ranks), they are handed to *earlier and *have_earlier set (the caller frees
+ * them), if earlier is not NULL; the same lists the geometry's prediction builds (mesh_adjacency.h).
  * Returns ML_OK, ML_ERR_CORRUPT or ML_ERR_OUT_OF_MEMORY. */
 ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint32_t *dtri,
-                         uint32_t *perm, uint32_t *tri, uint32_t version, ml_adjacency *earlier, int *have_earlier,
-                         const ml_allocator *a);
+                         uint32_t *perm, uint32_t *tri, uint32_t version, int triangles, ml_adjacency *earlier,
+                         int *have_earlier, const ml_allocator *a);
 
 #endif

@@ -161,20 +161,26 @@ static ml_status valence_encode(const uint32_t *tri, uint32_t T, uint32_t V, int
     if (st == ML_OK && (!part_end(&d) || memcmp(check, res->tri, 3 * (size_t)T * sizeof(uint32_t)) != 0))
         st = ML_ERR_UNSUPPORTED;
     if (st != ML_OK) { if (st == ML_ERR_CORRUPT) st = ML_ERR_UNSUPPORTED; goto done; }
-    if (!reorder) {
+    if (reorder != ML_REORDER_ALL) {
         perm = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
         perm2 = (uint32_t *)ml_alloc_array(a, V, sizeof(uint32_t));
         if (!perm || !perm2) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
         for (k = 0; k < V; k++) perm[res->order[k]] = k;
         ml_renc_init(&e, &perm_part);
-        if ((st = ml_perm_encode(&e, V, T, res->tri, perm, tri, tri_he, version, vertex_model, a)) != ML_OK) goto done;
+        if ((st = ml_perm_encode(&e, V, T, res->tri, perm, tri, tri_he, version, vertex_model,
+                                 reorder != ML_REORDER_TRIANGLES, a)) != ML_OK)
+            goto done;
         ml_renc_flush(&e);
         if (perm_part.failed) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
         if (!part_start(&d, perm_part.data, perm_part.size)) { st = ML_ERR_UNSUPPORTED; goto done; }
-        st = ml_perm_decode(&d, V, T, res->tri, perm2, check, version, NULL, NULL, a);
-        if (st == ML_OK && (!part_end(&d) || memcmp(perm, perm2, (size_t)V * sizeof(uint32_t)) != 0 ||
-                            (T && memcmp(check, tri, 3 * (size_t)T * sizeof(uint32_t)) != 0)))
+        st = ml_perm_decode(&d, V, T, res->tri, perm2, check, version, reorder != ML_REORDER_TRIANGLES, NULL, NULL, a);
+        if (st == ML_OK && (!part_end(&d) || memcmp(perm, perm2, (size_t)V * sizeof(uint32_t)) != 0))
             st = ML_ERR_UNSUPPORTED;
+        /* the triangles as given, or (vertex part only) the coded ones renumbered */
+        for (k = 0; st == ML_OK && k < T; k++)
+            for (c = 0; c < 3; c++)
+                if (check[3 * k + c] != (reorder == ML_REORDER_TRIANGLES ? perm[res->tri[3 * k + c]] : tri[3 * k + c]))
+                    st = ML_ERR_UNSUPPORTED;
         if (st != ML_OK) { if (st == ML_ERR_CORRUPT) st = ML_ERR_UNSUPPORTED; goto done; }
     }
     if (conn.size > 0xFFFFFFF0u || perm_part.size > 0xFFFFFFF0u - conn.size) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
@@ -184,7 +190,8 @@ static ml_status valence_encode(const uint32_t *tri, uint32_t T, uint32_t V, int
     ml_buffer_append(out, perm_part.data, perm_part.size);
     if (out->failed) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
     res->method = ML_CONN_VALENCE;
-    res->head_flags = reorder ? ML_HEAD_FLAG_TRAVERSAL : 0;
+    res->head_flags = reorder == ML_REORDER_ALL ? ML_HEAD_FLAG_TRAVERSAL
+                    : reorder == ML_REORDER_TRIANGLES ? ML_HEAD_FLAG_TRIANGLES_CODED : 0;
     res->perm_bytes = (uint32_t)perm_part.size;
 done:
     ml_hmesh_free(&m, a);
@@ -254,7 +261,8 @@ static ml_status valence_decode(const uint8_t *payload, uint32_t size, uint32_t 
     if (st == ML_OK && !part_end(&d)) st = ML_ERR_CORRUPT;
     if (st != ML_OK) return st;
     if (!part_start(&d, rest, rest_size)) return ML_ERR_CORRUPT;
-    st = ml_perm_decode(&d, V, T, res->coded_tri, res->perm, tri, version, &res->earlier, &res->have_earlier, a);
+    st = ml_perm_decode(&d, V, T, res->coded_tri, res->perm, tri, version, !(head_flags & ML_HEAD_FLAG_TRIANGLES_CODED),
+                        &res->earlier, &res->have_earlier, a);
     if (st == ML_OK && !part_end(&d)) st = ML_ERR_CORRUPT;
     res->perm_bytes = (uint32_t)rest_size;
     return st;
@@ -277,7 +285,7 @@ ml_status ml_conn_decode_version(const uint8_t *payload, uint32_t size, uint32_t
     if (size < 1) return ML_ERR_CORRUPT;
     res->method = payload[0];
     if (payload[0] == ML_CONN_TRIANGLE_LIST) {
-        if (head_flags & ML_HEAD_FLAG_TRAVERSAL) return ML_ERR_CORRUPT;
+        if (head_flags & (ML_HEAD_FLAG_TRAVERSAL | ML_HEAD_FLAG_TRIANGLES_CODED)) return ML_ERR_CORRUPT;
         return list_decode(payload, size, vertex_count, triangle_count, tri, a);
     }
     if (payload[0] != ML_CONN_VALENCE) return ML_ERR_UNSUPPORTED;

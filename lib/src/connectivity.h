@@ -22,11 +22,14 @@
 /* HEAD flag bit 0: the vertices (and triangles) are in the coder's traversal
  * order; CONN method 1 then has no permutation part. */
 #define ML_HEAD_FLAG_TRAVERSAL 1u
+/* HEAD flag bit 1 (version 8): the vertices in the input order, the triangles in the
+ * coded order (CONN method 1's permutation part has its vertex part only). */
+#define ML_HEAD_FLAG_TRIANGLES_CODED 2u
 
 /* What the encoder coded. */
 typedef struct ml_conn_coded {
     uint32_t method;
-    uint32_t head_flags;  /* ML_HEAD_FLAG_TRAVERSAL or 0 */
+    uint32_t head_flags;  /* ML_HEAD_FLAG_TRAVERSAL, ML_HEAD_FLAG_TRIANGLES_CODED or 0 */
     uint32_t *order;      /* V: input vertex -> coded index (method 1); NULL: identity */
     uint32_t *tri;        /* 3T: the triangles in coded numbering and order (what the
                            * decoder's geometry order sees); NULL: the input list */
@@ -36,7 +39,8 @@ typedef struct ml_conn_coded {
 } ml_conn_coded;
 
 /* Appends the CONN payload for triangles tri of a V-vertex mesh: method 1 when it
- * can (and force_list is 0), method 0 otherwise; reorder drops the permutation.
+ * can (and force_list is 0), method 0 otherwise; reorder (ML_REORDER_*) drops the
+ * permutation (ALL) or its triangle part (TRIANGLES: res->head_flags says which).
  * Fills *res (free with ml_conn_coded_free). Returns ML_OK or ML_ERR_OUT_OF_MEMORY. */
 ml_status ml_conn_encode_mesh(const uint32_t *tri, uint32_t triangle_count, uint32_t vertex_count,
                               int force_list, int reorder, ml_buffer *out, ml_conn_coded *res,
@@ -66,7 +70,8 @@ typedef struct ml_conn_decoded {
 
 /* Decodes a CONN payload: tri (3T entries, allocated by the caller) receives the
  * triangle list the user sees (the input order, or the traversal order when
- * head_flags has ML_HEAD_FLAG_TRAVERSAL). Every index is checked against V and every
+ * head_flags has ML_HEAD_FLAG_TRAVERSAL, or the coded order in input numbering with
+ * ML_HEAD_FLAG_TRIANGLES_CODED). Every index is checked against V and every
  * count against T. Fills *res (free with ml_conn_decoded_free). Returns ML_OK,
  * ML_ERR_UNSUPPORTED (unknown method), ML_ERR_CORRUPT or ML_ERR_OUT_OF_MEMORY. */
 ml_status ml_conn_decode_full(const uint8_t *payload, uint32_t size, uint32_t vertex_count,

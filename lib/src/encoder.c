@@ -185,7 +185,9 @@ static int config_valid(const ml_encoder_config *c)
     if (c->allocation != ML_ALLOCATION_RD && c->target != ML_TARGET_QUALITY) return 0;
     if ((c->allocator.alloc == NULL) != (c->allocator.free == NULL)) return 0;
     if (!reserved_zero(c->reserved, sizeof(c->reserved))) return 0;
-    if ((c->reorder != 0 && c->reorder != 1) || (c->triangle_list != 0 && c->triangle_list != 1)) return 0;
+    if (c->reorder < ML_REORDER_NONE || c->reorder > ML_REORDER_TRIANGLES ||
+        (c->triangle_list != 0 && c->triangle_list != 1))
+        return 0;
     /* the GOP index of a segment's last GOP must fit the format's u32 */
     if (c->segment_gops > ML_MAX_SEGMENT_GOPS) return 0;
     if ((int)c->mode < 0 || (int)c->mode > ML_MODE_MIXED) return 0;
@@ -467,16 +469,20 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     /* a permutation part is coded as the HEAD's version codes it: version 7 from
      * the older versions' streams up (the tools' old-version streams keep theirs) */
     perm_version = e->disabled_tools & ML_ENCODER_BSEG_V5 ? ML_FORMAT_VERSION_SINGLE_MODE : ML_FORMAT_VERSION_PERMUTATION;
+    if (e->config.reorder == ML_REORDER_TRIANGLES) perm_version = ML_FORMAT_VERSION_TRIANGLE_ORDER;
     if ((s = ml_conn_encode_mesh_version(e->triangles, e->triangle_count, e->vertex_count, e->config.triangle_list,
                                          e->config.reorder, perm_version, e->disabled_tools & ML_ENCODER_PERM_RANKS ? 1 : -1,
                                          &e->chunk, &conn, &e->allocator)) != ML_OK)
         return s;
     e->conn_info.method = conn.method == ML_CONN_VALENCE ? ML_CONN_METHOD_VALENCE : ML_CONN_METHOD_TRIANGLE_LIST;
     e->conn_info.traversal_order = (conn.head_flags & ML_HEAD_FLAG_TRAVERSAL) != 0;
+    e->conn_info.triangles_reordered = (conn.head_flags & (ML_HEAD_FLAG_TRAVERSAL | ML_HEAD_FLAG_TRIANGLES_CODED)) != 0;
     e->conn_info.has_permutation = conn.method == ML_CONN_VALENCE && !e->conn_info.traversal_order;
     e->conn_info.payload_bytes = (uint32_t)e->chunk.size;
     e->conn_info.permutation_bytes = conn.perm_bytes;
     if (e->conn_info.has_permutation && info.format_version < perm_version) info.format_version = perm_version;
+    /* the vertex part alone (HEAD flag bit 1) exists from version 8 */
+    if (conn.head_flags & ML_HEAD_FLAG_TRIANGLES_CODED) info.format_version = ML_FORMAT_VERSION_TRIANGLE_ORDER;
     e->vertex_order = conn.order;
     conn.order = NULL;
     if (e->vertex_order &&

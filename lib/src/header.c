@@ -49,6 +49,7 @@ ml_status ml_header_parse_flags(const uint8_t *p, uint32_t size, ml_stream_info 
     if (size != ML_HEAD_SIZE) return ML_ERR_CORRUPT;
     *flags = ml_get_u16(p + 2);
     if ((*flags & ~ML_HEAD_FLAGS_KNOWN) || (info->format_version < 2 && *flags) ||
+        ((*flags & 2u) && (info->format_version < ML_FORMAT_VERSION_TRIANGLE_ORDER || (*flags & 1u))) ||
         (info->format_version < 3 && p[27] != 0))
         return ML_ERR_CORRUPT;  /* reserved */
     /* version 3: the mode; version 5 adds the mixed mode */
