@@ -75,26 +75,31 @@ static void print_usage(FILE *out)
             "                      grid bounds: 'auto' scans every frame first (not for stdin);\n"
             "                      default: the first frame's bounds, with headroom\n"
             "  --fps F             frame rate: 30, 29.97 or 30000/1001\n"
-            "                      (default: from IN, else %lu/%lu)\n"
-            "  --topology FILE     OBJ whose faces a .pc2 input uses (its first frame)\n"
-            "  --reorder           let the decoder give vertices and triangles in the\n"
-            "                      connectivity coder's traversal order (default: exactly\n"
-            "                      as in IN, at the cost of a permutation in the stream)\n"
-            "  --force             replace OUT if it exists\n"
-            "\n"
-            "glTF input (every triangle primitive of every mesh instance of the scene, as\n"
-            "one mesh; parts, UVs and materials kept as application chunks):\n"
-            "  --animation A       the animation to bake, by name or index (default: the first)\n"
-            "  --scene N           the scene (default: the file's default scene)\n"
-            "  --fps F             sampling rate (default: the animation's own key rate when\n"
-            "                      its keys are evenly spaced, else 30)\n"
-            "  --keep-normals      store the first frame's normals (default: recomputed on\n"
-            "                      glTF export)\n"
-            "  -h, --help          show this help\n",
+            "                      (default: from IN, else %lu/%lu)\n",
             d.quality, ml_filter_choices(), filter ? filter : "?", ML_MAX_LEVELS,
             (unsigned long)d.levels, (unsigned long)d.segment_gops, ML_MIN_GRID_BITS,
             ML_MAX_GRID_BITS, (unsigned long)d.grid_bits, (unsigned long)d.fps_num,
             (unsigned long)d.fps_den);
+    /* (in two parts: C99 compilers need only take string literals of 4095 bytes) */
+    fputs("  --topology FILE     OBJ whose faces a .pc2 input uses (its first frame)\n"
+          "  --reorder           let the decoder give vertices and triangles in the\n"
+          "                      connectivity coder's traversal order (default: exactly\n"
+          "                      as in IN, at the cost of a permutation in the stream)\n"
+          "  --reorder-triangles let the decoder give the triangles in the coder's order,\n"
+          "                      the vertices as in IN: about a third of the permutation's\n"
+          "                      bytes and a faster stream setup, for applications whose\n"
+          "                      triangle order means nothing (per-vertex data stays valid)\n"
+          "  --force             replace OUT if it exists\n"
+          "\n"
+          "glTF input (every triangle primitive of every mesh instance of the scene, as\n"
+          "one mesh; parts, UVs and materials kept as application chunks):\n"
+          "  --animation A       the animation to bake, by name or index (default: the first)\n"
+          "  --scene N           the scene (default: the file's default scene)\n"
+          "  --fps F             sampling rate (default: the animation's own key rate when\n"
+          "                      its keys are evenly spaced, else 30)\n"
+          "  --keep-normals      store the first frame's normals (default: recomputed on\n"
+          "                      glTF export)\n"
+          "  -h, --help          show this help\n", out);
 }
 
 typedef struct encode_args {
@@ -102,7 +107,7 @@ typedef struct encode_args {
     const char *quality, *filter, *levels, *segment, *bits, *bounds, *fps;
     const char *rate, *kg_error, *rmse, *allocation;
     const char *animation, *scene, *mode;
-    int lossless, force, two_pass, one_pass, reorder, keep_normals;
+    int lossless, force, two_pass, one_pass, reorder, reorder_triangles, keep_normals;
     frame_cache *cache;  /* an OBJ folder's frames between the reads (frame_cache.h) */
 } encode_args;
 
@@ -164,7 +169,10 @@ static int configure(const encode_args *a, ml_encoder_config *config, int *auto_
         return cli_usage_error(command_name, "--quality, --lossless, --rate, --kg-error and --rmse "
                                "exclude each other");
     config->lossless = a->lossless;
-    config->reorder = a->reorder ? 1 : 0;
+    if (a->reorder && a->reorder_triangles)
+        return cli_usage_error(command_name, "--reorder and --reorder-triangles exclude each other "
+                               "(--reorder reorders the triangles too)");
+    config->reorder = a->reorder ? ML_REORDER_ALL : a->reorder_triangles ? ML_REORDER_TRIANGLES : ML_REORDER_NONE;
     if (a->rate || a->kg_error || a->rmse) {
         const char *flag = a->rate ? "--rate" : a->kg_error ? "--kg-error" : "--rmse";
         const char *text = a->rate ? a->rate : a->kg_error ? a->kg_error : a->rmse;
@@ -574,12 +582,13 @@ static void print_summary(const encode_args *a, const ml_encoder_config *config,
     fprintf(to_stdout ? stderr : stdout, "%s: %lu frames, %lu vertices, %llu bytes, %.4f bpvf\n",
             to_stdout ? "<stdout>" : a->output, (unsigned long)frames, (unsigned long)vertices,
             (unsigned long long)bytes, bpvf);
-    if (sink->have_conn && sink->conn.has_permutation && bytes > 0 &&
+    if (sink->have_conn && sink->conn.has_permutation && !sink->conn.triangles_reordered && bytes > 0 &&
         10 * (uint64_t)sink->conn.permutation_bytes >= bytes)
         /* (on the shared sequences 10-34% of a stream at KG 1%) */
         fprintf(stderr, "meshlift encode: note: %.0f%% of the stream (%lu bytes) is the permutation that "
                 "gives the vertices and triangles back in the input's order; --reorder leaves it out "
-                "where the application can take them in the coder's order\n",
+                "where the application can take them in the coder's order (--reorder-triangles, "
+                "two thirds of it, where only the triangles' order means nothing)\n",
                 100.0 * (double)sink->conn.permutation_bytes / (double)bytes,
                 (unsigned long)sink->conn.permutation_bytes);
     if (a->rate && config->target_value > 0.0 && bpvf < 0.98 * config->target_value) {
@@ -1144,6 +1153,7 @@ int cmd_encode(int argc, char **argv)
         {"fps", 0, &a.fps, NULL},
         {"topology", 0, &a.topology, NULL},
         {"reorder", 0, NULL, &a.reorder},
+        {"reorder-triangles", 0, NULL, &a.reorder_triangles},
         {"force", 0, NULL, &a.force},
         {"animation", 0, &a.animation, NULL},
         {"scene", 0, &a.scene, NULL},
@@ -1173,6 +1183,10 @@ int cmd_encode(int argc, char **argv)
             return cli_usage_error(command_name, "--reorder is not available for glTF input: the "
                                    "parts table, UVs and normals stored with the stream refer to "
                                    "the vertices in their input order");
+        if (a.reorder_triangles)
+            return cli_usage_error(command_name, "--reorder-triangles is not available for glTF "
+                                   "input: the parts table stored with the stream gives each "
+                                   "primitive as a range of the triangles in their input order");
     } else if (a.animation || a.scene || a.keep_normals) {
         return cli_usage_error(command_name, "--animation, --scene and --keep-normals are for glTF "
                                "input (.gltf, .glb)");

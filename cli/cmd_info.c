@@ -137,7 +137,10 @@ static void print_connectivity_text(const stream_summary *s)
         printf("connectivity: triangle list (CONN method 0: the fallback for meshes the valence "
                "coder cannot take), %lu bytes, %.4f bits per vertex\n", (unsigned long)coded,
                conn_bpv(s, coded));
-    if (c->has_permutation)
+    if (c->has_permutation && c->triangles_reordered)
+        printf("permutation: %lu bytes, %.4f bits per vertex (vertices in the input order, triangles in the "
+               "coder's order)\n", (unsigned long)c->permutation_bytes, conn_bpv(s, c->permutation_bytes));
+    else if (c->has_permutation)
         printf("permutation: %lu bytes, %.4f bits per vertex (vertices and triangles in the input order)\n",
                (unsigned long)c->permutation_bytes, conn_bpv(s, c->permutation_bytes));
     else if (c->traversal_order)
@@ -330,7 +333,8 @@ static void print_json(const stream_summary *s, const chunk_list *chunks)
     printf(", \"permutation\": %s, \"permutation_bytes\": %lu, \"permutation_bits_per_vertex\": ",
            s->conn.has_permutation ? "true" : "false", (unsigned long)s->conn.permutation_bytes);
     json_number(stdout, conn_bpv(s, s->conn.permutation_bytes));
-    printf(", \"traversal_order\": %s}", s->conn.traversal_order ? "true" : "false");
+    printf(", \"traversal_order\": %s, \"triangles_reordered\": %s}", s->conn.traversal_order ? "true" : "false",
+           s->conn.triangles_reordered ? "true" : "false");
     printf("\n}\n");
 }
 

@@ -35,8 +35,9 @@ int mode_candidate_measure(mode_candidate *cand, seq_reader *input, int reorder,
         cli_set_error(err, errlen, "%s: out of memory", cand->path);
         goto done;
     }
-    if (reorder) {
-        /* the decoded vertex order[v] is input vertex v */
+    if (reorder == ML_REORDER_ALL) {
+        /* the decoded vertex order[v] is input vertex v (ML_REORDER_TRIANGLES keeps
+         * the vertices as given) */
         char why[CLI_ERR_SIZE];
         if (!(order = seq_reader_coder_order(input, triangle_list, why, sizeof why))) {
             cli_set_error(err, errlen, "%s: the input: %s", cand->path, why);

@@ -256,6 +256,40 @@ if [ "$expect_ok_reorder" -eq 0 ] && [ "$rc" -eq 0 ] && grep '"traversal_order":
 else
     bad "encode --reorder drops the permutation" "$(errtext)"
 fi
+# --reorder-triangles: the vertices as given (the same frames as the default
+# stream's), the input's triangles in the coder's order (the same faces, each with
+# its orientation, from any first corner), the permutation's vertex part only
+awk '/^f/ { f[n++] = $0; next } { print } END { for (i = 0; i < n; i++) print f[(i * 7919) % n] }' "$S.obj" > "$T/scattered_t.obj"
+run "$ML" encode "$S.pc2" --topology "$T/scattered_t.obj" -o "$T/scat_full.mlf"
+run "$ML" encode "$S.pc2" --topology "$T/scattered_t.obj" --reorder-triangles -o "$T/scat_tri.mlf"
+expect_ok_tri=$rc
+run "$ML" info "$T/scat_tri.mlf" --json
+canon_faces() { # the faces of an OBJ, each from its smallest index, sorted
+    awk '/^f/ { n = NF - 1; m = 2; for (i = 3; i <= NF; i++) if ($i + 0 < $m + 0) m = i;
+                s = "f"; for (k = 0; k < n; k++) s = s " " $(2 + (m - 2 + k) % n); print s }' "$1" | sort
+}
+rm -rf "$T/dec_full" "$T/dec_tri"
+"$ML" decode "$T/scat_full.mlf" -o "$T/dec_full" >/dev/null 2>&1
+"$ML" decode "$T/scat_tri.mlf" -o "$T/dec_tri" >/dev/null 2>&1
+first_full="$T/dec_full/$(ls "$T/dec_full" | head -n 1)"; first_tri="$T/dec_tri/$(ls "$T/dec_tri" | head -n 1)"
+if [ "$expect_ok_tri" -eq 0 ] && [ "$rc" -eq 0 ] && grep '"triangles_reordered": true' "$T/out" >/dev/null &&
+   grep '"traversal_order": false' "$T/out" >/dev/null && grep '"permutation": true' "$T/out" >/dev/null &&
+   grep '"format_version": 8' "$T/out" >/dev/null &&
+   [ "$(wc -c <"$T/scat_tri.mlf")" -lt "$(wc -c <"$T/scat_full.mlf")" ]; then
+    ok "encode --reorder-triangles codes the permutation's vertex part only (format version 8)"
+else
+    bad "encode --reorder-triangles codes the permutation's vertex part only (format version 8)" "$(cat "$T/out" | tr '\n' ' ') $(errtext)"
+fi
+grep '^v' "$first_full" > "$T/v_full"; grep '^v' "$first_tri" > "$T/v_tri"
+grep '^f' "$first_tri" > "$T/f_tri"; grep '^f' "$T/scattered_t.obj" > "$T/f_in"
+canon_faces "$T/scattered_t.obj" > "$T/cf_in"; canon_faces "$first_tri" > "$T/cf_tri"
+if [ -s "$T/v_full" ] && cmp -s "$T/v_full" "$T/v_tri" && [ -s "$T/cf_in" ] && cmp -s "$T/cf_in" "$T/cf_tri" &&
+   ! cmp -s "$T/f_in" "$T/f_tri"; then
+    ok "a --reorder-triangles stream decodes to the input's vertices and faces, the faces in another order"
+else
+    bad "a --reorder-triangles stream decodes to the input's vertices and faces, the faces in another order"
+fi
+expect_rc 2 "--reorder with --reorder-triangles is a usage error" "$ML" encode "$S.pc2" --topology "$S.obj" --reorder --reorder-triangles -o "$T/never.mlf"
 # the sample's faces in a scattered order: the permutation then takes a good part of
 # the stream, and encode says so (and what --reorder saves); --mode auto with
 # --reorder measures each mode's error against the input vertex by vertex through
@@ -521,6 +555,7 @@ expect_error "a POINTS primitive is refused, naming it" "mesh 0 ('fan') primitiv
     "$ML" encode "$G/points.gltf" -o "$T/points.mlf"
 check "no stream is left for the refused glTF" test ! -e "$T/points.mlf"
 expect_rc 2 "--reorder is refused for glTF input" "$ML" encode "$G/fan.gltf" -o "$T/r.mlf" --reorder
+expect_rc 2 "--reorder-triangles is refused for glTF input (its parts table gives triangle ranges)" "$ML" encode "$G/fan.gltf" -o "$T/r.mlf" --reorder-triangles
 expect_rc 2 "--animation is for glTF input only" "$ML" encode "$T/fan.mlf" -o "$T/r.mlf" --animation 0
 expect_error "an unknown animation is named" "no such animation" \
     "$ML" encode "$G/fan.gltf" -o "$T/r.mlf" --animation walk
