@@ -216,8 +216,9 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--repeat") && v) { repeat = atoi(v); i++; }
         else if (!strcmp(a, "--name") && v) { name = v; i++; }
         else if (!strcmp(a, "--csv")) csv = 1;
+        else if (!strcmp(a, "--reorder-triangles")) ec.reorder = ML_REORDER_TRIANGLES;
         else if (a[0] != '-' && !in) in = a;
-        else { fprintf(stderr, "usage: mlbench IN [--topology OBJ] [--quality Q|--lossless|--kg-error E|--rate R] [--mode lifting|basis|mixed|auto] [--filter n,m] [--levels N] [--segment K] [--repeat R] [--csv] [--name L]\n"); return 2; }
+        else { fprintf(stderr, "usage: mlbench IN [--topology OBJ] [--quality Q|--lossless|--kg-error E|--rate R] [--mode lifting|basis|mixed|auto] [--filter n,m] [--levels N] [--segment K] [--reorder-triangles] [--repeat R] [--csv] [--name L]\n"); return 2; }
     }
     if (!in) { fprintf(stderr, "mlbench: no input\n"); return 2; }
     if (repeat < 1) repeat = 1;
@@ -282,6 +283,10 @@ int main(int argc, char **argv)
     }
     {
         double vf = (double)V * F, bpvf = 8.0 * (double)pt->out.size / vf;
+        char codec_name[64];
+        /* ("-vo": the vertices' order kept, the triangles' not) */
+        snprintf(codec_name, sizeof codec_name, "%s%s", codec, ec.reorder == ML_REORDER_TRIANGLES ? "-vo" : "");
+        codec = codec_name;
         if (csv)
             printf("%s,%s,filter=%s levels=%u segment=%u mode=%s%s %s,%zu,%.4f,%.5f,%.4e,%.4e,%.4f,%.4f,%.1f,%.1f,%.1f,%zu,%zu,%u,%u\n",
                    name, codec, filter_name(ec.filter), ec.levels, ec.segment_gops, mode, kept,

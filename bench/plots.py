@@ -12,6 +12,7 @@ STYLE = {
     "meshlift-auto": dict(color="black", lw=2.6, marker="o", ms=5, zorder=11),
     "meshlift": dict(color="gray", lw=1.8, marker="o", ms=4, zorder=10),
     "meshlift-basis": dict(color="tab:orange", lw=1.4, marker="*", ms=5, ls="--", zorder=9),
+    "meshlift-auto-vo": dict(color="black", lw=1.2, marker="o", ms=3, ls=":", mfc="none", zorder=10),
     "draco-cl10": dict(color="tab:red", marker="s"),
     "draco-cl7": dict(color="tab:red", marker="s", ls="--", mfc="none"),
     "meshopt-frame": dict(color="tab:blue", marker="^", ls=":"),

@@ -91,6 +91,9 @@ while IFS='|' read -r name in topo; do
     r=$REPEAT; [ $m = auto ] && r=1   # auto repeats what the basis and lifting rows time
     for q in 2 $QUALITIES; do ml "$name" "$in" "$topo" $q --mode $m --repeat $r < /dev/null >> "$raw"; done
   done
+  # the vertices' order kept, the triangles' not (meshlift encode --reorder-triangles)
+  progress "$name: meshlift --mode auto --reorder-triangles, quality 2 $QUALITIES"
+  for q in 2 $QUALITIES; do ml "$name" "$in" "$topo" $q --mode auto --reorder-triangles --repeat 1 < /dev/null >> "$raw"; done
   for p in draco meshopt delta pca; do
     progress "$name: peer $p"
     "$B/bench/peers/${p}_peer" "$in" ${topo:+--topology "$topo"} --name "$name" --repeat $REPEAT $QUICK < /dev/null >> "$raw" \

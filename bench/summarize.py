@@ -29,6 +29,7 @@ CURVES = [
     ("meshlift-auto", "meshlift --mode auto, the CLI's default for files (all bytes)", True),
     ("meshlift", "meshlift --mode lifting [4,2], 4 levels (all bytes)", True),
     ("meshlift-basis", "meshlift --mode basis (all bytes)", True),
+    ("meshlift-auto-vo", "meshlift --mode auto --reorder-triangles: triangles in the coder's order (all bytes)", True),
     ("draco-cl10", "Draco per frame, cl 10 = speed 0 (all bytes)", True),
     ("draco-cl7", "Draco per frame, cl 7 = speed 3 (all bytes)", True),
     ("meshopt-frame", "meshoptimizer per frame (all bytes)", True),
@@ -107,7 +108,7 @@ def curve_key(r):
         if p.get("lossless"):
             return None
         return "meshlift" if p.get("filter") == "4,2" and p.get("levels") == "4" else None
-    if c in ("meshlift-basis", "meshlift-auto"):
+    if c in ("meshlift-basis", "meshlift-auto", "meshlift-auto-vo"):
         return None if p.get("lossless") else c
     if c == "draco":
         return "draco-cl" + p.get("cl", "?")
