@@ -49,7 +49,8 @@ ml_status ml_perm_encode_broken(ml_range_encoder *e, uint32_t V, uint32_t T, con
  * triangles (triangles 0: HEAD flag bit 1) gives tri as dtri in output numbering.
  * When the part's vertex model needed the earlier-neighbour lists of dtri (version
  * 7's ranks), they are handed to *earlier and *have_earlier set (the caller frees
- * them), if earlier is not NULL; the same lists the geometry's prediction builds (mesh_adjacency.h).
+ * them), if earlier is not NULL; the same lists the geometry's prediction builds
+ * (mesh_adjacency.h).
  * Returns ML_OK, ML_ERR_CORRUPT or ML_ERR_OUT_OF_MEMORY. */
 ml_status ml_perm_decode(ml_range_decoder *d, uint32_t V, uint32_t T, const uint32_t *dtri,
                          uint32_t *perm, uint32_t *tri, uint32_t version, int triangles, ml_adjacency *earlier,

@@ -173,7 +173,8 @@ static ml_status valence_encode(const uint32_t *tri, uint32_t T, uint32_t V, int
         ml_renc_flush(&e);
         if (perm_part.failed) { st = ML_ERR_OUT_OF_MEMORY; goto done; }
         if (!part_start(&d, perm_part.data, perm_part.size)) { st = ML_ERR_UNSUPPORTED; goto done; }
-        st = ml_perm_decode(&d, V, T, res->tri, perm2, check, version, reorder != ML_REORDER_TRIANGLES, NULL, NULL, a);
+        st = ml_perm_decode(&d, V, T, res->tri, perm2, check, version, reorder != ML_REORDER_TRIANGLES, NULL, NULL,
+                            a);
         if (st == ML_OK && (!part_end(&d) || memcmp(perm, perm2, (size_t)V * sizeof(uint32_t)) != 0))
             st = ML_ERR_UNSUPPORTED;
         /* the triangles as given, or (vertex part only) the coded ones renumbered */
