@@ -231,9 +231,10 @@ ML_F16_TARGET_VNNI static inline __m512i dpwssd_broadcast(__m512i acc, __m512i c
  * one pair of both blocks' coefficients, and vpdpwssd multiplies the pairs and adds
  * to the 32-bit sums in one instruction where AVX2 takes a pmaddwd and an add per 8
  * vertices. The same wrapped sums: each lane's two products sum below 2^31 in
- * magnitude (|c|, |W| <= 32767) and the accumulation wraps modulo 2^32. */
+ * magnitude (|c|, |W| <= 32767) and the accumulation wraps modulo 2^32. s[f] holds
+ * frame t + f's sums of the 16 vertices, the first block's first. */
 ML_F16_TARGET_VNNI static void sums_vnni_pair(const ml_form16_plan *p, size_t blk, uint32_t a, uint32_t t,
-                                             uint32_t s0[FB][VB], uint32_t s1[FB][VB])
+                                             uint32_t s[FB][2 * VB])
 {
     const size_t K2 = p->K2;
     const uint32_t *cp0 = p->cp + blk * K2 * VB;
@@ -254,11 +255,55 @@ ML_F16_TARGET_VNNI static void sums_vnni_pair(const ml_form16_plan *p, size_t bl
         a6 = dpwssd_broadcast(a6, c, w6 + q);
         a7 = dpwssd_broadcast(a7, c, w7 + q);
     }
-#define ML_F16_SPLIT(f, v) do { _mm256_storeu_si256((__m256i *)(void *)s0[f], _mm512_castsi512_si256(v)); \
-                                _mm256_storeu_si256((__m256i *)(void *)s1[f], _mm512_extracti64x4_epi64(v, 1)); } while (0)
-    ML_F16_SPLIT(0, a0); ML_F16_SPLIT(1, a1); ML_F16_SPLIT(2, a2); ML_F16_SPLIT(3, a3);
-    ML_F16_SPLIT(4, a4); ML_F16_SPLIT(5, a5); ML_F16_SPLIT(6, a6); ML_F16_SPLIT(7, a7);
-#undef ML_F16_SPLIT
+    _mm512_storeu_si512((void *)s[0], a0); _mm512_storeu_si512((void *)s[1], a1);
+    _mm512_storeu_si512((void *)s[2], a2); _mm512_storeu_si512((void *)s[3], a3);
+    _mm512_storeu_si512((void *)s[4], a4); _mm512_storeu_si512((void *)s[5], a5);
+    _mm512_storeu_si512((void *)s[6], a6); _mm512_storeu_si512((void *)s[7], a7);
+}
+
+/* finish_vector for the 16 sums of a pair of blocks (AVX-512F): the same rounding,
+ * mean and clamp, the clamped lanes counted from the comparison masks. */
+ML_F16_TARGET_VNNI static inline __m512i finish_vector16(const ml_form16_plan *p, const uint32_t *s, int32_t mean,
+                                                         uint64_t *clamped)
+{
+    const __m128i g = _mm_cvtsi32_si128((int)p->shift), g1 = _mm_cvtsi32_si128((int)p->shift - 1);
+    const __m512i hi = _mm512_set1_epi32((1 << 24) - 1), lo = _mm512_set1_epi32(-((1 << 24) - 1));
+    const __m512i A = _mm512_loadu_si512((const void *)s);
+    const __m512i r = _mm512_add_epi32(_mm512_sra_epi32(A, g), _mm512_and_si512(_mm512_sra_epi32(A, g1), _mm512_set1_epi32(1)));
+    const __m512i x = _mm512_add_epi32(r, _mm512_set1_epi32(mean));
+    unsigned over = (unsigned)(_mm512_cmpgt_epi32_mask(x, hi) | _mm512_cmpgt_epi32_mask(lo, x));
+    while (over) { ++*clamped; over &= over - 1; }
+    return _mm512_max_epi32(_mm512_min_epi32(x, hi), lo);
+}
+
+/* The three axes' sums of FB frames of 16 vertices (a pair of full blocks), finished
+ * and stored interleaved, x y z per vertex: 48 values a frame in three vector
+ * stores, each vector's lanes gathered from the axes by one permutation and two
+ * masked ones (lane i of output vector j is axis (16 j + i) mod 3 of vertex
+ * (16 j + i) / 3). */
+ML_F16_TARGET_VNNI static uint64_t finish_avx512_xyz(const ml_form16_plan *p, uint32_t s[3][FB][2 * VB], uint32_t nf,
+                                                     uint32_t t, uint32_t t0, uint32_t v0, int32_t *out)
+{
+    const __m512i i0 = _mm512_setr_epi32(0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 4, 4, 4, 5);
+    const __m512i i1 = _mm512_setr_epi32(5, 5, 6, 6, 6, 7, 7, 7, 8, 8, 8, 9, 9, 9, 10, 10);
+    const __m512i i2 = _mm512_setr_epi32(10, 11, 11, 11, 12, 12, 12, 13, 13, 13, 14, 14, 14, 15, 15, 15);
+    /* the lanes of each output vector that hold y and z (x: the rest) */
+    const __mmask16 y0 = 0x2492, z0 = 0x4924, y1 = 0x9249, z1 = 0x2492, y2 = 0x4924, z2 = 0x9249;
+    uint64_t clamped = 0;
+    uint32_t f;
+    for (f = 0; f < nf; f++) {
+        int32_t *o = out + ((size_t)(t + f - t0) * p->V + v0) * 3;
+        const __m512i x = finish_vector16(p, s[0][f], p->mean[t + f], &clamped);
+        const __m512i y = finish_vector16(p, s[1][f], p->mean[p->S + t + f], &clamped);
+        const __m512i z = finish_vector16(p, s[2][f], p->mean[2 * p->S + t + f], &clamped);
+        _mm512_storeu_si512((void *)o, _mm512_mask_permutexvar_epi32(_mm512_mask_permutexvar_epi32(
+                                _mm512_permutexvar_epi32(i0, x), y0, i0, y), z0, i0, z));
+        _mm512_storeu_si512((void *)(o + 16), _mm512_mask_permutexvar_epi32(_mm512_mask_permutexvar_epi32(
+                                _mm512_permutexvar_epi32(i1, x), y1, i1, y), z1, i1, z));
+        _mm512_storeu_si512((void *)(o + 32), _mm512_mask_permutexvar_epi32(_mm512_mask_permutexvar_epi32(
+                                _mm512_permutexvar_epi32(i2, x), y2, i2, y), z2, i2, z));
+    }
+    return clamped;
 }
 #endif
 
@@ -380,12 +425,15 @@ uint64_t ml_form16_reconstruct(const ml_form16_plan *p, uint32_t t0, uint32_t t1
         if (p->isa >= 1 && p->V - v0 >= 2 * VB) {
             /* two full blocks together, a batch of FB frames at a time (the last
              * batch may be short: the kernels read zero rows past the basis) */
-            uint32_t s3[3][FB][VB], u3[3][FB][VB], t, a;
+            uint32_t s3[3][FB][VB], u3[3][FB][VB], w3[3][FB][2 * VB], t, a;
             for (t = t0; t < t1; t += FB) {
                 const uint32_t nf = t1 - t < FB ? t1 - t : FB;
-                for (a = 0; a < 3; a++)
-                    if (p->isa == 2) sums_vnni_pair(p, blk, a, t, s3[a], u3[a]);
-                    else sums_avx2_pair(p, blk, a, t, s3[a], u3[a]);
+                if (p->isa == 2) {
+                    for (a = 0; a < 3; a++) sums_vnni_pair(p, blk, a, t, w3[a]);
+                    clamped += finish_avx512_xyz(p, w3, nf, t, t0, v0, out);
+                    continue;
+                }
+                for (a = 0; a < 3; a++) sums_avx2_pair(p, blk, a, t, s3[a], u3[a]);
                 clamped += finish_avx2_xyz(p, s3, nf, t, t0, v0, out);
                 clamped += finish_avx2_xyz(p, u3, nf, t, t0, v0 + VB, out);
             }
