@@ -118,6 +118,18 @@ void ml_conn_decoded_free(ml_conn_decoded *res, const ml_allocator *a)
     res->have_earlier = 0;
 }
 
+void ml_conn_describe(ml_conn_info *info, uint32_t method, uint32_t head_flags, uint32_t payload_bytes,
+                      uint32_t permutation_bytes)
+{
+    const int valence = method == ML_CONN_VALENCE;
+    info->method = valence ? ML_CONN_METHOD_VALENCE : ML_CONN_METHOD_TRIANGLE_LIST;
+    info->traversal_order = valence && (head_flags & ML_HEAD_FLAG_TRAVERSAL) != 0;
+    info->triangles_reordered = valence && (head_flags & (ML_HEAD_FLAG_TRAVERSAL | ML_HEAD_FLAG_TRIANGLES_CODED)) != 0;
+    info->has_permutation = valence && !info->traversal_order;
+    info->payload_bytes = payload_bytes;
+    info->permutation_bytes = permutation_bytes;
+}
+
 /* A range-coded part must start with the encoder's zero byte and be read exactly. */
 static int part_start(ml_range_decoder *d, const uint8_t *p, size_t n)
 {

@@ -84,6 +84,11 @@ ml_status ml_conn_decode_version(const uint8_t *payload, uint32_t size, uint32_t
                                  ml_conn_decoded *res, const ml_allocator *a);
 void ml_conn_decoded_free(ml_conn_decoded *res, const ml_allocator *a);
 
+/* What a CONN chunk of this method under these HEAD flags gives an application
+ * (ml_conn_info), the same on the encoder's side and the decoder's. */
+void ml_conn_describe(ml_conn_info *info, uint32_t method, uint32_t head_flags, uint32_t payload_bytes,
+                      uint32_t permutation_bytes);
+
 /* Method 0 alone: appends a triangle-list CONN payload. */
 ml_status ml_conn_encode(const uint32_t *tri, uint32_t triangle_count, ml_buffer *out,
                          const ml_allocator *a);

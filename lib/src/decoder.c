@@ -407,13 +407,8 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
             }
     }
     ml_conn_decoded_free(&cd, &d->allocator);
-    d->conn.method = cd.method == 1 ? ML_CONN_METHOD_VALENCE : ML_CONN_METHOD_TRIANGLE_LIST;
-    d->conn.traversal_order = (d->head_flags & ML_HEAD_FLAG_TRAVERSAL) != 0;
-    d->conn.triangles_reordered =
-        cd.method == 1 && (d->head_flags & (ML_HEAD_FLAG_TRAVERSAL | ML_HEAD_FLAG_TRIANGLES_CODED)) != 0;
-    d->conn.has_permutation = d->from_coded != NULL;
-    d->conn.payload_bytes = size;
-    d->conn.permutation_bytes = cd.perm_bytes;
+    /* (has_permutation: from_coded was made, the permutation decoded) */
+    ml_conn_describe(&d->conn, cd.method, d->head_flags, size, cd.perm_bytes);
     d->have_conn = 1;
     return ML_OK;
 }

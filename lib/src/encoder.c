@@ -474,15 +474,9 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
                                          e->config.reorder, perm_version, e->disabled_tools & ML_ENCODER_PERM_RANKS ? 1 : -1,
                                          &e->chunk, &conn, &e->allocator)) != ML_OK)
         return s;
-    e->conn_info.method = conn.method == ML_CONN_VALENCE ? ML_CONN_METHOD_VALENCE : ML_CONN_METHOD_TRIANGLE_LIST;
-    e->conn_info.traversal_order = (conn.head_flags & ML_HEAD_FLAG_TRAVERSAL) != 0;
-    e->conn_info.triangles_reordered = (conn.head_flags & (ML_HEAD_FLAG_TRAVERSAL | ML_HEAD_FLAG_TRIANGLES_CODED)) != 0;
-    e->conn_info.has_permutation = conn.method == ML_CONN_VALENCE && !e->conn_info.traversal_order;
-    e->conn_info.payload_bytes = (uint32_t)e->chunk.size;
-    e->conn_info.permutation_bytes = conn.perm_bytes;
+    ml_conn_describe(&e->conn_info, conn.method, conn.head_flags, (uint32_t)e->chunk.size, conn.perm_bytes);
+    /* (the vertex part alone, HEAD flag bit 1, is perm_version 8's) */
     if (e->conn_info.has_permutation && info.format_version < perm_version) info.format_version = perm_version;
-    /* the vertex part alone (HEAD flag bit 1) exists from version 8 */
-    if (conn.head_flags & ML_HEAD_FLAG_TRIANGLES_CODED) info.format_version = ML_FORMAT_VERSION_TRIANGLE_ORDER;
     e->vertex_order = conn.order;
     conn.order = NULL;
     if (e->vertex_order &&
