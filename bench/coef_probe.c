@@ -31,6 +31,8 @@
  *           GOP: a lookup per token; the tables' cost estimated (7 bits per used
  *           frequency, 5 per used context, a bit per array flag), their building
  *           timed with the decode and printed apart (srans.h);
+ *   machine the format's bytes (base) decoded by a state machine of one adaptive
+ *           decision a step without a branch on the decision (coef_machine.h);
  * and decodes each variant R times (default 9) in this process (--only NAME: the base and
  * that variant), the medians compared
  * with ml_coef_decode on the base bytes. Prints the bytes of the coefficient data
@@ -63,6 +65,7 @@ typedef struct gop_arrays {
 } gop_arrays;
 
 #include "srans.h"
+#include "coef_machine.h"
 
 static double now(void)
 {
@@ -499,8 +502,8 @@ static void rans_decode_gop(int mode, const gop_arrays *g, uint32_t V, const ran
 
 /* ------------------------------------------------------------------ driver */
 
-enum { BASE, BLOCK8, BLOCK16, BLOCK32, RUNS, AXIS3, RANS_NOCTX, RANS_CLASS, RANS_TIME, ARANS, SRANS, NVAR };
-static const char *var_name[NVAR] = { "base (format)", "block 8", "block 16", "block 32", "runs", "3 streams", "rans-noctx", "rans-class", "rans-time", "arans", "srans" };
+enum { BASE, BLOCK8, BLOCK16, BLOCK32, RUNS, AXIS3, RANS_NOCTX, RANS_CLASS, RANS_TIME, ARANS, SRANS, MACHINE, NVAR };
+static const char *var_name[NVAR] = { "base (format)", "block 8", "block 16", "block 32", "runs", "3 streams", "rans-noctx", "rans-class", "rans-time", "arans", "srans", "machine" };
 
 /* 3 streams: the format's coder, each axis in a range-coded stream of its own (the
  * models are per axis already, so only the two extra flushes and the offsets cost);
@@ -625,7 +628,7 @@ static void encode_gop(int var, const gop_arrays *g, uint32_t V, ml_buffer *out)
         const int32_t *v = g->val + (size_t)k * V;
         const uint32_t band = g->band[k], ax = k % 3;
         switch (var) {
-        case BASE: ml_coef_encode(&e, &vm.coef[band][ax], v, 1, V); break;
+        case BASE: case MACHINE: ml_coef_encode(&e, &vm.coef[band][ax], v, 1, V); break;
         case BLOCK8: enc_block(&e, &vm, band, ax, v, V, 8); break;
         case BLOCK16: enc_block(&e, &vm, band, ax, v, V, 16); break;
         case BLOCK32: enc_block(&e, &vm, band, ax, v, V, 32); break;
@@ -649,6 +652,7 @@ static void decode_gop(int var, const gop_arrays *g, uint32_t V, const ml_buffer
         const uint32_t band = g->band[k], ax = k % 3;
         switch (var) {
         case BASE: ml_coef_decode(&r, &vm.coef[band][ax], v, 1, V); break;
+        case MACHINE: coef_decode_machine(&r, &vm.coef[band][ax], v, 1, V); break;
         case BLOCK8: dec_block(&r, &vm, band, ax, v, V, 8); break;
         case BLOCK16: dec_block(&r, &vm, band, ax, v, V, 16); break;
         case BLOCK32: dec_block(&r, &vm, band, ax, v, V, 32); break;
