@@ -694,9 +694,11 @@ static void test_perm_versions(void)
         /* the smaller model is the smaller of the two */
         CHECK(b4[0] == (b4[1] < b4[2] ? b4[1] : b4[2]) && b7[0] == (b7[1] < b7[2] ? b7[1] : b7[2]));
         /* first-use numbering, triangles from their smallest index: what version 7
-         * serves (5% smaller at least; horse-gallop's part is 7.7% smaller; on
-         * random orders its flags cost a few bytes more) */
-        if (k == 0) CHECK_MSG(b7[0] < b4[0] * 0.95, "first-use order: version 7 %u bytes, version 4 %u", b7[0], b4[0]);
+         * serves (3% smaller here, 1142 against 1177 bytes, since the encoder
+         * prices every way to a triangle: that took 12% off version 4's and 10% off
+         * version 7's, 1344 and 1270 bytes with the old first-entry rule; on random
+         * orders version 7's flags cost a few bytes more) */
+        if (k == 0) CHECK_MSG(b7[0] < b4[0] * 0.98, "first-use order: version 7 %u bytes, version 4 %u", b7[0], b4[0]);
         tm_free(&m);
     }
 }

@@ -1,8 +1,10 @@
 /* Conformance: every vector in spec/vectors decodes to its expected integers, in
  * one piece and byte by byte (so old streams keep decoding). The encoder must also
- * reproduce the lossless vectors' bytes from the same input: there it has no
- * choice to make, so a difference means the bitstream changed (a new format
- * version and new vectors). Lossy vectors are free to be encoded better.
+ * reproduce the lossless vectors' bytes from the same input: a difference means the
+ * bitstream changed (a new format version and new vectors) or an encoder choice the
+ * format leaves open did (the permutation's choice among the ways to a triangle:
+ * then the vector is made again by tools/mkvectors, in the same version, and the
+ * reference decoder must decode it). Lossy vectors are free to be encoded better.
  * Run from the repository root. */
 #include <stdio.h>
 #include "testutil.h"

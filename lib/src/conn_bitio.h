@@ -2,23 +2,35 @@
  * once, through a bit I/O that either encodes the given bits (enc set) or decodes
  * them (dec set) and returns what it coded. So encoder and decoder cannot drift
  * apart. A decoder that reads past its data sets `bad`; so does a decoded value out
- * of its range (the callers check `bad` after each symbol). */
+ * of its range (the callers check `bad` after each symbol). A third mode (neither
+ * set, cost set) prices what the encoder would write: each adaptive bit adds
+ * -log2 of its probability to *cost, each bypass bit 1, and no state changes, so an
+ * encoder can compare ways of coding the same thing before it codes one. */
 #ifndef ML_CONN_BITIO_H
 #define ML_CONN_BITIO_H
 
 #include <stddef.h>
 #include <stdint.h>
+#include <math.h>
 #include "range_coder.h"
 
 typedef struct ml_bitio {
     ml_range_encoder *enc;
     ml_range_decoder *dec;
+    double *cost;
     int bad;
 } ml_bitio;
+
+/* -log2 of the probability of bit under p (the probability of a zero, p / 32768) */
+static inline double ml_bio_bit_cost(uint32_t p, int bit)
+{
+    return -log2((bit ? (double)((1u << ML_PROB_BITS) - p) : (double)p) / (double)(1u << ML_PROB_BITS));
+}
 
 static inline int ml_bio_bit(ml_bitio *b, ml_prob *p, int bit)
 {
     if (b->enc) { ml_renc_bit(b->enc, p, bit); return bit; }
+    if (!b->dec) { *b->cost += ml_bio_bit_cost(*p, bit); return bit; }
     bit = ml_rdec_bit(b->dec, p);
     if (b->dec->overrun) b->bad = 1;
     return bit;
@@ -27,6 +39,7 @@ static inline int ml_bio_bit(ml_bitio *b, ml_prob *p, int bit)
 static inline uint32_t ml_bio_bypass(ml_bitio *b, uint32_t v, int nbits)
 {
     if (b->enc) { ml_renc_bypass(b->enc, v, nbits); return v; }
+    if (!b->dec) { *b->cost += nbits; return v; }
     v = ml_rdec_bypass(b->dec, nbits);
     if (b->dec->overrun) b->bad = 1;
     return v;
@@ -59,6 +72,7 @@ static inline int ml_bio_abit(ml_bitio *b, ml_abit *s, int bit)
 {
     ml_prob t = (ml_prob)s->p;
     int shift;
+    if (!b->enc && !b->dec) return ml_bio_bit(b, &t, bit);   /* priced, not learnt */
     bit = ml_bio_bit(b, &t, bit);
     shift = ml_abit_shift[s->n & 63];
     if (bit) s->p = (uint16_t)(s->p - (s->p >> shift));
@@ -75,7 +89,7 @@ static inline int ml_bio_abit(ml_bitio *b, ml_abit *s, int bit)
 static inline uint32_t ml_bio_eg(ml_bitio *b, ml_abit *prefix, int np, uint32_t v, uint32_t max)
 {
     int k = 0;
-    if (b->enc) {
+    if (!b->dec) {   /* encoding or pricing */
         uint64_t u = (uint64_t)v + 1;
         int i;
         while ((u >> (k + 1)) != 0) k++;

@@ -1,5 +1,6 @@
 #include "conn_perm.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "conn_bitio.h"
@@ -22,9 +23,6 @@
 #define PM_CACHE_BITS 6
 #define PM_CACHE (1u << PM_CACHE_BITS)
 #define PM_REC 4
-/* The encoder (informative) prefers a near-list position to a cache position of
- * PM_PREFER_NEAR or more: the cache's far positions cost more. */
-#define PM_PREFER_NEAR 8
 /* Version 7's vertex lists: the walk's recent list takes the unvisited neighbours
  * of the 16 vertices before the previous one; the rank model's near list the
  * original indices one away from those of the earlier coded neighbours. Both hold
@@ -724,16 +722,6 @@ static uint32_t near_list(pm_tri *t, uint32_t *list, uint32_t tick)
     return n;
 }
 
-/* Encoder: the foremost position in list (n entries) holding a corner of
- * triangle ki, or NONE. */
-static uint32_t list_find(const pm_tri *t, const uint32_t *list, uint32_t n, uint32_t ki)
-{
-    uint32_t j;
-    for (j = 0; j < n; j++)
-        if (t->E[3 * ki] == list[j] || t->E[3 * ki + 1] == list[j] || t->E[3 * ki + 2] == list[j]) return j;
-    return NONE;
-}
-
 /* tools/mkinvalid: codes position n in a list of n entries (one past its end, when
  * that has a code: n + 1 not a power of two) and stops the encoder (bad set). */
 static int break_here(ml_bitio *io, ml_abit *pre, ml_abit (*suf)[PM_CACHE], int *broken, uint32_t n)
@@ -745,27 +733,88 @@ static int break_here(ml_bitio *io, ml_abit *pre, ml_abit (*suf)[PM_CACHE], int 
     return 1;
 }
 
-/* Version 4, after the neighbour path: output triangle ki (encoder) has a vertex in
- * the candidate list L (next_new when not seen yet, then the cache), or else in the
- * near list. Coded: a flag, the foremost position, then the triangle among that
- * vertex's unused ones and its rotation. Returns 3k + c, NONE when both flags say
- * no, or sets bad. */
+/* 1 if vertex u is a corner of triangle k */
+static int has_corner(const pm_tri *t, uint32_t k, uint32_t u)
+{
+    return t->E[3 * k] == u || t->E[3 * k + 1] == u || t->E[3 * k + 2] == u;
+}
+
+/* Encoder: the bits that coding output triangle ki through entry j of the candidate
+ * list L (n entries, nn: whether L[0] is next_new) or, with near, of the near list N
+ * (nnear entries) would take with the models as they are: the flags, the position,
+ * the slot and the rotation. */
+static double listed_cost(pm_model *m, pm_tri *t, const uint32_t *first, uint32_t ki, int prev_path,
+                          const uint32_t *L, uint32_t n, uint32_t nn, const uint32_t *N, uint32_t nnear, int near,
+                          uint32_t j)
+{
+    double bits = 0.0;
+    ml_bitio c;
+    memset(&c, 0, sizeof(c));
+    c.cost = &bits;
+    if (!near) {
+        ml_bio_abit(&c, &m->chit[prev_path], 1);
+        code_pos(&c, m->cpre, m->csuf, j, n - 1, 1);
+        code_anchored(&c, m, t, L[j], nn && j == 0 ? 0 : j == nn ? 1 : 2, first, ki);
+    } else {
+        if (n > 0) ml_bio_abit(&c, &m->chit[prev_path], 0);
+        ml_bio_abit(&c, &m->nhit[prev_path], 1);
+        code_pos(&c, m->npre, m->nsuf, j, nnear - 1, 1);
+        code_anchored(&c, m, t, N[j], 3, first, ki);
+    }
+    return c.bad ? HUGE_VAL : bits;
+}
+
+/* Encoder: the lists for output triangle ki (built once: the near list stamps its
+ * vertices with the triangle's tick) and the entry that codes it in the fewest bits
+ * with the models as they are, of the entries of both lists holding one of its
+ * corners (at most three each; ties to the foremost, the candidate list first).
+ * The decoder takes any entry, so the choice is the encoder's. */
+typedef struct pm_pick {
+    uint32_t L[PM_CACHE + 1], N[PM_CACHE];
+    uint32_t n, nn, nnear;
+    uint32_t pos, jn;      /* the entry of L, or else of N; NONE, NONE: neither list */
+    double bits;           /* its cost, HUGE_VAL for neither */
+} pm_pick;
+
+static void pick_listed(pm_pick *p, pm_model *m, pm_tri *t, const uint32_t *first, uint32_t ki, int prev_path,
+                        uint32_t next_new, uint32_t tick)
+{
+    uint32_t j;
+    p->nn = next_new < t->V && !t->seen[next_new];
+    p->n = p->nn + t->fill;
+    if (p->nn) p->L[0] = next_new;
+    for (j = 0; j < t->fill; j++) p->L[p->nn + j] = t->cache[j];
+    p->nnear = near_list(t, p->N, tick);
+    p->pos = p->jn = NONE;
+    p->bits = HUGE_VAL;
+    for (j = 0; j < p->n; j++) {
+        if (has_corner(t, ki, p->L[j])) {
+            const double b = listed_cost(m, t, first, ki, prev_path, p->L, p->n, p->nn, p->N, p->nnear, 0, j);
+            if (b < p->bits) { p->bits = b; p->pos = j; }
+        }
+    }
+    for (j = 0; j < p->nnear; j++) {
+        if (has_corner(t, ki, p->N[j])) {
+            const double b = listed_cost(m, t, first, ki, prev_path, p->L, p->n, p->nn, p->N, p->nnear, 1, j);
+            if (b < p->bits) { p->bits = b; p->pos = NONE; p->jn = j; }
+        }
+    }
+}
+
+/* Version 4, after the neighbour path: output triangle ki (encoder, with its pick)
+ * has a vertex in the candidate list L (next_new when not seen yet, then the
+ * cache), or else in the near list. Coded: a flag, the position, then the
+ * triangle among that vertex's unused ones and its rotation. Returns 3k + c, NONE
+ * when both flags say no, or sets bad. */
 static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t *first, uint32_t ki,
-                            int prev_path, uint32_t next_new, uint32_t tick, int *path)
+                            const pm_pick *pick, int prev_path, uint32_t next_new, uint32_t tick, int *path)
 {
     const uint32_t nn = next_new < t->V && !t->seen[next_new], n = nn + t->fill;
-    uint32_t L[PM_CACHE + 1], N[PM_CACHE];
-    uint32_t nnear = 0, pos = NONE, jn = NONE, j;
+    uint32_t N[PM_CACHE];
+    const uint32_t *near = first ? pick->N : N;
+    uint32_t nnear = first ? pick->nnear : 0, pos = first ? pick->pos : NONE, jn = first ? pick->jn : NONE;
     /* (the decoder builds neither list in full: L is next_new, then the cache; the
      * near list only when it needs it) */
-    if (first) {
-        if (nn) L[0] = next_new;
-        for (j = 0; j < t->fill; j++) L[nn + j] = t->cache[j];
-        nnear = near_list(t, N, tick);
-        pos = list_find(t, L, n, ki);
-        jn = list_find(t, N, nnear, ki);
-        if (pos != NONE && pos >= PM_PREFER_NEAR && jn != NONE) pos = NONE;
-    }
     if (n > 0 && ml_bio_abit(io, &m->chit[prev_path], pos != NONE)) {
         if (first && t->broken == ML_PERM_BREAK_CANDIDATE && break_here(io, m->cpre, m->csuf, &t->broken, n)) return NONE;
         pos = code_pos(io, m->cpre, m->csuf, pos, n - 1, first != NULL);
@@ -780,7 +829,23 @@ static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t
     jn = code_pos(io, m->npre, m->nsuf, jn, nnear - 1, first != NULL);
     if (io->bad) return NONE;
     *path = 3;
-    return code_anchored(io, m, t, N[jn], 3, first, ki);
+    return code_anchored(io, m, t, near[jn], 3, first, ki);
+}
+
+/* Encoder: the bits of the neighbour path to output triangle `first` across edge
+ * `match` of the previous one (slots s), with the models as they are: the flag,
+ * the edge and the rotation. */
+static double neighbour_cost(pm_model *m, const pm_tri *t, const uint32_t *first, uint32_t pe, const uint32_t s[3],
+                             uint32_t match)
+{
+    double bits = 0.0;
+    ml_bitio c;
+    memset(&c, 0, sizeof(c));
+    c.cost = &bits;
+    ml_bio_abit(&c, &m->adj[pe], 1);
+    if (!ml_bio_abit(&c, &m->e2[pe], match == 2)) ml_bio_abit(&c, &m->e1[pe], match == 1);
+    if (code_rotation(&c, &m->r0[match], &m->r2[match], t, t->skc[s[match]], first) == NONE) return HUGE_VAL;
+    return bits;
 }
 
 /* The original triangle list: each triangle is the unused neighbour of the
@@ -800,7 +865,8 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
     for (i = 0; i < T; i++) {
         uint32_t kc = NONE, e = 3, k, c, j, o[3];
         uint32_t ki = orig ? kinv[i] : 0;
-        int prev_path = path;
+        int prev_path = path, picked = 0;
+        pm_pick pick;
         path = 2;
         if (i > 0) {
             uint32_t s[3], avail = 0, match = NONE;
@@ -813,6 +879,15 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
                     s[j] = NONE;
                 }
             }
+            if (orig && match != NONE && version >= 4) {
+                /* the encoder's choice (informative): the neighbour path unless a
+                 * list codes the triangle in fewer bits */
+                pick_listed(&pick, m, t, orig + 3 * i, ki, prev_path, next_new, i + 1);
+                picked = 1;
+                if (pick.bits < HUGE_VAL &&
+                    pick.bits + ml_bio_bit_cost(m->adj[pe].p, 0) < neighbour_cost(m, t, orig + 3 * i, pe, s, match))
+                    match = NONE;
+            }
             if (avail && ml_bio_abit(io, &m->adj[pe], match != NONE)) {
                 if (ml_bio_abit(io, &m->e2[pe], match == 2)) e = 2;
                 else e = (uint32_t)ml_bio_abit(io, &m->e1[pe], match == 1);
@@ -824,7 +899,8 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
             }
         }
         if (kc == NONE && version >= 4) {
-            kc = code_cached(io, m, t, orig ? orig + 3 * i : NULL, ki, prev_path, next_new, i + 1, &path);
+            if (orig && !picked) pick_listed(&pick, m, t, orig + 3 * i, ki, prev_path, next_new, i + 1);
+            kc = code_cached(io, m, t, orig ? orig + 3 * i : NULL, ki, &pick, prev_path, next_new, i + 1, &path);
             if (io->bad) return orig ? ML_ERR_UNSUPPORTED : ML_ERR_CORRUPT;
         }
         if (kc == NONE) {
