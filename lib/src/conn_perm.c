@@ -733,35 +733,15 @@ static int break_here(ml_bitio *io, ml_abit *pre, ml_abit (*suf)[PM_CACHE], int 
     return 1;
 }
 
+/* The anchor kind of entry j of the candidate list (nn: whether it starts with
+ * next_new): 0 next_new, 1 the cache's first entry, 2 a later one (the slot and
+ * rotation contexts). */
+static int cand_kind(uint32_t nn, uint32_t j) { return nn && j == 0 ? 0 : j == nn ? 1 : 2; }
+
 /* 1 if vertex u is a corner of triangle k */
 static int has_corner(const pm_tri *t, uint32_t k, uint32_t u)
 {
     return t->E[3 * k] == u || t->E[3 * k + 1] == u || t->E[3 * k + 2] == u;
-}
-
-/* Encoder: the bits that coding output triangle ki through entry j of the candidate
- * list L (n entries, nn: whether L[0] is next_new) or, with near, of the near list N
- * (nnear entries) would take with the models as they are: the flags, the position,
- * the slot and the rotation. */
-static double listed_cost(pm_model *m, pm_tri *t, const uint32_t *first, uint32_t ki, int prev_path,
-                          const uint32_t *L, uint32_t n, uint32_t nn, const uint32_t *N, uint32_t nnear, int near,
-                          uint32_t j)
-{
-    double bits = 0.0;
-    ml_bitio c;
-    memset(&c, 0, sizeof(c));
-    c.cost = &bits;
-    if (!near) {
-        ml_bio_abit(&c, &m->chit[prev_path], 1);
-        code_pos(&c, m->cpre, m->csuf, j, n - 1, 1);
-        code_anchored(&c, m, t, L[j], nn && j == 0 ? 0 : j == nn ? 1 : 2, first, ki);
-    } else {
-        if (n > 0) ml_bio_abit(&c, &m->chit[prev_path], 0);
-        ml_bio_abit(&c, &m->nhit[prev_path], 1);
-        code_pos(&c, m->npre, m->nsuf, j, nnear - 1, 1);
-        code_anchored(&c, m, t, N[j], 3, first, ki);
-    }
-    return c.bad ? HUGE_VAL : bits;
 }
 
 /* Encoder: the lists for output triangle ki (built once: the near list stamps its
@@ -776,6 +756,30 @@ typedef struct pm_pick {
     double bits;           /* its cost, HUGE_VAL for neither */
 } pm_pick;
 
+/* Encoder: the bits that coding output triangle ki through entry j of the pick's
+ * candidate list or, with near, of its near list would take with the models as
+ * they are: the flags, the position, the slot and the rotation (code_cached's
+ * decisions). */
+static double listed_cost(pm_model *m, pm_tri *t, const uint32_t *first, uint32_t ki, int prev_path,
+                          const pm_pick *p, int near, uint32_t j)
+{
+    double bits = 0.0;
+    ml_bitio c;
+    memset(&c, 0, sizeof(c));
+    c.cost = &bits;
+    if (!near) {
+        ml_bio_abit(&c, &m->chit[prev_path], 1);
+        code_pos(&c, m->cpre, m->csuf, j, p->n - 1, 1);
+        code_anchored(&c, m, t, p->L[j], cand_kind(p->nn, j), first, ki);
+    } else {
+        if (p->n > 0) ml_bio_abit(&c, &m->chit[prev_path], 0);
+        ml_bio_abit(&c, &m->nhit[prev_path], 1);
+        code_pos(&c, m->npre, m->nsuf, j, p->nnear - 1, 1);
+        code_anchored(&c, m, t, p->N[j], 3, first, ki);
+    }
+    return c.bad ? HUGE_VAL : bits;
+}
+
 static void pick_listed(pm_pick *p, pm_model *m, pm_tri *t, const uint32_t *first, uint32_t ki, int prev_path,
                         uint32_t next_new, uint32_t tick)
 {
@@ -789,13 +793,13 @@ static void pick_listed(pm_pick *p, pm_model *m, pm_tri *t, const uint32_t *firs
     p->bits = HUGE_VAL;
     for (j = 0; j < p->n; j++) {
         if (has_corner(t, ki, p->L[j])) {
-            const double b = listed_cost(m, t, first, ki, prev_path, p->L, p->n, p->nn, p->N, p->nnear, 0, j);
+            const double b = listed_cost(m, t, first, ki, prev_path, p, 0, j);
             if (b < p->bits) { p->bits = b; p->pos = j; }
         }
     }
     for (j = 0; j < p->nnear; j++) {
         if (has_corner(t, ki, p->N[j])) {
-            const double b = listed_cost(m, t, first, ki, prev_path, p->L, p->n, p->nn, p->N, p->nnear, 1, j);
+            const double b = listed_cost(m, t, first, ki, prev_path, p, 1, j);
             if (b < p->bits) { p->bits = b; p->pos = NONE; p->jn = j; }
         }
     }
@@ -820,8 +824,7 @@ static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t
         pos = code_pos(io, m->cpre, m->csuf, pos, n - 1, first != NULL);
         if (io->bad) return NONE;
         *path = 1;
-        return code_anchored(io, m, t, nn && pos == 0 ? next_new : t->cache[pos - nn],
-                             nn && pos == 0 ? 0 : pos == nn ? 1 : 2, first, ki);
+        return code_anchored(io, m, t, nn && pos == 0 ? next_new : t->cache[pos - nn], cand_kind(nn, pos), first, ki);
     }
     if (!first) nnear = near_list(t, N, tick);
     if (nnear == 0 || !ml_bio_abit(io, &m->nhit[prev_path], jn != NONE)) return NONE;
@@ -830,6 +833,14 @@ static uint32_t code_cached(ml_bitio *io, pm_model *m, pm_tri *t, const uint32_t
     if (io->bad) return NONE;
     *path = 3;
     return code_anchored(io, m, t, near[jn], 3, first, ki);
+}
+
+/* The neighbour path's edge of the previous triangle (the encoder's: match), by
+ * the contexts of the edge before (pe). */
+static uint32_t code_edge(ml_bitio *io, pm_model *m, uint32_t pe, uint32_t match)
+{
+    if (ml_bio_abit(io, &m->e2[pe], match == 2)) return 2;
+    return (uint32_t)ml_bio_abit(io, &m->e1[pe], match == 1);
 }
 
 /* Encoder: the bits of the neighbour path to output triangle `first` across edge
@@ -843,7 +854,7 @@ static double neighbour_cost(pm_model *m, const pm_tri *t, const uint32_t *first
     memset(&c, 0, sizeof(c));
     c.cost = &bits;
     ml_bio_abit(&c, &m->adj[pe], 1);
-    if (!ml_bio_abit(&c, &m->e2[pe], match == 2)) ml_bio_abit(&c, &m->e1[pe], match == 1);
+    code_edge(&c, m, pe, match);
     if (code_rotation(&c, &m->r0[match], &m->r2[match], t, t->skc[s[match]], first) == NONE) return HUGE_VAL;
     return bits;
 }
@@ -865,8 +876,11 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
     for (i = 0; i < T; i++) {
         uint32_t kc = NONE, e = 3, k, c, j, o[3];
         uint32_t ki = orig ? kinv[i] : 0;
-        int prev_path = path, picked = 0;
+        int prev_path = path;
         pm_pick pick;
+        /* the encoder's lists and their cheapest entry, from the state before the
+         * triangle (both the neighbour path's choice and the lists' need them) */
+        if (orig && version >= 4) pick_listed(&pick, m, t, orig + 3 * i, ki, prev_path, next_new, i + 1);
         path = 2;
         if (i > 0) {
             uint32_t s[3], avail = 0, match = NONE;
@@ -882,15 +896,12 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
             if (orig && match != NONE && version >= 4) {
                 /* the encoder's choice (informative): the neighbour path unless a
                  * list codes the triangle in fewer bits */
-                pick_listed(&pick, m, t, orig + 3 * i, ki, prev_path, next_new, i + 1);
-                picked = 1;
                 if (pick.bits < HUGE_VAL &&
                     pick.bits + ml_bio_bit_cost(m->adj[pe].p, 0) < neighbour_cost(m, t, orig + 3 * i, pe, s, match))
                     match = NONE;
             }
             if (avail && ml_bio_abit(io, &m->adj[pe], match != NONE)) {
-                if (ml_bio_abit(io, &m->e2[pe], match == 2)) e = 2;
-                else e = (uint32_t)ml_bio_abit(io, &m->e1[pe], match == 1);
+                e = code_edge(io, m, pe, match);
                 if (io->bad || s[e] == NONE) return ML_ERR_CORRUPT;
                 /* corners (y, x, z) from the slot; which comes first in the original */
                 kc = code_rotation(io, &m->r0[e], &m->r2[e], t, t->skc[s[e]], orig ? orig + 3 * i : NULL);
@@ -899,7 +910,6 @@ static ml_status code_triangles(ml_bitio *io, pm_model *m, pm_tri *t, const uint
             }
         }
         if (kc == NONE && version >= 4) {
-            if (orig && !picked) pick_listed(&pick, m, t, orig + 3 * i, ki, prev_path, next_new, i + 1);
             kc = code_cached(io, m, t, orig ? orig + 3 * i : NULL, ki, &pick, prev_path, next_new, i + 1, &path);
             if (io->bad) return orig ? ML_ERR_UNSUPPORTED : ML_ERR_CORRUPT;
         }
