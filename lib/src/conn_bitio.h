@@ -68,17 +68,40 @@ static const unsigned char ml_abit_shift[64] = {
     6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 6, 7
 };
 
+/* The probability's move after a coded bit, shared by every mode that learns. */
+static inline uint16_t ml_abit_next(const ml_abit *s, int bit)
+{
+    const uint32_t P = s->p, shift = ml_abit_shift[s->n & 63];
+    uint32_t q = bit ? P - (P >> shift) : P + ((32768u - P) >> shift);
+    if (q < ML_ABIT_MIN) q = ML_ABIT_MIN;
+    if (q > ML_ABIT_MAX) q = ML_ABIT_MAX;
+    return (uint16_t)q;
+}
+
+/* ml_bio_abit's encoding and pricing modes (conn_bitio.c): out of line, so that the
+ * decoder's path below is small enough for the compilers to inline (called as one
+ * function for all three modes, it was a fifth of a permutation's decode). */
+int ml_bio_abit_put(ml_bitio *b, ml_abit *s, int bit);
+
 static inline int ml_bio_abit(ml_bitio *b, ml_abit *s, int bit)
 {
-    ml_prob t = (ml_prob)s->p;
-    int shift;
-    if (!b->enc && !b->dec) return ml_bio_bit(b, &t, bit);   /* priced, not learnt */
-    bit = ml_bio_bit(b, &t, bit);
-    shift = ml_abit_shift[s->n & 63];
-    if (bit) s->p = (uint16_t)(s->p - (s->p >> shift));
-    else s->p = (uint16_t)(s->p + ((32768u - s->p) >> shift));
-    if (s->p < ML_ABIT_MIN) s->p = ML_ABIT_MIN;
-    if (s->p > ML_ABIT_MAX) s->p = ML_ABIT_MAX;
+    ml_range_decoder *d = b->dec;
+    uint32_t bound;
+    if (!d) return ml_bio_abit_put(b, s, bit);
+    /* ml_rdec_bit's decision at probability s->p, without its own update (this bit
+     * has its own rate) */
+    bound = (d->range >> ML_PROB_BITS) * s->p;
+    if (d->code < bound) {
+        d->range = bound;
+        bit = 0;
+    } else {
+        d->code -= bound;
+        d->range -= bound;
+        bit = 1;
+    }
+    ml_rdec_renorm(d);
+    if (d->overrun) b->bad = 1;
+    s->p = ml_abit_next(s, bit);
     if (s->n < 63) s->n++;
     return bit;
 }
