@@ -86,20 +86,8 @@ int ml_bio_abit_put(ml_bitio *b, ml_abit *s, int bit);
 static inline int ml_bio_abit(ml_bitio *b, ml_abit *s, int bit)
 {
     ml_range_decoder *d = b->dec;
-    uint32_t bound;
     if (!d) return ml_bio_abit_put(b, s, bit);
-    /* ml_rdec_bit's decision at probability s->p, without its own update (this bit
-     * has its own rate) */
-    bound = (d->range >> ML_PROB_BITS) * s->p;
-    if (d->code < bound) {
-        d->range = bound;
-        bit = 0;
-    } else {
-        d->code -= bound;
-        d->range -= bound;
-        bit = 1;
-    }
-    ml_rdec_renorm(d);
+    bit = ml_rdec_decide(d, s->p);
     if (d->overrun) b->bad = 1;
     s->p = ml_abit_next(s, bit);
     if (s->n < 63) s->n++;

@@ -80,6 +80,26 @@ static inline void ml_rdec_renorm(ml_range_decoder *d)
     }
 }
 
+/* The decision at probability P / 2^15 of a zero, renormalised, P not updated: for
+ * models that move their probability at rates of their own (conn_bitio.h). */
+static inline int ml_rdec_decide(ml_range_decoder *d, uint32_t P)
+{
+    const uint32_t bound = (d->range >> ML_PROB_BITS) * P;
+    int bit;
+    if (d->code < bound) {
+        d->range = bound;
+        bit = 0;
+    } else {
+        d->code -= bound;
+        d->range -= bound;
+        bit = 1;
+    }
+    ml_rdec_renorm(d);
+    return bit;
+}
+
+/* The decision and its update in one branch (the coefficients' decoder: written as
+ * ml_rdec_decide and then the update, gcc 12 made the lifting decode 0.96x as fast) */
 static inline int ml_rdec_bit(ml_range_decoder *d, ml_prob *p)
 {
     uint32_t bound = (d->range >> ML_PROB_BITS) * *p;
