@@ -1,6 +1,6 @@
 /* decbench: decode speed of one meshlift stream, measured inside the process.
  *
- *   decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N]
+ *   decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N] [--replay]
  *
  * Reads IN.mlf into memory, then decodes it R times (default 15) from memory, fed in
  * pieces of BYTES (default 4096, as mlbench), pulling float frames (or grid integers
@@ -12,7 +12,10 @@
  * frames' throughput after it (what a player looping the clip or seeking in it
  * gets per frame). --reuse pulls every frame into the same buffer (a player's vertex buffer,
  * warm in the cache) instead of one buffer per frame. --loop N only decodes N times
- * (for perf record).
+ * (for perf record). --replay measures a player looping a basis clip: after a
+ * decode to the end, the segment the decoder still holds is pulled again from its
+ * first frame (ml_decoder_seek_frame), R times, each checked against the first
+ * decode's frames and alternated with a whole decode by a fresh decoder.
  *
  * Built with -DDECBENCH_AB (bench/ab_decode.sh) it also links a second copy of the
  * library whose symbols carry the prefix old_ (the library of another commit) and
@@ -115,6 +118,65 @@ static double decode(const api *a, const unsigned char *data, size_t size, size_
     return now() - t0;
 }
 
+/* --replay: whole decodes by fresh decoders alternated with replays of the segment
+ * a decoder holds after the end (frames from `first` on, pulled again); prints both
+ * medians (thread CPU time) and their ratio. Returns 0, or 1 on a failure. */
+static double median(double *v, int n);
+static int replay_bench(const unsigned char *data, size_t size, size_t piece, void *out, uint32_t V, uint32_t F,
+                        int repeat)
+{
+    const size_t frame_bytes = (size_t)V * 12;
+    ml_decoder_config dc;
+    ml_decoder *d;
+    size_t pos = 0, used;
+    uint32_t first = 0, n = 0, t;
+    float *ref = (float *)malloc(frame_bytes * F), *buf = (float *)malloc(frame_bytes);
+    double *c_rep = (double *)malloc(sizeof(double) * (size_t)repeat);
+    double *c_dec = (double *)malloc(sizeof(double) * (size_t)repeat);
+    int i, ok = ref && buf && c_rep && c_dec;
+    ml_decoder_config_default(&dc);
+    if (!ok || ml_decoder_create(&dc, &d) != ML_OK) return 1;
+    /* the reference decode, kept open */
+    while (ok && pos < size) {
+        const size_t want = size - pos < piece ? size - pos : piece;
+        if (ml_decoder_push(d, data + pos, want, &used) != ML_OK) ok = 0;
+        pos += used;
+        while (ok && n < F && ml_decoder_pull_frame(d, ref + (size_t)n * V * 3, NULL) == ML_OK) n++;
+    }
+    if (ok && ml_decoder_finish(d) != ML_OK) ok = 0;
+    while (ok && n < F && ml_decoder_pull_frame(d, ref + (size_t)n * V * 3, NULL) == ML_OK) n++;
+    while (ok && first < F && ml_decoder_seek_frame(d, first) != ML_OK) first++;
+    if (!ok || n != F || first == F) {
+        fprintf(stderr, "decbench: no basis segment held after the decode (a lifting stream?)\n");
+        return 1;
+    }
+    for (i = 0; i < repeat && ok; i++) {
+        double c0;
+        uint32_t got;
+        c_dec[i] = decode(&api_new, data, size, piece, 0, out, V, F, &got) < 0 || got != F ? (ok = 0, 0.0) : last_cpu;
+        c0 = cpu_now();
+        if (ml_decoder_seek_frame(d, first) != ML_OK) ok = 0;
+        for (t = first; ok && t < F; t++) {
+            if (ml_decoder_pull_frame(d, buf, NULL) != ML_OK) ok = 0;
+            else if (!reuse || t + 1 == F) {
+                /* (checked outside the timing would need a buffer per frame: the
+                 * comparison is timed, as a player's use of its frame would be) */
+                if (memcmp(buf, ref + (size_t)t * V * 3, frame_bytes) != 0) ok = 0;
+            }
+        }
+        c_rep[i] = cpu_now() - c0;
+    }
+    if (!ok) { fprintf(stderr, "decbench: replay failed or differs from the first decode\n"); return 1; }
+    printf("replay of the held segment (frames %u..%u, %d runs): median %.2f M vertex-frames/s (thread CPU);\n"
+           "whole decode by a fresh decoder: median %.2f M; replay / decode %.2fx\n",
+           first, F - 1, repeat, (double)V * (F - first) / median(c_rep, repeat) / 1e6,
+           (double)V * F / median(c_dec, repeat) / 1e6,
+           ((double)(F - first) / median(c_rep, repeat)) / ((double)F / median(c_dec, repeat)));
+    ml_decoder_destroy(d);
+    free(ref); free(buf); free(c_rep); free(c_dec);
+    return 0;
+}
+
 static int cmp_double(const void *x, const void *y)
 {
     double a = *(const double *)x, b = *(const double *)y;
@@ -130,7 +192,7 @@ static double median(double *v, int n)
 int main(int argc, char **argv)
 {
     const char *in = NULL;
-    int repeat = 15, grid = 0, loop = 0, i;
+    int repeat = 15, grid = 0, loop = 0, replay = 0, i;
     size_t piece = 4096, size = 0, cap = 1 << 20, frame_bytes;
     unsigned char *data;
     FILE *f;
@@ -151,8 +213,12 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--loop") && v) { loop = atoi(v); i++; }
         else if (!strcmp(a, "--grid")) grid = 1;
         else if (!strcmp(a, "--reuse")) reuse = 1;
+        else if (!strcmp(a, "--replay")) replay = 1;
         else if (a[0] != '-' && !in) in = a;
-        else { fprintf(stderr, "usage: decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N]\n"); return 2; }
+        else {
+            fprintf(stderr, "usage: decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N] [--replay]\n");
+            return 2;
+        }
     }
     if (!in) { fprintf(stderr, "decbench: no input\n"); return 2; }
     if (repeat < 1) repeat = 1;
@@ -190,6 +256,11 @@ int main(int argc, char **argv)
     memset(src, 1, frame_bytes * F);
     vf = (double)V * F;
 
+    if (replay) {
+        const int r = replay_bench(data, size, piece, out, V, F, repeat);
+        free(data); free(out); free(src);
+        return r;
+    }
     if (loop > 0) {
         for (i = 0; i < loop; i++)
             if (decode(&api_new, data, size, piece, grid, out, V, F, &n) < 0 || n != F) {

@@ -2,7 +2,8 @@
  * it up to the connectivity, seeks to an input-chosen offset and reads the rest. The
  * frames after the seek must have increasing indices, and when the decode from the
  * start succeeded each must equal that decode's frame of the same index; no status,
- * crash or leak may depend on where the seek lands.
+ * crash or leak may depend on where the seek lands. Then ml_decoder_seek_frame into
+ * the segment still held (a basis one): the frames from there again, the same.
  *
  * Input: bytes 0-1 = the seek offset as a fraction of the stream (little-endian,
  * /65536; bit 0 set: moved to the next chunk boundary of the stream as parsed from
@@ -12,13 +13,16 @@
  * stream. */
 #include "fuzz_common.h"
 
+/* Pulls every frame ready, indices increasing from *next (with from_next, the first
+ * one *next itself), each equal to the whole decode's (when given) below max. */
 static void hash_frames(ml_decoder *d, uint32_t V, int32_t *grid, uint64_t *digest, uint32_t max, uint32_t *next,
-                        const fuzz_result *whole)
+                        const fuzz_result *whole, int from_next)
 {
     uint32_t idx;
     while (ml_decoder_pull_frame_grid(d, grid, &idx) == ML_OK) {
         uint64_t h = 1469598103934665603ull;
-        FUZZ_CHECK(idx >= *next);
+        FUZZ_CHECK(from_next ? idx == *next : idx >= *next);
+        from_next = 0;
         *next = idx + 1;
         h = fuzz_hash(h, &idx, sizeof(idx));
         h = fuzz_hash(h, grid, (size_t)V * 3 * sizeof(int32_t));
@@ -80,12 +84,26 @@ FUZZ_ENTRY(seek)
             if (piece && want > piece) want = piece;
             s = ml_decoder_push(d, buf + pos, want, &used);
             pos += used;
-            hash_frames(d, info.vertex_count, grid, NULL, exact ? whole.frames : 0, &next, exact ? &whole : NULL);
+            hash_frames(d, info.vertex_count, grid, NULL, exact ? whole.frames : 0, &next, exact ? &whole : NULL, 0);
             if (s != ML_OK) break;
         }
         if (s == ML_OK) ml_decoder_finish(d);
-        hash_frames(d, info.vertex_count, grid, NULL, exact ? whole.frames : 0, &next, exact ? &whole : NULL);
+        hash_frames(d, info.vertex_count, grid, NULL, exact ? whole.frames : 0, &next, exact ? &whole : NULL, 0);
         if (exact) FUZZ_CHECK(next <= whole.frames);
+        {
+            /* then frames of the segment the decoder still holds, if any: the last
+             * delivered, the middle one, one chosen by byte 1; each comes first and
+             * its segment's later ones after it, equal to the whole decode's */
+            const uint32_t delivered = next, cand[3] = { next ? next - 1 : 0, next / 2, (uint32_t)(data[1] * (uint64_t)next / 256) };
+            int k;
+            for (k = 0; k < 3; k++) {
+                uint32_t again = cand[k];
+                if (ml_decoder_seek_frame(d, cand[k]) != ML_OK) continue;
+                FUZZ_CHECK(cand[k] < delivered);
+                hash_frames(d, info.vertex_count, grid, NULL, exact ? whole.frames : 0, &again, exact ? &whole : NULL, 1);
+                FUZZ_CHECK(again > cand[k] && again <= delivered);
+            }
+        }
     }
     ml_decoder_destroy(d);
     free(grid);

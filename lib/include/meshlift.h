@@ -532,6 +532,20 @@ uint64_t ml_decoder_peak_memory(const ml_decoder *decoder);
  * ML_ERR_INVALID_ARGUMENT. */
 ml_status ml_decoder_seek(ml_decoder *decoder, uint64_t offset);
 
+/* Random access inside the basis segment the decoder holds (the basis and mixed
+ * modes: from the decode of a BSEG chunk until a chunk of the next segment is
+ * taken, so also after its last frame and after ML_END): the next
+ * pull gives stream frame frame_index, reconstructed from the segment's basis and
+ * coefficients, which are not decoded again. A player loops or scrubs a clip of
+ * one segment at the cost of the reconstruction alone (the frames, not the
+ * entropy decoding); frames then come in order from frame_index, and the input is
+ * taken again once the segment's last frame has been pulled. Returns ML_OK, or
+ * ML_ERR_STATE when the decoder does not hold frame_index (a lifting segment, no
+ * segment decoded yet, a frame of another segment, after ml_decoder_seek until its
+ * segment is decoded): seek by bytes then (ml_decoder_seek, to the segment's
+ * BSEG chunk). ML_ERR_INVALID_ARGUMENT for NULL. */
+ml_status ml_decoder_seek_frame(ml_decoder *decoder, uint64_t frame_index);
+
 /* Frees the decoder. Accepts NULL. */
 void ml_decoder_destroy(ml_decoder *decoder);
 

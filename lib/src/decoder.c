@@ -187,6 +187,10 @@ ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
     return ML_OK;
 }
 
+/* A basis segment whose frames have all been pulled is kept for
+ * ml_decoder_seek_frame until a chunk of the next segment comes: then it goes. */
+static void retire_basis(ml_decoder *d);
+
 static void drop_basis(ml_decoder *d)
 {
     if (!d->have_basis) return;
@@ -262,6 +266,11 @@ static ml_status produce(ml_decoder *d)
         return d->error;
     }
     return ML_OK;
+}
+
+static void retire_basis(ml_decoder *d)
+{
+    if (d->have_basis && frames_pending(d) == 0) drop_basis(d);
 }
 
 /* The next frame of a basis segment (one pending) from its batch, reconstructed
@@ -506,6 +515,7 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     int last;
     ml_status s;
     if (!d->have_conn || d->info.mode == ML_MODE_BASIS) return ML_ERR_CORRUPT;
+    retire_basis(d);   /* (mixed mode) a lifting GOP after a basis segment */
     if ((s = ml_gop_parse_header_mode(p, size, N, d->mixed, &h, &data_offset)) != ML_OK) return s;
     if (d->mixed) {
         /* a lifting segment among basis segments: its place is in the chunk */
@@ -664,6 +674,7 @@ static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
     ml_status s;
     if (d->info.format_version < 3) return ML_ERR_UNSUPPORTED;   /* unknown to versions 1 and 2 */
     if (!d->have_conn || !(d->info.mode == ML_MODE_BASIS || d->mixed)) return ML_ERR_CORRUPT;
+    retire_basis(d);
     if ((s = ml_bseg_parse_fixed(p, size, d->info.format_version, &f)) != ML_OK) return s;
     if (d->mixed && (d->seeking || d->damaged)) {
         /* a segment start: resume at the first one found (seek), or at the first
@@ -1100,10 +1111,10 @@ static int frame_in_coded_order(const ml_decoder *d) { return d->from_coded && !
 static void frame_taken(ml_decoder *d)
 {
     d->seg_pulled++;
-    if (d->basis_mode) {
-        if (d->seg_pulled == d->bseg_frames) drop_basis(d);   /* the segment is done */
-        return;
-    }
+    /* a basis segment stays after its last frame, for ml_decoder_seek_frame, until
+     * the next segment's chunk comes (retire_basis): what it holds was held while
+     * its frames were pulled, and the next segment's decode starts by freeing it */
+    if (d->basis_mode) return;
     ml_frame_ring_drop_below(&d->transform.out, d->seg_pulled);
 }
 
@@ -1159,6 +1170,18 @@ const char *ml_decoder_error_chunk(const ml_decoder *d)
 }
 
 uint32_t ml_decoder_frames_lost(const ml_decoder *d) { return d ? d->frames_lost : 0; }
+
+ml_status ml_decoder_seek_frame(ml_decoder *d, uint64_t frame_index)
+{
+    if (!d) return ML_ERR_INVALID_ARGUMENT;
+    /* the held segment's frames: its basis and coefficients are decoded, and any
+     * frame of it is a reconstruction away */
+    if (!d->basis_mode || !d->have_basis || d->seeking || frame_index < d->seg_first_frame ||
+        frame_index - d->seg_first_frame >= d->bseg_frames)
+        return ML_ERR_STATE;
+    d->seg_pulled = (uint32_t)(frame_index - d->seg_first_frame);
+    return ML_OK;
+}
 
 ml_status ml_decoder_seek(ml_decoder *d, uint64_t offset)
 {
