@@ -109,8 +109,11 @@ case "$INPUTS" in cow\|*)
   STREAM="--streaming $RES/streaming.csv" ;;
 esac
 
+progress "looping playback: the held basis segment replayed (bench/replay.sh)"
+sh bench/replay.sh "$B" "$B/bench/raw/inputs.txt" "$RES/replay.csv"
+
 progress "summary and plots"
 END=$(date +%s)
 "$PY" bench/summarize.py --results "$RES" --seconds $((END - START)) --inputs "$B/bench/raw/inputs.txt" \
-  --baselines "$DATA/../baselines/README.md" $STREAM $SEQS
+  --baselines "$DATA/../baselines/README.md" $STREAM --replay "$RES/replay.csv" $SEQS
 progress "done: $RES/summary.md"

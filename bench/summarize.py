@@ -2,7 +2,7 @@
 """Turns the benchmark's CSVs into bench/results/summary.md and one rate-distortion
 plot per sequence (PNG, matplotlib).
 
-usage: summarize.py --results DIR [--seconds S] [--streaming streaming.csv] SEQ...
+usage: summarize.py --results DIR [--seconds S] [--streaming streaming.csv] [--replay replay.csv] SEQ...
 
 Reads DIR/SEQ.csv (the columns of bench/mlbench.c) for each sequence. Each codec's
 curve is reduced to its lower envelope (the points that no cheaper point beats), and
@@ -442,11 +442,34 @@ def section_streaming(md, path):
     md.append("")
 
 
+def section_replay(md, path):
+    md.append("## Looping a basis clip\n")
+    md.append("`ml_decoder_seek_frame` moves inside the basis segment the decoder holds, also after its last "
+              "frame: a player looping a clip of one segment pays the whole decode once, then the "
+              "reconstruction alone. `meshlift encode IN --kg-error 0.3` (the default, triangles in the input's "
+              "order) and with `--reorder-triangles`, each timed by `build/bench/decbench STREAM --reuse --replay "
+              "--repeat 11` (bench/replay.sh): whole decodes by fresh decoders alternated in one process with "
+              "replays of the held segment, thread CPU time, medians; the replayed frames are checked against "
+              "the first decode's.\n")
+    md.append("| sequence | stream | bytes | frames replayed | replay Mvf/s | whole decode Mvf/s | replay / decode |")
+    md.append("|---|---|---|---|---|---|---|")
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            if not r["replay_mvfps"]:
+                md.append("| %s | %s | %s | lifting: nothing held | | | |" % (r["sequence"], r["stream"], r["bytes"]))
+                continue
+            md.append("| %s | %s | %s | %s | %.1f | %.1f | %.2fx |" % (
+                r["sequence"], r["stream"], r["bytes"], r["frames_replayed"], float(r["replay_mvfps"]),
+                float(r["decode_mvfps"]), float(r["ratio"])))
+    md.append("")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--results", required=True)
     ap.add_argument("--seconds", type=float, default=0)
     ap.add_argument("--streaming")
+    ap.add_argument("--replay")
     ap.add_argument("--baselines", help="../shared/baselines/README.md, for a sanity check")
     ap.add_argument("--inputs", help="NAME|PATH|TOPOLOGY lines, for the vertex and frame counts")
     ap.add_argument("seqs", nargs="+")
@@ -483,6 +506,8 @@ def main():
     section_speed(md, seqs, data)
     section_filters(md, seqs, data)
     section_latency(md, seqs, data)
+    if a.replay and os.path.exists(a.replay):
+        section_replay(md, a.replay)
     if a.streaming and os.path.exists(a.streaming):
         section_streaming(md, a.streaming)
     with open(os.path.join(a.results, "summary.md"), "w") as f:
