@@ -118,6 +118,12 @@ static double decode(const api *a, const unsigned char *data, size_t size, size_
     return now() - t0;
 }
 
+static uint32_t gcd_u32(uint32_t a, uint32_t b)
+{
+    while (b) { const uint32_t t = a % b; a = b; b = t; }
+    return a;
+}
+
 /* --replay: whole decodes by fresh decoders alternated with replays of the segment
  * a decoder holds after the end (frames from `first` on, pulled again); prints both
  * medians (thread CPU time) and their ratio. Returns 0, or 1 on a failure. */
@@ -172,6 +178,26 @@ static int replay_bench(const unsigned char *data, size_t size, size_t piece, vo
            first, F - 1, repeat, (double)V * (F - first) / median(c_rep, repeat) / 1e6,
            (double)V * F / median(c_dec, repeat) / 1e6,
            ((double)(F - first) / median(c_rep, repeat)) / ((double)F / median(c_dec, repeat)));
+    {
+        /* the held segment's frames in a scrambled order, one seek a frame (a player
+         * serving several instances of the clip at their own phases) */
+        const uint32_t S = F - first, step = S > 1 ? 7919u % S : 1u;
+        double *c_rnd = c_rep;   /* (reused) */
+        uint32_t j, u = 0, stride = step;
+        while (S > 1 && gcd_u32(stride, S) != 1) stride++;
+        for (i = 0; i < repeat && ok; i++) {
+            const double c0 = cpu_now();
+            for (j = 0, u = 0; ok && j < S; j++, u = (u + stride) % S) {
+                if (ml_decoder_seek_frame(d, first + u) != ML_OK || ml_decoder_pull_frame(d, buf, NULL) != ML_OK) ok = 0;
+                else if (j + 1 == S && memcmp(buf, ref + (size_t)(first + u) * V * 3, frame_bytes) != 0) ok = 0;
+            }
+            c_rnd[i] = cpu_now() - c0;
+        }
+        if (!ok) { fprintf(stderr, "decbench: random access failed or differs from the first decode\n"); return 1; }
+        printf("the held segment's frames in a scrambled order, a seek each (stride %u): median %.2f M vertex-frames/s\n",
+               stride, (double)V * S / median(c_rnd, repeat) / 1e6);
+    }
+
     ml_decoder_destroy(d);
     free(ref); free(buf); free(c_rep); free(c_dec);
     return 0;

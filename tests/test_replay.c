@@ -107,6 +107,21 @@ static void replay_segments(const mem_out *m, size_t piece, const int32_t *clean
         n = pull_check(d, clean, V, T, &again, &ps, T);
         CHECK(n == (int)(T - seg_first[segs - 1]) && ps == ML_END);
         if (segs > 1) CHECK(ml_decoder_seek_frame(d, 0) == ML_ERR_STATE);
+        {
+            /* one frame at a time in a scrambled order (a seek each: a frame alone
+             * when outside the batch last reconstructed, from the batch when inside) */
+            const uint32_t S = T - seg_first[segs - 1];
+            uint32_t j, u = 0, bad = 0, idx;
+            int32_t *g = (int32_t *)malloc((size_t)V * 12);
+            for (j = 0; j < 3 * S; j++, u = (u + (j % 3 ? 1 : 5)) % S) {
+                const uint32_t t = seg_first[segs - 1] + u;
+                if (ml_decoder_seek_frame(d, t) != ML_OK || ml_decoder_pull_frame_grid(d, g, &idx) != ML_OK ||
+                    idx != t || memcmp(g, clean + (size_t)t * V * 3, (size_t)V * 12) != 0)
+                    bad++;
+            }
+            CHECK_MSG(bad == 0, "%u of %u scrambled pulls wrong", bad, 3 * S);
+            free(g);
+        }
     } else {
         CHECK(ml_decoder_seek_frame(d, T - 1) == ML_ERR_STATE);
     }

@@ -133,6 +133,10 @@ struct ml_decoder {
     int32_t *bframe;          /* ML_BASIS_BATCH reconstructed frames (3V each) */
     uint32_t bframe_t;        /* the segment's frame in bframe[0] (S: none) */
     uint32_t bframe_n;        /* frames bframe holds */
+    int bframe_one;           /* after ml_decoder_seek_frame: the next reconstruction is of
+                               * the one frame asked for (a player pulling frames in any
+                               * order, one instance of a clip after another, would
+                               * otherwise pay ML_BASIS_BATCH frames a pull) */
     uint64_t clamped;         /* reconstructed values clamped (only hostile streams) */
 };
 
@@ -253,7 +257,9 @@ static ml_status produce(ml_decoder *d)
     if (d->basis_mode) {
         /* the next frames of a basis segment, straight from its basis and coefficients */
         if (frames_pending(d) > 0 && (d->seg_pulled < d->bframe_t || d->seg_pulled - d->bframe_t >= d->bframe_n)) {
-            const uint32_t n = frames_pending(d) < ML_BASIS_BATCH ? frames_pending(d) : ML_BASIS_BATCH;
+            const uint32_t batch = d->bframe_one ? 1 : ML_BASIS_BATCH;
+            const uint32_t n = frames_pending(d) < batch ? frames_pending(d) : batch;
+            d->bframe_one = 0;
             d->clamped += ml_basis_reconstruct(&d->plan, d->seg_pulled, d->seg_pulled + n, d->bframe);
             d->bframe_t = d->seg_pulled;
             d->bframe_n = n;
@@ -1180,6 +1186,8 @@ ml_status ml_decoder_seek_frame(ml_decoder *d, uint64_t frame_index)
         frame_index - d->seg_first_frame >= d->bseg_frames)
         return ML_ERR_STATE;
     d->seg_pulled = (uint32_t)(frame_index - d->seg_first_frame);
+    /* a frame outside the batch reconstructed last: that one frame alone */
+    d->bframe_one = d->seg_pulled < d->bframe_t || d->seg_pulled - d->bframe_t >= d->bframe_n;
     return ML_OK;
 }
 
