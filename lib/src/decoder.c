@@ -191,10 +191,6 @@ ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
     return ML_OK;
 }
 
-/* A basis segment whose frames have all been pulled is kept for
- * ml_decoder_seek_frame until a chunk of the next segment comes: then it goes. */
-static void retire_basis(ml_decoder *d);
-
 static void drop_basis(ml_decoder *d)
 {
     if (!d->have_basis) return;
@@ -274,6 +270,9 @@ static ml_status produce(ml_decoder *d)
     return ML_OK;
 }
 
+/* A basis segment whose frames have all been pulled is kept for
+ * ml_decoder_seek_frame until a chunk of the next segment comes: then it goes
+ * (called first thing for a GOPD or BSEG chunk). */
 static void retire_basis(ml_decoder *d)
 {
     if (d->have_basis && frames_pending(d) == 0) drop_basis(d);
