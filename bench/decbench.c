@@ -151,7 +151,12 @@ static int replay_bench(const unsigned char *data, size_t size, size_t piece, vo
     }
     if (ok && ml_decoder_finish(d) != ML_OK) ok = 0;
     while (ok && n < F && ml_decoder_pull_frame(d, ref + (size_t)n * V * 3, NULL) == ML_OK) n++;
-    while (ok && first < F && ml_decoder_seek_frame(d, first) != ML_OK) first++;
+    {
+        uint64_t hf;
+        uint32_t hn;
+        if (ok && ml_decoder_held_frames(d, &hf, &hn) == ML_OK && hf + hn == F) first = (uint32_t)hf;
+        else first = F;
+    }
     if (!ok || n != F || first == F) {
         fprintf(stderr, "decbench: no basis segment held after the decode (a lifting stream?)\n");
         return 1;

@@ -80,6 +80,12 @@ int main(void)
         while (n < FRAMES && ml_decoder_pull_frame(dec, first_pass[n], &index) == ML_OK) n++;
     }
     if (ml_decoder_finish(dec) != ML_OK || n != FRAMES) return 1;
+    {
+        uint64_t first;
+        uint32_t count;
+        /* the clip is one segment: all of it is held */
+        if (ml_decoder_held_frames(dec, &first, &count) != ML_OK || first != 0 || count != FRAMES) return 1;
+    }
 
     /* every game frame: each instance at its own phase, from the held segment (no
      * input, no entropy decoding: the reconstruction alone) */

@@ -56,6 +56,12 @@ static void replay_segments(const mem_out *m, size_t piece, const int32_t *clean
     CHECK(ml_decoder_create(&dc, &d) == ML_OK);
     /* nothing is held before the first segment */
     CHECK(ml_decoder_seek_frame(d, 0) == ML_ERR_STATE);
+    {
+        uint64_t hf = 77;
+        uint32_t hn = 77;
+        CHECK(ml_decoder_held_frames(d, &hf, &hn) == ML_ERR_STATE && hf == 77 && hn == 77);
+        CHECK(ml_decoder_held_frames(d, NULL, &hn) == ML_ERR_INVALID_ARGUMENT);
+    }
     while (next < T) {
         uint32_t a, b, mid;
         /* the next frame, pushing input as it is needed */
@@ -75,7 +81,15 @@ static void replay_segments(const mem_out *m, size_t piece, const int32_t *clean
         mid = a + (b - a) / 2;
         if (next == mid + 1 || next == b) {
             const uint32_t at[3] = { a, mid, b - 1 }, back = next;
+            uint64_t hf = 0;
+            uint32_t hn = 0;
             int k;
+            /* what the decoder says it holds: this segment, or (lifting) none */
+            if (kinds[seg] == 'B')
+                CHECK_MSG(ml_decoder_held_frames(d, &hf, &hn) == ML_OK && hf == a && hn == b - a,
+                          "segment %d: held %llu + %u, want %u + %u", seg, (unsigned long long)hf, hn, a, b - a);
+            else
+                CHECK(ml_decoder_held_frames(d, &hf, &hn) == ML_ERR_STATE);
             for (k = 0; k < (next == b ? 3 : 1); k++) {
                 const ml_status r = ml_decoder_seek_frame(d, at[k]);
                 if (kinds[seg] == 'B') {

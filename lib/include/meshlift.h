@@ -546,6 +546,12 @@ ml_status ml_decoder_seek(ml_decoder *decoder, uint64_t offset);
  * BSEG chunk). ML_ERR_INVALID_ARGUMENT for NULL. */
 ml_status ml_decoder_seek_frame(ml_decoder *decoder, uint64_t frame_index);
 
+/* The frames ml_decoder_seek_frame can go to now: *first_frame .. *first_frame +
+ * *frame_count - 1, those of the basis segment the decoder holds. Returns ML_OK, or
+ * ML_ERR_STATE when it holds none (outputs unchanged); ML_ERR_INVALID_ARGUMENT for
+ * NULL. */
+ml_status ml_decoder_held_frames(const ml_decoder *decoder, uint64_t *first_frame, uint32_t *frame_count);
+
 /* Frees the decoder. Accepts NULL. */
 void ml_decoder_destroy(ml_decoder *decoder);
 

@@ -1190,6 +1190,15 @@ ml_status ml_decoder_seek_frame(ml_decoder *d, uint64_t frame_index)
     return ML_OK;
 }
 
+ml_status ml_decoder_held_frames(const ml_decoder *d, uint64_t *first_frame, uint32_t *frame_count)
+{
+    if (!d || !first_frame || !frame_count) return ML_ERR_INVALID_ARGUMENT;
+    if (!d->basis_mode || !d->have_basis || d->seeking) return ML_ERR_STATE;
+    *first_frame = d->seg_first_frame;
+    *frame_count = d->bseg_frames;
+    return ML_OK;
+}
+
 ml_status ml_decoder_seek(ml_decoder *d, uint64_t offset)
 {
     if (!d) return ML_ERR_INVALID_ARGUMENT;
