@@ -95,10 +95,17 @@ FUZZ_ENTRY(seek)
              * delivered, the middle one, one chosen by byte 1; each comes first and
              * its segment's later ones after it, equal to the whole decode's */
             const uint32_t delivered = next, cand[3] = { next ? next - 1 : 0, next / 2, (uint32_t)(data[1] * (uint64_t)next / 256) };
+            uint64_t hf = 0;
+            uint32_t hn = 0;
+            const int held = ml_decoder_held_frames(d, &hf, &hn) == ML_OK;
             int k;
+            /* what it says it holds is what seek_frame takes */
+            if (held) FUZZ_CHECK(hn > 0 && hf + hn <= delivered && ml_decoder_seek_frame(d, hf + hn) != ML_OK);
             for (k = 0; k < 3; k++) {
                 uint32_t again = cand[k];
-                if (ml_decoder_seek_frame(d, cand[k]) != ML_OK) continue;
+                const int ok = ml_decoder_seek_frame(d, cand[k]) == ML_OK;
+                FUZZ_CHECK(ok == (held && cand[k] >= hf && cand[k] < hf + hn));
+                if (!ok) continue;
                 FUZZ_CHECK(cand[k] < delivered);
                 hash_frames(d, info.vertex_count, grid, NULL, exact ? whole.frames : 0, &again, exact ? &whole : NULL, 1);
                 FUZZ_CHECK(again > cand[k] && again <= delivered);
