@@ -3,7 +3,8 @@
  * frames after the seek must have increasing indices, and when the decode from the
  * start succeeded each must equal that decode's frame of the same index; no status,
  * crash or leak may depend on where the seek lands. Then ml_decoder_seek_frame into
- * the segment still held (a basis one): the frames from there again, the same.
+ * the segments still held (basis ones; 1 to 4 kept, by byte 1's low bits): the
+ * frames from there again, the same.
  *
  * Input: bytes 0-1 = the seek offset as a fraction of the stream (little-endian,
  * /65536; bit 0 set: moved to the next chunk boundary of the stream as parsed from
@@ -63,6 +64,7 @@ FUZZ_ENTRY(seek)
     }
     fuzz_decoder_config(&dc, NULL);
     dc.resilient = data[2] & 1;
+    dc.held_segments = 1u + (data[1] & 3u);   /* 1 to 4 basis segments kept */
     fuzz_decode(&dc, buf, n, NULL, 0, 0, &whole);
     /* the oracle holds when the whole decode delivered every frame in order */
     exact = (data[0] & 1) && whole.status == ML_OK && whole.frames_lost == 0 && whole.damages == 0;
@@ -104,7 +106,10 @@ FUZZ_ENTRY(seek)
             for (k = 0; k < 3; k++) {
                 uint32_t again = cand[k];
                 const int ok = ml_decoder_seek_frame(d, cand[k]) == ML_OK;
-                FUZZ_CHECK(ok == (held && cand[k] >= hf && cand[k] < hf + hn));
+                /* (a frame of a held segment outside the run said held, after a gap
+                 * that damage left, may be taken too) */
+                if (held && cand[k] >= hf && cand[k] < hf + hn) FUZZ_CHECK(ok);
+                if (!held) FUZZ_CHECK(!ok);
                 if (!ok) continue;
                 FUZZ_CHECK(cand[k] < delivered);
                 hash_frames(d, info.vertex_count, grid, NULL, exact ? whole.frames : 0, &again, exact ? &whole : NULL, 1);

@@ -1,4 +1,4 @@
-/* Random access inside a held basis segment (ml_decoder_seek_frame): any frame of
+/* Random access inside the held basis segments (ml_decoder_seek_frame): any frame of
  * the segment the decoder holds comes again, equal to a clean decode's frame of that
  * index, in order from there, before and after the segment's last frame and after
  * the stream's end, without input; a frame the decoder does not hold (an earlier
@@ -236,10 +236,199 @@ static void test_lifting_and_mixed(void)
     }
 }
 
+/* With config.held_segments: the stream fed in pieces of `piece` bytes, and at each
+ * frame listed in at[] (when it has just been pulled) a seek back to to[]: from
+ * there the frames must come in order, through the held segments and on with the
+ * input, each equal to the clean decode's, up to the end. Returns the decoder's
+ * peak memory, or 0 on a failure (checked). */
+static uint64_t backseeks(const mem_out *m, size_t piece, uint32_t held, const int32_t *clean, uint32_t V,
+                          uint32_t T, const uint32_t *at, const uint32_t *to, int nseek, uint64_t limit,
+                          ml_status *end_status)
+{
+    ml_decoder_config dc;
+    ml_decoder *d;
+    size_t pos = 0, used;
+    uint32_t next = 0, pulled = 0;
+    ml_status s = ML_OK, ps = ML_OK;
+    uint64_t peak;
+    int k = 0, n;
+    ml_decoder_config_default(&dc);
+    dc.held_segments = held;
+    dc.max_memory_bytes = limit;
+    CHECK(ml_decoder_create(&dc, &d) == ML_OK);
+    while (pulled < 4 * T) {
+        n = pull_check(d, clean, V, T, &next, &ps, next);
+        CHECK_MSG(n >= 0, "held %u: frame %u differs", held, next - 1);
+        if (n < 0) break;
+        if (n == 0) {
+            const size_t want = piece && m->size - pos > piece ? piece : m->size - pos;
+            if (ps != ML_NEED_INPUT || pos == m->size) break;
+            s = ml_decoder_push(d, m->data + pos, want, &used);
+            pos += used;
+            if (s != ML_OK) break;
+            continue;
+        }
+        pulled++;
+        if (k < nseek && next == at[k] + 1) {
+            CHECK_MSG(ml_decoder_seek_frame(d, to[k]) == ML_OK, "held %u, pieces of %zu: seek from %u to %u", held, piece, at[k], to[k]);
+            next = to[k];
+            k++;
+        }
+    }
+    *end_status = s != ML_OK ? s : ps;
+    if (s == ML_OK) {
+        CHECK_MSG(next == T && k == nseek, "held %u: decoded up to %u of %u, %d of %d seeks", held, next, T, k, nseek);
+        if (pos < m->size) CHECK(ml_decoder_push(d, m->data + pos, m->size - pos, &used) == ML_OK);
+        CHECK(ml_decoder_finish(d) == ML_OK);
+        CHECK(pull_check(d, clean, V, T, &next, &ps, T) == 0 && ps == ML_END);
+        *end_status = ps;
+    }
+    peak = ml_decoder_peak_memory(d);
+    ml_decoder_destroy(d);
+    return peak;
+}
+
+static void test_held_several(void)
+{
+    /* the 600 frames of three basis segments (256, 256, 88) */
+    const uint32_t T = 600;
+    anim a;
+    ml_encoder_config c;
+    mem_out m = { 0, 0, 0 };
+    int32_t *clean;
+    ml_status st;
+    uint64_t peak1, peak3;
+    anim_make(&a, 9, 7, T, 0.2);
+    ml_encoder_config_default(&c);
+    c.mode = ML_MODE_BASIS;
+    c.quality = 60;
+    CHECK(encode_anim(&a, c, &m) == ML_OK);
+    clean = clean_decode(&m, a.V, T);
+    {
+        /* held 3: back from the last segment's middle into the first, then from the
+         * second into the first again, in the middle of the forward decode and in
+         * pieces of every size; each time the frames go on through the held
+         * segments and then the input */
+        const uint32_t at[3] = { 300, 555, 599 }, to[3] = { 100, 10, 0 };
+        const size_t pieces[3] = { 0, 1, 777 };
+        int i;
+        for (i = 0; i < 3; i++) {
+            peak3 = backseeks(&m, pieces[i], 3, clean, a.V, T, at, to, 3, 0, &st);
+            CHECK_MSG(st == ML_END, "held 3, pieces of %zu: %d", pieces[i], (int)st);
+        }
+        /* held 1 (the default) refuses them: only the first seek's target, inside
+         * the current segment, would do */
+        peak1 = backseeks(&m, 0, 1, clean, a.V, T, NULL, NULL, 0, 0, &st);
+        CHECK(st == ML_END);
+        /* the older segments' memory is the decoder's: more than one segment's; in
+         * a budget that holds one they give way, and the stream decodes as with
+         * held 1 (the first seek, inside the current segment, still done) */
+        CHECK_MSG(peak3 > peak1 + peak1 / 4, "peak held 3 %llu, held 1 %llu", (unsigned long long)peak3,
+                  (unsigned long long)peak1);
+        {
+            const uint32_t at1[1] = { 300 }, to1[1] = { 260 };
+            const uint64_t p = backseeks(&m, 0, 3, clean, a.V, T, at1, to1, 1, peak1, &st);
+            CHECK_MSG(st == ML_END && p <= peak1, "held 3 within held 1's peak: %d, peak %llu of %llu", (int)st,
+                      (unsigned long long)p, (unsigned long long)peak1);
+        }
+    }
+    {
+        /* after the end: held 2 holds the last two segments, 3 all three */
+        uint32_t held;
+        for (held = 2; held <= 4; held++) {
+            ml_decoder_config dc;
+            ml_decoder *d;
+            size_t used;
+            uint32_t next = 0, again;
+            uint64_t hf;
+            uint32_t hn;
+            ml_status ps;
+            const uint32_t lo = held == 2 ? 256 : 0;
+            ml_decoder_config_default(&dc);
+            dc.held_segments = held;
+            size_t pos = 0;
+            int got = 0;
+            CHECK(ml_decoder_create(&dc, &d) == ML_OK);
+            while (pos < m.size) {
+                CHECK(ml_decoder_push(d, m.data + pos, m.size - pos, &used) == ML_OK);
+                pos += used;
+                got += pull_check(d, clean, a.V, T, &next, &ps, T);
+            }
+            CHECK(ml_decoder_finish(d) == ML_OK);
+            got += pull_check(d, clean, a.V, T, &next, &ps, T);
+            CHECK(got == (int)T && ps == ML_END);
+            CHECK_MSG(ml_decoder_held_frames(d, &hf, &hn) == ML_OK && hf == lo && hn == T - lo,
+                      "held %u: %llu + %u", held, (unsigned long long)hf, hn);
+            if (lo) CHECK(ml_decoder_seek_frame(d, lo - 1) == ML_ERR_STATE);
+            /* a loop of the held frames, twice */
+            for (again = 0; again < 2; again++) {
+                uint32_t from = lo + 7;
+                CHECK(ml_decoder_seek_frame(d, from) == ML_OK);
+                CHECK(pull_check(d, clean, a.V, T, &from, &ps, T) == (int)(T - lo - 7) && ps == ML_END);
+            }
+            ml_decoder_destroy(d);
+        }
+    }
+    free(clean);
+    free(m.data);
+    anim_free(&a);
+    {
+        /* the mixed mode: a lifting segment's first GOP drops every held basis one */
+        const uint32_t T2 = 44;
+        anim b;
+        ml_decoder_config dc;
+        ml_decoder *d;
+        mem_out mm = { 0, 0, 0 };
+        size_t pos = 0, used;
+        uint32_t next = 0;
+        uint64_t hf;
+        uint32_t hn;
+        ml_status ps = ML_OK;
+        int32_t *cl;
+        anim_make(&b, 8, 6, T2, 0.3);
+        ml_encoder_config_default(&c);
+        c.mode = ML_MODE_MIXED;
+        c.levels = 2;
+        c.segment_gops = 2;
+        c.quality = 60;
+        c.frame_count = T2;
+        CHECK(encode_anim_tools(&b, c, ML_ENCODER_MIXED_ALTERNATE, &mm) == ML_OK);   /* LBLBLB */
+        cl = clean_decode(&mm, b.V, T2);
+        ml_decoder_config_default(&dc);
+        dc.held_segments = 6;
+        CHECK(ml_decoder_create(&dc, &d) == ML_OK);
+        while (next < T2) {
+            const int n = pull_check(d, cl, b.V, T2, &next, &ps, next);
+            CHECK(n >= 0);
+            if (n == 0) {
+                if (pos == mm.size) break;
+                CHECK(ml_decoder_push(d, mm.data + pos, 1, &used) == ML_OK);
+                pos += used;
+                continue;
+            }
+            if (next == 17) {
+                /* frame 16, the second lifting segment's first: segment 1 (basis) is gone */
+                CHECK(ml_decoder_seek_frame(d, 9) == ML_ERR_STATE);
+                CHECK(ml_decoder_held_frames(d, &hf, &hn) == ML_ERR_STATE);
+            }
+            if (next == 32) {
+                /* frame 31, the end of basis segment 3: itself only */
+                CHECK(ml_decoder_held_frames(d, &hf, &hn) == ML_OK && hf == 24 && hn == 8);
+            }
+        }
+        CHECK(next == T2);
+        ml_decoder_destroy(d);
+        free(cl);
+        free(mm.data);
+        anim_free(&b);
+    }
+}
+
 int main(void)
 {
     CHECK(ml_decoder_seek_frame(NULL, 0) == ML_ERR_INVALID_ARGUMENT);
     test_basis_segments();
     test_lifting_and_mixed();
+    test_held_several();
     TEST_MAIN_END("test_replay");
 }

@@ -397,7 +397,13 @@ typedef struct ml_decoder_config {
     int resilient;
     ml_damage_fn on_damage;    /* optional: each damage, once its extent is known */
     void *damage_user;
-    uint8_t reserved[12];      /* must be zero */
+    /* Basis segments kept for ml_decoder_seek_frame: the current one (0 or 1, the
+     * default), or up to this many, the latest decoded, so that a player loops or
+     * scrubs a clip of several segments without decoding them again. Each costs
+     * what its decode held (counted by max_memory_bytes); a lifting segment (mixed
+     * mode) or a seek by bytes drops them all. */
+    uint32_t held_segments;
+    uint8_t reserved[8];       /* must be zero */
 } ml_decoder_config;
 
 typedef struct ml_decoder ml_decoder;
@@ -532,14 +538,16 @@ uint64_t ml_decoder_peak_memory(const ml_decoder *decoder);
  * ML_ERR_INVALID_ARGUMENT. */
 ml_status ml_decoder_seek(ml_decoder *decoder, uint64_t offset);
 
-/* Random access inside the basis segment the decoder holds (the basis and mixed
- * modes: from the decode of a BSEG chunk until a chunk of the next segment is
- * taken, so also after its last frame and after ML_END): the next
- * pull gives stream frame frame_index, reconstructed from the segment's basis and
- * coefficients, which are not decoded again. A player loops or scrubs a clip of
- * one segment at the cost of the reconstruction alone (the frames, not the
- * entropy decoding); frames then come in order from frame_index, and the input is
- * taken again once the segment's last frame has been pulled. Returns ML_OK, or
+/* Random access inside the basis segments the decoder holds (the basis and mixed
+ * modes: a segment from the decode of its BSEG chunk until a chunk of the next
+ * segment is taken, so also after its last frame and after ML_END; with
+ * config.held_segments N > 1, the last N decoded): the next pull gives stream frame
+ * frame_index, reconstructed from its segment's basis and coefficients, which are
+ * not decoded again. A player loops or scrubs a clip at the cost of the
+ * reconstruction alone (the frames, not the entropy decoding); frames then come in
+ * order from frame_index, through the next held segment when one starts where its
+ * segment ends, and the input is taken again after the last segment decoded.
+ * Returns ML_OK, or
  * ML_ERR_STATE when the decoder does not hold frame_index (a lifting segment, no
  * segment decoded yet, a frame of another segment, after ml_decoder_seek until its
  * segment is decoded): seek by bytes then (ml_decoder_seek, to the segment's
@@ -547,7 +555,9 @@ ml_status ml_decoder_seek(ml_decoder *decoder, uint64_t offset);
 ml_status ml_decoder_seek_frame(ml_decoder *decoder, uint64_t frame_index);
 
 /* The frames ml_decoder_seek_frame can go to now: *first_frame .. *first_frame +
- * *frame_count - 1, those of the basis segment the decoder holds. Returns ML_OK, or
+ * *frame_count - 1, those of the basis segment the decoder holds (with held_segments
+ * above 1, the run of held segments each starting where the one before ends,
+ * around the current one). Returns ML_OK, or
  * ML_ERR_STATE when it holds none (outputs unchanged); ML_ERR_INVALID_ARGUMENT for
  * NULL. */
 ml_status ml_decoder_held_frames(const ml_decoder *decoder, uint64_t *first_frame, uint32_t *frame_count);

@@ -61,6 +61,16 @@ static void meter_free(void *user, void *ptr)
     m->base.free(m->base.user, p);
 }
 
+/* A decoded basis segment: its basis, the plan that reconstructs its frames, its
+ * coefficients (form 0 only; form 1's live in the plan) and where it lies in the
+ * stream. plan.basis points at basis: seg_moved puts it back after a move. */
+typedef struct held_seg {
+    ml_basis basis;
+    ml_basis_plan plan;
+    int32_t *bcoef;           /* k x V dequantized coefficients */
+    uint32_t first, frames;   /* the stream's index of its frame 0; S */
+} held_seg;
+
 struct ml_decoder {
     ml_allocator allocator;   /* the meter's: every allocation after create */
     ml_mem_meter meter;
@@ -125,11 +135,12 @@ struct ml_decoder {
      * are pulled (a block of coefficients then serves several frames) */
     int basis_mode;           /* the current segment is a BSEG (always in mode 1) */
     int mixed;                /* HEAD mode 2 (spec section 14.6): either kind per segment */
-    int have_basis;
-    ml_basis basis;
-    int32_t *bcoef;           /* k x V dequantized coefficients */
-    ml_basis_plan plan;
-    uint32_t bseg_frames;     /* S of the current BSEG */
+    int have_basis;           /* cur holds the current segment */
+    held_seg cur;
+    held_seg *older;          /* up to config.held_segments - 1 earlier segments kept for
+                               * ml_decoder_seek_frame (any order; the one furthest back
+                               * goes first) */
+    uint32_t n_older;
     int32_t *bframe;          /* ML_BASIS_BATCH reconstructed frames (3V each) */
     uint32_t bframe_t;        /* the segment's frame in bframe[0] (S: none) */
     uint32_t bframe_n;        /* frames bframe holds */
@@ -191,15 +202,31 @@ ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
     return ML_OK;
 }
 
+static void seg_free(ml_decoder *d, held_seg *g)
+{
+    ml_basis_plan_free(&g->plan, &d->allocator);
+    ml_basis_free(&g->basis, &d->allocator);
+    ml_free(&d->allocator, g->bcoef);
+    memset(g, 0, sizeof(*g));
+}
+
+static void seg_moved(held_seg *g) { g->plan.basis = &g->basis; }
+
+/* The current basis segment goes. */
 static void drop_basis(ml_decoder *d)
 {
     if (!d->have_basis) return;
-    ml_basis_plan_free(&d->plan, &d->allocator);
-    ml_basis_free(&d->basis, &d->allocator);
-    ml_free(&d->allocator, d->bcoef);
-    d->bcoef = NULL;
+    seg_free(d, &d->cur);
     d->have_basis = 0;
-    d->bseg_frames = 0;
+}
+
+/* ... and every older one kept (a seek by bytes, a lifting segment, the end). */
+static void drop_held(ml_decoder *d)
+{
+    uint32_t i;
+    drop_basis(d);
+    for (i = 0; i < d->n_older; i++) seg_free(d, &d->older[i]);
+    d->n_older = 0;
 }
 
 void ml_decoder_destroy(ml_decoder *d)
@@ -207,7 +234,8 @@ void ml_decoder_destroy(ml_decoder *d)
     ml_allocator a, base;
     if (!d) return;
     a = d->allocator;
-    drop_basis(d);
+    drop_held(d);
+    ml_free(&a, d->older);
     ml_free(&a, d->bframe);
     base = d->meter.base;
     ml_chunk_reader_free(&d->reader);
@@ -242,7 +270,7 @@ static ml_status slot_failure(const ml_decoder *d)
 
 static uint32_t frames_pending(const ml_decoder *d)
 {
-    if (d->basis_mode) return d->have_basis ? d->bseg_frames - d->seg_pulled : 0;
+    if (d->basis_mode) return d->have_basis ? d->cur.frames - d->seg_pulled : 0;
     return d->transform_ready ? d->transform.out.end - d->seg_pulled : 0;
 }
 
@@ -256,7 +284,7 @@ static ml_status produce(ml_decoder *d)
             const uint32_t batch = d->bframe_one ? 1 : ML_BASIS_BATCH;
             const uint32_t n = frames_pending(d) < batch ? frames_pending(d) : batch;
             d->bframe_one = 0;
-            d->clamped += ml_basis_reconstruct(&d->plan, d->seg_pulled, d->seg_pulled + n, d->bframe);
+            d->clamped += ml_basis_reconstruct(&d->cur.plan, d->seg_pulled, d->seg_pulled + n, d->bframe);
             d->bframe_t = d->seg_pulled;
             d->bframe_n = n;
         }
@@ -275,7 +303,59 @@ static ml_status produce(ml_decoder *d)
  * (called first thing for a GOPD or BSEG chunk). */
 static void retire_basis(ml_decoder *d)
 {
-    if (d->have_basis && frames_pending(d) == 0) drop_basis(d);
+    const uint32_t cap = d->config.held_segments > 1 ? d->config.held_segments - 1 : 0;
+    uint32_t i, far = 0;
+    if (!d->have_basis || frames_pending(d) != 0) return;
+    if (cap > 0 && !d->older) d->older = (held_seg *)ml_alloc_array(&d->allocator, cap, sizeof(held_seg));
+    if (!d->older) {
+        /* (kept only when there is room: the refusal is not the stream's) */
+        d->meter.hit = 0;
+        drop_basis(d);
+        return;
+    }
+    if (d->n_older == cap) {
+        /* full: the one furthest back goes */
+        for (i = 1; i < cap; i++) if (d->older[i].first < d->older[far].first) far = i;
+        seg_free(d, &d->older[far]);
+        d->older[far] = d->older[--d->n_older];
+        seg_moved(&d->older[far]);
+    }
+    d->older[d->n_older] = d->cur;
+    seg_moved(&d->older[d->n_older++]);
+    memset(&d->cur, 0, sizeof(d->cur));
+    d->have_basis = 0;
+}
+
+/* Makes older segment i the current one, its frame `at` next (the current one, if
+ * any, takes its place among the older). */
+static void hold_as_current(ml_decoder *d, uint32_t i, uint32_t at)
+{
+    if (d->have_basis) {
+        const held_seg t = d->cur;
+        d->cur = d->older[i];
+        d->older[i] = t;
+        seg_moved(&d->older[i]);
+    } else {
+        d->cur = d->older[i];
+        d->older[i] = d->older[--d->n_older];
+        if (i < d->n_older) seg_moved(&d->older[i]);
+        d->have_basis = 1;
+    }
+    seg_moved(&d->cur);
+    d->seg_first_frame = d->cur.first;
+    d->seg_pulled = at;
+    d->bframe_t = d->cur.frames;   /* the batch is another segment's */
+    d->bframe_n = 0;
+    d->bframe_one = 0;
+}
+
+/* The older segment holding stream frame f, or n_older. */
+static uint32_t older_holding(const ml_decoder *d, uint64_t f)
+{
+    uint32_t i;
+    for (i = 0; i < d->n_older; i++)
+        if (f >= d->older[i].first && f - d->older[i].first < d->older[i].frames) break;
+    return i;
 }
 
 /* The next frame of a basis segment (one pending) from its batch, reconstructed
@@ -471,7 +551,7 @@ static int lifting_open(const ml_decoder *d)
  * whose first stream frame is `first`. */
 static void mixed_restart(ml_decoder *d, uint32_t gop_index, uint32_t first)
 {
-    drop_basis(d);
+    drop_held(d);
     transform_reset(d);
     d->seeking = 0;
     d->next_gop = gop_index;
@@ -520,7 +600,9 @@ static ml_status on_gop(ml_decoder *d, const uint8_t *p, uint32_t size)
     int last;
     ml_status s;
     if (!d->have_conn || d->info.mode == ML_MODE_BASIS) return ML_ERR_CORRUPT;
-    retire_basis(d);   /* (mixed mode) a lifting GOP after a basis segment */
+    /* (mixed mode) a lifting GOP after basis segments: none is kept, a lifting
+     * segment's frames come from the transform */
+    if (frames_pending(d) == 0) drop_held(d);
     if ((s = ml_gop_parse_header_mode(p, size, N, d->mixed, &h, &data_offset)) != ML_OK) return s;
     if (d->mixed) {
         /* a lifting segment among basis segments: its place is in the chunk */
@@ -669,13 +751,69 @@ static int rows_to_input_order(ml_decoder *d, int32_t *coef, uint32_t k)
     return 1;
 }
 
+/* The segment's basis and coefficients decoded into d->cur (its plan built), or
+ * nothing kept. */
+static ml_status decode_segment(ml_decoder *d, const uint8_t *p, uint32_t size, const ml_bseg_fixed *fp)
+{
+    const ml_bseg_fixed f = *fp;
+    ml_basis basis;
+    int32_t *coef;
+    ml_status s;
+    if (f.form) {
+        /* the 16-bit form: each coefficient row straight into the plan's pairs (the
+         * k x V int32 coefficients, twice the pairs' size, are never held) */
+        pairs_fill fill;
+        ml_bseg_rows rows;
+        fill.cp = ml_form16_pairs_alloc(&d->allocator, f.count, d->info.vertex_count);
+        fill.k = f.count;
+        fill.V = d->info.vertex_count;
+        fill.from = d->from_coded;
+        fill.tmp = d->from_coded ? (int32_t *)ml_alloc_array(&d->allocator, d->info.vertex_count, sizeof(int32_t)) : NULL;
+        if (!fill.cp || (d->from_coded && !fill.tmp)) {
+            ml_free(&d->allocator, fill.cp);
+            ml_free(&d->allocator, fill.tmp);
+            return ML_ERR_OUT_OF_MEMORY;
+        }
+        rows.put = put_pairs_row;
+        rows.user = &fill;
+        s = ml_bseg_decode_rows(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &rows);
+        ml_free(&d->allocator, fill.tmp);
+        if (s != ML_OK) {
+            ml_free(&d->allocator, fill.cp);
+            return s;
+        }
+        d->cur.basis = basis;
+        d->cur.bcoef = NULL;
+        if (ml_basis_plan_init_pairs(&d->cur.plan, &d->allocator, &d->cur.basis, fill.cp, d->info.vertex_count) != ML_OK) {
+            ml_basis_free(&d->cur.basis, &d->allocator);
+            return ML_ERR_OUT_OF_MEMORY;
+        }
+    } else {
+        if ((s = ml_bseg_decode(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &coef)) != ML_OK)
+            return s;
+        if (d->from_coded && !rows_to_input_order(d, coef, f.count)) {
+            ml_basis_free(&basis, &d->allocator);
+            ml_free(&d->allocator, coef);
+            return ML_ERR_OUT_OF_MEMORY;
+        }
+        d->cur.basis = basis;
+        d->cur.bcoef = coef;
+        if (ml_basis_plan_init(&d->cur.plan, &d->allocator, &d->cur.basis, d->cur.bcoef, d->info.vertex_count,
+                               d->info.vertex_count) != ML_OK) {
+            ml_basis_free(&d->cur.basis, &d->allocator);
+            ml_free(&d->allocator, d->cur.bcoef);
+            d->cur.bcoef = NULL;
+            return ML_ERR_OUT_OF_MEMORY;
+        }
+    }
+    return ML_OK;
+}
+
 /* A basis segment (spec section 14): decoded whole, then its frames are pulled. */
 static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
     const uint64_t V = d->info.vertex_count, T = d->info.triangle_count;
     ml_bseg_fixed f;
-    ml_basis basis;
-    int32_t *coef;
     ml_status s;
     if (d->info.format_version < 3) return ML_ERR_UNSUPPORTED;   /* unknown to versions 1 and 2 */
     if (!d->have_conn || !(d->info.mode == ML_MODE_BASIS || d->mixed)) return ML_ERR_CORRUPT;
@@ -722,62 +860,25 @@ static ml_status on_bseg(ml_decoder *d, const uint8_t *p, uint32_t size)
     if (frames_pending(d) != 0) return ML_ERR_STATE;
     drop_basis(d);
     if (!predict_plan(d)) return ML_ERR_OUT_OF_MEMORY;
-    if (f.form) {
-        /* the 16-bit form: each coefficient row straight into the plan's pairs (the
-         * k x V int32 coefficients, twice the pairs' size, are never held) */
-        pairs_fill fill;
-        ml_bseg_rows rows;
-        fill.cp = ml_form16_pairs_alloc(&d->allocator, f.count, d->info.vertex_count);
-        fill.k = f.count;
-        fill.V = d->info.vertex_count;
-        fill.from = d->from_coded;
-        fill.tmp = d->from_coded ? (int32_t *)ml_alloc_array(&d->allocator, d->info.vertex_count, sizeof(int32_t)) : NULL;
-        if (!fill.cp || (d->from_coded && !fill.tmp)) {
-            ml_free(&d->allocator, fill.cp);
-            ml_free(&d->allocator, fill.tmp);
-            return ML_ERR_OUT_OF_MEMORY;
-        }
-        rows.put = put_pairs_row;
-        rows.user = &fill;
-        s = ml_bseg_decode_rows(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &rows);
-        ml_free(&d->allocator, fill.tmp);
-        if (s != ML_OK) {
-            ml_free(&d->allocator, fill.cp);
-            return s;
-        }
-        d->basis = basis;
-        d->bcoef = NULL;
-        if (ml_basis_plan_init_pairs(&d->plan, &d->allocator, &d->basis, fill.cp, d->info.vertex_count) != ML_OK) {
-            ml_basis_free(&d->basis, &d->allocator);
-            return ML_ERR_OUT_OF_MEMORY;
-        }
-    } else {
-        if ((s = ml_bseg_decode(&d->allocator, p, size, &f, d->info.vertex_count, &d->adj, &basis, &coef)) != ML_OK)
-            return s;
-        if (d->from_coded && !rows_to_input_order(d, coef, f.count)) {
-            ml_basis_free(&basis, &d->allocator);
-            ml_free(&d->allocator, coef);
-            return ML_ERR_OUT_OF_MEMORY;
-        }
-        d->basis = basis;
-        d->bcoef = coef;
-        if (ml_basis_plan_init(&d->plan, &d->allocator, &d->basis, d->bcoef, d->info.vertex_count,
-                               d->info.vertex_count) != ML_OK) {
-            ml_basis_free(&d->basis, &d->allocator);
-            ml_free(&d->allocator, d->bcoef);
-            d->bcoef = NULL;
-            return ML_ERR_OUT_OF_MEMORY;
-        }
+    /* the older segments kept for ml_decoder_seek_frame give way when the memory
+     * this one needs is not there without them */
+    if ((s = decode_segment(d, p, size, &f)) == ML_ERR_OUT_OF_MEMORY && d->n_older > 0) {
+        drop_held(d);
+        d->meter.hit = 0;
+        s = decode_segment(d, p, size, &f);
     }
+    if (s != ML_OK) return s;
     if (d->mixed) {
         /* the lifting segment before it ended with all its frames pulled */
         d->basis_mode = 1;
         d->seg_gop = 0;
     }
     d->have_basis = 1;
-    d->bseg_frames = f.frames;
+    d->cur.frames = f.frames;
+    d->cur.first = d->frames_total;
     d->bframe_t = f.frames;
     d->bframe_n = 0;
+    d->bframe_one = 0;
     d->seg_first_frame = d->frames_total;
     d->seg_pulled = 0;
     d->frames_total += f.frames;
@@ -1119,7 +1220,14 @@ static void frame_taken(ml_decoder *d)
     /* a basis segment stays after its last frame, for ml_decoder_seek_frame, until
      * the next segment's chunk comes (retire_basis): what it holds was held while
      * its frames were pulled, and the next segment's decode starts by freeing it */
-    if (d->basis_mode) return;
+    if (d->basis_mode) {
+        /* replaying: the next segment's frames follow when it is held too */
+        if (d->have_basis && d->seg_pulled == d->cur.frames) {
+            const uint32_t i = older_holding(d, (uint64_t)d->cur.first + d->cur.frames);
+            if (i < d->n_older) hold_as_current(d, i, 0);
+        }
+        return;
+    }
     ml_frame_ring_drop_below(&d->transform.out, d->seg_pulled);
 }
 
@@ -1181,9 +1289,14 @@ ml_status ml_decoder_seek_frame(ml_decoder *d, uint64_t frame_index)
     if (!d) return ML_ERR_INVALID_ARGUMENT;
     /* the held segment's frames: its basis and coefficients are decoded, and any
      * frame of it is a reconstruction away */
-    if (!d->basis_mode || !d->have_basis || d->seeking || frame_index < d->seg_first_frame ||
-        frame_index - d->seg_first_frame >= d->bseg_frames)
-        return ML_ERR_STATE;
+    if (!d->basis_mode || d->seeking) return ML_ERR_STATE;
+    if (!d->have_basis || frame_index < d->cur.first || frame_index - d->cur.first >= d->cur.frames) {
+        const uint32_t i = older_holding(d, frame_index);
+        if (i == d->n_older) return ML_ERR_STATE;
+        hold_as_current(d, i, (uint32_t)(frame_index - d->older[i].first));
+        d->bframe_one = 1;
+        return ML_OK;
+    }
     d->seg_pulled = (uint32_t)(frame_index - d->seg_first_frame);
     /* a frame outside the batch reconstructed last: that one frame alone */
     d->bframe_one = d->seg_pulled < d->bframe_t || d->seg_pulled - d->bframe_t >= d->bframe_n;
@@ -1193,9 +1306,31 @@ ml_status ml_decoder_seek_frame(ml_decoder *d, uint64_t frame_index)
 ml_status ml_decoder_held_frames(const ml_decoder *d, uint64_t *first_frame, uint32_t *frame_count)
 {
     if (!d || !first_frame || !frame_count) return ML_ERR_INVALID_ARGUMENT;
-    if (!d->basis_mode || !d->have_basis || d->seeking) return ML_ERR_STATE;
-    *first_frame = d->seg_first_frame;
-    *frame_count = d->bseg_frames;
+    uint64_t lo, hi;
+    uint32_t i;
+    if (!d->basis_mode || d->seeking || (!d->have_basis && d->n_older == 0)) return ML_ERR_STATE;
+    /* the run of held segments, each starting where the one before ends, around the
+     * current one (or the latest older one) */
+    if (d->have_basis) {
+        lo = d->cur.first;
+        hi = lo + d->cur.frames;
+    } else {
+        uint32_t last = 0;
+        for (i = 1; i < d->n_older; i++) if (d->older[i].first > d->older[last].first) last = i;
+        lo = d->older[last].first;
+        hi = lo + d->older[last].frames;
+    }
+    for (;;) {
+        int grew = 0;
+        for (i = 0; i < d->n_older; i++) {
+            const held_seg *g = &d->older[i];
+            if ((uint64_t)g->first + g->frames == lo) { lo = g->first; grew = 1; }
+            else if (g->first == hi) { hi += g->frames; grew = 1; }
+        }
+        if (!grew) break;
+    }
+    *first_frame = lo;
+    *frame_count = (uint32_t)(hi - lo);
     return ML_OK;
 }
 
@@ -1213,7 +1348,7 @@ ml_status ml_decoder_seek(ml_decoder *d, uint64_t offset)
     d->seeking = 1;
     d->meter.hit = 0;
     transform_reset(d);
-    drop_basis(d);
+    drop_held(d);
     d->seg_pulled = d->seg_gop = d->seg_len = 0;
     d->seg_closed = d->seg_closed_early = 0;
     d->lead_bytes = 0;
