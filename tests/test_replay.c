@@ -8,6 +8,7 @@
 #include "testutil.h"
 #include "codec_util.h"
 #include "encoder_internal.h"
+#include "stream_craft.h"
 
 /* Pulls frames until none is ready, each checked against the clean decode by its
  * index (and the indices consecutive from *next); with stop_at, stops after the
@@ -368,6 +369,58 @@ static void test_held_several(void)
             }
             ml_decoder_destroy(d);
         }
+    }
+    {
+        /* resilient, the middle segment damaged: segments 0 and 2 held with a gap.
+         * Replaying segment 0 ends at its last frame (segment 1 is not there): the
+         * decoder is back at the end of segment 2, no frame jumps and no more are
+         * counted lost */
+        static sc_chunks ch;
+        ml_decoder_config dc;
+        ml_decoder *d;
+        unsigned char *bad = (unsigned char *)malloc(m.size);
+        size_t pos = 0, used, i;
+        uint32_t next = 0, idx, nb = 0, lost;
+        int32_t *g = (int32_t *)malloc((size_t)a.V * 12);
+        uint64_t hf;
+        uint32_t hn;
+        ml_status ps = ML_OK;
+        SC_USE_ALL();
+        memcpy(bad, m.data, m.size);
+        CHECK(sc_split(bad, m.size, &ch));
+        for (i = 0; i < ch.count; i++)
+            if (strcmp(ch.type[i], "BSEG") == 0 && nb++ == 1) bad[ch.at[i] + 12 + ch.len[i] / 2] ^= 0x55;
+        CHECK(nb == 3);
+        ml_decoder_config_default(&dc);
+        dc.resilient = 1;
+        dc.held_segments = 3;
+        CHECK(ml_decoder_create(&dc, &d) == ML_OK);
+        while (pos < m.size) {
+            CHECK(ml_decoder_push(d, bad + pos, m.size - pos, &used) == ML_OK);
+            pos += used;
+            while ((ps = ml_decoder_pull_frame_grid(d, g, &idx)) == ML_OK) {
+                if (idx >= T || memcmp(g, clean + (size_t)idx * a.V * 3, (size_t)a.V * 12) != 0) next = 0xFFFFFFFFu;
+                else if (next != 0xFFFFFFFFu) next = idx + 1;
+            }
+        }
+        CHECK(ml_decoder_finish(d) == ML_OK);
+        while ((ps = ml_decoder_pull_frame_grid(d, g, &idx)) == ML_OK) next = idx + 1;
+        lost = ml_decoder_frames_lost(d);
+        CHECK_MSG(ps == ML_END && next == T && lost == 256, "damaged: status %d, up to %u, lost %u", (int)ps, next, lost);
+        CHECK(ml_decoder_held_frames(d, &hf, &hn) == ML_OK && hf == 512 && hn == 88);
+        CHECK(ml_decoder_seek_frame(d, 300) == ML_ERR_STATE);   /* segment 1: lost */
+        CHECK(ml_decoder_seek_frame(d, 10) == ML_OK);           /* segment 0, before the gap */
+        next = 10;
+        CHECK(pull_check(d, clean, a.V, T, &next, &ps, T) == 246 && next == 256 && ps == ML_END);
+        CHECK(ml_decoder_frames_lost(d) == lost);
+        CHECK(ml_decoder_held_frames(d, &hf, &hn) == ML_OK && hf == 512 && hn == 88);   /* back at the latest */
+        /* and segment 2 again from there */
+        CHECK(ml_decoder_seek_frame(d, 512) == ML_OK);
+        next = 512;
+        CHECK(pull_check(d, clean, a.V, T, &next, &ps, T) == 88 && ps == ML_END);
+        ml_decoder_destroy(d);
+        free(bad);
+        free(g);
     }
     free(clean);
     free(m.data);

@@ -1221,10 +1221,19 @@ static void frame_taken(ml_decoder *d)
      * the next segment's chunk comes (retire_basis): what it holds was held while
      * its frames were pulled, and the next segment's decode starts by freeing it */
     if (d->basis_mode) {
-        /* replaying: the next segment's frames follow when it is held too */
-        if (d->have_basis && d->seg_pulled == d->cur.frames) {
-            const uint32_t i = older_holding(d, (uint64_t)d->cur.first + d->cur.frames);
-            if (i < d->n_older) hold_as_current(d, i, 0);
+        /* replaying: the next segment's frames follow when it is held too; else the
+         * latest decoded is current again, all its frames taken, so that the input
+         * goes on from it (and frames_delivered counts from its end) */
+        if (d->have_basis && d->seg_pulled == d->cur.frames && d->n_older > 0) {
+            uint32_t i = older_holding(d, (uint64_t)d->cur.first + d->cur.frames), j, last = d->n_older;
+            if (i < d->n_older) {
+                hold_as_current(d, i, 0);
+                return;
+            }
+            for (j = 0; j < d->n_older; j++)
+                if (d->older[j].first > d->cur.first && (last == d->n_older || d->older[j].first > d->older[last].first))
+                    last = j;
+            if (last < d->n_older) hold_as_current(d, last, d->older[last].frames);
         }
         return;
     }
