@@ -3,7 +3,10 @@
  * index, in order from there, before and after the segment's last frame and after
  * the stream's end, without input; a frame the decoder does not hold (an earlier
  * segment, past the segment, a lifting segment, before any segment, after a seek
- * by bytes) is refused and changes nothing. */
+ * by bytes) is refused and changes nothing. With held_segments N, the last N
+ * segments: a replay goes on through them and then the input, they give way to a
+ * memory budget, a lifting segment drops them, and a gap left by damage ends a
+ * replay back at the latest segment. */
 #include <stdio.h>
 #include "testutil.h"
 #include "codec_util.h"
