@@ -1,6 +1,6 @@
 /* decbench: decode speed of one meshlift stream, measured inside the process.
  *
- *   decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N] [--replay]
+ *   decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N] [--replay [--held N]]
  *
  * Reads IN.mlf into memory, then decodes it R times (default 15) from memory, fed in
  * pieces of BYTES (default 4096, as mlbench), pulling float frames (or grid integers
@@ -15,7 +15,8 @@
  * (for perf record). --replay measures a player looping a basis clip: after a
  * decode to the end, the segment the decoder still holds is pulled again from its
  * first frame (ml_decoder_seek_frame), R times, each checked against the first
- * decode's frames and alternated with a whole decode by a fresh decoder.
+ * decode's frames and alternated with a whole decode by a fresh decoder; --held N
+ * keeps the last N segments (ml_decoder_config.held_segments), all replayed.
  *
  * Built with -DDECBENCH_AB (bench/ab_decode.sh) it also links a second copy of the
  * library whose symbols carry the prefix old_ (the library of another commit) and
@@ -129,7 +130,7 @@ static uint32_t gcd_u32(uint32_t a, uint32_t b)
  * medians (thread CPU time) and their ratio. Returns 0, or 1 on a failure. */
 static double median(double *v, int n);
 static int replay_bench(const unsigned char *data, size_t size, size_t piece, void *out, uint32_t V, uint32_t F,
-                        int repeat)
+                        int repeat, uint32_t held)
 {
     const size_t frame_bytes = (size_t)V * 12;
     ml_decoder_config dc;
@@ -141,6 +142,7 @@ static int replay_bench(const unsigned char *data, size_t size, size_t piece, vo
     double *c_dec = (double *)malloc(sizeof(double) * (size_t)repeat);
     int i, ok = ref && buf && c_rep && c_dec;
     ml_decoder_config_default(&dc);
+    dc.held_segments = held;
     if (!ok || ml_decoder_create(&dc, &d) != ML_OK) return 1;
     /* the reference decode, kept open */
     while (ok && pos < size) {
@@ -178,7 +180,7 @@ static int replay_bench(const unsigned char *data, size_t size, size_t piece, vo
         c_rep[i] = cpu_now() - c0;
     }
     if (!ok) { fprintf(stderr, "decbench: replay failed or differs from the first decode\n"); return 1; }
-    printf("replay of the held segment (frames %u..%u, %d runs): median %.2f M vertex-frames/s (thread CPU);\n"
+    printf("replay of the held frames (%u..%u, %d runs): median %.2f M vertex-frames/s (thread CPU);\n"
            "whole decode by a fresh decoder: median %.2f M; replay / decode %.2fx\n",
            first, F - 1, repeat, (double)V * (F - first) / median(c_rep, repeat) / 1e6,
            (double)V * F / median(c_dec, repeat) / 1e6,
@@ -224,6 +226,7 @@ int main(int argc, char **argv)
 {
     const char *in = NULL;
     int repeat = 15, grid = 0, loop = 0, replay = 0, i;
+    uint32_t held = 0;
     size_t piece = 4096, size = 0, cap = 1 << 20, frame_bytes;
     unsigned char *data;
     FILE *f;
@@ -245,9 +248,10 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--grid")) grid = 1;
         else if (!strcmp(a, "--reuse")) reuse = 1;
         else if (!strcmp(a, "--replay")) replay = 1;
+        else if (!strcmp(a, "--held") && v) { held = (uint32_t)atoi(v); i++; }
         else if (a[0] != '-' && !in) in = a;
         else {
-            fprintf(stderr, "usage: decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N] [--replay]\n");
+            fprintf(stderr, "usage: decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N] [--replay [--held N]]\n");
             return 2;
         }
     }
@@ -288,7 +292,7 @@ int main(int argc, char **argv)
     vf = (double)V * F;
 
     if (replay) {
-        const int r = replay_bench(data, size, piece, out, V, F, repeat);
+        const int r = replay_bench(data, size, piece, out, V, F, repeat, held);
         free(data); free(out); free(src);
         return r;
     }

@@ -26,10 +26,10 @@ while IFS='|' read -r name in topo; do
     bytes=$(stat -c %s "$s")
     case "$r" in
       replay*)
-        # "replay of the held segment (frames A..B, ...): median X M ...;" then
+        # "replay of the held frames (A..B, R runs): median X M ...;" then
         # "whole decode by a fresh decoder: median Y M; replay / decode Zx"
         printf '%s\n' "$r" | awk -v n="$name" -v k="$kind" -v b="$bytes" '
-          /^replay of/ { split($0, a, "frames "); split(a[2], c, ","); split(c[1], f, "\\.\\.");
+          /^replay of/ { x = $0; sub(/^[^(]*[(]/, "", x); split(x, f, "[.][.]|,");
                          frames = f[2] - f[1] + 1; sub(/.*median /, ""); sub(/ M.*/, ""); rep = $0 }
           /^whole decode/ { x = $0; sub(/.*median /, "", x); sub(/ M.*/, "", x); dec = x;
                             y = $0; sub(/.*replay \/ decode /, "", y); sub(/x.*/, "", y); ratio = y }
