@@ -42,6 +42,19 @@ static uint32_t segment_end(const uint32_t *seg_first, int segs, uint32_t T, uin
     return T;
 }
 
+/* When no frame is ready (ps, the last pull's status, says the decoder needs
+ * input): pushes the stream's next piece of `piece` bytes (0: the rest) into *s.
+ * Returns 1 when it pushed and the push went well, 0 when decoding stops here. */
+static int feed(ml_decoder *d, const mem_out *m, size_t *pos, size_t piece, ml_status ps, ml_status *s)
+{
+    const size_t want = piece && m->size - *pos > piece ? piece : m->size - *pos;
+    size_t used;
+    if (ps != ML_NEED_INPUT || *pos == m->size) return 0;
+    *s = ml_decoder_push(d, m->data + *pos, want, &used);
+    *pos += used;
+    return *s == ML_OK;
+}
+
 /* Decodes the stream pushed in pieces of `piece` bytes (0: at once), frame by frame,
  * and in each segment (seg_first[] its first frames, kinds[] 'B' basis or 'L'
  * lifting) seeks back: from its middle frame to its first, and after its last
@@ -72,11 +85,7 @@ static void replay_segments(const mem_out *m, size_t piece, const int32_t *clean
         n = pull_check(d, clean, V, T, &next, &ps, next);
         CHECK_MSG(n >= 0, "frame %u differs", next - 1);
         if (n == 0) {
-            const size_t want = piece && m->size - pos > piece ? piece : m->size - pos;
-            if (ps != ML_NEED_INPUT || pos == m->size) break;
-            s = ml_decoder_push(d, m->data + pos, want, &used);
-            pos += used;
-            if (s != ML_OK) break;
+            if (!feed(d, m, &pos, piece, ps, &s)) break;
             continue;
         }
         while (seg + 1 < segs && next > seg_first[seg + 1]) seg++;
@@ -155,20 +164,41 @@ static int32_t *clean_decode(const mem_out *m, uint32_t V, uint32_t T)
     return clean;
 }
 
-static void test_basis_segments(void)
+/* The two streams the cases share. 600 frames of unknown count in the basis mode:
+ * segments of 256, 256 and 88 frames. */
+static void encode_basis_600(anim *a, mem_out *m)
 {
-    /* 600 frames of unknown count: basis segments of 256, 256 and 88 frames */
-    const uint32_t T = 600, starts[3] = { 0, 256, 512 };
-    anim a;
     ml_encoder_config c;
-    mem_out m = { 0, 0, 0 };
-    int32_t *clean;
-    anim_make(&a, 9, 7, T, 0.2);
+    anim_make(a, 9, 7, 600, 0.2);
     ml_encoder_config_default(&c);
     c.mode = ML_MODE_BASIS;
     c.frame_count = 0;
     c.quality = 60;
-    CHECK(encode_anim(&a, c, &m) == ML_OK);
+    CHECK(encode_anim(a, c, m) == ML_OK);
+}
+
+/* 44 frames in the mixed mode, lifting and basis segments of 8 frames in turn
+ * (LBLBLB, the last 4 frames). */
+static void encode_mixed_lblblb(anim *a, mem_out *m)
+{
+    ml_encoder_config c;
+    anim_make(a, 8, 6, 44, 0.3);
+    ml_encoder_config_default(&c);
+    c.mode = ML_MODE_MIXED;
+    c.levels = 2;
+    c.segment_gops = 2;
+    c.quality = 60;
+    c.frame_count = 44;
+    CHECK(encode_anim_tools(a, c, ML_ENCODER_MIXED_ALTERNATE, m) == ML_OK);
+}
+
+static void test_basis_segments(void)
+{
+    const uint32_t T = 600, starts[3] = { 0, 256, 512 };
+    anim a;
+    mem_out m = { 0, 0, 0 };
+    int32_t *clean;
+    encode_basis_600(&a, &m);
     clean = clean_decode(&m, a.V, T);
     replay_segments(&m, 0, clean, a.V, T, starts, "BBB", 3);
     replay_segments(&m, 1, clean, a.V, T, starts, "BBB", 3);
@@ -220,17 +250,9 @@ static void test_lifting_and_mixed(void)
     {
         const uint32_t T = 44, starts[6] = { 0, 8, 16, 24, 32, 40 };
         anim a;
-        ml_encoder_config c;
         mem_out m = { 0, 0, 0 };
         int32_t *clean;
-        anim_make(&a, 8, 6, T, 0.3);
-        ml_encoder_config_default(&c);
-        c.mode = ML_MODE_MIXED;
-        c.levels = 2;
-        c.segment_gops = 2;
-        c.quality = 60;
-        c.frame_count = T;
-        CHECK(encode_anim_tools(&a, c, ML_ENCODER_MIXED_ALTERNATE, &m) == ML_OK);
+        encode_mixed_lblblb(&a, &m);
         clean = clean_decode(&m, a.V, T);
         replay_segments(&m, 0, clean, a.V, T, starts, "LBLBLB", 6);
         replay_segments(&m, 7, clean, a.V, T, starts, "LBLBLB", 6);
@@ -265,11 +287,7 @@ static uint64_t backseeks(const mem_out *m, size_t piece, uint32_t held, const i
         CHECK_MSG(n >= 0, "held %u: frame %u differs", held, next - 1);
         if (n < 0) break;
         if (n == 0) {
-            const size_t want = piece && m->size - pos > piece ? piece : m->size - pos;
-            if (ps != ML_NEED_INPUT || pos == m->size) break;
-            s = ml_decoder_push(d, m->data + pos, want, &used);
-            pos += used;
-            if (s != ML_OK) break;
+            if (!feed(d, m, &pos, piece, ps, &s)) break;
             continue;
         }
         pulled++;
@@ -297,16 +315,11 @@ static void test_held_several(void)
     /* the 600 frames of three basis segments (256, 256, 88) */
     const uint32_t T = 600;
     anim a;
-    ml_encoder_config c;
     mem_out m = { 0, 0, 0 };
     int32_t *clean;
     ml_status st;
     uint64_t peak1, peak3;
-    anim_make(&a, 9, 7, T, 0.2);
-    ml_encoder_config_default(&c);
-    c.mode = ML_MODE_BASIS;
-    c.quality = 60;
-    CHECK(encode_anim(&a, c, &m) == ML_OK);
+    encode_basis_600(&a, &m);
     clean = clean_decode(&m, a.V, T);
     {
         /* held 3: back from the last segment's middle into the first, then from the
@@ -441,14 +454,7 @@ static void test_held_several(void)
         uint32_t hn;
         ml_status ps = ML_OK;
         int32_t *cl;
-        anim_make(&b, 8, 6, T2, 0.3);
-        ml_encoder_config_default(&c);
-        c.mode = ML_MODE_MIXED;
-        c.levels = 2;
-        c.segment_gops = 2;
-        c.quality = 60;
-        c.frame_count = T2;
-        CHECK(encode_anim_tools(&b, c, ML_ENCODER_MIXED_ALTERNATE, &mm) == ML_OK);   /* LBLBLB */
+        encode_mixed_lblblb(&b, &mm);
         cl = clean_decode(&mm, b.V, T2);
         ml_decoder_config_default(&dc);
         dc.held_segments = 6;
