@@ -349,6 +349,15 @@ static void hold_as_current(ml_decoder *d, uint32_t i, uint32_t at)
     d->bframe_one = 0;
 }
 
+/* The older segment decoded last (the largest first frame), or n_older when none. */
+static uint32_t latest_older(const ml_decoder *d)
+{
+    uint32_t i, last = d->n_older;
+    for (i = 0; i < d->n_older; i++)
+        if (last == d->n_older || d->older[i].first > d->older[last].first) last = i;
+    return last;
+}
+
 /* The older segment holding stream frame f, or n_older. */
 static uint32_t older_holding(const ml_decoder *d, uint64_t f)
 {
@@ -1219,21 +1228,15 @@ static void frame_taken(ml_decoder *d)
     d->seg_pulled++;
     /* a basis segment stays after its last frame, for ml_decoder_seek_frame, until
      * the next segment's chunk comes (retire_basis): what it holds was held while
-     * its frames were pulled, and the next segment's decode starts by freeing it */
+     * its frames were pulled */
     if (d->basis_mode) {
         /* replaying: the next segment's frames follow when it is held too; else the
          * latest decoded is current again, all its frames taken, so that the input
          * goes on from it (and frames_delivered counts from its end) */
         if (d->have_basis && d->seg_pulled == d->cur.frames && d->n_older > 0) {
-            uint32_t i = older_holding(d, (uint64_t)d->cur.first + d->cur.frames), j, last = d->n_older;
-            if (i < d->n_older) {
-                hold_as_current(d, i, 0);
-                return;
-            }
-            for (j = 0; j < d->n_older; j++)
-                if (d->older[j].first > d->cur.first && (last == d->n_older || d->older[j].first > d->older[last].first))
-                    last = j;
-            if (last < d->n_older) hold_as_current(d, last, d->older[last].frames);
+            const uint32_t i = older_holding(d, (uint64_t)d->cur.first + d->cur.frames), last = latest_older(d);
+            if (i < d->n_older) hold_as_current(d, i, 0);
+            else if (d->older[last].first > d->cur.first) hold_as_current(d, last, d->older[last].frames);
         }
         return;
     }
@@ -1306,7 +1309,7 @@ ml_status ml_decoder_seek_frame(ml_decoder *d, uint64_t frame_index)
         d->bframe_one = 1;
         return ML_OK;
     }
-    d->seg_pulled = (uint32_t)(frame_index - d->seg_first_frame);
+    d->seg_pulled = (uint32_t)(frame_index - d->cur.first);
     /* a frame outside the batch reconstructed last: that one frame alone */
     d->bframe_one = d->seg_pulled < d->bframe_t || d->seg_pulled - d->bframe_t >= d->bframe_n;
     return ML_OK;
@@ -1314,21 +1317,16 @@ ml_status ml_decoder_seek_frame(ml_decoder *d, uint64_t frame_index)
 
 ml_status ml_decoder_held_frames(const ml_decoder *d, uint64_t *first_frame, uint32_t *frame_count)
 {
-    if (!d || !first_frame || !frame_count) return ML_ERR_INVALID_ARGUMENT;
+    const held_seg *at;
     uint64_t lo, hi;
     uint32_t i;
+    if (!d || !first_frame || !frame_count) return ML_ERR_INVALID_ARGUMENT;
     if (!d->basis_mode || d->seeking || (!d->have_basis && d->n_older == 0)) return ML_ERR_STATE;
     /* the run of held segments, each starting where the one before ends, around the
      * current one (or the latest older one) */
-    if (d->have_basis) {
-        lo = d->cur.first;
-        hi = lo + d->cur.frames;
-    } else {
-        uint32_t last = 0;
-        for (i = 1; i < d->n_older; i++) if (d->older[i].first > d->older[last].first) last = i;
-        lo = d->older[last].first;
-        hi = lo + d->older[last].frames;
-    }
+    at = d->have_basis ? &d->cur : &d->older[latest_older(d)];
+    lo = at->first;
+    hi = lo + at->frames;
     for (;;) {
         int grew = 0;
         for (i = 0; i < d->n_older; i++) {
