@@ -132,7 +132,7 @@ check: setup
 	for t in $(TEST_SRC:tests/%.c=build/san/tests/%) $(TEST_CXX_SRC:tests/%.cpp=build/san/tests/%); do \
 	  if $$t; then pass=$$((pass+1)); else echo "FAILED: $$t"; fail=$$((fail+1)); fi; \
 	done; \
-	for x in stream_roundtrip loop_player; do \
+	for x in stream_roundtrip loop_player clip_library; do \
 	  if $(CC) $(WARN) -Werror -O1 -g $(SAN) -Ilib/include examples/$$x.c $(patsubst %.c,build/san/%.o,$(LIB_SRC)) $(LDLIBS) -o build/san/$$x && build/san/$$x; then pass=$$((pass+1)); else echo "FAILED: examples/$$x.c"; fail=$$((fail+1)); fi; \
 	done; \
 	if python3 spec/reference_decoder.py --check-vectors spec/vectors; then pass=$$((pass+1)); else echo "FAILED: spec/reference_decoder.py"; fail=$$((fail+1)); fi; \

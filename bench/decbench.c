@@ -1,6 +1,7 @@
 /* decbench: decode speed of one meshlift stream, measured inside the process.
  *
  *   decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N] [--replay [--held N]]
+ *            [--mesh]
  *
  * Reads IN.mlf into memory, then decodes it R times (default 15) from memory, fed in
  * pieces of BYTES (default 4096, as mlbench), pulling float frames (or grid integers
@@ -17,6 +18,11 @@
  * first frame (ml_decoder_seek_frame), R times, each checked against the first
  * decode's frames and alternated with a whole decode by a fresh decoder; --held N
  * keeps the last N segments (ml_decoder_config.held_segments), all replayed.
+ * --mesh measures another clip of a mesh already known: the connectivity decoded
+ * once into an ml_mesh (ml_mesh_create, timed), then whole decodes by fresh
+ * decoders given it (ml_decoder_config.mesh) alternated with whole decodes that
+ * decode their own, every frame compared; both medians, their ratio and the
+ * decoders' peak memory.
  *
  * Built with -DDECBENCH_AB (bench/ab_decode.sh) it also links a second copy of the
  * library whose symbols carry the prefix old_ (the library of another commit) and
@@ -79,7 +85,9 @@ static double cpu_now(void)
 }
 
 static double last_cpu, last_setup;
+static uint64_t last_peak;
 static int reuse;
+static const ml_mesh *bench_mesh;   /* --mesh: given to the new library's decoders */
 
 /* Decodes the whole stream into out (frames * V * 3 values); returns the seconds
  * taken, or a negative value on error. */
@@ -94,6 +102,7 @@ static double decode(const api *a, const unsigned char *data, size_t size, size_
     double t0 = now(), c0 = cpu_now();
     last_setup = -1.0;
     a->config_default(&dc);
+    if (a == &api_new) dc.mesh = bench_mesh;   /* (the old library's config has no such field) */
     if (a->create(&dc, &d) != ML_OK) return -1.0;
     while (pos < size) {
         size_t want = size - pos < piece ? size - pos : piece;
@@ -113,6 +122,7 @@ static double decode(const api *a, const unsigned char *data, size_t size, size_
     if (a->finish(d) != ML_OK) { a->destroy(d); return -1.0; }
     while (n < max_frames && (grid ? a->pull_grid(d, (int32_t *)out + (reuse ? 0 : (size_t)n * V * 3), NULL)
                                    : a->pull(d, (float *)out + (reuse ? 0 : (size_t)n * V * 3), NULL)) == ML_OK) n++;
+    if (a == &api_new) last_peak = ml_decoder_peak_memory(d);
     a->destroy(d);
     *frames = n;
     last_cpu = cpu_now() - c0;
@@ -210,6 +220,52 @@ static int replay_bench(const unsigned char *data, size_t size, size_t piece, vo
     return 0;
 }
 
+/* --mesh: whole decodes with the stream's connectivity from an ml_mesh made once,
+ * alternated with decodes of their own; prints both medians (thread CPU time), the
+ * ratio and the peak memory of each. Returns 0, or 1 on a failure. */
+static int mesh_bench(const unsigned char *data, size_t size, size_t piece, void *out, uint32_t V, uint32_t F,
+                      int repeat)
+{
+    const size_t frame_bytes = (size_t)V * 12, span = reuse ? frame_bytes : frame_bytes * F;
+    double *c_own = (double *)malloc(sizeof(double) * (size_t)repeat);
+    double *c_shared = (double *)malloc(sizeof(double) * (size_t)repeat);
+    void *out_own = malloc(span);
+    ml_mesh *mesh = NULL;
+    uint64_t peak_own = 0, peak_shared = 0;
+    double c0, made;
+    uint32_t n;
+    int i, ok = c_own && c_shared && out_own;
+    c0 = cpu_now();
+    if (ok && ml_mesh_create(data, size, NULL, &mesh) != ML_OK) ok = 0;
+    made = cpu_now() - c0;
+    for (i = 0; ok && i < repeat; i++) {
+        bench_mesh = NULL;
+        if (decode(&api_new, data, size, piece, 0, out_own, V, F, &n) < 0 || n != F) { ok = 0; break; }
+        c_own[i] = last_cpu;
+        peak_own = last_peak;
+        bench_mesh = mesh;
+        if (decode(&api_new, data, size, piece, 0, out, V, F, &n) < 0 || n != F) { ok = 0; break; }
+        c_shared[i] = last_cpu;
+        peak_shared = last_peak;
+        if (memcmp(out, out_own, span) != 0) ok = 0;
+    }
+    bench_mesh = NULL;
+    if (ok) {
+        const double vf = (double)V * F, own = median(c_own, repeat), shared = median(c_shared, repeat);
+        printf("mesh (ml_mesh_create, once): %.3f ms, %llu bytes\n", 1e3 * made,
+               (unsigned long long)ml_mesh_memory(mesh));
+        printf("whole decode given the mesh: median %.2f M vertex-frames/s (thread CPU), peak %llu bytes;\n"
+               "decoding its own connectivity: median %.2f M, peak %llu bytes; with / without %.2fx (%d runs each, "
+               "frames identical)\n", vf / shared / 1e6, (unsigned long long)peak_shared, vf / own / 1e6,
+               (unsigned long long)peak_own, own / shared, repeat);
+    } else {
+        fprintf(stderr, "decbench: --mesh: a decode failed or the frames differ\n");
+    }
+    ml_mesh_destroy(mesh);
+    free(c_own); free(c_shared); free(out_own);
+    return ok ? 0 : 1;
+}
+
 static int cmp_double(const void *x, const void *y)
 {
     double a = *(const double *)x, b = *(const double *)y;
@@ -225,7 +281,7 @@ static double median(double *v, int n)
 int main(int argc, char **argv)
 {
     const char *in = NULL;
-    int repeat = 15, grid = 0, loop = 0, replay = 0, i;
+    int repeat = 15, grid = 0, loop = 0, replay = 0, with_mesh = 0, i;
     uint32_t held = 0;
     size_t piece = 4096, size = 0, cap = 1 << 20, frame_bytes;
     unsigned char *data;
@@ -249,9 +305,10 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--reuse")) reuse = 1;
         else if (!strcmp(a, "--replay")) replay = 1;
         else if (!strcmp(a, "--held") && v) { held = (uint32_t)atoi(v); i++; }
+        else if (!strcmp(a, "--mesh")) with_mesh = 1;
         else if (a[0] != '-' && !in) in = a;
         else {
-            fprintf(stderr, "usage: decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N] [--replay [--held N]]\n");
+            fprintf(stderr, "usage: decbench IN.mlf [--repeat R] [--piece BYTES] [--grid] [--reuse] [--loop N] [--replay [--held N]] [--mesh]\n");
             return 2;
         }
     }
@@ -293,6 +350,11 @@ int main(int argc, char **argv)
 
     if (replay) {
         const int r = replay_bench(data, size, piece, out, V, F, repeat, held);
+        free(data); free(out); free(src);
+        return r;
+    }
+    if (with_mesh) {
+        const int r = mesh_bench(data, size, piece, out, V, F, repeat);
         free(data); free(out); free(src);
         return r;
     }

@@ -142,6 +142,7 @@ typedef struct fuzz_result {
     int resilient;             /* indices may jump over frames lost to damage */
     uint32_t next_index;       /* the least index the next frame may have */
     uint32_t frames_lost, damages;
+    int uses_mesh;             /* the connectivity came from dc->mesh */
 } fuzz_result;
 
 static void fuzz_result_free(fuzz_result *r) { free(r->digest); memset(r, 0, sizeof(*r)); }
@@ -252,6 +253,8 @@ static void fuzz_decode(const ml_decoder_config *dc, const uint8_t *buf, size_t 
         if (ml_decoder_get_triangles(d, &tri, &nt) == ML_OK)
             for (i = 0; i < 3 * nt; i++) FUZZ_CHECK(tri[i] < V);
     }
+    r->uses_mesh = ml_decoder_uses_mesh(d);
+    if (!dc->mesh) FUZZ_CHECK(!r->uses_mesh);
     ml_decoder_destroy(d);
     free(grid);
     free(xyz);

@@ -3,7 +3,10 @@
  * copy), give consecutive frame indices and a final status that is ML_OK or an
  * error, and stay within its memory limit. Before an error it delivers exactly
  * the frames of the stream cut at the error's offset. Inputs whose CRCs do not match are
- * decoded a second time with them repaired, so mutations reach every parser. */
+ * decoded a second time with them repaired, so mutations reach every parser. The
+ * input's connectivity made into a mesh (ml_mesh_create, which must not leak either)
+ * and given to a third decoder of the same input: the connectivity taken from it,
+ * and the same frames, status and error offset. */
 #include "fuzz_common.h"
 
 static void decode_one(const uint8_t *buf, size_t size)
@@ -26,6 +29,32 @@ static void decode_one(const uint8_t *buf, size_t size)
         FUZZ_CHECK(cut.frames == r.frames);
         FUZZ_CHECK(r.frames == 0 || memcmp(cut.digest, r.digest, r.frames * sizeof(uint64_t)) == 0);
         fuzz_result_free(&cut);
+    }
+    {
+        fuzz_alloc mesh_counter;
+        ml_mesh *mesh = NULL;
+        ml_status ms;
+        memset(&mesh_counter, 0, sizeof(mesh_counter));
+        fuzz_decoder_config(&dc, &mesh_counter);
+        ms = ml_mesh_create(buf, size, &dc, &mesh);
+        FUZZ_CHECK((ms == ML_OK) == (mesh != NULL));
+        /* what the decode found about the stream's start holds for the mesh too */
+        if (ms == ML_OK) FUZZ_CHECK(r.have_info);
+        if (mesh) {
+            fuzz_result rm;
+            fuzz_decoder_config(&dc, &counter);
+            dc.mesh = mesh;
+            fuzz_decode(&dc, buf, size, NULL, 0, 1, &rm);
+            /* the mesh was made from this stream's first CONN, which the decode reads */
+            FUZZ_CHECK(rm.uses_mesh);
+            FUZZ_CHECK(rm.status == r.status && rm.frames == r.frames);
+            FUZZ_CHECK(r.status >= 0 || rm.error_offset == r.error_offset);
+            FUZZ_CHECK(r.frames == 0 || memcmp(rm.digest, r.digest, r.frames * sizeof(uint64_t)) == 0);
+            FUZZ_CHECK(counter.live == 0 && counter.blocks == 0);
+            fuzz_result_free(&rm);
+            ml_mesh_destroy(mesh);
+        }
+        FUZZ_CHECK(mesh_counter.live == 0 && mesh_counter.blocks == 0);
     }
 #ifdef FUZZ_REPLAY
     if (getenv("FUZZ_VERBOSE"))

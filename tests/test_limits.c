@@ -109,7 +109,8 @@ static void test_config(void)
 {
     ml_decoder_config dc;
     ml_decoder *d = NULL;
-    /* the two new fields came out of the reserved bytes: same size, same ABI */
+    /* the new fields (held_segments, mesh) came out of the reserved bytes and the
+     * padding: same size, same ABI */
     CHECK(sizeof(ml_decoder_config) == (sizeof(void *) == 8 ? 120u : sizeof(ml_decoder_config)));
     ml_decoder_config_default(&dc);
     CHECK(dc.max_vertices == 1u << 22 && dc.max_triangles == 1u << 23 && dc.max_chunk_bytes == 1u << 28);
@@ -119,6 +120,16 @@ static void test_config(void)
     dc.max_memory_bytes = 0;    /* 0: the default */
     CHECK(ml_decoder_create(&dc, &d) == ML_OK);
     ml_decoder_destroy(d);
+    {
+        /* the reserved bytes left must be zero (a later field's meaning) */
+        size_t i;
+        for (i = 0; i < sizeof(dc.reserved); i++) {
+            ml_decoder_config_default(&dc);
+            dc.reserved[i] = 1;
+            d = (ml_decoder *)&dc;
+            CHECK(ml_decoder_create(&dc, &d) == ML_ERR_INVALID_ARGUMENT && d == NULL);
+        }
+    }
 }
 
 /* A static one-vertex animation at the origin: every array is all zero, so its

@@ -367,6 +367,11 @@ typedef struct ml_damage {
 
 typedef void (*ml_damage_fn)(void *user, const ml_damage *damage);
 
+/* A stream's decoded connectivity (ml_mesh_create), which decoders of other streams
+ * of the same mesh take instead of decoding their own: a game's clips of one
+ * character (walk, run, idle), each a stream with the same CONN chunk. */
+typedef struct ml_mesh ml_mesh;
+
 typedef struct ml_decoder_config {
     ml_allocator allocator;
     ml_chunk_fn on_chunk;      /* optional */
@@ -403,7 +408,15 @@ typedef struct ml_decoder_config {
      * what its decode held (counted by max_memory_bytes); a lifting segment (mixed
      * mode) or a seek by bytes drops them all. */
     uint32_t held_segments;
-    uint8_t reserved[8];       /* must be zero */
+    uint8_t reserved[4];       /* must be zero */
+    /* Optional: a mesh made by ml_mesh_create. A stream whose HEAD (format version,
+     * vertex and triangle counts, flags) and CONN payload are those the mesh was made
+     * from takes its connectivity from it: no connectivity decoding (the stream
+     * setup: the valence coding, the permutation, the prediction's lists) and none
+     * of that memory in this decoder; the frames are the same. Any other stream
+     * decodes its own (ml_decoder_uses_mesh tells which). The mesh must outlive the
+     * decoder; it is only read, so decoders on several threads may share one. */
+    const ml_mesh *mesh;
 } ml_decoder_config;
 
 typedef struct ml_decoder ml_decoder;
@@ -564,6 +577,30 @@ ml_status ml_decoder_held_frames(const ml_decoder *decoder, uint64_t *first_fram
 
 /* Frees the decoder. Accepts NULL. */
 void ml_decoder_destroy(ml_decoder *decoder);
+
+/* Decodes the connectivity of a stream into a mesh for ml_decoder_config.mesh:
+ * data holds the stream's first bytes, at least up to the end of its CONN chunk
+ * (any more are not read: a whole stream may be given). config (NULL: the
+ * defaults) gives the allocator, which makes the mesh's memory and frees it in
+ * ml_mesh_destroy, and the limits against hostile streams (max_vertices,
+ * max_triangles, max_chunk_bytes, max_memory_bytes); its other fields are not
+ * used. Errors: those of ml_decoder_create and of ml_decoder_push on those bytes
+ * (ML_ERR_BAD_SIGNATURE, ML_ERR_BAD_CRC, ML_ERR_CORRUPT, ML_ERR_UNSUPPORTED,
+ * ML_ERR_LIMIT, ...), ML_ERR_TRUNCATED when data ends before the CONN chunk does,
+ * ML_ERR_OUT_OF_MEMORY, ML_ERR_INVALID_ARGUMENT (NULL out, or data NULL with
+ * size > 0). On error *out is NULL. */
+ml_status ml_mesh_create(const void *data, size_t size, const ml_decoder_config *config, ml_mesh **out);
+
+/* The bytes the mesh holds (its connectivity, counted as a decoder counts its
+ * own); 0 for NULL. */
+uint64_t ml_mesh_memory(const ml_mesh *mesh);
+
+/* Frees the mesh (after every decoder given it). Accepts NULL. */
+void ml_mesh_destroy(ml_mesh *mesh);
+
+/* 1 when the stream's connectivity came from config.mesh, 0 when the decoder
+ * decoded its own or the connectivity chunk is not in yet. */
+int ml_decoder_uses_mesh(const ml_decoder *decoder);
 
 #ifdef __cplusplus
 }

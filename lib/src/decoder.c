@@ -20,46 +20,8 @@
 #include "mesh_adjacency.h"
 #include "predict_plan.h"
 #include "memory.h"
-
-/* Counts what the decoder holds through its allocator, against max_memory_bytes.
- * Each block carries its size in a header of ML_METER_HEADER bytes (keeping the
- * base allocator's alignment for any type). */
-#define ML_METER_HEADER 16u
-typedef struct ml_mem_meter {
-    ml_allocator base;
-    uint64_t used, limit;
-    uint64_t peak;            /* the most used has been */
-    int hit;                  /* an allocation was refused for the limit */
-    int base_failed;          /* the base allocator returned NULL */
-} ml_mem_meter;
-
-static void *meter_alloc(void *user, size_t size)
-{
-    ml_mem_meter *m = (ml_mem_meter *)user;
-    unsigned char *p;
-    if (size > ((size_t)-1) - ML_METER_HEADER || (uint64_t)size + ML_METER_HEADER > m->limit - m->used) {
-        m->hit = 1;
-        return NULL;
-    }
-    p = (unsigned char *)m->base.alloc(m->base.user, size + ML_METER_HEADER);
-    if (!p) { m->base_failed = 1; return NULL; }
-    memcpy(p, &size, sizeof(size));
-    m->used += (uint64_t)size + ML_METER_HEADER;
-    if (m->used > m->peak) m->peak = m->used;
-    return p + ML_METER_HEADER;
-}
-
-static void meter_free(void *user, void *ptr)
-{
-    ml_mem_meter *m = (ml_mem_meter *)user;
-    unsigned char *p;
-    size_t size;
-    if (!ptr) return;
-    p = (unsigned char *)ptr - ML_METER_HEADER;
-    memcpy(&size, p, sizeof(size));
-    m->used -= (uint64_t)size + ML_METER_HEADER;
-    m->base.free(m->base.user, p);
-}
+#include "mem_meter.h"
+#include "mesh_share.h"
 
 /* A decoded basis segment: its basis, the plan that reconstructs its frames, its
  * coefficients (form 0 only; form 1's live in the plan) and where it lies in the
@@ -91,6 +53,8 @@ struct ml_decoder {
     ml_predict_plan pplan;    /* ... and the faster undo of it (adj.plan, built at the
                                * first segment chunk) */
     int have_adj;
+    const ml_mesh *mesh;      /* the connectivity above is this mesh's (config.mesh):
+                               * not the decoder's to free; pplan has only its scratch */
 
     ml_lift_inv transform;
     int transform_ready;
@@ -192,9 +156,7 @@ ml_status ml_decoder_create(const ml_decoder_config *config, ml_decoder **out)
     d->meter.base = a;
     d->meter.limit = c.max_memory_bytes;
     d->meter.used = d->meter.peak = sizeof(*d);
-    d->allocator.alloc = meter_alloc;
-    d->allocator.free = meter_free;
-    d->allocator.user = &d->meter;
+    d->allocator = ml_mem_meter_allocator(&d->meter);
     d->config = c;
     ml_chunk_reader_init(&d->reader, &d->allocator, c.max_chunk_bytes);
     ml_buffer_init(&d->resync, &d->allocator);
@@ -247,11 +209,15 @@ void ml_decoder_destroy(ml_decoder *d)
         ml_coef_store_free(&d->held_store);
     }
     ml_free(&a, d->gop_scratch);
-    ml_free(&a, d->triangles);
-    ml_free(&a, d->from_coded);
     ml_free(&a, d->prev_low);
-    ml_predict_plan_free(&d->pplan, &a);
-    ml_adjacency_free(&d->adj, &a);
+    if (d->mesh) {
+        ml_predict_plan_free_scratch(&d->pplan, &a);
+    } else {
+        ml_free(&a, d->triangles);
+        ml_free(&a, d->from_coded);
+        ml_predict_plan_free(&d->pplan, &a);
+        ml_adjacency_free(&d->adj, &a);
+    }
     ml_free(&base, d);
 }
 
@@ -467,6 +433,18 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
     ml_conn_decoded cd;
     ml_status s;
     if (d->have_conn || d->next_gop > 0) return ML_ERR_CORRUPT;
+    if (d->config.mesh && ml_mesh_matches(d->config.mesh, &d->info, d->head_flags, p, size)) {
+        /* the same connectivity, decoded once already (mesh_share.h) */
+        const ml_mesh *m = d->config.mesh;
+        d->mesh = m;
+        d->triangles = m->triangles;
+        d->from_coded = m->from_coded;
+        d->adj = m->adj;
+        d->have_adj = m->have_adj;
+        d->conn = m->conn_info;
+        d->have_conn = 1;
+        return ML_OK;
+    }
     d->triangles = (uint32_t *)ml_alloc_array(&d->allocator, 3 * (size_t)d->info.triangle_count, sizeof(uint32_t));
     if (!d->triangles) return ML_ERR_OUT_OF_MEMORY;
     /* method 1 (valence coding) exists from format version 2 */
@@ -544,7 +522,9 @@ static ml_status forget_slots(ml_decoder *d, const gop_mark *m, ml_status s)
 static int predict_plan(ml_decoder *d)
 {
     if (!d->have_adj || d->adj.plan) return 1;
-    if (!ml_predict_plan_build(&d->pplan, &d->adj, &d->allocator)) return 0;
+    if (d->mesh ? !ml_predict_plan_share(&d->pplan, &d->mesh->layout, &d->allocator)
+                : !ml_predict_plan_build(&d->pplan, &d->adj, &d->allocator))
+        return 0;
     d->adj.plan = &d->pplan;
     return 1;
 }
@@ -1369,3 +1349,37 @@ ml_status ml_decoder_seek(ml_decoder *d, uint64_t offset)
 }
 uint32_t ml_decoder_damage_count(const ml_decoder *d) { return d ? d->damage_count : 0; }
 uint64_t ml_decoder_peak_memory(const ml_decoder *d) { return d ? d->meter.peak : 0; }
+
+int ml_decoder_uses_mesh(const ml_decoder *d) { return d && d->have_conn && d->mesh; }
+
+ml_status ml_decoder_give_mesh(ml_decoder *d, ml_mesh *m)
+{
+    if (!d->have_conn || d->mesh || d->next_gop > 0 || d->have_basis || d->adj.plan) return ML_ERR_STATE;
+    /* the undo's layout, made now (its scratch is each decoder's own) */
+    if (d->have_adj) {
+        if (!ml_predict_plan_build(&m->layout, &d->adj, &d->allocator)) return ML_ERR_OUT_OF_MEMORY;
+        ml_predict_plan_free_scratch(&m->layout, &d->allocator);
+    }
+    m->meter = d->meter;
+    m->meter.limit = UINT64_MAX;
+    m->meter.hit = m->meter.base_failed = 0;
+    m->meter.used = ml_mem_meter_block_bytes(d->triangles) + ml_mem_meter_block_bytes(d->from_coded) +
+                    ml_mem_meter_block_bytes(d->adj.start) + ml_mem_meter_block_bytes(d->adj.earlier) +
+                    ml_mem_meter_block_bytes(m->layout.slot) + ml_mem_meter_block_bytes(m->layout.kind);
+    m->meter.peak = m->meter.used;
+    m->format_version = d->info.format_version;
+    m->vertex_count = d->info.vertex_count;
+    m->triangle_count = d->info.triangle_count;
+    m->head_flags = d->head_flags;
+    m->triangles = d->triangles;
+    m->from_coded = d->from_coded;
+    m->adj = d->adj;
+    m->have_adj = d->have_adj;
+    m->conn_info = d->conn;
+    d->triangles = NULL;
+    d->from_coded = NULL;
+    memset(&d->adj, 0, sizeof(d->adj));
+    d->have_adj = 0;
+    d->have_conn = 0;
+    return ML_OK;
+}

@@ -31,6 +31,18 @@ static void kinds_init(plan_kinds *k, int chain)
     }
 }
 
+/* p->y: 4 values per vertex, 16-byte aligned where the allocator gives int32
+ * alignment (a vector then never straddles a cache line; the loads and stores do
+ * not require it). */
+static int alloc_scratch(ml_predict_plan *p, const ml_allocator *a)
+{
+    p->y_block = ml_alloc_array(a, 4 * (size_t)p->vertex_count + 4, sizeof(int32_t));
+    if (!p->y_block) return 0;
+    p->y = (int32_t *)p->y_block;
+    if (((uintptr_t)p->y_block & 3) == 0) p->y = (int32_t *)(void *)((char *)p->y_block + ((16 - ((uintptr_t)p->y_block & 15)) & 15));
+    return 1;
+}
+
 int ml_predict_plan_build(ml_predict_plan *p, const ml_adjacency *adj, const ml_allocator *a)
 {
     const uint32_t V = adj->vertex_count;
@@ -39,15 +51,10 @@ int ml_predict_plan_build(ml_predict_plan *p, const ml_adjacency *adj, const ml_
     p->vertex_count = V;
     p->slot = (uint32_t *)ml_alloc_zeroed(a, 4 * (size_t)V + 4, sizeof(uint32_t));
     p->kind = (uint8_t *)ml_alloc_array(a, (size_t)V + 1, 1);
-    p->y_block = ml_alloc_array(a, 4 * (size_t)V + 4, sizeof(int32_t));
-    if (!p->slot || !p->kind || !p->y_block) {
+    if (!p->slot || !p->kind || !alloc_scratch(p, a)) {
         ml_predict_plan_free(p, a);
         return 0;
     }
-    /* 16-byte alignment where the allocator gives int32 alignment (a vector then
-     * never straddles a cache line); the loads and stores do not require it */
-    p->y = (int32_t *)p->y_block;
-    if (((uintptr_t)p->y_block & 3) == 0) p->y = (int32_t *)(void *)((char *)p->y_block + ((16 - ((uintptr_t)p->y_block & 15)) & 15));
     for (v = 0; v < V; v++) {
         const uint32_t s = adj->start[v], n = adj->start[v + 1] - s;
         const uint32_t prev = n > 0 && adj->earlier[s + n - 1] + 1 == v;
@@ -69,6 +76,22 @@ void ml_predict_plan_free(ml_predict_plan *p, const ml_allocator *a)
     ml_free(a, p->y_block);
     p->slot = NULL;
     p->kind = NULL;
+    p->y = NULL;
+    p->y_block = NULL;
+}
+
+int ml_predict_plan_share(ml_predict_plan *p, const ml_predict_plan *layout, const ml_allocator *a)
+{
+    memset(p, 0, sizeof(*p));
+    p->vertex_count = layout->vertex_count;
+    p->slot = layout->slot;
+    p->kind = layout->kind;
+    return alloc_scratch(p, a);
+}
+
+void ml_predict_plan_free_scratch(ml_predict_plan *p, const ml_allocator *a)
+{
+    ml_free(a, p->y_block);
     p->y = NULL;
     p->y_block = NULL;
 }

@@ -41,6 +41,13 @@ static inline const ml_predict_plan *ml_predict_plan_of(const ml_adjacency *adj,
 int ml_predict_plan_build(ml_predict_plan *p, const ml_adjacency *adj, const ml_allocator *a);
 void ml_predict_plan_free(ml_predict_plan *p, const ml_allocator *a);
 
+/* A plan on the layout (slot, kind) of another, with a scratch of its own: decoders
+ * sharing one connectivity (ml_mesh) undo frames at the same time. The layout must
+ * outlive p; free p with ml_predict_plan_free_scratch. Returns 0 when out of memory. */
+int ml_predict_plan_share(ml_predict_plan *p, const ml_predict_plan *layout, const ml_allocator *a);
+/* Frees p's scratch alone (a shared plan's, or a layout's that keeps no scratch). */
+void ml_predict_plan_free_scratch(ml_predict_plan *p, const ml_allocator *a);
+
 /* Whether ml_predict_plan_undo3 takes frames with these limits. */
 int ml_predict_plan_applies(const uint32_t lim[3]);
 
