@@ -5,7 +5,8 @@
  * gives, fed at once, by bytes and in pieces, with less memory; two decoders
  * share one mesh at the same time; resilient decoding of damaged data and a
  * seek by bytes behave as without it; a stream of another connectivity, or of
- * the same one with other HEAD flags, decodes its own. ml_mesh_create reads no
+ * the same one with other HEAD flags or a version of other rules, decodes its own,
+ * and a version of the same rules (the coder's order: lifting 4, basis 6) shares. ml_mesh_create reads no
  * byte past CONN and refuses a bad signature, a damaged or cut CONN chunk and bad
  * arguments, and every allocation failed in turn leaks nothing. */
 #include <stdio.h>
@@ -90,6 +91,16 @@ static int same_decode(const decoded *a, const decoded *b, uint32_t V, uint32_t 
            memcmp(a->grid, b->grid, (size_t)n * V * 12) == 0 && a->tri && b->tri &&
            memcmp(a->tri, b->tri, 3 * (size_t)ntri * sizeof(uint32_t)) == 0 &&
            memcmp(&a->conn, &b->conn, sizeof(a->conn)) == 0;
+}
+
+/* The HEAD chunk's CRC made again after its payload was changed. */
+static void head_crc(mem_out *m)
+{
+    const uLong crc = crc32(0L, m->data + 12, 52);
+    m->data[64] = (unsigned char)crc;
+    m->data[65] = (unsigned char)(crc >> 8);
+    m->data[66] = (unsigned char)(crc >> 16);
+    m->data[67] = (unsigned char)(crc >> 24);
 }
 
 typedef struct clip_kind { const char *name; ml_mode mode; int reorder; uint32_t levels; } clip_kind;
@@ -201,18 +212,62 @@ static void test_mismatch(void)
     decoded_free(&own); decoded_free(&shared);
     ml_mesh_destroy(mesh);
     {
+        /* HEAD's version alone changed (7 -> 6: the permutation part's rules of
+         * version 4): the CONN payload is the mesh's, the rules are not */
+        mem_out cr = { 0, 0, 0 };
+        CHECK(ml_mesh_create(ma.data, ma.size, NULL, &mesh) == ML_OK);
+        CHECK(mem_write(&cr, ma.data, ma.size) == 0);
+        CHECK(cr.data[16] == 7 && cr.data[17] == 0);
+        cr.data[16] = 6;
+        head_crc(&cr);
+        decode_with(&cr, NULL, 0, 0, 0, a.V, a.T, a.T, &own);
+        decode_with(&cr, mesh, 0, 0, 0, a.V, a.T, a.T, &shared);
+        CHECK(shared.uses_mesh == 0 && own.status == shared.status && own.frames == shared.frames);
+        CHECK(own.status != ML_END || memcmp(own.tri, shared.tri, 3 * (size_t)a.ntri * 4) == 0);
+        decoded_free(&own); decoded_free(&shared);
+        ml_mesh_destroy(mesh);
+        free(cr.data);
+    }
+    {
+        /* in the coder's order, lifting streams are version 4 and basis ones 6, but
+         * without a permutation part CONN decodes alike: the lifting clip's mesh
+         * serves the basis clip */
+        static const clip_kind lifting_all = { "lifting", ML_MODE_LIFTING, ML_REORDER_ALL, 3 };
+        static const clip_kind basis_all = { "basis", ML_MODE_BASIS, ML_REORDER_ALL, 3 };
+        mem_out ml = { 0, 0, 0 }, mbs = { 0, 0, 0 };
+        encode_clip(&a, &lifting_all, &ml);
+        encode_clip(&b, &basis_all, &mbs);
+        CHECK(ml.data[16] == 4 && mbs.data[16] == 6);
+        CHECK(ml_mesh_create(ml.data, ml.size, NULL, &mesh) == ML_OK);
+        decode_with(&mbs, NULL, 0, 0, 0, b.V, b.T, b.T, &own);
+        decode_with(&mbs, mesh, 0, 0, 0, b.V, b.T, b.T, &shared);
+        /* b has other faces than a: its own */
+        CHECK(shared.uses_mesh == 0 && same_decode(&own, &shared, b.V, b.ntri, b.T));
+        decoded_free(&own); decoded_free(&shared);
+        free(mbs.data); mbs.data = NULL; mbs.size = mbs.cap = 0;
+        {
+            anim a2;
+            anim_make(&a2, 11, 9, 52, 0.45);   /* a's faces, other motion */
+            encode_clip(&a2, &basis_all, &mbs);
+            decode_with(&mbs, NULL, 0, 0, 0, a2.V, a2.T, a2.T, &own);
+            decode_with(&mbs, mesh, 0, 0, 0, a2.V, a2.T, a2.T, &shared);
+            CHECK(own.status == ML_END && shared.uses_mesh == 1 && same_decode(&own, &shared, a2.V, a2.ntri, a2.T));
+            decoded_free(&own); decoded_free(&shared);
+            anim_free(&a2);
+        }
+        ml_mesh_destroy(mesh);
+        free(ml.data); free(mbs.data);
+    }
+    {
         /* HEAD's flags alone changed (its CRC made again): the CONN payload is the
          * mesh's, but it now decodes otherwise (flag bit 1 cleared: the permutation
          * part goes on to the triangles, spec section 4.4) */
         mem_out cr = { 0, 0, 0 };
-        uLong crc;
         CHECK(ml_mesh_create(mrt.data, mrt.size, NULL, &mesh) == ML_OK);
         CHECK(mem_write(&cr, mrt.data, mrt.size) == 0);
         CHECK(memcmp(cr.data + 12, "HEAD", 4) == 0 && (cr.data[18] & 2) != 0);
         cr.data[18] &= (unsigned char)~2u;
-        crc = crc32(0L, cr.data + 12, 52);
-        cr.data[64] = (unsigned char)crc; cr.data[65] = (unsigned char)(crc >> 8);
-        cr.data[66] = (unsigned char)(crc >> 16); cr.data[67] = (unsigned char)(crc >> 24);
+        head_crc(&cr);
         decode_with(&cr, NULL, 0, 0, 0, a.V, a.T, a.T, &own);
         decode_with(&cr, mesh, 0, 0, 0, a.V, a.T, a.T, &shared);
         CHECK(shared.uses_mesh == 0 && own.status == shared.status && own.frames == shared.frames);

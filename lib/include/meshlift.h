@@ -409,8 +409,10 @@ typedef struct ml_decoder_config {
      * mode) or a seek by bytes drops them all. */
     uint32_t held_segments;
     uint8_t reserved[4];       /* must be zero */
-    /* Optional: a mesh made by ml_mesh_create. A stream whose HEAD (format version,
-     * vertex and triangle counts, flags) and CONN payload are those the mesh was made
+    /* Optional: a mesh made by ml_mesh_create. A stream whose HEAD (vertex and
+     * triangle counts, flags, a format version with the same connectivity rules:
+     * any streams in the input order written by this library, any in the coder's
+     * order) and CONN payload are those the mesh was made
      * from takes its connectivity from it: no connectivity decoding (the stream
      * setup: the valence coding, the permutation, the prediction's lists) and none
      * of that memory in this decoder; the frames are the same. Any other stream

@@ -1367,7 +1367,7 @@ ml_status ml_decoder_give_mesh(ml_decoder *d, ml_mesh *m)
                     ml_mem_meter_block_bytes(d->adj.start) + ml_mem_meter_block_bytes(d->adj.earlier) +
                     ml_mem_meter_block_bytes(m->layout.slot) + ml_mem_meter_block_bytes(m->layout.kind);
     m->meter.peak = m->meter.used;
-    m->format_version = d->info.format_version;
+    m->conn_rules = ml_conn_rules(d->info.format_version, d->head_flags, m->conn, m->conn_size);
     m->vertex_count = d->info.vertex_count;
     m->triangle_count = d->info.triangle_count;
     m->head_flags = d->head_flags;

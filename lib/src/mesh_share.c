@@ -3,12 +3,24 @@
 #include <string.h>
 #include "bytes.h"
 #include "chunk.h"
+#include "connectivity.h"
 #include "memory.h"
+
+uint32_t ml_conn_rules(uint32_t format_version, uint32_t head_flags, const uint8_t *conn, uint32_t conn_size)
+{
+    if (format_version < 2) return 1;
+    /* no permutation part: a traversal-order stream, or the triangle list */
+    if ((head_flags & ML_HEAD_FLAG_TRAVERSAL) || conn_size == 0 || conn[0] != ML_CONN_VALENCE) return 2;
+    if (format_version < 4) return 3;
+    if (format_version < 7) return 4;
+    return format_version;   /* 7, 8 (and any later one: its own until said otherwise) */
+}
 
 int ml_mesh_matches(const ml_mesh *m, const ml_stream_info *info, uint32_t head_flags,
                     const uint8_t *conn, uint32_t conn_size)
 {
-    return m->format_version == info->format_version && m->vertex_count == info->vertex_count &&
+    return m->conn_rules == ml_conn_rules(info->format_version, head_flags, conn, conn_size) &&
+           m->vertex_count == info->vertex_count &&
            m->triangle_count == info->triangle_count && m->head_flags == head_flags &&
            m->conn_size == conn_size && (conn_size == 0 || memcmp(m->conn, conn, conn_size) == 0);
 }

@@ -1,8 +1,8 @@
 /* ml_mesh: a stream's connectivity as a decoder derives it from HEAD and CONN,
  * kept for decoders of other streams with the same HEAD fields and CONN payload.
  * CONN decodes from nothing else (spec/format.md section 4: its payload, the
- * vertex and triangle counts, the format version and the HEAD flags), so such a
- * stream's connectivity is this one, to the bit. Read only once made. */
+ * vertex and triangle counts, the HEAD flags and the rules of the format version),
+ * so such a stream's connectivity is this one, to the bit. Read only once made. */
 #ifndef ML_MESH_SHARE_H
 #define ML_MESH_SHARE_H
 
@@ -16,7 +16,8 @@ struct ml_mesh {
     ml_allocator base;          /* the caller's (resolved): the mesh and conn */
     ml_mem_meter meter;         /* on base: the blocks below, which the decoder that
                                  * made the mesh allocated through its own meter */
-    uint32_t format_version, vertex_count, triangle_count, head_flags;
+    uint32_t conn_rules;        /* ml_conn_rules of its stream */
+    uint32_t vertex_count, triangle_count, head_flags;
     uint8_t *conn;              /* the CONN payload it was decoded from */
     uint32_t conn_size;
     uint32_t *triangles;        /* as ml_decoder_get_triangles gives them */
@@ -27,12 +28,19 @@ struct ml_mesh {
     ml_conn_info conn_info;
 };
 
+/* The format versions whose rules decode a CONN payload alike share a number:
+ * only the permutation part's rules changed after version 2 (in versions 4, 7 and
+ * 8: spec section 4's table and section 15); the triangle list (method 0) and the
+ * valence coding's connectivity part never did; version 1 has no prediction. */
+uint32_t ml_conn_rules(uint32_t format_version, uint32_t head_flags, const uint8_t *conn, uint32_t conn_size);
+
 /* Does a stream with this HEAD and CONN payload have the mesh's connectivity? */
 int ml_mesh_matches(const ml_mesh *m, const ml_stream_info *info, uint32_t head_flags,
                     const uint8_t *conn, uint32_t conn_size);
 
 /* decoder.c: moves the connectivity of a decoder that has read CONN (and nothing
- * after it) into m (its HEAD fields, blocks, layout and description; not conn),
+ * after it) into m (its HEAD fields, blocks, layout and description; m->conn and
+ * m->conn_size, which the rules read, set before),
  * the blocks counted by m->meter. The decoder keeps none of it. Returns ML_OK,
  * ML_ERR_STATE (no CONN yet, or frames already decoded), ML_ERR_OUT_OF_MEMORY. */
 ml_status ml_decoder_give_mesh(ml_decoder *d, ml_mesh *m);
