@@ -112,8 +112,11 @@ esac
 progress "looping playback: the held basis segment replayed (bench/replay.sh)"
 sh bench/replay.sh "$B" "$B/bench/raw/inputs.txt" "$RES/replay.csv"
 
+progress "another clip of a known mesh: the connectivity shared (bench/mesh_share.sh)"
+sh bench/mesh_share.sh "$B" "$B/bench/raw/inputs.txt" "$RES/mesh.csv"
+
 progress "summary and plots"
 END=$(date +%s)
 "$PY" bench/summarize.py --results "$RES" --seconds $((END - START)) --inputs "$B/bench/raw/inputs.txt" \
-  --baselines "$DATA/../baselines/README.md" $STREAM --replay "$RES/replay.csv" $SEQS
+  --baselines "$DATA/../baselines/README.md" $STREAM --replay "$RES/replay.csv" --mesh "$RES/mesh.csv" $SEQS
 progress "done: $RES/summary.md"

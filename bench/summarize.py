@@ -2,7 +2,7 @@
 """Turns the benchmark's CSVs into bench/results/summary.md and one rate-distortion
 plot per sequence (PNG, matplotlib).
 
-usage: summarize.py --results DIR [--seconds S] [--streaming streaming.csv] [--replay replay.csv] SEQ...
+usage: summarize.py --results DIR [--seconds S] [--streaming streaming.csv] [--replay replay.csv] [--mesh mesh.csv] SEQ...
 
 Reads DIR/SEQ.csv (the columns of bench/mlbench.c) for each sequence. Each codec's
 curve is reduced to its lower envelope (the points that no cheaper point beats), and
@@ -464,12 +464,36 @@ def section_replay(md, path):
     md.append("")
 
 
+def section_mesh(md, path):
+    md.append("## Another clip of a known mesh\n")
+    md.append("A character's clips carry the same `CONN` chunk: `ml_mesh_create` decodes it once and "
+              "`ml_decoder_config.mesh` gives it to each clip's decoder, which then skips the stream setup. "
+              "`meshlift encode IN --kg-error 0.3` (the default, `--mode auto`) and with `--mode lifting`, each "
+              "timed by `build/bench/decbench STREAM --reuse --mesh --repeat 11` (bench/mesh_share.sh): whole "
+              "decodes by fresh decoders given the mesh alternated in one process with decodes of their own, "
+              "thread CPU time, medians, every frame compared.\n")
+    md.append("| sequence | stream | bytes | mesh bytes | ml_mesh_create ms | with the mesh Mvf/s | "
+              "own connectivity Mvf/s | with / without | decoder peak with / without (MB) |")
+    md.append("|---|---|---|---|---|---|---|---|---|")
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            if not r["shared_mvfps"]:
+                md.append("| %s | %s | %s | failed | | | | | |" % (r["sequence"], r["stream"], r["bytes"]))
+                continue
+            md.append("| %s | %s | %s | %s | %.2f | %.1f | %.1f | %.2fx | %.2f / %.2f |" % (
+                r["sequence"], r["stream"], r["bytes"], r["mesh_bytes"], float(r["create_ms"]),
+                float(r["shared_mvfps"]), float(r["own_mvfps"]), float(r["ratio"]),
+                int(r["peak_shared"]) / 1e6, int(r["peak_own"]) / 1e6))
+    md.append("")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--results", required=True)
     ap.add_argument("--seconds", type=float, default=0)
     ap.add_argument("--streaming")
     ap.add_argument("--replay")
+    ap.add_argument("--mesh")
     ap.add_argument("--baselines", help="../shared/baselines/README.md, for a sanity check")
     ap.add_argument("--inputs", help="NAME|PATH|TOPOLOGY lines, for the vertex and frame counts")
     ap.add_argument("seqs", nargs="+")
@@ -508,6 +532,8 @@ def main():
     section_latency(md, seqs, data)
     if a.replay and os.path.exists(a.replay):
         section_replay(md, a.replay)
+    if a.mesh:
+        section_mesh(md, a.mesh)
     if a.streaming and os.path.exists(a.streaming):
         section_streaming(md, a.streaming)
     with open(os.path.join(a.results, "summary.md"), "w") as f:
