@@ -22,7 +22,7 @@
  * once into an ml_mesh (ml_mesh_create, timed), then whole decodes by fresh
  * decoders given it (ml_decoder_config.mesh) alternated with whole decodes that
  * decode their own, every frame compared; both medians, their ratio and the
- * decoders' peak memory.
+ * decoders' peak memory (with --loop N: N decodes given the mesh, for perf).
  *
  * Built with -DDECBENCH_AB (bench/ab_decode.sh) it also links a second copy of the
  * library whose symbols carry the prefix old_ (the library of another commit) and
@@ -352,6 +352,21 @@ int main(int argc, char **argv)
         const int r = replay_bench(data, size, piece, out, V, F, repeat, held);
         free(data); free(out); free(src);
         return r;
+    }
+    if (with_mesh && loop > 0) {
+        /* decodes given the mesh only, for perf record */
+        ml_mesh *mesh = NULL;
+        if (ml_mesh_create(data, size, NULL, &mesh) != ML_OK) { fprintf(stderr, "decbench: no mesh\n"); return 1; }
+        bench_mesh = mesh;
+        for (i = 0; i < loop; i++)
+            if (decode(&api_new, data, size, piece, grid, out, V, F, &n) < 0 || n != F) {
+                fprintf(stderr, "decbench: decode failed\n");
+                return 1;
+            }
+        bench_mesh = NULL;
+        ml_mesh_destroy(mesh);
+        free(data); free(out); free(src);
+        return 0;
     }
     if (with_mesh) {
         const int r = mesh_bench(data, size, piece, out, V, F, repeat);
