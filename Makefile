@@ -61,6 +61,9 @@ $(B)/tests/%: tests/%.c tests/testutil.h $(B)/libmeshlift.a $(filter-out $(B)/cl
 	@mkdir -p $(dir $@)
 	$(CC) $(CLI_CFLAGS) -Ilib/src -Itests -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS) $(GLTF_LIBS)
 
+# The mesh shared across threads (tests/test_mesh_threads.c) needs POSIX threads.
+%/tests/test_mesh_threads: LDLIBS += -pthread
+
 # C++ tests (the glTF import/export): the same, compiled as C++11.
 $(B)/tests/%: tests/%.cpp tests/testutil.h $(B)/libmeshlift.a $(filter-out $(B)/cli/main.o,$(CLI_OBJ))
 	@mkdir -p $(dir $@)
@@ -132,6 +135,8 @@ check: setup
 	for t in $(TEST_SRC:tests/%.c=build/san/tests/%) $(TEST_CXX_SRC:tests/%.cpp=build/san/tests/%); do \
 	  if $$t; then pass=$$((pass+1)); else echo "FAILED: $$t"; fail=$$((fail+1)); fi; \
 	done; \
+	if clang -std=c99 -O1 -g -fsanitize=thread -D_POSIX_C_SOURCE=200809L -Ilib/include -Ilib/src -Itests tests/test_mesh_threads.c $(LIB_SRC) $(LDLIBS) -pthread -o build/san/test_mesh_threads_tsan && \
+	   setarch $$(uname -m) -R build/san/test_mesh_threads_tsan; then pass=$$((pass+1)); else echo "FAILED: tests/test_mesh_threads.c under ThreadSanitizer"; fail=$$((fail+1)); fi; \
 	for x in stream_roundtrip loop_player clip_library; do \
 	  if $(CC) $(WARN) -Werror -O1 -g $(SAN) -Ilib/include examples/$$x.c $(patsubst %.c,build/san/%.o,$(LIB_SRC)) $(LDLIBS) -o build/san/$$x && build/san/$$x; then pass=$$((pass+1)); else echo "FAILED: examples/$$x.c"; fail=$$((fail+1)); fi; \
 	done; \

@@ -467,6 +467,17 @@ static void test_create(void)
     half.max_vertices = a.V;
     CHECK(ml_mesh_create(m.data, m.size, &half, &mesh) == ML_OK && mesh != NULL);
     ml_mesh_destroy(mesh);
+    half.max_frames = a.T - 1;   /* HEAD's frame count (found by fuzz_decode) */
+    CHECK(ml_mesh_create(m.data, m.size, &half, &mesh) == ML_ERR_LIMIT && mesh == NULL);
+    ml_decoder_config_default(&half);
+    half.max_triangles = a.ntri - 1;
+    CHECK(ml_mesh_create(m.data, m.size, &half, &mesh) == ML_ERR_LIMIT && mesh == NULL);
+    ml_decoder_config_default(&half);
+    half.max_chunk_bytes = (uint32_t)(conn_end - conn_at - 13);   /* the CONN payload's size - 1 */
+    CHECK(ml_mesh_create(m.data, m.size, &half, &mesh) == ML_ERR_LIMIT && mesh == NULL);
+    ml_decoder_config_default(&half);
+    half.max_memory_bytes = 20000;
+    CHECK(ml_mesh_create(m.data, m.size, &half, &mesh) == ML_ERR_LIMIT && mesh == NULL);
     CHECK(ml_mesh_create(NULL, 0, NULL, &mesh) == ML_ERR_TRUNCATED && mesh == NULL);
     CHECK(ml_mesh_create(m.data, conn_at, NULL, &mesh) == ML_ERR_TRUNCATED && mesh == NULL);
     CHECK(ml_mesh_create(m.data, conn_end - 1, NULL, &mesh) == ML_ERR_TRUNCATED && mesh == NULL);

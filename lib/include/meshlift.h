@@ -585,8 +585,9 @@ void ml_decoder_destroy(ml_decoder *decoder);
  * (any more are not read: a whole stream may be given). config (NULL: the
  * defaults) gives the allocator, which makes the mesh's memory and frees it in
  * ml_mesh_destroy, and the limits against hostile streams (max_vertices,
- * max_triangles, max_chunk_bytes, max_memory_bytes); its other fields are not
- * used. Errors: those of ml_decoder_create and of ml_decoder_push on those bytes
+ * max_triangles, max_chunk_bytes, max_frames, max_memory_bytes: a stream a
+ * decoder with that config refuses before its CONN makes no mesh either); its
+ * other fields are not used. Errors: those of ml_decoder_create and of ml_decoder_push on those bytes
  * (ML_ERR_BAD_SIGNATURE, ML_ERR_BAD_CRC, ML_ERR_CORRUPT, ML_ERR_UNSUPPORTED,
  * ML_ERR_LIMIT, ...), ML_ERR_TRUNCATED when data ends before the CONN chunk does,
  * ML_ERR_OUT_OF_MEMORY, ML_ERR_INVALID_ARGUMENT (NULL out, or data NULL with

@@ -64,6 +64,7 @@ ml_status ml_mesh_create(const void *data, size_t size, const ml_decoder_config 
         c.max_vertices = config->max_vertices;
         c.max_triangles = config->max_triangles;
         c.max_chunk_bytes = config->max_chunk_bytes;
+        c.max_frames = config->max_frames;   /* HEAD's frame count is checked too */
         c.max_memory_bytes = config->max_memory_bytes;
     }
     if ((s = ml_decoder_create(&c, &d)) != ML_OK) return s;
