@@ -462,9 +462,9 @@ ml_status ml_decoder_get_info(const ml_decoder *decoder, ml_stream_info *info);
 
 /* Points *triangles at the decoded triangle list (3*count indices, owned by the
  * decoder or by the ml_mesh it uses, valid until the decoder is destroyed) once
- * the connectivity chunk has been read: the encoder's input list, or in the coder's order as the stream's ml_conn_info says
- * (traversal_order, triangles_reordered). Returns ML_OK, or ML_NEED_INPUT when it
- * is not in yet. */
+ * the connectivity chunk has been read: the encoder's input list, or in the
+ * coder's order as the stream's ml_conn_info says (traversal_order,
+ * triangles_reordered). Returns ML_OK, or ML_NEED_INPUT when it is not in yet. */
 ml_status ml_decoder_get_triangles(const ml_decoder *decoder, const uint32_t **triangles,
                                    uint32_t *count);
 
