@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Educational decoder for the meshlift bitstream, format versions 1 to 7.
+"""Educational decoder for the meshlift bitstream, format versions 1 to 9.
 
 Written from spec/format.md alone (plus the conformance vectors in spec/vectors/),
 section by section, to check that the written specification is complete.  Each
@@ -8,8 +8,16 @@ not fast: every segment is decoded whole (no streaming), every coordinate is
 transformed on its own.
 
 Usage:
-    python3 spec/reference_decoder.py FILE.mlf [--grid OUT.grid] [--positions OUT.f32]
+    python3 spec/reference_decoder.py FILE.mlf [--mesh MESH.mlf] [--grid OUT.grid] [--positions OUT.f32]
     python3 spec/reference_decoder.py --check-vectors spec/vectors
+    python3 spec/reference_decoder.py --check-invalid tests/vectors/invalid
+
+--mesh MESH.mlf gives the CONN payload of the stream MESH.mlf to a stream whose CONN
+is method 2 (version 9, section 4.5: it names another stream's CONN payload by its
+size and hash); without it such a stream stops at CONN (it needs its mesh).  In
+--check-vectors, a vector NAME.mlf with a file NAME.mesh (holding the name of
+another vector, e.g. "v31_v7_perm_first_use") is decoded with that vector's CONN
+payload, and must stop at CONN without it.
 
 Exit status 0 on success, 1 on an invalid/unsupported stream (the message gives the
 byte offset in the file and the rule violated) or on a vector mismatch, 2 on usage
@@ -26,7 +34,8 @@ what this decoder assumes (all 10 vectors pass with these choices):
   - 8: the first byte of the coded data is shifted out of code and ignored;
     nothing requires it to be 0 (an LZMA-style encoder always writes 0).
   - 1: non-minimal varints are accepted (not forbidden).
-  - 4: a CONN method other than 0 (or 1 from version 2) is reported as unsupported.
+  - 4: a CONN method other than 0 (or 1 from version 2, or 2 from version 9) is
+    reported as unsupported.
   - 4.2 - 4.4 (method 1, added later): active lists are plain Python lists and the
     ranks of 4.4 are counted by scanning, O(n) per step instead of the O(log n) the
     text suggests; the part's first byte must be 0, as 4.2 says; reading past a
@@ -54,6 +63,17 @@ what this decoder assumes (all 10 vectors pass with these choices):
   - 4.4 (version 7's vertex lists, next_new's successor and the rotation's rank
     context; added from the section's text): the lists are built by scanning,
     with Python lists' membership tests (O(64) per entry).
+  - 4.5 (version 9's method 2; added from the section's text): the text gives no
+    order for its rules and no offset for an error inside the named payload (which
+    is another stream's bytes).  This decoder refuses method 2 before version 9
+    (unsupported), then a payload of another size than 13 (invalid), then a
+    missing payload or one of another size or hash (needs its mesh); it reports
+    every error at this stream's CONN payload offset, one inside the named payload
+    with its offset there in the message.  The text says the payload "should"
+    come from a stream with this stream's V, T and HEAD flags; this decoder is
+    given the bytes alone, so it cannot tell: it decodes them by this stream's V,
+    T and flags, and a payload that does not fit them is invalid (the C decoder,
+    given a mesh of other V, T or flags, reports that the stream needs its mesh).
 """
 
 import os
@@ -95,6 +115,13 @@ class Truncated(StreamError):
     kind = "truncated stream"
 
 
+class NeedMesh(StreamError):
+    """A stream whose CONN names another stream's payload (method 2, section 4.5)
+    and that was not given that payload (the C decoder's ML_ERR_NEED_MESH)."""
+
+    kind = "stream needs its mesh"
+
+
 # ---------------------------------------------------------------------------
 # Section 1. Introduction and conventions
 # ---------------------------------------------------------------------------
@@ -109,6 +136,10 @@ def u16(buf, pos):
 
 def u32(buf, pos):
     return struct.unpack_from("<I", buf, pos)[0]
+
+
+def u64(buf, pos):
+    return struct.unpack_from("<Q", buf, pos)[0]
 
 
 def f32(buf, pos):
@@ -245,10 +276,10 @@ def parse_head(payload, off, limits):
         raise StreamError(off, "3", "HEAD payload too short for format_version")
     h = Head()
     h.format_version = u16(payload, 0)
-    if h.format_version > 8:
-        raise Unsupported(off, "3", "format_version %d is newer than 8" % h.format_version)
+    if h.format_version > 9:
+        raise Unsupported(off, "3", "format_version %d is newer than 9" % h.format_version)
     if h.format_version < 1:
-        raise StreamError(off, "3", "format_version must be 1 to 8 (is %d)" % h.format_version)
+        raise StreamError(off, "3", "format_version must be 1 to 9 (is %d)" % h.format_version)
     if len(payload) != 48:
         raise StreamError(off - 8, "3", "HEAD payload must be 48 bytes (is %d)" % len(payload))
     h.flags = u16(payload, 2)
@@ -316,20 +347,24 @@ def parse_head(payload, off, limits):
 # Section 4. Chunk CONN
 # ---------------------------------------------------------------------------
 
-def parse_conn(payload, off, head):
+def parse_conn(payload, off, head, mesh_conn=None):
     """Section 4.  Returns (coded triangles, output triangles, perm or None): the
     coded list is what the geometry uses (section 9), the output list what a user
-    gets; perm maps coded vertices to output vertices."""
+    gets; perm maps coded vertices to output vertices.  mesh_conn: the CONN
+    payload the application gives for a method 2 CONN (section 4.5), or None."""
     T, V = head.T, head.V
     if len(payload) < 1:
         raise StreamError(off, "4", "CONN payload empty")
-    if len(payload) < 5 and payload[0] != 1:
+    if len(payload) < 5 and payload[0] not in (1, 2):
         raise StreamError(off, "4", "CONN payload too short for method and raw_size")
     method = u8(payload, 0)
     if method == 1 and head.format_version >= 2:
         return parse_conn_valence(payload, off, head)
+    if method == 2 and head.format_version >= 9:
+        return parse_conn_named(payload, off, head, mesh_conn)
     if method != 0:
-        raise Unsupported(off, "4", "CONN method %d (0, and 1 from version 2, are defined)" % method)
+        raise Unsupported(off, "4", "CONN method %d (0, 1 from version 2 and 2 from version 9 "
+                          "are defined; this stream is version %d)" % (method, head.format_version))
     if head.flags & 3:
         raise StreamError(off, "4.1", "HEAD flag bit %d is set with CONN method 0" % (0 if head.flags & 1 else 1))
     raw_size = u32(payload, 1)
@@ -376,6 +411,49 @@ def parse_conn(payload, off, head):
                           % (pos, raw_size))
     tris = [tuple(indices[3 * t:3 * t + 3]) for t in range(T)]
     return tris, tris, None
+
+
+# ---------------------------------------------------------------------------
+# Section 4.5. CONN method 2: another stream's connectivity (version 9)
+# ---------------------------------------------------------------------------
+
+CONN_NAMED_SIZE = 13
+
+
+def fnv1a64(data):
+    """Section 4.5: FNV-1a, 64 bits, of the named payload's bytes."""
+    h = 0xcbf29ce484222325
+    for b in bytearray(data):
+        h = ((h ^ b) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def parse_conn_named(payload, off, head, mesh_conn):
+    """Section 4.5.  The payload names a CONN payload of method 0 or 1 by its size
+    and hash; the stream decodes as if its CONN payload were the named one (given
+    by the application as mesh_conn), by this stream's V, T, HEAD flags and
+    version (9, whose method 1 is version 8's).  Every error is reported at this
+    CONN's payload offset; one inside the named payload gives its offset there."""
+    if len(payload) != CONN_NAMED_SIZE:
+        raise StreamError(off, "4.5", "a method 2 CONN payload must be exactly %d bytes (is %d)"
+                          % (CONN_NAMED_SIZE, len(payload)))
+    size = u32(payload, 1)
+    hash_ = u64(payload, 5)
+    if mesh_conn is None:
+        raise NeedMesh(off, "4.5", "CONN method 2 names another stream's CONN payload (%d bytes, "
+                       "FNV-1a 0x%016X) and none was given (--mesh MESH.mlf)" % (size, hash_))
+    got_hash = fnv1a64(mesh_conn)
+    if len(mesh_conn) != size or got_hash != hash_:
+        raise NeedMesh(off, "4.5", "the CONN payload given (%d bytes, FNV-1a 0x%016X) is not the "
+                       "one CONN method 2 names (%d bytes, FNV-1a 0x%016X)"
+                       % (len(mesh_conn), got_hash, size, hash_))
+    if len(mesh_conn) >= 1 and mesh_conn[0] == 2:
+        raise StreamError(off, "4.5", "the named CONN payload is of method 2 (it must be 0 or 1)")
+    try:
+        return parse_conn(mesh_conn, 0, head)
+    except StreamError as e:
+        raise type(e)(off, e.section, "in the named CONN payload (its byte %d): %s"
+                      % (e.offset, e.rule))
 
 
 # ---------------------------------------------------------------------------
@@ -1451,9 +1529,11 @@ class DecodeState(object):
         self.frames = []       # every reconstructed frame, in order
 
 
-def decode_stream(data, limits=None):
+def decode_stream(data, limits=None, mesh_conn=None):
     """Decode and validate a whole stream (sections 2..11).
 
+    mesh_conn: the CONN payload (bytes) that a CONN of method 2 names (section
+    4.5), given by the application; without it such a stream raises NeedMesh.
     Returns the DecodeState (state.frames holds the grid frames).  On an error,
     raises StreamError with state.frames attached as exc.frames: the frames
     reconstructed before the error (section 13: deliver every frame it could
@@ -1462,7 +1542,7 @@ def decode_stream(data, limits=None):
         limits = Limits()
     state = DecodeState()
     try:
-        _decode_stream(data, limits, state)
+        _decode_stream(data, limits, state, mesh_conn)
     except StreamError as e:
         e.frames = state.frames
         e.state = state
@@ -1470,7 +1550,7 @@ def decode_stream(data, limits=None):
     return state
 
 
-def _decode_stream(data, limits, state):
+def _decode_stream(data, limits, state, mesh_conn):
     check_signature(data)
     chunks = read_chunks(data, limits)
     # Section 13, work bound: bytes of the ancillary chunks since the last critical one.
@@ -1493,7 +1573,8 @@ def _decode_stream(data, limits, state):
         elif ctype == b"CONN":
             if state.seen_conn:
                 raise StreamError(off, "2", "CONN repeated (exactly one)")
-            state.coded_triangles, state.triangles, state.perm = parse_conn(payload, poff, state.head)
+            conn = parse_conn(payload, poff, state.head, mesh_conn)
+            state.coded_triangles, state.triangles, state.perm = conn
             state.seen_conn = True
         elif ctype == b"GOPD":
             if not state.seen_conn:
@@ -1831,12 +1912,57 @@ def frames_to_grid_bytes(frames):
     return bytes(out)
 
 
+def conn_payload_of(data):
+    """The CONN payload of a stream (section 2's chunks after the signature): what
+    a method 2 CONN of another stream names (section 4.5).  Raises StreamError if
+    the stream has none before an invalid chunk or its end."""
+    check_signature(data)
+    for off, ctype, poff, payload in read_chunks(data, Limits()):
+        if ctype == b"CONN":
+            return bytes(payload)
+    raise StreamError(len(data), "4.5", "the mesh stream has no CONN chunk")
+
+
+def read_mesh_conn(path):
+    """--mesh MESH.mlf: the CONN payload of the stream in that file."""
+    with open(path, "rb") as fh:
+        data = fh.read()
+    return conn_payload_of(data)
+
+
 def check_vectors(directory):
+    """Every NAME.mlf must decode to NAME.grid.  A NAME.mesh file (version 9)
+    holds the name of another vector whose CONN payload NAME.mlf's CONN method 2
+    names (section 4.5): NAME.mlf is decoded with it, and must stop with NeedMesh
+    without it."""
     names = sorted(f[:-4] for f in os.listdir(directory) if f.endswith(".mlf"))
     passed = failed = 0
     for name in names:
         with open(os.path.join(directory, name + ".mlf"), "rb") as fh:
             data = fh.read()
+        mesh_conn = None
+        mesh_path = os.path.join(directory, name + ".mesh")
+        if os.path.exists(mesh_path):
+            try:
+                with open(mesh_path) as fh:
+                    mesh_name = fh.read().strip()
+                mesh_conn = read_mesh_conn(os.path.join(directory, mesh_name + ".mlf"))
+            except (IOError, StreamError) as e:
+                print("%s: MISMATCH (cannot take the CONN payload its .mesh file names: %s)"
+                      % (name, e))
+                failed += 1
+                continue
+            try:
+                decode_stream(data)
+                got = None
+            except StreamError as e:
+                got = e
+            if type(got) is not NeedMesh:
+                print("%s: MISMATCH (decoded without %s's CONN payload, expected %s (section 4.5), "
+                      "got %s)" % (name, mesh_name, NeedMesh.kind,
+                                   "no error" if got is None else got))
+                failed += 1
+                continue
         grid_path = os.path.join(directory, name + ".grid")
         try:
             with open(grid_path, "rb") as fh:
@@ -1846,7 +1972,7 @@ def check_vectors(directory):
             failed += 1
             continue
         try:
-            state = decode_stream(data)
+            state = decode_stream(data, mesh_conn=mesh_conn)
         except StreamError as e:
             print("%s: MISMATCH (decode error: %s)" % (name, e))
             failed += 1
@@ -1854,7 +1980,8 @@ def check_vectors(directory):
         V = state.head.V
         got = frames_to_grid_bytes(state.frames)
         if got == expected:
-            print("%s: ok (%d frames)" % (name, len(state.frames)))
+            print("%s: ok (%d frames%s)" % (name, len(state.frames),
+                                            "" if mesh_conn is None else ", with %s's CONN" % mesh_name))
             passed += 1
             continue
         failed += 1
@@ -1882,6 +2009,7 @@ INVALID_KIND = {
     "ML_ERR_TRUNCATED": Truncated,
     "ML_ERR_UNSUPPORTED": Unsupported,
     "ML_ERR_LIMIT": Unsupported,
+    "ML_ERR_NEED_MESH": NeedMesh,
 }
 
 
@@ -1911,7 +2039,7 @@ def check_invalid(directory):
 
 
 def usage():
-    sys.stderr.write("usage: %s FILE.mlf [--grid OUT.grid] [--positions OUT.f32]\n"
+    sys.stderr.write("usage: %s FILE.mlf [--mesh MESH.mlf] [--grid OUT.grid] [--positions OUT.f32]\n"
                      "       %s --check-vectors DIR\n"
                      "       %s --check-invalid DIR\n" % (sys.argv[0], sys.argv[0], sys.argv[0]))
     return 2
@@ -1925,9 +2053,13 @@ def main(argv):
     path = None
     grid_out = None
     pos_out = None
+    mesh_path = None
     i = 0
     while i < len(argv):
-        if argv[i] == "--grid" and i + 1 < len(argv):
+        if argv[i] == "--mesh" and i + 1 < len(argv):
+            mesh_path = argv[i + 1]
+            i += 2
+        elif argv[i] == "--grid" and i + 1 < len(argv):
             grid_out = argv[i + 1]
             i += 2
         elif argv[i] == "--positions" and i + 1 < len(argv):
@@ -1942,9 +2074,16 @@ def main(argv):
         return usage()
     with open(path, "rb") as fh:
         data = fh.read()
+    mesh_conn = None
+    if mesh_path is not None:
+        try:
+            mesh_conn = read_mesh_conn(mesh_path)
+        except StreamError as e:
+            sys.stderr.write("%s: %s\n" % (mesh_path, e))
+            return 1
     error = None
     try:
-        state = decode_stream(data)
+        state = decode_stream(data, mesh_conn=mesh_conn)
         frames = state.frames
     except StreamError as e:
         error = e

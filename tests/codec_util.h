@@ -106,9 +106,9 @@ static ml_status encode_anim(const anim *a, ml_encoder_config cfg, mem_out *out)
  * byte at a time; else pseudo-random 1..piece). Stores up to max_frames frames of
  * floats in frames (may be NULL) and grid integers in grid (may be NULL). Returns
  * the final status (of finish, or the first error); *nframes receives the count. */
-static ml_status decode_buf(const unsigned char *buf, size_t size, size_t piece, uint64_t seed,
-                            float *frames, int32_t *grid, uint32_t max_frames, uint32_t *nframes,
-                            uint32_t V)
+static ml_status decode_buf_mesh(const unsigned char *buf, size_t size, size_t piece, uint64_t seed,
+                                 float *frames, int32_t *grid, uint32_t max_frames, uint32_t *nframes,
+                                 uint32_t V, const ml_mesh *mesh)
 {
     ml_decoder_config dc;
     ml_decoder *d;
@@ -118,6 +118,7 @@ static ml_status decode_buf(const unsigned char *buf, size_t size, size_t piece,
     float *tmpf = (float *)malloc((size_t)V * 3 * sizeof(float) + 4);
     int32_t *tmpi = (int32_t *)malloc((size_t)V * 3 * sizeof(int32_t) + 4);
     ml_decoder_config_default(&dc);
+    dc.mesh = mesh;
     if (ml_decoder_create(&dc, &d) != ML_OK) { free(tmpf); free(tmpi); return ML_ERR_OUT_OF_MEMORY; }
     for (;;) {
         size_t want = size - pos, used = 0;
@@ -154,6 +155,14 @@ out:
     ml_decoder_destroy(d);
     free(tmpf); free(tmpi);
     return s;
+}
+
+/* decode_buf_mesh without a mesh (the stream's own connectivity). */
+static ml_status decode_buf(const unsigned char *buf, size_t size, size_t piece, uint64_t seed,
+                            float *frames, int32_t *grid, uint32_t max_frames, uint32_t *nframes,
+                            uint32_t V)
+{
+    return decode_buf_mesh(buf, size, piece, seed, frames, grid, max_frames, nframes, V, NULL);
 }
 
 #endif

@@ -17,7 +17,7 @@ static const struct { const char *name; ml_status s; } status_names[] = {
     { "ML_ERR_BAD_SIGNATURE", ML_ERR_BAD_SIGNATURE }, { "ML_ERR_BAD_CRC", ML_ERR_BAD_CRC },
     { "ML_ERR_UNSUPPORTED", ML_ERR_UNSUPPORTED }, { "ML_ERR_CORRUPT", ML_ERR_CORRUPT },
     { "ML_ERR_TRUNCATED", ML_ERR_TRUNCATED }, { "ML_ERR_LIMIT", ML_ERR_LIMIT },
-    { "ML_ERR_TRAILING_DATA", ML_ERR_TRAILING_DATA },
+    { "ML_ERR_TRAILING_DATA", ML_ERR_TRAILING_DATA }, { "ML_ERR_NEED_MESH", ML_ERR_NEED_MESH },
 };
 
 static unsigned char *slurp(const char *path, size_t *size)

@@ -130,6 +130,27 @@ static void test_config(void)
             CHECK(ml_decoder_create(&dc, &d) == ML_ERR_INVALID_ARGUMENT && d == NULL);
         }
     }
+    {
+        /* the encoder's mesh came out of its reserved bytes: same size; the bytes
+         * left on either side of it must be zero */
+        ml_encoder_config ec;
+        ml_encoder *e = NULL;
+        const uint32_t tri[3] = { 0, 1, 2 };
+        size_t i;
+        CHECK(sizeof(ml_encoder_config) == (sizeof(void *) == 8 ? 176u : sizeof(ml_encoder_config)));
+        for (i = 0; i < sizeof(ec.reserved) + sizeof(ec.reserved_end); i++) {
+            ml_encoder_config_default(&ec);
+            ec.write = NULL;
+            ec.analysis_only = 1;
+            if (i < sizeof(ec.reserved)) ec.reserved[i] = 1;
+            else ec.reserved_end[i - sizeof(ec.reserved)] = 1;
+            CHECK(ml_encoder_create(&ec, 3, tri, 1, &e) == ML_ERR_INVALID_ARGUMENT);
+        }
+        ml_encoder_config_default(&ec);
+        ec.analysis_only = 1;
+        CHECK(ml_encoder_create(&ec, 3, tri, 1, &e) == ML_OK);
+        ml_encoder_destroy(e);
+    }
 }
 
 /* A static one-vertex animation at the origin: every array is all zero, so its

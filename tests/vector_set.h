@@ -9,6 +9,7 @@
 
 #include <stdint.h>
 #include <stdlib.h>
+#include <string.h>
 #include "meshlift.h"
 #include "encoder_internal.h"
 
@@ -83,8 +84,25 @@ static const vector_def vector_set[] = {
     { "v32_v7_perm_ranks_near", 17, 12, 10, ML_FILTER_2_2, 2, 1, 0, 50, "version 7 permutation in the rank model with the near list, vertices numbered by first use, lossy", 6, 0 },
     { "v33_v8_vertex_order_only", 17, 12, 10, ML_FILTER_4_2, 2, 0, 0, 50, "version 8: the vertices in the input order, the triangles in the coded order (HEAD flag bit 1, the permutation part's vertex part only), vertices numbered by first use, lossy", 7, 0 },
     { "v34_v8_basis_vertex_order_only", 13, 8, 40, ML_FILTER_4_2, 4, 8, 0, 75, "version 8 basis mode with the vertices in the input order and the triangles in the coded order (HEAD flag bit 1)", 7, 1 },
+    { "v35_v9_named_conn", 17, 12, 30, ML_FILTER_2_2, 3, 2, 0, 60, "version 9: CONN method 2 names the CONN payload of v31 (same mesh, other length and settings); decoded with v31's payload (NAME.mesh names it)", 5, 0 },
+    { "v36_v9_basis_named_conn", 13, 8, 24, ML_FILTER_4_2, 4, 8, 0, 70, "version 9 basis mode whose CONN method 2 names v34's payload (the vertices in the input order, the triangles in the coded order)", 7, 1 },
 };
 #define VECTOR_COUNT (sizeof(vector_set) / sizeof(vector_set[0]))
+
+/* Vectors whose CONN (method 2, version 9) names another vector's CONN payload:
+ * they are encoded with a mesh made from that vector's stream and decoded with it;
+ * spec/vectors/NAME.mesh holds the other vector's name. */
+static const char *vector_mesh_of(const char *name)
+{
+    static const char *const pairs[][2] = {
+        { "v35_v9_named_conn", "v31_v7_perm_first_use" },
+        { "v36_v9_basis_named_conn", "v34_v8_basis_vertex_order_only" },
+    };
+    size_t i;
+    for (i = 0; i < sizeof(pairs) / sizeof(pairs[0]); i++)
+        if (strcmp(pairs[i][0], name) == 0) return pairs[i][1];
+    return NULL;
+}
 
 /* The triangles of vector v: the grid's two triangles per quad; for conn >= 1 with
  * the column of quads in the middle cut out (two components), a hole every few quads,
@@ -183,9 +201,10 @@ static ml_encoder_config vector_config(const vector_def *v)
 /* Encodes a vector's animation with its configuration (the mixed vectors with
  * their segments alternating). Returns the status. */
 static ml_status vector_encode(const vector_def *v, const float *xyz, const uint32_t *tri, uint32_t ntri,
-                               ml_write_fn write, void *user)
+                               const ml_mesh *mesh, ml_write_fn write, void *user)
 {
     ml_encoder_config c = vector_config(v);
+    c.mesh = mesh;
     ml_encoder *e;
     ml_status s;
     uint32_t t, V = v->gx * v->gy;

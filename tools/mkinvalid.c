@@ -60,6 +60,31 @@ static void make_base(base *b, uint32_t gx, uint32_t gy, uint32_t frames, uint32
     anim_free(&a);
 }
 
+/* A version 9 stream: a clip whose CONN (method 2) names the CONN payload of
+ * another clip of the same mesh (valence coded, in the input order). */
+static void make_named_base(base *b)
+{
+    anim a, c;
+    ml_encoder_config cfg;
+    mem_out m = { 0, 0, 0 }, first = { 0, 0, 0 };
+    ml_mesh *mesh = NULL;
+    anim_make(&a, 6, 5, 8, 0.3);
+    anim_make(&c, 6, 5, 12, 0.5);
+    ml_encoder_config_default(&cfg);
+    cfg.levels = 2; cfg.segment_gops = 2; cfg.frame_count = 0;
+    if (encode_anim(&a, cfg, &first) != ML_OK || ml_mesh_create(first.data, first.size, NULL, &mesh) != ML_OK) {
+        fprintf(stderr, "mesh failed\n");
+        exit(1);
+    }
+    cfg.mesh = mesh;
+    if (encode_anim(&c, cfg, &m) != ML_OK) { fprintf(stderr, "named encode failed\n"); exit(1); }
+    ml_mesh_destroy(mesh);
+    b->s.data = m.data; b->s.size = m.size; b->s.cap = m.cap;
+    if (!sc_split(b->s.data, b->s.size, &b->c)) { fprintf(stderr, "split failed\n"); exit(1); }
+    free(first.data);
+    anim_free(&a); anim_free(&c);
+}
+
 static const unsigned char *payload(const base *b, size_t k) { return b->s.data + b->c.at[k] + 8; }
 static size_t find(const base *b, const char *type, int nth)
 {
@@ -650,8 +675,27 @@ int main(int argc, char **argv)
     /* ---- section 3: HEAD fields */
     set_byte(&o, &A, head, 0, 0);
     emit("head_version_0", "ML_ERR_CORRUPT", at(&A, head), "3", "format_version 1 to 4", &o);
-    set_byte(&o, &A, head, 0, 9);
-    emit("head_version_9", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
+    set_byte(&o, &A, head, 0, 10);
+    emit("head_version_10", "ML_ERR_UNSUPPORTED", at(&A, head), "3", "a newer format_version is refused as unsupported", &o);
+    {
+        /* CONN method 2 (version 9): a clip naming another clip's CONN payload */
+        base N;
+        size_t nconn, nhead;
+        sc_buf pl = { NULL, 0, 0 };
+        make_named_base(&N);
+        nhead = find(&N, "HEAD", 0); nconn = find(&N, "CONN", 0);
+        set_byte(&o, &N, nhead, 0, 8);
+        emit("conn_named_before_version_9", "ML_ERR_UNSUPPORTED", at(&N, nconn), "4", "CONN method 2 exists from version 9", &o);
+        sc_put(&pl, payload(&N, nconn), N.c.len[nconn]);
+        sc_u8(&pl, 0);
+        replace(&o, &N, nconn, pl.data, pl.size);
+        emit("conn_named_size_14", "ML_ERR_CORRUPT", at(&N, nconn), "4.5", "a method 2 payload is 13 bytes", &o);
+        o.size = 0; sc_put(&o, N.s.data, N.s.size);
+        emit("conn_named_without_mesh", "ML_ERR_NEED_MESH", at(&N, nconn), "4.5",
+             "a method 2 stream decodes only with the payload it names", &o);
+        sc_free(&pl);
+        free(N.s.data);
+    }
     set_byte(&o, &A, head, 3, 0x80);
     emit("head_flags", "ML_ERR_CORRUPT", at(&A, head), "3", "flags 0 (an undefined flag bit set)", &o);
     {

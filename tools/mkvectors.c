@@ -15,12 +15,26 @@ static int write_file(const char *path, const void *data, size_t size)
     return fclose(f) != 0;
 }
 
+static unsigned char *read_file(const char *path, size_t *size)
+{
+    FILE *f = fopen(path, "rb");
+    unsigned char *p;
+    long n;
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END); n = ftell(f); fseek(f, 0, SEEK_SET);
+    p = n >= 0 ? (unsigned char *)malloc((size_t)n + 1) : NULL;
+    if (p && fread(p, 1, (size_t)n, f) != (size_t)n) { free(p); p = NULL; }
+    fclose(f);
+    *size = n >= 0 ? (size_t)n : 0;
+    return p;
+}
+
 int main(int argc, char **argv)
 {
     size_t i;
     char path[1024];
     FILE *readme;
-    (void)anim_make; (void)anim_free; (void)encode_anim;  /* shared test helpers this tool does not need */
+    (void)anim_make; (void)anim_free; (void)encode_anim; (void)decode_buf;  /* shared test helpers this tool does not need */
     if (argc != 2) { fprintf(stderr, "usage: mkvectors DIR\n"); return 2; }
     snprintf(path, sizeof(path), "%s/README.md", argv[1]);
     if (!(readme = fopen(path, "w"))) { fprintf(stderr, "mkvectors: cannot write %s\n", path); return 1; }
@@ -28,7 +42,9 @@ int main(int argc, char **argv)
             "Each `NAME.mlf` must decode to `NAME.grid`: the integer grid coordinates\n"
             "(section 12 of format.md) as int32 little-endian, x y z per vertex, vertex by\n"
             "vertex, frame by frame. Made by `tools/mkvectors.c` from `tests/vector_set.h`;\n"
-            "checked by `tests/test_vectors.c` (decode, and re-encode to identical bytes).\n\n"
+            "checked by `tests/test_vectors.c` (decode, and re-encode to identical bytes).\n"
+            "A vector with a `NAME.mesh` file (version 9) has CONN method 2: it names the\n"
+            "CONN payload of the vector that file names, which the decoder must be given.\n\n"
             "| vector | vertices | frames | filter | levels | segment GOPs | coding | format | what it covers |\n"
             "|---|---|---|---|---|---|---|---|---|\n");
     for (i = 0; i < VECTOR_COUNT; i++) {
@@ -38,6 +54,7 @@ int main(int argc, char **argv)
         float *f = vector_frames(v, &tri, &ntri);
         mem_out m = { 0, 0, 0 };
         int32_t *grid;
+        ml_mesh *mesh = NULL;
         ml_status s;
         snprintf(path, sizeof(path), "%s/%s.mlf", argv[1], v->name);
         {
@@ -53,9 +70,25 @@ int main(int argc, char **argv)
                 continue;
             }
         }
-        if ((s = vector_encode(v, f, tri, ntri, mem_write, &m)) != ML_OK) { fprintf(stderr, "mkvectors: %s: %s\n", v->name, ml_status_string(s)); return 1; }
+        if (vector_mesh_of(v->name)) {
+            /* the mesh of the vector whose CONN payload this one names */
+            size_t size = 0;
+            unsigned char *other;
+            snprintf(path, sizeof(path), "%s/%s.mlf", argv[1], vector_mesh_of(v->name));
+            other = read_file(path, &size);
+            if (!other || ml_mesh_create(other, size, NULL, &mesh) != ML_OK) {
+                fprintf(stderr, "mkvectors: %s: no mesh from %s\n", v->name, path);
+                return 1;
+            }
+            free(other);
+            snprintf(path, sizeof(path), "%s/%s.mesh", argv[1], v->name);
+            if (write_file(path, vector_mesh_of(v->name), strlen(vector_mesh_of(v->name)))) return 1;
+        }
+        if ((s = vector_encode(v, f, tri, ntri, mesh, mem_write, &m)) != ML_OK) { fprintf(stderr, "mkvectors: %s: %s\n", v->name, ml_status_string(s)); return 1; }
         grid = (int32_t *)malloc(((size_t)v->frames * V * 3 + 1) * sizeof(int32_t));
-        s = decode_buf(m.data, m.size, 0, 0, NULL, grid, v->frames, &n, V);
+        s = decode_buf_mesh(m.data, m.size, 0, 0, NULL, grid, v->frames, &n, V, mesh);
+        ml_mesh_destroy(mesh);
+        mesh = NULL;
         if (s != ML_OK || n != v->frames) { fprintf(stderr, "mkvectors: %s does not decode\n", v->name); return 1; }
         snprintf(path, sizeof(path), "%s/%s.mlf", argv[1], v->name);
         if (write_file(path, m.data, m.size)) return 1;

@@ -39,8 +39,10 @@ extern "C" {
  * version 5); 6: the basis segments' 16-bit form; 7: the permutation part's vertex
  * lists (every stream that keeps the input order is written as version 7); 8: the
  * vertices' order kept without the triangles' (ML_REORDER_TRIANGLES, HEAD flag
- * bit 1; only those streams are written as version 8). */
-#define ML_FORMAT_VERSION 8
+ * bit 1; only those streams are written as version 8); 9: CONN method 2, another
+ * stream's connectivity named (ml_encoder_config.mesh; only those streams are
+ * written as version 9). */
+#define ML_FORMAT_VERSION 9
 
 /* ml_encoder_config.reorder: what the decoder gives back in the input's order. */
 #define ML_REORDER_NONE 0       /* vertices and triangles as given */
@@ -72,7 +74,10 @@ typedef enum ml_status {
     ML_ERR_LIMIT = -10,           /* the stream exceeds a limit of the decoder config */
     ML_ERR_RANGE = -11,           /* encoder: a coordinate is NaN/infinite or too far off the grid */
     ML_ERR_TRAILING_DATA = -12,   /* bytes follow the end chunk */
-    ML_ERR_ABORTED = -13          /* decoder: the on_ancillary callback asked to stop */
+    ML_ERR_ABORTED = -13,         /* decoder: the on_ancillary callback asked to stop */
+    ML_ERR_NEED_MESH = -14        /* decoder: the stream's connectivity is another stream's
+                                   * (CONN method 2) and no mesh of that stream was given
+                                   * (ml_decoder_config.mesh), or another mesh */
 } ml_status;
 
 /* Returns a static, human-readable description of a status. Never NULL. */
@@ -182,6 +187,11 @@ typedef enum ml_mode {
  * encoder call then returns ML_ERR_WRITE). */
 typedef int (*ml_write_fn)(void *user, const void *data, size_t size);
 
+/* A stream's decoded connectivity (ml_mesh_create), which decoders of other streams
+ * of the same mesh take instead of decoding their own: a game's clips of one
+ * character (walk, run, idle), each a stream with the same CONN chunk. */
+typedef struct ml_mesh ml_mesh;
+
 typedef struct ml_encoder_config {
     ml_allocator allocator;
     ml_write_fn write;      /* required */
@@ -248,7 +258,17 @@ typedef struct ml_encoder_config {
                              * could take the mesh (for comparisons and old-style streams) */
 
     ml_mode mode;           /* default ML_MODE_LIFTING */
-    uint8_t reserved[16];   /* must be zero; room to grow without breaking the ABI */
+    uint8_t reserved[4];    /* must be zero; room to grow without breaking the ABI */
+    /* Optional: a mesh made by ml_mesh_create from another clip of this mesh,
+     * encoded with the same reorder and triangle_list settings. The connectivity
+     * chunk then only names that clip's (CONN method 2, format version 9: 13
+     * bytes instead of the whole connectivity and permutation), and a decoder needs
+     * the mesh to decode the stream (ml_decoder_config.mesh; else
+     * ML_ERR_NEED_MESH). The encoder codes the connectivity as always and checks it
+     * is the mesh's: the first push (or finish) fails with ML_ERR_INVALID_ARGUMENT
+     * when it is not. Read when the stream starts; the mesh must live until then. */
+    const ml_mesh *mesh;
+    uint8_t reserved_end[8]; /* must be zero */
 } ml_encoder_config;
 
 typedef struct ml_encoder ml_encoder;
@@ -367,11 +387,6 @@ typedef struct ml_damage {
 
 typedef void (*ml_damage_fn)(void *user, const ml_damage *damage);
 
-/* A stream's decoded connectivity (ml_mesh_create), which decoders of other streams
- * of the same mesh take instead of decoding their own: a game's clips of one
- * character (walk, run, idle), each a stream with the same CONN chunk. */
-typedef struct ml_mesh ml_mesh;
-
 typedef struct ml_decoder_config {
     ml_allocator allocator;
     ml_chunk_fn on_chunk;      /* optional */
@@ -416,8 +431,12 @@ typedef struct ml_decoder_config {
      * from takes its connectivity from it: no connectivity decoding (the stream
      * setup: the valence coding, the permutation, the prediction's lists) and none
      * of that memory in this decoder; the frames are the same. Any other stream
-     * decodes its own (ml_decoder_uses_mesh tells which). The mesh must outlive the
-     * decoder; it is only read, so decoders on several threads may share one. */
+     * decodes its own (ml_decoder_uses_mesh tells which). A stream whose CONN only
+     * names another stream's connectivity (method 2: encoded with
+     * ml_encoder_config.mesh) needs the mesh made from that stream: without it,
+     * or with another, the decoder stops at CONN with ML_ERR_NEED_MESH. The mesh
+     * must outlive the decoder; it is only read, so decoders on several threads
+     * may share one. */
     const ml_mesh *mesh;
 } ml_decoder_config;
 
@@ -473,7 +492,10 @@ typedef enum ml_conn_method {
     ML_CONN_METHOD_TRIANGLE_LIST = 0, /* deflated triangle list: the fallback for meshes the
                                        * valence coder cannot take (non-manifold, degenerate
                                        * or repeated triangles, inconsistent orientation) */
-    ML_CONN_METHOD_VALENCE = 1        /* Touma-Gotsman valence coding */
+    ML_CONN_METHOD_VALENCE = 1,       /* Touma-Gotsman valence coding */
+    ML_CONN_METHOD_EXTERNAL = 2       /* another stream's connectivity, by its size and
+                                       * hash (encoded with ml_encoder_config.mesh; the
+                                       * other fields describe that stream's) */
 } ml_conn_method;
 
 typedef struct ml_conn_info {

@@ -18,6 +18,7 @@
 
 #define ML_CONN_TRIANGLE_LIST 0
 #define ML_CONN_VALENCE 1
+#define ML_CONN_EXTERNAL 2   /* version 9: another stream's payload, named (mesh_share.h) */
 
 /* HEAD flag bit 0: the vertices (and triangles) are in the coder's traversal
  * order; CONN method 1 then has no permutation part. */

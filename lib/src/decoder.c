@@ -432,8 +432,18 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
     ml_conn_decoded cd;
     ml_status s;
+    int named = 0;
     if (d->have_conn || d->next_gop > 0) return ML_ERR_CORRUPT;
-    if (d->config.mesh && ml_mesh_matches(d->config.mesh, &d->info, d->head_flags, p, size)) {
+    if (size > 0 && p[0] == ML_CONN_EXTERNAL) {
+        /* another stream's connectivity, named by its payload's size and hash: only
+         * the mesh made from that stream has it */
+        if (d->info.format_version < ML_FORMAT_VERSION_EXTERNAL_CONN) return ML_ERR_UNSUPPORTED;
+        if (size != ML_CONN_EXTERNAL_SIZE) return ML_ERR_CORRUPT;
+        if (!d->config.mesh || !ml_mesh_matches_external(d->config.mesh, &d->info, d->head_flags, p))
+            return ML_ERR_NEED_MESH;
+        named = 1;
+    }
+    if (named || (d->config.mesh && ml_mesh_matches(d->config.mesh, &d->info, d->head_flags, p, size))) {
         /* the same connectivity, decoded once already (mesh_share.h) */
         const ml_mesh *m = d->config.mesh;
         d->mesh = m;
@@ -442,6 +452,11 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
         d->adj = m->adj;
         d->have_adj = m->have_adj;
         d->conn = m->conn_info;
+        if (named) {
+            d->conn.method = ML_CONN_METHOD_EXTERNAL;
+            d->conn.payload_bytes = size;
+            d->conn.permutation_bytes = 0;
+        }
         d->have_conn = 1;
         return ML_OK;
     }

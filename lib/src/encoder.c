@@ -30,6 +30,7 @@
 #include "basis_segment.h"
 #include "encoder_internal.h"
 #include "segment_error.h"
+#include "mesh_share.h"
 
 struct ml_encoder {
     ml_allocator allocator;
@@ -184,7 +185,8 @@ static int config_valid(const ml_encoder_config *c)
         return 0;
     if (c->allocation != ML_ALLOCATION_RD && c->target != ML_TARGET_QUALITY) return 0;
     if ((c->allocator.alloc == NULL) != (c->allocator.free == NULL)) return 0;
-    if (!reserved_zero(c->reserved, sizeof(c->reserved))) return 0;
+    if (!reserved_zero(c->reserved, sizeof(c->reserved)) || !reserved_zero(c->reserved_end, sizeof(c->reserved_end)))
+        return 0;
     if (c->reorder < ML_REORDER_NONE || c->reorder > ML_REORDER_TRIANGLES ||
         (c->triangle_list != 0 && c->triangle_list != 1))
         return 0;
@@ -477,6 +479,32 @@ static ml_status start_stream(ml_encoder *e, const float *first_frame)
     ml_conn_describe(&e->conn_info, conn.method, conn.head_flags, (uint32_t)e->chunk.size, conn.perm_bytes);
     /* (the vertex part alone, HEAD flag bit 1, is perm_version 8's) */
     if (e->conn_info.has_permutation && info.format_version < perm_version) info.format_version = perm_version;
+    if (e->config.mesh) {
+        /* another clip's connectivity, named instead of coded again: it must be
+         * this one's, to the bit, and decoded by the same rules (version 9's method
+         * 1 is version 7's, or 8's with flag bit 1) */
+        const ml_mesh *m = e->config.mesh;
+        uint8_t named[ML_CONN_EXTERNAL_SIZE];
+        if (m->vertex_count != e->vertex_count || m->triangle_count != e->triangle_count ||
+            m->head_flags != conn.head_flags || m->conn_size != e->chunk.size ||
+            (e->chunk.size && memcmp(m->conn, e->chunk.data, e->chunk.size) != 0) ||
+            m->conn_rules != ml_conn_rules(ML_FORMAT_VERSION_EXTERNAL_CONN, conn.head_flags, e->chunk.data,
+                                           (uint32_t)e->chunk.size)) {
+            ml_conn_coded_free(&conn, &e->allocator);
+            return ML_ERR_INVALID_ARGUMENT;
+        }
+        ml_conn_external_payload(e->chunk.data, (uint32_t)e->chunk.size, named);
+        e->chunk.size = 0;
+        ml_buffer_append(&e->chunk, named, sizeof(named));
+        if (e->chunk.failed) {
+            ml_conn_coded_free(&conn, &e->allocator);
+            return ML_ERR_OUT_OF_MEMORY;
+        }
+        info.format_version = ML_FORMAT_VERSION_EXTERNAL_CONN;
+        e->conn_info.method = ML_CONN_METHOD_EXTERNAL;
+        e->conn_info.payload_bytes = ML_CONN_EXTERNAL_SIZE;
+        e->conn_info.permutation_bytes = 0;
+    }
     e->vertex_order = conn.order;
     conn.order = NULL;
     if (e->vertex_order &&

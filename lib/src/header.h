@@ -11,11 +11,13 @@
  * version 4, the basis and mixed modes' those of version 6 (the BSEG's 16-bit
  * form), and a stream with a permutation part (the input order kept) is version 7
  * (its vertex lists, spec section 4.4) in every mode, and one whose permutation
- * part has its vertices only (HEAD flag bit 1) version 8. */
+ * part has its vertices only (HEAD flag bit 1) version 8; one whose CONN names
+ * another stream's (method 2: the encoder was given a mesh) version 9. */
 #define ML_FORMAT_VERSION_SINGLE_MODE 4
 #define ML_FORMAT_VERSION_BSEG16 6
 #define ML_FORMAT_VERSION_PERMUTATION 7
 #define ML_FORMAT_VERSION_TRIANGLE_ORDER 8
+#define ML_FORMAT_VERSION_EXTERNAL_CONN 9
 
 void ml_header_pack(const ml_stream_info *info, uint8_t out[ML_HEAD_SIZE]);
 /* Parses and validates a HEAD payload. Returns ML_OK, ML_ERR_UNSUPPORTED (newer

@@ -13,7 +13,41 @@ uint32_t ml_conn_rules(uint32_t format_version, uint32_t head_flags, const uint8
     if ((head_flags & ML_HEAD_FLAG_TRAVERSAL) || conn_size == 0 || conn[0] != ML_CONN_VALENCE) return 2;
     if (format_version < 4) return 3;
     if (format_version < 7) return 4;
+    /* version 9 added method 2 only: its method 1 is version 8's, which with flag
+     * bit 1 clear is version 7's */
+    if (format_version == 9) return head_flags & ML_HEAD_FLAG_TRIANGLES_CODED ? 8 : 7;
     return format_version;   /* 7, 8 (and any later one: its own until said otherwise) */
+}
+
+uint64_t ml_conn_hash(const uint8_t *p, size_t n)
+{
+    uint64_t h = 0xcbf29ce484222325u;   /* FNV-1a's offset basis and prime */
+    size_t i;
+    for (i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= 0x100000001b3u;
+    }
+    return h;
+}
+
+void ml_conn_external_payload(const uint8_t *conn, uint32_t conn_size, uint8_t out[ML_CONN_EXTERNAL_SIZE])
+{
+    const uint64_t h = ml_conn_hash(conn, conn_size);
+    out[0] = ML_CONN_EXTERNAL;
+    ml_put_u32(out + 1, conn_size);
+    ml_put_u32(out + 5, (uint32_t)h);
+    ml_put_u32(out + 9, (uint32_t)(h >> 32));
+}
+
+int ml_mesh_matches_external(const ml_mesh *m, const ml_stream_info *info, uint32_t head_flags,
+                             const uint8_t *external)
+{
+    const uint64_t h = (uint64_t)ml_get_u32(external + 5) | ((uint64_t)ml_get_u32(external + 9) << 32);
+    /* the named payload decoded by this stream's rules must be the mesh's: its
+     * rules are the mesh's payload's under this version and these flags */
+    return m->conn_rules == ml_conn_rules(info->format_version, head_flags, m->conn, m->conn_size) &&
+           m->vertex_count == info->vertex_count && m->triangle_count == info->triangle_count &&
+           m->head_flags == head_flags && m->conn_size == ml_get_u32(external + 1) && m->conn_hash == h;
 }
 
 int ml_mesh_matches(const ml_mesh *m, const ml_stream_info *info, uint32_t head_flags,
@@ -87,6 +121,7 @@ ml_status ml_mesh_create(const void *data, size_t size, const ml_decoder_config 
     if (s == ML_OK) {
         if (payload_size) memcpy(m->conn, p + payload_at, payload_size);
         m->conn_size = payload_size;
+        m->conn_hash = ml_conn_hash(m->conn, payload_size);
         s = ml_decoder_give_mesh(d, m);
     }
     ml_decoder_destroy(d);

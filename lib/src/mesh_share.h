@@ -20,6 +20,7 @@ struct ml_mesh {
     uint32_t vertex_count, triangle_count, head_flags;
     uint8_t *conn;              /* the CONN payload it was decoded from */
     uint32_t conn_size;
+    uint64_t conn_hash;         /* ml_conn_hash of it: what a method 2 CONN names */
     uint32_t *triangles;        /* as ml_decoder_get_triangles gives them */
     uint32_t *from_coded;       /* input vertex -> coded vertex, or NULL */
     ml_adjacency adj;           /* the prediction's lists (plan NULL) */
@@ -33,6 +34,21 @@ struct ml_mesh {
  * 8: spec section 4's table and section 15); the triangle list (method 0) and the
  * valence coding's connectivity part never did; version 1 has no prediction. */
 uint32_t ml_conn_rules(uint32_t format_version, uint32_t head_flags, const uint8_t *conn, uint32_t conn_size);
+
+/* CONN method 2 (format version 9): the payload names another stream's CONN
+ * payload by its size and hash (spec/format.md section 4.5). */
+#define ML_CONN_EXTERNAL_SIZE 13
+
+/* FNV-1a, 64 bits, of a CONN payload: the hash a method 2 payload gives. */
+uint64_t ml_conn_hash(const uint8_t *p, size_t n);
+
+/* The method 2 payload naming `conn` (ML_CONN_EXTERNAL_SIZE bytes into out). */
+void ml_conn_external_payload(const uint8_t *conn, uint32_t conn_size, uint8_t out[ML_CONN_EXTERNAL_SIZE]);
+
+/* Does a stream with this HEAD and method 2 payload (ML_CONN_EXTERNAL_SIZE bytes)
+ * name the mesh's connectivity? */
+int ml_mesh_matches_external(const ml_mesh *m, const ml_stream_info *info, uint32_t head_flags,
+                             const uint8_t *external);
 
 /* Does a stream with this HEAD and CONN payload have the mesh's connectivity? */
 int ml_mesh_matches(const ml_mesh *m, const ml_stream_info *info, uint32_t head_flags,

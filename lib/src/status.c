@@ -29,6 +29,7 @@ const char *ml_status_string(ml_status s)
     case ML_ERR_RANGE: return "coordinate not finite or too far outside the grid";
     case ML_ERR_TRAILING_DATA: return "data after the end chunk";
     case ML_ERR_ABORTED: return "stopped by the application chunk callback";
+    case ML_ERR_NEED_MESH: return "the stream's connectivity is another stream's: its mesh is needed (not given, or another)";
     }
     return "unknown status";
 }
