@@ -471,17 +471,25 @@ def section_mesh(md, path):
               "`meshlift encode IN --kg-error 0.3` (the default, `--mode auto`) and with `--mode lifting`, each "
               "timed by `build/bench/decbench STREAM --reuse --mesh --repeat 11` (bench/mesh_share.sh): whole "
               "decodes by fresh decoders given the mesh alternated in one process with decodes of their own, "
-              "thread CPU time, medians, every frame compared.\n")
-    md.append("| sequence | stream | bytes | mesh bytes | ml_mesh_create ms | with the mesh Mvf/s | "
+              "thread CPU time, medians, every frame compared. \"Named\": the same input encoded with "
+              "`--mesh` naming that stream's connectivity (`CONN` method 2, 13 bytes; decoded with "
+              "`decode --mesh` to the same frames, compared), the bytes each further clip of the mesh "
+              "takes.\n")
+    md.append("| sequence | stream | bytes | named (--mesh) | mesh bytes | ml_mesh_create ms | with the mesh Mvf/s | "
               "own connectivity Mvf/s | with / without | decoder peak with / without (MB) |")
-    md.append("|---|---|---|---|---|---|---|---|---|")
+    md.append("|---|---|---|---|---|---|---|---|---|---|")
     with open(path, newline="") as f:
         for r in csv.DictReader(f):
+            named = r.get("named_bytes") or ""
+            if named:
+                named = "%s (%.0f%%)" % (named, 100.0 * int(named) / int(r["bytes"]))
+            else:
+                named = "failed"
             if not r["shared_mvfps"]:
-                md.append("| %s | %s | %s | failed | | | | | |" % (r["sequence"], r["stream"], r["bytes"]))
+                md.append("| %s | %s | %s | %s | failed | | | | | |" % (r["sequence"], r["stream"], r["bytes"], named))
                 continue
-            md.append("| %s | %s | %s | %s | %.2f | %.1f | %.1f | %.2fx | %.2f / %.2f |" % (
-                r["sequence"], r["stream"], r["bytes"], r["mesh_bytes"], float(r["create_ms"]),
+            md.append("| %s | %s | %s | %s | %s | %.2f | %.1f | %.1f | %.2fx | %.2f / %.2f |" % (
+                r["sequence"], r["stream"], r["bytes"], named, r["mesh_bytes"], float(r["create_ms"]),
                 float(r["shared_mvfps"]), float(r["own_mvfps"]), float(r["ratio"]),
                 int(r["peak_shared"]) / 1e6, int(r["peak_own"]) / 1e6))
     md.append("")

@@ -7,6 +7,8 @@
 #include "progress.h"
 #include "seq_reader.h"
 #include "seq_writer.h"
+#include "mesh_file.h"
+#include "mlf_source.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -34,12 +36,15 @@ static const char usage[] =
     "                      the next segment, report each damage and the frames lost on\n"
     "                      standard error, write every frame (a lost one as the nearest\n"
     "                      decoded frame) and exit with status 3 if any was lost\n"
+    "  --mesh FILE         the stream whose connectivity IN names (IN was encoded with\n"
+    "                      --mesh FILE: CONN method 2); any clip of that mesh encoded\n"
+    "                      with the same order options serves\n"
     "  --animation A, --scene N, --fps F, --keep-normals\n"
     "                      for glTF input, as for 'encode'\n"
     "  -h, --help          show this help\n";
 
 typedef struct decode_args {
-    const char *input, *output, *animation, *scene, *fps, *frames;
+    const char *input, *output, *animation, *scene, *fps, *frames, *mesh;
     int force, keep_normals, resilient;
 } decode_args;
 
@@ -217,6 +222,7 @@ int cmd_decode(int argc, char **argv)
     gltf_import_options gltf;
     seq_reader_options reader_options;
     chunk_store store;
+    ml_mesh *mesh = NULL;
     cli_option options[] = {
         {"output", 'o', &a.output, NULL},
         {"force", 0, NULL, &a.force},
@@ -226,6 +232,7 @@ int cmd_decode(int argc, char **argv)
         {"keep-normals", 0, NULL, &a.keep_normals},
         {"resilient", 0, NULL, &a.resilient},
         {"frames", 0, &a.frames, NULL},
+        {"mesh", 0, &a.mesh, NULL},
     };
     memset(&a, 0, sizeof a);
     memset(&gltf, 0, sizeof gltf);
@@ -279,12 +286,23 @@ int cmd_decode(int argc, char **argv)
         reader_options.first_frame = (uint32_t)first;
         reader_options.last_frame = (uint32_t)last;
     }
+    if (a.mesh) {
+        char err[CLI_ERR_SIZE];
+        if (mesh_file_load(a.mesh, &mesh, err, sizeof err) != 0) {
+            cli_print_error(command_name, err);
+            return CLI_EXIT_ERROR;
+        }
+        mlf_source_use_mesh(mesh);
+    }
     if (cli_has_extension(a.output, ".glb") || cli_has_extension(a.output, ".gltf")) {
         reader_options.on_ancillary = store_chunk;
         reader_options.ancillary_user = &store;
         status = run_decode_gltf(&a, &reader_options, &store);
         free_chunks(&store);
-        return status;
+    } else {
+        status = run_decode(&a, &reader_options);
     }
-    return run_decode(&a, &reader_options);
+    mlf_source_use_mesh(NULL);
+    ml_mesh_destroy(mesh);
+    return status;
 }

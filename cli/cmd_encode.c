@@ -6,6 +6,8 @@
 #include "gltf_io.h"
 #include "meshlift.h"
 #include "ml_names.h"
+#include "mesh_file.h"
+#include "mlf_source.h"
 #include "mode_choice.h"
 #include "progress.h"
 #include "seq_reader.h"
@@ -89,6 +91,11 @@ static void print_usage(FILE *out)
           "                      the vertices as in IN: about a third of the permutation's\n"
           "                      bytes and a faster stream setup, for applications whose\n"
           "                      triangle order means nothing (per-vertex data stays valid)\n"
+          "  --mesh FILE         name the connectivity of FILE, another stream of this mesh\n"
+          "                      encoded with the same --reorder / --reorder-triangles\n"
+          "                      setting, instead of coding it (CONN method 2, 13 bytes):\n"
+          "                      the clips of one character carry it once; decoding OUT\n"
+          "                      then needs FILE ('decode --mesh FILE')\n"
           "  --force             replace OUT if it exists\n"
           "\n"
           "glTF input (every triangle primitive of every mesh instance of the scene, as\n"
@@ -106,7 +113,7 @@ typedef struct encode_args {
     const char *input, *output, *topology;
     const char *quality, *filter, *levels, *segment, *bits, *bounds, *fps;
     const char *rate, *kg_error, *rmse, *allocation;
-    const char *animation, *scene, *mode;
+    const char *animation, *scene, *mode, *mesh;
     int lossless, force, two_pass, one_pass, reorder, reorder_triangles, keep_normals;
     frame_cache *cache;  /* an OBJ folder's frames between the reads (frame_cache.h) */
 } encode_args;
@@ -380,6 +387,15 @@ static void bounds_of(const float *xyz, uint32_t vertex_count, float lo[3], floa
         }
 }
 
+/* The encoder refuses a --mesh whose connectivity is not the input's (at the first
+ * frame, when it has coded its own). */
+static void mesh_mismatch_error(const encode_args *a, char *err, size_t errlen)
+{
+    cli_set_error(err, errlen, "--mesh %s: its connectivity is not %s's (other triangles, or another "
+                  "--reorder / --reorder-triangles setting): encode without --mesh, or name a stream "
+                  "of this mesh", a->mesh, cli_display_name(a->input));
+}
+
 static void describe_push_error(const encode_args *a, seq_reader *reader, ml_status status,
                                 uint32_t frame, const float *xyz, const float lo[3],
                                 const float hi[3], const file_sink *sink, char *err, size_t errlen)
@@ -397,6 +413,8 @@ static void describe_push_error(const encode_args *a, seq_reader *reader, ml_sta
                       a->bounds ? "--bounds" : "the first frame unless --bounds is given");
     } else if (status == ML_ERR_WRITE) {
         cli_set_error(err, errlen, "%s: write error: %s", a->output, strerror(sink->saved_errno));
+    } else if (status == ML_ERR_INVALID_ARGUMENT && a->mesh) {
+        mesh_mismatch_error(a, err, errlen);
     } else {
         cli_set_error(err, errlen, "%s: encoding frame %lu failed: %s", source,
                       (unsigned long)frame, ml_status_string(status));
@@ -447,8 +465,11 @@ static int analysis_pass(const encode_args *a, ml_encoder_config *config, char *
     while ((got = seq_reader_next(reader, xyz, err, errlen)) == 1) {
         status = ml_encoder_push_frame(encoder, xyz);
         if (status != ML_OK) {
-            cli_set_error(err, errlen, "%s: frame %lu: %s", seq_reader_frame_source(reader),
-                          (unsigned long)seq_reader_frames_read(reader), ml_status_string(status));
+            if (status == ML_ERR_INVALID_ARGUMENT && a->mesh)
+                mesh_mismatch_error(a, err, errlen);
+            else
+                cli_set_error(err, errlen, "%s: frame %lu: %s", seq_reader_frame_source(reader),
+                              (unsigned long)seq_reader_frames_read(reader), ml_status_string(status));
             got = -1;
             break;
         }
@@ -1158,6 +1179,7 @@ int cmd_encode(int argc, char **argv)
         {"animation", 0, &a.animation, NULL},
         {"scene", 0, &a.scene, NULL},
         {"keep-normals", 0, NULL, &a.keep_normals},
+        {"mesh", 0, &a.mesh, NULL},
     };
 
     parsed = cli_parse_args(command_name, argc, argv, options, sizeof options / sizeof options[0],
@@ -1204,8 +1226,22 @@ int cmd_encode(int argc, char **argv)
         a.two_pass = 1;
     /* the frames of an OBJ folder are kept for the later reads (frame_cache.h): without
      * memory for the cache the input is read from its files each time */
+    if (a.mesh) {
+        /* the encoder names its connectivity; this command's own decodes (--mode
+         * auto's measurement, an .mlf input of the mesh) need it too */
+        char err[CLI_ERR_SIZE];
+        ml_mesh *mesh = NULL;
+        if (mesh_file_load(a.mesh, &mesh, err, sizeof err) != 0) {
+            cli_print_error(command_name, err);
+            return CLI_EXIT_ERROR;
+        }
+        config.mesh = mesh;
+        mlf_source_use_mesh(mesh);
+    }
     a.cache = frame_cache_create(ENCODE_CACHE_BUDGET);
     status = encode_dispatch(&a, &config, auto_bounds);
     frame_cache_free(a.cache);
+    mlf_source_use_mesh(NULL);
+    ml_mesh_destroy((ml_mesh *)config.mesh);
     return status;
 }

@@ -7,6 +7,7 @@
 #include "meshlift.h"
 #include "ml_names.h"
 #include "mlf_source.h"
+#include "mesh_file.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,6 +28,8 @@ static const char usage[] =
     "\n"
     "Options:\n"
     "  --json              machine-readable output\n"
+    "  --mesh FILE         the stream whose connectivity IN names (IN encoded with\n"
+    "                      --mesh: CONN method 2)\n"
     "  -h, --help          show this help\n";
 
 typedef struct chunk_entry {
@@ -130,6 +133,17 @@ static void print_connectivity_text(const stream_summary *s)
 {
     const ml_conn_info *c = &s->conn;
     uint32_t coded = c->payload_bytes - c->permutation_bytes;
+    if (c->method == ML_CONN_METHOD_EXTERNAL) {
+        /* decoded with --mesh: the description is the named stream's */
+        printf("connectivity: another stream's (CONN method 2, %lu bytes: the --mesh stream's, named by its "
+               "size and hash)\n", (unsigned long)c->payload_bytes);
+        printf("permutation: %s\n", c->has_permutation && c->triangles_reordered
+                                        ? "in the named stream (vertices in the input order, triangles in the coder's order)"
+                                    : c->has_permutation ? "in the named stream (vertices and triangles in the input order)"
+                                    : c->traversal_order ? "none (vertices and triangles in the coder's traversal order)"
+                                                         : "none (the triangle list keeps the input order)");
+        return;
+    }
     if (c->method == ML_CONN_METHOD_VALENCE)
         printf("connectivity: valence coding (CONN method 1), %lu bytes, %.4f bits per vertex\n",
                (unsigned long)coded, conn_bpv(s, coded));
@@ -327,7 +341,8 @@ static void print_json(const stream_summary *s, const chunk_list *chunks)
     json_number(stdout, s->bpvf);
     printf(",\n  \"decoder_peak_bytes\": %llu", (unsigned long long)s->decoder_peak);
     printf(",\n  \"connectivity\": {\"method\": \"%s\", \"bytes\": %lu, \"bits_per_vertex\": ",
-           s->conn.method == ML_CONN_METHOD_VALENCE ? "valence" : "triangle_list",
+           s->conn.method == ML_CONN_METHOD_EXTERNAL ? "external"
+           : s->conn.method == ML_CONN_METHOD_VALENCE ? "valence" : "triangle_list",
            (unsigned long)(s->conn.payload_bytes - s->conn.permutation_bytes));
     json_number(stdout, conn_bpv(s, s->conn.payload_bytes - s->conn.permutation_bytes));
     printf(", \"permutation\": %s, \"permutation_bytes\": %lu, \"permutation_bits_per_vertex\": ",
@@ -393,8 +408,13 @@ int cmd_info(int argc, char **argv)
     const char *positional[1];
     size_t count;
     int parsed;
+    const char *mesh_path = NULL;
+    ml_mesh *mesh = NULL;
+    char err[CLI_ERR_SIZE];
+    int status;
     cli_option options[] = {
         {"json", 0, NULL, &json},
+        {"mesh", 0, &mesh_path, NULL},
     };
 
     parsed = cli_parse_args(command_name, argc, argv, options, sizeof options / sizeof options[0],
@@ -407,5 +427,13 @@ int cmd_info(int argc, char **argv)
         return CLI_EXIT_USAGE;
     if (count != 1)
         return cli_usage_error(command_name, "expected one input stream (a .mlf file or '-')");
-    return run_info(positional[0], json);
+    if (mesh_path && mesh_file_load(mesh_path, &mesh, err, sizeof err) != 0) {
+        cli_print_error(command_name, err);
+        return CLI_EXIT_ERROR;
+    }
+    mlf_source_use_mesh(mesh);
+    status = run_info(positional[0], json);
+    mlf_source_use_mesh(NULL);
+    ml_mesh_destroy(mesh);
+    return status;
 }

@@ -62,10 +62,21 @@ static void report_damage(void *user, const ml_damage *d)
 
 enum { FED = 1, INPUT_OVER = 0, FEED_ERROR = -1, DECODER_FULL = 2 };
 
+/* The command's --mesh, for every source it opens (one command per process). */
+static const ml_mesh *command_mesh;
+
+void mlf_source_use_mesh(const ml_mesh *mesh) { command_mesh = mesh; }
+
 static int stream_error(const mlf_source *s, ml_status status, char *err, size_t errlen)
 {
     const char *chunk = ml_decoder_error_chunk(s->decoder);
-    if (chunk[0])
+    if (status == ML_ERR_NEED_MESH)
+        cli_set_error(err, errlen, command_mesh
+                      ? "%s: its connectivity is another stream's (CONN method 2), and not the --mesh stream's "
+                        "(another mesh, or other order options)"
+                      : "%s: its connectivity is another stream's (CONN method 2): give that stream with --mesh FILE",
+                      s->name);
+    else if (chunk[0])
         cli_set_error(err, errlen, "%s: %s (the %s chunk at byte offset %llu)", s->name,
                       ml_status_string(status), chunk, (unsigned long long)ml_decoder_error_offset(s->decoder));
     else
@@ -192,6 +203,7 @@ static int open_source(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
     config.ancillary_user = ancillary_user;
     config.max_vertices = CLI_MAX_VERTICES;
     config.max_triangles = CLI_MAX_TRIANGLES;
+    config.mesh = command_mesh;
     s->range_last = 0xFFFFFFFFu;
     if (resilient) {
         config.resilient = 1;

@@ -36,6 +36,12 @@ int mlf_source_open_ex(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
 int mlf_source_open_resilient(const char *path, ml_ancillary_fn on_ancillary, void *ancillary_user,
                               int resilient, mlf_source **out, char *err, size_t errlen);
 
+/* The mesh (may be NULL) every source opened after this call gives its decoder
+ * (ml_decoder_config.mesh): the --mesh option of the commands, for streams whose
+ * connectivity another stream holds (CONN method 2). The caller keeps it alive
+ * while those sources are open. */
+void mlf_source_use_mesh(const ml_mesh *mesh);
+
 /* Limits the frames mlf_source_next gives to first..last (inclusive; last may be
  * UINT32_MAX for "to the end"). For a file, the decoder seeks to the segment that
  * holds `first` (found by walking the chunk headers, payloads skipped); from a pipe

@@ -709,5 +709,46 @@ if grep -F "note: below the 100 bpvf asked for: the two-pass rate model" "$T/err
 "$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/lossless.mlf" --lossless >/dev/null 2>&1
 check "a rate above lossless codes losslessly" sh -c "'$ML' decode '$T/over.mlf' -o '$T/over.pc2' >/dev/null 2>&1 && '$ML' decode '$T/lossless.mlf' -o '$T/lossless.pc2' >/dev/null 2>&1 && cmp '$T/over.pc2' '$T/lossless.pc2'"
 
+# ---------------------------------------------------------------- --mesh
+# another clip of the sample's mesh names the sample stream's connectivity (CONN
+# method 2, format version 9): smaller, decoded with --mesh to the frames of the
+# clip coded alone, refused without it; the encoder refuses a mesh that is not the
+# input's, or of another order setting, and leaves no output
+"$GEN" "$T/clip2" --frames 24 --grid 20 --kind wave >/dev/null 2>&1
+"$ML" encode "$S.pc2" --topology "$S.obj" -o "$T/mesh_a.mlf" >/dev/null 2>&1
+run "$ML" encode "$T/clip2.pc2" --topology "$S.obj" --quality 60 -o "$T/alone.mlf"
+run "$ML" encode "$T/clip2.pc2" --topology "$S.obj" --quality 60 --mesh "$T/mesh_a.mlf" -o "$T/named.mlf"
+named_rc=$rc
+run "$ML" info "$T/named.mlf" --mesh "$T/mesh_a.mlf" --json
+if [ "$named_rc" -eq 0 ] && [ "$rc" -eq 0 ] && grep '"format_version": 9' "$T/out" >/dev/null &&
+   grep '"external"' "$T/out" >/dev/null &&
+   [ "$(wc -c <"$T/named.mlf")" -lt "$(wc -c <"$T/alone.mlf")" ]; then
+    ok "encode --mesh names the mesh stream's connectivity (version 9, smaller)"
+else
+    bad "encode --mesh names the mesh stream's connectivity (version 9, smaller)" "$(cat "$T/out" | tr '\n' ' ') $(errtext)"
+fi
+"$ML" decode "$T/alone.mlf" -o "$T/alone.pc2" >/dev/null 2>&1
+check "decode --mesh gives the frames of the clip coded alone" sh -c \
+    "'$ML' decode '$T/named.mlf' --mesh '$T/mesh_a.mlf' -o '$T/named.pc2' >/dev/null 2>&1 && cmp '$T/named.pc2' '$T/alone.pc2'"
+expect_error "decode of a named clip without --mesh says what it needs" "give that stream with --mesh" \
+    "$ML" decode "$T/named.mlf" -o "$T/never_named.pc2"
+expect_error "decode --mesh with a named clip as the mesh says so" "itself another stream's" \
+    "$ML" decode "$T/named.mlf" --mesh "$T/named.mlf" -o "$T/never_named2.pc2"
+"$ML" encode "$T/other.pc2" --topology "$T/other.obj" -o "$T/mesh_other.mlf" >/dev/null 2>&1
+expect_error "decode --mesh with another mesh says it is not the one named" "not the --mesh stream's" \
+    "$ML" decode "$T/named.mlf" --mesh "$T/mesh_other.mlf" -o "$T/never_named3.pc2"
+expect_error "encode --mesh of another mesh is refused" "its connectivity is not" \
+    "$ML" encode "$T/clip2.pc2" --topology "$S.obj" --mesh "$T/mesh_other.mlf" -o "$T/never_named4.mlf"
+expect_error "encode --mesh of another order setting is refused" "its connectivity is not" \
+    "$ML" encode "$T/clip2.pc2" --topology "$S.obj" --reorder-triangles --mesh "$T/mesh_a.mlf" -o "$T/never_named5.mlf"
+expect_error "encode --mesh of a missing file fails naming it" "no_such_mesh" \
+    "$ML" encode "$T/clip2.pc2" --topology "$S.obj" --mesh "$T/no_such_mesh.mlf" -o "$T/never_named6.mlf"
+if [ ! -e "$T/never_named4.mlf" ] && [ ! -e "$T/never_named5.mlf" ] && [ ! -e "$T/never_named6.mlf" ] &&
+   [ ! -e "$T/never_named.pc2" ]; then
+    ok "refused --mesh encodes and decodes leave no output"
+else
+    bad "refused --mesh encodes and decodes leave no output" "$(ls -A "$T" | tr '\n' ' ')"
+fi
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
