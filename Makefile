@@ -188,7 +188,7 @@ $(FUZZ_B)/cli/cli_common.o: cli/cli_common.c cli/cli_common.h
 $(FUZZ_B)/fuzz_gltf: $(FUZZ_GLTF_OBJ) $(FUZZ_LIB_OBJ)
 	$(FUZZ_CXX) -g -fsanitize=address,undefined,fuzzer $(FUZZ_GLTF_OBJ) $(FUZZ_LIB_OBJ) -ltinygltf $(LDLIBS) -o $@
 
-$(FUZZ_B)/fuzz_%: fuzz/fuzz_%.c fuzz/fuzz_common.h $(FUZZ_LIB_OBJ) $(wildcard cli/*.c cli/*.h)
+$(FUZZ_B)/fuzz_%: fuzz/fuzz_%.c fuzz/fuzz_common.h fuzz/fuzz_mesh.h $(FUZZ_LIB_OBJ) $(wildcard cli/*.c cli/*.h)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_CLI_FLAGS) -fsanitize=fuzzer $< $(FUZZ_CLI_SRC_$*) $(FUZZ_LIB_OBJ) $(LDLIBS) -o $@
 
 $(B)/tests/test_fuzz_replay: $(wildcard fuzz/*.c fuzz/*.h)

@@ -6,8 +6,12 @@
  * decoded a second time with them repaired, so mutations reach every parser. The
  * input's connectivity made into a mesh (ml_mesh_create, which must not leak either)
  * and given to a third decoder of the same input: the connectivity taken from it,
- * and the same frames, status and error offset. */
+ * and the same frames, status and error offset. A fourth decoder is given the
+ * fuzzers' known mesh (fuzz_mesh.h): a stream that names its connectivity (CONN
+ * method 2; the seeds hold such clips) decodes past CONN, and any other stream
+ * decodes as without it. */
 #include "fuzz_common.h"
+#include "fuzz_mesh.h"
 
 static void decode_one(const uint8_t *buf, size_t size)
 {
@@ -55,6 +59,32 @@ static void decode_one(const uint8_t *buf, size_t size)
             ml_mesh_destroy(mesh);
         }
         FUZZ_CHECK(mesh_counter.live == 0 && mesh_counter.blocks == 0);
+    }
+    {
+        const ml_mesh *known = fuzz_known_mesh();
+        fuzz_result rk;
+        FUZZ_CHECK(known != NULL);
+        fuzz_decoder_config(&dc, &counter);
+        dc.mesh = known;
+        fuzz_decode(&dc, buf, size, NULL, 0, 1, &rk);
+        FUZZ_CHECK(counter.live == 0 && counter.blocks == 0);
+        FUZZ_CHECK(counter.peak <= FUZZ_MAX_MEMORY);
+        if (r.status != ML_ERR_NEED_MESH) {
+            /* not a clip naming a mesh: the known one changes nothing */
+            FUZZ_CHECK(rk.status == r.status && rk.frames == r.frames);
+            FUZZ_CHECK(r.status >= 0 || rk.error_offset == r.error_offset);
+            FUZZ_CHECK(r.frames == 0 || memcmp(rk.digest, r.digest, r.frames * sizeof(uint64_t)) == 0);
+        } else {
+            /* it names one: the known mesh's connectivity or none */
+            FUZZ_CHECK(r.frames == 0);
+            FUZZ_CHECK(rk.status != ML_ERR_NEED_MESH || !rk.uses_mesh);
+        }
+#ifdef FUZZ_REPLAY
+        if (getenv("FUZZ_VERBOSE") && r.status == ML_ERR_NEED_MESH)
+            fprintf(stderr, "decode: names a mesh; with the known one: status %d, %u frames\n", (int)rk.status,
+                    rk.frames);
+#endif
+        fuzz_result_free(&rk);
     }
 #ifdef FUZZ_REPLAY
     if (getenv("FUZZ_VERBOSE"))

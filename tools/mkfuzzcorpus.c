@@ -13,6 +13,7 @@
 #include "encoder_internal.h"
 #include "meshlift.h"
 #include "bytes.h"
+#include "../fuzz/fuzz_mesh.h"
 
 typedef struct blob { unsigned char *data; size_t size, cap; } blob;
 
@@ -319,6 +320,31 @@ int main(int argc, char **argv)
         if (!seed_case(&mixed[i], i, 1, "mix", &n)) return 1;
     for (i = 0; i < sizeof(vertex_order) / sizeof(vertex_order[0]); i++)
         if (!seed_case(&vertex_order[i], i, 0, "vo", &n)) return 1;
+    /* format version 9: clips naming the connectivity of the fuzzers' known mesh
+     * (fuzz/fuzz_mesh.h), which the decode harnesses give a decoder */
+    {
+        static const struct { uint32_t frames, phase; ml_mode mode; float q; } named[] = {
+            { 12, 5, ML_MODE_LIFTING, 50 }, { 20, 2, ML_MODE_BASIS, 60 }, { 9, 7, ML_MODE_LIFTING, 80 },
+        };
+        const ml_mesh *known = fuzz_known_mesh();
+        for (i = 0; i < sizeof(named) / sizeof(named[0]); i++) {
+            ml_encoder_config c;
+            fuzz_mesh_out o = { NULL, 0, 0 };
+            char name[32];
+            blob b;
+            ml_encoder_config_default(&c);
+            c.levels = 2; c.segment_gops = 2; c.mode = named[i].mode; c.quality = named[i].q;
+            c.mesh = known;
+            if (!known || fuzz_mesh_clip(named[i].frames, named[i].phase, c, &o) != ML_OK) {
+                fprintf(stderr, "named clip %u failed\n", i);
+                return 1;
+            }
+            b.data = o.data; b.size = o.size; b.cap = o.cap;
+            snprintf(name, sizeof(name), "named%02u", i);
+            seed_stream(name, &b, FUZZ_MESH_V, FUZZ_MESH_T, n++);
+            free(o.data);
+        }
+    }
     /* round trip: parameter bytes then frame data (see fuzz/fuzz_roundtrip.c) */
     {
         static const unsigned char rt[][16] = {
