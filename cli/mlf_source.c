@@ -2,6 +2,7 @@
 #include "mlf_source.h"
 
 #include "cli_common.h"
+#include "mesh_file.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -12,6 +13,7 @@ struct mlf_source {
     FILE *file;
     int owns_file;
     char *name;
+    char *path;                    /* the file's path; NULL for standard input */
     ml_decoder *decoder;
     unsigned char *block;
     size_t block_pos, block_len;   /* bytes not yet taken by the decoder */
@@ -70,12 +72,18 @@ void mlf_source_use_mesh(const ml_mesh *mesh) { command_mesh = mesh; }
 static int stream_error(const mlf_source *s, ml_status status, char *err, size_t errlen)
 {
     const char *chunk = ml_decoder_error_chunk(s->decoder);
+    mesh_file_name named;
+    char which[96] = "";
+    if (status == ML_ERR_NEED_MESH && s->path && mesh_file_conn_name(s->path, &named) == 0 && named.method == 2)
+        /* the name the clip carries, to find the stream it needs by (meshlift info prints each stream's) */
+        sprintf(which, ": the stream whose CONN payload is %lu bytes with FNV-1a hash %016llx",
+                (unsigned long)named.size, (unsigned long long)named.hash);
     if (status == ML_ERR_NEED_MESH)
         cli_set_error(err, errlen, command_mesh
-                      ? "%s: its connectivity is another stream's (CONN method 2), and not the --mesh stream's "
+                      ? "%s: its connectivity is another stream's (CONN method 2%s), and not the --mesh stream's "
                         "(another mesh, or other order options)"
-                      : "%s: its connectivity is another stream's (CONN method 2): give that stream with --mesh FILE",
-                      s->name);
+                      : "%s: its connectivity is another stream's (CONN method 2%s): give that stream with --mesh FILE",
+                      s->name, which);
     else if (chunk[0])
         cli_set_error(err, errlen, "%s: %s (the %s chunk at byte offset %llu)", s->name,
                       ml_status_string(status), chunk, (unsigned long long)ml_decoder_error_offset(s->decoder));
@@ -188,6 +196,10 @@ static int open_source(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
     if (strcmp(path, "-") == 0) {
         s->file = stdin;
     } else {
+        if (!(s->path = cli_copy_string(path))) {
+            cli_set_error(err, errlen, "%s: out of memory", name);
+            goto failed;
+        }
         s->file = fopen(path, "rb");
         if (!s->file) {
             cli_set_error(err, errlen, "%s: cannot open: %s", name, strerror(errno));
@@ -473,6 +485,7 @@ void mlf_source_close(mlf_source *s)
         fclose(s->file);
     free(s->block);
     free(s->name);
+    free(s->path);
     free(s->last);
     free(s->pending);
     free(s);

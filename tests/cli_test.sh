@@ -732,6 +732,15 @@ check "decode --mesh gives the frames of the clip coded alone" sh -c \
     "'$ML' decode '$T/named.mlf' --mesh '$T/mesh_a.mlf' -o '$T/named.pc2' >/dev/null 2>&1 && cmp '$T/named.pc2' '$T/alone.pc2'"
 expect_error "decode of a named clip without --mesh says what it needs" "give that stream with --mesh" \
     "$ML" decode "$T/named.mlf" -o "$T/never_named.pc2"
+# info prints each stream's connectivity name; a named clip's refusal carries the
+# name of the stream it needs, so the user can find it
+mesh_name=$("$ML" info "$T/mesh_a.mlf" 2>/dev/null | sed -n 's/^connectivity name: \([0-9]* bytes, FNV-1a hash [0-9a-f]*\) .*/\1/p')
+if [ -n "$mesh_name" ]; then
+    expect_error "info of a named clip without --mesh names the stream it needs" \
+        "whose CONN payload is $(echo "$mesh_name" | sed 's/ bytes, / bytes with /')" "$ML" info "$T/named.mlf"
+else
+    bad "info of a named clip without --mesh names the stream it needs" "info prints no connectivity name"
+fi
 expect_error "decode --mesh with a named clip as the mesh says so" "itself another stream's" \
     "$ML" decode "$T/named.mlf" --mesh "$T/named.mlf" -o "$T/never_named2.pc2"
 "$ML" encode "$T/other.pc2" --topology "$T/other.obj" -o "$T/mesh_other.mlf" >/dev/null 2>&1
