@@ -255,6 +255,21 @@ static void fuzz_decode(const ml_decoder_config *dc, const uint8_t *buf, size_t 
     }
     r->uses_mesh = ml_decoder_uses_mesh(d);
     if (!dc->mesh) FUZZ_CHECK(!r->uses_mesh);
+    {   /* a connectivity read has a name; a stream stopped for its mesh names it; a
+         * mesh's own name is what a stream using it goes by, unless it only names it */
+        ml_conn_info ci;
+        ml_conn_name name;
+        const ml_status ns = ml_decoder_get_conn_name(d, &name);
+        FUZZ_CHECK(ns == ML_OK || ns == ML_NEED_INPUT);
+        if (ml_decoder_get_connectivity(d, &ci) == ML_OK)
+            FUZZ_CHECK(ns == ML_OK && !name.external == (ci.method != ML_CONN_METHOD_EXTERNAL));
+        if (s == ML_ERR_NEED_MESH) FUZZ_CHECK(ns == ML_OK && name.external);
+        if (r->uses_mesh) {
+            ml_conn_name mn;
+            FUZZ_CHECK(ml_mesh_get_name(dc->mesh, &mn) == ML_OK && ns == ML_OK &&
+                       mn.payload_bytes == name.payload_bytes && mn.hash == name.hash);
+        }
+    }
     ml_decoder_destroy(d);
     free(grid);
     free(xyz);

@@ -28,6 +28,19 @@ static uint32_t chunk_len(const mem_out *m, size_t at)
 }
 
 /* The CRC of the chunk at `at` made again after its payload was changed. */
+/* FNV-1a 64 of n bytes, as spec/format.md 4.5 writes it. */
+static uint64_t fnv1a(const unsigned char *p, size_t n)
+{
+    uint64_t h = 0xcbf29ce484222325u;
+    while (n--) h = (h ^ *p++) * 0x100000001b3u;
+    return h;
+}
+
+static int same_name(const ml_conn_name *a, const ml_conn_name *b)
+{
+    return a->payload_bytes == b->payload_bytes && a->hash == b->hash && !a->external == !b->external;
+}
+
 static void fix_crc(mem_out *m, size_t at)
 {
     const uint32_t n = chunk_len(m, at);
@@ -45,6 +58,8 @@ typedef struct result {
     ml_conn_info conn;
     ml_stream_info info;
     int uses_mesh;
+    ml_status name_status;   /* ml_decoder_get_conn_name's, and its name */
+    ml_conn_name name;
 } result;
 
 static void result_free(result *r) { free(r->grid); free(r->tri); memset(r, 0, sizeof(*r)); }
@@ -91,6 +106,7 @@ static void decode(const mem_out *m, const ml_mesh *mesh, size_t piece, int resi
     ml_decoder_get_connectivity(d, &r->conn);
     ml_decoder_get_info(d, &r->info);
     r->uses_mesh = ml_decoder_uses_mesh(d);
+    r->name_status = ml_decoder_get_conn_name(d, &r->name);
     ml_decoder_destroy(d);
     free(g);
 }
@@ -155,6 +171,16 @@ static void test_kinds(void)
         /* decoded with the mesh: the frames and triangles of the clip alone */
         decode(&own, NULL, 0, 0, b.V, b.T, &r_own);
         CHECK_MSG(r_own.status == ML_END && r_own.frames == b.T, "%s", k->name);
+        /* the names: the clip alone goes by its own payload's (the mesh's, which
+         * the named clip carries), the named clip by the one it carries */
+        {
+            ml_conn_name mesh_name;
+            CHECK(ml_mesh_get_name(mesh, &mesh_name) == ML_OK && !mesh_name.external);
+            CHECK(r_own.name_status == ML_OK && !r_own.name.external &&
+                  r_own.name.payload_bytes == chunk_len(&own, conn_own) &&
+                  r_own.name.hash == fnv1a(own.data + conn_own + 8, chunk_len(&own, conn_own)));
+            CHECK_MSG(same_name(&r_own.name, &mesh_name), "%s: the clip alone and its mesh go by one name", k->name);
+        }
         for (piece = 0; piece < 2; piece++) {
             decode(&named, mesh, piece, (int)piece, b.V, b.T, &r_named);
             CHECK_MSG(r_named.status == ML_END && r_named.frames == b.T && r_named.uses_mesh == 1,
@@ -164,6 +190,8 @@ static void test_kinds(void)
             CHECK(r_own.tri && r_named.tri && memcmp(r_own.tri, r_named.tri, 3 * (size_t)b.ntri * 4) == 0);
             CHECK(r_named.conn.method == ML_CONN_METHOD_EXTERNAL && r_named.conn.payload_bytes == 13 &&
                   r_named.conn.permutation_bytes == 0);
+            CHECK(r_named.name_status == ML_OK && r_named.name.external &&
+                  r_named.name.payload_bytes == r_own.name.payload_bytes && r_named.name.hash == r_own.name.hash);
             CHECK(r_named.conn.traversal_order == r_own.conn.traversal_order &&
                   r_named.conn.has_permutation == r_own.conn.has_permutation &&
                   r_named.conn.triangles_reordered == r_own.conn.triangles_reordered);
@@ -173,6 +201,9 @@ static void test_kinds(void)
         decode(&named, NULL, 0, 0, b.V, b.T, &r_named);
         CHECK_MSG(r_named.status == ML_ERR_NEED_MESH && r_named.frames == 0 && !r_named.tri,
                   "%s: status %d", k->name, (int)r_named.status);
+        /* ... and says which mesh it needs */
+        CHECK(r_named.name_status == ML_OK && r_named.name.external &&
+              r_named.name.payload_bytes == r_own.name.payload_bytes && r_named.name.hash == r_own.name.hash);
         result_free(&r_named);
         decode(&named, NULL, 0, 1, b.V, b.T, &r_named);   /* resilient: CONN damage is not skipped */
         CHECK(r_named.status == ML_ERR_NEED_MESH && r_named.frames == 0);
@@ -231,6 +262,13 @@ static void test_wrong_mesh(void)
     fix_crc(&x, conn);
     decode(&x, mesh_a, 0, 0, c.V, c.T, &r);
     CHECK(r.status == ML_ERR_NEED_MESH && r.frames == 0);
+    {
+        /* the name it needs is the flipped one (bit 4 of the hash's byte 7) */
+        ml_conn_name na;
+        CHECK(ml_mesh_get_name(mesh_a, &na) == ML_OK);
+        CHECK(r.name_status == ML_OK && r.name.external && r.name.payload_bytes == na.payload_bytes &&
+              (r.name.hash ^ na.hash) == (uint64_t)0x10 << 56);
+    }
     result_free(&r);
     memcpy(x.data, named.data, named.size);
     x.data[conn + 8 + 1] ^= 1;
@@ -309,8 +347,39 @@ static void test_targets(void)
     anim_free(&a); anim_free(&b);
 }
 
+/* ml_decoder_get_conn_name before CONN is read, and its bad arguments. */
+static void test_name_states(void)
+{
+    static const kind basis = { "basis", ML_MODE_BASIS, ML_REORDER_NONE, 0, 3 };
+    anim a;
+    mem_out m = { 0, 0, 0 };
+    ml_decoder_config dc;
+    ml_decoder *d;
+    ml_conn_name name;
+    size_t used = 0;
+    const size_t conn = 8 + 12 + 48;   /* after the signature and HEAD */
+    anim_make(&a, 11, 9, 20, 0.3);
+    CHECK(encode_anim(&a, clip_config(&a, &basis, NULL), &m) == ML_OK);
+    CHECK(chunk_at(&m, 1) == conn);
+    ml_decoder_config_default(&dc);
+    CHECK(ml_decoder_create(&dc, &d) == ML_OK);
+    CHECK(ml_decoder_get_conn_name(d, &name) == ML_NEED_INPUT);
+    CHECK(ml_decoder_push(d, m.data, conn + 12 + chunk_len(&m, conn) - 1, &used) == ML_OK);
+    CHECK(ml_decoder_get_conn_name(d, &name) == ML_NEED_INPUT);   /* CONN not whole yet */
+    CHECK(ml_decoder_push(d, m.data + used, 1, &used) == ML_OK);
+    CHECK(ml_decoder_get_conn_name(d, &name) == ML_OK && !name.external &&
+          name.payload_bytes == chunk_len(&m, conn));
+    CHECK(ml_decoder_get_conn_name(d, NULL) == ML_ERR_INVALID_ARGUMENT);
+    CHECK(ml_decoder_get_conn_name(NULL, &name) == ML_ERR_INVALID_ARGUMENT);
+    CHECK(ml_mesh_get_name(NULL, &name) == ML_ERR_INVALID_ARGUMENT);
+    ml_decoder_destroy(d);
+    free(m.data);
+    anim_free(&a);
+}
+
 int main(void)
 {
+    test_name_states();
     test_kinds();
     test_wrong_mesh();
     test_targets();

@@ -627,6 +627,29 @@ void ml_mesh_destroy(ml_mesh *mesh);
  * decoded its own or the connectivity chunk is not in yet. */
 int ml_decoder_uses_mesh(const ml_decoder *decoder);
 
+/* The name a connectivity goes by (spec/format.md 4.5): the size of a CONN payload
+ * that holds it and the FNV-1a 64-bit hash of that payload's bytes. A clip encoded
+ * with ml_encoder_config.mesh carries its mesh's name instead of the payload. */
+typedef struct ml_conn_name {
+    uint32_t payload_bytes;
+    uint64_t hash;
+    int external;       /* nonzero: the stream only names it (CONN method 2) */
+} ml_conn_name;
+
+/* The name of the connectivity the mesh holds, which every clip encoded with it
+ * carries (external 0). Errors: ML_ERR_INVALID_ARGUMENT (NULL pointers). */
+ml_status ml_mesh_get_name(const ml_mesh *mesh, ml_conn_name *name);
+
+/* The name of the stream's connectivity, once its CONN chunk has been read: for a
+ * stream holding it, the name of its own payload (what ml_mesh_get_name of a mesh
+ * made from the stream gives); for a clip naming another stream's (external
+ * nonzero), the name it carries — also after the decoder stopped at CONN with
+ * ML_ERR_NEED_MESH, so that an application keeping several meshes can find the
+ * clip's (ml_mesh_get_name of each) and decode the clip with it. Returns ML_OK, or
+ * ML_NEED_INPUT when no CONN chunk has been read; ML_ERR_INVALID_ARGUMENT for NULL
+ * pointers. */
+ml_status ml_decoder_get_conn_name(const ml_decoder *decoder, ml_conn_name *name);
+
 #ifdef __cplusplus
 }
 #endif

@@ -49,6 +49,8 @@ struct ml_decoder {
     uint32_t head_flags;
     uint32_t *from_coded;     /* input vertex -> coded vertex, when CONN has a permutation */
     ml_conn_info conn;
+    ml_conn_name conn_name;   /* valid once have_conn_name */
+    int have_conn_name;       /* CONN read (or named one that was not given) */
     ml_adjacency adj;         /* format 2: earlier neighbours for the spatial prediction */
     ml_predict_plan pplan;    /* ... and the faster undo of it (adj.plan, built at the
                                * first segment chunk) */
@@ -439,6 +441,11 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
          * the mesh made from that stream has it */
         if (d->info.format_version < ML_FORMAT_VERSION_EXTERNAL_CONN) return ML_ERR_UNSUPPORTED;
         if (size != ML_CONN_EXTERNAL_SIZE) return ML_ERR_CORRUPT;
+        /* the mesh it needs, also when it is not given (ml_decoder_get_conn_name) */
+        d->conn_name.payload_bytes = ml_get_u32(p + 1);
+        d->conn_name.hash = (uint64_t)ml_get_u32(p + 5) | ((uint64_t)ml_get_u32(p + 9) << 32);
+        d->conn_name.external = 1;
+        d->have_conn_name = 1;
         if (!d->config.mesh || !ml_mesh_matches_external(d->config.mesh, &d->info, d->head_flags, p))
             return ML_ERR_NEED_MESH;
         named = 1;
@@ -456,10 +463,20 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
             d->conn.method = ML_CONN_METHOD_EXTERNAL;
             d->conn.payload_bytes = size;
             d->conn.permutation_bytes = 0;
+        } else {
+            d->conn_name.payload_bytes = m->conn_size;
+            d->conn_name.hash = m->conn_hash;
+            d->conn_name.external = 0;
+            d->have_conn_name = 1;
         }
         d->have_conn = 1;
         return ML_OK;
     }
+    /* its own payload's name (one FNV-1a pass over the bytes about to be decoded) */
+    d->conn_name.payload_bytes = size;
+    d->conn_name.hash = ml_conn_hash(p, size);
+    d->conn_name.external = 0;
+    d->have_conn_name = 1;
     d->triangles = (uint32_t *)ml_alloc_array(&d->allocator, 3 * (size_t)d->info.triangle_count, sizeof(uint32_t));
     if (!d->triangles) return ML_ERR_OUT_OF_MEMORY;
     /* method 1 (valence coding) exists from format version 2 */
@@ -1366,6 +1383,14 @@ uint32_t ml_decoder_damage_count(const ml_decoder *d) { return d ? d->damage_cou
 uint64_t ml_decoder_peak_memory(const ml_decoder *d) { return d ? d->meter.peak : 0; }
 
 int ml_decoder_uses_mesh(const ml_decoder *d) { return d && d->have_conn && d->mesh; }
+
+ml_status ml_decoder_get_conn_name(const ml_decoder *d, ml_conn_name *name)
+{
+    if (!d || !name) return ML_ERR_INVALID_ARGUMENT;
+    if (!d->have_conn_name) return ML_NEED_INPUT;
+    *name = d->conn_name;
+    return ML_OK;
+}
 
 ml_status ml_decoder_give_mesh(ml_decoder *d, ml_mesh *m)
 {

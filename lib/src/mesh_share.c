@@ -133,6 +133,15 @@ ml_status ml_mesh_create(const void *data, size_t size, const ml_decoder_config 
     return ML_OK;
 }
 
+ml_status ml_mesh_get_name(const ml_mesh *m, ml_conn_name *name)
+{
+    if (!m || !name) return ML_ERR_INVALID_ARGUMENT;
+    name->payload_bytes = m->conn_size;
+    name->hash = m->conn_hash;
+    name->external = 0;
+    return ML_OK;
+}
+
 uint64_t ml_mesh_memory(const ml_mesh *m)
 {
     return m ? m->meter.used + sizeof(*m) + m->conn_size : 0;
