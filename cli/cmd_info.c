@@ -20,8 +20,8 @@ static const char usage[] =
     "\n"
     "Prints the header of a meshlift stream (IN may be '-' for standard input), how\n"
     "its connectivity is coded (valence coding or the triangle-list fallback, its bytes\n"
-    "and bits per vertex, the permutation to the input order if present, and for a file\n"
-    "its name: the size and hash a clip encoded with --mesh of it carries), its chunks,\n"
+    "and bits per vertex, the permutation to the input order if present, and its name:\n"
+    "the size and hash a clip encoded with --mesh of it carries), its chunks,\n"
     "the bytes of each GOP, the seek points (each segment's first frame and byte\n"
     "offset), the total size and the bits per vertex per frame.\n"
     "The stream is decoded completely to check it; the decoder's peak memory in that\n"
@@ -122,8 +122,7 @@ typedef struct stream_summary {
     double bpvf;
     ml_conn_info conn;
     uint64_t decoder_peak;    /* bytes, ml_decoder_peak_memory after the whole stream */
-    int has_name;             /* a file: its connectivity's name was read */
-    mesh_file_name conn_name;
+    ml_conn_name conn_name;
 } stream_summary;
 
 /* Connectivity bits per vertex of the CONN chunk, without and with the permutation. */
@@ -140,9 +139,8 @@ static void print_connectivity_text(const stream_summary *s)
         /* decoded with --mesh: the description is the named stream's */
         printf("connectivity: another stream's (CONN method 2, %lu bytes: the --mesh stream's, named by its "
                "size and hash)\n", (unsigned long)c->payload_bytes);
-        if (s->has_name)
-            printf("connectivity name: %lu bytes, FNV-1a hash %016llx (the CONN payload of the stream it needs)\n",
-                   (unsigned long)s->conn_name.size, (unsigned long long)s->conn_name.hash);
+        printf("connectivity name: %lu bytes, FNV-1a hash %016llx (the CONN payload of the stream it needs)\n",
+               (unsigned long)s->conn_name.payload_bytes, (unsigned long long)s->conn_name.hash);
         printf("permutation: %s\n", c->has_permutation && c->triangles_reordered
                                         ? "in the named stream (vertices in the input order, triangles in the coder's order)"
                                     : c->has_permutation ? "in the named stream (vertices and triangles in the input order)"
@@ -167,10 +165,9 @@ static void print_connectivity_text(const stream_summary *s)
         printf("permutation: none (vertices and triangles in the coder's traversal order)\n");
     else
         printf("permutation: none (the triangle list keeps the input order)\n");
-    if (s->has_name)
-        printf("connectivity name: %lu bytes, FNV-1a hash %016llx (what a clip encoded with --mesh of this "
-               "stream names, CONN method 2)\n", (unsigned long)s->conn_name.size,
-               (unsigned long long)s->conn_name.hash);
+    printf("connectivity name: %lu bytes, FNV-1a hash %016llx (what a clip encoded with --mesh of this "
+           "stream names, CONN method 2)\n", (unsigned long)s->conn_name.payload_bytes,
+           (unsigned long long)s->conn_name.hash);
 }
 
 /* The stream's seek points: each segment's first frame and the byte offset to seek
@@ -360,9 +357,8 @@ static void print_json(const stream_summary *s, const chunk_list *chunks)
     json_number(stdout, conn_bpv(s, s->conn.permutation_bytes));
     printf(", \"traversal_order\": %s, \"triangles_reordered\": %s", s->conn.traversal_order ? "true" : "false",
            s->conn.triangles_reordered ? "true" : "false");
-    if (s->has_name)
-        printf(", \"name\": {\"bytes\": %lu, \"fnv1a64\": \"%016llx\"}", (unsigned long)s->conn_name.size,
-               (unsigned long long)s->conn_name.hash);
+    printf(", \"name\": {\"bytes\": %lu, \"fnv1a64\": \"%016llx\"}", (unsigned long)s->conn_name.payload_bytes,
+           (unsigned long long)s->conn_name.hash);
     printf("}");
     printf("\n}\n");
 }
@@ -383,8 +379,7 @@ static int run_info(const char *input, int json)
         goto done;
     summary.info = mlf_source_info(source);
     mlf_source_connectivity(source, &summary.conn);
-    /* (read again from the file; standard input is read once) */
-    summary.has_name = strcmp(input, "-") != 0 && mesh_file_conn_name(input, &summary.conn_name) == 0;
+    mlf_source_conn_name(source, &summary.conn_name);
     xyz = malloc(3 * sizeof(float) * (size_t)summary.info->vertex_count);
     if (!xyz) {
         cli_set_error(err, sizeof err, "%s: out of memory", summary.name);

@@ -2,7 +2,6 @@
 #include "mlf_source.h"
 
 #include "cli_common.h"
-#include "mesh_file.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -13,7 +12,6 @@ struct mlf_source {
     FILE *file;
     int owns_file;
     char *name;
-    char *path;                    /* the file's path; NULL for standard input */
     ml_decoder *decoder;
     unsigned char *block;
     size_t block_pos, block_len;   /* bytes not yet taken by the decoder */
@@ -72,12 +70,12 @@ void mlf_source_use_mesh(const ml_mesh *mesh) { command_mesh = mesh; }
 static int stream_error(const mlf_source *s, ml_status status, char *err, size_t errlen)
 {
     const char *chunk = ml_decoder_error_chunk(s->decoder);
-    mesh_file_name named;
+    ml_conn_name named;
     char which[96] = "";
-    if (status == ML_ERR_NEED_MESH && s->path && mesh_file_conn_name(s->path, &named) == 0 && named.method == 2)
+    if (status == ML_ERR_NEED_MESH && ml_decoder_get_conn_name(s->decoder, &named) == ML_OK && named.external)
         /* the name the clip carries, to find the stream it needs by (meshlift info prints each stream's) */
         sprintf(which, ": the stream whose CONN payload is %lu bytes with FNV-1a hash %016llx",
-                (unsigned long)named.size, (unsigned long long)named.hash);
+                (unsigned long)named.payload_bytes, (unsigned long long)named.hash);
     if (status == ML_ERR_NEED_MESH)
         cli_set_error(err, errlen, command_mesh
                       ? "%s: its connectivity is another stream's (CONN method 2%s), and not the --mesh stream's "
@@ -196,10 +194,6 @@ static int open_source(const char *path, ml_chunk_fn on_chunk, void *chunk_user,
     if (strcmp(path, "-") == 0) {
         s->file = stdin;
     } else {
-        if (!(s->path = cli_copy_string(path))) {
-            cli_set_error(err, errlen, "%s: out of memory", name);
-            goto failed;
-        }
         s->file = fopen(path, "rb");
         if (!s->file) {
             cli_set_error(err, errlen, "%s: cannot open: %s", name, strerror(errno));
@@ -289,6 +283,11 @@ const uint32_t *mlf_source_triangles(const mlf_source *source, uint32_t *count)
 {
     *count = source->triangle_count;
     return source->triangles;
+}
+
+void mlf_source_conn_name(const mlf_source *source, ml_conn_name *name)
+{
+    if (ml_decoder_get_conn_name(source->decoder, name) != ML_OK) memset(name, 0, sizeof(*name));
 }
 
 void mlf_source_connectivity(const mlf_source *source, ml_conn_info *info)
@@ -485,7 +484,6 @@ void mlf_source_close(mlf_source *s)
         fclose(s->file);
     free(s->block);
     free(s->name);
-    free(s->path);
     free(s->last);
     free(s->pending);
     free(s);

@@ -59,6 +59,8 @@ const uint32_t *mlf_source_triangles(const mlf_source *source, uint32_t *count);
 
 /* How the stream codes its connectivity (valid once open succeeded). */
 void mlf_source_connectivity(const mlf_source *source, ml_conn_info *info);
+/* The name of its connectivity (ml_decoder_get_conn_name; valid once open succeeded). */
+void mlf_source_conn_name(const mlf_source *source, ml_conn_name *name);
 
 /* Decodes the next frame into xyz (3 * vertex_count floats). Returns 1 with a
  * frame, 0 at the normal end of the stream, -1 on an error (truncation, CRC, ...)

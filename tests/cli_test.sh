@@ -738,6 +738,9 @@ mesh_name=$("$ML" info "$T/mesh_a.mlf" 2>/dev/null | sed -n 's/^connectivity nam
 if [ -n "$mesh_name" ]; then
     expect_error "info of a named clip without --mesh names the stream it needs" \
         "whose CONN payload is $(echo "$mesh_name" | sed 's/ bytes, / bytes with /')" "$ML" info "$T/named.mlf"
+    expect_error "decode of a named clip from standard input names the stream it needs" \
+        "whose CONN payload is $(echo "$mesh_name" | sed 's/ bytes, / bytes with /')" \
+        sh -c "'$ML' decode - -o '$T/never_named7.pc2' < '$T/named.mlf'"
 else
     bad "info of a named clip without --mesh names the stream it needs" "info prints no connectivity name"
 fi
@@ -753,7 +756,7 @@ expect_error "encode --mesh of another order setting is refused" "its connectivi
 expect_error "encode --mesh of a missing file fails naming it" "no_such_mesh" \
     "$ML" encode "$T/clip2.pc2" --topology "$S.obj" --mesh "$T/no_such_mesh.mlf" -o "$T/never_named6.mlf"
 if [ ! -e "$T/never_named4.mlf" ] && [ ! -e "$T/never_named5.mlf" ] && [ ! -e "$T/never_named6.mlf" ] &&
-   [ ! -e "$T/never_named.pc2" ]; then
+   [ ! -e "$T/never_named.pc2" ] && [ ! -e "$T/never_named7.pc2" ]; then
     ok "refused --mesh encodes and decodes leave no output"
 else
     bad "refused --mesh encodes and decodes leave no output" "$(ls -A "$T" | tr '\n' ' ')"
