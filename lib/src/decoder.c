@@ -434,7 +434,7 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
 {
     ml_conn_decoded cd;
     ml_status s;
-    int named = 0;
+    int named = 0, shared = 0;
     if (d->have_conn || d->next_gop > 0) return ML_ERR_CORRUPT;
     if (size > 0 && p[0] == ML_CONN_EXTERNAL) {
         /* another stream's connectivity, named by its payload's size and hash: only
@@ -442,15 +442,21 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
         if (d->info.format_version < ML_FORMAT_VERSION_EXTERNAL_CONN) return ML_ERR_UNSUPPORTED;
         if (size != ML_CONN_EXTERNAL_SIZE) return ML_ERR_CORRUPT;
         /* the mesh it needs, also when it is not given (ml_decoder_get_conn_name) */
-        d->conn_name.payload_bytes = ml_get_u32(p + 1);
-        d->conn_name.hash = (uint64_t)ml_get_u32(p + 5) | ((uint64_t)ml_get_u32(p + 9) << 32);
-        d->conn_name.external = 1;
+        d->conn_name = ml_conn_external_name(p);
         d->have_conn_name = 1;
-        if (!d->config.mesh || !ml_mesh_matches_external(d->config.mesh, &d->info, d->head_flags, p))
+        if (!d->config.mesh || !ml_mesh_matches_external(d->config.mesh, &d->info, d->head_flags, &d->conn_name))
             return ML_ERR_NEED_MESH;
         named = 1;
+    } else {
+        shared = d->config.mesh && ml_mesh_matches(d->config.mesh, &d->info, d->head_flags, p, size);
+        /* its own payload's name: the mesh's when the payload is the mesh's, else one
+         * FNV-1a pass over the bytes about to be decoded */
+        d->conn_name.payload_bytes = size;
+        d->conn_name.hash = shared ? d->config.mesh->conn_hash : ml_conn_hash(p, size);
+        d->conn_name.external = 0;
+        d->have_conn_name = 1;
     }
-    if (named || (d->config.mesh && ml_mesh_matches(d->config.mesh, &d->info, d->head_flags, p, size))) {
+    if (named || shared) {
         /* the same connectivity, decoded once already (mesh_share.h) */
         const ml_mesh *m = d->config.mesh;
         d->mesh = m;
@@ -463,20 +469,10 @@ static ml_status on_conn(ml_decoder *d, const uint8_t *p, uint32_t size)
             d->conn.method = ML_CONN_METHOD_EXTERNAL;
             d->conn.payload_bytes = size;
             d->conn.permutation_bytes = 0;
-        } else {
-            d->conn_name.payload_bytes = m->conn_size;
-            d->conn_name.hash = m->conn_hash;
-            d->conn_name.external = 0;
-            d->have_conn_name = 1;
         }
         d->have_conn = 1;
         return ML_OK;
     }
-    /* its own payload's name (one FNV-1a pass over the bytes about to be decoded) */
-    d->conn_name.payload_bytes = size;
-    d->conn_name.hash = ml_conn_hash(p, size);
-    d->conn_name.external = 0;
-    d->have_conn_name = 1;
     d->triangles = (uint32_t *)ml_alloc_array(&d->allocator, 3 * (size_t)d->info.triangle_count, sizeof(uint32_t));
     if (!d->triangles) return ML_ERR_OUT_OF_MEMORY;
     /* method 1 (valence coding) exists from format version 2 */
@@ -1408,6 +1404,7 @@ ml_status ml_decoder_give_mesh(ml_decoder *d, ml_mesh *m)
                     ml_mem_meter_block_bytes(m->layout.slot) + ml_mem_meter_block_bytes(m->layout.kind);
     m->meter.peak = m->meter.used;
     m->conn_rules = ml_conn_rules(d->info.format_version, d->head_flags, m->conn, m->conn_size);
+    m->conn_hash = d->conn_name.hash;   /* of the payload it read: m->conn's bytes */
     m->vertex_count = d->info.vertex_count;
     m->triangle_count = d->info.triangle_count;
     m->head_flags = d->head_flags;

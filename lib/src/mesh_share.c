@@ -39,15 +39,23 @@ void ml_conn_external_payload(const uint8_t *conn, uint32_t conn_size, uint8_t o
     ml_put_u32(out + 9, (uint32_t)(h >> 32));
 }
 
-int ml_mesh_matches_external(const ml_mesh *m, const ml_stream_info *info, uint32_t head_flags,
-                             const uint8_t *external)
+ml_conn_name ml_conn_external_name(const uint8_t *external)
 {
-    const uint64_t h = (uint64_t)ml_get_u32(external + 5) | ((uint64_t)ml_get_u32(external + 9) << 32);
+    ml_conn_name name;
+    name.payload_bytes = ml_get_u32(external + 1);
+    name.hash = (uint64_t)ml_get_u32(external + 5) | ((uint64_t)ml_get_u32(external + 9) << 32);
+    name.external = 1;
+    return name;
+}
+
+int ml_mesh_matches_external(const ml_mesh *m, const ml_stream_info *info, uint32_t head_flags,
+                             const ml_conn_name *named)
+{
     /* the named payload decoded by this stream's rules must be the mesh's: its
      * rules are the mesh's payload's under this version and these flags */
     return m->conn_rules == ml_conn_rules(info->format_version, head_flags, m->conn, m->conn_size) &&
            m->vertex_count == info->vertex_count && m->triangle_count == info->triangle_count &&
-           m->head_flags == head_flags && m->conn_size == ml_get_u32(external + 1) && m->conn_hash == h;
+           m->head_flags == head_flags && m->conn_size == named->payload_bytes && m->conn_hash == named->hash;
 }
 
 int ml_mesh_matches(const ml_mesh *m, const ml_stream_info *info, uint32_t head_flags,
@@ -121,7 +129,6 @@ ml_status ml_mesh_create(const void *data, size_t size, const ml_decoder_config 
     if (s == ML_OK) {
         if (payload_size) memcpy(m->conn, p + payload_at, payload_size);
         m->conn_size = payload_size;
-        m->conn_hash = ml_conn_hash(m->conn, payload_size);
         s = ml_decoder_give_mesh(d, m);
     }
     ml_decoder_destroy(d);

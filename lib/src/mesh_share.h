@@ -45,18 +45,21 @@ uint64_t ml_conn_hash(const uint8_t *p, size_t n);
 /* The method 2 payload naming `conn` (ML_CONN_EXTERNAL_SIZE bytes into out). */
 void ml_conn_external_payload(const uint8_t *conn, uint32_t conn_size, uint8_t out[ML_CONN_EXTERNAL_SIZE]);
 
-/* Does a stream with this HEAD and method 2 payload (ML_CONN_EXTERNAL_SIZE bytes)
- * name the mesh's connectivity? */
+/* The name a method 2 payload (ML_CONN_EXTERNAL_SIZE bytes) carries. */
+ml_conn_name ml_conn_external_name(const uint8_t *external);
+
+/* Does a stream with this HEAD and method 2 payload's name name the mesh's
+ * connectivity? */
 int ml_mesh_matches_external(const ml_mesh *m, const ml_stream_info *info, uint32_t head_flags,
-                             const uint8_t *external);
+                             const ml_conn_name *named);
 
 /* Does a stream with this HEAD and CONN payload have the mesh's connectivity? */
 int ml_mesh_matches(const ml_mesh *m, const ml_stream_info *info, uint32_t head_flags,
                     const uint8_t *conn, uint32_t conn_size);
 
 /* decoder.c: moves the connectivity of a decoder that has read CONN (and nothing
- * after it) into m (its HEAD fields, blocks, layout and description; m->conn and
- * m->conn_size, which the rules read, set before),
+ * after it) into m (its HEAD fields, blocks, layout, description and the payload's
+ * hash; m->conn and m->conn_size, which the rules read, set before),
  * the blocks counted by m->meter. The decoder keeps none of it. Returns ML_OK,
  * ML_ERR_STATE (no CONN yet, or frames already decoded), ML_ERR_OUT_OF_MEMORY. */
 ml_status ml_decoder_give_mesh(ml_decoder *d, ml_mesh *m);
