@@ -27,6 +27,25 @@ static int mem_write(void *user, const void *data, size_t size)
     return 0;
 }
 
+/* Failing allocator (ml_allocator with user = a `failing`): the k-th call
+ * (1-based, fail_at) returns NULL; counts live blocks, for the tests that fail
+ * every allocation in turn and check nothing leaks. */
+typedef struct failing { size_t calls, fail_at, live; } failing;
+static inline void *fail_alloc(void *u, size_t n)
+{
+    failing *f = (failing *)u;
+    if (++f->calls == f->fail_at) return NULL;
+    f->live++;
+    return malloc(n);
+}
+static inline void fail_free(void *u, void *p)
+{
+    failing *f = (failing *)u;
+    if (!p) return;
+    f->live--;
+    free(p);
+}
+
 /* A grid of gx*gy vertices on a wavy, rotating sheet: smooth non-rigid motion. */
 typedef struct anim { uint32_t V, T, ntri; uint32_t *tri; float *xyz; } anim;
 

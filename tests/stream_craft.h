@@ -118,9 +118,17 @@ static int sc_split(const unsigned char *s, size_t n, sc_chunks *c)
     return pos == n;
 }
 
+/* The CRC of the chunk starting at `chunk` (its length field) made again after its
+ * payload was edited in place. */
+static void sc_fix_crc(unsigned char *chunk)
+{
+    const uint32_t len = ml_get_u32(chunk);
+    ml_put_u32(chunk + 8 + len, (uint32_t)crc32(0L, chunk + 4, len + 4));
+}
+
 /* For users that need only some of the helpers (no unused-function warnings). */
 #define SC_USE_ALL() ((void)sc_u8, (void)sc_u16, (void)sc_u32, (void)sc_varint, (void)sc_free, \
     (void)sc_signature, (void)sc_chunk_x, (void)sc_chunk, (void)sc_head_info, (void)sc_head, \
-    (void)sc_conn_payload, (void)sc_conn, (void)sc_split)
+    (void)sc_conn_payload, (void)sc_conn, (void)sc_split, (void)sc_fix_crc)
 
 #endif

@@ -94,12 +94,6 @@ static size_t find_chunk(const mem_out *m, const char *type, int which)
     return 0;
 }
 
-static void fix_crc(unsigned char *chunk)
-{
-    const uint32_t len = ml_get_u32(chunk);
-    ml_put_u32(chunk + 8 + len, (uint32_t)crc32(0L, chunk + 4, len + 4));
-}
-
 /* A copy of m with a change made by `edit` to the first BSEG, CRC fixed. */
 static ml_status decode_edited(const mem_out *m, const anim *a, int what)
 {
@@ -127,14 +121,14 @@ static ml_status decode_edited(const mem_out *m, const anim *a, int what)
         const uint32_t len = ml_get_u32(c + at);
         memmove(c + at + 8 + len - 1, c + at + 8 + len, m->size - (at + 8 + len));
         ml_put_u32(c + at, len - 1);
-        fix_crc(c + at);
+        sc_fix_crc(c + at);
         s = decode_with(c, m->size - 1, 0, 0, NULL, NULL, a->V, &n, &first, NULL, NULL);
         free(c);
         return s;
     }
     }
-    if (what >= 7) fix_crc(c + 8);    /* HEAD, right after the signature */
-    else fix_crc(c + at);
+    if (what >= 7) sc_fix_crc(c + 8);    /* HEAD, right after the signature */
+    else sc_fix_crc(c + at);
     s = decode_with(c, m->size, 0, 0, NULL, NULL, a->V, &n, &first, NULL, NULL);
     free(c);
     return s;
@@ -561,7 +555,7 @@ int main(void)
         unsigned char *c = (unsigned char *)malloc(m90.size);
         memcpy(c, m90.data, m90.size);
         c[16 + 24] = 3; c[16 + 25] = 8; ml_put_u32(c + 16 + 28, 0xFFFFFFFFu);
-        fix_crc(c + 8);
+        sc_fix_crc(c + 8);
         CHECK(decode_buf(m90.data, m90.size, 0, 0, NULL, g1, a.T, &n, a.V) == ML_OK);
         CHECK(decode_buf(c, m90.size, 0, 0, NULL, g2, a.T, &n, a.V) == ML_OK && n == a.T);
         CHECK(memcmp(g1, g2, (size_t)a.T * a.V * 12) == 0);

@@ -470,23 +470,6 @@ static void test_limit_any_pieces(void)
     anim_free(&a);
 }
 
-/* Failing allocator: the k-th call (1-based) returns NULL; counts live blocks. */
-typedef struct failing { size_t calls, fail_at, live; } failing;
-static void *fail_alloc(void *u, size_t n)
-{
-    failing *f = (failing *)u;
-    if (++f->calls == f->fail_at) return NULL;
-    f->live++;
-    return malloc(n);
-}
-static void fail_free(void *u, void *p)
-{
-    failing *f = (failing *)u;
-    if (!p) return;
-    f->live--;
-    free(p);
-}
-
 /* Every allocation of a decode and of an encode, failed in turn: the call reports
  * ML_ERR_OUT_OF_MEMORY and nothing leaks. */
 static void test_allocation_failures(void)

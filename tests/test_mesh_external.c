@@ -11,23 +11,19 @@
 #include <zlib.h>
 #include "testutil.h"
 #include "codec_util.h"
+#include "mesh_decode.h"
+#include "stream_craft.h"
+
+static uint32_t chunk_len(const mem_out *m, size_t at) { return ml_get_u32(m->data + at); }
 
 /* Offset of the n-th chunk (0 = HEAD) of a stream, from the chunk lengths. */
 static size_t chunk_at(const mem_out *m, int n)
 {
-    size_t at = 8;
-    while (n-- > 0) at += 12 + ((size_t)m->data[at] | (size_t)m->data[at + 1] << 8 |
-                                (size_t)m->data[at + 2] << 16 | (size_t)m->data[at + 3] << 24);
+    size_t at = ML_SIGNATURE_SIZE;
+    while (n-- > 0) at += ML_CHUNK_OVERHEAD + (size_t)chunk_len(m, at);
     return at;
 }
 
-static uint32_t chunk_len(const mem_out *m, size_t at)
-{
-    return (uint32_t)m->data[at] | (uint32_t)m->data[at + 1] << 8 | (uint32_t)m->data[at + 2] << 16 |
-           (uint32_t)m->data[at + 3] << 24;
-}
-
-/* The CRC of the chunk at `at` made again after its payload was changed. */
 /* FNV-1a 64 of n bytes, as spec/format.md 4.5 writes it. */
 static uint64_t fnv1a(const unsigned char *p, size_t n)
 {
@@ -39,76 +35,6 @@ static uint64_t fnv1a(const unsigned char *p, size_t n)
 static int same_name(const ml_conn_name *a, const ml_conn_name *b)
 {
     return a->payload_bytes == b->payload_bytes && a->hash == b->hash && !a->external == !b->external;
-}
-
-static void fix_crc(mem_out *m, size_t at)
-{
-    const uint32_t n = chunk_len(m, at);
-    const uLong crc = crc32(0L, m->data + at + 4, 4 + n);
-    unsigned char *p = m->data + at + 8 + n;
-    p[0] = (unsigned char)crc; p[1] = (unsigned char)(crc >> 8);
-    p[2] = (unsigned char)(crc >> 16); p[3] = (unsigned char)(crc >> 24);
-}
-
-typedef struct result {
-    ml_status status;
-    uint32_t frames;
-    int32_t *grid;
-    uint32_t *tri;
-    ml_conn_info conn;
-    ml_stream_info info;
-    int uses_mesh;
-    ml_status name_status;   /* ml_decoder_get_conn_name's, and its name */
-    ml_conn_name name;
-} result;
-
-static void result_free(result *r) { free(r->grid); free(r->tri); memset(r, 0, sizeof(*r)); }
-
-/* Decodes m whole (piece 0) or byte by byte (1), with the mesh (may be NULL). */
-static void decode(const mem_out *m, const ml_mesh *mesh, size_t piece, int resilient, uint32_t V, uint32_t T,
-                   result *r)
-{
-    ml_decoder_config dc;
-    ml_decoder *d;
-    int32_t *g = (int32_t *)malloc((size_t)V * 12);
-    size_t pos = 0;
-    uint32_t idx;
-    ml_status s = ML_OK, ps = ML_OK;
-    memset(r, 0, sizeof(*r));
-    r->grid = (int32_t *)calloc((size_t)T * V * 3 + 1, sizeof(int32_t));
-    ml_decoder_config_default(&dc);
-    dc.mesh = mesh;
-    dc.resilient = resilient;
-    CHECK(ml_decoder_create(&dc, &d) == ML_OK);
-    while (pos < m->size && s == ML_OK) {
-        size_t used = 0, want = piece && m->size - pos > piece ? piece : m->size - pos;
-        s = ml_decoder_push(d, m->data + pos, want, &used);
-        pos += used;
-        while ((ps = ml_decoder_pull_frame_grid(d, g, &idx)) == ML_OK) {
-            if (r->frames < T) memcpy(r->grid + (size_t)r->frames * V * 3, g, (size_t)V * 12);
-            r->frames++;
-        }
-    }
-    if (s == ML_OK) s = ml_decoder_finish(d);
-    while (s == ML_OK && (ps = ml_decoder_pull_frame_grid(d, g, &idx)) == ML_OK) {
-        if (r->frames < T) memcpy(r->grid + (size_t)r->frames * V * 3, g, (size_t)V * 12);
-        r->frames++;
-    }
-    r->status = s != ML_OK ? s : ps;
-    {
-        const uint32_t *tri;
-        uint32_t n;
-        if (ml_decoder_get_triangles(d, &tri, &n) == ML_OK) {
-            r->tri = (uint32_t *)malloc(3 * (size_t)n * sizeof(uint32_t) + 4);
-            memcpy(r->tri, tri, 3 * (size_t)n * sizeof(uint32_t));
-        }
-    }
-    ml_decoder_get_connectivity(d, &r->conn);
-    ml_decoder_get_info(d, &r->info);
-    r->uses_mesh = ml_decoder_uses_mesh(d);
-    r->name_status = ml_decoder_get_conn_name(d, &r->name);
-    ml_decoder_destroy(d);
-    free(g);
 }
 
 typedef struct kind { const char *name; ml_mode mode; int reorder, triangle_list; uint32_t levels; } kind;
@@ -144,7 +70,7 @@ static void test_kinds(void)
         anim a, b;
         mem_out ma = { 0, 0, 0 }, own = { 0, 0, 0 }, named = { 0, 0, 0 };
         ml_mesh *mesh = NULL, *again = NULL;
-        result r_own, r_named;
+        decoded r_own, r_named;
         size_t conn_own, conn_named, after_own, after_named, piece;
         anim_make(&a, 11, 9, 40, 0.2);
         anim_make(&b, 11, 9, 57, 0.55);
@@ -169,7 +95,7 @@ static void test_kinds(void)
                   "%s: the chunks after CONN differ", k->name);
         CHECK(memcmp(own.data + 20, named.data + 20, 44) == 0);   /* HEAD but its version */
         /* decoded with the mesh: the frames and triangles of the clip alone */
-        decode(&own, NULL, 0, 0, b.V, b.T, &r_own);
+        decode_with(&own, NULL, 0, 0, 0, b.V, b.T, b.T, &r_own);
         CHECK_MSG(r_own.status == ML_END && r_own.frames == b.T, "%s", k->name);
         /* the names: the clip alone goes by its own payload's (the mesh's, which
          * the named clip carries), the named clip by the one it carries */
@@ -182,7 +108,7 @@ static void test_kinds(void)
             CHECK_MSG(same_name(&r_own.name, &mesh_name), "%s: the clip alone and its mesh go by one name", k->name);
         }
         for (piece = 0; piece < 2; piece++) {
-            decode(&named, mesh, piece, (int)piece, b.V, b.T, &r_named);
+            decode_with(&named, mesh, piece, 0, (int)piece, b.V, b.T, b.T, &r_named);
             CHECK_MSG(r_named.status == ML_END && r_named.frames == b.T && r_named.uses_mesh == 1,
                       "%s, piece %u: status %d, %u frames", k->name, (unsigned)piece, (int)r_named.status,
                       r_named.frames);
@@ -195,29 +121,29 @@ static void test_kinds(void)
             CHECK(r_named.conn.traversal_order == r_own.conn.traversal_order &&
                   r_named.conn.has_permutation == r_own.conn.has_permutation &&
                   r_named.conn.triangles_reordered == r_own.conn.triangles_reordered);
-            result_free(&r_named);
+            decoded_free(&r_named);
         }
         /* without the mesh: stopped at CONN, no frame */
-        decode(&named, NULL, 0, 0, b.V, b.T, &r_named);
+        decode_with(&named, NULL, 0, 0, 0, b.V, b.T, b.T, &r_named);
         CHECK_MSG(r_named.status == ML_ERR_NEED_MESH && r_named.frames == 0 && !r_named.tri,
                   "%s: status %d", k->name, (int)r_named.status);
         /* ... and says which mesh it needs */
         CHECK(r_named.name_status == ML_OK && r_named.name.external &&
               r_named.name.payload_bytes == r_own.name.payload_bytes && r_named.name.hash == r_own.name.hash);
-        result_free(&r_named);
-        decode(&named, NULL, 0, 1, b.V, b.T, &r_named);   /* resilient: CONN damage is not skipped */
+        decoded_free(&r_named);
+        decode_with(&named, NULL, 0, 0, 1, b.V, b.T, b.T, &r_named);   /* resilient: CONN damage is not skipped */
         CHECK(r_named.status == ML_ERR_NEED_MESH && r_named.frames == 0);
-        result_free(&r_named);
+        decoded_free(&r_named);
         /* a named clip has no connectivity to make a mesh of */
         CHECK(ml_mesh_create(named.data, named.size, NULL, &again) == ML_ERR_NEED_MESH && again == NULL);
         /* a mesh made from the clip coded alone is the same mesh */
         CHECK(ml_mesh_create(own.data, own.size, NULL, &again) == ML_OK);
-        decode(&named, again, 0, 0, b.V, b.T, &r_named);
+        decode_with(&named, again, 0, 0, 0, b.V, b.T, b.T, &r_named);
         CHECK(r_named.status == ML_END && r_named.frames == b.T &&
               memcmp(r_own.grid, r_named.grid, (size_t)b.T * b.V * 12) == 0);
-        result_free(&r_named);
+        decoded_free(&r_named);
         ml_mesh_destroy(again);
-        result_free(&r_own);
+        decoded_free(&r_own);
         ml_mesh_destroy(mesh);
         free(ma.data); free(own.data); free(named.data);
         anim_free(&a); anim_free(&b);
@@ -233,7 +159,7 @@ static void test_wrong_mesh(void)
     anim a, b, c;
     mem_out ma = { 0, 0, 0 }, mb = { 0, 0, 0 }, mrt = { 0, 0, 0 }, named = { 0, 0, 0 }, x = { 0, 0, 0 };
     ml_mesh *mesh_a = NULL, *mesh_b = NULL, *mesh_rt = NULL;
-    result r;
+    decoded r;
     size_t conn;
     anim_make(&a, 11, 9, 40, 0.2);
     anim_make(&b, 9, 11, 40, 0.2);    /* as many vertices and triangles, other faces */
@@ -246,21 +172,21 @@ static void test_wrong_mesh(void)
     CHECK(ml_mesh_create(mrt.data, mrt.size, NULL, &mesh_rt) == ML_OK);
     CHECK(encode_anim(&c, clip_config(&c, &basis, mesh_a), &named) == ML_OK);
     /* another mesh of as many vertices and triangles; the same faces in another order */
-    decode(&named, mesh_b, 0, 0, c.V, c.T, &r);
+    decode_with(&named, mesh_b, 0, 0, 0, c.V, c.T, c.T, &r);
     CHECK(r.status == ML_ERR_NEED_MESH && r.frames == 0 && r.uses_mesh == 0);
-    result_free(&r);
-    decode(&named, mesh_rt, 0, 0, c.V, c.T, &r);
+    decoded_free(&r);
+    decode_with(&named, mesh_rt, 0, 0, 0, c.V, c.T, c.T, &r);
     CHECK(r.status == ML_ERR_NEED_MESH && r.frames == 0);
-    result_free(&r);
-    decode(&named, mesh_a, 1, 0, c.V, c.T, &r);
+    decoded_free(&r);
+    decode_with(&named, mesh_a, 1, 0, 0, c.V, c.T, c.T, &r);
     CHECK(r.status == ML_END && r.frames == c.T);
-    result_free(&r);
+    decoded_free(&r);
     /* one bit of the hash, of the size; the version before 9; a longer payload */
     conn = chunk_at(&named, 1);
     CHECK(mem_write(&x, named.data, named.size) == 0);
     x.data[conn + 8 + 12] ^= 0x10;
-    fix_crc(&x, conn);
-    decode(&x, mesh_a, 0, 0, c.V, c.T, &r);
+    sc_fix_crc(x.data + conn);
+    decode_with(&x, mesh_a, 0, 0, 0, c.V, c.T, c.T, &r);
     CHECK(r.status == ML_ERR_NEED_MESH && r.frames == 0);
     {
         /* the name it needs is the flipped one (bit 4 of the hash's byte 7) */
@@ -269,19 +195,19 @@ static void test_wrong_mesh(void)
         CHECK(r.name_status == ML_OK && r.name.external && r.name.payload_bytes == na.payload_bytes &&
               (r.name.hash ^ na.hash) == (uint64_t)0x10 << 56);
     }
-    result_free(&r);
+    decoded_free(&r);
     memcpy(x.data, named.data, named.size);
     x.data[conn + 8 + 1] ^= 1;
-    fix_crc(&x, conn);
-    decode(&x, mesh_a, 0, 0, c.V, c.T, &r);
+    sc_fix_crc(x.data + conn);
+    decode_with(&x, mesh_a, 0, 0, 0, c.V, c.T, c.T, &r);
     CHECK(r.status == ML_ERR_NEED_MESH);
-    result_free(&r);
+    decoded_free(&r);
     memcpy(x.data, named.data, named.size);
     x.data[16] = 8;
-    fix_crc(&x, 8);
-    decode(&x, mesh_a, 0, 0, c.V, c.T, &r);
+    sc_fix_crc(x.data + 8);
+    decode_with(&x, mesh_a, 0, 0, 0, c.V, c.T, c.T, &r);
     CHECK_MSG(r.status == ML_ERR_UNSUPPORTED && r.frames == 0, "status %d", (int)r.status);
-    result_free(&r);
+    decoded_free(&r);
     /* the encoder: a mesh of other faces, of another reorder setting */
     {
         mem_out y = { 0, 0, 0 };
@@ -297,7 +223,7 @@ static void test_wrong_mesh(void)
 }
 
 /* Squared error of the decoded frames against the input. */
-static double grid_sse(const result *r, const anim *a)
+static double grid_sse(const decoded *r, const anim *a)
 {
     double e = 0.0;
     size_t j;
@@ -331,16 +257,16 @@ static void test_targets(void)
     {
         const double bpvf_own = 8.0 * (double)own.size / ((double)b.V * b.T);
         const double bpvf_named = 8.0 * (double)named.size / ((double)b.V * b.T);
-        result ro, rn;
+        decoded ro, rn;
         CHECK_MSG(fabs(bpvf_own - 3.0) < 0.15 && fabs(bpvf_named - 3.0) < 0.15, "bpvf %.3f alone, %.3f named",
                   bpvf_own, bpvf_named);
-        decode(&own, NULL, 0, 0, b.V, b.T, &ro);
-        decode(&named, mesh, 0, 0, b.V, b.T, &rn);
+        decode_with(&own, NULL, 0, 0, 0, b.V, b.T, b.T, &ro);
+        decode_with(&named, mesh, 0, 0, 0, b.V, b.T, b.T, &rn);
         CHECK(ro.status == ML_END && rn.status == ML_END && rn.frames == b.T);
         /* the named clip's frames got the connectivity's bytes: closer to the input */
         CHECK_MSG(grid_sse(&rn, &b) < grid_sse(&ro, &b), "squared error %.4g named, %.4g alone",
                   grid_sse(&rn, &b), grid_sse(&ro, &b));
-        result_free(&ro); result_free(&rn);
+        decoded_free(&ro); decoded_free(&rn);
     }
     ml_mesh_destroy(mesh);
     free(ma.data); free(own.data); free(named.data);
@@ -384,5 +310,6 @@ int main(void)
     test_wrong_mesh();
     test_targets();
     (void)decode_buf;
+    SC_USE_ALL();
     TEST_MAIN_END("test_mesh_external");
 }

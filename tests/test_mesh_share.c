@@ -13,75 +13,8 @@
 #include <zlib.h>
 #include "testutil.h"
 #include "codec_util.h"
-
-typedef struct decoded {
-    ml_status status;
-    uint32_t frames;
-    int32_t *grid;          /* frames x 3V */
-    uint32_t *tri;          /* 3T, a copy */
-    ml_conn_info conn;
-    uint64_t peak;
-    int uses_mesh;
-    uint32_t lost;
-} decoded;
-
-static void decoded_free(decoded *r) { free(r->grid); free(r->tri); memset(r, 0, sizeof(*r)); }
-
-/* Decodes m with the mesh (may be NULL) in pieces of `piece` bytes (0: at once; a
- * negative-free LCG picks 1..piece when random is set), at most max frames kept. */
-static void decode_with(const mem_out *m, const ml_mesh *mesh, size_t piece, int random, int resilient,
-                        uint32_t V, uint32_t T, uint32_t max, decoded *r)
-{
-    ml_decoder_config dc;
-    ml_decoder *d;
-    size_t pos = 0;
-    uint64_t seed = 12345;
-    int32_t *g = (int32_t *)malloc((size_t)V * 12);
-    uint32_t idx;
-    ml_status s = ML_OK, ps;
-    memset(r, 0, sizeof(*r));
-    r->grid = (int32_t *)calloc((size_t)max * V * 3 + 1, sizeof(int32_t));
-    ml_decoder_config_default(&dc);
-    dc.mesh = mesh;
-    dc.resilient = resilient;
-    CHECK(ml_decoder_create(&dc, &d) == ML_OK);
-    CHECK(ml_decoder_uses_mesh(d) == 0);
-    for (;;) {
-        size_t want = m->size - pos, used = 0;
-        if (piece && want > piece) want = piece;
-        if (random && want > 1) {
-            seed = seed * 6364136223846793005ull + 1442695040888963407ull;
-            want = 1 + (size_t)((seed >> 33) % want);
-        }
-        if (want) { s = ml_decoder_push(d, m->data + pos, want, &used); pos += used; }
-        while ((ps = ml_decoder_pull_frame_grid(d, g, &idx)) == ML_OK) {
-            if (r->frames < max) memcpy(r->grid + (size_t)r->frames * V * 3, g, (size_t)V * 12);
-            r->frames++;
-        }
-        if (s != ML_OK || pos == m->size) break;
-    }
-    if (s == ML_OK) s = ml_decoder_finish(d);
-    while ((ps = ml_decoder_pull_frame_grid(d, g, &idx)) == ML_OK) {
-        if (r->frames < max) memcpy(r->grid + (size_t)r->frames * V * 3, g, (size_t)V * 12);
-        r->frames++;
-    }
-    r->status = s != ML_OK ? s : ps;
-    {
-        const uint32_t *tri;
-        uint32_t n;
-        if (ml_decoder_get_triangles(d, &tri, &n) == ML_OK) {
-            r->tri = (uint32_t *)malloc(3 * (size_t)n * sizeof(uint32_t) + 4);
-            memcpy(r->tri, tri, 3 * (size_t)n * sizeof(uint32_t));
-        }
-        (void)T;
-    }
-    ml_decoder_get_connectivity(d, &r->conn);
-    r->peak = ml_decoder_peak_memory(d);
-    r->uses_mesh = ml_decoder_uses_mesh(d);
-    r->lost = ml_decoder_frames_lost(d);
-    ml_decoder_destroy(d);
-    free(g);
-}
+#include "mesh_decode.h"
+#include "stream_craft.h"
 
 /* Both decodes gave the same frames, triangles and description. */
 static int same_decode(const decoded *a, const decoded *b, uint32_t V, uint32_t ntri, uint32_t max)
@@ -91,16 +24,6 @@ static int same_decode(const decoded *a, const decoded *b, uint32_t V, uint32_t 
            memcmp(a->grid, b->grid, (size_t)n * V * 12) == 0 && a->tri && b->tri &&
            memcmp(a->tri, b->tri, 3 * (size_t)ntri * sizeof(uint32_t)) == 0 &&
            memcmp(&a->conn, &b->conn, sizeof(a->conn)) == 0;
-}
-
-/* The HEAD chunk's CRC made again after its payload was changed. */
-static void head_crc(mem_out *m)
-{
-    const uLong crc = crc32(0L, m->data + 12, 52);
-    m->data[64] = (unsigned char)crc;
-    m->data[65] = (unsigned char)(crc >> 8);
-    m->data[66] = (unsigned char)(crc >> 16);
-    m->data[67] = (unsigned char)(crc >> 24);
 }
 
 typedef struct clip_kind { const char *name; ml_mode mode; int reorder; uint32_t levels; } clip_kind;
@@ -179,6 +102,28 @@ static void test_modes(void)
     }
 }
 
+/* A stream with one HEAD byte (at `at`) set to `value` and its CRC made again,
+ * decoded with the mesh of the stream as it was: HEAD and CONN no longer describe
+ * the mesh's connectivity, so the decoder decodes its own, as one without the mesh
+ * does (the same status, frames and triangles). */
+static void own_after_head_edit(const mem_out *src, size_t at, unsigned char value, const anim *a)
+{
+    mem_out cr = { 0, 0, 0 };
+    ml_mesh *mesh = NULL;
+    decoded own, shared;
+    CHECK(ml_mesh_create(src->data, src->size, NULL, &mesh) == ML_OK);
+    CHECK(mem_write(&cr, src->data, src->size) == 0);
+    cr.data[at] = value;
+    sc_fix_crc(cr.data + ML_SIGNATURE_SIZE);   /* HEAD's */
+    decode_with(&cr, NULL, 0, 0, 0, a->V, a->T, a->T, &own);
+    decode_with(&cr, mesh, 0, 0, 0, a->V, a->T, a->T, &shared);
+    CHECK(shared.uses_mesh == 0 && own.status == shared.status && own.frames == shared.frames);
+    CHECK(own.status != ML_END || memcmp(own.tri, shared.tri, 3 * (size_t)a->ntri * 4) == 0);
+    decoded_free(&own); decoded_free(&shared);
+    ml_mesh_destroy(mesh);
+    free(cr.data);
+}
+
 /* Another connectivity, or the same one with other HEAD flags: decoded as its own. */
 static void test_mismatch(void)
 {
@@ -214,19 +159,8 @@ static void test_mismatch(void)
     {
         /* HEAD's version alone changed (7 -> 6: the permutation part's rules of
          * version 4): the CONN payload is the mesh's, the rules are not */
-        mem_out cr = { 0, 0, 0 };
-        CHECK(ml_mesh_create(ma.data, ma.size, NULL, &mesh) == ML_OK);
-        CHECK(mem_write(&cr, ma.data, ma.size) == 0);
-        CHECK(cr.data[16] == 7 && cr.data[17] == 0);
-        cr.data[16] = 6;
-        head_crc(&cr);
-        decode_with(&cr, NULL, 0, 0, 0, a.V, a.T, a.T, &own);
-        decode_with(&cr, mesh, 0, 0, 0, a.V, a.T, a.T, &shared);
-        CHECK(shared.uses_mesh == 0 && own.status == shared.status && own.frames == shared.frames);
-        CHECK(own.status != ML_END || memcmp(own.tri, shared.tri, 3 * (size_t)a.ntri * 4) == 0);
-        decoded_free(&own); decoded_free(&shared);
-        ml_mesh_destroy(mesh);
-        free(cr.data);
+        CHECK(ma.data[16] == 7 && ma.data[17] == 0);
+        own_after_head_edit(&ma, 16, 6, &a);
     }
     {
         /* in the coder's order, lifting streams are version 4 and basis ones 6, but
@@ -262,19 +196,8 @@ static void test_mismatch(void)
         /* HEAD's flags alone changed (its CRC made again): the CONN payload is the
          * mesh's, but it now decodes otherwise (flag bit 1 cleared: the permutation
          * part goes on to the triangles, spec section 4.4) */
-        mem_out cr = { 0, 0, 0 };
-        CHECK(ml_mesh_create(mrt.data, mrt.size, NULL, &mesh) == ML_OK);
-        CHECK(mem_write(&cr, mrt.data, mrt.size) == 0);
-        CHECK(memcmp(cr.data + 12, "HEAD", 4) == 0 && (cr.data[18] & 2) != 0);
-        cr.data[18] &= (unsigned char)~2u;
-        head_crc(&cr);
-        decode_with(&cr, NULL, 0, 0, 0, a.V, a.T, a.T, &own);
-        decode_with(&cr, mesh, 0, 0, 0, a.V, a.T, a.T, &shared);
-        CHECK(shared.uses_mesh == 0 && own.status == shared.status && own.frames == shared.frames);
-        CHECK(own.status != ML_END || memcmp(own.tri, shared.tri, 3 * (size_t)a.ntri * 4) == 0);
-        decoded_free(&own); decoded_free(&shared);
-        ml_mesh_destroy(mesh);
-        free(cr.data);
+        CHECK(memcmp(mrt.data + 12, "HEAD", 4) == 0 && (mrt.data[18] & 2) != 0);
+        own_after_head_edit(&mrt, 18, (unsigned char)(mrt.data[18] & ~2u), &a);
     }
     /* a lifting clip of the same faces: a format version of its own, so its own CONN */
     {
@@ -422,23 +345,6 @@ static void test_damage_and_seek(void)
     }
 }
 
-/* Failing allocator: the k-th call (1-based) returns NULL; counts live blocks. */
-typedef struct failing { size_t calls, fail_at, live; } failing;
-static void *fail_alloc(void *u, size_t n)
-{
-    failing *f = (failing *)u;
-    if (++f->calls == f->fail_at) return NULL;
-    f->live++;
-    return malloc(n);
-}
-static void fail_free(void *u, void *p)
-{
-    failing *f = (failing *)u;
-    if (!p) return;
-    f->live--;
-    free(p);
-}
-
 static void test_create(void)
 {
     static const clip_kind kind = { "basis", ML_MODE_BASIS, ML_REORDER_NONE, 3 };
@@ -527,5 +433,6 @@ int main(void)
     test_two_decoders();
     test_damage_and_seek();
     test_create();
+    SC_USE_ALL();
     TEST_MAIN_END("test_mesh_share");
 }
