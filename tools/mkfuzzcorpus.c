@@ -15,24 +15,8 @@
 #include "bytes.h"
 #include "../fuzz/fuzz_mesh.h"
 
-typedef struct blob { unsigned char *data; size_t size, cap; } blob;
-
-static int blob_write(void *user, const void *data, size_t size)
-{
-    blob *b = (blob *)user;
-    if (b->size + size > b->cap) {
-        size_t cap = b->cap ? b->cap : 1024;
-        unsigned char *p;
-        while (cap < b->size + size) cap *= 2;
-        p = (unsigned char *)realloc(b->data, cap);
-        if (!p) return 1;
-        b->data = p;
-        b->cap = cap;
-    }
-    memcpy(b->data + b->size, data, size);
-    b->size += size;
-    return 0;
-}
+/* an encoded stream in memory (the fuzzers' known-mesh writer serves every encode) */
+typedef fuzz_mesh_out blob;
 
 static const char *root = ".";
 
@@ -72,7 +56,7 @@ static int encode(uint32_t gx, uint32_t gy, uint32_t frames, const ml_encoder_co
             tri[3 * T] = b; tri[3 * T + 1] = d; tri[3 * T + 2] = cc; T++;
         }
     *Tout = T;
-    c.write = blob_write;
+    c.write = fuzz_mesh_write;
     c.write_user = out;
     s = ml_encoder_create(&c, V, tri, T, &e);
     /* the mixed mode's seeds hold both segment kinds whatever their costs */
@@ -329,9 +313,8 @@ int main(int argc, char **argv)
         const ml_mesh *known = fuzz_known_mesh();
         for (i = 0; i < sizeof(named) / sizeof(named[0]); i++) {
             ml_encoder_config c;
-            fuzz_mesh_out o = { NULL, 0, 0 };
+            blob o = { NULL, 0, 0 };
             char name[32];
-            blob b;
             ml_encoder_config_default(&c);
             c.levels = 2; c.segment_gops = 2; c.mode = named[i].mode; c.quality = named[i].q;
             c.mesh = known;
@@ -339,9 +322,8 @@ int main(int argc, char **argv)
                 fprintf(stderr, "named clip %u failed\n", i);
                 return 1;
             }
-            b.data = o.data; b.size = o.size; b.cap = o.cap;
             snprintf(name, sizeof(name), "named%02u", i);
-            seed_stream(name, &b, FUZZ_MESH_V, FUZZ_MESH_T, n++);
+            seed_stream(name, &o, FUZZ_MESH_V, FUZZ_MESH_T, n++);
             free(o.data);
         }
     }
