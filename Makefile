@@ -56,8 +56,9 @@ $(B)/cli/%.o: cli/%.cpp $(wildcard cli/*.h lib/include/*.h)
 $(B)/meshlift: $(CLI_OBJ) $(B)/libmeshlift.a
 	$(CXX) $(CFLAGS) -o $@ $(CLI_OBJ) $(B)/libmeshlift.a $(LDLIBS) $(GLTF_LIBS)
 
-# Tests may use the library's internal headers and the CLI's I/O modules.
-$(B)/tests/%: tests/%.c tests/testutil.h $(B)/libmeshlift.a $(filter-out $(B)/cli/main.o,$(CLI_OBJ))
+# Tests may use the library's internal headers and the CLI's I/O modules, and the
+# helpers of tests/*.h (each a dependency: a helper changed rebuilds its tests).
+$(B)/tests/%: tests/%.c $(wildcard tests/*.h) $(B)/libmeshlift.a $(filter-out $(B)/cli/main.o,$(CLI_OBJ))
 	@mkdir -p $(dir $@)
 	$(CC) $(CLI_CFLAGS) -Ilib/src -Itests -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS) $(GLTF_LIBS)
 
@@ -65,7 +66,7 @@ $(B)/tests/%: tests/%.c tests/testutil.h $(B)/libmeshlift.a $(filter-out $(B)/cl
 %/tests/test_mesh_threads: LDLIBS += -pthread
 
 # C++ tests (the glTF import/export): the same, compiled as C++11.
-$(B)/tests/%: tests/%.cpp tests/testutil.h $(B)/libmeshlift.a $(filter-out $(B)/cli/main.o,$(CLI_OBJ))
+$(B)/tests/%: tests/%.cpp $(wildcard tests/*.h) $(B)/libmeshlift.a $(filter-out $(B)/cli/main.o,$(CLI_OBJ))
 	@mkdir -p $(dir $@)
 	$(CXX) $(CLI_CXXFLAGS) -Ilib/src -Itests -o $@ $< $(filter-out $(B)/cli/main.o,$(CLI_OBJ)) $(B)/libmeshlift.a $(LDLIBS) $(GLTF_LIBS)
 
